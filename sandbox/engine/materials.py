@@ -1,0 +1,70 @@
+"""The one constitutive law for fluids and solids (physics.md section 2), plane strain.
+
+Sign convention, stated once: tension positive; the pressure p = -tr(sigma)/3 is positive in
+compression.
+
+    sigma = tau - p I + 2 mu_v sym(grad v)      (in-plane part used for the grid forces)
+    p     = -K (eps_v - eps_vp)                 (U = K/2 (tr eps)^2 on the elastic volumetric strain)
+    tau   = deviatoric stress (3 x 3, zz included), hypoelastic with the Jaumann rate:
+            d tau/dt = 2 G dev(D) + W tau - tau W
+- fluid: G = 0, so tau stays 0 (psi_bar = 0).
+- elastic: G > 0.
+- elastoplastic: elastic predictor, then the return onto Drucker-Prager
+      f = sqrt(J2) - (k + alpha p),  plastic potential sqrt(J2) - beta p,
+  with the plane-strain match to Mohr-Coulomb: alpha = 3 tan(phi) / sqrt(9 + 12 tan^2 phi),
+  k = 3 c / sqrt(9 + 12 tan^2 phi), beta the same as alpha with the dilatancy angle psi.
+  friction angle 0 gives J2 (von Mises) with shear strength c. History variable xi: the
+  equivalent plastic strain.
+"""
+from __future__ import annotations
+
+import math
+
+import taichi as ti
+
+FLUID, ELASTIC, ELASTOPLASTIC = 0, 1, 2
+MODEL_CODES = {"fluid": FLUID, "elastic": ELASTIC, "elastoplastic": ELASTOPLASTIC}
+
+
+def drucker_prager(friction_deg: float, cohesion: float, dilatancy_deg: float):
+    """(alpha, k, beta) of the plane-strain Drucker-Prager fit to Mohr-Coulomb."""
+    tp = math.tan(math.radians(friction_deg))
+    tq = math.tan(math.radians(dilatancy_deg))
+    alpha = 3.0 * tp / math.sqrt(9.0 + 12.0 * tp * tp)
+    k = 3.0 * cohesion / math.sqrt(9.0 + 12.0 * tp * tp)
+    beta = 3.0 * tq / math.sqrt(9.0 + 12.0 * tq * tq)
+    return alpha, k, beta
+
+
+def wave_speed(material) -> float:
+    """P-wave speed sqrt((K + 4G/3) / rho): the CFL limit's material part."""
+    return math.sqrt((material.bulk_modulus + 4.0 * material.shear_modulus / 3.0) / material.density)
+
+
+def make_return_mapping(fp):
+    @ti.func
+    def return_mapping(tau, p, K, G, alpha, k, beta):
+        """Drucker-Prager return; returns (tau, p, d_eps_vp, d_xi)."""
+        sqj2 = ti.sqrt(0.5 * (tau * tau).sum())
+        f = sqj2 - (k + alpha * p)
+        deps_vp = ti.cast(0.0, fp)
+        dxi = ti.cast(0.0, fp)
+        if f > 0:
+            dl = f / (G + alpha * beta * K)
+            if sqj2 - G * dl >= 0.0:
+                # smooth part of the cone: shrink the deviator, move p along the potential
+                scale = (sqj2 - G * dl) / ti.max(sqj2, 1e-30)
+                tau = tau * scale
+                p = p + K * beta * dl
+                deps_vp = beta * dl
+                dxi = dl / ti.sqrt(3.0)
+            else:
+                # past the apex: no shear strength left, pressure at the tension limit
+                p_apex = -k / ti.max(alpha, 1e-30)
+                deps_vp = (p_apex - p) / K
+                dxi = sqj2 / (G * ti.sqrt(3.0))
+                tau = tau * 0.0
+                p = p_apex
+        return tau, p, deps_vp, dxi
+
+    return return_mapping

@@ -1,0 +1,37 @@
+"""The one place where Taichi is initialised (architecture.md: `ti.init` is called in one place).
+
+A Simulation asks for an (arch, precision) pair; Taichi is (re)initialised only when that pair
+changes. Re-initialising invalidates every field made before, so each Simulation remembers the
+generation it was built in and refuses to run after a re-init.
+"""
+from __future__ import annotations
+
+import os
+
+import taichi as ti
+
+ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")
+_state = {"key": None, "generation": 0}
+
+
+def fp_type(precision: str):
+    return ti.f64 if precision == "f64" else ti.f32
+
+
+def ensure(arch: str = "cpu", precision: str = "f64") -> int:
+    """Initialise Taichi for (arch, precision) if it is not already; return the generation."""
+    key = (arch, precision)
+    if _state["key"] != key:
+        if arch not in ARCHES:
+            raise ValueError(f"unknown arch {arch!r}; expected one of {', '.join(ARCHES)}")
+        threads = os.environ.get("SANDBOX_THREADS")
+        kwargs = {"cpu_max_num_threads": int(threads)} if threads else {}
+        ti.init(arch=getattr(ti, arch), default_fp=fp_type(precision), offline_cache=os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0",
+                log_level=ti.WARN, **kwargs)
+        _state["key"] = key
+        _state["generation"] += 1
+    return _state["generation"]
+
+
+def generation() -> int:
+    return _state["generation"]

@@ -1,0 +1,630 @@
+"""The multiphase MPM stepper (physics.md sections 1 and 2).
+
+Every phase is its own MPM body: its particles are a contiguous slice of the particle arrays
+(tagged with the phase index) and its nodal fields are its own layer of the grid arrays
+(grid[phase, i, j]); phases share the background grid and, in this core, nothing else. A fixed
+phase keeps velocity zero wherever it is (its particles never move).
+
+Structural choices (shape function, update order, transfer, models used, walls, gravity on or
+off) are baked into the kernels with ti.static: one compiled variant per scene. Coefficients a
+learner may change while a scene runs (flip ratio, damping, gravity vector) live in 0-D fields.
+"""
+# (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import taichi as ti
+
+from sandbox.engine import runtime
+from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, drucker_prager,
+                                      make_return_mapping, wave_speed)
+from sandbox.engine.seeding import seed_phase
+from sandbox.engine.shapes import make_stencil, support
+from sandbox.model import Scenario
+
+PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
+WALL = {"slip": 0, "no_slip": 1, "open": 2}
+DIAG = ("mass", "px", "py", "ke", "count")
+
+
+class SimulationUnstable(RuntimeError):
+    """A run went unstable; the message says where (phase, step, time) and what to try."""
+
+    def __init__(self, message: str, phase: str, step: int, time: float, stable_dt: float | None):
+        super().__init__(message)
+        self.phase, self.step, self.time, self.stable_dt = phase, step, time, stable_dt
+
+
+@dataclass
+class DtLimit:
+    """One time-step criterion: a name and a function sim -> largest stable dt (or inf)."""
+    name: str
+    limit: callable
+
+
+@dataclass
+class StepInfo:
+    dt: float
+    limit: str               # the criterion that set dt: cfl, viscous, fixed, given, ...
+    shortened: bool = False  # cut short to land on a requested time
+
+
+@ti.data_oriented
+class Simulation:
+    """One scene, built from a Scenario: fields allocated here, kernels compiled on first use."""
+
+    def __init__(self, scenario: Scenario, arch: str = "cpu"):
+        self.scenario = scn = scenario
+        num = scn.numerics
+        self.generation = runtime.ensure(arch, num.precision)
+        self.arch = arch
+        self.fp = fp = runtime.fp_type(num.precision)
+        self.nphase = P = len(scn.phases)
+        self.phase_names = [ph.name for ph in scn.phases]
+        self.h = h = scn.domain.h
+        self.nx, self.ny = scn.domain.cells
+        self.size = scn.domain.size
+        self.shape = num.shape
+        self.update = num.update
+        self.transfer = num.transfer
+        self.ns = support(num.shape)
+        self.walls = tuple(WALL[scn.boundaries[s]] for s in ("left", "right", "bottom", "top"))
+        # per side: (axis, coordinate of the side, outward normal sign)
+        self._sides = ((0, 0.0, -1.0), (0, float(self.size[0]), 1.0),
+                       (1, 0.0, -1.0), (1, float(self.size[1]), 1.0))
+        self.models_used = sorted({ph.material.model for ph in scn.phases if not ph.fixed})
+        self.has_plastic = "elastoplastic" in self.models_used
+        self.has_shear = any(ph.material.shear_modulus > 0 for ph in scn.phases if not ph.fixed)
+        self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
+        self.has_gravity = any(g != 0.0 for g in scn.gravity)
+
+        # --- particles: seed each phase, concatenate -----------------------------------
+        seeds = [seed_phase(scn, i) for i in range(P)]
+        self.counts = np.array([len(s.x) for s in seeds], dtype=np.int64)
+        self.offsets = np.concatenate([[0], np.cumsum(self.counts)])
+        self.n = n = int(self.offsets[-1])
+        cap = max(n, 1)   # Taichi fields need at least one slot; a padding slot stays inactive
+        self.x = ti.Vector.field(2, fp, shape=cap)
+        self.v = ti.Vector.field(2, fp, shape=cap)
+        self.C = ti.Matrix.field(2, 2, fp, shape=cap)       # APIC affine matrix
+        self.mass = ti.field(fp, shape=cap)
+        self.vol0 = ti.field(fp, shape=cap)
+        self.J = ti.field(fp, shape=cap)                    # V / V0
+        self.eps_v = ti.field(fp, shape=cap)                # total volumetric strain tr(eps)
+        self.eps_vp = ti.field(fp, shape=cap)               # plastic volumetric strain
+        self.xi = ti.field(fp, shape=cap)                   # equivalent plastic strain
+        self.tau = ti.Matrix.field(3, 3, fp, shape=cap)     # deviatoric stress (zz included)
+        self.pressure = ti.field(fp, shape=cap)             # p = -K (eps_v - eps_vp)
+        self.sigma = ti.Matrix.field(2, 2, fp, shape=cap)   # in-plane Cauchy stress, viscous part in
+        self.pid = ti.field(ti.i32, shape=cap)              # phase index
+        self.active = ti.field(ti.i32, shape=cap)
+
+        # --- per-phase material parameters ----------------------------------------------
+        self.mat_K = ti.field(fp, shape=P)
+        self.mat_G = ti.field(fp, shape=P)
+        self.mat_mu = ti.field(fp, shape=P)
+        self.mat_alpha = ti.field(fp, shape=P)
+        self.mat_k = ti.field(fp, shape=P)
+        self.mat_beta = ti.field(fp, shape=P)
+        self.mat_model = ti.field(ti.i32, shape=P)
+        self.fixed = ti.field(ti.i32, shape=P)
+
+        # --- grid: one layer per phase ----------------------------------------------------
+        gshape = (P, self.nx + 1 + 2 * PAD, self.ny + 1 + 2 * PAD)
+        self.gm = ti.field(fp, shape=gshape)
+        self.gp = ti.Vector.field(2, fp, shape=gshape)     # momentum
+        self.gf = ti.Vector.field(2, fp, shape=gshape)     # internal + external force
+        self.gv = ti.Vector.field(2, fp, shape=gshape)     # updated velocity v^{n+1}
+        self.gw = ti.Vector.field(2, fp, shape=gshape)     # v^n (FLIP), then MUSL's remapped velocity
+
+        # --- live settings and reductions -------------------------------------------------
+        self.flip_ratio = ti.field(fp, shape=())
+        self.damping = ti.field(fp, shape=())
+        self.gravity = ti.Vector.field(2, fp, shape=())
+        self.speed = ti.field(fp, shape=P)                 # max particle speed per phase
+        self.bad = ti.field(ti.i32, shape=P)               # non-finite particles per phase
+        self.c_wave = ti.field(fp, shape=P)                # P-wave speed per phase (0 if fixed)
+        self.runaway = ti.field(fp, shape=P)               # speed that counts as a blow-up
+        self.scan_min = ti.field(fp, shape=())
+        self.scan_bad = ti.field(ti.i32, shape=())
+        self.diag = ti.field(fp, shape=(P, len(DIAG)))
+        self.outflow = ti.field(fp, shape=(P, 3))          # mass, px, py that left through open sides
+        self.clamped = ti.field(ti.i32, shape=P)           # clamp events at closed sides
+
+        self._stencil = make_stencil(num.shape, fp, 1.0 / h, 0.5 / num.particles_per_cell)
+        self._return_mapping = make_return_mapping(fp)
+
+        self._load(seeds)
+        self.time = 0.0
+        self.steps = 0
+        self.last_dt = StepInfo(0.0, "none")
+        self.wave_speeds = np.array([0.0 if ph.fixed else wave_speed(ph.material)
+                                     for ph in scn.phases])
+        self.dt_limits: list[DtLimit] = [DtLimit("cfl", _cfl_limit),
+                                         DtLimit("viscous", _viscous_limit)]
+        self.initial = self.diagnostics()
+        self.runaway.fill(1e30)
+        self.c_wave.from_numpy(self.wave_speeds.astype(np.float64 if fp == ti.f64 else np.float32))
+        # a speed no sound run reaches: 100 x (wave speed + initial speeds + a fall across the box)
+        self.speed_scale = float(self.max_speeds().max(initial=0.0)) + math.sqrt(
+            2.0 * math.hypot(*scn.gravity) * max(self.size))
+        self.runaway_speed = 100.0 * (self.wave_speeds + self.speed_scale) + 1e-12
+        self.runaway.from_numpy(self.runaway_speed.astype(np.float64 if fp == ti.f64 else np.float32))
+        self._cfl_dt = self._scan_kernel(scn.time.cfl * h)
+
+    # ------------------------------------------------------------------------------------
+    def _load(self, seeds):
+        scn = self.scenario
+        n, cap = self.n, max(self.n, 1)
+        x = np.zeros((cap, 2)); v = np.zeros((cap, 2)); V0 = np.zeros(cap); m = np.zeros(cap)
+        pid = np.zeros(cap, dtype=np.int32); act = np.zeros(cap, dtype=np.int32)
+        for i, (ph, s) in enumerate(zip(scn.phases, seeds)):
+            a, b = self.offsets[i], self.offsets[i + 1]
+            x[a:b] = s.x
+            v[a:b] = 0.0 if ph.fixed else s.v
+            V0[a:b] = s.volume
+            m[a:b] = ph.material.density * s.volume
+            pid[a:b] = i
+            act[a:b] = 1
+        self.x.from_numpy(x); self.v.from_numpy(v); self.vol0.from_numpy(V0)
+        self.mass.from_numpy(m); self.pid.from_numpy(pid); self.active.from_numpy(act)
+        self.J.fill(1.0)
+        for f in (self.C, self.eps_v, self.eps_vp, self.xi, self.tau, self.pressure, self.sigma):
+            f.fill(0.0)
+        for i, ph in enumerate(scn.phases):
+            mat = ph.material
+            alpha, k, beta = drucker_prager(mat.friction_angle, mat.cohesion, mat.dilatancy_angle)
+            self.mat_K[i] = mat.bulk_modulus
+            self.mat_G[i] = mat.shear_modulus
+            self.mat_mu[i] = mat.viscosity
+            self.mat_alpha[i], self.mat_k[i], self.mat_beta[i] = alpha, k, beta
+            self.mat_model[i] = MODEL_CODES[mat.model]
+            self.fixed[i] = int(ph.fixed)
+        self.flip_ratio[None] = scn.numerics.flip_ratio
+        self.damping[None] = scn.numerics.damping
+        self.gravity[None] = scn.gravity
+        self.outflow.fill(0.0)
+        self.clamped.fill(0)
+
+    # --- the effects this scene compiles (summary.json lists them) ----------------------
+    @property
+    def compiled_effects(self) -> list[str]:
+        eff = [f"shape:{self.shape}", f"update:{self.update}", f"transfer:{self.transfer}"]
+        eff += [f"material:{m}" for m in self.models_used]
+        if self.has_plastic:
+            eff.append("return_mapping")
+        if self.has_viscosity:
+            eff.append("viscosity")
+        if self.has_gravity:
+            eff.append("gravity")
+        if any(w == WALL["open"] for w in self.walls):
+            eff.append("open_boundary")
+        return eff
+
+    # --- live settings ------------------------------------------------------------------
+    def set_setting(self, name: str, value) -> None:
+        """Change a coefficient between steps, without rebuilding (flip_ratio, damping, gravity)."""
+        if name == "flip_ratio":
+            self.flip_ratio[None] = float(value)
+        elif name == "damping":
+            self.damping[None] = float(value)
+        elif name == "gravity":
+            if not self.has_gravity and any(float(g) != 0.0 for g in value):
+                raise ValueError("this scene was built without gravity; set it in the scenario")
+            self.gravity[None] = [float(g) for g in value]
+        else:
+            raise KeyError(f"unknown runtime setting {name!r}; expected flip_ratio, damping, gravity")
+
+    # =====================================================================================
+    # kernels
+    @ti.func
+    def _node(self, base, a, b):
+        return base + ti.Vector([a, b]) + PAD
+
+    @ti.func
+    def _clear_grid(self):
+        for I in ti.grouped(self.gm):
+            self.gm[I] = 0.0
+            self.gp[I] = ti.Vector.zero(self.fp, 2)
+            self.gf[I] = ti.Vector.zero(self.fp, 2)
+
+    @ti.func
+    def _p2g(self):
+        for p in range(self.n):
+            if self.active[p] == 1:
+                ph = self.pid[p]
+                xp = self.x[p]
+                base, w, dw = self._stencil(xp)
+                mp = self.mass[p]
+                vol = self.vol0[p] * self.J[p]
+                vp = self.v[p]
+                stress = self.sigma[p]
+                g = self.gravity[None]
+                for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
+                    node = self._node(base, a, b)
+                    N = w[a, 0] * w[b, 1]
+                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    mom = vp
+                    if ti.static(self.transfer == "apic"):
+                        dpos = (ti.cast(node - PAD, self.fp)) * self.h - xp
+                        mom = vp + self.C[p] @ dpos
+                    force = -vol * (stress @ gradN)
+                    if ti.static(self.has_gravity):
+                        force += N * mp * g
+                    self.gm[ph, node[0], node[1]] += N * mp
+                    self.gp[ph, node[0], node[1]] += N * mp * mom
+                    self.gf[ph, node[0], node[1]] += force
+
+    @ti.func
+    def _walls(self, i, j, v):
+        """Boundary conditions at the nodes on and beyond each side of the box."""
+        ii = i - PAD
+        jj = j - PAD
+        for s in ti.static(range(4)):
+            kind = ti.static(self.walls[s])
+            if ti.static(kind != WALL["open"]):
+                axis = ti.static(self._sides[s][0])
+                outward = ti.static(self._sides[s][2])
+                on = False
+                if ti.static(s == 0):
+                    on = ii <= 0
+                if ti.static(s == 1):
+                    on = ii >= self.nx
+                if ti.static(s == 2):
+                    on = jj <= 0
+                if ti.static(s == 3):
+                    on = jj >= self.ny
+                if on:
+                    if ti.static(kind == WALL["no_slip"]):
+                        v = ti.Vector.zero(self.fp, 2)
+                    elif v[axis] * outward > 0:
+                        v[axis] = 0.0          # slip: no flow into the wall, free to leave it
+        return v
+
+    @ti.func
+    def _grid_update(self, dt):
+        decay = ti.exp(-self.damping[None] * dt)
+        for ph, i, j in self.gm:
+            m = self.gm[ph, i, j]
+            v_old = ti.Vector.zero(self.fp, 2)
+            v_new = ti.Vector.zero(self.fp, 2)
+            if m > 0 and self.fixed[ph] == 0:
+                v_old = self.gp[ph, i, j] / m
+                v_new = (v_old + dt * self.gf[ph, i, j] / m) * decay
+                v_new = self._walls(i, j, v_new)
+            self.gv[ph, i, j] = v_new
+            self.gw[ph, i, j] = v_old
+
+    @ti.func
+    def _g2p_velocity(self, dt):
+        """New particle velocities (PIC / FLIP blend / APIC); USL also moves and updates stress."""
+        r = self.flip_ratio[None]
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                xp = self.x[p]
+                base, w, dw = self._stencil(xp)
+                v_pic = ti.Vector.zero(self.fp, 2)
+                dv = ti.Vector.zero(self.fp, 2)
+                L = ti.Matrix.zero(self.fp, 2, 2)
+                for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
+                    node = self._node(base, a, b)
+                    N = w[a, 0] * w[b, 1]
+                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    vi = self.gv[ph, node[0], node[1]]
+                    v_pic += N * vi
+                    dv += N * (vi - self.gw[ph, node[0], node[1]])
+                    L += vi.outer_product(gradN)
+                if ti.static(self.transfer == "flip"):
+                    self.v[p] = r * (self.v[p] + dv) + (1.0 - r) * v_pic
+                else:
+                    self.v[p] = v_pic
+                if ti.static(self.transfer == "apic"):
+                    self.C[p] = L
+                if ti.static(self.update == "usl"):
+                    self._constitutive(p, ph, L, dt)
+                    self._move(p, ph, xp + dt * v_pic)
+
+    @ti.func
+    def _p2g_momentum(self):
+        """MUSL: map the updated particle momentum back to the grid."""
+        for I in ti.grouped(self.gp):
+            self.gp[I] = ti.Vector.zero(self.fp, 2)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                xp = self.x[p]
+                base, w, dw = self._stencil(xp)
+                mp = self.mass[p]
+                for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
+                    node = self._node(base, a, b)
+                    N = w[a, 0] * w[b, 1]
+                    mom = self.v[p]
+                    if ti.static(self.transfer == "apic"):
+                        dpos = (ti.cast(node - PAD, self.fp)) * self.h - xp
+                        mom += self.C[p] @ dpos
+                    self.gp[ph, node[0], node[1]] += N * mp * mom
+
+    @ti.func
+    def _grid_remap(self):
+        for ph, i, j in self.gm:
+            m = self.gm[ph, i, j]
+            v = ti.Vector.zero(self.fp, 2)
+            if m > 0 and self.fixed[ph] == 0:
+                v = self._walls(i, j, self.gp[ph, i, j] / m)
+            self.gw[ph, i, j] = v
+
+    @ti.func
+    def _g2p_musl(self, dt):
+        """MUSL: strain rate from the remapped velocities, positions from v^{n+1}."""
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                xp = self.x[p]
+                base, w, dw = self._stencil(xp)
+                L = ti.Matrix.zero(self.fp, 2, 2)
+                vx = ti.Vector.zero(self.fp, 2)
+                for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
+                    node = self._node(base, a, b)
+                    N = w[a, 0] * w[b, 1]
+                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    L += self.gw[ph, node[0], node[1]].outer_product(gradN)
+                    vx += N * self.gv[ph, node[0], node[1]]
+                self._constitutive(p, ph, L, dt)
+                self._move(p, ph, xp + dt * vx)
+
+    @ti.func
+    def _constitutive(self, p, ph, L, dt):
+        """Strain-rate update of one particle's state and stress (materials.py has the law)."""
+        D = 0.5 * (L + L.transpose())
+        trD = D[0, 0] + D[1, 1]
+        F = ti.Matrix.identity(self.fp, 2) + dt * L
+        self.J[p] *= F.determinant()
+        self.eps_v[p] += dt * trD
+        K = self.mat_K[ph]
+        tau = self.tau[p]
+        if ti.static(self.has_shear):
+            G = self.mat_G[ph]
+            if G > 0:
+                W = 0.5 * (L - L.transpose())
+                D3 = ti.Matrix([[D[0, 0], D[0, 1], 0.0], [D[1, 0], D[1, 1], 0.0], [0.0, 0.0, 0.0]])
+                W3 = ti.Matrix([[W[0, 0], W[0, 1], 0.0], [W[1, 0], W[1, 1], 0.0], [0.0, 0.0, 0.0]])
+                dev = D3 - (trD / 3.0) * ti.Matrix.identity(self.fp, 3)
+                tau += dt * (2.0 * G * dev + W3 @ tau - tau @ W3)
+        p_el = -K * (self.eps_v[p] - self.eps_vp[p])
+        if ti.static(self.has_plastic):
+            if self.mat_model[ph] == ELASTOPLASTIC:
+                tau, p_el, deps_vp, dxi = self._return_mapping(
+                    tau, p_el, K, self.mat_G[ph], self.mat_alpha[ph], self.mat_k[ph],
+                    self.mat_beta[ph])
+                self.eps_vp[p] += deps_vp
+                self.xi[p] += dxi
+        self.tau[p] = tau
+        self.pressure[p] = p_el
+        s = ti.Matrix([[tau[0, 0] - p_el, tau[0, 1]], [tau[1, 0], tau[1, 1] - p_el]])
+        if ti.static(self.has_viscosity):
+            s += 2.0 * self.mat_mu[ph] * D
+        self.sigma[p] = s
+
+    @ti.func
+    def _move(self, p, ph, xn):
+        """New position; a closed side holds the particle (counted), an open one lets it go."""
+        gone = False
+        xq = ti.Vector([xn[0], xn[1]])
+        for s in ti.static(range(4)):
+            axis = ti.static(self._sides[s][0])
+            edge = ti.static(self._sides[s][1])
+            past = False
+            if ti.static(s % 2 == 0):
+                past = xq[axis] < edge
+            else:
+                past = xq[axis] > edge
+            if past:
+                if ti.static(self.walls[s] == WALL["open"]):
+                    gone = True
+                else:
+                    xq[axis] = edge
+                    ti.atomic_add(self.clamped[ph], 1)
+        if gone:
+            self.active[p] = 0
+            m = self.mass[p]
+            ti.atomic_add(self.outflow[ph, 0], m)
+            ti.atomic_add(self.outflow[ph, 1], m * self.v[p][0])
+            ti.atomic_add(self.outflow[ph, 2], m * self.v[p][1])
+        self.x[p] = xq
+
+    @ti.func
+    def _scan(self, cfl_h):
+        """One pass per step: the CFL step over all moving particles, and the stability check.
+
+        Returns the CFL step, or -1 if some particle is non-finite, collapsed or runaway (then
+        `bad` and `speed` say which phase)."""
+        for ph in range(self.nphase):
+            self.speed[ph] = 0.0
+            self.bad[ph] = 0
+        self.scan_min[None] = 1e30
+        self.scan_bad[None] = 0
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                s = self.v[p].norm()
+                if not (s <= self.runaway[ph]) or not (self.J[p] > 0):   # NaN compares false
+                    self.bad[ph] += 1
+                    self.scan_bad[None] += 1
+                ti.atomic_max(self.speed[ph], s)
+                ti.atomic_min(self.scan_min[None], cfl_h / (self.c_wave[ph] + s))
+        result = ti.cast(self.scan_min[None], ti.f64)
+        if self.scan_bad[None] > 0:
+            result = -1.0
+        return result
+
+    @ti.kernel
+    def _substep(self, dt_: ti.f64, cfl_h: ti.f64) -> ti.f64:
+        """One whole step in one launch: each top-level loop below runs after the one before.
+        Returns the next CFL step, or -1 if the state went unstable (see _scan)."""
+        dt = ti.cast(dt_, self.fp)
+        self._clear_grid()
+        self._p2g()
+        self._grid_update(dt)
+        self._g2p_velocity(dt)
+        if ti.static(self.update == "musl"):
+            self._p2g_momentum()
+            self._grid_remap()
+            self._g2p_musl(dt)
+        return self._scan(cfl_h)
+
+    @ti.kernel
+    def _scan_kernel(self, cfl_h: ti.f64) -> ti.f64:
+        return self._scan(cfl_h)
+
+    @ti.kernel
+    def _diagnose(self):
+        for ph, k in self.diag:
+            self.diag[ph, k] = 0.0
+        for p in range(self.n):
+            if self.active[p] == 1:
+                ph = self.pid[p]
+                m = self.mass[p]
+                vp = self.v[p]
+                self.diag[ph, 0] += m
+                self.diag[ph, 1] += m * vp[0]
+                self.diag[ph, 2] += m * vp[1]
+                self.diag[ph, 3] += 0.5 * m * vp.dot(vp)
+                self.diag[ph, 4] += 1.0
+
+    # =====================================================================================
+    # stepping
+    def _check_alive(self):
+        if self.generation != runtime.generation():
+            raise RuntimeError("Taichi was re-initialised (another precision or arch) after this "
+                               "Simulation was built; build it again")
+
+    def max_speeds(self) -> np.ndarray:
+        self._scan_kernel(1.0)
+        return self.speed.to_numpy()
+
+    def choose_dt(self) -> StepInfo:
+        """The step: the scene's fixed dt, or the smallest of the registered limits."""
+        fixed = self.scenario.time.dt
+        if fixed is not None:
+            return StepInfo(fixed, "fixed")
+        best = StepInfo(math.inf, "none")
+        for lim in self.dt_limits:
+            dt = lim.limit(self)
+            if dt < best.dt:
+                best = StepInfo(dt, lim.name)
+        if not math.isfinite(best.dt):   # nothing moves and nothing limits: one output interval
+            best = StepInfo(self.scenario.time.output_every, "output")
+        return best
+
+    def step(self, dt: float | None = None) -> StepInfo:
+        """Advance one step (dt from choose_dt unless given); raises SimulationUnstable."""
+        return self._step(StepInfo(dt, "given") if dt is not None else self.choose_dt())
+
+    def _step(self, info: StepInfo) -> StepInfo:
+        self._check_alive()
+        dt = info.dt
+        self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h)
+        self.time += dt
+        self.steps += 1
+        self.last_dt = info
+        self._check_stable(dt)
+        return info
+
+    def _check_stable(self, dt: float) -> None:
+        """NaN, a collapsed volume or a runaway speed stops the run, naming where and what to try."""
+        if self._cfl_dt >= 0:
+            return
+        bad = self.bad.to_numpy()
+        speeds = self.speed.to_numpy()
+        i = int(np.argmax(bad))
+        name = self.phase_names[i]
+        stable = self.scenario.time.cfl * self.h / (self.wave_speeds[i] + self.speed_scale)
+        what = (f"{bad[i]} particle(s) with a non-finite, runaway (> {self.runaway_speed[i]:.3g}) "
+                f"or collapsed state; fastest {speeds[i]:.3g}")
+        hint = (f"try time.dt <= {stable:.3g}, or time.dt: auto" if self.last_dt.limit != "cfl"
+                else "try a smaller time.cfl, numerics.update: musl, or numerics.damping")
+        raise SimulationUnstable(
+            f"unstable: phase '{name}' at step {self.steps}, t = {self.time:.6g} (dt = {dt:.3g}): "
+            f"{what}; {hint}", name, self.steps, self.time, stable)
+
+    def advance(self, steps: int | None = None, until: float | None = None, callback=None) -> None:
+        """Step `steps` times, or until `time >= until` (the last step is shortened to land on it)."""
+        if steps is None and until is None:
+            raise ValueError("advance needs steps or until")
+        done = 0
+        while (steps is None or done < steps) and (
+                until is None or self.time < until - 1e-12 * max(abs(until), 1.0)):
+            info = self.choose_dt()
+            if until is not None and self.time + info.dt > until:
+                info = StepInfo(until - self.time, info.limit, shortened=True)
+            self._step(info)
+            done += 1
+            if callback:
+                callback(self)
+
+    # =====================================================================================
+    # reading the state
+    def diagnostics(self) -> dict[str, dict[str, float]]:
+        """Per phase: mass, momentum, mass-averaged velocity, kinetic energy, count, outflow."""
+        self._check_alive()
+        self._diagnose()
+        d = self.diag.to_numpy()
+        out = self.outflow.to_numpy()
+        res = {}
+        for i, name in enumerate(self.phase_names):
+            m = d[i, 0]
+            res[name] = {
+                "mass": m, "px": d[i, 1], "py": d[i, 2],
+                "vx": d[i, 1] / m if m > 0 else 0.0, "vy": d[i, 2] / m if m > 0 else 0.0,
+                "ke": d[i, 3], "count": int(round(d[i, 4])),
+                "outflow_mass": out[i, 0], "outflow_px": out[i, 1], "outflow_py": out[i, 2],
+            }
+        return res
+
+    def clamp_counts(self) -> dict[str, int]:
+        c = self.clamped.to_numpy()
+        return {name: int(c[i]) for i, name in enumerate(self.phase_names)}
+
+    def particles(self, phase: str | int, include_inactive: bool = False) -> dict[str, np.ndarray]:
+        """numpy copies of one phase's particle arrays (active particles unless asked)."""
+        self._check_alive()
+        i = phase if isinstance(phase, int) else self.phase_names.index(phase)
+        a, b = int(self.offsets[i]), int(self.offsets[i + 1])
+        act = self.active.to_numpy()[a:b].astype(bool)
+        keep = slice(None) if include_inactive else act
+        sig = self.sigma.to_numpy()[a:b]
+        vol = (self.vol0.to_numpy() * self.J.to_numpy())[a:b]
+        arrays = {
+            "x": self.x.to_numpy()[a:b], "v": self.v.to_numpy()[a:b],
+            "mass": self.mass.to_numpy()[a:b], "volume": vol,
+            "pressure": self.pressure.to_numpy()[a:b], "stress": sig,
+            "plastic_strain": self.xi.to_numpy()[a:b], "J": self.J.to_numpy()[a:b],
+            "active": act,
+        }
+        return {k: val[keep] for k, val in arrays.items()}
+
+    def nodal(self, phase: str | int) -> dict[str, np.ndarray]:
+        """One phase's nodal mass and velocity on the (nx+1) x (ny+1) nodes of the box."""
+        i = phase if isinstance(phase, int) else self.phase_names.index(phase)
+        sl = (i, slice(PAD, PAD + self.nx + 1), slice(PAD, PAD + self.ny + 1))
+        return {"mass": self.gm.to_numpy()[sl], "velocity": self.gv.to_numpy()[sl]}
+
+
+def _cfl_limit(sim: Simulation) -> float:
+    """CFL: dt <= cfl h / (c + |v|) over every moving particle, c its phase's P-wave speed."""
+    return sim._cfl_dt if sim._cfl_dt < 1e29 else math.inf
+
+
+def _viscous_limit(sim: Simulation) -> float:
+    """Explicit viscous diffusion: dt <= cfl h^2 / (2 d nu), nu = mu_v / rho, d = 2."""
+    best = math.inf
+    for i, ph in enumerate(sim.scenario.phases):
+        mat = ph.material
+        if ph.fixed or sim.counts[i] == 0 or mat.viscosity <= 0:
+            continue
+        nu = mat.viscosity / mat.density
+        best = min(best, sim.scenario.time.cfl * sim.h ** 2 / (4.0 * nu))
+    return best

@@ -1,0 +1,154 @@
+"""The typed, immutable Scenario that every other module reads.
+
+`sandbox.scenario` turns YAML into these objects (defaults filled in, validated); the engine,
+observe, runner and CLI read them and never look at raw YAML. One concept, one name: each
+attribute is spelled exactly as its YAML key.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+SIDES = ("left", "right", "bottom", "top")
+BOUNDARY_KINDS = ("slip", "no_slip", "open")
+SHAPES = ("linear", "gimp", "quadratic")
+UPDATES = ("usl", "musl")
+TRANSFERS = ("pic", "flip", "apic")
+PRECISIONS = ("f64", "f32")
+MODELS = ("fluid", "elastic", "elastoplastic")
+SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
+ANTI_LOCKING = ("none", "cell_average", "jbar")
+COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
+
+
+@dataclass(frozen=True)
+class Domain:
+    size: tuple[float, float]
+    cells: tuple[int, int]
+
+    @property
+    def h(self) -> float:
+        return self.size[0] / self.cells[0]
+
+
+@dataclass(frozen=True)
+class Time:
+    end: float
+    dt: float | None          # None means automatic (CFL and the other limits)
+    cfl: float
+    output_every: float
+
+
+@dataclass(frozen=True)
+class Numerics:
+    shape: str = "linear"
+    particles_per_cell: int = 2
+    update: str = "musl"
+    transfer: str = "flip"
+    flip_ratio: float = 0.99
+    precision: str = "f64"
+    seed_jitter: float = 0.0
+    seed: int = 0
+    damping: float = 0.0      # nodal velocity damping rate [1/s]: v <- v exp(-damping dt)
+
+
+@dataclass(frozen=True)
+class Material:
+    model: str
+    density: float
+    bulk_modulus: float
+    shear_modulus: float = 0.0
+    viscosity: float = 0.0
+    friction_angle: float = 0.0     # degrees; elastoplastic only
+    cohesion: float = 0.0           # elastoplastic only
+    dilatancy_angle: float = 0.0    # degrees; elastoplastic only
+
+
+@dataclass(frozen=True)
+class Body:
+    shape: str                      # box | circle | polygon
+    min: tuple[float, float] | None = None
+    max: tuple[float, float] | None = None
+    center: tuple[float, float] | None = None
+    radius: float | None = None
+    vertices: tuple[tuple[float, float], ...] | None = None
+    # each component a number or an expression in x, y (numpy: sin, cos, exp, sqrt, pi, ...)
+    velocity: tuple[float | str, float | str] = (0.0, 0.0)
+
+    def bbox(self) -> tuple[float, float, float, float]:
+        if self.shape == "box":
+            return (self.min[0], self.min[1], self.max[0], self.max[1])
+        if self.shape == "circle":
+            cx, cy = self.center
+            r = self.radius
+            return (cx - r, cy - r, cx + r, cy + r)
+        xs = [v[0] for v in self.vertices]
+        ys = [v[1] for v in self.vertices]
+        return (min(xs), min(ys), max(xs), max(ys))
+
+
+@dataclass(frozen=True)
+class Phase:
+    name: str
+    material: Material
+    bodies: tuple[Body, ...]
+    fixed: bool = False
+
+
+@dataclass(frozen=True)
+class Interaction:
+    scheme: str = "none"
+    drag: float = 0.0
+    hydraulic_conductivity: float | None = None
+    porosity: float | None = None
+    volume_constraint: bool = True
+
+
+@dataclass(frozen=True)
+class Render:
+    color_by: str = "phase"
+    size: tuple[int, int] = (768, 384)
+    fps: int = 30
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    domain: Domain
+    time: Time
+    gravity: tuple[float, float]
+    numerics: Numerics
+    boundaries: Mapping[str, str]
+    phases: tuple[Phase, ...]
+    interaction: Interaction
+    anti_locking: str
+    render: Render
+    metrics: Mapping[str, Mapping[str, Any]]
+    source: str = "<memory>"             # the file it came from (for messages)
+    resolved: Mapping[str, Any] = field(default_factory=dict, compare=False)  # plain-data form
+
+    def phase(self, name: str) -> Phase:
+        for p in self.phases:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+# The scene metrics a scenario may ask for (`metrics:` mapping observer -> params), with each
+# observer's parameters: name -> (type, required). observe.py implements them; the figures each
+# one writes into summary.json's `metrics` are listed in METRIC_FIGURES.
+METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
+    "free_fall": {"phase": (str, True)},
+    "momentum": {},
+    "hydrostatic": {"phase": (str, True), "settle_time": (float, False)},
+    "vibrating_bar": {"phase": (str, True)},
+    "surge_front": {"phase": (str, True), "width": (float, False)},
+}
+METRIC_FIGURES: dict[str, tuple[str, ...]] = {
+    "free_fall": ("velocity_error",),
+    "momentum": ("momentum_drift",),
+    "hydrostatic": ("pressure_error",),
+    "vibrating_bar": ("frequency_error", "frequency"),
+    "surge_front": ("front_shift", "front_error", "front_error_raw"),
+}

@@ -1,0 +1,1016 @@
+"""YAML scenario files -> validated, immutable `Scenario` objects (see sandbox/model.py).
+
+Every mistake in a document is collected (not just the first) and reported as one line
+`FILE: key.path: expected WHAT, found WHAT`, so a learner can fix a file in one pass.
+
+    load_scenario("dam_break")                          # a shipped scenario, by name
+    load_scenario("my.yaml", ["time.end=2", "phases.fluid.material.density=1.2"])
+"""
+from __future__ import annotations
+
+import ast
+import copy
+import difflib
+import math
+import os
+import re
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+import yaml
+
+from .model import (
+    ANTI_LOCKING, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS, PRECISIONS, SCHEMES, SHAPES,
+    SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics, Phase, Render,
+    Scenario, Time,
+)
+
+__all__ = [
+    "ScenarioError", "load_scenario", "load_scenario_text", "scenario_from_dict",
+    "apply_overrides", "list_scenarios", "scenario_dirs", "find_scenario",
+]
+
+NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+PHASE_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+BODY_SHAPES = ("box", "circle", "polygon")
+
+
+class ScenarioError(Exception):
+    """A scenario could not be loaded; `.errors` holds one line per problem."""
+
+    def __init__(self, errors: Sequence[str]):
+        # one problem per line, whatever a YAML message or a --set value contained
+        self.errors = [" ".join(str(e).split("\n")) for e in errors]
+        super().__init__("\n".join(self.errors))
+
+    def __str__(self) -> str:
+        return "\n".join(self.errors)
+
+
+# ----------------------------------------------------------------------------- YAML reading
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads `1e-3`, `1E5`, `-2.5e+4` as floats (YAML 1.1 needs a dot)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+
+                    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?)$""", re.X),
+    list("-+0123456789."),
+)
+
+
+def _yaml_error_line(source: str, exc: yaml.YAMLError) -> str:
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    problem = getattr(exc, "problem", None) or getattr(exc, "context", None) or str(exc)
+    where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark is not None else source
+    return f"{where}: YAML syntax error: {problem}"
+
+
+def _duplicate_keys(node: yaml.Node, path: str, out: list[str], seen: set[int]) -> None:
+    """Report keys given twice in one mapping (PyYAML silently keeps the last one)."""
+    if id(node) in seen:                       # an alias: its anchor was checked already
+        return
+    seen.add(id(node))
+    if isinstance(node, yaml.MappingNode):
+        first_line: dict[str, int] = {}
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
+                continue
+            key, line = key_node.value, key_node.start_mark.line + 1
+            key_path = _join(path, key)
+            if key in first_line:
+                out.append(f"{key_path}: duplicate key: expected each key once in a mapping, "
+                           f"found {key!r} at lines {first_line[key]} and {line}")
+            else:
+                first_line[key] = line
+            _duplicate_keys(value_node, key_path, out, seen)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _duplicate_keys(item, f"{path}[{i}]", out, seen)
+
+
+def _read_yaml(text: str, source: str) -> tuple[Any, list[str]]:
+    """Parse one YAML document; return (data, duplicate-key errors). Syntax errors raise."""
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        duplicates: list[str] = []
+        if node is not None:
+            _duplicate_keys(node, "", duplicates, set())
+        data = loader.construct_document(node) if node is not None else None
+    except yaml.YAMLError as exc:
+        raise ScenarioError([_yaml_error_line(source, exc)]) from None
+    finally:
+        loader.dispose()
+    return data, [f"{source}: {line}" for line in duplicates]
+
+
+def _parse_value(text: str) -> Any:
+    """A --set value, read as a YAML scalar or flow collection with the number-aware loader."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+
+
+# ----------------------------------------------------------------------------- messages
+
+def _join(path: str, key: Any) -> str:
+    return f"{path}.{key}" if path else str(key)
+
+
+def _short(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def describe(value: Any) -> str:
+    """A brief description of a found value for error messages: `'abc' (a string)`."""
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return f"{str(value).lower()} (a boolean)"
+    if isinstance(value, (int, float)):
+        return _short(repr(value))
+    if isinstance(value, str):
+        return f"{_short(repr(value))} (a string)"
+    if isinstance(value, list):
+        if not value:
+            return "[] (an empty list)"
+        return f"{_short(repr(value))} (a list of {len(value)})"
+    if isinstance(value, dict):
+        if not value:
+            return "{} (an empty mapping)"
+        return _short("a mapping with keys " + ", ".join(map(str, value)), 60)
+    return f"{_short(repr(value))} (a {type(value).__name__})"
+
+
+def _did_you_mean(word: str, options: Sequence[str]) -> str:
+    match = difflib.get_close_matches(str(word), list(options), n=1, cutoff=0.6)
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}"
+
+
+# ----------------------------------------------------------------------------- value checks
+# Each check is called as check(validator, path, value) and returns the normalised value, or
+# BAD after recording an error; `.what` describes what it expects (used for missing keys too).
+
+class _Bad:
+    def __repr__(self) -> str:
+        return "<invalid>"
+
+
+BAD: Any = _Bad()
+REQUIRED: Any = object()     # a key with no default
+OPTIONAL: Any = object()     # a key left out of the result when absent (the section fills it)
+
+
+def _is_number(value: Any) -> bool:
+    # bool is an int subclass in Python, but `true` is never a number in a scenario
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+class _Number:
+    def __init__(self, lo=None, hi=None, lo_open=False, hi_open=False):
+        self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
+        if lo is not None and hi is not None:
+            self.what = (f"a number in {'(' if lo_open else '['}{_fmt(lo)}, "
+                         f"{_fmt(hi)}{')' if hi_open else ']'}")
+        elif lo is not None:
+            self.what = f"a number {'>' if lo_open else '>='} {_fmt(lo)}"
+        elif hi is not None:
+            self.what = f"a number {'<' if hi_open else '<='} {_fmt(hi)}"
+        else:
+            self.what = "a finite number"
+
+    def ok(self, x: float) -> bool:
+        if not math.isfinite(x):
+            return False
+        if self.lo is not None and (x < self.lo or (self.lo_open and x == self.lo)):
+            return False
+        return not (self.hi is not None and (x > self.hi or (self.hi_open and x == self.hi)))
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        if not _is_number(value) or not self.ok(float(value)):
+            return v.expected(path, self.what, value)
+        return float(value)
+
+
+class _Integer:
+    def __init__(self, lo=None, hi=None):
+        self.lo, self.hi = lo, hi
+        if lo is not None and hi is not None:
+            self.what = f"an integer from {lo} to {hi}"
+        elif lo is not None:
+            self.what = f"an integer >= {lo}"
+        else:
+            self.what = "an integer"
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        if (not isinstance(value, int) or isinstance(value, bool)
+                or (self.lo is not None and value < self.lo)
+                or (self.hi is not None and value > self.hi)):
+            return v.expected(path, self.what, value)
+        return value
+
+
+class _Bool:
+    what = "true or false"
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        return value if isinstance(value, bool) else v.expected(path, self.what, value)
+
+
+class _String:
+    def __init__(self, pattern: re.Pattern | None = None, what: str = "a string"):
+        self.pattern, self.what = pattern, what
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        if not isinstance(value, str) or (self.pattern and not self.pattern.match(value)):
+            return v.expected(path, self.what, value)
+        return value
+
+
+class _Choice:
+    def __init__(self, choices: Sequence[str], aliases: Mapping[str, str] | None = None):
+        self.choices, self.aliases = tuple(choices), dict(aliases or {})
+        self.what = "one of " + ", ".join(self.choices)
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        if isinstance(value, str):
+            value = self.aliases.get(value, value)
+            if value in self.choices:
+                return value
+            return v.error(path, f"expected {self.what}, found {describe(value)}"
+                                 f"{_did_you_mean(value, self.choices)}")
+        return v.expected(path, self.what, value)
+
+
+class _Maybe:
+    """`check`, or null meaning 'not given'."""
+
+    def __init__(self, check):
+        self.check, self.what = check, f"{check.what} (or nothing)"
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        return None if value is None else self.check(v, path, value)
+
+
+class _Pair:
+    """A two-item list such as [x, y], each item checked by `item`."""
+
+    def __init__(self, item, names=("x", "y")):
+        self.item = item
+        self.what = f"[{names[0]}, {names[1]}], each {item.what}"
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            return v.expected(path, self.what, value)
+        out = [self.item(v, f"{path}[{i}]", x) for i, x in enumerate(value)]
+        return BAD if BAD in out else out
+
+
+class _Section:
+    """A check written as a validator method (a nested mapping or a cross-checked value)."""
+
+    def __init__(self, what: str, method: str):
+        self.what, self.method = what, method
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        return getattr(v, self.method)(path, value)
+
+
+class _Custom:
+    def __init__(self, what: str, fn: Callable[[_Validator, str, Any], Any]):
+        self.what, self.fn = what, fn
+
+    def __call__(self, v: _Validator, path: str, value: Any) -> Any:
+        return self.fn(v, path, value)
+
+
+# ----------------------------------------------------------------------------- velocity expressions
+
+_EXPR_NAMES: dict[str, Any] = {
+    "pi": np.pi, "e": np.e, "sin": np.sin, "cos": np.cos, "tan": np.tan, "exp": np.exp,
+    "log": np.log, "sqrt": np.sqrt, "abs": np.abs, "tanh": np.tanh, "sinh": np.sinh,
+    "cosh": np.cosh, "arctan": np.arctan, "where": np.where, "minimum": np.minimum,
+    "maximum": np.maximum,
+}
+_EXPR_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Compare, ast.Call, ast.Name, ast.Load,
+               ast.Constant, ast.operator, ast.unaryop, ast.cmpop)
+
+
+class _FloatConstants(ast.NodeTransformer):
+    # float arithmetic overflows quickly instead of building huge ints (think 9**9**9)
+    def visit_Constant(self, node: ast.Constant) -> ast.Constant:
+        if isinstance(node.value, int) and not isinstance(node.value, bool):
+            return ast.copy_location(ast.Constant(float(node.value)), node)
+        return node
+
+
+def expression_ok(text: str, x: np.ndarray, y: np.ndarray) -> bool:
+    """Whether `text` is a safe numpy expression in x and y that is finite at the given points."""
+    if "__" in text:
+        return False
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError:
+        return False
+    for node in ast.walk(tree):
+        if not isinstance(node, _EXPR_NODES):
+            return False
+        if isinstance(node, ast.Name) and node.id not in _EXPR_NAMES and node.id not in ("x", "y"):
+            return False
+        if isinstance(node, ast.Call) and (node.keywords or not isinstance(node.func, ast.Name)):
+            return False
+        if isinstance(node, ast.Constant) and not _is_number(node.value):
+            return False
+    tree = ast.fix_missing_locations(_FloatConstants().visit(tree))
+    try:
+        with np.errstate(all="ignore"):
+            result = eval(compile(tree, "<velocity>", "eval"),  # noqa: S307 (names whitelisted)
+                          {"__builtins__": {}}, {**_EXPR_NAMES, "x": x, "y": y})
+            result = np.asarray(result)
+            if np.iscomplexobj(result) or result.dtype.kind not in "biuf":
+                return False
+            np.broadcast_to(result, x.shape)
+            return bool(np.all(np.isfinite(result.astype(float))))
+    except Exception:  # noqa: BLE001 (any failure means the expression is not usable)
+        return False
+
+
+def _sample_points(bbox: tuple[float, float, float, float] | None) -> tuple[np.ndarray, np.ndarray]:
+    """A 3 x 3 grid of points well inside the body (or the unit square when it is unknown)."""
+    x0, y0, x1, y1 = bbox if bbox is not None else (0.0, 0.0, 1.0, 1.0)
+    f = np.array([0.3, 0.5, 0.7])
+    return np.meshgrid(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+
+
+class _Velocity:
+    what = "a number or an expression in x and y"
+
+    def __init__(self, bbox):
+        self.x, self.y = _sample_points(bbox)
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        if _is_number(value) and math.isfinite(value):
+            return float(value)
+        if isinstance(value, str) and expression_ok(value, self.x, self.y):
+            return value
+        return v.expected(path, self.what, value)
+
+
+# ----------------------------------------------------------------------------- schema
+
+_POS = _Number(0, lo_open=True)
+_NONNEG = _Number(0)
+_ANY = _Number()
+
+_DOMAIN = {
+    "size": (_Pair(_POS, ("Lx", "Ly")), REQUIRED),
+    "cells": (_Pair(_Integer(1), ("nx", "ny")), REQUIRED),
+}
+_TIME = {
+    "end": (_POS, REQUIRED),
+    "dt": (_Section("'auto' or a number > 0", "dt"), "auto"),
+    "cfl": (_Number(0, 1, lo_open=True), 0.3),
+    "output_every": (_POS, OPTIONAL),
+}
+_NUMERICS = {
+    "shape": (_Choice(SHAPES), "linear"),
+    "particles_per_cell": (_Integer(1, 8), 2),
+    "update": (_Choice(UPDATES), "musl"),
+    "transfer": (_Choice(TRANSFERS), "flip"),
+    "flip_ratio": (_Number(0, 1), 0.99),
+    "precision": (_Choice(PRECISIONS), "f64"),
+    "seed_jitter": (_Number(0, 0.5), 0.0),
+    "seed": (_Integer(0), 0),
+    "damping": (_NONNEG, 0.0),
+}
+_BOUNDARY_KIND = _Choice(BOUNDARY_KINDS, aliases={"no-slip": "no_slip"})
+_MATERIAL_COMMON = {
+    "density": (_POS, REQUIRED),
+    "bulk_modulus": (_POS, REQUIRED),
+    "viscosity": (_NONNEG, 0.0),
+}
+_MATERIAL_EXTRA = {
+    "fluid": {},
+    "elastic": {"shear_modulus": (_NONNEG, REQUIRED)},
+    "elastoplastic": {
+        "shear_modulus": (_POS, REQUIRED),
+        "friction_angle": (_Number(0, 90, hi_open=True), 0.0),
+        "cohesion": (_NONNEG, 0.0),
+        "dilatancy_angle": (_NONNEG, 0.0),     # <= friction_angle, checked with it
+    },
+}
+_POINT = _Pair(_ANY)
+_BODY_GEOMETRY = {
+    "box": {"min": (_POINT, REQUIRED), "max": (_POINT, REQUIRED)},
+    "circle": {"center": (_POINT, REQUIRED), "radius": (_POS, REQUIRED)},
+    "polygon": {"vertices": (_Section("a list of at least 3 points [x, y]", "vertices"),
+                             REQUIRED)},
+}
+_INTERACTION = {
+    "scheme": (_Choice(SCHEMES), "none"),
+    "drag": (_NONNEG, 0.0),
+    "hydraulic_conductivity": (_Maybe(_POS), None),
+    "porosity": (_Maybe(_Number(0, 1, lo_open=True, hi_open=True)), None),
+    "volume_constraint": (_Bool(), True),
+}
+_RENDER = {
+    "color_by": (_Choice(COLOR_BY), "phase"),
+    "size": (_Pair(_Integer(16, 4096), ("w", "h")), [768, 384]),
+    "fps": (_Integer(1, 120), 30),
+}
+_TOP = {
+    "name": (_String(NAME_RE, "a name of letters, digits, '_' and '-' "
+                              "(starting with a letter or '_')"), REQUIRED),
+    "description": (_String(), ""),
+    "domain": (_Section("a mapping with size and cells", "domain"), REQUIRED),
+    "time": (_Section("a mapping with at least end", "time"), REQUIRED),
+    "gravity": (_Pair(_ANY, ("gx", "gy")), [0.0, -9.81]),
+    "numerics": (_Section("a mapping", "numerics"), None),
+    "boundaries": (_Section("a boundary kind or a mapping side -> kind", "boundaries"), None),
+    "phases": (_Section("a non-empty list of phases", "phases"), REQUIRED),
+    "interaction": (_Section("a mapping", "interaction"), None),
+    "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
+                              "anti_locking"), "none"),
+    "render": (_Section("a mapping", "render"), None),
+    "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
+}
+_PARAM_CHECKS = {float: _ANY, int: _Integer(), str: _String(), bool: _Bool()}
+
+
+# ----------------------------------------------------------------------------- validation
+
+class _Validator:
+    """Walks a plain-data document, collecting errors and building the resolved dict."""
+
+    def __init__(self, source: str, origins: Mapping[str, str] | None = None):
+        self.source = source
+        self.origins = dict(origins or {})     # canonical key path -> "--set K=V"
+        self.errors: list[str] = []
+        self.phase_names: list[str] | None = None
+
+    # -- reporting
+    def error(self, path: str, message: str) -> Any:
+        prefix = self.source
+        origin = self._origin(path)
+        if origin is not None:
+            label, set_path = origin
+            prefix = f"{prefix}: {label}"
+            path = "" if path == set_path else path
+        self.errors.append(f"{prefix}: {path}: {message}" if path else f"{prefix}: {message}")
+        return BAD
+
+    def expected(self, path: str, what: str, found: Any) -> Any:
+        return self.error(path, f"expected {what}, found {describe(found)}")
+
+    def _origin(self, path: str) -> tuple[str, str] | None:
+        """The --set that put the value at `path` there, if one did (the most specific)."""
+        best = None
+        for set_path, label in self.origins.items():
+            if path == set_path or path.startswith((set_path + ".", set_path + "[")):
+                if best is None or len(set_path) > len(best[1]):
+                    best = (label, set_path)
+        return best
+
+    # -- mappings
+    def fields(self, path: str, value: Any, spec: Mapping[str, tuple], *, ignore=(),
+               foreign=(), unknown: str = "unknown key", takes: str = "valid keys",
+               what: str = "a mapping") -> Any:
+        """Check a mapping against `spec` (key -> (check, default)); return the resolved dict.
+
+        Keys in `foreign` belong to a sibling variant (another model or shape): they get the
+        list of valid keys rather than a misleading near-match.
+        """
+        if value is None:
+            value = {}
+        if not isinstance(value, dict):
+            return self.expected(path, what, value)
+        valid = [*ignore, *spec]
+        for key in value:
+            if key in spec or key in ignore:
+                continue
+            hint = "" if key in foreign else _did_you_mean(key, valid)
+            self.error(_join(path, key), unknown + (hint or f" ({takes}: {', '.join(valid)})"))
+        out: dict[str, Any] = {}
+        for key, (check, default) in spec.items():
+            key_path = _join(path, key)
+            if key in value:
+                out[key] = check(self, key_path, value[key])
+            elif default is REQUIRED:
+                out[key] = self.error(key_path, f"expected {check.what}, "
+                                                f"found no value (required key missing)")
+            elif default is not OPTIONAL:
+                out[key] = check(self, key_path, default)
+        return out
+
+    def nonempty_list(self, path: str, value: Any, what: str) -> Any:
+        if not isinstance(value, list) or not value:
+            return self.expected(path, what, value)
+        return value
+
+    # -- sections
+    def document(self, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return self.error("", f"expected a mapping of scenario keys at the top level, "
+                                  f"found {describe(data)}")
+        out = self.fields("", data, _TOP)
+        self.bodies_inside(out.get("domain"), out.get("phases"))
+        return out
+
+    def domain(self, path: str, value: Any) -> Any:
+        out = self.fields(path, value, _DOMAIN)
+        if out is BAD or BAD in (out["size"], out["cells"]):
+            return out
+        (lx, ly), (nx, ny) = out["size"], out["cells"]
+        hx, hy = lx / nx, ly / ny
+        if abs(hx - hy) > 1e-9 * max(hx, hy):
+            self.error(_join(path, "cells"), f"expected square cells (size/cells equal on both "
+                                             f"axes), found h = {_fmt(hx)} x {_fmt(hy)}")
+        return out
+
+    def dt(self, path: str, value: Any) -> Any:
+        if value == "auto":
+            return "auto"
+        if _is_number(value) and _POS.ok(float(value)):
+            return float(value)
+        return self.expected(path, "'auto' or a number > 0", value)
+
+    def time(self, path: str, value: Any) -> Any:
+        out = self.fields(path, value, _TIME)
+        if out is BAD:
+            return out
+        end = out["end"]
+        if "output_every" not in out:
+            out["output_every"] = BAD if end is BAD else end / 100.0
+        elif BAD not in (end, out["output_every"]) and out["output_every"] > end:
+            self.error(_join(path, "output_every"), f"expected a number <= time.end "
+                                                    f"({_fmt(end)}), found {out['output_every']!r}")
+        return out
+
+    def numerics(self, path: str, value: Any) -> Any:
+        return self.fields(path, value, _NUMERICS)
+
+    def boundaries(self, path: str, value: Any) -> Any:
+        if value is None or isinstance(value, str):
+            kind = "slip" if value is None else _BOUNDARY_KIND(self, path, value)
+            return BAD if kind is BAD else {side: kind for side in SIDES}
+        if not isinstance(value, dict):
+            return self.expected(path, "a boundary kind (" + ", ".join(BOUNDARY_KINDS)
+                                 + ") or a mapping side -> kind", value)
+        return self.fields(path, value, {side: (_BOUNDARY_KIND, "slip") for side in SIDES})
+
+    def phases(self, path: str, value: Any) -> Any:
+        if self.nonempty_list(path, value, "a non-empty list of phases") is BAD:
+            return BAD
+        out, first_index = [], {}
+        for i, item in enumerate(value):
+            phase = self.phase(f"{path}[{i}]", item)
+            out.append(phase)
+            name = phase.get("name", BAD) if isinstance(phase, dict) else BAD
+            if name is BAD:
+                continue
+            if name in first_index:
+                self.error(f"{path}[{i}].name", f"expected a phase name not used before, found "
+                                                f"{name!r} (also the name of phases"
+                                                f"[{first_index[name]}])")
+            else:
+                first_index[name] = i
+        names_ok = all(isinstance(p, dict) and p.get("name", BAD) is not BAD for p in out)
+        self.phase_names = list(first_index) if names_ok else None
+        return out
+
+    def phase(self, path: str, value: Any) -> Any:
+        return self.fields(path, value, {
+            "name": (_String(PHASE_NAME_RE, "a phase name of letters, digits and '_' "
+                                            "(starting with a letter or '_')"), REQUIRED),
+            "fixed": (_Bool(), False),
+            "material": (_Section("a mapping with model, density, bulk_modulus, ...",
+                                  "material"), REQUIRED),
+            "bodies": (_Section("a non-empty list of bodies", "bodies"), REQUIRED),
+        })
+
+    def material(self, path: str, value: Any) -> Any:
+        if not isinstance(value, dict):
+            return self.expected(path, "a mapping with model, density, bulk_modulus, ...", value)
+        model_check = _Choice(MODELS)
+        if "model" in value:
+            model = model_check(self, _join(path, "model"), value["model"])
+        else:
+            model = self.error(_join(path, "model"), f"expected {model_check.what}, "
+                                                     f"found no value (required key missing)")
+        if model is BAD:
+            # without a model only the common keys can be checked; accept any model's keys
+            extra = {k: (c, OPTIONAL) for m in MODELS for k, (c, _) in _MATERIAL_EXTRA[m].items()}
+            self.fields(path, value, {**_MATERIAL_COMMON, **extra}, ignore=("model",))
+            return BAD
+        spec = {**_MATERIAL_COMMON, **_MATERIAL_EXTRA[model]}
+        foreign = {k for m in MODELS for k in _MATERIAL_EXTRA[m]} - set(spec)
+        out = self.fields(path, value, spec, ignore=("model",), foreign=foreign,
+                          unknown=f"not a parameter of model {model!r}",
+                          takes=f"model {model!r} takes")
+        if model == "elastoplastic":
+            friction, cohesion, dilatancy = (out["friction_angle"], out["cohesion"],
+                                             out["dilatancy_angle"])
+            if BAD not in (friction, dilatancy) and dilatancy > friction:
+                self.error(_join(path, "dilatancy_angle"), f"expected a number in [0, "
+                                                           f"friction_angle = {_fmt(friction)}], "
+                                                           f"found {dilatancy!r}")
+            if friction == 0 and cohesion == 0:
+                self.error(path, "expected some strength (friction_angle > 0 or cohesion > 0), "
+                                 "found friction_angle = 0 and cohesion = 0 "
+                                 "(no strength: use model 'fluid')")
+        return {"model": model, **out}
+
+    def bodies(self, path: str, value: Any) -> Any:
+        if self.nonempty_list(path, value, "a non-empty list of bodies") is BAD:
+            return BAD
+        return [self.body(f"{path}[{j}]", item) for j, item in enumerate(value)]
+
+    def body(self, path: str, value: Any) -> Any:
+        shape_check = _Choice(BODY_SHAPES)
+        if not isinstance(value, dict):
+            return self.expected(path, "a mapping with shape (" + ", ".join(BODY_SHAPES)
+                                 + ") and its keys", value)
+        if "shape" in value:
+            shape = shape_check(self, _join(path, "shape"), value["shape"])
+        else:
+            shape = self.error(_join(path, "shape"), f"expected {shape_check.what}, "
+                                                     f"found no value (required key missing)")
+        if shape is BAD:
+            # without a shape only the keys can be checked; accept any shape's keys
+            geometry = {k: (c, OPTIONAL) for s in BODY_SHAPES
+                        for k, (c, _) in _BODY_GEOMETRY[s].items()}
+            self.fields(path, value, geometry, ignore=("shape", "velocity"))
+            return BAD
+        spec = _BODY_GEOMETRY[shape]
+        foreign = {k for s in BODY_SHAPES for k in _BODY_GEOMETRY[s]} - set(spec)
+        # velocity is checked below, once the body's extent (for sample points) is known
+        out = self.fields(path, value, spec, ignore=("shape", "velocity"), foreign=foreign,
+                          unknown=f"unknown key for shape {shape!r}",
+                          takes=f"shape {shape!r} takes")
+        out = {"shape": shape, **out}
+        if shape == "box" and BAD not in (out["min"], out["max"]):
+            if not all(lo < hi for lo, hi in zip(out["min"], out["max"])):
+                self.error(_join(path, "max"), f"expected a point above min on both axes, found "
+                                               f"min = {out['min']} and max = {out['max']}")
+                out["max"] = BAD
+        bbox = None if BAD in out.values() else _make_body(out).bbox()
+        out["velocity"] = _Pair(_Velocity(bbox), ("vx", "vy"))(
+            self, _join(path, "velocity"), value.get("velocity", [0.0, 0.0]))
+        return out
+
+    def vertices(self, path: str, value: Any) -> Any:
+        what = "a list of at least 3 points [x, y]"
+        if not isinstance(value, list) or len(value) < 3:
+            return self.expected(path, what, value)
+        points = [_POINT(self, f"{path}[{i}]", p) for i, p in enumerate(value)]
+        if BAD in points:
+            return BAD
+        xs, ys = np.array(points).T
+        area = 0.5 * abs(np.dot(xs, np.roll(ys, -1)) - np.dot(ys, np.roll(xs, -1)))
+        extent = max(xs.max() - xs.min(), ys.max() - ys.min())
+        if not area > 1e-12 * extent * extent:
+            return self.error(path, f"expected a polygon with nonzero area, found area "
+                                    f"{_fmt(area)} (the vertices are on one line)")
+        return points
+
+    def bodies_inside(self, domain: Any, phases: Any) -> None:
+        if not isinstance(domain, dict) or domain.get("size", BAD) is BAD \
+                or not isinstance(phases, list):
+            return
+        lx, ly = domain["size"]
+        tx, ty = 1e-12 * lx, 1e-12 * ly
+        for i, phase in enumerate(phases):
+            bodies = phase.get("bodies") if isinstance(phase, dict) else None
+            for j, body in enumerate(bodies if isinstance(bodies, list) else []):
+                if not isinstance(body, dict) or BAD in body.values():
+                    continue
+                x0, y0, x1, y1 = _make_body(body).bbox()
+                if x0 < -tx or y0 < -ty or x1 > lx + tx or y1 > ly + ty:
+                    self.error(f"phases[{i}].bodies[{j}]",
+                               f"expected a body inside the domain [0, {_fmt(lx)}] x "
+                               f"[0, {_fmt(ly)}], found bounds [{_fmt(x0)}, {_fmt(x1)}] x "
+                               f"[{_fmt(y0)}, {_fmt(y1)}]")
+
+    def interaction(self, path: str, value: Any) -> Any:
+        out = self.fields(path, value, _INTERACTION)
+        if out is BAD:
+            return out
+        k, n = out["hydraulic_conductivity"], out["porosity"]
+        if (k is None) != (n is None):
+            given, missing = ("porosity", "hydraulic_conductivity") if k is None \
+                else ("hydraulic_conductivity", "porosity")
+            self.error(path, f"expected hydraulic_conductivity and porosity together, "
+                             f"found {given} without {missing}")
+        return out
+
+    def anti_locking(self, path: str, value: Any) -> Any:
+        if isinstance(value, bool):
+            return "cell_average" if value else "none"
+        if isinstance(value, str) and value in ANTI_LOCKING:
+            return value
+        hint = _did_you_mean(value, ANTI_LOCKING) if isinstance(value, str) else ""
+        return self.error(path, f"expected true, false or one of {', '.join(ANTI_LOCKING)}, "
+                                f"found {describe(value)}{hint}")
+
+    def render(self, path: str, value: Any) -> Any:
+        return self.fields(path, value, _RENDER)
+
+    def metrics(self, path: str, value: Any) -> Any:
+        if value is None:
+            return {}
+        if isinstance(value, list):             # shorthand: a list of observer names
+            entries: dict[str, Any] = {}
+            for i, name in enumerate(value):
+                if not isinstance(name, str):
+                    self.expected(f"{path}[{i}]", "an observer name", name)
+                elif name in entries:
+                    self.error(f"{path}[{i}]", f"expected each observer once, found {name!r} "
+                                               f"again")
+                else:
+                    entries[name] = None
+            value = entries
+        if not isinstance(value, dict):
+            return self.expected(path, "a mapping observer -> parameters (or a list of "
+                                       "observer names)", value)
+        out = {}
+        for name, params in value.items():
+            name_path = _join(path, name)
+            if name not in METRIC_PARAMS:
+                self.error(name_path, "unknown observer" + (
+                    _did_you_mean(name, METRIC_PARAMS)
+                    or f" (observers: {', '.join(METRIC_PARAMS)})"))
+                continue
+            spec = {key: (self._param_check(key, typ), REQUIRED if required else OPTIONAL)
+                    for key, (typ, required) in METRIC_PARAMS[name].items()}
+            out[name] = self.fields(name_path, params, spec, unknown="unknown parameter",
+                                    takes=f"{name!r} takes",
+                                    what="a mapping of parameters (or nothing)")
+        return out
+
+    def _param_check(self, key: str, typ: type):
+        if key != "phase" or self.phase_names is None:
+            return _PARAM_CHECKS[typ]
+        names = self.phase_names
+        what = "the name of a phase (" + ", ".join(names) + ")"
+
+        def phase_name(v: _Validator, path: str, value: Any) -> Any:
+            if isinstance(value, str) and value in names:
+                return value
+            hint = _did_you_mean(value, names) if isinstance(value, str) else ""
+            return v.error(path, f"expected {what}, found {describe(value)}{hint}")
+
+        return _Custom(what, phase_name)
+
+
+
+# ----------------------------------------------------------------------------- building
+
+class _ReadOnlyDict(dict):
+    """A dict that refuses changes, so a frozen Scenario stays frozen (still JSON-friendly)."""
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("scenario mappings are read-only; use --set or dataclasses.replace")
+
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = _refuse
+    __ior__ = _refuse
+
+    def __hash__(self) -> int:  # type: ignore[override]
+        return hash(frozenset(self.items()))
+
+    def __reduce__(self):
+        return (type(self), (dict(self),))
+
+    def __deepcopy__(self, memo):
+        return type(self)(copy.deepcopy(dict(self), memo))
+
+
+def _make_body(d: Mapping[str, Any]) -> Body:
+    def point(key):
+        return tuple(d[key]) if d.get(key) is not None else None
+
+    vertices = d.get("vertices")
+    return Body(shape=d["shape"], min=point("min"), max=point("max"), center=point("center"),
+                radius=d.get("radius"),
+                vertices=tuple(tuple(p) for p in vertices) if vertices is not None else None,
+                velocity=tuple(d.get("velocity", (0.0, 0.0))))
+
+
+def _build(r: Mapping[str, Any], source: str) -> Scenario:
+    """The frozen dataclasses from a validated resolved dict."""
+    t = r["time"]
+    phases = tuple(
+        Phase(name=p["name"], material=Material(**p["material"]),
+              bodies=tuple(_make_body(b) for b in p["bodies"]), fixed=p["fixed"])
+        for p in r["phases"])
+    return Scenario(
+        name=r["name"],
+        description=r["description"],
+        domain=Domain(size=tuple(r["domain"]["size"]), cells=tuple(r["domain"]["cells"])),
+        time=Time(end=t["end"], dt=None if t["dt"] == "auto" else t["dt"], cfl=t["cfl"],
+                  output_every=t["output_every"]),
+        gravity=tuple(r["gravity"]),
+        numerics=Numerics(**r["numerics"]),
+        boundaries=_ReadOnlyDict(r["boundaries"]),
+        phases=phases,
+        interaction=Interaction(**r["interaction"]),
+        anti_locking=r["anti_locking"],
+        render=Render(color_by=r["render"]["color_by"], size=tuple(r["render"]["size"]),
+                      fps=r["render"]["fps"]),
+        metrics=_ReadOnlyDict({k: _ReadOnlyDict(v) for k, v in r["metrics"].items()}),
+        source=source,
+        resolved=copy.deepcopy(dict(r)),
+    )
+
+
+def _validate(data: Any, source: str, origins: Mapping[str, str] | None = None,
+              earlier: Sequence[str] = ()) -> Scenario:
+    v = _Validator(source, origins)
+    resolved = v.document(data)
+    errors = [*earlier, *v.errors]
+    if errors:
+        raise ScenarioError(errors)
+    return _build(resolved, source)
+
+
+def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+    """Validate a plain-data dict (as YAML would give) into a Scenario."""
+    return _validate(data, source)
+
+
+# ----------------------------------------------------------------------------- --set overrides
+
+class _SetError(Exception):
+    pass
+
+
+def _list_index(items: list, part: str, path: str) -> int:
+    """A list item by index, or (for lists of named mappings such as phases) by name."""
+    if part.isdigit():
+        index = int(part)
+        if index >= len(items):
+            raise _SetError(f"{path} has no item {index} (it has {len(items)}, "
+                            f"numbered from 0)")
+        return index
+    names = [item.get("name") for item in items if isinstance(item, dict)]
+    for i, item in enumerate(items):
+        if isinstance(item, dict) and item.get("name") == part:
+            return i
+    named = [str(n) for n in names if n is not None]
+    if not named:
+        raise _SetError(f"expected an item number for {path}, found {part!r}")
+    hint = _did_you_mean(part, named) or f" (names: {', '.join(named)})"
+    raise _SetError(f"no item of {path} is named {part!r}{hint}")
+
+
+def _set_path(data: dict, parts: Sequence[str], value: Any) -> str:
+    """Set data[parts...] = value in place; return the key path in message form."""
+    node: Any = data
+    path = ""
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(node, dict):
+            path = _join(path, part)
+            if last:
+                node[part] = value
+            elif node.get(part) is None:      # a missing (or empty) section is created
+                node[part] = {}
+            node = node[part]
+        elif isinstance(node, list):
+            index = _list_index(node, part, path)
+            path = f"{path}[{index}]"
+            if last:
+                node[index] = value
+            node = node[index]
+        else:
+            raise _SetError(f"cannot set {part!r} inside {path}, which is {describe(node)}")
+    return path
+
+
+def _apply(data: Any, overrides: Sequence[str], source: str | None):
+    """(new data, error lines, {key path: '--set K=V'}) after applying the overrides."""
+    prefix = f"{source}: " if source else ""
+    data = copy.deepcopy(data)
+    errors: list[str] = []
+    origins: dict[str, str] = {}
+    if isinstance(overrides, (str, bytes)):
+        overrides = [overrides]               # one override, not a list of characters
+    for text in overrides:
+        label = f"--set {text}"
+        key, sep, raw = str(text).partition("=")
+        parts = [p.strip() for p in key.split(".")]
+        if not sep:
+            errors.append(f"{prefix}{label}: expected KEY=VALUE (such as time.end=2.0), "
+                          f"found no '='")
+            continue
+        if not all(parts):
+            errors.append(f"{prefix}{label}: expected a dotted key path (such as "
+                          f"numerics.shape), found {key.strip()!r}")
+            continue
+        try:
+            value = _parse_value(raw)
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or str(exc)
+            errors.append(f"{prefix}{label}: cannot read the value {raw!r} as YAML: {problem}")
+            continue
+        if not isinstance(data, dict):
+            errors.append(f"{prefix}{label}: cannot set a key: the document is not a mapping")
+            continue
+        try:
+            origins[_set_path(data, parts, value)] = label
+        except _SetError as exc:
+            errors.append(f"{prefix}{label}: {exc}")
+    return data, errors, origins
+
+
+def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str], *,
+                    source: str | None = None) -> dict:
+    """A deep copy of `data` with each `dotted.key.path=value` set; ScenarioError if any fails."""
+    new, errors, _ = _apply(data, overrides, source)
+    if errors:
+        raise ScenarioError(errors)
+    return new
+
+
+# ----------------------------------------------------------------------------- loading
+
+def load_scenario_text(text: str, source: str = "<string>", overrides: Sequence[str] = ()
+                       ) -> Scenario:
+    """Parse and validate a YAML document (then apply --set overrides)."""
+    data, errors = _read_yaml(text, source)
+    if not isinstance(data, dict):
+        raise ScenarioError([*errors, f"{source}: expected a mapping of scenario keys at the "
+                                      f"top level, found {describe(data)}"])
+    data, set_errors, origins = _apply(data, overrides, source)
+    return _validate(data, source, origins, [*errors, *set_errors])
+
+
+def scenario_dirs() -> list[Path]:
+    """Folders holding shipped scenarios: the project's scenarios/, else the packaged copy."""
+    here = Path(__file__).resolve().parent
+    candidates = [here.parent / "scenarios", here / "scenarios_data"]
+    return [d for d in candidates if d.is_dir()]
+
+
+def _shipped() -> dict[str, Path]:
+    found: dict[str, Path] = {}
+    for folder in scenario_dirs():
+        for path in sorted(folder.glob("*.yaml")) + sorted(folder.glob("*.yml")):
+            found.setdefault(path.stem, path)    # the first folder wins
+    return found
+
+
+def find_scenario(source: str | os.PathLike) -> Path:
+    """The file for a path or a shipped scenario's name; ScenarioError if there is none."""
+    path = Path(source)
+    text = str(source)
+    if path.is_file():
+        return path
+    if path.exists():
+        raise ScenarioError([f"{text}: expected a YAML file, found a directory"])
+    is_bare_name = (os.sep not in text and "/" not in text
+                    and path.suffix.lower() not in (".yaml", ".yml"))
+    if not is_bare_name:
+        raise ScenarioError([f"{text}: file not found"])
+    shipped = _shipped()
+    if text in shipped:
+        return shipped[text]
+    close = difflib.get_close_matches(text, list(shipped), n=3, cutoff=0.6)
+    if close:
+        hint = "did you mean " + ", ".join(repr(c) for c in close) + "?"
+    elif shipped:
+        hint = "shipped scenarios: " + ", ".join(sorted(shipped))
+    else:
+        hint = "no scenarios are shipped"
+    raise ScenarioError([f"{text}: file not found, and no shipped scenario is named "
+                         f"{text!r} ({hint})"])
+
+
+def load_scenario(source: str | os.PathLike, overrides: Sequence[str] = ()) -> Scenario:
+    """Load a scenario from a YAML file or a shipped scenario's name, with --set overrides."""
+    path = find_scenario(source)
+    name = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError([f"{name}: cannot read the file: it is not UTF-8 text"]) from None
+    except OSError as exc:
+        raise ScenarioError([f"{name}: cannot read the file: {exc.strerror or exc}"]) from None
+    return load_scenario_text(text, name, overrides)
+
+
+def list_scenarios() -> list[tuple[str, str]]:
+    """(name, description) of each shipped scenario, sorted by name."""
+    out = []
+    for name, path in _shipped().items():
+        try:
+            description = load_scenario(path).description.strip()
+        except ScenarioError as exc:
+            description = f"(invalid: {exc.errors[0]})"
+        out.append((name, description))
+    return sorted(out)

@@ -1,0 +1,17 @@
+# dam_break: a water column of width a = 1 and height 2a collapses onto a dry floor; its surge
+# front against Martin and Moyce (1952), T = t sqrt(2 g / a), Z = x / a (physics.md section 8).
+# Their gate took time to lift, so the metric front_error is taken after the best constant delay
+# (front_shift); front_error_raw, without it, is reported beside and not tuned to.
+name: dam_break
+description: A water column collapses; its surge front against Martin and Moyce's experiment.
+domain: {size: [4.0, 2.5], cells: [64, 40]}
+time: {end: 0.6, dt: auto, cfl: 0.3, output_every: 0.01}
+gravity: [0.0, -9.81]
+numerics: {shape: linear, particles_per_cell: 2, update: musl, transfer: flip, flip_ratio: 0.99}
+boundaries: {left: slip, right: slip, bottom: slip, top: open}
+phases:
+  - name: water
+    material: {model: fluid, density: 1000.0, bulk_modulus: 2.0e6, viscosity: 0.001}
+    bodies: [{shape: box, min: [0.0, 0.0], max: [1.0, 2.0]}]
+metrics: {surge_front: {phase: water}}
+render: {color_by: speed, size: [768, 480], fps: 30}

@@ -1,0 +1,37 @@
+import copy
+
+import pytest
+
+from sandbox.scenario import scenario_from_dict
+
+BASE = {
+    "name": "t",
+    "domain": {"size": [1.0, 1.0], "cells": [16, 16]},
+    "time": {"end": 0.05, "output_every": 0.01},
+    "gravity": [0.0, -9.81],
+    "numerics": {"shape": "linear", "particles_per_cell": 2},
+    "phases": [{
+        "name": "block",
+        "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1.0e6,
+                     "shear_modulus": 1.0e6},
+        "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}],
+    }],
+}
+
+
+def merge(base: dict, changes: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in changes.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+@pytest.fixture
+def make_scenario():
+    """A small scene from the base dict with nested changes merged in."""
+    def make(**changes):
+        return scenario_from_dict(merge(BASE, changes))
+    return make

@@ -1,0 +1,276 @@
+"""The engine core: shape functions, transfers, materials, walls, seeding, time step, live settings."""
+import math
+
+import numpy as np
+import pytest
+import taichi as ti
+
+from sandbox.engine import Simulation, SimulationUnstable, runtime
+from sandbox.engine.materials import drucker_prager, make_return_mapping
+from sandbox.engine.seeding import seed_phase
+from sandbox.engine.shapes import make_stencil, support
+from sandbox.model import SHAPES
+
+G = 9.81
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_shape_functions_partition_of_unity_and_gradients(shape):
+    """sum N = 1, sum grad N = 0, sum N x_I = x (linear reproduction), grad N = dN/dx numerically."""
+    runtime.ensure("cpu", "f64")
+    h = 0.1
+    stencil = make_stencil(shape, ti.f64, 1.0 / h, 0.25)
+    n = support(shape)
+    pts = np.random.default_rng(1).uniform(0.3, 0.7, size=(200, 2))
+    xs = ti.Vector.field(2, ti.f64, shape=len(pts))
+    out = ti.field(ti.f64, shape=(len(pts), 6))
+    xs.from_numpy(pts)
+
+    @ti.kernel
+    def evaluate(eps: ti.f64):
+        for p in xs:
+            base, w, dw = stencil(xs[p])
+            s = 0.0
+            g = ti.Vector([0.0, 0.0])
+            rep = ti.Vector([0.0, 0.0])
+            fd = 0.0
+            for a, b in ti.static(ti.ndrange(n, n)):
+                N = w[a, 0] * w[b, 1]
+                s += N
+                g += ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                rep += N * ti.cast(base + ti.Vector([a, b]), ti.f64) * h
+            # central difference of the first node's 1-D weight along x against its derivative
+            bp, wp, _ = stencil(xs[p] + ti.Vector([eps, 0.0]))
+            bm, wm, _ = stencil(xs[p] - ti.Vector([eps, 0.0]))
+            if bp[0] == base[0] and bm[0] == base[0]:
+                fd = ti.abs((wp[1, 0] - wm[1, 0]) / (2 * eps) - dw[1, 0])
+            out[p, 0] = s
+            out[p, 1] = g.norm()
+            out[p, 2] = (rep - xs[p]).norm()
+            out[p, 3] = fd
+
+    evaluate(1e-7)
+    r = out.to_numpy()
+    assert np.abs(r[:, 0] - 1).max() < 1e-12
+    assert r[:, 1].max() < 1e-9
+    assert r[:, 2].max() < 1e-12
+    assert r[:, 3].max() < 1e-4 / h
+
+
+@pytest.mark.parametrize("shape,update,transfer", [
+    ("linear", "musl", "flip"), ("linear", "usl", "flip"), ("linear", "musl", "pic"),
+    ("linear", "musl", "apic"), ("gimp", "musl", "flip"), ("gimp", "usl", "apic"),
+    ("quadratic", "musl", "flip"), ("quadratic", "usl", "pic"),
+])
+def test_free_fall_is_exact_for_every_shape_update_and_transfer(make_scenario, shape, update, transfer):
+    scn = make_scenario(numerics={"shape": shape, "update": update, "transfer": transfer})
+    sim = Simulation(scn)
+    m0 = sim.initial["block"]["mass"]
+    sim.advance(until=0.05)
+    d = sim.diagnostics()["block"]
+    assert abs(d["vy"] + G * sim.time) / (G * sim.time) < 1e-10
+    assert abs(d["vx"]) < 1e-12
+    assert d["mass"] == pytest.approx(m0, rel=1e-14)
+    assert sim.time == pytest.approx(0.05, rel=1e-12)
+
+
+def test_fixed_phase_never_moves(make_scenario):
+    scn = make_scenario(phases=[
+        {"name": "stone", "fixed": True,
+         "material": {"model": "elastic", "density": 2000.0, "bulk_modulus": 1e6, "shear_modulus": 1e6},
+         "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 0.25]}]},
+        {"name": "block",
+         "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1e6, "shear_modulus": 1e6},
+         "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}]},
+    ])
+    sim = Simulation(scn)
+    x0 = sim.particles("stone")["x"].copy()
+    sim.advance(until=0.05)
+    stone = sim.particles("stone")
+    assert np.array_equal(stone["x"], x0)
+    assert np.abs(stone["v"]).max() == 0.0
+    assert sim.diagnostics()["block"]["vy"] == pytest.approx(-G * sim.time, rel=1e-10)
+    assert "material:elastic" in sim.compiled_effects
+
+
+def test_open_side_lets_particles_go_and_counts_outflow(make_scenario):
+    scn = make_scenario(gravity=[0.0, 0.0], boundaries={"right": "open"},
+                        time={"end": 0.1, "output_every": 0.01},
+                        phases=[{"name": "block",
+                                 "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e5},
+                                 "bodies": [{"shape": "box", "min": [0.6, 0.4], "max": [0.95, 0.6],
+                                             "velocity": [2.0, 0.5]}]}])
+    sim = Simulation(scn)
+    d0 = sim.initial["block"]
+    sim.advance(until=0.1)
+    d = sim.diagnostics()["block"]
+    assert 0 < d["count"] < sim.counts[0]                       # some left, some stayed
+    assert d["outflow_mass"] > 0
+    assert d["mass"] + d["outflow_mass"] == pytest.approx(d0["mass"], rel=1e-12)
+    assert d["px"] + d["outflow_px"] == pytest.approx(d0["px"], rel=1e-10)
+    assert d["py"] + d["outflow_py"] == pytest.approx(d0["py"], rel=1e-10)
+    x = sim.particles("block")["x"]
+    assert x[:, 0].max() <= 1.0
+    assert "open_boundary" in sim.compiled_effects
+
+
+def test_closed_sides_hold_particles_inside_and_count_them(make_scenario):
+    """A particle past a closed side (as an overshooting step leaves it) is put back on the side
+    and counted; nothing indexes outside the grid. Walls stop normal motion, so a stable step
+    never gets there by itself: place the particles there, as the step would."""
+    scn = make_scenario(gravity=[0.0, 0.0], numerics={"shape": "quadratic"},
+                        phases=[{"name": "block",
+                                 "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e4},
+                                 "bodies": [{"shape": "box", "min": [0.8, 0.8], "max": [1.0, 1.0],
+                                             "velocity": [1.0, 1.0]}]}])
+    sim = Simulation(scn)
+    x = sim.x.to_numpy()
+    x[:4] = [[1.03, 0.9], [0.9, 1.02], [1.01, 1.02], [1.0, 1.0]]   # within the ghost nodes
+    sim.x.from_numpy(x)
+    sim.advance(until=0.02)
+    x = sim.particles("block")["x"]
+    assert x.min() >= 0.0 and x.max() <= 1.0
+    assert sim.diagnostics()["block"]["count"] == sim.counts[0]
+    assert sim.clamp_counts()["block"] >= 4
+    assert np.isfinite(sim.particles("block")["v"]).all()
+
+
+def test_seeding_is_deterministic_and_jitter_stays_in_its_cell(make_scenario):
+    scn = make_scenario(numerics={"particles_per_cell": 3, "seed_jitter": 0.3, "seed": 7})
+    a, b = seed_phase(scn, 0), seed_phase(scn, 0)
+    assert np.array_equal(a.x, b.x)
+    dp = scn.domain.h / 3
+    assert len(a.x) == round(0.25 / dp) * round(0.25 / dp)
+    assert np.abs(a.x - a.lattice).max() <= 0.3 * dp + 1e-15
+    assert np.abs(a.x - a.lattice).max() > 0.1 * dp
+    other = seed_phase(make_scenario(numerics={"particles_per_cell": 3, "seed_jitter": 0.3,
+                                               "seed": 8}), 0)
+    assert not np.array_equal(a.x, other.x)
+    assert np.array_equal(seed_phase(make_scenario(), 0).x, seed_phase(make_scenario(), 0).lattice)
+
+
+@pytest.mark.parametrize("body,area", [
+    ({"shape": "circle", "center": [0.5, 0.5], "radius": 0.3}, math.pi * 0.09),
+    ({"shape": "polygon", "vertices": [[0.1, 0.1], [0.9, 0.1], [0.5, 0.8]]}, 0.5 * 0.8 * 0.7),
+])
+def test_seeded_volume_matches_the_body(make_scenario, body, area):
+    scn = make_scenario(domain={"size": [1.0, 1.0], "cells": [64, 64]},
+                        phases=[{"name": "p", "material": {"model": "fluid", "density": 1.0,
+                                                           "bulk_modulus": 1.0},
+                                 "bodies": [body]}])
+    s = seed_phase(scn, 0)
+    assert s.volume.sum() == pytest.approx(area, rel=0.01)
+
+
+def test_drucker_prager_return_lands_on_the_yield_surface():
+    runtime.ensure("cpu", "f64")
+    rm = make_return_mapping(ti.f64)
+    K, G = 1e4, 5e3
+    alpha, k, beta = drucker_prager(30.0, 5.0, 10.0)
+    rng = np.random.default_rng(3)
+    n = 400
+    dev = rng.normal(size=(n, 3, 3)) * 8
+    dev = 0.5 * (dev + dev.transpose(0, 2, 1))
+    dev -= np.trace(dev, axis1=1, axis2=2)[:, None, None] / 3 * np.eye(3)
+    taus = ti.Matrix.field(3, 3, ti.f64, shape=n)
+    ps = ti.field(ti.f64, shape=n)
+    res = ti.field(ti.f64, shape=(n, 3))
+    taus.from_numpy(dev)
+    ps.from_numpy(rng.uniform(-5, 40, size=n))
+
+    @ti.kernel
+    def go():
+        for i in taus:
+            tau, p, dvp, dxi = rm(taus[i], ps[i], K, G, alpha, k, beta)
+            res[i, 0] = ti.sqrt(0.5 * (tau * tau).sum()) - (k + alpha * p)
+            res[i, 1] = dxi
+            res[i, 2] = (tau - taus[i]).norm()
+
+    go()
+    r = res.to_numpy()
+    sq = np.sqrt(0.5 * (dev ** 2).sum(axis=(1, 2)))
+    f_trial = sq - (k + alpha * ps.to_numpy())
+    yielding = f_trial > 0
+    assert yielding.sum() > 50 and (~yielding).sum() > 50
+    assert np.abs(r[yielding, 0]).max() < 1e-9 * (1 + sq.max())       # on the surface (or apex)
+    assert (r[yielding, 1] > 0).all()
+    assert np.abs(r[~yielding, 2]).max() == 0.0 and (r[~yielding, 1] == 0).all()
+
+
+def test_soil_column_yields_and_only_plastic_scenes_compile_the_return(make_scenario):
+    soil = {"model": "elastoplastic", "density": 2000.0, "bulk_modulus": 2e6, "shear_modulus": 1e6,
+            "friction_angle": 30.0, "cohesion": 0.0}
+    scn = make_scenario(time={"end": 0.25, "output_every": 0.05},
+                        phases=[{"name": "soil", "material": soil,
+                                 "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [0.25, 0.5]}]}])
+    sim = Simulation(scn)
+    sim.advance(until=0.25)
+    parts = sim.particles("soil")
+    assert np.isfinite(parts["x"]).all()
+    assert parts["plastic_strain"].max() > 0
+    assert parts["x"][:, 0].max() > 0.25 + scn.domain.h      # the column spreads
+    assert "return_mapping" in sim.compiled_effects
+    assert "return_mapping" not in Simulation(make_scenario()).compiled_effects
+
+
+def test_live_settings_change_between_steps(make_scenario):
+    sim = Simulation(make_scenario())
+    sim.advance(until=0.02)
+    v1 = sim.diagnostics()["block"]["vy"]
+    sim.set_setting("damping", 200.0)
+    sim.advance(until=0.04)
+    v2 = sim.diagnostics()["block"]["vy"]
+    assert v2 == pytest.approx(-G / 200.0, rel=0.05)   # heavy damping: terminal speed g / c
+    sim.set_setting("damping", 0.0)
+    sim.set_setting("gravity", [0.0, 0.0])
+    sim.advance(until=0.05)
+    assert sim.diagnostics()["block"]["vy"] == pytest.approx(v2, rel=1e-9)
+    with pytest.raises(KeyError):
+        sim.set_setting("bogus", 1.0)
+    with pytest.raises(ValueError):
+        Simulation(make_scenario(gravity=[0.0, 0.0])).set_setting("gravity", [0.0, -1.0])
+
+
+def test_time_step_reports_its_limit(make_scenario):
+    sim = Simulation(make_scenario())
+    assert sim.choose_dt().limit == "cfl"
+    c = math.sqrt((1e6 + 4e6 / 3) / 1000.0)
+    assert sim.choose_dt().dt == pytest.approx(0.3 * scn_h(sim) / c, rel=1e-9)
+    visc = make_scenario(phases=[{"name": "honey",
+                                  "material": {"model": "fluid", "density": 1000.0,
+                                               "bulk_modulus": 1e4, "viscosity": 1e4},
+                                  "bodies": [{"shape": "box", "min": [0.2, 0.2], "max": [0.8, 0.6]}]}])
+    assert Simulation(visc).choose_dt().limit == "viscous"
+    assert Simulation(make_scenario(time={"dt": 1e-5})).choose_dt().limit == "fixed"
+
+
+def scn_h(sim):
+    return sim.h
+
+
+def test_too_large_a_forced_step_stops_with_where_and_what_to_try(make_scenario):
+    sim = Simulation(make_scenario(time={"dt": 0.01, "end": 1.0}))
+    with pytest.raises(SimulationUnstable) as exc:
+        sim.advance(until=1.0)
+    msg = str(exc.value)
+    assert "phase 'block'" in msg and "step" in msg and "t = " in msg and "time.dt <=" in msg
+    assert exc.value.stable_dt < 0.01
+
+
+def test_a_phase_with_no_particles_runs(make_scenario):
+    scn = make_scenario(phases=[
+        BASE_BLOCK,
+        {"name": "speck", "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
+         "bodies": [{"shape": "circle", "center": [0.1, 0.1], "radius": 0.001}]}])
+    sim = Simulation(scn)
+    assert sim.counts.tolist()[1] == 0
+    sim.advance(until=0.02)
+    d = sim.diagnostics()
+    assert d["speck"]["mass"] == 0 and d["speck"]["vx"] == 0
+    assert d["block"]["vy"] == pytest.approx(-G * sim.time, rel=1e-10)
+
+
+BASE_BLOCK = {"name": "block",
+              "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1.0e6,
+                           "shear_modulus": 1.0e6},
+              "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}]}

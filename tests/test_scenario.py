@@ -1,0 +1,425 @@
+"""Tests for sandbox.scenario: YAML -> validated, immutable Scenario (no Taichi needed)."""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import pickle
+from pathlib import Path
+
+import pytest
+
+from sandbox.model import Scenario
+from sandbox.scenario import (
+    ScenarioError, apply_overrides, list_scenarios, load_scenario, load_scenario_text,
+    scenario_dirs, scenario_from_dict,
+)
+
+BAD_DIR = Path(__file__).parent / "bad_scenarios"
+
+# The same document every bad_scenarios/ file starts from, so each file holds one mistake.
+VALID = """\
+name: bad_example
+domain: {size: [2.0, 1.0], cells: [20, 10]}
+time: {end: 0.5}
+phases:
+  - name: water
+    material: {model: fluid, density: 1000, bulk_modulus: 2.0e6}
+    bodies:
+      - {shape: box, min: [0.0, 0.0], max: [1.0, 0.5]}
+"""
+
+FULL = """\
+name: two-phase_demo
+description: A soil column under water.
+domain: {size: [1.0, 0.5], cells: [40, 20]}
+time: {end: 1.0, dt: 1e-4, cfl: 0.25, output_every: 0.05}
+gravity: [0, -9.81]
+numerics: {shape: gimp, particles_per_cell: 3, transfer: apic, seed: 7}
+boundaries: {left: no-slip, bottom: no_slip}
+phases:
+  - name: soil
+    material: {model: elastoplastic, density: 2000, bulk_modulus: 1E7, shear_modulus: 5e6,
+               friction_angle: 30, dilatancy_angle: 5}
+    bodies:
+      - {shape: box, min: [0.0, 0.0], max: [0.5, 0.2]}
+  - name: water
+    fixed: false
+    material: {model: fluid, density: 1000, bulk_modulus: 2.0e6, viscosity: 1e-3}
+    bodies:
+      - {shape: circle, center: [0.75, 0.25], radius: 0.1, velocity: ["-0.5 * sin(pi * y)", 0]}
+      - {shape: polygon, vertices: [[0.6, 0.0], [0.9, 0.0], [0.9, 0.1]]}
+interaction: {scheme: svf_node, drag: 5, hydraulic_conductivity: 1e-3, porosity: 0.4}
+anti_locking: true
+render: {color_by: pressure, size: [640, 320], fps: 24}
+metrics:
+  momentum:
+  hydrostatic: {phase: water, settle_time: 1}
+"""
+
+
+def errors_of(text: str, overrides=(), source="x.yaml") -> list[str]:
+    with pytest.raises(ScenarioError) as info:
+        load_scenario_text(text, source, overrides)
+    return info.value.errors
+
+
+# ----------------------------------------------------------------------------- valid documents
+
+def test_minimal_document_loads_with_defaults():
+    sc = load_scenario_text(VALID, "x.yaml")
+    assert isinstance(sc, Scenario)
+    assert sc.source == "x.yaml"
+    assert sc.domain.size == (2.0, 1.0) and sc.domain.cells == (20, 10)
+    assert sc.domain.h == pytest.approx(0.1)
+    assert sc.time.dt is None and sc.resolved["time"]["dt"] == "auto"
+    assert sc.time.cfl == 0.3
+    assert sc.time.output_every == pytest.approx(0.005)     # end / 100
+    assert sc.gravity == (0.0, -9.81)
+    assert sc.numerics.shape == "linear" and sc.numerics.update == "musl"
+    assert sc.numerics.transfer == "flip" and sc.numerics.flip_ratio == 0.99
+    assert sc.numerics.particles_per_cell == 2 and sc.numerics.precision == "f64"
+    assert dict(sc.boundaries) == {"left": "slip", "right": "slip", "bottom": "slip",
+                                   "top": "slip"}
+    assert sc.interaction.scheme == "none" and sc.interaction.porosity is None
+    assert sc.interaction.volume_constraint is True
+    assert sc.anti_locking == "none"
+    assert sc.render.size == (768, 384) and sc.render.fps == 30
+    assert dict(sc.metrics) == {}
+    water = sc.phase("water")
+    assert water.fixed is False
+    assert water.material.model == "fluid" and water.material.viscosity == 0.0
+    assert water.material.bulk_modulus == 2.0e6
+    assert water.bodies[0].velocity == (0.0, 0.0)
+    assert water.bodies[0].bbox() == (0.0, 0.0, 1.0, 0.5)
+
+
+def test_full_document_loads():
+    sc = load_scenario_text(FULL, "full.yaml")
+    assert sc.name == "two-phase_demo"
+    assert sc.time.dt == 1e-4 and isinstance(sc.time.dt, float)
+    assert sc.numerics.shape == "gimp" and sc.numerics.seed == 7
+    assert sc.boundaries["left"] == "no_slip" and sc.boundaries["top"] == "slip"
+    soil = sc.phase("soil").material
+    assert soil.bulk_modulus == 1e7 and soil.shear_modulus == 5e6
+    assert soil.friction_angle == 30.0 and soil.dilatancy_angle == 5.0 and soil.cohesion == 0.0
+    water = sc.phase("water")
+    assert water.material.viscosity == 1e-3
+    assert water.bodies[0].velocity == ("-0.5 * sin(pi * y)", 0.0)
+    assert water.bodies[1].vertices == ((0.6, 0.0), (0.9, 0.0), (0.9, 0.1))
+    assert sc.interaction.hydraulic_conductivity == 1e-3 and sc.interaction.porosity == 0.4
+    assert sc.anti_locking == "cell_average"
+    assert sc.render.color_by == "pressure" and sc.render.size == (640, 320)
+    assert sc.metrics == {"momentum": {}, "hydrostatic": {"phase": "water", "settle_time": 1.0}}
+
+
+def test_exponent_numbers_read_as_floats_and_ints_stay_ints():
+    sc = load_scenario_text(VALID.replace("end: 0.5", "end: 5e-1, dt: 1e-3"))
+    assert sc.time.dt == 0.001 and isinstance(sc.resolved["time"]["dt"], float)
+    assert sc.time.end == 0.5
+    assert isinstance(sc.resolved["domain"]["cells"][0], int)
+    assert isinstance(sc.resolved["phases"][0]["material"]["density"], float)   # 1000 -> 1000.0
+    sc = load_scenario_text(VALID.replace("2.0e6", "-2.5e+4").replace("-2.5e+4", "2.5e+4")
+                            .replace("max: [1.0, 0.5]", "max: [1.0, .5]"))
+    assert sc.phases[0].material.bulk_modulus == 25000.0
+    assert sc.phases[0].bodies[0].max == (1.0, 0.5)
+
+
+def test_resolved_is_plain_json_data():
+    sc = load_scenario_text(FULL, "full.yaml")
+    text = json.dumps(sc.resolved)
+    back = json.loads(text)
+    assert back == sc.resolved
+    assert back["domain"]["size"] == [1.0, 0.5]                       # lists, not tuples
+    assert back["boundaries"]["left"] == "no_slip"
+    assert back["phases"][0]["material"]["cohesion"] == 0.0            # defaults filled in
+    assert "shear_modulus" not in back["phases"][1]["material"]        # only the model's keys
+    assert back["interaction"]["volume_constraint"] is True
+    # the resolved form is itself a valid document giving the same scenario
+    assert scenario_from_dict(back, "full.yaml") == sc
+
+
+def test_scenario_is_immutable_but_copyable():
+    sc = load_scenario_text(FULL)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.name = "other"                                          # type: ignore[misc]
+    with pytest.raises(TypeError):
+        sc.boundaries["left"] = "open"                             # type: ignore[index]
+    with pytest.raises(TypeError):
+        sc.metrics["hydrostatic"]["phase"] = "soil"                # type: ignore[index]
+    assert pickle.loads(pickle.dumps(sc)) == sc
+    assert copy.deepcopy(sc) == sc
+    assert hash(sc) == hash(copy.deepcopy(sc))
+    assert dataclasses.asdict(sc)["boundaries"]["left"] == "no_slip"
+
+
+def test_shorthands_and_aliases():
+    sc = load_scenario_text(VALID + "boundaries: no-slip\nanti_locking: false\n"
+                                    "metrics: [momentum]\n")
+    assert set(sc.boundaries.values()) == {"no_slip"}
+    assert sc.anti_locking == "none"
+    assert sc.metrics == {"momentum": {}}
+    assert load_scenario_text(VALID + "anti_locking: jbar\n").anti_locking == "jbar"
+    assert load_scenario_text(VALID + "anti_locking: none\n").anti_locking == "none"
+    assert load_scenario_text(VALID + "boundaries: {top: open}\n").boundaries["top"] == "open"
+
+
+def test_velocity_expressions():
+    def with_velocity(vx, vy):
+        return VALID.replace("max: [1.0, 0.5]}", f"max: [1.0, 0.5], velocity: [{vx}, {vy}]}}")
+
+    ok = load_scenario_text(with_velocity("'where(x < 0.5, 1.0, -1.0)'",
+                                          "'sqrt(0.5 - y) * exp(-x**2)'"))
+    assert ok.phases[0].bodies[0].velocity[0] == "where(x < 0.5, 1.0, -1.0)"
+    for bad in ["'__import__(\"os\")'", "'x.real'", "'open(x)'", "'log(x - 5)'", "'9**9**9'",
+                "'lambda: 1'", "'[x, y]'", "'x +'"]:
+        lines = errors_of(with_velocity(bad, 0))
+        assert len(lines) == 1, lines
+        assert "velocity[0]: expected a number or an expression in x and y" in lines[0]
+
+
+def test_elastoplastic_dilatancy_limited_by_friction():
+    text = VALID.replace("model: fluid,", "model: elastoplastic, shear_modulus: 1e6, "
+                                          "friction_angle: 20, dilatancy_angle: 25,")
+    (line,) = errors_of(text)
+    assert "material.dilatancy_angle: expected a number in [0, friction_angle = 20]" in line
+    cohesive = VALID.replace("model: fluid,", "model: elastoplastic, shear_modulus: 1e6, "
+                                              "cohesion: 1e3,")
+    assert load_scenario_text(cohesive).phases[0].material.cohesion == 1000.0
+
+
+def test_elastic_needs_shear_modulus():
+    text = VALID.replace("model: fluid", "model: elastic")
+    (line,) = errors_of(text)
+    assert "phases[0].material.shear_modulus: expected a number >= 0, found no value" in line
+
+
+def test_square_cells():
+    assert load_scenario_text(VALID.replace("[20, 10]", "[40, 20]")).domain.h == 0.05
+    (line,) = errors_of(VALID.replace("[20, 10]", "[20, 11]"))
+    assert line.startswith("x.yaml: domain.cells: expected square cells")
+    assert "found h = 0.1 x 0.0909091" in line
+
+
+def test_bool_is_not_a_number_and_found_values_described():
+    (line,) = errors_of(VALID.replace("density: 1000", "density: yes"))
+    assert line == ("x.yaml: phases[0].material.density: expected a number > 0, "
+                    "found true (a boolean)")
+    (line,) = errors_of(VALID.replace("name: bad_example", "name: '" + "no spaces " * 10 + "'"))
+    assert "..." in line and len(line) < 250
+
+
+def test_every_error_is_collected():
+    text = (VALID.replace("end: 0.5", "end: -1")
+            .replace("density: 1000", "density: abc")
+            + "numerics: {shap: gimp}\n")
+    lines = errors_of(text)
+    assert len(lines) == 3, lines
+    assert any("time.end: expected a number > 0, found -1" in x for x in lines)
+    assert any("phases[0].material.density: expected a number > 0, found 'abc' (a string)" in x
+               for x in lines)
+    assert any("numerics.shap: unknown key (did you mean 'shape'?)" in x for x in lines)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario_text(text, "x.yaml")
+    assert str(info.value) == "\n".join(lines)
+
+
+def test_yaml_syntax_error_is_one_line_with_position():
+    (line,) = errors_of("name: a\ndomain: {size: [1, 1]\ntime: 1\n")
+    assert line.startswith("x.yaml:3:") and "YAML syntax error:" in line
+    assert "\n" not in line
+
+
+def test_top_level_must_be_a_mapping():
+    for text in ["", "- 1\n", "just a string\n"]:
+        (line,) = errors_of(text)
+        assert line.startswith("x.yaml: expected a mapping of scenario keys at the top level")
+    with pytest.raises(ScenarioError):
+        scenario_from_dict([1, 2])                                  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------------------- --set overrides
+
+def test_overrides_dotted_index_and_phase_name():
+    sc = load_scenario_text(FULL, "full.yaml", [
+        "time.end=2",
+        "numerics.shape=quadratic",
+        "phases.0.material.density=2",
+        "phases.water.material.density=1.2e3",
+        "phases.water.bodies.0.radius=0.05",
+        "gravity=[0, -1e1]",
+        "time.dt=auto",
+        "boundaries.top=no-slip",
+    ])
+    assert sc.time.end == 2.0 and sc.time.dt is None
+    assert sc.numerics.shape == "quadratic"
+    assert sc.phase("soil").material.density == 2.0
+    assert sc.phase("water").material.density == 1200.0
+    assert sc.phase("water").bodies[0].radius == 0.05
+    assert sc.gravity == (0.0, -10.0)
+    assert sc.boundaries["top"] == "no_slip"
+
+
+def test_override_creates_missing_mapping():
+    sc = load_scenario_text(VALID, overrides=["interaction.drag=5", "render.fps=12"])
+    assert sc.interaction.drag == 5.0 and sc.render.fps == 12
+    assert sc.resolved["interaction"]["scheme"] == "none"
+
+
+def test_override_value_types():
+    data = {"a": {"b": 1}}
+    out = apply_overrides(data, ["a.b=1e-3", "a.c=[0, -9.81]", "a.d=true", "a.e=auto", "a.f=3"])
+    assert out == {"a": {"b": 0.001, "c": [0, -9.81], "d": True, "e": "auto", "f": 3}}
+    assert data == {"a": {"b": 1}}                                  # the input is not changed
+
+
+def test_bad_override_paths_name_the_set():
+    lines = errors_of(VALID, [
+        "phases.sand.material.density=2",
+        "phases.3.material.density=2",
+        "time.end",
+        "time..end=1",
+        "name.first=x",
+        "time.end=[1",
+    ])
+    assert len(lines) == 6, lines
+    assert lines[0].startswith("x.yaml: --set phases.sand.material.density=2: ")
+    assert "no item of phases is named 'sand'" in lines[0]
+    assert "--set phases.3.material.density=2: phases has no item 3 (it has 1" in lines[1]
+    assert "--set time.end: expected KEY=VALUE" in lines[2]
+    assert "--set time..end=1: expected a dotted key path" in lines[3]
+    assert "--set name.first=x: cannot set 'first' inside name" in lines[4]
+    assert "--set time.end=[1: cannot read the value" in lines[5]
+    with pytest.raises(ScenarioError) as info:
+        apply_overrides({"phases": [{"name": "water"}]}, ["phases.watr.fixed=true"])
+    (line,) = info.value.errors
+    assert line.startswith("--set phases.watr.fixed=true: ") and "did you mean 'water'" in line
+
+
+def test_invalid_override_values_name_the_set():
+    lines = errors_of(VALID, ["time.cfl=1.5", "numerics.shap=gimp", "gravity=[0, down]"])
+    assert lines == [
+        "x.yaml: --set time.cfl=1.5: expected a number in (0, 1], found 1.5",
+        "x.yaml: --set gravity=[0, down]: gravity[1]: expected a finite number, "
+        "found 'down' (a string)",
+        "x.yaml: --set numerics.shap=gimp: unknown key (did you mean 'shape'?)",
+    ]
+
+
+def test_overrides_on_a_file(tmp_path):
+    path = tmp_path / "demo.yaml"
+    path.write_text(VALID)
+    sc = load_scenario(path, ["phases.water.material.density=900"])
+    assert sc.source == str(path)
+    assert sc.phases[0].material.density == 900.0
+
+
+# ----------------------------------------------------------------------------- files and names
+
+def test_missing_file():
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("no/such/dir/scenario.yaml")
+    assert info.value.errors == ["no/such/dir/scenario.yaml: file not found"]
+
+
+def test_unknown_bare_name_says_it_is_not_shipped():
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("surely_not_a_shipped_scenario")
+    (line,) = info.value.errors
+    assert line.startswith("surely_not_a_shipped_scenario: file not found, "
+                           "and no shipped scenario is named")
+
+
+def test_directory_is_not_a_file(tmp_path):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(tmp_path)
+    assert "expected a YAML file, found a directory" in str(info.value)
+
+
+def test_shipped_scenarios_listing():
+    dirs = scenario_dirs()
+    assert all(isinstance(d, Path) and d.is_dir() for d in dirs)
+    listing = list_scenarios()
+    assert isinstance(listing, list)
+    assert listing == sorted(listing)
+    assert all(isinstance(n, str) and isinstance(d, str) for n, d in listing)
+
+
+# ----------------------------------------------------------------------------- malformed files
+
+BAD_EXPECTED = {
+    "yaml_syntax": "YAML syntax error: expected ',' or '}'",
+    "unknown_top_key": "gravty: unknown key (did you mean 'gravity'?)",
+    "unknown_nested_key": "numerics.shap: unknown key (did you mean 'shape'?)",
+    "string_for_number": "phases[0].material.density: expected a number > 0, "
+                         "found 'heavy' (a string)",
+    "bool_for_number": "time.end: expected a number > 0, found true (a boolean)",
+    "cfl_out_of_range": "time.cfl: expected a number in (0, 1], found 1.5",
+    "negative_modulus": "phases[0].material.bulk_modulus: expected a number > 0, found -5.0",
+    "unknown_model": "phases[0].material.model: expected one of fluid, elastic, elastoplastic, "
+                     "found 'plastic'",
+    "body_outside_domain": "phases[0].bodies[0]: expected a body inside the domain "
+                           "[0, 2] x [0, 1], found bounds [0, 2.5] x [0, 0.5]",
+    "non_square_cells": "domain.cells: expected square cells",
+    "duplicate_phase_names": "phases[1].name: expected a phase name not used before, "
+                             "found 'water'",
+    "missing_required_key": "time.end: expected a number > 0, found no value "
+                            "(required key missing)",
+    "fluid_with_shear_modulus": "phases[0].material.shear_modulus: not a parameter of "
+                                "model 'fluid'",
+    "bad_velocity_expression": "phases[0].bodies[0].velocity[0]: expected a number or an "
+                               "expression in x and y, found 'sin(q * x)'",
+    "empty_phases": "phases: expected a non-empty list of phases, found [] (an empty list)",
+    "duplicate_mapping_key": "time.end: duplicate key",
+    "unknown_metric": "metrics.fre_fall: unknown observer (did you mean 'free_fall'?)",
+    "metric_unknown_phase": "metrics.free_fall.phase: expected the name of a phase (water), "
+                            "found 'sand'",
+    "elastoplastic_no_strength": "phases[0].material: expected some strength",
+    "porosity_without_conductivity": "interaction: expected hydraulic_conductivity and "
+                                     "porosity together",
+    "degenerate_polygon": "phases[0].bodies[0].vertices: expected a polygon with nonzero area",
+    "key_of_other_shape": "phases[0].bodies[0].max: unknown key for shape 'circle'",
+    "unknown_boundary_kind": "boundaries.left: expected one of slip, no_slip, open, "
+                             "found 'sticky'",
+    "top_level_list": "expected a mapping of scenario keys at the top level",
+}
+
+
+def test_every_bad_file_has_an_expectation():
+    assert {p.stem for p in BAD_DIR.glob("*.yaml")} == set(BAD_EXPECTED)
+    assert len(BAD_EXPECTED) >= 14
+
+
+def test_bad_files_start_from_a_valid_document():
+    load_scenario_text(VALID)
+
+
+@pytest.mark.parametrize("stem", sorted(BAD_EXPECTED))
+def test_bad_scenario(stem):
+    path = BAD_DIR / f"{stem}.yaml"
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    lines = info.value.errors
+    assert len(lines) == 1, lines                       # each file holds one mistake
+    for line in lines:
+        assert line.startswith(str(path)), line
+        assert "Traceback" not in line and "\n" not in line
+    assert BAD_EXPECTED[stem] in lines[0]
+
+
+def test_shipped_lookup_by_name(tmp_path, monkeypatch):
+    import sandbox.scenario as scenario_module
+
+    (tmp_path / "dam_break.yaml").write_text(VALID.replace("name: bad_example",
+                                                           "name: dam_break\n"
+                                                           "description: Water column."))
+    (tmp_path / "broken.yaml").write_text(VALID.replace("end: 0.5", "end: 0"))
+    monkeypatch.setattr(scenario_module, "scenario_dirs", lambda: [tmp_path])
+    assert load_scenario("dam_break").name == "dam_break"
+    listing = list_scenarios()
+    assert [name for name, _ in listing] == ["broken", "dam_break"]
+    assert listing[1][1] == "Water column."
+    assert listing[0][1].startswith("(invalid: ") and "time.end" in listing[0][1]
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("dam_brake")
+    assert "did you mean 'dam_break'?" in str(info.value)
