@@ -56,7 +56,7 @@ def cmd_run(args) -> int:
     if err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.engine.runtime import ARCHES
+    from sandbox.model import ARCHES
     if args.arch not in ARCHES:
         print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
+ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")   # Taichi backends (--arch)
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("slip", "no_slip", "open")
 SHAPES = ("linear", "gimp", "quadratic")

@@ -868,10 +868,12 @@ def _list_index(items: list, part: str, path: str) -> int:
     raise _SetError(f"no item of {path} is named {part!r}{hint}")
 
 
-def _set_path(data: dict, parts: Sequence[str], value: Any) -> str:
-    """Set data[parts...] = value in place; return the key path in message form."""
+def _set_path(data: dict, parts: Sequence[str], value: Any) -> tuple[str, list[str]]:
+    """Set data[parts...] = value in place; return the key path in message form and the paths
+    of the sections it had to create (errors found there are the --set's too)."""
     node: Any = data
     path = ""
+    created: list[str] = []
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         if isinstance(node, dict):
@@ -880,6 +882,7 @@ def _set_path(data: dict, parts: Sequence[str], value: Any) -> str:
                 node[part] = value
             elif node.get(part) is None:      # a missing (or empty) section is created
                 node[part] = {}
+                created.append(path)
             node = node[part]
         elif isinstance(node, list):
             index = _list_index(node, part, path)
@@ -889,7 +892,7 @@ def _set_path(data: dict, parts: Sequence[str], value: Any) -> str:
             node = node[index]
         else:
             raise _SetError(f"cannot set {part!r} inside {path}, which is {describe(node)}")
-    return path
+    return path, created
 
 
 def _apply(data: Any, overrides: Sequence[str], source: str | None):
@@ -922,7 +925,10 @@ def _apply(data: Any, overrides: Sequence[str], source: str | None):
             errors.append(f"{prefix}{label}: cannot set a key: the document is not a mapping")
             continue
         try:
-            origins[_set_path(data, parts, value)] = label
+            path, created = _set_path(data, parts, value)
+            origins[path] = label
+            for section in created:
+                origins.setdefault(section, label)
         except _SetError as exc:
             errors.append(f"{prefix}{label}: {exc}")
     return data, errors, origins

@@ -10,7 +10,7 @@ import os
 
 import taichi as ti
 
-ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")
+from sandbox.model import ARCHES
 _state = {"key": None, "generation": 0}
 
 

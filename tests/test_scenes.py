@@ -1,0 +1,87 @@
+"""The shipped scenes against their analytic and experimental references (physics.md section 8).
+
+CI-sized here; `pytest -m verification` adds the finer runs.
+"""
+import numpy as np
+import pytest
+
+from sandbox.runner import run
+from sandbox.scenario import load_scenario
+
+
+def run_scene(name, *overrides):
+    res = run(load_scenario(name, list(overrides)))
+    assert res.status == "ok", res.message
+    return res
+
+
+def column(res, key):
+    return np.array([row[key] for row in res.history])
+
+
+def test_free_fall_follows_g_t_and_keeps_its_mass():
+    res = run_scene("free_fall")
+    assert res.metrics["velocity_error"] < 1e-10
+    mass = column(res, "block.mass")
+    assert np.abs(mass - mass[0]).max() <= 1e-14 * mass[0]
+    # the metric saw most of the fall before the block reached the floor
+    t = column(res, "time")
+    vy = column(res, "block.vy")
+    early = t < 0.2
+    assert np.allclose(vy[early], -9.81 * t[early], rtol=1e-10, atol=1e-13)
+
+
+def test_colliding_blocks_conserve_momentum():
+    res = run_scene("colliding_blocks")
+    assert res.metrics["momentum_drift"] < 1e-10
+    # they did collide: the block (x < 1 at the start, moving at +0.6) was slowed down
+    parts = res.sim.particles("blocks")
+    block = parts["x"][:, 0] < np.median(parts["x"][:, 0])
+    assert parts["v"][block, 0].mean() < 0.5
+
+
+def test_hydrostatic_column_settles_to_rho_g_depth():
+    res = run_scene("hydrostatic_column")
+    assert res.metrics["pressure_error"] < 0.05
+    ke = column(res, "water.ke")
+    assert ke[-1] < 1e-3 * ke.max()           # it has settled
+
+
+@pytest.fixture(scope="module")
+def bar_errors():
+    return {}
+
+
+@pytest.mark.parametrize("cells", ["[26,1]", "[52,2]"])
+def test_vibrating_bar_frequency(cells, bar_errors):
+    res = run_scene("vibrating_bar", f"domain.cells={cells}")
+    bar_errors[cells] = res.metrics["frequency_error"]
+    assert res.metrics["frequency_error"] < 0.02
+
+
+def test_vibrating_bar_converges_under_refinement(bar_errors):
+    if len(bar_errors) < 2:
+        pytest.skip("needs both grids of test_vibrating_bar_frequency")
+    assert bar_errors["[52,2]"] < bar_errors["[26,1]"]
+
+
+@pytest.mark.verification
+def test_vibrating_bar_fine_grid_beats_default():
+    fine = run_scene("vibrating_bar", "domain.cells=[104,4]").metrics["frequency_error"]
+    default = run_scene("vibrating_bar").metrics["frequency_error"]
+    assert fine < default < 0.02
+
+
+def test_dam_break_front_against_martin_and_moyce():
+    res = run_scene("dam_break")
+    m = res.metrics
+    assert 0.1 <= m["front_shift"] <= 0.4
+    assert m["front_error"] < 0.05
+    assert np.isfinite(m["front_error_raw"])      # reported, not tuned to
+
+
+@pytest.mark.verification
+def test_dam_break_finer_grid():
+    m = run_scene("dam_break", "domain.cells=[128,80]").metrics
+    assert 0.1 <= m["front_shift"] <= 0.4
+    assert m["front_error"] < 0.05
