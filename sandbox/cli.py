@@ -36,6 +36,29 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
 
     sub.add_parser("list", help="the shipped scenarios and what each shows")
+
+    st = sub.add_parser("study", help="studies over many runs (convergence rates)")
+    stsub = st.add_subparsers(dest="study", required=True, parser_class=_Parser)
+    c = stsub.add_parser("convergence", help="sweep h and d_p/h, fit gamma and delta "
+                                             "(physics.md section 7)")
+    c.add_argument("scenario", nargs="?", default="drag_relaxation",
+                   help="a scenario with a drag_relaxation metric (default: drag_relaxation)")
+    c.add_argument("--schemes", default="bangbang_node,svf_node", metavar="S1,S2",
+                   help="interaction schemes to compare (default: bangbang_node,svf_node)")
+    c.add_argument("--cells", default="16,32,64", metavar="N1,N2",
+                   help="h sweep: cells per unit length, h = 1/N (default: 16,32,64)")
+    c.add_argument("--ppc", default="1,2,3,4", metavar="K1,K2",
+                   help="d_p/h sweep: particles per cell (default: 1,2,3,4)")
+    c.add_argument("--fixed-cells", type=int, metavar="N",
+                   help="N of the ppc sweep (default: the middle of --cells)")
+    c.add_argument("--fixed-ppc", type=int, default=2, metavar="K",
+                   help="particles per cell of the h sweep (default: 2)")
+    c.add_argument("--phase", help="whose E2 is used (default: the metric's alpha)")
+    c.add_argument("--jobs", type=int, metavar="J",
+                   help="parallel processes (default: min(CPUs, runs); 1 runs in-process)")
+    c.add_argument("--out", metavar="DIR", help="output folder (default: output/study_<name>)")
+    c.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                   help="an override added to every run (such as time.end=0.2)")
     return p
 
 
@@ -105,10 +128,35 @@ def cmd_list(args) -> int:
     return EXIT_OK
 
 
+def cmd_study(args) -> int:
+    from sandbox.scenario import ScenarioError
+    from sandbox import study
+    try:
+        schemes = study.parse_schemes(args.schemes)
+        cells = study.parse_int_list("--cells", args.cells)
+        ppcs = study.parse_int_list("--ppc", args.ppc)
+        signal.signal(signal.SIGTERM, _interrupt)
+        data = study.convergence(args.scenario, schemes, cells, ppcs,
+                                 fixed_cells=args.fixed_cells, fixed_ppc=args.fixed_ppc,
+                                 phase=args.phase, jobs=args.jobs, out_dir=args.out,
+                                 extra_overrides=args.set, log=study.print_log)
+    except (study.StudyError, ScenarioError) as err:
+        print(err, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    bad = [r for r in data["runs"] if r["status"] != "ok" and not r["reused"]]
+    for r in bad:
+        print(f"warning: {r['scheme']} N={r['cells']} ppc={r['ppc']}: {r['status']}: "
+              f"{r['message']}", file=sys.stderr)
+    print(study.fits_table(data["fits"], data["settings"]))
+    print(f"-> {data['settings']['out_dir']}")
+    return EXIT_OK
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "validate": cmd_validate, "list": cmd_list}[args.command](args)
+        return {"run": cmd_run, "validate": cmd_validate, "list": cmd_list,
+                "study": cmd_study}[args.command](args)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except BrokenPipeError:

@@ -20,6 +20,8 @@ MODELS = ("fluid", "elastic", "elastoplastic")
 SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
 ANTI_LOCKING = ("none", "cell_average", "jbar")
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
+# how particle-based SVF evaluates the other phase's volume fraction at a particle
+PHI_AT_PARTICLE = ("nodal", "cell_linear")
 
 
 @dataclass(frozen=True)
@@ -94,15 +96,31 @@ class Phase:
     material: Material
     bodies: tuple[Body, ...]
     fixed: bool = False
+    # the particles stand for (1 - porosity) of their lattice cell volume (a porous skeleton)
+    porosity: float = 0.0
+
+
+@dataclass(frozen=True)
+class Pair:
+    """The coupling of two phases: either `drag`, or `hydraulic_conductivity` with `porosity`
+    (exactly one of the two is given; the other stays None)."""
+    phases: tuple[str, str]
+    drag: float | None = None
+    hydraulic_conductivity: float | None = None
+    porosity: float | None = None
 
 
 @dataclass(frozen=True)
 class Interaction:
     scheme: str = "none"
+    # drag, hydraulic_conductivity and porosity: the default for every pair of phases
     drag: float = 0.0
     hydraulic_conductivity: float | None = None
     porosity: float | None = None
     volume_constraint: bool = True
+    pairs: tuple[Pair, ...] = ()
+    constraint_modulus: float | None = None     # None: the engine chooses
+    phi_at_particle: str = "nodal"              # one of PHI_AT_PARTICLE
 
 
 @dataclass(frozen=True)
@@ -137,7 +155,8 @@ class Scenario:
 
 
 # The scene metrics a scenario may ask for (`metrics:` mapping observer -> params), with each
-# observer's parameters: name -> (type, required). observe.py implements them; the figures each
+# observer's parameters: name -> (type, required); a parameter named phase, alpha or beta
+# must name a phase of the scenario. observe.py implements them; the figures each
 # one writes into summary.json's `metrics` are listed in METRIC_FIGURES.
 METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "free_fall": {"phase": (str, True)},
@@ -145,6 +164,8 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "hydrostatic": {"phase": (str, True), "settle_time": (float, False)},
     "vibrating_bar": {"phase": (str, True)},
     "surge_front": {"phase": (str, True), "width": (float, False)},
+    "drag_relaxation": {"alpha": (str, True), "beta": (str, True)},
+    "saturation": {},
 }
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
@@ -152,4 +173,8 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "hydrostatic": ("pressure_error",),
     "vibrating_bar": ("frequency_error", "frequency"),
     "surge_front": ("front_shift", "front_error", "front_error_raw"),
+    # names with <alpha>, <beta> are templates: the observer fills in the phase names
+    "drag_relaxation": ("E2.<alpha>", "E2_rel.<alpha>", "E2.<beta>", "E2_rel.<beta>",
+                        "shared_volume", "tau", "terminal_velocity_error"),
+    "saturation": ("max_saturation",),
 }

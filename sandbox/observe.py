@@ -231,12 +231,94 @@ class SurgeFront(Observer):
                 "front_error_raw": float(errs[0])}
 
 
+class DragRelaxation(Observer):
+    """E2.<phase> (physics.md section 7): (1/t_f) integral of |v_bar - v_RB|^2 dt of each phase's
+    mass-averaged velocity against the rigid-body solution of two bodies coupled by drag, and
+    E2_rel.<phase> = E2 / |w0|^2. The shared volume V is that of the particle-discretised
+    bodies: the volume of alpha's particles whose lattice sites lie inside beta's bodies.
+    With beta fixed: v_a = v_inf + (v_a0 - v_inf) exp(-t / tau), tau = m_a / (mu V),
+    v_inf = m_a g / (mu V), and |w0| = |v_a0 - v_inf|; terminal_velocity_error is
+    |v_bar_a(t_end) - v_inf| / |v_inf| (reported when t_end >= 5 tau)."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        from sandbox.engine.seeding import inside, seed_phase
+        scn = sim.scenario
+        self.a, self.b = params["alpha"], params["beta"]
+        ia_, ib = sim.phase_names.index(self.a), sim.phase_names.index(self.b)
+        lattice = seed_phase(scn, ia_).lattice
+        vol = sim.particles(self.a, include_inactive=True)["volume"]
+        within = np.zeros(len(lattice), dtype=bool)
+        for body in scn.phases[ib].bodies:
+            within |= inside(body, lattice[:, 0], lattice[:, 1])
+        self.V = float(vol[within].sum())
+        k = [pair for pair in sim.pairs].index(tuple(sorted((ia_, ib))))
+        self.mu = float(sim.mu_values[k])
+        d = sim.initial
+        self.ma, self.mb = d[self.a]["mass"], d[self.b]["mass"]
+        self.va0 = np.array([d[self.a]["vx"], d[self.a]["vy"]])
+        self.vb0 = np.array([d[self.b]["vx"], d[self.b]["vy"]])
+        self.g = np.array(scn.gravity, dtype=float)
+        self.fixed = scn.phases[ib].fixed
+        muV = self.mu * self.V
+        if self.fixed:
+            self.tau = self.ma / muV if muV > 0 else math.inf
+            self.v_inf = self.ma * self.g / muV if muV > 0 else np.full(2, math.nan)
+            self.w0 = float(np.linalg.norm(self.va0 - self.v_inf))
+        else:
+            M = self.ma + self.mb
+            self.tau = self.ma * self.mb / (muV * M) if muV > 0 else math.inf
+            self.w0 = float(np.linalg.norm(self.va0 - self.vb0))
+        self.t, self.ea, self.eb, self.last_va = [], [], [], self.va0
+
+    def reference(self, t):
+        decay = math.exp(-t / self.tau) if math.isfinite(self.tau) else 1.0
+        if self.fixed:
+            return self.v_inf + (self.va0 - self.v_inf) * decay, np.zeros(2)
+        M = self.ma + self.mb
+        vc = (self.ma * self.va0 + self.mb * self.vb0) / M + self.g * t
+        w = (self.va0 - self.vb0) * decay
+        return vc + self.mb / M * w, vc - self.ma / M * w
+
+    def sample(self, sim, diag):
+        va_ref, vb_ref = self.reference(sim.time)
+        va = np.array([diag[self.a]["vx"], diag[self.a]["vy"]])
+        vb = np.array([diag[self.b]["vx"], diag[self.b]["vy"]])
+        self.t.append(sim.time)
+        self.ea.append(float(np.sum((va - va_ref) ** 2)))
+        self.eb.append(float(np.sum((vb - vb_ref) ** 2)))
+        self.last_va = va
+
+    def finish(self, sim):
+        t = np.array(self.t)
+        tf = t[-1] - t[0]
+        out = {"shared_volume": self.V, "tau": self.tau}
+        for name, err in ((self.a, self.ea), (self.b, self.eb)):
+            err = np.array(err)
+            e2 = float(np.sum(0.5 * (err[1:] + err[:-1]) * np.diff(t)) / tf) if tf > 0 else math.nan
+            out[f"E2.{name}"] = e2
+            out[f"E2_rel.{name}"] = e2 / self.w0 ** 2 if self.w0 > 0 else math.nan
+        if self.fixed and t[-1] >= 5 * self.tau and np.linalg.norm(self.v_inf) > 0:
+            out["terminal_velocity_error"] = float(
+                np.linalg.norm(self.last_va - self.v_inf) / np.linalg.norm(self.v_inf))
+        return out
+
+
+class Saturation(Observer):
+    """max_saturation: the largest nodal saturation sum(phi) at the end of the run (section 6)."""
+
+    def finish(self, sim):
+        return {"max_saturation": float(sim.saturation().max())}
+
+
 OBSERVERS = {
     "free_fall": FreeFall,
     "momentum": Momentum,
     "hydrostatic": Hydrostatic,
     "vibrating_bar": VibratingBar,
     "surge_front": SurgeFront,
+    "drag_relaxation": DragRelaxation,
+    "saturation": Saturation,
 }
 
 

@@ -21,9 +21,9 @@ import numpy as np
 import yaml
 
 from .model import (
-    ANTI_LOCKING, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS, PRECISIONS, SCHEMES, SHAPES,
-    SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics, Phase, Render,
-    Scenario, Time,
+    ANTI_LOCKING, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS, PHI_AT_PARTICLE, PRECISIONS,
+    SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
+    Pair, Phase, Render, Scenario, Time,
 )
 
 __all__ = [
@@ -412,12 +412,25 @@ _BODY_GEOMETRY = {
     "polygon": {"vertices": (_Section("a list of at least 3 points [x, y]", "vertices"),
                              REQUIRED)},
 }
+_OPEN_FRACTION = _Number(0, 1, lo_open=True, hi_open=True)
+_PAIRS_WHAT = ("a list of pairs {phases: [a, b], drag: ...} or "
+               "{phases: [a, b], hydraulic_conductivity: ..., porosity: ...}")
+_COUPLING_WHAT = "drag, or hydraulic_conductivity and porosity"
 _INTERACTION = {
     "scheme": (_Choice(SCHEMES), "none"),
     "drag": (_NONNEG, 0.0),
     "hydraulic_conductivity": (_Maybe(_POS), None),
-    "porosity": (_Maybe(_Number(0, 1, lo_open=True, hi_open=True)), None),
+    "porosity": (_Maybe(_OPEN_FRACTION), None),
     "volume_constraint": (_Bool(), True),
+    "pairs": (_Section(_PAIRS_WHAT, "pairs"), None),
+    "constraint_modulus": (_Maybe(_POS), None),
+    "phi_at_particle": (_Choice(PHI_AT_PARTICLE), "nodal"),
+}
+_PAIR_FIELDS = {                 # one item of interaction.pairs; the coupling is checked after
+    "phases": (_Section("two different phase names [a, b]", "pair_phases"), REQUIRED),
+    "drag": (_Maybe(_NONNEG), None),
+    "hydraulic_conductivity": (_Maybe(_POS), None),
+    "porosity": (_Maybe(_OPEN_FRACTION), None),
 }
 _RENDER = {
     "color_by": (_Choice(COLOR_BY), "phase"),
@@ -441,6 +454,7 @@ _TOP = {
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }
 _PARAM_CHECKS = {float: _ANY, int: _Integer(), str: _String(), bool: _Bool()}
+_PHASE_PARAMS = ("phase", "alpha", "beta")     # metric parameters that name a phase
 
 
 # ----------------------------------------------------------------------------- validation
@@ -495,7 +509,8 @@ class _Validator:
             if key in spec or key in ignore:
                 continue
             hint = "" if key in foreign else _did_you_mean(key, valid)
-            self.error(_join(path, key), unknown + (hint or f" ({takes}: {', '.join(valid)})"))
+            listing = ", ".join(valid) or "nothing"
+            self.error(_join(path, key), unknown + (hint or f" ({takes}: {listing})"))
         out: dict[str, Any] = {}
         for key, (check, default) in spec.items():
             key_path = _join(path, key)
@@ -589,6 +604,7 @@ class _Validator:
             "name": (_String(PHASE_NAME_RE, "a phase name of letters, digits and '_' "
                                             "(starting with a letter or '_')"), REQUIRED),
             "fixed": (_Bool(), False),
+            "porosity": (_Number(0, 1, hi_open=True), 0.0),
             "material": (_Section("a mapping with model, density, bulk_modulus, ...",
                                   "material"), REQUIRED),
             "bodies": (_Section("a non-empty list of bodies", "bodies"), REQUIRED),
@@ -709,6 +725,61 @@ class _Validator:
                              f"found {given} without {missing}")
         return out
 
+    def pairs(self, path: str, value: Any) -> Any:
+        if value is None:
+            return []
+        if not isinstance(value, list):
+            return self.expected(path, _PAIRS_WHAT, value)
+        out, first_index = [], {}
+        for i, item in enumerate(value):
+            item_path = f"{path}[{i}]"
+            pair = self.fields(item_path, item, _PAIR_FIELDS,
+                               what="a mapping with phases and " + _COUPLING_WHAT)
+            out.append(pair)
+            if pair is BAD:
+                continue
+            self._coupling(item_path, pair)
+            names = pair["phases"]
+            if names is BAD:
+                continue
+            key = frozenset(names)
+            if key in first_index:
+                self.error(_join(item_path, "phases"),
+                           f"expected each pair of phases once, found {names[0]!r} and "
+                           f"{names[1]!r} again (also {path}[{first_index[key]}])")
+            else:
+                first_index[key] = i
+        return out
+
+    def _coupling(self, path: str, pair: Mapping[str, Any]) -> None:
+        """Exactly one of: drag, or hydraulic_conductivity with porosity."""
+        drag = pair["drag"] is not None
+        k, n = pair["hydraulic_conductivity"] is not None, pair["porosity"] is not None
+        if drag and (k or n):
+            others = " and ".join(key for key, given in (("hydraulic_conductivity", k),
+                                                         ("porosity", n)) if given)
+            self.error(path, f"expected {_COUPLING_WHAT} (not both), found drag together "
+                             f"with {others}")
+        elif k != n:
+            given, missing = ("hydraulic_conductivity", "porosity") if k \
+                else ("porosity", "hydraulic_conductivity")
+            self.error(path, f"expected hydraulic_conductivity and porosity together, "
+                             f"found {given} without {missing}")
+        elif not (drag or k):
+            self.error(path, f"expected {_COUPLING_WHAT}, found none of them")
+
+    def pair_phases(self, path: str, value: Any) -> Any:
+        what = "two different phase names [a, b]"
+        if not isinstance(value, list) or len(value) != 2:
+            return self.expected(path, what, value)
+        check = self._phase_name_check() if self.phase_names is not None else _String()
+        names = [check(self, f"{path}[{i}]", x) for i, x in enumerate(value)]
+        if BAD in names:
+            return BAD
+        if names[0] == names[1]:
+            return self.error(path, f"expected {what}, found {names[0]!r} twice")
+        return names
+
     def anti_locking(self, path: str, value: Any) -> Any:
         if isinstance(value, bool):
             return "cell_average" if value else "none"
@@ -751,11 +822,20 @@ class _Validator:
             out[name] = self.fields(name_path, params, spec, unknown="unknown parameter",
                                     takes=f"{name!r} takes",
                                     what="a mapping of parameters (or nothing)")
+            if name == "drag_relaxation" and out[name] is not BAD:
+                alpha, beta = out[name].get("alpha", BAD), out[name].get("beta", BAD)
+                if BAD not in (alpha, beta) and alpha == beta:
+                    self.error(_join(name_path, "beta"), f"expected a phase other than alpha "
+                                                         f"({alpha!r}), found {beta!r}")
         return out
 
     def _param_check(self, key: str, typ: type):
-        if key != "phase" or self.phase_names is None:
+        if key not in _PHASE_PARAMS or self.phase_names is None:
             return _PARAM_CHECKS[typ]
+        return self._phase_name_check()
+
+    def _phase_name_check(self) -> _Custom:
+        """A check that a value names one of the phases (known once `phases` is checked)."""
         names = self.phase_names
         what = "the name of a phase (" + ", ".join(names) + ")"
 
@@ -806,8 +886,13 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
     t = r["time"]
     phases = tuple(
         Phase(name=p["name"], material=Material(**p["material"]),
-              bodies=tuple(_make_body(b) for b in p["bodies"]), fixed=p["fixed"])
+              bodies=tuple(_make_body(b) for b in p["bodies"]), fixed=p["fixed"],
+              porosity=p["porosity"])
         for p in r["phases"])
+    pairs = tuple(Pair(phases=tuple(q["phases"]), drag=q["drag"],
+                       hydraulic_conductivity=q["hydraulic_conductivity"],
+                       porosity=q["porosity"])
+                  for q in r["interaction"]["pairs"])
     return Scenario(
         name=r["name"],
         description=r["description"],
@@ -818,7 +903,7 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
         numerics=Numerics(**r["numerics"]),
         boundaries=_ReadOnlyDict(r["boundaries"]),
         phases=phases,
-        interaction=Interaction(**r["interaction"]),
+        interaction=Interaction(**{**r["interaction"], "pairs": pairs}),
         anti_locking=r["anti_locking"],
         render=Render(color_by=r["render"]["color_by"], size=tuple(r["render"]["size"]),
                       fps=r["render"]["fps"]),
@@ -881,6 +966,8 @@ def _set_path(data: dict, parts: Sequence[str], value: Any) -> tuple[str, list[s
             if last:
                 node[part] = value
             elif node.get(part) is None:      # a missing (or empty) section is created
+                if parts[i + 1].isdigit():    # ... but not a list, whose items are not there
+                    raise _SetError(f"{path} has no item {parts[i + 1]} (it has none)")
                 node[part] = {}
                 created.append(path)
             node = node[part]

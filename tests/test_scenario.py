@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from sandbox.model import Scenario
+from sandbox.model import METRIC_FIGURES, METRIC_PARAMS, PHI_AT_PARTICLE, Pair, Scenario
 from sandbox.scenario import (
     ScenarioError, apply_overrides, list_scenarios, load_scenario, load_scenario_text,
     scenario_dirs, scenario_from_dict,
@@ -83,11 +83,13 @@ def test_minimal_document_loads_with_defaults():
                                    "top": "slip"}
     assert sc.interaction.scheme == "none" and sc.interaction.porosity is None
     assert sc.interaction.volume_constraint is True
+    assert sc.interaction.pairs == () and sc.interaction.constraint_modulus is None
+    assert sc.interaction.phi_at_particle == "nodal"
     assert sc.anti_locking == "none"
     assert sc.render.size == (768, 384) and sc.render.fps == 30
     assert dict(sc.metrics) == {}
     water = sc.phase("water")
-    assert water.fixed is False
+    assert water.fixed is False and water.porosity == 0.0
     assert water.material.model == "fluid" and water.material.viscosity == 0.0
     assert water.material.bulk_modulus == 2.0e6
     assert water.bodies[0].velocity == (0.0, 0.0)
@@ -238,6 +240,205 @@ def test_top_level_must_be_a_mapping():
         scenario_from_dict([1, 2])                                  # type: ignore[arg-type]
 
 
+# ----------------------------------------------------------------------------- porous phases,
+# interaction pairs and the multiphase metrics
+
+TWO = VALID + """\
+  - name: stone
+    fixed: true
+    porosity: 0.4
+    material: {model: elastic, density: 2600, bulk_modulus: 1.0e7, shear_modulus: 5.0e6}
+    bodies:
+      - {shape: box, min: [1.0, 0.0], max: [2.0, 0.5]}
+"""
+
+
+def test_phase_porosity():
+    sc = load_scenario_text(TWO)
+    assert sc.phase("stone").porosity == 0.4 and sc.phase("water").porosity == 0.0
+    assert isinstance(sc.resolved["phases"][1]["porosity"], float)
+    assert load_scenario_text(TWO.replace("porosity: 0.4", "porosity: 0")).phases[1].porosity == 0
+    for bad, shown in [("1", "1"), ("1.5", "1.5"), ("-0.1", "-0.1"), ("high", "'high' (a string)"),
+                       ("true", "true (a boolean)")]:
+        (line,) = errors_of(TWO.replace("porosity: 0.4", f"porosity: {bad}"))
+        assert line == f"x.yaml: phases[1].porosity: expected a number in [0, 1), found {shown}"
+    (line,) = errors_of(TWO, ["phases.stone.porosity=1"])
+    assert line == "x.yaml: --set phases.stone.porosity=1: expected a number in [0, 1), found 1"
+
+
+def test_interaction_pairs_valid():
+    sc = load_scenario_text(TWO + """\
+interaction:
+  drag: 2
+  pairs:
+    - {phases: [water, stone], hydraulic_conductivity: 1e-3, porosity: 0.4}
+""")
+    (pair,) = sc.interaction.pairs
+    assert pair == Pair(phases=("water", "stone"), hydraulic_conductivity=1e-3, porosity=0.4)
+    assert pair.drag is None and isinstance(pair.phases, tuple)
+    assert sc.interaction.drag == 2.0                  # the default for the other pairs stays
+    sc = load_scenario_text(TWO + "interaction: {pairs: [{phases: [stone, water], drag: 0}]}\n")
+    assert sc.interaction.pairs == (Pair(phases=("stone", "water"), drag=0.0),)
+    assert load_scenario_text(TWO + "interaction: {pairs: []}\n").interaction.pairs == ()
+    assert load_scenario_text(TWO + "interaction: {pairs: }\n").interaction.pairs == ()
+    # plain data in resolved, and the resolved form reads back to the same scenario
+    assert json.loads(json.dumps(sc.resolved))["interaction"]["pairs"] == [
+        {"phases": ["stone", "water"], "drag": 0.0, "hydraulic_conductivity": None,
+         "porosity": None}]
+    assert scenario_from_dict(sc.resolved, "x") == load_scenario_text(
+        TWO + "interaction: {pairs: [{phases: [stone, water], drag: 0}]}\n", "x")
+    assert hash(sc) == hash(copy.deepcopy(sc)) and pickle.loads(pickle.dumps(sc)) == sc
+
+
+def test_interaction_pairs_three_phases():
+    third = TWO.replace("max: [1.0, 0.5]}", "max: [1.0, 0.25]}", 1) + """\
+  - name: air
+    material: {model: fluid, density: 1.2, bulk_modulus: 1.0e5}
+    bodies:
+      - {shape: box, min: [0.0, 0.25], max: [1.0, 0.5]}
+interaction:
+  pairs:
+    - {phases: [water, stone], drag: 10}
+    - {phases: [air, stone], hydraulic_conductivity: 0.5, porosity: 0.4}
+    - {phases: [air, water], drag: 1}
+"""
+    sc = load_scenario_text(third)
+    assert [p.phases for p in sc.interaction.pairs] == [("water", "stone"), ("air", "stone"),
+                                                        ("air", "water")]
+
+
+@pytest.mark.parametrize("pairs, message", [
+    ("[{phases: [water, sand], drag: 5}]",
+     "interaction.pairs[0].phases[1]: expected the name of a phase (water, stone), "
+     "found 'sand' (a string)"),
+    ("[{phases: [water, stne], drag: 5}]", "(did you mean 'stone'?)"),
+    ("[{phases: [water, water], drag: 5}]",
+     "interaction.pairs[0].phases: expected two different phase names [a, b], "
+     "found 'water' twice"),
+    ("[{phases: [water], drag: 5}]",
+     "interaction.pairs[0].phases: expected two different phase names [a, b], "
+     "found ['water'] (a list of 1)"),
+    ("[{drag: 5}]",
+     "interaction.pairs[0].phases: expected two different phase names [a, b], "
+     "found no value (required key missing)"),
+    ("[{phases: [water, stone], drag: 5}, {phases: [stone, water], drag: 1}]",
+     "interaction.pairs[1].phases: expected each pair of phases once, found 'stone' and "
+     "'water' again (also interaction.pairs[0])"),
+    ("[{phases: [water, stone], drag: 5, hydraulic_conductivity: 1e-3, porosity: 0.4}]",
+     "interaction.pairs[0]: expected drag, or hydraulic_conductivity and porosity (not both), "
+     "found drag together with hydraulic_conductivity and porosity"),
+    ("[{phases: [water, stone], drag: 5, porosity: 0.4}]",
+     "found drag together with porosity"),
+    ("[{phases: [water, stone]}]",
+     "interaction.pairs[0]: expected drag, or hydraulic_conductivity and porosity, "
+     "found none of them"),
+    ("[{phases: [water, stone], porosity: 0.4}]",
+     "interaction.pairs[0]: expected hydraulic_conductivity and porosity together, "
+     "found porosity without hydraulic_conductivity"),
+    ("[{phases: [water, stone], hydraulic_conductivity: 1e-3}]",
+     "found hydraulic_conductivity without porosity"),
+    ("[{phases: [water, stone], drag: -1}]",
+     "interaction.pairs[0].drag: expected a number >= 0, found -1"),
+    ("[{phases: [water, stone], hydraulic_conductivity: 0, porosity: 0.4}]",
+     "interaction.pairs[0].hydraulic_conductivity: expected a number > 0, found 0"),
+    ("[{phases: [water, stone], hydraulic_conductivity: 1e-3, porosity: 1}]",
+     "interaction.pairs[0].porosity: expected a number in (0, 1), found 1"),
+    ("[{phases: [water, stone], drg: 5}]",
+     "interaction.pairs[0].drg: unknown key (did you mean 'drag'?)"),
+    ("[5]", "interaction.pairs[0]: expected a mapping with phases and drag, or "
+            "hydraulic_conductivity and porosity, found 5"),
+    ("{phases: [water, stone], drag: 5}", "interaction.pairs: expected a list of pairs"),
+])
+def test_interaction_pairs_invalid(pairs, message):
+    lines = errors_of(TWO + f"interaction: {{pairs: {pairs}}}\n")
+    assert len(lines) == 1 or "drg" in message, lines          # drg: and then no coupling
+    assert message in lines[0], lines
+
+
+def test_interaction_pairs_checked_without_valid_phases():
+    # with a broken phase list the pair names cannot be checked, but nothing crashes
+    text = TWO.replace("name: stone", "name: 'bad name'") + (
+        "interaction: {pairs: [{phases: [water, stone], drag: 5}]}\n")
+    (line,) = errors_of(text)
+    assert "phases[1].name: expected a phase name" in line
+
+
+def test_constraint_modulus_and_phi_at_particle():
+    sc = load_scenario_text(VALID + "interaction: {constraint_modulus: 1e6, "
+                                    "phi_at_particle: cell_linear}\n")
+    assert sc.interaction.constraint_modulus == 1e6
+    assert sc.interaction.phi_at_particle == "cell_linear"
+    assert PHI_AT_PARTICLE == ("nodal", "cell_linear")
+    assert load_scenario_text(VALID + "interaction: {constraint_modulus: null}\n"
+                              ).interaction.constraint_modulus is None
+    lines = errors_of(VALID + "interaction: {constraint_modulus: 0, phi_at_particle: nodl}\n")
+    assert lines == [
+        "x.yaml: interaction.constraint_modulus: expected a number > 0, found 0",
+        "x.yaml: interaction.phi_at_particle: expected one of nodal, cell_linear, "
+        "found 'nodl' (a string) (did you mean 'nodal'?)",
+    ]
+    (line,) = errors_of(VALID, ["interaction.constraint_modulus=-1"])
+    assert line == ("x.yaml: --set interaction.constraint_modulus=-1: "
+                    "expected a number > 0, found -1")
+
+
+def test_overrides_reach_into_pairs_by_index():
+    text = TWO + "interaction:\n  pairs:\n    - {phases: [water, stone], drag: 1}\n"
+    sc = load_scenario_text(text, overrides=["interaction.pairs.0.drag=5"])
+    assert sc.interaction.pairs[0].drag == 5.0
+    sc = load_scenario_text(text, overrides=["interaction.pairs.0.phases=[stone, water]"])
+    assert sc.interaction.pairs[0].phases == ("stone", "water")
+    (line,) = errors_of(text, ["interaction.pairs.0.drag=-5"])
+    assert line == "x.yaml: --set interaction.pairs.0.drag=-5: expected a number >= 0, found -5"
+    (line,) = errors_of(text, ["interaction.pairs.0.porosity=0.3"])
+    assert line.startswith("x.yaml: interaction.pairs[0]: expected drag, or hydraulic_")
+    (line,) = errors_of(text, ["interaction.pairs.1.drag=5"])
+    assert "--set interaction.pairs.1.drag=5: interaction.pairs has no item 1 (it has 1" in line
+    (line,) = errors_of(TWO, ["interaction.pairs.0.drag=5"])
+    assert line == ("x.yaml: --set interaction.pairs.0.drag=5: interaction.pairs has no item 0 "
+                    "(it has none)")
+
+
+def test_multiphase_metrics():
+    assert METRIC_PARAMS["drag_relaxation"] == {"alpha": (str, True), "beta": (str, True)}
+    assert METRIC_PARAMS["saturation"] == {}
+    assert METRIC_FIGURES["drag_relaxation"] == (
+        "E2.<alpha>", "E2_rel.<alpha>", "E2.<beta>", "E2_rel.<beta>", "shared_volume", "tau",
+        "terminal_velocity_error")
+    assert METRIC_FIGURES["saturation"] == ("max_saturation",)
+    assert set(METRIC_PARAMS) == set(METRIC_FIGURES)
+    sc = load_scenario_text(TWO + "metrics:\n  drag_relaxation: {alpha: water, beta: stone}\n"
+                                  "  saturation:\n")
+    assert sc.metrics == {"drag_relaxation": {"alpha": "water", "beta": "stone"},
+                          "saturation": {}}
+    assert load_scenario_text(TWO + "metrics: [saturation]\n").metrics == {"saturation": {}}
+
+
+@pytest.mark.parametrize("params, message", [
+    ("{alpha: water, beta: water}",
+     "metrics.drag_relaxation.beta: expected a phase other than alpha ('water'), found 'water'"),
+    ("{alpha: watr, beta: stone}",
+     "metrics.drag_relaxation.alpha: expected the name of a phase (water, stone), found "
+     "'watr' (a string) (did you mean 'water'?)"),
+    ("{alpha: water, beta: sand}",
+     "metrics.drag_relaxation.beta: expected the name of a phase (water, stone), found 'sand'"),
+    ("{alpha: water}",
+     "metrics.drag_relaxation.beta: expected the name of a phase (water, stone), found no "
+     "value (required key missing)"),
+    ("{alpha: water, beta: stone, speed: 1}",
+     "metrics.drag_relaxation.speed: unknown parameter ('drag_relaxation' takes: alpha, beta)"),
+])
+def test_drag_relaxation_invalid(params, message):
+    (line,) = errors_of(TWO + f"metrics: {{drag_relaxation: {params}}}\n")
+    assert message in line
+
+
+def test_saturation_takes_no_parameters():
+    (line,) = errors_of(VALID + "metrics: {saturation: {phase: water}}\n")
+    assert line == ("x.yaml: metrics.saturation.phase: unknown parameter "
+                    "('saturation' takes: nothing)")
+
+
 # ----------------------------------------------------------------------------- --set overrides
 
 def test_overrides_dotted_index_and_phase_name():
@@ -382,6 +583,14 @@ BAD_EXPECTED = {
     "unknown_boundary_kind": "boundaries.left: expected one of slip, no_slip, open, "
                              "found 'sticky'",
     "top_level_list": "expected a mapping of scenario keys at the top level",
+    "pair_unknown_phase": "interaction.pairs[0].phases[1]: expected the name of a phase "
+                          "(water), found 'sand'",
+    "pair_drag_and_conductivity": "interaction.pairs[0]: expected drag, or "
+                                  "hydraulic_conductivity and porosity (not both), found drag "
+                                  "together with hydraulic_conductivity and porosity",
+    "phase_porosity_out_of_range": "phases[0].porosity: expected a number in [0, 1), found 1.0",
+    "drag_relaxation_same_phase": "metrics.drag_relaxation.beta: expected a phase other than "
+                                  "alpha ('water'), found 'water'",
 }
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
+from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
 from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, drucker_prager,
                                       make_return_mapping, wave_speed)
@@ -119,6 +120,24 @@ class Simulation:
         self.gv = ti.Vector.field(2, fp, shape=gshape)     # updated velocity v^{n+1}
         self.gw = ti.Vector.field(2, fp, shape=gshape)     # v^n (FLIP), then MUSL's remapped velocity
 
+        # --- interaction (physics.md sections 3, 4, 6): only scenes with more than one phase ---
+        self.multiphase = P > 1
+        self.pairs = ia.pairs_of(P)
+        self.phi_mode = getattr(scn.interaction, "phi_at_particle", "nodal")
+        if self.multiphase:
+            npair = len(self.pairs)
+            self.gvol = ti.field(fp, shape=gshape)                        # sum N V_p
+            self.gdrag = ti.Vector.field(2, fp, shape=gshape)             # interaction force
+            self.gpf = ti.Vector.field(2, fp, shape=(npair, 2) + gshape[1:])  # one-sided sums
+            self.gdfac = ti.field(fp, shape=(npair,) + gshape[1:])       # particle drag factor
+            self.node_int = ti.field(fp, shape=gshape[1:])               # integral of N_I
+            self.mu = ti.field(fp, shape=npair)
+            self.pair_of = ti.field(ti.i32, shape=(P, P))
+            self.kc = ti.field(fp, shape=())                             # constraint modulus
+            self.drag_rate = ti.field(fp, shape=())
+            self.cvol = ti.field(fp, shape=(P, self.nx, self.ny))        # cell-wise reconstruction
+            self.cmom = ti.Vector.field(2, fp, shape=(P, self.nx, self.ny))
+
         # --- live settings and reductions -------------------------------------------------
         self.flip_ratio = ti.field(fp, shape=())
         self.damping = ti.field(fp, shape=())
@@ -137,13 +156,20 @@ class Simulation:
         self._return_mapping = make_return_mapping(fp)
 
         self._load(seeds)
+        inter = scn.interaction
+        self.scheme = inter.scheme if self.multiphase else "none"
+        self.volume_constraint = bool(inter.volume_constraint) and self.multiphase
+        self.schemes_compiled: set[str] = set()
+        if self.multiphase:
+            self._load_interaction()
         self.time = 0.0
         self.steps = 0
         self.last_dt = StepInfo(0.0, "none")
         self.wave_speeds = np.array([0.0 if ph.fixed else wave_speed(ph.material)
                                      for ph in scn.phases])
         self.dt_limits: list[DtLimit] = [DtLimit("cfl", _cfl_limit),
-                                         DtLimit("viscous", _viscous_limit)]
+                                         DtLimit("viscous", _viscous_limit),
+                                         DtLimit("drag", _drag_limit)]
         self.initial = self.diagnostics()
         self.runaway.fill(1e30)
         self.c_wave.from_numpy(self.wave_speeds.astype(np.float64 if fp == ti.f64 else np.float32))
@@ -153,6 +179,7 @@ class Simulation:
         self.runaway_speed = 100.0 * (self.wave_speeds + self.speed_scale) + 1e-12
         self.runaway.from_numpy(self.runaway_speed.astype(np.float64 if fp == ti.f64 else np.float32))
         self._cfl_dt = self._scan_kernel(scn.time.cfl * h)
+        self._estimate_drag()
 
     # ------------------------------------------------------------------------------------
     def _load(self, seeds):
@@ -164,7 +191,7 @@ class Simulation:
             a, b = self.offsets[i], self.offsets[i + 1]
             x[a:b] = s.x
             v[a:b] = 0.0 if ph.fixed else s.v
-            V0[a:b] = s.volume
+            V0[a:b] = s.volume * (1.0 - getattr(ph, "porosity", 0.0))   # a porous phase's share
             m[a:b] = ph.material.density * s.volume
             pid[a:b] = i
             act[a:b] = 1
@@ -188,6 +215,27 @@ class Simulation:
         self.outflow.fill(0.0)
         self.clamped.fill(0)
 
+    def _load_interaction(self):
+        scn = self.scenario
+        lp = 0.5 / scn.numerics.particles_per_cell
+        ix = ia.node_integrals_1d(self.shape, self.nx, self.h, lp, PAD)
+        iy = ia.node_integrals_1d(self.shape, self.ny, self.h, lp, PAD)
+        self.node_int.from_numpy(np.outer(ix, iy))
+        table = np.full((self.nphase, self.nphase), -1, dtype=np.int32)
+        for k, (a, b) in enumerate(self.pairs):
+            table[a, b] = table[b, a] = k
+        self.pair_of.from_numpy(table)
+        self._set_mu(ia.drag_coefficients(scn, self.scheme))
+        kc = scn.interaction.constraint_modulus if getattr(
+            scn.interaction, "constraint_modulus", None) else max(
+            [ph.material.bulk_modulus for ph in scn.phases if not ph.fixed] or [1.0])
+        self.kc[None] = kc
+        self.drag_rate[None] = 0.0
+
+    def _set_mu(self, mus):
+        self.mu_values = np.asarray(mus, dtype=float)
+        self.mu.from_numpy(self.mu_values.astype(np.float64 if self.fp == ti.f64 else np.float32))
+
     # --- the effects this scene compiles (summary.json lists them) ----------------------
     @property
     def compiled_effects(self) -> list[str]:
@@ -201,6 +249,11 @@ class Simulation:
             eff.append("gravity")
         if any(w == WALL["open"] for w in self.walls):
             eff.append("open_boundary")
+        if self.multiphase:
+            eff.append("volume_fractions")
+            eff += [f"interaction:{s}" for s in sorted(self.schemes_compiled) if s != "none"]
+            if self.volume_constraint:
+                eff.append("volume_constraint")
         return eff
 
     # --- live settings ------------------------------------------------------------------
@@ -214,8 +267,28 @@ class Simulation:
             if not self.has_gravity and any(float(g) != 0.0 for g in value):
                 raise ValueError("this scene was built without gravity; set it in the scenario")
             self.gravity[None] = [float(g) for g in value]
+        elif name in ("scheme", "drag", "volume_constraint"):
+            if not self.multiphase:
+                raise ValueError(f"{name}: this scene has one phase, so no interaction")
+            if name == "scheme":
+                if value not in ia.SCHEMES:
+                    raise ValueError(f"scheme: expected one of {', '.join(ia.SCHEMES)}, found {value!r}")
+                self.scheme = value
+                inter = self.scenario.interaction
+                if inter.hydraulic_conductivity is not None or getattr(inter, "pairs", ()):
+                    self._set_mu(ia.drag_coefficients(self.scenario, value))   # mu depends on the form
+                self._estimate_drag()
+            elif name == "drag":
+                mus = np.broadcast_to(np.asarray(value, dtype=float), (len(self.pairs),))
+                if (mus < 0).any():
+                    raise ValueError("drag: expected a coefficient >= 0")
+                self._set_mu(mus)
+                self._estimate_drag()
+            else:
+                self.volume_constraint = bool(value)
         else:
-            raise KeyError(f"unknown runtime setting {name!r}; expected flip_ratio, damping, gravity")
+            raise KeyError(f"unknown runtime setting {name!r}; expected flip_ratio, damping, "
+                           f"gravity, scheme, drag, volume_constraint")
 
     # =====================================================================================
     # kernels
@@ -229,6 +302,18 @@ class Simulation:
             self.gm[I] = 0.0
             self.gp[I] = ti.Vector.zero(self.fp, 2)
             self.gf[I] = ti.Vector.zero(self.fp, 2)
+        if ti.static(self.multiphase):
+            for I in ti.grouped(self.gm):
+                self.gvol[I] = 0.0
+                self.gdrag[I] = ti.Vector.zero(self.fp, 2)
+            for I in ti.grouped(self.gpf):
+                self.gpf[I] = ti.Vector.zero(self.fp, 2)
+            for I in ti.grouped(self.gdfac):
+                self.gdfac[I] = 0.0
+            if ti.static(self.phi_mode == "cell_linear"):
+                for I in ti.grouped(self.cvol):
+                    self.cvol[I] = 0.0
+                    self.cmom[I] = ti.Vector.zero(self.fp, 2)
 
     @ti.func
     def _p2g(self):
@@ -256,6 +341,14 @@ class Simulation:
                     self.gm[ph, node[0], node[1]] += N * mp
                     self.gp[ph, node[0], node[1]] += N * mp * mom
                     self.gf[ph, node[0], node[1]] += force
+                    if ti.static(self.multiphase):
+                        self.gvol[ph, node[0], node[1]] += N * vol
+                if ti.static(self.multiphase and self.phi_mode == "cell_linear"):
+                    c = ti.min(ti.max(ti.cast(ti.floor(xp / self.h), ti.i32), 0),
+                               ti.Vector([self.nx - 1, self.ny - 1]))
+                    xc = (ti.cast(c, self.fp) + 0.5) * self.h
+                    self.cvol[ph, c[0], c[1]] += vol
+                    self.cmom[ph, c[0], c[1]] += (xp - xc) * vol
 
     @ti.func
     def _walls(self, i, j, v):
@@ -284,7 +377,14 @@ class Simulation:
         return v
 
     @ti.func
-    def _grid_update(self, dt):
+    def _grid_update(self, dt, scheme: ti.template()):
+        if ti.static(self.multiphase):
+            self._grid_update_multi(dt, scheme)
+        else:
+            self._grid_update_single(dt)
+
+    @ti.func
+    def _grid_update_single(self, dt):
         decay = ti.exp(-self.damping[None] * dt)
         for ph, i, j in self.gm:
             m = self.gm[ph, i, j]
@@ -296,6 +396,192 @@ class Simulation:
                 v_new = self._walls(i, j, v_new)
             self.gv[ph, i, j] = v_new
             self.gw[ph, i, j] = v_old
+
+    @ti.func
+    def _phi(self, ph, i, j):
+        """Smooth volume fraction of phase ph at node (i, j) (physics.md section 3)."""
+        vint = self.node_int[i, j]
+        phi = ti.cast(0.0, self.fp)
+        if vint > 0:
+            phi = self.gvol[ph, i, j] / vint
+        return phi
+
+    @ti.func
+    def _grid_update_multi(self, dt, scheme: ti.template()):
+        """Per node: velocities without drag, the interaction (section 4), walls, fixed phases.
+
+        Particle-based schemes arrive as forces (one-sided sums with the equilibrium correction);
+        node-based ones are integrated exactly per pair, which is unconditionally stable and keeps
+        the pair's momentum: w = v_a - v_b relaxes as w exp(-dt D (1/m_a + 1/m_b))."""
+        decay = ti.exp(-self.damping[None] * dt)
+        P = ti.static(self.nphase)
+        for i, j in self.node_int:
+            ms = ti.Vector.zero(self.fp, P)
+            vo = ti.Matrix.zero(self.fp, P, 2)
+            vs = ti.Matrix.zero(self.fp, P, 2)
+            if ti.static(scheme in ia.PARTICLE_BASED):
+                for k in ti.static(range(len(self.pairs))):
+                    a, b = ti.static(self.pairs[k])
+                    # equilibrium correction: the pair's forces then sum to zero; a node where
+                    # one phase has no mass cannot take its share, so the pair acts there not at all
+                    if self.gm[a, i, j] > 0 and self.gm[b, i, j] > 0:
+                        f0 = self.gpf[k, 0, i, j]
+                        f1 = self.gpf[k, 1, i, j]
+                        corr = -0.5 * (f0 + f1)
+                        self.gdrag[a, i, j] += f0 + corr
+                        self.gdrag[b, i, j] += f1 + corr
+            for ph in ti.static(range(P)):
+                m = self.gm[ph, i, j]
+                ms[ph] = m
+                if m > 0 and self.fixed[ph] == 0:
+                    v_old = self.gp[ph, i, j] / m
+                    v_st = v_old + dt * (self.gf[ph, i, j] + self.gdrag[ph, i, j]) / m
+                    for d in ti.static(range(2)):
+                        vo[ph, d] = v_old[d]
+                        vs[ph, d] = v_st[d]
+            if ti.static(scheme in ia.NODE_BASED):
+                for k in ti.static(range(len(self.pairs))):
+                    a, b = ti.static(self.pairs[k])
+                    ma = ms[a]
+                    mb = ms[b]
+                    mu = self.mu[k]
+                    fa = self.fixed[a]
+                    fb = self.fixed[b]
+                    if ma > 0 and mb > 0 and mu > 0 and (fa == 0 or fb == 0):
+                        D = mu * self.h * self.h
+                        if ti.static(scheme in ia.SVF):
+                            D *= self._phi(a, i, j) * self._phi(b, i, j)
+                        va = ti.Vector([vs[a, 0], vs[a, 1]])
+                        vb = ti.Vector([vs[b, 0], vs[b, 1]])
+                        na = va
+                        nb = vb
+                        if fa == 0 and fb == 0:
+                            M = ma + mb
+                            vc = (ma * va + mb * vb) / M
+                            w = (va - vb) * ti.exp(-dt * D * (1.0 / ma + 1.0 / mb))
+                            na = vc + (mb / M) * w
+                            nb = vc - (ma / M) * w
+                        elif fb == 1:
+                            na = va * ti.exp(-dt * D / ma)
+                        else:
+                            nb = vb * ti.exp(-dt * D / mb)
+                        fab = ma * (na - va) / dt if fa == 0 else -mb * (nb - vb) / dt
+                        self.gdrag[a, i, j] += fab
+                        self.gdrag[b, i, j] -= fab
+                        for d in ti.static(range(2)):
+                            vs[a, d] = na[d]
+                            vs[b, d] = nb[d]
+            for ph in ti.static(range(P)):
+                v_new = ti.Vector([vs[ph, 0], vs[ph, 1]]) * decay
+                if ms[ph] > 0 and self.fixed[ph] == 0:
+                    v_new = self._walls(i, j, v_new)
+                self.gv[ph, i, j] = v_new
+                self.gw[ph, i, j] = ti.Vector([vo[ph, 0], vo[ph, 1]])
+
+    @ti.func
+    def _phi_at(self, b, xp, base, w):
+        """phi of phase b at a point: from the nodal field, or the cell-wise linear
+        reconstruction phi_0 + grad phi . (x - x_c) (section 3), as the scene chose."""
+        phi = ti.cast(0.0, self.fp)
+        if ti.static(self.phi_mode == "cell_linear"):
+            c = ti.min(ti.max(ti.cast(ti.floor(xp / self.h), ti.i32), 0),
+                       ti.Vector([self.nx - 1, self.ny - 1]))
+            xc = (ti.cast(c, self.fp) + 0.5) * self.h
+            h2 = self.h * self.h
+            grad = (12.0 / (h2 * h2)) * self.cmom[b, c[0], c[1]]
+            phi = self.cvol[b, c[0], c[1]] / h2 + grad.dot(xp - xc)
+        else:
+            for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                node = self._node(base, a_, b_)
+                phi += w[a_, 0] * w[b_, 1] * self._phi(b, node[0], node[1])
+        return phi
+
+    @ti.func
+    def _particle_drag(self, scheme: ti.template()):
+        """One-sided particle sums (section 4): on each particle p of phase a from phase b,
+        N_I mu (v_h^b(x_p) - v_p) V_p, times phi^b(x_p) for SVF (clamped to [0, 1] when
+        capped), where b is present at x_p. v_h^b is b's nodal velocity averaged over the
+        particle's nodes that carry b's mass."""
+        for p in range(self.n):
+            if self.active[p] == 1:
+                a = self.pid[p]
+                xp = self.x[p]
+                base, w, dw = self._stencil(xp)
+                vol = self.vol0[p] * self.J[p]
+                vp = self.v[p]
+                for b in ti.static(range(self.nphase)):
+                    k = self.pair_of[a, b]
+                    if a != b and self.mu[k] > 0:
+                        wsum = ti.cast(0.0, self.fp)
+                        vb = ti.Vector.zero(self.fp, 2)
+                        for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                            node = self._node(base, a_, b_)
+                            m = self.gm[b, node[0], node[1]]
+                            if m > 0:
+                                N = w[a_, 0] * w[b_, 1]
+                                wsum += N
+                                vb += N * self.gp[b, node[0], node[1]] / m
+                        if wsum > 0:
+                            frac = ti.cast(1.0, self.fp)
+                            if ti.static(scheme in ia.SVF):
+                                frac = self._phi_at(b, xp, base, w)
+                                if ti.static(scheme == ia.CODE["svf_capped"]):
+                                    frac = ti.min(ti.max(frac, 0.0), 1.0)
+                            factor = self.mu[k] * vol * frac
+                            force = factor * (vb / wsum - vp)
+                            side = 0 if a < b else 1
+                            for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                                node = self._node(base, a_, b_)
+                                N = w[a_, 0] * w[b_, 1]
+                                self.gpf[k, side, node[0], node[1]] += N * force
+                                self.gdfac[k, node[0], node[1]] += N * factor
+
+    @ti.func
+    def _constraint(self):
+        """Volume constraint (section 6): a penalty pressure p_c = K_c max(0, s - 1) on the nodal
+        saturation s = sum phi pushes every moving phase down its gradient in proportion to its
+        volume: f_I += -V_p N_I(x_p) grad p_c(x_p), grad p_c(x_p) = sum_J p_c,J grad N_J(x_p).
+        It acts only where phases over-fill; it is a restoring force, not an exchange between
+        phases, so while it acts the mixture's momentum is not kept (a fixed phase takes it)."""
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                xp = self.x[p]
+                base, w, dw = self._stencil(xp)
+                grad = ti.Vector.zero(self.fp, 2)
+                for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                    node = self._node(base, a_, b_)
+                    sat = ti.cast(0.0, self.fp)
+                    for q in ti.static(range(self.nphase)):
+                        sat += self._phi(q, node[0], node[1])
+                    if sat > 1.0:
+                        gradN = ti.Vector([dw[a_, 0] * w[b_, 1], w[a_, 0] * dw[b_, 1]])
+                        grad += self.kc[None] * (sat - 1.0) * gradN
+                if grad.norm() > 0:
+                    vol = self.vol0[p] * self.J[p]
+                    for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                        node = self._node(base, a_, b_)
+                        self.gf[ph, node[0], node[1]] += -vol * w[a_, 0] * w[b_, 1] * grad
+
+    @ti.func
+    def _drag_rate(self):
+        """Largest explicit drag rate D (1/m_a + 1/m_b) over nodes and pairs (particle schemes;
+        D = the mean of the two one-sided drag factors). dt <= cfl / rate keeps it monotone."""
+        self.drag_rate[None] = 0.0
+        for k, i, j in self.gdfac:
+            D = 0.5 * self.gdfac[k, i, j]
+            if D > 0:
+                rate = ti.cast(0.0, self.fp)
+                for q in ti.static(range(len(self.pairs))):
+                    if q == k:
+                        a, b = ti.static(self.pairs[q])
+                        ma = self.gm[a, i, j]
+                        mb = self.gm[b, i, j]
+                        if ma > 0 and self.fixed[a] == 0:
+                            rate += D / ma
+                        if mb > 0 and self.fixed[b] == 0:
+                            rate += D / mb
+                ti.atomic_max(self.drag_rate[None], rate)
 
     @ti.func
     def _g2p_velocity(self, dt):
@@ -461,19 +747,39 @@ class Simulation:
         return result
 
     @ti.kernel
-    def _substep(self, dt_: ti.f64, cfl_h: ti.f64) -> ti.f64:
+    def _substep(self, dt_: ti.f64, cfl_h: ti.f64, scheme: ti.template(),
+                 constraint: ti.template()) -> ti.f64:
         """One whole step in one launch: each top-level loop below runs after the one before.
-        Returns the next CFL step, or -1 if the state went unstable (see _scan)."""
+        `scheme` and `constraint` are compile-time: one cached variant per choice, compiled on
+        first use. Returns the next CFL step, or -1 if the state went unstable (see _scan)."""
         dt = ti.cast(dt_, self.fp)
         self._clear_grid()
         self._p2g()
-        self._grid_update(dt)
+        if ti.static(constraint):
+            self._constraint()
+        if ti.static(scheme in ia.PARTICLE_BASED):
+            self._particle_drag(scheme)
+        self._grid_update(dt, scheme)
         self._g2p_velocity(dt)
         if ti.static(self.update == "musl"):
             self._p2g_momentum()
             self._grid_remap()
             self._g2p_musl(dt)
+        if ti.static(scheme in ia.PARTICLE_BASED):
+            self._drag_rate()
         return self._scan(cfl_h)
+
+    @ti.kernel
+    def _estimate_drag_kernel(self, scheme: ti.template()):
+        """The particle schemes' drag rate of the current state (before a step has run)."""
+        self._clear_grid()
+        self._p2g()
+        self._particle_drag(scheme)
+        self._drag_rate()
+
+    def _estimate_drag(self):
+        if self.multiphase and ia.CODE[self.scheme] in ia.PARTICLE_BASED:
+            self._estimate_drag_kernel(ia.CODE[self.scheme])
 
     @ti.kernel
     def _scan_kernel(self, cfl_h: ti.f64) -> ti.f64:
@@ -526,7 +832,10 @@ class Simulation:
     def _step(self, info: StepInfo) -> StepInfo:
         self._check_alive()
         dt = info.dt
-        self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h)
+        code = ia.CODE[self.scheme]
+        self.schemes_compiled.add(self.scheme)
+        self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h, code,
+                                     bool(self.volume_constraint))
         self.time += dt
         self.steps += 1
         self.last_dt = info
@@ -606,16 +915,39 @@ class Simulation:
         }
         return {k: val[keep] for k, val in arrays.items()}
 
-    def nodal(self, phase: str | int) -> dict[str, np.ndarray]:
-        """One phase's nodal mass and velocity on the (nx+1) x (ny+1) nodes of the box."""
+    def nodal(self, phase: str | int, ghosts: bool = False) -> dict[str, np.ndarray]:
+        """One phase's nodal fields of the last step on the (nx+1) x (ny+1) nodes of the box (or
+        the whole grid with its ghost nodes): mass, velocity; with several phases also the
+        volume fraction phi and the interaction force."""
         i = phase if isinstance(phase, int) else self.phase_names.index(phase)
-        sl = (i, slice(PAD, PAD + self.nx + 1), slice(PAD, PAD + self.ny + 1))
-        return {"mass": self.gm.to_numpy()[sl], "velocity": self.gv.to_numpy()[sl]}
+        sl = (i, slice(None), slice(None)) if ghosts else (
+            i, slice(PAD, PAD + self.nx + 1), slice(PAD, PAD + self.ny + 1))
+        out = {"mass": self.gm.to_numpy()[sl], "velocity": self.gv.to_numpy()[sl]}
+        if self.multiphase:
+            vint = self.node_int.to_numpy()
+            with np.errstate(divide="ignore", invalid="ignore"):
+                phi = np.where(vint > 0, self.gvol.to_numpy()[i] / vint, 0.0)
+            out["phi"] = phi[sl[1:]]
+            out["drag_force"] = self.gdrag.to_numpy()[sl]
+        return out
+
+    def saturation(self) -> np.ndarray:
+        """Nodal saturation s = sum of the phases' volume fractions (box nodes, last step)."""
+        return sum(self.nodal(i)["phi"] for i in range(self.nphase))
 
 
 def _cfl_limit(sim: Simulation) -> float:
     """CFL: dt <= cfl h / (c + |v|) over every moving particle, c its phase's P-wave speed."""
     return sim._cfl_dt if sim._cfl_dt < 1e29 else math.inf
+
+
+def _drag_limit(sim: Simulation) -> float:
+    """Explicit (particle-based) drag: dt <= cfl / (D (1/m_a + 1/m_b)); node-based schemes are
+    integrated exactly and set no limit."""
+    if not sim.multiphase or ia.CODE[sim.scheme] not in ia.PARTICLE_BASED:
+        return math.inf
+    rate = float(sim.drag_rate[None])
+    return sim.scenario.time.cfl / rate if rate > 0 else math.inf
 
 
 def _viscous_limit(sim: Simulation) -> float:

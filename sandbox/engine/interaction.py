@@ -1,0 +1,88 @@
+"""Interaction between phases (physics.md sections 3, 4, 6): volume fractions, the six drag
+schemes, and the volume constraint. Python-side set-up here; the Taichi functions are methods
+of Simulation (simulation.py), compiled only for scenes with more than one phase.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
+CODE = {name: i for i, name in enumerate(SCHEMES)}
+NODE_BASED = (CODE["bangbang_node"], CODE["svf_node"])
+PARTICLE_BASED = (CODE["bangbang_particle"], CODE["svf_particle"], CODE["svf_capped"])
+SVF = (CODE["svf_node"], CODE["svf_particle"], CODE["svf_capped"])
+
+
+def pairs_of(nphase: int) -> list[tuple[int, int]]:
+    return [(a, b) for a in range(nphase) for b in range(a + 1, nphase)]
+
+
+def shape_1d(shape: str, r: np.ndarray, lp: float) -> np.ndarray:
+    """The 1-D weight of a node at distance r (in cells) from the point."""
+    a = np.abs(r)
+    if shape == "linear":
+        return np.clip(1.0 - a, 0.0, None)
+    if shape == "quadratic":
+        return np.where(a < 0.5, 0.75 - a * a, np.where(a < 1.5, 0.5 * (1.5 - a) ** 2, 0.0))
+    return np.where(a < lp, 1.0 - (r * r + lp * lp) / (2 * lp),
+                    np.where(a < 1 - lp, 1.0 - a,
+                             np.where(a < 1 + lp, (1 + lp - a) ** 2 / (4 * lp), 0.0)))
+
+
+def node_integrals_1d(shape: str, cells: int, h: float, lp: float, pad: int) -> np.ndarray:
+    """integral over [0, L] of each grid node's 1-D shape function (ghost nodes included).
+
+    The SVF denominator of physics.md section 3: h inside, less at a wall (using h there would
+    halve phi at wall nodes). Gauss-Legendre on the pieces between breakpoints is exact for
+    these piecewise polynomials."""
+    gx, gw = np.polynomial.legendre.leggauss(6)
+    breaks = np.unique([-1.5, -1 - lp, -1, -1 + lp, -0.5, -lp, 0.0, lp, 0.5, 1 - lp, 1, 1 + lp,
+                        1.5])
+    out = np.zeros(cells + 1 + 2 * pad)
+    for idx in range(len(out)):
+        xi = idx - pad                      # node position in cells
+        pts = np.clip(xi + breaks, 0.0, cells)
+        total = 0.0
+        for lo, hi in zip(pts[:-1], pts[1:]):
+            if hi > lo:
+                x = 0.5 * (hi - lo) * gx + 0.5 * (hi + lo)
+                total += 0.5 * (hi - lo) * np.sum(gw * shape_1d(shape, x - xi, lp))
+        out[idx] = total * h
+    return out
+
+
+def fluid_unit_weight(scn, a: int, b: int) -> float:
+    """gamma_w = rho_f |g| of the pair's fluid phase (for mu from a hydraulic conductivity)."""
+    fluids = [i for i in (a, b) if scn.phases[i].material.model == "fluid"]
+    if not fluids:
+        raise ValueError(f"a hydraulic conductivity needs a fluid phase in the pair "
+                         f"{scn.phases[a].name}-{scn.phases[b].name}")
+    g = math.hypot(*scn.gravity)
+    if g == 0:
+        raise ValueError("a hydraulic conductivity needs gravity (gamma_w = rho_w |g|)")
+    return scn.phases[fluids[0]].material.density * g
+
+
+def drag_coefficients(scn, scheme: str) -> np.ndarray:
+    """mu for every pair (physics.md section 4): given directly, or from k and n, in the mixture
+    form n^2 gamma_w / k for bang-bang and n gamma_w / ((1 - n) k) for SVF, so that both give
+    the same Darcy drag in a uniform mixture."""
+    names = [ph.name for ph in scn.phases]
+    inter = scn.interaction
+    entries = {frozenset(p.phases): p for p in getattr(inter, "pairs", ())}
+    mus = []
+    for a, b in pairs_of(len(names)):
+        entry = entries.get(frozenset((names[a], names[b])))
+        if entry is not None and entry.drag is not None:
+            mus.append(float(entry.drag))
+            continue
+        k, n = (entry.hydraulic_conductivity, entry.porosity) if entry is not None else (
+            inter.hydraulic_conductivity, inter.porosity)
+        if k is None:
+            mus.append(float(inter.drag))
+            continue
+        gw = fluid_unit_weight(scn, a, b)
+        mus.append(n * gw / ((1 - n) * k) if CODE[scheme] in SVF else n * n * gw / k)
+    return np.array(mus, dtype=float)

@@ -1,0 +1,24 @@
+# drag_relaxation: physics.md section 7, the strip layout. Phase alpha, a disk, sits on the
+# midline of a straight strip of phase beta narrower than the disk, so the disk's edge crosses
+# both of the strip's edges; they move along the strip with zero total momentum and drag brings
+# them to one velocity. The shared volume stays constant and by symmetry drag exerts no torque,
+# so the rigid-body solution (metric E2.<phase>) is the reference. Body edges avoid grid lines.
+# Try: --set interaction.scheme=bangbang_node (it over-counts the shared volume at the strip's
+# edges, an O(h) error), or sandbox study convergence drag_relaxation.
+name: drag_relaxation
+description: A disk across a strip of another phase; drag relaxes their relative velocity.
+domain: {size: [2.0, 1.0], cells: [64, 32]}
+time: {end: 0.78, dt: auto, cfl: 0.3, output_every: 0.005}
+gravity: [0.0, 0.0]
+numerics: {shape: linear, particles_per_cell: 2, update: musl, transfer: flip, flip_ratio: 0.99}
+boundaries: {left: slip, right: slip, bottom: slip, top: slip}
+phases:
+  - name: beta
+    material: {model: elastic, density: 1.0, bulk_modulus: 1.0e3, shear_modulus: 1.0e3}
+    bodies: [{shape: box, min: [0.27, 0.41], max: [1.73, 0.59], velocity: [-0.1117, 0.0]}]
+  - name: alpha
+    material: {model: elastic, density: 1.0, bulk_modulus: 1.0e3, shear_modulus: 1.0e3}
+    bodies: [{shape: circle, center: [0.71, 0.5], radius: 0.14, velocity: [0.5, 0.0]}]
+interaction: {scheme: svf_node, drag: 4.0, volume_constraint: false}
+metrics: {drag_relaxation: {alpha: alpha, beta: beta}}
+render: {color_by: phase, size: [768, 384], fps: 30}
