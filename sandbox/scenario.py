@@ -610,15 +610,18 @@ class _Validator:
             "bodies": (_Section("a non-empty list of bodies", "bodies"), REQUIRED),
         })
 
+    def required_choice(self, path: str, value: dict, key: str, options) -> Any:
+        """value[key], which must be one of options (the key that selects a variant's schema)."""
+        check = _Choice(options)
+        if key in value:
+            return check(self, _join(path, key), value[key])
+        return self.error(_join(path, key), f"expected {check.what}, "
+                                            f"found no value (required key missing)")
+
     def material(self, path: str, value: Any) -> Any:
         if not isinstance(value, dict):
             return self.expected(path, "a mapping with model, density, bulk_modulus, ...", value)
-        model_check = _Choice(MODELS)
-        if "model" in value:
-            model = model_check(self, _join(path, "model"), value["model"])
-        else:
-            model = self.error(_join(path, "model"), f"expected {model_check.what}, "
-                                                     f"found no value (required key missing)")
+        model = self.required_choice(path, value, "model", MODELS)
         if model is BAD:
             # without a model only the common keys can be checked; accept any model's keys
             extra = {k: (c, OPTIONAL) for m in MODELS for k, (c, _) in _MATERIAL_EXTRA[m].items()}
@@ -648,15 +651,10 @@ class _Validator:
         return [self.body(f"{path}[{j}]", item) for j, item in enumerate(value)]
 
     def body(self, path: str, value: Any) -> Any:
-        shape_check = _Choice(BODY_SHAPES)
         if not isinstance(value, dict):
             return self.expected(path, "a mapping with shape (" + ", ".join(BODY_SHAPES)
                                  + ") and its keys", value)
-        if "shape" in value:
-            shape = shape_check(self, _join(path, "shape"), value["shape"])
-        else:
-            shape = self.error(_join(path, "shape"), f"expected {shape_check.what}, "
-                                                     f"found no value (required key missing)")
+        shape = self.required_choice(path, value, "shape", BODY_SHAPES)
         if shape is BAD:
             # without a shape only the keys can be checked; accept any shape's keys
             geometry = {k: (c, OPTIONAL) for s in BODY_SHAPES

@@ -15,8 +15,11 @@ solution, is modelled as E <= a h^gamma + b (d_p/h)^delta. Two sweeps separate t
 Each distinct (scheme, cells, ppc) is simulated once: a configuration that both sweeps contain
 (N = fixed_cells with ppc = fixed_ppc) is one run, reported in both sweeps (its ppc-sweep row
 says `reused`). Runs are independent, so they go to `jobs` worker processes (the "spawn" start
-method: each worker starts Taichi afresh). With jobs > 1 the workers share the machine's cores,
-so wall times are comparable among themselves but not with a run alone.
+method: each worker starts Taichi afresh). With jobs > 1 the workers share the machine's cores
+(each Taichi gets cpu_count // jobs threads unless SANDBOX_THREADS is set), so wall times are
+comparable among themselves but not with a run alone; note too that Taichi's offline cache
+keys on the thread count, so a first pooled study compiles its kernels anew. Ctrl-C stops
+the workers and the study.
 
 Outputs (each written under a temporary name, then moved into place): convergence.csv,
 convergence.json, convergence.md, error_vs_h.png and error_vs_time.png.
@@ -141,16 +144,30 @@ def _execute(specs: Sequence[dict], jobs: int, log: Callable[[str], None] | None
             if res.get("status") == "interrupted":
                 raise KeyboardInterrupt
             done(futures[fut], res)
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+    except BaseException:      # Ctrl-C, or a worker that died: stop the runs still going
+        _stop_pool(pool)
         raise
     pool.shutdown(wait=True)
     return results
 
 
+def _stop_pool(pool) -> None:
+    """Cancel what has not started and end the workers (shutdown alone would let the calls
+    already handed to them run to their end before the interpreter could exit)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(timeout=10)
+
+
 def _describe(res: dict) -> str:
     if res.get("status") != "ok":
         return f"{res.get('status')}: {res.get('message', '')}"
+    if "E" not in res:
+        return "ok"
     return (f"E = {res['E']:.3g}, {res['steps']} steps, {res['particles']} particles, "
             f"{res['wall_total_s']:.1f} s")
 

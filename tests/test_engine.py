@@ -274,3 +274,29 @@ BASE_BLOCK = {"name": "block",
               "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1.0e6,
                            "shear_modulus": 1.0e6},
               "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}]}
+
+
+def test_single_precision_runs_one_and_two_phase_scenes(make_scenario):
+    """numerics.precision: f32 (Taichi is re-initialised for it; later f64 scenes re-initialise
+    back). Free fall stays exact to f32 round-off; a two-phase drag scene runs and conserves."""
+    try:
+        sim = Simulation(make_scenario(numerics={"precision": "f32"}))
+        assert sim.x.dtype == ti.f32
+        sim.advance(until=0.05)
+        assert sim.diagnostics()["block"]["vy"] == pytest.approx(-G * sim.time, rel=1e-5)
+        pair = make_scenario(numerics={"precision": "f32"}, gravity=[0.0, 0.0],
+                             interaction={"scheme": "svf_node", "drag": 50.0,
+                                          "volume_constraint": False},
+                             phases=[BASE_BLOCK, {
+                                 "name": "fluid", "material": {"model": "fluid", "density": 1000.0,
+                                                               "bulk_modulus": 1e6},
+                                 "bodies": [{"shape": "circle", "center": [0.5, 0.62],
+                                             "radius": 0.1, "velocity": [1.0, 0.0]}]}])
+        sim = Simulation(pair)
+        p0 = sum(d["px"] for d in sim.initial.values())
+        sim.advance(until=0.05)
+        d = sim.diagnostics()
+        assert d["fluid"]["vx"] < 0.99 and d["block"]["vx"] > 0.0
+        assert sum(x["px"] for x in d.values()) == pytest.approx(p0, rel=1e-4)
+    finally:
+        runtime.ensure("cpu", "f64")

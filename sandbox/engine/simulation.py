@@ -133,6 +133,7 @@ class Simulation:
             self.node_int = ti.field(fp, shape=gshape[1:])               # integral of N_I
             self.mu = ti.field(fp, shape=npair)
             self.pair_of = ti.field(ti.i32, shape=(P, P))
+            self.m_min = ti.field(fp, shape=P)      # 1% of a full node's mass, per phase
             self.kc = ti.field(fp, shape=())                             # constraint modulus
             self.drag_rate = ti.field(fp, shape=())
             self.cvol = ti.field(fp, shape=(P, self.nx, self.ny))        # cell-wise reconstruction
@@ -226,6 +227,8 @@ class Simulation:
             table[a, b] = table[b, a] = k
         self.pair_of.from_numpy(table)
         self._set_mu(ia.drag_coefficients(scn, self.scheme))
+        for i, ph in enumerate(scn.phases):
+            self.m_min[i] = 0.01 * ph.material.density * (1.0 - ph.porosity) * self.h ** 2
         kc = scn.interaction.constraint_modulus if getattr(
             scn.interaction, "constraint_modulus", None) else max(
             [ph.material.bulk_modulus for ph in scn.phases if not ph.fixed] or [1.0])
@@ -422,9 +425,10 @@ class Simulation:
             if ti.static(scheme in ia.PARTICLE_BASED):
                 for k in ti.static(range(len(self.pairs))):
                     a, b = ti.static(self.pairs[k])
-                    # equilibrium correction: the pair's forces then sum to zero; a node where
-                    # one phase has no mass cannot take its share, so the pair acts there not at all
-                    if self.gm[a, i, j] > 0 and self.gm[b, i, j] > 0:
+                    # equilibrium correction: the pair's forces then sum to zero. A node where one
+                    # phase has (almost) no mass cannot take its share: the pair acts there not at
+                    # all (below 1% of a full node's mass its explicit drag rate D / m explodes)
+                    if self.gm[a, i, j] > self.m_min[a] and self.gm[b, i, j] > self.m_min[b]:
                         f0 = self.gpf[k, 0, i, j]
                         f1 = self.gpf[k, 1, i, j]
                         corr = -0.5 * (f0 + f1)
@@ -577,10 +581,11 @@ class Simulation:
                         a, b = ti.static(self.pairs[q])
                         ma = self.gm[a, i, j]
                         mb = self.gm[b, i, j]
-                        if ma > 0 and self.fixed[a] == 0:
-                            rate += D / ma
-                        if mb > 0 and self.fixed[b] == 0:
-                            rate += D / mb
+                        if ma > self.m_min[a] and mb > self.m_min[b]:
+                            if self.fixed[a] == 0:
+                                rate += D / ma
+                            if self.fixed[b] == 0:
+                                rate += D / mb
                 ti.atomic_max(self.drag_rate[None], rate)
 
     @ti.func

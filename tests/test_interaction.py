@@ -1,0 +1,211 @@
+"""Interaction between phases (physics.md sections 3, 4, 6, 7): volume fractions, the six drag
+schemes, stiff drag, the volume constraint, live switching, and the rigid-body reference."""
+import math
+
+import numpy as np
+import pytest
+
+from sandbox.engine import Simulation
+from sandbox.engine.interaction import SCHEMES, drag_coefficients, node_integrals_1d
+from sandbox.runner import run
+from sandbox.scenario import load_scenario, scenario_from_dict
+
+MOVING = [s for s in SCHEMES if s != "none"]
+
+
+def two_bodies(scheme, mu=4.0, cells=16, **extra):
+    """A disk of alpha across a strip of beta, moving apart along it, no gravity, no walls in reach."""
+    doc = {
+        "name": "pair", "domain": {"size": [2.0, 1.0], "cells": [2 * cells, cells]},
+        "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0.0, 0.0],
+        "phases": [
+            {"name": "beta", "material": {"model": "elastic", "density": 1.0, "bulk_modulus": 1e3,
+                                          "shear_modulus": 1e3},
+             "bodies": [{"shape": "box", "min": [0.27, 0.41], "max": [1.73, 0.59],
+                         "velocity": [-0.1, 0.02]}]},
+            {"name": "alpha", "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 1e3,
+                                           "shear_modulus": 1e3},
+             "bodies": [{"shape": "circle", "center": [0.71, 0.5], "radius": 0.14,
+                         "velocity": [0.5, -0.05]}]},
+        ],
+        "interaction": {"scheme": scheme, "drag": mu, "volume_constraint": False},
+    }
+    for k, v in extra.items():
+        doc[k] = v
+    return scenario_from_dict(doc)
+
+
+def total_momentum(sim):
+    d = sim.diagnostics()
+    return np.array([sum(p["px"] for p in d.values()), sum(p["py"] for p in d.values())])
+
+
+@pytest.mark.parametrize("shape", ["linear", "gimp", "quadratic"])
+def test_node_volume_integrals_make_a_uniform_field_exact(shape):
+    """integral of N_I over the box: h inside, less at the walls; sum over nodes = L."""
+    ints = node_integrals_1d(shape, 8, 0.25, 0.25, 3)
+    assert ints.sum() == pytest.approx(2.0, rel=1e-13)
+    assert ints[3] == pytest.approx(0.125) and ints[7] == pytest.approx(0.25)
+
+
+def test_svf_of_an_axis_aligned_box_is_exact():
+    """Node-based SVF is exact for a box on the lattice (physics.md section 4): the volume
+    fractions integrate to the body's volume and are 1 inside."""
+    scn = two_bodies("svf_node")
+    sim = Simulation(scn)
+    sim.step(1e-9)
+    phi = sim.nodal("beta", ghosts=True)["phi"]
+    integrals = sim.node_int.to_numpy()
+    vol = sim.particles("beta")["volume"].sum()
+    assert (phi * integrals).sum() == pytest.approx(vol, rel=1e-12)
+    assert phi.max() == pytest.approx(1.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("scheme", MOVING)
+def test_action_equals_reaction_and_momentum_is_conserved(scheme):
+    sim = Simulation(two_bodies(scheme))
+    p0 = total_momentum(sim)
+    scale = sum(np.hypot(d["px"], d["py"]) for d in sim.initial.values())
+    worst = 0.0
+    for _ in range(40):
+        sim.step()
+        f = [sim.nodal(i)["drag_force"] for i in range(2)]
+        fmax = max(np.abs(f[0]).max(), np.abs(f[1]).max())
+        assert fmax > 0
+        worst = max(worst, np.abs(f[0] + f[1]).max() / fmax)
+    assert worst < 1e-12
+    assert np.linalg.norm(total_momentum(sim) - p0) / scale < 1e-10
+    # drag did its work: the relative velocity fell
+    d = sim.diagnostics()
+    assert d["alpha"]["vx"] - d["beta"]["vx"] < 0.6 - 0.01
+
+
+@pytest.mark.parametrize("scheme", ["bangbang_node", "svf_node"])
+def test_stiff_drag_stays_stable_at_the_cfl_step(scheme):
+    sim = Simulation(two_bodies(scheme, mu=1e8))
+    p0 = total_momentum(sim)
+    scale = sum(np.hypot(d["px"], d["py"]) for d in sim.initial.values())
+    ke0 = sum(d["ke"] for d in sim.initial.values())
+    for _ in range(300):
+        info = sim.step()
+        assert info.limit == "cfl"
+        ke = sum(d["ke"] for d in sim.diagnostics().values())
+        assert np.isfinite(ke) and ke <= ke0 * (1 + 1e-12)
+    assert np.linalg.norm(total_momentum(sim) - p0) / scale < 1e-10
+    parts = [sim.particles(p) for p in ("alpha", "beta")]
+    assert all(np.isfinite(p["v"]).all() for p in parts)
+
+
+def test_particle_schemes_limit_the_step_by_their_drag():
+    res = run(two_bodies("svf_particle", mu=3e4, time={"end": 0.01, "output_every": 0.005}),
+              keep_history=False)
+    assert res.status == "ok"
+    assert res.summary["dt_limit"] == "drag"
+    assert res.summary["dt"] < 0.5 * res.sim.scenario.time.cfl * res.sim.h / res.sim.wave_speeds.max()
+
+
+def test_only_multiphase_scenes_compile_interaction():
+    single = Simulation(load_scenario("free_fall"))
+    assert not any(e.startswith("interaction") or e == "volume_fractions"
+                   for e in single.compiled_effects)
+    with pytest.raises(ValueError):
+        single.set_setting("scheme", "svf_node")
+
+
+def test_scheme_drag_and_constraint_switch_while_running():
+    sim = Simulation(two_bodies("none"))
+    sim.advance(steps=5)
+    d = sim.diagnostics()
+    w_none = d["alpha"]["vx"] - d["beta"]["vx"]
+    assert w_none == pytest.approx(0.6, rel=1e-9)            # no interaction: no drag
+    sim.set_setting("scheme", "svf_node")
+    sim.set_setting("drag", 40.0)
+    sim.advance(steps=50)
+    d = sim.diagnostics()
+    assert d["alpha"]["vx"] - d["beta"]["vx"] < 0.59
+    sim.set_setting("scheme", "bangbang_particle")
+    sim.set_setting("volume_constraint", True)
+    sim.advance(steps=5)
+    eff = sim.compiled_effects
+    assert "interaction:svf_node" in eff and "interaction:bangbang_particle" in eff
+    assert "volume_constraint" in eff
+    with pytest.raises(ValueError):
+        sim.set_setting("scheme", "svf_nodal")
+
+
+def test_drag_from_hydraulic_conductivity_depends_on_the_form():
+    scn = load_scenario("porous_settling", ["interaction.hydraulic_conductivity=0.01",
+                                            "interaction.porosity=0.4"])
+    gw = 1000.0 * 9.81
+    assert drag_coefficients(scn, "bangbang_node")[0] == pytest.approx(0.16 * gw / 0.01)
+    assert drag_coefficients(scn, "svf_node")[0] == pytest.approx(0.4 * gw / (0.6 * 0.01))
+
+
+def test_volume_constraint_keeps_a_porous_block_from_over_filling():
+    on = run(load_scenario("porous_settling"), keep_history=False)
+    off = run(load_scenario("porous_settling", ["interaction.volume_constraint=false"]),
+              keep_history=False)
+    assert on.status == off.status == "ok"
+    assert on.metrics["max_saturation"] < 1.05
+    assert off.metrics["max_saturation"] > 1.2
+
+
+# --- the rigid-body reference (physics.md section 7) -------------------------------------
+# Bounds on E2_rel of alpha (E2 over |w0|^2) at h = 1/16, d_p = h/2 (the CI-sized resolution);
+# measured with `sandbox run drag_relaxation --set domain.cells=[32,16] --set
+# interaction.scheme=S`: bangbang_node 2.3e-2, bangbang_particle 3.6e-3, svf_node 1.8e-4,
+# svf_particle and svf_capped 2.6e-4 (README).
+E2_REL_BOUND = {"bangbang_node": 5e-2, "bangbang_particle": 2e-2, "svf_node": 1e-3,
+                "svf_particle": 1e-3, "svf_capped": 1e-3}
+
+
+@pytest.mark.parametrize("scheme", MOVING)
+def test_drag_relaxation_against_the_rigid_body_solution(scheme):
+    res = run(load_scenario("drag_relaxation", ["domain.cells=[32,16]",
+                                                f"interaction.scheme={scheme}"]),
+              keep_history=False)
+    assert res.status == "ok", res.message
+    assert res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
+
+
+@pytest.fixture(scope="module")
+def strip_sweep():
+    out = {}
+    for n in (16, 32, 64):
+        for scheme in ("bangbang_node", "svf_node"):
+            res = run(load_scenario("drag_relaxation", [f"domain.cells=[{2 * n},{n}]",
+                                                        f"interaction.scheme={scheme}"]),
+                      keep_history=False)
+            assert res.status == "ok", res.message
+            out[scheme, n] = math.sqrt(res.metrics["E2.alpha"])
+    return out
+
+
+def test_bang_bang_converges_linearly(strip_sweep):
+    h = np.array([1 / 16, 1 / 32, 1 / 64])
+    e = np.array([strip_sweep["bangbang_node", n] for n in (16, 32, 64)])
+    slope = np.polyfit(np.log(h), np.log(e), 1)[0]
+    assert 0.6 <= slope <= 1.6
+
+
+def test_svf_beats_bang_bang_on_the_strip(strip_sweep):
+    ratio = {n: strip_sweep["bangbang_node", n] / strip_sweep["svf_node", n] for n in (16, 32, 64)}
+    assert ratio[16] >= 5
+    assert ratio[32] >= 10 and ratio[64] >= 10
+
+
+@pytest.mark.parametrize("n", [16, pytest.param(32, marks=pytest.mark.verification),
+                               pytest.param(64, marks=pytest.mark.verification)])
+def test_svf_beats_bang_bang_by_far_inside(n):
+    e = {}
+    for scheme in ("bangbang_node", "svf_node"):
+        res = run(load_scenario("drag_relaxation_inside", [f"domain.cells=[{2 * n},{n}]",
+                                                           f"interaction.scheme={scheme}"]),
+                  keep_history=False)
+        e[scheme] = math.sqrt(res.metrics["E2.alpha"])
+    assert e["bangbang_node"] >= 100 * e["svf_node"]
+
+
+def test_fixed_stone_terminal_velocity():
+    res = run(load_scenario("drag_fixed_stone"), keep_history=False)
+    assert res.metrics["terminal_velocity_error"] < 0.02
