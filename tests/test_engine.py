@@ -288,8 +288,8 @@ def test_single_precision_runs_one_and_two_phase_scenes(make_scenario):
                              interaction={"scheme": "svf_node", "drag": 50.0,
                                           "volume_constraint": False},
                              phases=[BASE_BLOCK, {
-                                 "name": "fluid", "material": {"model": "fluid", "density": 1000.0,
-                                                               "bulk_modulus": 1e6},
+                                 "name": "fluid", "material": {"model": "fluid", "density": 1.0,
+                                                               "bulk_modulus": 1e3},
                                  "bodies": [{"shape": "circle", "center": [0.5, 0.62],
                                              "radius": 0.1, "velocity": [1.0, 0.0]}]}])
         sim = Simulation(pair)

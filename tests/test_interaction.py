@@ -168,10 +168,9 @@ def test_drag_relaxation_against_the_rigid_body_solution(scheme):
     assert res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
 
 
-@pytest.fixture(scope="module")
-def strip_sweep():
+def sweep(resolutions):
     out = {}
-    for n in (16, 32, 64):
+    for n in resolutions:
         for scheme in ("bangbang_node", "svf_node"):
             res = run(load_scenario("drag_relaxation", [f"domain.cells=[{2 * n},{n}]",
                                                         f"interaction.scheme={scheme}"]),
@@ -181,17 +180,27 @@ def strip_sweep():
     return out
 
 
+# CI-sized: h = 1/16, 1/24, 1/32; the verification tier sweeps h = 1/16, 1/32, 1/64
+SWEEPS = [(16, 24, 32), pytest.param((16, 32, 64), marks=pytest.mark.verification)]
+
+
+@pytest.fixture(scope="module", params=SWEEPS, ids=["ci", "fine"])
+def strip_sweep(request):
+    return request.param, sweep(request.param)
+
+
 def test_bang_bang_converges_linearly(strip_sweep):
-    h = np.array([1 / 16, 1 / 32, 1 / 64])
-    e = np.array([strip_sweep["bangbang_node", n] for n in (16, 32, 64)])
-    slope = np.polyfit(np.log(h), np.log(e), 1)[0]
+    ns, e = strip_sweep
+    slope = np.polyfit(np.log([1 / n for n in ns]),
+                       np.log([e["bangbang_node", n] for n in ns]), 1)[0]
     assert 0.6 <= slope <= 1.6
 
 
 def test_svf_beats_bang_bang_on_the_strip(strip_sweep):
-    ratio = {n: strip_sweep["bangbang_node", n] / strip_sweep["svf_node", n] for n in (16, 32, 64)}
-    assert ratio[16] >= 5
-    assert ratio[32] >= 10 and ratio[64] >= 10
+    ns, e = strip_sweep
+    ratio = [e["bangbang_node", n] / e["svf_node", n] for n in ns]
+    assert ratio[0] >= 5
+    assert min(ratio[1:]) >= 10
 
 
 @pytest.mark.parametrize("n", [16, pytest.param(32, marks=pytest.mark.verification),
