@@ -92,7 +92,11 @@ def cmd_run(args) -> int:
               file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)   # SIGTERM stops a run as cleanly as Ctrl-C does
-    res = run(scn, out, arch=args.arch, progress=None if args.quiet else quiet_progress())
+    try:
+        res = run(scn, out, arch=args.arch, progress=None if args.quiet else quiet_progress())
+    except ValueError as exc:     # a scene the loader accepts but the engine cannot build
+        print(f"{scn.source}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     s = res.summary
     line = (f"{scn.name}: {res.status}: {s['steps']} steps to t = {s['time']:.6g}, "
             f"dt {s['dt']:.3g} ({s['dt_limit']}), {s['wall_s']['total']:.1f} s; -> {out}")

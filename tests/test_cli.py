@@ -357,3 +357,14 @@ def test_engine_interrupted_run(tmp_path, signum):
     assert_complete_csv(header, rows)
     assert len(rows) >= 3
     assert part_files(out) == []
+
+
+def test_engine_scene_the_engine_cannot_build_is_bad_input(tmp_path):
+    """A hydraulic conductivity needs gamma_w = rho_w |g|: without gravity the run is refused
+    with one line and exit 2, not a traceback."""
+    out = tmp_path / "o"
+    res = sandbox(tmp_path, "run", "porous_settling", "--set", "gravity=[0, 0]",
+                  "--set", "interaction.hydraulic_conductivity=0.01",
+                  "--set", "interaction.porosity=0.4", "--out", out)
+    (line,) = assert_bad_input(res)
+    assert "porous_settling.yaml: interaction.hydraulic_conductivity: expected gravity" in line

@@ -57,11 +57,13 @@ def fluid_unit_weight(scn, a: int, b: int) -> float:
     """gamma_w = rho_f |g| of the pair's fluid phase (for mu from a hydraulic conductivity)."""
     fluids = [i for i in (a, b) if scn.phases[i].material.model == "fluid"]
     if not fluids:
-        raise ValueError(f"a hydraulic conductivity needs a fluid phase in the pair "
-                         f"{scn.phases[a].name}-{scn.phases[b].name}")
+        raise ValueError(f"interaction.hydraulic_conductivity: expected a fluid phase in the pair "
+                         f"{scn.phases[a].name}-{scn.phases[b].name} (gamma_w = rho_w |g|), "
+                         f"found none")
     g = math.hypot(*scn.gravity)
     if g == 0:
-        raise ValueError("a hydraulic conductivity needs gravity (gamma_w = rho_w |g|)")
+        raise ValueError("interaction.hydraulic_conductivity: expected gravity (gamma_w = "
+                         "rho_w |g|), found gravity [0, 0]")
     return scn.phases[fluids[0]].material.density * g
 
 
