@@ -73,7 +73,7 @@ def drag_coefficients(scn, scheme: str) -> np.ndarray:
     the same Darcy drag in a uniform mixture."""
     names = [ph.name for ph in scn.phases]
     inter = scn.interaction
-    entries = {frozenset(p.phases): p for p in getattr(inter, "pairs", ())}
+    entries = {frozenset(p.phases): p for p in inter.pairs}
     mus = []
     for a, b in pairs_of(len(names)):
         entry = entries.get(frozenset((names[a], names[b])))

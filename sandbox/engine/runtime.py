@@ -26,7 +26,8 @@ def ensure(arch: str = "cpu", precision: str = "f64") -> int:
             raise ValueError(f"unknown arch {arch!r}; expected one of {', '.join(ARCHES)}")
         threads = os.environ.get("SANDBOX_THREADS")
         kwargs = {"cpu_max_num_threads": int(threads)} if threads else {}
-        ti.init(arch=getattr(ti, arch), default_fp=fp_type(precision), offline_cache=os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0",
+        cache = os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0"   # Taichi's kernel cache
+        ti.init(arch=getattr(ti, arch), default_fp=fp_type(precision), offline_cache=cache,
                 log_level=ti.WARN, **kwargs)
         _state["key"] = key
         _state["generation"] += 1

@@ -123,7 +123,7 @@ class Simulation:
         # --- interaction (physics.md sections 3, 4, 6): only scenes with more than one phase ---
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
-        self.phi_mode = getattr(scn.interaction, "phi_at_particle", "nodal")
+        self.phi_mode = scn.interaction.phi_at_particle
         if self.multiphase:
             npair = len(self.pairs)
             self.gvol = ti.field(fp, shape=gshape)                        # sum N V_p
@@ -192,8 +192,8 @@ class Simulation:
             a, b = self.offsets[i], self.offsets[i + 1]
             x[a:b] = s.x
             v[a:b] = 0.0 if ph.fixed else s.v
-            V0[a:b] = s.volume * (1.0 - getattr(ph, "porosity", 0.0))   # a porous phase's share
-            m[a:b] = ph.material.density * s.volume
+            V0[a:b] = s.volume * (1.0 - ph.porosity)    # a porous phase's solid share
+            m[a:b] = ph.material.density * V0[a:b]
             pid[a:b] = i
             act[a:b] = 1
         self.x.from_numpy(x); self.v.from_numpy(v); self.vol0.from_numpy(V0)
@@ -229,10 +229,9 @@ class Simulation:
         self._set_mu(ia.drag_coefficients(scn, self.scheme))
         for i, ph in enumerate(scn.phases):
             self.m_min[i] = 0.01 * ph.material.density * (1.0 - ph.porosity) * self.h ** 2
-        kc = scn.interaction.constraint_modulus if getattr(
-            scn.interaction, "constraint_modulus", None) else max(
+        kc = scn.interaction.constraint_modulus
+        self.kc[None] = kc if kc is not None else max(
             [ph.material.bulk_modulus for ph in scn.phases if not ph.fixed] or [1.0])
-        self.kc[None] = kc
         self.drag_rate[None] = 0.0
 
     def _set_mu(self, mus):
@@ -261,7 +260,9 @@ class Simulation:
 
     # --- live settings ------------------------------------------------------------------
     def set_setting(self, name: str, value) -> None:
-        """Change a coefficient between steps, without rebuilding (flip_ratio, damping, gravity)."""
+        """Change a setting between steps, without rebuilding: flip_ratio, damping, gravity, and
+        with several phases scheme, drag (one mu for every pair, or one per pair) and
+        volume_constraint."""
         if name == "flip_ratio":
             self.flip_ratio[None] = float(value)
         elif name == "damping":
@@ -278,7 +279,7 @@ class Simulation:
                     raise ValueError(f"scheme: expected one of {', '.join(ia.SCHEMES)}, found {value!r}")
                 self.scheme = value
                 inter = self.scenario.interaction
-                if inter.hydraulic_conductivity is not None or getattr(inter, "pairs", ()):
+                if inter.hydraulic_conductivity is not None or inter.pairs:
                     self._set_mu(ia.drag_coefficients(self.scenario, value))   # mu depends on the form
                 self._estimate_drag()
             elif name == "drag":
