@@ -72,7 +72,7 @@ class FreeFall(Observer):
         self.samples = 0
 
     def sample(self, sim, diag):
-        x = sim.particles(self.phase)["x"]
+        x = sim.particles(self.phase, fields=("x",))["x"]
         margin = 2.0 * sim.h
         if len(x) == 0 or x[:, 0].min() < margin or x[:, 1].min() < margin or \
                 x[:, 0].max() > sim.size[0] - margin or x[:, 1].max() > sim.size[1] - margin:
@@ -209,7 +209,7 @@ class SurgeFront(Observer):
         self.sample(sim, None)
 
     def sample(self, sim, diag):
-        x = sim.particles(self.phase)["x"]
+        x = sim.particles(self.phase, fields=("x",))["x"]
         if len(x):
             self.T.append(sim.time * math.sqrt(2.0 * self.g / self.a))
             self.Z.append((x[:, 0].max() + self.half) / self.a)

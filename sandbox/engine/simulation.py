@@ -903,23 +903,28 @@ class Simulation:
         c = self.clamped.to_numpy()
         return {name: int(c[i]) for i, name in enumerate(self.phase_names)}
 
-    def particles(self, phase: str | int, include_inactive: bool = False) -> dict[str, np.ndarray]:
-        """numpy copies of one phase's particle arrays (active particles unless asked)."""
+    PARTICLE_ARRAYS = ("x", "v", "mass", "volume", "pressure", "stress", "plastic_strain", "J",
+                       "active")
+
+    def particles(self, phase: str | int, include_inactive: bool = False,
+                  fields=PARTICLE_ARRAYS) -> dict[str, np.ndarray]:
+        """numpy copies of one phase's particle arrays (active particles unless asked); `fields`
+        names the ones to read back (observers that sample every output read only what they use)."""
         self._check_alive()
         i = phase if isinstance(phase, int) else self.phase_names.index(phase)
         a, b = int(self.offsets[i]), int(self.offsets[i + 1])
         act = self.active.to_numpy()[a:b].astype(bool)
         keep = slice(None) if include_inactive else act
-        sig = self.sigma.to_numpy()[a:b]
-        vol = (self.vol0.to_numpy() * self.J.to_numpy())[a:b]
-        arrays = {
-            "x": self.x.to_numpy()[a:b], "v": self.v.to_numpy()[a:b],
-            "mass": self.mass.to_numpy()[a:b], "volume": vol,
-            "pressure": self.pressure.to_numpy()[a:b], "stress": sig,
-            "plastic_strain": self.xi.to_numpy()[a:b], "J": self.J.to_numpy()[a:b],
-            "active": act,
+        read = {
+            "x": lambda: self.x.to_numpy()[a:b], "v": lambda: self.v.to_numpy()[a:b],
+            "mass": lambda: self.mass.to_numpy()[a:b],
+            "volume": lambda: (self.vol0.to_numpy() * self.J.to_numpy())[a:b],
+            "pressure": lambda: self.pressure.to_numpy()[a:b],
+            "stress": lambda: self.sigma.to_numpy()[a:b],
+            "plastic_strain": lambda: self.xi.to_numpy()[a:b],
+            "J": lambda: self.J.to_numpy()[a:b], "active": lambda: act,
         }
-        return {k: val[keep] for k, val in arrays.items()}
+        return {k: read[k]()[keep] for k in fields}
 
     def nodal(self, phase: str | int, ghosts: bool = False) -> dict[str, np.ndarray]:
         """One phase's nodal fields of the last step on the (nx+1) x (ny+1) nodes of the box (or
