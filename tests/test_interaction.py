@@ -48,17 +48,17 @@ def test_node_volume_integrals_make_a_uniform_field_exact(shape):
     assert ints[3] == pytest.approx(0.125) and ints[7] == pytest.approx(0.25)
 
 
-def test_svf_of_an_axis_aligned_box_is_exact():
-    """Node-based SVF is exact for a box on the lattice (physics.md section 4): the volume
-    fractions integrate to the body's volume and are 1 inside."""
-    scn = two_bodies("svf_node")
-    sim = Simulation(scn)
+def test_svf_of_an_axis_aligned_box_is_exact_up_to_the_walls():
+    """Node-based SVF is exact for a box on the lattice (physics.md section 4): phi is the
+    body's solid fraction (1 - porosity = 0.6) at every node inside it, the wall nodes included
+    (a denominator of h^2 there would halve it), and never more anywhere."""
+    sim = Simulation(load_scenario("porous_settling"))
     sim.step(1e-9)
-    phi = sim.nodal("beta", ghosts=True)["phi"]
-    integrals = sim.node_int.to_numpy()
-    vol = sim.particles("beta")["volume"].sum()
-    assert (phi * integrals).sum() == pytest.approx(vol, rel=1e-12)
-    assert phi.max() == pytest.approx(1.0, rel=1e-6)
+    phi = sim.nodal("stone")["phi"]                  # box nodes, (nx+1) x (ny+1)
+    # nodes whose support lies in the block (y <= 0.3 - h): walls x = 0, x = L and y = 0 included
+    inside = phi[:, : int(0.3 / sim.h)]
+    assert np.abs(inside - 0.6).max() < 1e-12
+    assert phi.max() <= 0.6 + 1e-12
 
 
 @pytest.mark.parametrize("scheme", MOVING)

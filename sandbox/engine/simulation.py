@@ -133,6 +133,8 @@ class Simulation:
             self.node_int = ti.field(fp, shape=gshape[1:])               # integral of N_I
             self.mu = ti.field(fp, shape=npair)
             self.pair_of = ti.field(ti.i32, shape=(P, P))
+            self.pair_a = ti.field(ti.i32, shape=npair)
+            self.pair_b = ti.field(ti.i32, shape=npair)
             self.m_min = ti.field(fp, shape=P)      # 1% of a full node's mass, per phase
             self.kc = ti.field(fp, shape=())                             # constraint modulus
             self.drag_rate = ti.field(fp, shape=())
@@ -226,6 +228,8 @@ class Simulation:
         for k, (a, b) in enumerate(self.pairs):
             table[a, b] = table[b, a] = k
         self.pair_of.from_numpy(table)
+        self.pair_a.from_numpy(np.array([a for a, _ in self.pairs], dtype=np.int32))
+        self.pair_b.from_numpy(np.array([b for _, b in self.pairs], dtype=np.int32))
         self._set_mu(ia.drag_coefficients(scn, self.scheme))
         for i, ph in enumerate(scn.phases):
             self.m_min[i] = 0.01 * ph.material.density * (1.0 - ph.porosity) * self.h ** 2
@@ -348,9 +352,7 @@ class Simulation:
                     if ti.static(self.multiphase):
                         self.gvol[ph, node[0], node[1]] += N * vol
                 if ti.static(self.multiphase and self.phi_mode == "cell_linear"):
-                    c = ti.min(ti.max(ti.cast(ti.floor(xp / self.h), ti.i32), 0),
-                               ti.Vector([self.nx - 1, self.ny - 1]))
-                    xc = (ti.cast(c, self.fp) + 0.5) * self.h
+                    c, xc = self._cell(xp)
                     self.cvol[ph, c[0], c[1]] += vol
                     self.cmom[ph, c[0], c[1]] += (xp - xc) * vol
 
@@ -484,14 +486,19 @@ class Simulation:
                 self.gw[ph, i, j] = ti.Vector([vo[ph, 0], vo[ph, 1]])
 
     @ti.func
+    def _cell(self, xp):
+        """The cell holding a point, and its centre."""
+        c = ti.min(ti.max(ti.cast(ti.floor(xp / self.h), ti.i32), 0),
+                   ti.Vector([self.nx - 1, self.ny - 1]))
+        return c, (ti.cast(c, self.fp) + 0.5) * self.h
+
+    @ti.func
     def _phi_at(self, b, xp, base, w):
         """phi of phase b at a point: from the nodal field, or the cell-wise linear
         reconstruction phi_0 + grad phi . (x - x_c) (section 3), as the scene chose."""
         phi = ti.cast(0.0, self.fp)
         if ti.static(self.phi_mode == "cell_linear"):
-            c = ti.min(ti.max(ti.cast(ti.floor(xp / self.h), ti.i32), 0),
-                       ti.Vector([self.nx - 1, self.ny - 1]))
-            xc = (ti.cast(c, self.fp) + 0.5) * self.h
+            c, xc = self._cell(xp)
             h2 = self.h * self.h
             grad = (12.0 / (h2 * h2)) * self.cmom[b, c[0], c[1]]
             phi = self.cvol[b, c[0], c[1]] / h2 + grad.dot(xp - xc)
@@ -515,8 +522,11 @@ class Simulation:
                 vol = self.vol0[p] * self.J[p]
                 vp = self.v[p]
                 for b in ti.static(range(self.nphase)):
-                    k = self.pair_of[a, b]
-                    if a != b and self.mu[k] > 0:
+                    k = self.pair_of[a, b]          # -1 for a == b: look nothing up then
+                    mu = ti.cast(0.0, self.fp)
+                    if a != b:
+                        mu = self.mu[k]
+                    if mu > 0:
                         wsum = ti.cast(0.0, self.fp)
                         vb = ti.Vector.zero(self.fp, 2)
                         for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
@@ -532,7 +542,7 @@ class Simulation:
                                 frac = self._phi_at(b, xp, base, w)
                                 if ti.static(scheme == ia.CODE["svf_capped"]):
                                     frac = ti.min(ti.max(frac, 0.0), 1.0)
-                            factor = self.mu[k] * vol * frac
+                            factor = mu * vol * frac
                             force = factor * (vb / wsum - vp)
                             side = 0 if a < b else 1
                             for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
@@ -575,18 +585,16 @@ class Simulation:
         self.drag_rate[None] = 0.0
         for k, i, j in self.gdfac:
             D = 0.5 * self.gdfac[k, i, j]
-            if D > 0:
+            a = self.pair_a[k]
+            b = self.pair_b[k]
+            ma = self.gm[a, i, j]
+            mb = self.gm[b, i, j]
+            if D > 0 and ma > self.m_min[a] and mb > self.m_min[b]:
                 rate = ti.cast(0.0, self.fp)
-                for q in ti.static(range(len(self.pairs))):
-                    if q == k:
-                        a, b = ti.static(self.pairs[q])
-                        ma = self.gm[a, i, j]
-                        mb = self.gm[b, i, j]
-                        if ma > self.m_min[a] and mb > self.m_min[b]:
-                            if self.fixed[a] == 0:
-                                rate += D / ma
-                            if self.fixed[b] == 0:
-                                rate += D / mb
+                if self.fixed[a] == 0:
+                    rate += D / ma
+                if self.fixed[b] == 0:
+                    rate += D / mb
                 ti.atomic_max(self.drag_rate[None], rate)
 
     @ti.func
