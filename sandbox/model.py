@@ -91,6 +91,14 @@ class Body:
 
 
 @dataclass(frozen=True)
+class Surcharge:
+    """A pressure on the top surface of a phase (its topmost particle in each lattice column),
+    ramped linearly from 0 over `ramp` (0: applied at once)."""
+    pressure: float
+    ramp: float = 0.0
+
+
+@dataclass(frozen=True)
 class Phase:
     name: str
     material: Material
@@ -98,6 +106,7 @@ class Phase:
     fixed: bool = False
     # the particles stand for (1 - porosity) of their lattice cell volume (a porous skeleton)
     porosity: float = 0.0
+    surcharge: Surcharge | None = None
 
 
 @dataclass(frozen=True)
@@ -121,6 +130,10 @@ class Interaction:
     pairs: tuple[Pair, ...] = ()
     constraint_modulus: float | None = None     # None: the engine chooses
     phi_at_particle: str = "nodal"              # one of PHI_AT_PARTICLE
+    # a fluid in the pores of porous phases: its volume fraction follows the pore space, its
+    # continuity is the mixture's, and the pore pressure is shared with the skeleton
+    # (engine/docs/seepage.md); false keeps the naive model (each phase its own continuity)
+    pore_pressure: bool = True
 
 
 @dataclass(frozen=True)
@@ -166,6 +179,9 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "surge_front": {"phase": (str, True), "width": (float, False)},
     "drag_relaxation": {"alpha": (str, True), "beta": (str, True)},
     "saturation": {},
+    "pore_pressure": {"phase": (str, True), "stone": (str, True)},
+    "darcy": {"phase": (str, True), "stone": (str, True), "transient": (float, False)},
+    "consolidation": {"phase": (str, True), "soil": (str, True)},
 }
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
@@ -177,4 +193,8 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "drag_relaxation": ("E2.<alpha>", "E2_rel.<alpha>", "E2.<beta>", "E2_rel.<beta>",
                         "shared_volume", "tau", "terminal_velocity_error"),
     "saturation": ("max_saturation",),
+    "pore_pressure": ("pore_pressure_error",),
+    "darcy": ("darcy_ratio", "drainage_rate", "darcy_rate", "darcy_after", "darcy_ratio_spread"),
+    "consolidation": ("consolidation_error", "consolidation_error.0.05",
+                      "consolidation_error.0.2", "consolidation_error.0.5", "settlement_error"),
 }

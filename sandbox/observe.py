@@ -311,6 +311,205 @@ class Saturation(Observer):
         return {"max_saturation": float(sim.saturation().max())}
 
 
+def _top(phase) -> float:
+    return max(b.bbox()[3] for b in phase.bodies)
+
+
+def _bottom(phase) -> float:
+    return min(b.bbox()[1] for b in phase.bodies)
+
+
+class PorePressure(Observer):
+    """pore_pressure_error: RMS over the fluid's particles inside the stone of the deviation of
+    the pore pressure from the hydrostatic rho_w g (h0 + L - z), over rho_w g (h0 + L); h0 + L is
+    the fluid's initial top, measured from the stone's bottom (issue 4, physics.md section 6)."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        fluid, stone = scn.phase(self.phase), scn.phase(params["stone"])
+        self.rho = fluid.material.density
+        self.g = float(np.linalg.norm(scn.gravity))
+        self.z0, self.z1 = _bottom(stone), _top(stone)
+        self.H = _top(fluid)
+
+    def finish(self, sim):
+        d = sim.particles(self.phase, fields=("x", "pressure"))
+        z = d["x"][:, 1]
+        inside = (z >= self.z0) & (z < self.z1)
+        scale = self.rho * self.g * (self.H - self.z0)
+        if not inside.any() or scale <= 0:
+            return {"pore_pressure_error": math.nan}
+        dev = d["pressure"][inside] - self.rho * self.g * (self.H - z[inside])
+        return {"pore_pressure_error": float(np.sqrt(np.mean(dev ** 2)) / scale)}
+
+
+def darcy_coefficient(sim, fluid: str, stone: str) -> float:
+    """k / gamma_w of a fluid-stone pair (the flux per unit pressure gradient): from the given
+    hydraulic conductivity, or from the drag coefficient the run uses (section 4: mu = n^2
+    gamma_w / k for bang-bang, n gamma_w / ((1 - n) k) for SVF), so it needs no gravity."""
+    from sandbox.engine import interaction as ia
+    scn = sim.scenario
+    a, b = sorted((sim.phase_names.index(fluid), sim.phase_names.index(stone)))
+    entry = {frozenset(p.phases): p for p in scn.interaction.pairs}.get(frozenset((fluid, stone)))
+    k = entry.hydraulic_conductivity if entry is not None else scn.interaction.hydraulic_conductivity
+    if k is not None and (entry is None or entry.drag is None):
+        return float(k) / (scn.phase(fluid).material.density * float(np.linalg.norm(scn.gravity)))
+    n = scn.phase(stone).porosity
+    mu = float(sim.mu_values[ia.pairs_of(len(scn.phases)).index((a, b))])
+    if mu <= 0:
+        return math.inf
+    return n / ((1 - n) * mu) if ia.CODE[sim.scheme] in ia.SVF else n * n / mu
+
+
+class Darcy(Observer):
+    """A falling-head permeameter (issue 4): the fluid above a stone of thickness L drains through
+    it and out of the open bottom. Per output: the outflow rate q (volume per unit width and time,
+    a central difference of the outflow mass) and Darcy's k (h + L) / L, h the fluid depth above
+    the stone (its volume there over the width). darcy_ratio: the mean of their ratio once the
+    start-up transient is over (after `darcy_after`, by default the time the pore flow takes to
+    reach its terminal velocity, 5 k / (n g), plus two acoustic passes of the column, 4 H / c)
+    and while some fluid stands above the stone (h > one cell)."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        fluid, stone = scn.phase(self.phase), scn.phase(params["stone"])
+        self.stone_name = params["stone"]
+        self.rho = fluid.material.density
+        self.g = float(np.linalg.norm(scn.gravity))
+        self.z0, self.z1 = _bottom(stone), _top(stone)
+        self.L = self.z1 - self.z0
+        self.W = scn.domain.size[0]
+        self.n = stone.porosity
+        H = _top(fluid) - self.z0
+        c = math.sqrt(fluid.material.bulk_modulus / fluid.material.density)
+        self.gw = self.rho * self.g
+        self.k0 = darcy_coefficient(sim, self.phase, self.stone_name) * self.gw
+        self.after = params.get("transient")
+        if self.after is None:
+            self.after = 5.0 * self.k0 / (max(self.n, 1e-12) * self.g) + 4.0 * H / c
+        self.t, self.out, self.depth, self.k = [], [], [], []
+
+    def sample(self, sim, diag):
+        d = sim.particles(self.phase, fields=("x", "volume"))
+        above = d["x"][:, 1] >= self.z1
+        self.t.append(sim.time)
+        self.out.append(diag[self.phase]["outflow_mass"])
+        self.depth.append(float(d["volume"][above].sum()) / self.W)
+        self.k.append(darcy_coefficient(sim, self.phase, self.stone_name) * self.gw)
+
+    def series(self):
+        """time, outflow rate q and Darcy's rate, at the interior samples."""
+        t, m = np.array(self.t), np.array(self.out)
+        if len(t) < 3:
+            return np.array([]), np.array([]), np.array([])
+        q = (m[2:] - m[:-2]) / (t[2:] - t[:-2]) / (self.rho * self.W)
+        h, k = np.array(self.depth)[1:-1], np.array(self.k)[1:-1]
+        return t[1:-1], q, k * (h + self.L) / self.L
+
+    def finish(self, sim):
+        t, q, qd = self.series()
+        h = np.array(self.depth)[1:-1] if len(t) else np.array([])
+        use = (t >= self.after) & (h > sim.h) & (qd > 0) if len(t) else np.array([], bool)
+        out = {"darcy_after": float(self.after)}
+        if not use.any():
+            return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
+                    "darcy_rate": math.nan, "darcy_ratio_spread": math.nan}
+        ratio = q[use] / qd[use]
+        return {**out, "darcy_ratio": float(ratio.mean()), "drainage_rate": float(q[use].mean()),
+                "darcy_rate": float(qd[use].mean()), "darcy_ratio_spread": float(ratio.std())}
+
+
+def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):
+    """Terzaghi's excess pore pressure (physics.md section 8): z is the distance from the drained
+    boundary (the series' sin(M z / H) vanishes there; H is the drainage path), the load applied at once (ramp 0) or ramped linearly over `ramp` (the
+    step solution averaged over the ramp)."""
+    z = np.asarray(z, dtype=float)
+    M = (2 * np.arange(terms) + 1) * np.pi / 2
+    rate = M ** 2 * cv / H ** 2
+    if ramp > 0:
+        if t < ramp:     # still loading: the average of the step solution over [0, t], scaled
+            f = (1.0 - np.exp(-rate * t)) / (rate * ramp)
+        else:
+            f = (np.exp(-rate * (t - ramp)) - np.exp(-rate * t)) / (rate * ramp)
+    else:
+        f = np.exp(-rate * t)
+    return p_init * np.sum((2 / M)[None, :] * np.sin(np.outer(z, M) / H) * f[None, :], axis=1)
+
+
+class Consolidation(Observer):
+    """Terzaghi's 1-D consolidation (issue 4, physics.md section 8): a saturated elastic soil
+    (`soil`, porous) under the surcharge on its top, drained at the top only. At T_v = 0.05, 0.2
+    and 0.5 (the first output at or after each) the pore fluid's pressure, averaged per cell row
+    inside the soil, against the series (convolved with the surcharge's ramp), over p0:
+    consolidation_error (the largest over the three) and one figure per T_v; settlement_error:
+    the soil top's settlement at the last of them against the theory's, relative.
+    c_v = (k / gamma_w) / (1 / E_oed + n / K_f) and the undrained share B = (1 / E_oed) /
+    (1 / E_oed + n / K_f) take the fluid's compressibility into account (E_oed = K + 4 G / 3)."""
+
+    TV = (0.05, 0.2, 0.5)
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        self.soil = params["soil"]
+        soil, fluid = scn.phase(self.soil), scn.phase(self.phase)
+        if soil.surcharge is None:
+            raise ValueError(f"metrics.consolidation: expected a surcharge on phase "
+                             f"'{self.soil}', found none")
+        self.p0, self.ramp = soil.surcharge.pressure, soil.surcharge.ramp
+        self.z0, self.z1 = _bottom(soil), _top(soil)
+        self.H = self.z1 - self.z0
+        mat = soil.material
+        self.E_oed = mat.bulk_modulus + 4.0 * mat.shear_modulus / 3.0
+        n = soil.porosity
+        S = 1.0 / self.E_oed + n / fluid.material.bulk_modulus
+        self.cv = darcy_coefficient(sim, self.phase, self.soil) / S
+        self.B = (1.0 / self.E_oed) / S
+        self.targets = [tv * self.H ** 2 / self.cv for tv in self.TV]
+        x = sim.particles(self.soil, fields=("x",))["x"]
+        dp = sim.h / scn.numerics.particles_per_cell
+        self.top_rows = x[:, 1] > x[:, 1].max() - 0.5 * dp
+        self.top0 = float(x[self.top_rows, 1].mean())
+        self.errors, self.settle = {}, None
+
+    def reference(self, z, t):
+        return terzaghi(self.z1 - z, t, self.H, self.cv, self.B * self.p0, self.ramp)
+
+    def settlement(self, t):
+        """The theory's settlement: the integral of (p0 (load factor) - p) / E_oed over H."""
+        z = self.z0 + (np.arange(400) + 0.5) * self.H / 400
+        load = self.p0 * (min(1.0, t / self.ramp) if self.ramp > 0 else 1.0)
+        return float(np.mean(load - self.reference(z, t)) * self.H / self.E_oed)
+
+    def sample(self, sim, diag):
+        k = len(self.errors)
+        if k >= len(self.targets) or sim.time < self.targets[k] - 1e-12:
+            return
+        d = sim.particles(self.phase, fields=("x", "pressure"))
+        z, p = d["x"][:, 1], d["pressure"]
+        rows = np.floor((z - self.z0) / sim.h).astype(np.int64)
+        nrow = int(np.floor(self.H / sim.h))
+        worst = 0.0
+        for r in range(nrow):
+            m = rows == r
+            if m.any():
+                ref = float(self.reference(np.array([z[m].mean()]), sim.time)[0])
+                worst = max(worst, abs(float(p[m].mean()) - ref) / self.p0)
+        self.errors[self.TV[k]] = worst
+        top = sim.particles(self.soil, fields=("x",))["x"][self.top_rows, 1].mean()
+        self.settle = (self.top0 - float(top), self.settlement(sim.time))
+
+    def finish(self, sim):
+        out = {f"consolidation_error.{tv:g}": self.errors.get(tv, math.nan) for tv in self.TV}
+        out["consolidation_error"] = (max(self.errors.values())
+                                      if len(self.errors) == len(self.TV) else math.nan)
+        out["settlement_error"] = (abs(self.settle[0] - self.settle[1]) / abs(self.settle[1])
+                                   if self.settle and self.settle[1] else math.nan)
+        return out
+
+
 OBSERVERS = {
     "free_fall": FreeFall,
     "momentum": Momentum,
@@ -319,6 +518,9 @@ OBSERVERS = {
     "surge_front": SurgeFront,
     "drag_relaxation": DragRelaxation,
     "saturation": Saturation,
+    "pore_pressure": PorePressure,
+    "darcy": Darcy,
+    "consolidation": Consolidation,
 }
 
 

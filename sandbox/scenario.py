@@ -23,7 +23,7 @@ import yaml
 from .model import (
     ANTI_LOCKING, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS, PHI_AT_PARTICLE, PRECISIONS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
-    Pair, Phase, Render, Scenario, Time,
+    Pair, Phase, Render, Scenario, Surcharge, Time,
 )
 
 __all__ = [
@@ -425,6 +425,7 @@ _INTERACTION = {
     "pairs": (_Section(_PAIRS_WHAT, "pairs"), None),
     "constraint_modulus": (_Maybe(_POS), None),
     "phi_at_particle": (_Choice(PHI_AT_PARTICLE), "nodal"),
+    "pore_pressure": (_Bool(), True),
 }
 _PAIR_FIELDS = {                 # one item of interaction.pairs; the coupling is checked after
     "phases": (_Section("two different phase names [a, b]", "pair_phases"), REQUIRED),
@@ -454,7 +455,7 @@ _TOP = {
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }
 _PARAM_CHECKS = {float: _ANY, int: _Integer(), str: _String(), bool: _Bool()}
-_PHASE_PARAMS = ("phase", "alpha", "beta")     # metric parameters that name a phase
+_PHASE_PARAMS = ("phase", "alpha", "beta", "stone", "soil")     # metric parameters that name a phase
 
 
 # ----------------------------------------------------------------------------- validation
@@ -605,10 +606,18 @@ class _Validator:
                                             "(starting with a letter or '_')"), REQUIRED),
             "fixed": (_Bool(), False),
             "porosity": (_Number(0, 1, hi_open=True), 0.0),
+            "surcharge": (_Section("a mapping with pressure (and ramp)", "surcharge"), None),
             "material": (_Section("a mapping with model, density, bulk_modulus, ...",
                                   "material"), REQUIRED),
             "bodies": (_Section("a non-empty list of bodies", "bodies"), REQUIRED),
         })
+
+    def surcharge(self, path: str, value: Any) -> Any:
+        if value is None:
+            return None
+        return self.fields(path, value, {"pressure": (_NONNEG, REQUIRED),
+                                         "ramp": (_NONNEG, 0.0)},
+                           what="a mapping with pressure (and ramp)")
 
     def required_choice(self, path: str, value: dict, key: str, options) -> Any:
         """value[key], which must be one of options (the key that selects a variant's schema)."""
@@ -885,7 +894,8 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
     phases = tuple(
         Phase(name=p["name"], material=Material(**p["material"]),
               bodies=tuple(_make_body(b) for b in p["bodies"]), fixed=p["fixed"],
-              porosity=p["porosity"])
+              porosity=p["porosity"],
+              surcharge=Surcharge(**p["surcharge"]) if p["surcharge"] else None)
         for p in r["phases"])
     pairs = tuple(Pair(phases=tuple(q["phases"]), drag=q["drag"],
                        hydraulic_conductivity=q["hydraulic_conductivity"],

@@ -1,5 +1,5 @@
 # porous_settling: water settles onto a fixed porous block (porosity 0.4) - physics.md section 6.
-# Each water particle keeps its own volume here (no pore-space continuity yet), so the water can
+# The naive model here (pore_pressure: false): each water particle keeps its own volume, so it can
 # only over-fill the block's pores (saturation 1.6) or stay out of them. With the volume
 # constraint on (the default) it stays out: max_saturation stays near 1. Turn it off with
 # --set interaction.volume_constraint=false and the block over-fills.
@@ -19,6 +19,6 @@ phases:
   - name: water
     material: {model: fluid, density: 1000.0, bulk_modulus: 1.0e6, viscosity: 0.001}
     bodies: [{shape: box, min: [0.0, 0.34], max: [0.5, 0.6]}]
-interaction: {scheme: svf_node, drag: 1.0e4, volume_constraint: true}
+interaction: {scheme: svf_node, drag: 1.0e4, volume_constraint: true, pore_pressure: false}
 metrics: {saturation: {}}
 render: {color_by: saturation, size: [256, 512], fps: 30}

@@ -21,11 +21,12 @@ from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
 from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, drucker_prager,
                                       make_return_mapping, wave_speed)
-from sandbox.engine.seeding import seed_phase
+from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.shapes import make_stencil, support
 from sandbox.model import Scenario
 
 PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
+N_MIN = 0.01                  # the smallest nodal porosity the pore-pressure split uses
 WALL = {"slip": 0, "no_slip": 1, "open": 2}
 DIAG = ("mass", "px", "py", "ke", "count")
 
@@ -80,6 +81,17 @@ class Simulation:
         self.has_shear = any(ph.material.shear_modulus > 0 for ph in scn.phases if not ph.fixed)
         self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
         self.has_gravity = any(g != 0.0 for g in scn.gravity)
+        # porous phases (a skeleton whose particles stand for their solid share) and, with
+        # interaction.pore_pressure, the fluids that fill their pores (docs/seepage.md)
+        self.porous_ids = tuple(i for i, ph in enumerate(scn.phases) if ph.porosity > 0)
+        self.has_porous = bool(self.porous_ids)
+        fluids = tuple(i for i, ph in enumerate(scn.phases)
+                       if ph.material.model == "fluid" and not ph.fixed and ph.porosity == 0)
+        self.pore_mode = (P > 1 and scn.interaction.pore_pressure and self.has_porous
+                          and bool(fluids))
+        self.pore_fluid_ids = fluids if self.pore_mode else ()
+        self.has_surcharge = any(ph.surcharge is not None and ph.surcharge.pressure > 0
+                                 and not ph.fixed for ph in scn.phases)
 
         # --- particles: seed each phase, concatenate -----------------------------------
         seeds = [seed_phase(scn, i) for i in range(P)]
@@ -111,6 +123,11 @@ class Simulation:
         self.mat_beta = ti.field(fp, shape=P)
         self.mat_model = ti.field(ti.i32, shape=P)
         self.fixed = ti.field(ti.i32, shape=P)
+        self.phase_n = ti.field(fp, shape=P)                # porosity of a porous phase, else 0
+        self.pore_fluid = ti.field(ti.i32, shape=P)         # 1: a fluid in the pores (pore_mode)
+        if self.has_surcharge:
+            self.ftrac = ti.Vector.field(2, fp, shape=cap)  # full surcharge force on a particle
+            self.load_scale = ti.field(fp, shape=P)         # the ramp's factor this step
 
         # --- grid: one layer per phase ----------------------------------------------------
         gshape = (P, self.nx + 1 + 2 * PAD, self.ny + 1 + 2 * PAD)
@@ -140,6 +157,9 @@ class Simulation:
             self.drag_rate = ti.field(fp, shape=())
             self.cvol = ti.field(fp, shape=(P, self.nx, self.ny))        # cell-wise reconstruction
             self.cmom = ti.Vector.field(2, fp, shape=(P, self.nx, self.ny))
+        if self.pore_mode:
+            self.gn = ti.field(fp, shape=gshape[1:])                     # nodal porosity
+            self.gfs = ti.Vector.field(2, fp, shape=gshape)   # a pore fluid's stress force
 
         # --- live settings and reductions -------------------------------------------------
         self.flip_ratio = ti.field(fp, shape=())
@@ -196,6 +216,8 @@ class Simulation:
             v[a:b] = 0.0 if ph.fixed else s.v
             V0[a:b] = s.volume * (1.0 - ph.porosity)    # a porous phase's solid share
             m[a:b] = ph.material.density * V0[a:b]
+            if i in self.pore_fluid_ids:   # a pore fluid stands for the pores of its lattice cell
+                m[a:b] *= self._porosity_at(s.x)
             pid[a:b] = i
             act[a:b] = 1
         self.x.from_numpy(x); self.v.from_numpy(v); self.vol0.from_numpy(V0)
@@ -212,11 +234,52 @@ class Simulation:
             self.mat_alpha[i], self.mat_k[i], self.mat_beta[i] = alpha, k, beta
             self.mat_model[i] = MODEL_CODES[mat.model]
             self.fixed[i] = int(ph.fixed)
+            self.phase_n[i] = ph.porosity
+            self.pore_fluid[i] = int(i in self.pore_fluid_ids)
+        if self.has_surcharge:
+            self._load_surcharge(seeds)
         self.flip_ratio[None] = scn.numerics.flip_ratio
         self.damping[None] = scn.numerics.damping
         self.gravity[None] = scn.gravity
         self.outflow.fill(0.0)
         self.clamped.fill(0)
+
+    def _porosity_at(self, x: np.ndarray) -> np.ndarray:
+        """The porosity at points, from the porous phases' bodies (1 outside them)."""
+        solid = np.zeros(len(x))
+        for i in self.porous_ids:
+            ph = self.scenario.phases[i]
+            hit = np.zeros(len(x), dtype=bool)
+            for body in ph.bodies:
+                hit |= inside(body, x[:, 0], x[:, 1])
+            solid += np.where(hit, 1.0 - ph.porosity, 0.0)
+        return np.clip(1.0 - solid, N_MIN, 1.0)
+
+    def _load_surcharge(self, seeds):
+        """A surcharge presses on the topmost particle of each lattice column of its phase: a
+        force pressure x d_p each (unit thickness), ramped in time by load_scale."""
+        f = np.zeros((max(self.n, 1), 2))
+        dp = self.h / self.scenario.numerics.particles_per_cell
+        for i, (ph, s) in enumerate(zip(self.scenario.phases, seeds)):
+            if ph.surcharge is None or ph.fixed or not len(s.x):
+                continue
+            col = np.floor(s.lattice[:, 0] / dp).astype(np.int64)
+            top = {}
+            for k, (c, y) in enumerate(zip(col, s.lattice[:, 1])):
+                if c not in top or y > s.lattice[top[c], 1]:
+                    top[c] = k
+            idx = self.offsets[i] + np.array(sorted(top.values()), dtype=np.int64)
+            f[idx, 1] = -ph.surcharge.pressure * dp
+        self.ftrac.from_numpy(f)
+        self._set_load_scale(0.0, 0.0)
+
+    def _set_load_scale(self, t: float, dt: float) -> None:
+        scale = np.zeros(self.nphase)
+        for i, ph in enumerate(self.scenario.phases):
+            if ph.surcharge is not None:
+                r = ph.surcharge.ramp
+                scale[i] = 1.0 if r <= 0 else min(1.0, (t + 0.5 * dt) / r)
+        self.load_scale.from_numpy(scale.astype(np.float64 if self.fp == ti.f64 else np.float32))
 
     def _load_interaction(self):
         scn = self.scenario
@@ -255,11 +318,15 @@ class Simulation:
             eff.append("gravity")
         if any(w == WALL["open"] for w in self.walls):
             eff.append("open_boundary")
+        if self.has_surcharge:
+            eff.append("surcharge")
         if self.multiphase:
             eff.append("volume_fractions")
             eff += [f"interaction:{s}" for s in sorted(self.schemes_compiled) if s != "none"]
             if self.volume_constraint:
                 eff.append("volume_constraint")
+            if self.pore_mode:
+                eff.append("pore_pressure")
         return eff
 
     # --- live settings ------------------------------------------------------------------
@@ -318,6 +385,9 @@ class Simulation:
                 self.gpf[I] = ti.Vector.zero(self.fp, 2)
             for I in ti.grouped(self.gdfac):
                 self.gdfac[I] = 0.0
+            if ti.static(self.pore_mode):
+                for I in ti.grouped(self.gfs):
+                    self.gfs[I] = ti.Vector.zero(self.fp, 2)
             if ti.static(self.phi_mode == "cell_linear"):
                 for I in ti.grouped(self.cvol):
                     self.cvol[I] = 0.0
@@ -332,6 +402,13 @@ class Simulation:
                 base, w, dw = self._stencil(xp)
                 mp = self.mass[p]
                 vol = self.vol0[p] * self.J[p]
+                svol = vol          # the volume the stress acts over
+                pvol = vol          # the volume the particle occupies (volume fractions)
+                if ti.static(self.has_porous):
+                    n0 = self.phase_n[ph]
+                    if n0 > 0:      # a skeleton: effective stress over the mixture volume, and
+                        svol = vol / (1.0 - n0)   # its grains (incompressible) keep their volume
+                        pvol = self.vol0[p]
                 vp = self.v[p]
                 stress = self.sigma[p]
                 g = self.gravity[None]
@@ -343,18 +420,24 @@ class Simulation:
                     if ti.static(self.transfer == "apic"):
                         dpos = (ti.cast(node - PAD, self.fp)) * self.h - xp
                         mom = vp + self.C[p] @ dpos
-                    force = -vol * (stress @ gradN)
+                    force = -svol * (stress @ gradN)
+                    if ti.static(self.pore_mode):
+                        if self.pore_fluid[ph] == 1:   # shared with the skeleton: _pore_forces
+                            self.gfs[ph, node[0], node[1]] += force
+                            force = ti.Vector.zero(self.fp, 2)
                     if ti.static(self.has_gravity):
                         force += N * mp * g
+                    if ti.static(self.has_surcharge):
+                        force += N * self.ftrac[p] * self.load_scale[ph]
                     self.gm[ph, node[0], node[1]] += N * mp
                     self.gp[ph, node[0], node[1]] += N * mp * mom
                     self.gf[ph, node[0], node[1]] += force
                     if ti.static(self.multiphase):
-                        self.gvol[ph, node[0], node[1]] += N * vol
+                        self.gvol[ph, node[0], node[1]] += N * pvol
                 if ti.static(self.multiphase and self.phi_mode == "cell_linear"):
                     c, xc = self._cell(xp)
-                    self.cvol[ph, c[0], c[1]] += vol
-                    self.cmom[ph, c[0], c[1]] += (xp - xc) * vol
+                    self.cvol[ph, c[0], c[1]] += pvol
+                    self.cmom[ph, c[0], c[1]] += (xp - xc) * pvol
 
     @ti.func
     def _walls(self, i, j, v):
@@ -410,7 +493,58 @@ class Simulation:
         phi = ti.cast(0.0, self.fp)
         if vint > 0:
             phi = self.gvol[ph, i, j] / vint
+        if ti.static(self.pore_mode):
+            if self.pore_fluid[ph] == 1:   # a pore fluid fills (a share of) the pore space
+                phi *= self.gn[i, j]
         return phi
+
+    @ti.func
+    def _pore_forces(self):
+        """Nodal porosity n = 1 - sum of the porous phases' fractions, and the split of a pore
+        fluid's stress force F = -sum V_p sigma_p grad N (V_p its mixture volume): n F on the
+        fluid (the weak form of -n grad p), the rest (1 - n) F on the skeletons in proportion
+        to their fractions. Fluid and skeleton together take F: action equals reaction."""
+        for i, j in self.node_int:
+            solid = ti.cast(0.0, self.fp)
+            for s in ti.static(self.porous_ids):
+                solid += self._phi(s, i, j)
+            n = ti.min(ti.max(1.0 - solid, N_MIN), 1.0)
+            self.gn[i, j] = n
+            for f in ti.static(self.pore_fluid_ids):
+                F = self.gfs[f, i, j]
+                self.gf[f, i, j] += n * F
+                if solid > 0:
+                    for s in ti.static(self.porous_ids):
+                        if self.fixed[s] == 0:
+                            self.gf[s, i, j] += ((1.0 - n) * self._phi(s, i, j) / solid) * F
+
+    @ti.func
+    def _n_at(self, base, w):
+        """The nodal porosity interpolated to a point."""
+        n = ti.cast(0.0, self.fp)
+        for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+            node = self._node(base, a_, b_)
+            n += w[a_, 0] * w[b_, 1] * self.gn[node[0], node[1]]
+        return n
+
+    @ti.func
+    def _pore_rate(self, ph, base, w, dw, vel: ti.template()):
+        """A pore fluid's volumetric rate for its pressure: the mixture continuity
+        [div(n v_f) + sum_s div(phi_s v_s)] / n at the particle, the divergences taken from the
+        nodal products (exactly the transpose of the n-weighted force above)."""
+        flux = ti.cast(0.0, self.fp)
+        n_p = ti.cast(0.0, self.fp)
+        for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+            node = self._node(base, a_, b_)
+            N = w[a_, 0] * w[b_, 1]
+            gradN = ti.Vector([dw[a_, 0] * w[b_, 1], w[a_, 0] * dw[b_, 1]])
+            n = self.gn[node[0], node[1]]
+            q = n * vel[ph, node[0], node[1]]
+            for s in ti.static(self.porous_ids):
+                q += self._phi(s, node[0], node[1]) * vel[s, node[0], node[1]]
+            flux += q.dot(gradN)
+            n_p += N * n
+        return flux / ti.max(n_p, N_MIN)
 
     @ti.func
     def _grid_update_multi(self, dt, scheme: ti.template()):
@@ -502,6 +636,9 @@ class Simulation:
             h2 = self.h * self.h
             grad = (12.0 / (h2 * h2)) * self.cmom[b, c[0], c[1]]
             phi = self.cvol[b, c[0], c[1]] / h2 + grad.dot(xp - xc)
+            if ti.static(self.pore_mode):
+                if self.pore_fluid[b] == 1:
+                    phi *= self._n_at(base, w)
         else:
             for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
                 node = self._node(base, a_, b_)
@@ -520,6 +657,18 @@ class Simulation:
                 xp = self.x[p]
                 base, w, dw = self._stencil(xp)
                 vol = self.vol0[p] * self.J[p]
+                if ti.static(self.pore_mode):
+                    # Darcy's drag per unit of mixture volume: the bang-bang (mixture) form
+                    # integrates over the particles' mixture volumes, the SVF form over the
+                    # volume each phase fills (docs/seepage.md)
+                    if self.pore_fluid[a] == 1:
+                        if ti.static(scheme in ia.SVF):
+                            vol *= self._n_at(base, w)
+                    elif self.phase_n[a] > 0:
+                        if ti.static(scheme in ia.SVF):
+                            vol = self.vol0[p]
+                        else:
+                            vol = vol / (1.0 - self.phase_n[a])
                 vp = self.v[p]
                 for b in ti.static(range(self.nphase)):
                     k = self.pair_of[a, b]          # -1 for a == b: look nothing up then
@@ -557,10 +706,17 @@ class Simulation:
         saturation s = sum phi pushes every moving phase down its gradient in proportion to its
         volume: f_I += -V_p N_I(x_p) grad p_c(x_p), grad p_c(x_p) = sum_J p_c,J grad N_J(x_p).
         It acts only where phases over-fill; it is a restoring force, not an exchange between
-        phases, so while it acts the mixture's momentum is not kept (a fixed phase takes it)."""
+        phases, so while it acts the mixture's momentum is not kept (a fixed phase takes it).
+        A pore fluid (pore_mode) takes no part: its fraction is n times its own mixture
+        fraction, so it over-fills the pores only where it is itself compressed, and its own
+        pressure resists that (a penalty there, stiffer than the fluid, drove a spurious
+        pressure mode in a prototype)."""
         for p in range(self.n):
             ph = self.pid[p]
-            if self.active[p] == 1 and self.fixed[ph] == 0:
+            skip = False
+            if ti.static(self.pore_mode):
+                skip = self.pore_fluid[ph] == 1
+            if self.active[p] == 1 and self.fixed[ph] == 0 and not skip:
                 xp = self.x[p]
                 base, w, dw = self._stencil(xp)
                 grad = ti.Vector.zero(self.fp, 2)
@@ -568,7 +724,8 @@ class Simulation:
                     node = self._node(base, a_, b_)
                     sat = ti.cast(0.0, self.fp)
                     for q in ti.static(range(self.nphase)):
-                        sat += self._phi(q, node[0], node[1])
+                        if ti.static(q not in self.pore_fluid_ids):
+                            sat += self._phi(q, node[0], node[1])
                     if sat > 1.0:
                         gradN = ti.Vector([dw[a_, 0] * w[b_, 1], w[a_, 0] * dw[b_, 1]])
                         grad += self.kc[None] * (sat - 1.0) * gradN
@@ -624,7 +781,11 @@ class Simulation:
                 if ti.static(self.transfer == "apic"):
                     self.C[p] = L
                 if ti.static(self.update == "usl"):
-                    self._constitutive(p, ph, L, dt)
+                    trv = L[0, 0] + L[1, 1]
+                    if ti.static(self.pore_mode):
+                        if self.pore_fluid[ph] == 1:
+                            trv = self._pore_rate(ph, base, w, dw, self.gv)
+                    self._constitutive(p, ph, L, dt, trv)
                     self._move(p, ph, xp + dt * v_pic)
 
     @ti.func
@@ -672,17 +833,23 @@ class Simulation:
                     gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
                     L += self.gw[ph, node[0], node[1]].outer_product(gradN)
                     vx += N * self.gv[ph, node[0], node[1]]
-                self._constitutive(p, ph, L, dt)
+                trv = L[0, 0] + L[1, 1]
+                if ti.static(self.pore_mode):
+                    if self.pore_fluid[ph] == 1:
+                        trv = self._pore_rate(ph, base, w, dw, self.gw)
+                self._constitutive(p, ph, L, dt, trv)
                 self._move(p, ph, xp + dt * vx)
 
     @ti.func
-    def _constitutive(self, p, ph, L, dt):
-        """Strain-rate update of one particle's state and stress (materials.py has the law)."""
+    def _constitutive(self, p, ph, L, dt, trv):
+        """Strain-rate update of one particle's state and stress (materials.py has the law).
+        `trv` is the volumetric rate the pressure follows: tr D, or a pore fluid's mixture
+        continuity (its volume J still follows its own velocity)."""
         D = 0.5 * (L + L.transpose())
         trD = D[0, 0] + D[1, 1]
         F = ti.Matrix.identity(self.fp, 2) + dt * L
         self.J[p] *= F.determinant()
-        self.eps_v[p] += dt * trD
+        self.eps_v[p] += dt * trv
         K = self.mat_K[ph]
         tau = self.tau[p]
         if ti.static(self.has_shear):
@@ -769,6 +936,8 @@ class Simulation:
         dt = ti.cast(dt_, self.fp)
         self._clear_grid()
         self._p2g()
+        if ti.static(self.pore_mode):
+            self._pore_forces()
         if ti.static(constraint):
             self._constraint()
         if ti.static(scheme in ia.PARTICLE_BASED):
@@ -788,6 +957,8 @@ class Simulation:
         """The particle schemes' drag rate of the current state (before a step has run)."""
         self._clear_grid()
         self._p2g()
+        if ti.static(self.pore_mode):
+            self._pore_forces()
         self._particle_drag(scheme)
         self._drag_rate()
 
@@ -848,6 +1019,8 @@ class Simulation:
         dt = info.dt
         code = ia.CODE[self.scheme]
         self.schemes_compiled.add(self.scheme)
+        if self.has_surcharge:
+            self._set_load_scale(self.time, dt)
         self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h, code,
                                      bool(self.volume_constraint))
         self.time += dt
@@ -946,6 +1119,8 @@ class Simulation:
             vint = self.node_int.to_numpy()
             with np.errstate(divide="ignore", invalid="ignore"):
                 phi = np.where(vint > 0, self.gvol.to_numpy()[i] / vint, 0.0)
+            if i in self.pore_fluid_ids:      # a pore fluid's share of the pore space
+                phi = phi * self.gn.to_numpy()
             out["phi"] = phi[sl[1:]]
             out["drag_force"] = self.gdrag.to_numpy()[sl]
         return out

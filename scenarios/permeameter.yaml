@@ -1,0 +1,25 @@
+# permeameter: a falling-head permeameter (physics.md sections 4, 6 and 8). Water stands over a
+# fixed porous stone (porosity 0.4, thickness L = 0.25, hydraulic conductivity k = 0.05) that it
+# already fills, and drains through it and out of the open bottom. Darcy: the outflow per unit
+# width is q = k (h + L) / L, h the water depth above the stone, so h + L falls as
+# exp(-k t / L). Metric darcy_ratio: the measured q over Darcy's, once the start-up is over.
+# --set interaction.pore_pressure=false runs the naive model (each phase its own continuity).
+name: permeameter
+description: Water drains through a fixed porous stone at Darcy's rate (a falling-head permeameter).
+domain: {size: [0.5, 1.0], cells: [16, 32]}
+time: {end: 4.0, dt: auto, cfl: 0.3, output_every: 0.05}
+gravity: [0.0, -1.0]
+numerics: {shape: linear, particles_per_cell: 2, update: musl, transfer: flip, flip_ratio: 0.99}
+boundaries: {left: slip, right: slip, bottom: open, top: open}
+phases:
+  - name: stone
+    fixed: true
+    porosity: 0.4
+    material: {model: elastic, density: 2.65, bulk_modulus: 1.0e4, shear_modulus: 1.0e4}
+    bodies: [{shape: box, min: [0.0, 0.0], max: [0.5, 0.25]}]
+  - name: water
+    material: {model: fluid, density: 1.0, bulk_modulus: 676.0, viscosity: 0.0}
+    bodies: [{shape: box, min: [0.0, 0.0], max: [0.5, 0.75]}]
+interaction: {scheme: svf_node, hydraulic_conductivity: 0.05, porosity: 0.4}
+metrics: {darcy: {phase: water, stone: stone}, saturation: {}}
+render: {color_by: pressure, size: [256, 512], fps: 30}

@@ -1,0 +1,173 @@
+"""Seepage (issue 4): a fluid in the pores of a porous phase, with its mixture continuity and the
+pore pressure shared with the skeleton (engine/docs/seepage.md), against the static pore
+pressure, Darcy's law in a falling-head permeameter, and Terzaghi's series; the naive model
+beside it, and the surcharge that loads a skeleton."""
+import math
+
+import numpy as np
+import pytest
+
+from sandbox.engine.simulation import Simulation
+from sandbox.observe import terzaghi
+from sandbox.runner import run
+from sandbox.scenario import load_scenario, scenario_from_dict
+
+
+def _metrics(name, *sets):
+    res = run(load_scenario(name, list(sets)), keep_history=False)
+    assert res.status == "ok", res.message
+    return res.metrics
+
+
+# -------------------------------------------------------------------------- the static check
+@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+def test_stone_static_pore_pressure_is_hydrostatic(scheme):
+    m = _metrics("stone_static", f"interaction.scheme={scheme}")
+    assert m["pore_pressure_error"] < 0.05
+    assert m["max_saturation"] < 1.05
+
+
+def test_stone_static_other_porosity():
+    """No constant tuned to the shipped stone: porosity 0.25 and another k pass the same test."""
+    m = _metrics("stone_static", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
+                 "interaction.hydraulic_conductivity=0.02")
+    assert m["pore_pressure_error"] < 0.05
+    assert m["max_saturation"] < 1.05
+
+
+def test_naive_model_overfills_the_stone():
+    """Without the pore-space continuity the water keeps its volume: a stone it fills at t = 0
+    holds 1 + (1 - n) = 1.6 times its space (the volume constraint, off here, would blow it out)."""
+    scn = load_scenario("stone_static", ["interaction.pore_pressure=false",
+                                         "interaction.volume_constraint=false", "time.end=0.05"])
+    sim = Simulation(scn)
+    assert "pore_pressure" not in sim.compiled_effects
+    sim.advance(until=0.05)
+    assert sim.saturation().max() > 1.5
+    on = Simulation(load_scenario("stone_static", ["time.end=0.05"]))
+    assert "pore_pressure" in on.compiled_effects
+    on.advance(until=0.05)
+    assert on.saturation().max() < 1.02
+
+
+# -------------------------------------------------------------------------- Darcy's law
+@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+def test_permeameter_drains_at_darcys_rate(scheme):
+    m = _metrics("permeameter", f"interaction.scheme={scheme}")
+    assert 0.75 <= m["darcy_ratio"] <= 1.25
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+def test_permeameter_fine(scheme):
+    m = _metrics("permeameter", f"interaction.scheme={scheme}", "domain.cells=[32,64]")
+    assert 0.75 <= m["darcy_ratio"] <= 1.25
+
+
+@pytest.mark.verification
+def test_permeameter_other_porosity_and_naive():
+    m = _metrics("permeameter", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
+                 "interaction.hydraulic_conductivity=0.02")
+    assert 0.75 <= m["darcy_ratio"] <= 1.25
+    naive = _metrics("permeameter", "interaction.pore_pressure=false",
+                     "interaction.volume_constraint=false")
+    assert naive["darcy_ratio"] > 1.5          # the drag acts on a water fraction of 1
+
+
+def test_darcy_observer_reads_k_from_the_drag_when_not_given():
+    """k from mu (section 4's conversions inverted) equals the given k, for both forms."""
+    from sandbox.observe import darcy_coefficient
+    for scheme in ("svf_node", "bangbang_node"):
+        given = Simulation(load_scenario("permeameter", [f"interaction.scheme={scheme}",
+                                                         "time.end=0.1"]))
+        k = darcy_coefficient(given, "water", "stone")
+        mu = float(given.mu_values[0])
+        direct = Simulation(load_scenario("permeameter", [
+            f"interaction.scheme={scheme}", "time.end=0.1", f"interaction.drag={mu}",
+            "interaction.hydraulic_conductivity=null", "interaction.porosity=null"]))
+        assert darcy_coefficient(direct, "water", "stone") == pytest.approx(k, rel=1e-9)
+        assert k == pytest.approx(0.05, rel=1e-12)       # gamma_w = 1 here
+
+
+# -------------------------------------------------------------------------- action = reaction
+def test_pore_pressure_split_and_drag_keep_the_mixtures_momentum():
+    """A water blob moving through a deformable porous block, no gravity, away from the walls:
+    the pore-pressure split (n F on the water, (1 - n) F on the skeleton) and the drag are
+    exchanges, so the total momentum stays put while each phase's changes."""
+    d = {"name": "mom", "domain": {"size": [1.0, 1.0], "cells": [16, 16]},
+         "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0, 0],
+         "numerics": {"flip_ratio": 0.99},
+         "phases": [
+             {"name": "soil", "porosity": 0.4,
+              "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 50.0,
+                           "shear_modulus": 30.0},
+              "bodies": [{"shape": "box", "min": [0.25, 0.25], "max": [0.75, 0.75]}]},
+             {"name": "water", "material": {"model": "fluid", "density": 1.0,
+                                            "bulk_modulus": 100.0},
+              "bodies": [{"shape": "box", "min": [0.3, 0.3], "max": [0.6, 0.6],
+                          "velocity": [0.2, 0.1]}]}],
+         "interaction": {"scheme": "svf_node", "drag": 20.0, "volume_constraint": False}}
+    sim = Simulation(scenario_from_dict(d))
+    assert "pore_pressure" in sim.compiled_effects
+    p0 = sum(np.array([v["px"], v["py"]]) for v in sim.diagnostics().values())
+    sim.advance(until=0.05)
+    diag = sim.diagnostics()
+    p1 = sum(np.array([v["px"], v["py"]]) for v in diag.values())
+    scale = np.linalg.norm(p0)
+    assert np.linalg.norm(p1 - p0) < 1e-9 * scale
+    assert abs(diag["soil"]["px"]) > 1e-3 * scale         # the skeleton was pushed
+
+
+# -------------------------------------------------------------------------- surcharge
+def test_surcharge_loads_a_dry_column_to_its_oedometric_settlement():
+    """A porous elastic column under a surcharge p0, damped to rest: stress -p0 through it and a
+    settlement p0 H / E_oed, E_oed = K + 4 G / 3 (the skeleton's stress acts over its mixture
+    volume, not its solid share)."""
+    d = {"name": "dry", "domain": {"size": [0.125, 1.25], "cells": [4, 40]},
+         "time": {"end": 2.0}, "gravity": [0, 0], "numerics": {"damping": 20.0},
+         "boundaries": {"left": "slip", "right": "slip", "bottom": "slip", "top": "open"},
+         "phases": [{"name": "soil", "porosity": 0.4,
+                     "surcharge": {"pressure": 1.0, "ramp": 0.1},
+                     "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 60.0,
+                                  "shear_modulus": 30.0},
+                     "bodies": [{"shape": "box", "min": [0, 0], "max": [0.125, 1.0]}]}]}
+    sim = Simulation(scenario_from_dict(d))
+    assert "surcharge" in sim.compiled_effects
+    x0 = sim.particles("soil", fields=("x",))["x"]
+    sim.advance(until=2.0)
+    d1 = sim.particles("soil", fields=("x", "stress"))
+    top = x0[:, 1] > x0[:, 1].max() - 1e-9
+    settle = x0[top, 1].mean() - d1["x"][top, 1].mean()
+    assert settle == pytest.approx(1.0 * 1.0 / 100.0, rel=0.02)
+    mid = (x0[:, 1] > 0.3) & (x0[:, 1] < 0.7)
+    assert d1["stress"][mid, 1, 1].mean() == pytest.approx(-1.0, rel=0.02)
+
+
+# -------------------------------------------------------------------------- Terzaghi's series
+def test_terzaghi_series():
+    H, cv = 1.0, 1.0
+    z = np.linspace(0, H, 201)
+    early = terzaghi(z, 1e-4, H, cv, 1.0)
+    assert early[0] == pytest.approx(0.0, abs=1e-12)          # drained boundary
+    assert early[100:].min() == pytest.approx(1.0, abs=1e-3)  # the rest still carries p0
+    # the average degree of consolidation: U(T_v = 0.2) = 0.504, U(0.5) = 0.764 (textbook)
+    for tv, U in ((0.2, 0.504), (0.5, 0.764)):
+        p = terzaghi(z, tv, H, cv, 1.0)
+        avg = float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(z)))
+        assert 1 - avg == pytest.approx(U, abs=2e-3)
+    # a ramp of length r: the step solution averaged over it, which it approaches as r -> 0
+    p_ramp = terzaghi(z, 0.2, H, cv, 1.0, ramp=1e-6)
+    assert np.allclose(p_ramp, terzaghi(z, 0.2, H, cv, 1.0), atol=1e-5)
+    mid = terzaghi(np.array([0.5]), 0.2, H, cv, 1.0, ramp=0.1)[0]
+    s = np.linspace(0, 0.1, 2001)
+    avg = np.mean([terzaghi(np.array([0.5]), 0.2 - si, H, cv, 1.0)[0] for si in s])
+    assert mid == pytest.approx(avg, rel=1e-3)
+
+
+def test_consolidation_scene_reports_its_figures():
+    """The consolidation scene runs and reports every figure (its accuracy is measured, and
+    reported in the README: not yet within the issue's 0.1, see there)."""
+    m = _metrics("consolidation", "time.end=0.06")
+    assert math.isfinite(m["consolidation_error.0.05"])
+    assert m["consolidation_error.0.05"] < 0.5
+    assert m["consolidation_error"] is None     # T_v = 0.5 not reached: no figure (null)
