@@ -134,6 +134,8 @@ class Interaction:
     # continuity is the mixture's, and the pore pressure is shared with the skeleton
     # (engine/docs/seepage.md); false keeps the naive model (each phase its own continuity)
     pore_pressure: bool = True
+    # a pore fluid's pressure measure set each step to its volume-weighted nodal average
+    pore_pressure_smoothing: bool = False
 
 
 @dataclass(frozen=True)

@@ -426,6 +426,7 @@ _INTERACTION = {
     "constraint_modulus": (_Maybe(_POS), None),
     "phi_at_particle": (_Choice(PHI_AT_PARTICLE), "nodal"),
     "pore_pressure": (_Bool(), True),
+    "pore_pressure_smoothing": (_Bool(), False),
 }
 _PAIR_FIELDS = {                 # one item of interaction.pairs; the coupling is checked after
     "phases": (_Section("two different phase names [a, b]", "pair_phases"), REQUIRED),

@@ -164,10 +164,28 @@ def test_terzaghi_series():
     assert mid == pytest.approx(avg, rel=1e-3)
 
 
-def test_consolidation_scene_reports_its_figures():
-    """The consolidation scene runs and reports every figure (its accuracy is measured, and
-    reported in the README: not yet within the issue's 0.1, see there)."""
-    m = _metrics("consolidation", "time.end=0.06")
-    assert math.isfinite(m["consolidation_error.0.05"])
-    assert m["consolidation_error.0.05"] < 0.5
-    assert m["consolidation_error"] is None     # T_v = 0.5 not reached: no figure (null)
+def test_consolidation_follows_terzaghi():
+    m = _metrics("consolidation")
+    assert m["consolidation_error"] < 0.1
+    for tv in ("0.05", "0.2", "0.5"):
+        assert m[f"consolidation_error.{tv}"] < 0.1
+    assert m["settlement_error"] < 0.1
+
+
+@pytest.mark.verification
+def test_consolidation_other_porosity_and_permeability():
+    """No constant tuned to the shipped column: porosity 0.3 and a stiffer drag (k / gamma_w
+    = 0.3 / (0.7 x 500) = 8.6e-4, c_v = 0.084) reach T_v = 0.5 at t = 5.9."""
+    m = _metrics("consolidation", "phases.soil.porosity=0.3", "interaction.drag=500",
+                 "time.end=6.0", "time.output_every=0.02")
+    assert m["consolidation_error"] < 0.1
+
+
+def test_consolidation_without_smoothing_or_with_linear_hats_is_worse():
+    """What the scene's two choices buy (measured, README): stop the run at T_v = 0.2, where
+    both variants still run, and compare with the scene as shipped."""
+    end = ["time.end=1.05"]
+    shipped = _metrics("consolidation", *end)["consolidation_error.0.2"]
+    rough = _metrics("consolidation", *end, "interaction.pore_pressure_smoothing=false")
+    assert shipped < 0.05
+    assert rough["consolidation_error.0.2"] > shipped

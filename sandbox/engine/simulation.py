@@ -160,6 +160,12 @@ class Simulation:
         if self.pore_mode:
             self.gn = ti.field(fp, shape=gshape[1:])                     # nodal porosity
             self.gfs = ti.Vector.field(2, fp, shape=gshape)   # a pore fluid's stress force
+            self.pore_smoothing = bool(scn.interaction.pore_pressure_smoothing)
+            if self.pore_smoothing:
+                self.geps = ti.field(fp, shape=gshape)        # sum N m eps_v of a pore fluid
+                self.gev = ti.field(fp, shape=gshape)         # sum N m
+        else:
+            self.pore_smoothing = False
 
         # --- live settings and reductions -------------------------------------------------
         self.flip_ratio = ti.field(fp, shape=())
@@ -190,6 +196,8 @@ class Simulation:
         self.last_dt = StepInfo(0.0, "none")
         self.wave_speeds = np.array([0.0 if ph.fixed else wave_speed(ph.material)
                                      for ph in scn.phases])
+        if self.pore_mode:
+            self._pore_wave_speeds()
         self.dt_limits: list[DtLimit] = [DtLimit("cfl", _cfl_limit),
                                          DtLimit("viscous", _viscous_limit),
                                          DtLimit("drag", _drag_limit)]
@@ -281,6 +289,25 @@ class Simulation:
                 scale[i] = 1.0 if r <= 0 else min(1.0, (t + 0.5 * dt) / r)
         self.load_scale.from_numpy(scale.astype(np.float64 if self.fp == ti.f64 else np.float32))
 
+    def _pore_wave_speeds(self):
+        """A moving skeleton with a pore fluid carries the fluid's stiffness too: its speed for
+        the CFL step is the larger of the undrained mixture's, sqrt((M_s + K_f / n) / rho_mix),
+        and the skeleton's alone under its share of the pore pressure (weak drag),
+        sqrt(((1 - n) K_f / n + M_s / (1 - n)) / rho_s); M_s = K + 4 G / 3."""
+        for s in self.porous_ids:
+            ph = self.scenario.phases[s]
+            if ph.fixed:
+                continue
+            n, mat = ph.porosity, ph.material
+            Ms = mat.bulk_modulus + 4.0 * mat.shear_modulus / 3.0
+            for f in self.pore_fluid_ids:
+                fm = self.scenario.phases[f].material
+                undrained = math.sqrt((Ms + fm.bulk_modulus / n)
+                                      / (n * fm.density + (1 - n) * mat.density))
+                alone = math.sqrt(((1 - n) * fm.bulk_modulus / n + Ms / (1 - n)) / mat.density)
+                self.wave_speeds[s] = max(self.wave_speeds[s], undrained, alone)
+                self.wave_speeds[f] = max(self.wave_speeds[f], undrained)
+
     def _load_interaction(self):
         scn = self.scenario
         lp = 0.5 / scn.numerics.particles_per_cell
@@ -327,6 +354,8 @@ class Simulation:
                 eff.append("volume_constraint")
             if self.pore_mode:
                 eff.append("pore_pressure")
+            if self.pore_smoothing:
+                eff.append("pore_pressure_smoothing")
         return eff
 
     # --- live settings ------------------------------------------------------------------
@@ -388,6 +417,10 @@ class Simulation:
             if ti.static(self.pore_mode):
                 for I in ti.grouped(self.gfs):
                     self.gfs[I] = ti.Vector.zero(self.fp, 2)
+            if ti.static(self.pore_smoothing):
+                for I in ti.grouped(self.geps):
+                    self.geps[I] = 0.0
+                    self.gev[I] = 0.0
             if ti.static(self.phi_mode == "cell_linear"):
                 for I in ti.grouped(self.cvol):
                     self.cvol[I] = 0.0
@@ -517,6 +550,39 @@ class Simulation:
                     for s in ti.static(self.porous_ids):
                         if self.fixed[s] == 0:
                             self.gf[s, i, j] += ((1.0 - n) * self._phi(s, i, j) / solid) * F
+
+    @ti.func
+    def _pore_smooth(self):
+        """A pore fluid's pressure measure, after its update, set to its nodal average weighted
+        by the fluid's own volume (its mass: the mixture volume would overweight the fluid in
+        the pores, and water then sank into a stone and over-filled it) interpolated back (interaction.pore_pressure_smoothing): without it, rows of
+        fluid particles that cross cells while the fluid moves through a moving skeleton jump
+        in pressure (in the consolidation scene the pressure within one cell row scattered by
+        0.6 p0). Only the volumetric part changes; a viscous part stays per particle."""
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.pore_fluid[ph] == 1:
+                base, w, dw = self._stencil(self.x[p])
+                V = self.mass[p]    # its true volume times rho_f: the fluid's own share
+                for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                    node = self._node(base, a_, b_)
+                    N = w[a_, 0] * w[b_, 1]
+                    self.geps[ph, node[0], node[1]] += N * V * self.eps_v[p]
+                    self.gev[ph, node[0], node[1]] += N * V
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.pore_fluid[ph] == 1:
+                base, w, dw = self._stencil(self.x[p])
+                eps = ti.cast(0.0, self.fp)
+                for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                    node = self._node(base, a_, b_)
+                    wv = self.gev[ph, node[0], node[1]]
+                    if wv > 0:
+                        eps += w[a_, 0] * w[b_, 1] * self.geps[ph, node[0], node[1]] / wv
+                p_new = -self.mat_K[ph] * (eps - self.eps_vp[p])
+                self.sigma[p] -= (p_new - self.pressure[p]) * ti.Matrix.identity(self.fp, 2)
+                self.pressure[p] = p_new
+                self.eps_v[p] = eps
 
     @ti.func
     def _n_at(self, base, w):
@@ -948,6 +1014,8 @@ class Simulation:
             self._p2g_momentum()
             self._grid_remap()
             self._g2p_musl(dt)
+        if ti.static(self.pore_smoothing):
+            self._pore_smooth()
         if ti.static(scheme in ia.PARTICLE_BASED):
             self._drag_rate()
         return self._scan(cfl_h)
