@@ -549,6 +549,10 @@ def test_shipped_scenarios_listing():
 # ----------------------------------------------------------------------------- malformed files
 
 BAD_EXPECTED = {
+    "surcharge_negative_pressure": "phases[0].surcharge.pressure: expected a number >= 0, "
+                                   "found -1.0",
+    "pore_pressure_not_bool": "interaction.pore_pressure: expected true or false, found "
+                              "'sometimes' (a string)",
     "yaml_syntax": "YAML syntax error: expected ',' or '}'",
     "unknown_top_key": "gravty: unknown key (did you mean 'gravity'?)",
     "unknown_nested_key": "numerics.shap: unknown key (did you mean 'shape'?)",
