@@ -126,8 +126,10 @@ class Interaction:
 @dataclass(frozen=True)
 class Render:
     color_by: str = "phase"
-    size: tuple[int, int] = (768, 384)
-    fps: int = 30
+    size: tuple[int, int] = (768, 384)      # pixels, rounded to multiples of 16 when drawn
+    fps: int = 30                           # video frames per second; one frame per output
+    grid_lines: bool = False                # draw the cell lines (cell crossing shows)
+    color_range: tuple[float, float] | None = None   # scale of color_by; None: from the scene
 
 
 @dataclass(frozen=True)

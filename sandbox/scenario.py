@@ -436,6 +436,8 @@ _RENDER = {
     "color_by": (_Choice(COLOR_BY), "phase"),
     "size": (_Pair(_Integer(16, 4096), ("w", "h")), [768, 384]),
     "fps": (_Integer(1, 120), 30),
+    "grid_lines": (_Bool(), False),
+    "color_range": (_Maybe(_Pair(_ANY, ("lo", "hi"))), None),
 }
 _TOP = {
     "name": (_String(NAME_RE, "a name of letters, digits, '_' and '-' "
@@ -788,7 +790,12 @@ class _Validator:
                                 f"found {describe(value)}{hint}")
 
     def render(self, path: str, value: Any) -> Any:
-        return self.fields(path, value, _RENDER)
+        out = self.fields(path, value, _RENDER)
+        rng = out.get("color_range") if isinstance(out, dict) else None
+        if isinstance(rng, list) and BAD not in rng and not rng[0] < rng[1]:
+            self.error(_join(path, "color_range"), f"expected [lo, hi] with lo < hi, found "
+                                                   f"[{_fmt(rng[0])}, {_fmt(rng[1])}]")
+        return out
 
     def metrics(self, path: str, value: Any) -> Any:
         if value is None:
@@ -904,7 +911,9 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
         interaction=Interaction(**{**r["interaction"], "pairs": pairs}),
         anti_locking=r["anti_locking"],
         render=Render(color_by=r["render"]["color_by"], size=tuple(r["render"]["size"]),
-                      fps=r["render"]["fps"]),
+                      fps=r["render"]["fps"], grid_lines=r["render"]["grid_lines"],
+                      color_range=tuple(r["render"]["color_range"])
+                      if r["render"]["color_range"] is not None else None),
         metrics=_ReadOnlyDict({k: _ReadOnlyDict(v) for k, v in r["metrics"].items()}),
         source=source,
         resolved=copy.deepcopy(dict(r)),

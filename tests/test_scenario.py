@@ -546,6 +546,23 @@ def test_shipped_scenarios_listing():
     assert all(isinstance(n, str) and isinstance(d, str) for n, d in listing)
 
 
+def test_render_grid_lines_and_color_range():
+    sc = load_scenario_text(VALID)
+    assert sc.render.grid_lines is False and sc.render.color_range is None
+    sc = load_scenario_text(VALID + "render: {color_by: speed, grid_lines: true, "
+                                    "color_range: [0, 2.5e1]}\n")
+    assert sc.render.grid_lines is True and sc.render.color_range == (0.0, 25.0)
+    assert sc.resolved["render"]["color_range"] == [0.0, 25.0]
+    sc = load_scenario_text(VALID, overrides=["render.color_range=[-1, 1]"])
+    assert sc.render.color_range == (-1.0, 1.0)
+    assert errors_of(VALID, ["render.grid_lines=3"]) == [
+        "x.yaml: --set render.grid_lines=3: expected true or false, found 3"]
+    assert errors_of(VALID, ["render.color_range=[2, 1]"]) == [
+        "x.yaml: --set render.color_range=[2, 1]: expected [lo, hi] with lo < hi, found [2, 1]"]
+    (line,) = errors_of(VALID, ["render.color_range=5"])
+    assert "expected [lo, hi]" in line
+
+
 # ----------------------------------------------------------------------------- malformed files
 
 BAD_EXPECTED = {
@@ -580,6 +597,8 @@ BAD_EXPECTED = {
                                      "porosity together",
     "degenerate_polygon": "phases[0].bodies[0].vertices: expected a polygon with nonzero area",
     "key_of_other_shape": "phases[0].bodies[0].max: unknown key for shape 'circle'",
+    "render_color_range_reversed": "render.color_range: expected [lo, hi] with lo < hi, "
+                                   "found [20000, 0]",
     "unknown_boundary_kind": "boundaries.left: expected one of slip, no_slip, open, "
                              "found 'sticky'",
     "top_level_list": "expected a mapping of scenario keys at the top level",
