@@ -1,0 +1,388 @@
+"""Snapshots: a run's particle arrays at each output time, kept apart from any picture of them.
+
+One `snap_NNNNN.npz` per output interval (time.output_every) in OUT/snapshots/, each written
+atomically and each self-contained: per phase (keys `<phase>.<field>`) the arrays of FIELDS,
+float32 except `active`, every particle of the phase (the inactive ones, which left through an
+open side, flagged) - and `meta`, a JSON string:
+
+    format, scene, index, time, step, end, output_every,
+    settings  {scheme, anti_locking, mu (one per pair of phases), volume_constraint}
+    domain    {size, cells, h}, boundaries {left, right, bottom, top}
+    phases    [{name, model, fixed, porosity, density, color, spacing}]
+    ranges    {quantity: [lo, hi]}  the colour scale each quantity gets unless told otherwise
+    render    the options the run rendered with (color_by, size, fps, grid_lines, color_range)
+
+`sandbox render DIR` draws them again (other colours, size, frame rate) without simulating.
+`write_vtu` / `PvdWriter` give ParaView the same data: one .vtu (UnstructuredGrid, one
+VTK_VERTEX cell per active particle, the arrays as point data) per snapshot and a .pvd
+collection with their times.
+
+volume_fraction is the particle's own phase's volume fraction and saturation the sum over the
+phases, both at the particle: the nodal fields phi_I = sum_p N_I(x_p) V_p / integral(N_I) of
+physics.md section 3 with linear hats, computed here from the particles at the snapshot's time
+(the engine's own nodal fields are those of the last step, and empty before the first) and
+interpolated back to each particle with the same hats. It is a display field, not the drag's.
+"""
+from __future__ import annotations
+
+import base64
+import io
+import json
+import math
+import os
+import xml.sax.saxutils as xml_escape
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sandbox.atomic import deferred_interrupts, part_path, write_text
+
+FORMAT = 1
+FIELDS = ("x", "v", "pressure", "plastic_strain", "volume_fraction", "saturation", "mass",
+          "active")
+SNAP_DIR = "snapshots"
+VTK_DIR = "vtk"
+
+# phase colours by material model, in the order phases of that model appear (fixed phases are
+# drawn in a grey-toned, hatched version of theirs; see render.py)
+PALETTE = {
+    "fluid": [(52, 120, 219), (23, 190, 207), (31, 60, 140)],
+    "elastic": [(230, 126, 34), (192, 57, 43), (142, 68, 173)],
+    "elastoplastic": [(196, 160, 98), (130, 90, 50), (128, 128, 0)],
+}
+
+
+@dataclass
+class Snapshot:
+    meta: dict
+    phases: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+
+    @property
+    def time(self) -> float:
+        return float(self.meta["time"])
+
+
+# ----------------------------------------------------------------------------- from a run
+def phase_colors(models: list[str]) -> list[tuple[int, int, int]]:
+    used: dict[str, int] = {}
+    out = []
+    for m in models:
+        k = used.get(m, 0)
+        used[m] = k + 1
+        pal = PALETTE.get(m, PALETTE["elastic"])
+        out.append(tuple(pal[k % len(pal)]))
+    return out
+
+
+def default_ranges(sim) -> dict[str, list[float]]:
+    """Colour scales fixed for the whole run, from the scene alone (so that a live video and
+    one rendered again later agree, and a frame's colours mean the same all through):
+
+    pressure  [0, max rho |g| H] with gravity (H the height of the phase's top above the floor:
+              the hydrostatic pressure at its base), widened to rho c |v0| (the pressure of an
+              impact at the initial speed, c the P-wave speed); without gravity symmetric
+              about 0, [-rho c |v0|, rho c |v0|];
+    speed     [0, sqrt(|v0|^2 + 2 |g| L_y)], the speed of a fall through the whole box;
+    volume_fraction [0, 1]; saturation [0, 2] (1 in the middle: over-filling shows);
+    plastic_strain [0, 1]."""
+    scn = sim.scenario
+    g = math.hypot(*scn.gravity)
+    v0 = sim.max_speeds() if sim.n else np.zeros(len(scn.phases))
+    p_hi, p_impact = 0.0, 0.0
+    for i, ph in enumerate(scn.phases):
+        if ph.fixed:
+            continue
+        rho = ph.material.density
+        top = max(b.bbox()[3] for b in ph.bodies)
+        p_hi = max(p_hi, rho * g * top)
+        p_impact = max(p_impact, rho * float(sim.wave_speeds[i]) * float(v0[i]))
+    if g > 0:
+        pressure = [0.0, max(p_hi, p_impact)]
+    else:
+        pressure = [-p_impact, p_impact] if p_impact > 0 else [-1.0, 1.0]
+    if pressure[1] <= pressure[0]:
+        pressure = [0.0, 1.0]
+    vmax = float(np.max(v0, initial=0.0))
+    speed = math.sqrt(vmax ** 2 + 2.0 * g * scn.domain.size[1])
+    return {"pressure": pressure, "speed": [0.0, speed if speed > 0 else 1.0],
+            "volume_fraction": [0.0, 1.0], "saturation": [0.0, 2.0],
+            "plastic_strain": [0.0, 1.0]}
+
+
+def _settings(sim) -> dict:
+    scn = sim.scenario
+    al = getattr(sim, "anti_locking", None)
+    if al is None:
+        al = scn.resolved.get("anti_locking", scn.anti_locking) if scn.resolved else \
+            scn.anti_locking
+    if isinstance(al, dict):
+        al = al.get("method", al.get("kind", json.dumps(al, sort_keys=True)))
+    mu = [float(m) for m in getattr(sim, "mu_values", [])] if sim.multiphase else []
+    return {"scheme": sim.scheme, "anti_locking": str(al), "mu": mu,
+            "volume_constraint": bool(sim.volume_constraint)}
+
+
+def scene_meta(sim, render: dict | None = None) -> dict:
+    """The part of every snapshot's meta that does not change while the scene runs."""
+    scn = sim.scenario
+    spacing = scn.domain.h / scn.numerics.particles_per_cell
+    models = [ph.material.model for ph in scn.phases]
+    colors = phase_colors(models)
+    return {
+        "format": FORMAT, "scene": scn.name, "end": scn.time.end,
+        "output_every": scn.time.output_every,
+        "domain": {"size": list(scn.domain.size), "cells": list(scn.domain.cells),
+                   "h": scn.domain.h},
+        "boundaries": dict(scn.boundaries),
+        "phases": [{"name": ph.name, "model": ph.material.model, "fixed": bool(ph.fixed),
+                    "porosity": ph.porosity, "density": ph.material.density,
+                    "color": list(c), "spacing": spacing}
+                   for ph, c in zip(scn.phases, colors)],
+        "ranges": default_ranges(sim),
+        "render": dict(render or {}),
+    }
+
+
+def _hat_weights(x: np.ndarray, h: float, nx: int, ny: int):
+    """Linear-hat weights of each point's four nodes: (i0, j0, wx0, wx1, wy0, wy1)."""
+    fx, fy = x[:, 0] / h, x[:, 1] / h
+    i0 = np.clip(np.floor(fx).astype(np.int64), 0, nx - 1)
+    j0 = np.clip(np.floor(fy).astype(np.int64), 0, ny - 1)
+    tx, ty = np.clip(fx - i0, 0.0, 1.0), np.clip(fy - j0, 0.0, 1.0)
+    return i0, j0, 1.0 - tx, tx, 1.0 - ty, ty
+
+
+def volume_fractions(xs: list[np.ndarray], vols: list[np.ndarray], h: float, nx: int, ny: int
+                     ) -> list[np.ndarray]:
+    """Each phase's volume fraction at each of its particles and at every other phase's: returns
+    per phase k the array phi_k at the points of every phase, concatenated in phase order."""
+    vint = np.full((nx + 1, ny + 1), h * h)
+    vint[0, :] *= 0.5; vint[-1, :] *= 0.5; vint[:, 0] *= 0.5; vint[:, -1] *= 0.5
+    allx = np.concatenate(xs) if xs else np.zeros((0, 2))
+    wq = _hat_weights(allx, h, nx, ny)
+    out = []
+    for x, vol in zip(xs, vols):
+        g = np.zeros((nx + 1, ny + 1))
+        if len(x):
+            i0, j0, ax, bx, ay, by = _hat_weights(x, h, nx, ny)
+            for di, wx in ((0, ax), (1, bx)):
+                for dj, wy in ((0, ay), (1, by)):
+                    np.add.at(g, (i0 + di, j0 + dj), wx * wy * vol)
+        phi = g / vint
+        i0, j0, ax, bx, ay, by = wq
+        out.append(ax * ay * phi[i0, j0] + bx * ay * phi[i0 + 1, j0]
+                   + ax * by * phi[i0, j0 + 1] + bx * by * phi[i0 + 1, j0 + 1])
+    return out
+
+
+READ = ("x", "v", "mass", "volume", "pressure", "plastic_strain", "active")
+
+
+def capture(sim, static: dict, index: int) -> Snapshot:
+    """The simulation's state now, as a Snapshot (float32 arrays; reads the particles once)."""
+    scn = sim.scenario
+    parts = [sim.particles(i, include_inactive=True, fields=READ) for i in range(sim.nphase)]
+    act = [p["active"].astype(bool) for p in parts]
+    xs = [p["x"][a] for p, a in zip(parts, act)]
+    vols = [p["volume"][a] for p, a in zip(parts, act)]
+    phis = volume_fractions(xs, vols, scn.domain.h, *scn.domain.cells)
+    counts = np.cumsum([0] + [len(x) for x in xs])
+    saturation = sum(phis) if phis else None
+    snap = Snapshot(meta={**static, "index": index, "time": float(sim.time),
+                          "step": int(sim.steps), "settings": _settings(sim)})
+    for i, (name, p, a) in enumerate(zip(sim.phase_names, parts, act)):
+        n = len(a)
+        own = np.zeros(n); sat = np.zeros(n)
+        own[a] = phis[i][counts[i]:counts[i + 1]]
+        sat[a] = saturation[counts[i]:counts[i + 1]]
+        f32 = np.float32
+        snap.phases[name] = {
+            "x": p["x"].astype(f32), "v": p["v"].astype(f32),
+            "pressure": p["pressure"].astype(f32),
+            "plastic_strain": p["plastic_strain"].astype(f32),
+            "volume_fraction": own.astype(f32), "saturation": sat.astype(f32),
+            "mass": p["mass"].astype(f32), "active": a.astype(np.uint8),
+        }
+    return snap
+
+
+# ----------------------------------------------------------------------------- files
+def snapshot_name(index: int) -> str:
+    return f"snap_{index:05d}.npz"
+
+
+def write(snap: Snapshot, folder: Path) -> Path:
+    """snap_NNNNN.npz in `folder`, written under a temporary name and moved into place."""
+    folder = Path(folder)
+    path = folder / snapshot_name(int(snap.meta["index"]))
+    arrays = {"meta": np.array(json.dumps(snap.meta))}
+    for name, arrs in snap.phases.items():
+        for k, a in arrs.items():
+            arrays[f"{name}.{k}"] = a
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    tmp = part_path(path)
+    with deferred_interrupts():
+        with open(tmp, "wb") as fh:
+            fh.write(buf.getbuffer())
+        os.replace(tmp, path)
+    return path
+
+
+def read(path: Path) -> Snapshot:
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        snap = Snapshot(meta=meta)
+        for ph in meta["phases"]:
+            snap.phases[ph["name"]] = {k: z[f"{ph['name']}.{k}"] for k in FIELDS}
+    return snap
+
+
+def snapshot_dir(folder: Path) -> Path:
+    """A run folder's snapshots/ (or `folder` itself if it holds the snapshots)."""
+    folder = Path(folder)
+    return folder / SNAP_DIR if (folder / SNAP_DIR).is_dir() else folder
+
+
+def list_snapshots(folder: Path) -> list[Path]:
+    return sorted(snapshot_dir(folder).glob("snap_*.npz"))
+
+
+def observed_range(paths_or_snaps, quantity: str) -> list[float]:
+    """[lo, hi] of a quantity over snapshots (the 0.5 and 99.5 percentiles of each, so that a
+    single stray particle does not wash out the scale), for `--range auto` and comparisons."""
+    lo, hi = math.inf, -math.inf
+    for s in paths_or_snaps:
+        snap = read(s) if isinstance(s, (str, os.PathLike)) else s
+        for ph in snap.meta["phases"]:
+            if ph["fixed"]:
+                continue
+            vals = quantity_values(snap.phases[ph["name"]], quantity)
+            vals = vals[np.isfinite(vals)]
+            if len(vals):
+                a, b = np.percentile(vals, [0.5, 99.5])
+                lo, hi = min(lo, float(a)), max(hi, float(b))
+    if not math.isfinite(lo):
+        return [0.0, 1.0]
+    if quantity in ("speed", "volume_fraction", "saturation", "plastic_strain") or lo >= 0:
+        lo = 0.0
+    elif quantity == "pressure" and hi > 0 and lo < 0:
+        m = max(-lo, hi)
+        lo, hi = -m, m
+    if hi <= lo:
+        hi = lo + 1.0
+    return [lo, hi]
+
+
+def quantity_values(arrs: dict[str, np.ndarray], quantity: str) -> np.ndarray:
+    """The per-particle values a colour quantity is drawn from (active particles only)."""
+    a = arrs["active"].astype(bool)
+    if quantity == "speed":
+        v = arrs["v"][a].astype(np.float64)
+        return np.hypot(v[:, 0], v[:, 1])
+    return arrs[quantity][a].astype(np.float64)
+
+
+# ----------------------------------------------------------------------------- VTK
+VTK_VERTEX = 1
+
+
+def _b64_array(a: np.ndarray) -> str:
+    """VTK XML inline binary: a UInt32 byte count and the little-endian data, each base64."""
+    raw = np.ascontiguousarray(a).astype(a.dtype.newbyteorder("<")).tobytes()
+    head = np.array([len(raw)], dtype="<u4").tobytes()
+    return base64.b64encode(head).decode() + base64.b64encode(raw).decode()
+
+
+_VTK_TYPES = {np.dtype("float32"): "Float32", np.dtype("float64"): "Float64",
+              np.dtype("int32"): "Int32", np.dtype("uint8"): "UInt8", np.dtype("int64"): "Int64"}
+
+
+def _data_array(name: str, a: np.ndarray, ncomp: int = 1) -> str:
+    return (f'<DataArray type="{_VTK_TYPES[a.dtype]}" Name="{name}" '
+            f'NumberOfComponents="{ncomp}" format="binary">{_b64_array(a)}</DataArray>')
+
+
+def vtu_text(snap: Snapshot) -> str:
+    """An UnstructuredGrid of the snapshot's active particles (all phases; `phase` numbers them
+    in the scene's order)."""
+    pts, vel, pid = [], [], []
+    scalars = {k: [] for k in ("pressure", "plastic_strain", "volume_fraction", "saturation",
+                               "mass")}
+    for i, ph in enumerate(snap.meta["phases"]):
+        arrs = snap.phases[ph["name"]]
+        a = arrs["active"].astype(bool)
+        pts.append(arrs["x"][a]); vel.append(arrs["v"][a])
+        pid.append(np.full(int(a.sum()), i, dtype=np.int32))
+        for k in scalars:
+            scalars[k].append(arrs[k][a])
+    x = np.concatenate(pts) if pts else np.zeros((0, 2), np.float32)
+    n = len(x)
+    p3 = np.zeros((n, 3), np.float32); p3[:, :2] = x
+    v3 = np.zeros((n, 3), np.float32); v3[:, :2] = np.concatenate(vel) if vel else 0.0
+    point_data = [_data_array("velocity", v3.ravel(), 3),
+                  _data_array("speed", np.hypot(v3[:, 0], v3[:, 1]).astype(np.float32)),
+                  _data_array("phase", np.concatenate(pid) if pid else np.zeros(0, np.int32))]
+    point_data += [_data_array(k, np.concatenate(v).astype(np.float32)) for k, v in scalars.items()]
+    names = ";".join(ph["name"] for ph in snap.meta["phases"])
+    return "\n".join([
+        '<?xml version="1.0"?>',
+        '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
+        'header_type="UInt32">',
+        '<UnstructuredGrid>',
+        f'<FieldData>{_data_array("TIME", np.array([snap.time], np.float64))}</FieldData>',
+        f'<Piece NumberOfPoints="{n}" NumberOfCells="{n}">',
+        f'<PointData Scalars="pressure" Vectors="velocity">',
+        *point_data,
+        '</PointData>',
+        f'<Points>{_data_array("Points", p3.ravel(), 3)}</Points>',
+        '<Cells>',
+        _data_array("connectivity", np.arange(n, dtype=np.int32)),
+        _data_array("offsets", np.arange(1, n + 1, dtype=np.int32)),
+        _data_array("types", np.full(n, VTK_VERTEX, dtype=np.uint8)),
+        '</Cells>',
+        '</Piece>',
+        '</UnstructuredGrid>',
+        f'<!-- scene {xml_escape.escape(snap.meta["scene"])}, t = {snap.time!r}, '
+        f'phases (phase = 0, 1, ...): {xml_escape.escape(names)} -->',
+        '</VTKFile>', ''])
+
+
+def write_vtu(snap: Snapshot, path: Path) -> Path:
+    write_text(Path(path), vtu_text(snap))
+    return Path(path)
+
+
+class PvdWriter:
+    """A ParaView collection of the .vtu files written so far, rewritten (atomically) after each,
+    so that an interrupted run's collection opens with the frames it has."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.entries: list[tuple[float, str]] = []
+
+    def add(self, time: float, vtu: Path) -> None:
+        self.entries.append((float(time), Path(vtu).name))
+        rows = [f'    <DataSet timestep="{t!r}" group="" part="0" file="{xml_escape.escape(f)}"/>'
+                for t, f in self.entries]
+        write_text(self.path, "\n".join([
+            '<?xml version="1.0"?>',
+            '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+            '  <Collection>', *rows, '  </Collection>', '</VTKFile>', '']))
+
+
+def read_vtu(path: Path) -> dict[str, np.ndarray]:
+    """The point arrays of a .vtu written by vtu_text (and `Points`), for tests and scripts."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(path).getroot()
+    types = {v: k for k, v in _VTK_TYPES.items()}
+    out = {}
+    for da in root.iter("DataArray"):
+        text = (da.text or "").strip()
+        head = np.frombuffer(base64.b64decode(text[:8]), dtype="<u4")[0]
+        raw = base64.b64decode(text[8:])[:head]
+        a = np.frombuffer(raw, dtype=types[da.get("type")].newbyteorder("<"))
+        k = int(da.get("NumberOfComponents", "1"))
+        out[da.get("Name")] = a.reshape(-1, k) if k > 1 else a
+    return out
