@@ -1,4 +1,4 @@
-"""The `sandbox` command line: run, validate, list.
+"""The `sandbox` command line: run, render, compare, validate, list, study.
 
 Exit codes: 0 ok, 2 bad input (one line per problem, no traceback), 3 unstable, 130 interrupted.
 """
@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import re
 import signal
 import sys
 from pathlib import Path
@@ -19,6 +21,67 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
+def _size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m or not all(16 <= int(g) <= 4096 for g in m.groups()):
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, each 16 to 4096 "
+                                         f"(such as 768x384), found {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _fps(text: str) -> int:
+    if not text.strip().isdigit() or not 1 <= int(text) <= 120:
+        raise argparse.ArgumentTypeError(f"expected frames per second, an integer from 1 to "
+                                         f"120, found {text!r}")
+    return int(text)
+
+
+def _range(text: str, auto: bool = False):
+    if auto and text.strip() == "auto":
+        return "auto"
+    parts = text.split(",")
+    try:
+        lo, hi = (float(x) for x in parts)
+        ok = lo < hi and all(map(math.isfinite, (lo, hi)))
+    except ValueError:
+        ok = False
+    if not ok:
+        extra = ", or auto (the range over the snapshots)" if auto else ""
+        raise argparse.ArgumentTypeError(f"expected LO,HI with LO < HI (such as 0,2e4){extra}, "
+                                         f"found {text!r}")
+    return lo, hi
+
+
+def _video_path(text: str) -> Path:
+    from sandbox.video import check_path
+    problem = check_path(text)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return Path(text)
+
+
+def _render_flags(p, auto_range: bool, what: str) -> None:
+    from sandbox.model import COLOR_BY
+    p.add_argument("--video", type=_video_path, metavar="PATH",
+                   help=f"{what} (.mp4: H.264, yuv420p; or .gif)")
+    p.add_argument("--color-by", choices=COLOR_BY, metavar="Q",
+                   help="colour particles by " + ", ".join(COLOR_BY)
+                        + " (default: the scene's render.color_by)")
+    p.add_argument("--size", type=_size, metavar="WxH",
+                   help="frame size in pixels, rounded to multiples of 16 (default: the "
+                        "scene's render.size)")
+    p.add_argument("--fps", type=_fps, metavar="N",
+                   help="frames per second of the video (default: the scene's render.fps); "
+                        "one frame per output interval")
+    p.add_argument("--grid", action=argparse.BooleanOptionalAction, default=None,
+                   help="draw the cell lines (default: the scene's render.grid_lines)")
+    p.add_argument("--range", type=(lambda t: _range(t, auto=True)) if auto_range else _range,
+                   metavar="LO,HI", dest="color_range",
+                   help="colour scale of --color-by" + (" (or auto: over the snapshots)"
+                                                        if auto_range else "")
+                        + " (default: fixed from the scene, see README)")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sandbox", description="Multiphase MPM teaching sandbox.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -29,7 +92,35 @@ def _parser() -> argparse.ArgumentParser:
                    help="override a scenario value (dotted path; phases by name or index)")
     r.add_argument("--out", metavar="DIR", help="output folder (default: output/<name>)")
     r.add_argument("--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda, vulkan")
-    r.add_argument("--quiet", action="store_true", help="no progress lines")
+    r.add_argument("--quiet", action="store_true", help="no progress bar or line")
+    _render_flags(r, auto_range=False, what="write a video of the run")
+    r.add_argument("--snapshots", action="store_true",
+                   help="keep the particle arrays of every output (OUT/snapshots/*.npz), to "
+                        "render later with `sandbox render` (--video and --vtk keep them too)")
+    r.add_argument("--vtk", action="store_true",
+                   help="write a .vtu per output and a .pvd collection (OUT/vtk/) for ParaView")
+
+    rr = sub.add_parser("render", help="draw a run's (or a comparison's) snapshots again, "
+                                       "without simulating")
+    rr.add_argument("folder", help="a run's output folder (with snapshots/) or a compare folder")
+    _render_flags(rr, auto_range=True, what="the video to write (default: FOLDER/render.mp4)")
+    rr.add_argument("--vtk", action="store_true",
+                    help="write .vtu files and a .pvd from the snapshots (FOLDER/vtk/)")
+
+    cp = sub.add_parser("compare", help="run variants of a scene side by side")
+    cp.add_argument("scenario", help="a scenario file, or the name of a shipped scenario")
+    cp.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2",
+                    help="a --set key and the values to compare (several: every combination)")
+    cp.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="an override for every variant")
+    cp.add_argument("--out", metavar="DIR", help="output folder (default: output/compare_<name>)")
+    cp.add_argument("--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda")
+    cp.add_argument("--quiet", action="store_true", help="no progress bar or line")
+    _render_flags(cp, auto_range=False, what="write a side-by-side video of the variants")
+    cp.add_argument("--snapshots", action="store_true",
+                    help="keep every variant's snapshots (to compose the video later with "
+                         "`sandbox render OUT`)")
+    cp.add_argument("--vtk", action="store_true", help="a .vtu series for every variant")
 
     v = sub.add_parser("validate", help="check scenario files without running them")
     v.add_argument("files", nargs="+")
@@ -83,7 +174,8 @@ def cmd_run(args) -> int:
     if args.arch not in ARCHES:
         print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.runner import quiet_progress, run
+    from sandbox.progress import Progress
+    from sandbox.runner import Outputs, render_options_for, run
     out = Path(args.out) if args.out else Path("output") / scn.name
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -92,8 +184,12 @@ def cmd_run(args) -> int:
               file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)   # SIGTERM stops a run as cleanly as Ctrl-C does
+    outputs = Outputs(snapshots=args.snapshots, vtk=args.vtk, video=args.video, fps=args.fps,
+                      render=render_options_for(scn, color_by=args.color_by, size=args.size,
+                                                grid=args.grid, color_range=args.color_range))
     try:
-        res = run(scn, out, arch=args.arch, progress=None if args.quiet else quiet_progress())
+        res = run(scn, out, arch=args.arch, progress=None if args.quiet else Progress(),
+                  outputs=outputs)
     except ValueError as exc:     # a scene the loader accepts but the engine cannot build
         print(f"{scn.source}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -105,9 +201,99 @@ def cmd_run(args) -> int:
         print(f"warning: {w}", file=sys.stderr)
     if s["metrics"]:
         print("metrics: " + json.dumps(s["metrics"]))
+    _print_outputs(s.get("outputs"), out)
     if res.status != "ok":
         print(res.message, file=sys.stderr)
     return res.exit_code
+
+
+def _print_outputs(o: dict | None, out: Path) -> None:
+    if not o:
+        return
+    if o.get("snapshots"):
+        print(f"snapshots: {o['snapshots']} in {out / o['snapshot_dir']}")
+    if o.get("vtk"):
+        print(f"vtk: {out / o['vtk']}")
+    if o.get("video"):
+        ms = o.get("render_ms_per_frame")
+        print(f"video: {o['video']} ({o['frames']} frames, {o['size'][0]}x{o['size'][1]} at "
+              f"{o['fps']} fps" + (f"; {ms:.1f} ms to draw a frame" if ms else "") + ")")
+
+
+def cmd_render(args) -> int:
+    folder = Path(args.folder)
+    if not folder.is_dir():
+        print(f"{folder}: expected a run's output folder, found "
+              f"{'a file' if folder.exists() else 'nothing'}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from sandbox import snapshots
+    is_compare = (folder / "compare.json").is_file()
+    if not is_compare and not snapshots.list_snapshots(folder):
+        print(f"{folder}: no snapshots (snapshots/snap_*.npz) to render; run with --video, "
+              f"--snapshots or --vtk to keep them", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    signal.signal(signal.SIGTERM, _interrupt)
+    if args.vtk:
+        if is_compare:
+            print("--vtk: expected a run's folder; a compare folder's variants are run "
+                  "folders (FOLDER/<variant>)", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        from sandbox.render import vtk_folder
+        info = vtk_folder(folder)
+        print(f"vtk: {info['files']} files, {info['pvd']}")
+        if args.video is None:
+            return EXIT_OK
+    video = args.video or folder / "render.mp4"
+    flags = dict(color_by=args.color_by, size=args.size, fps=args.fps, grid=args.grid,
+                 color_range=args.color_range)
+    if is_compare:
+        from sandbox.compare import CompareError, compose
+        try:
+            info = compose(folder, video, **flags)
+        except CompareError as err:
+            print(err, file=sys.stderr)
+            return EXIT_BAD_INPUT
+    else:
+        from sandbox.render import render_folder
+        info = render_folder(folder, video, **flags)
+    ms = info.get("render_ms_per_frame")
+    print(f"video: {info['path']} ({info['frames']} frames, {info['size'][0]}x{info['size'][1]}"
+          f" at {info['fps']} fps, colour by {info['color_by']}"
+          + (f"; {ms:.1f} ms to draw a frame" if ms else "") + ")")
+    return EXIT_OK
+
+
+def cmd_compare(args) -> int:
+    from sandbox.compare import CompareError, make_variants, parse_vary
+    from sandbox.scenario import ScenarioError
+    try:
+        vary = parse_vary(args.vary)
+        make_variants(args.scenario, vary, args.set)    # every variant checked before any runs
+    except (CompareError, ScenarioError) as err:
+        print(err, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from sandbox.model import ARCHES
+    if args.arch not in ARCHES:
+        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from sandbox.compare import run_compare, table
+    signal.signal(signal.SIGTERM, _interrupt)
+    rec = run_compare(args.scenario, vary, args.set, args.out, video=args.video,
+                      color_by=args.color_by, size=args.size, fps=args.fps, grid=args.grid,
+                      color_range=args.color_range, snapshots=args.snapshots, vtk=args.vtk,
+                      arch=args.arch, quiet=args.quiet)
+    print(table(rec))
+    for r in rec["variants"]:
+        if r["status"] not in ("ok", "not run"):
+            print(f"{r['label']}: {r['status']}: {r['message']}", file=sys.stderr)
+    out = Path(rec["out_dir"])
+    print(f"-> {out / 'compare.csv'}, {out / 'compare.json'}")
+    v = rec.get("video")
+    if v and v.get("frames"):
+        print(f"video: {v['path']} ({v['frames']} frames, {v['size'][0]}x{v['size'][1]} at "
+              f"{v['fps']} fps, {len(v['panels'])} panels)")
+    return {"ok": EXIT_OK, "unstable": EXIT_UNSTABLE, "interrupted": EXIT_INTERRUPTED,
+            "error": EXIT_BAD_INPUT}[rec["status"]]
 
 
 def cmd_validate(args) -> int:
@@ -159,7 +345,8 @@ def cmd_study(args) -> int:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "validate": cmd_validate, "list": cmd_list,
+        return {"run": cmd_run, "render": cmd_render, "compare": cmd_compare,
+                "validate": cmd_validate, "list": cmd_list,
                 "study": cmd_study}[args.command](args)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

@@ -1,8 +1,9 @@
-"""One scenario to its outputs: history.csv, summary.json (and, later, snapshots and video).
+"""One scenario to its outputs: history.csv, summary.json and, when asked (`Outputs`),
+snapshots (npz), ParaView files (.vtu + .pvd) and a video (MP4 or GIF).
 
 Every output is written under a temporary name and moved into place, so a file is never
-half-written; an interrupted (Ctrl-C) or unstable run still leaves the history so far and a
-summary that says so.
+half-written; an interrupted (Ctrl-C) or unstable run still leaves the history so far, the
+snapshots and video frames so far (the video closed, so it plays) and a summary that says so.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from sandbox.atomic import deferred_interrupts
 from sandbox.model import Scenario
 from sandbox.observe import history_columns, history_row, make_observers
 
@@ -43,11 +45,12 @@ class RunResult:
 
 def atomic_write_text(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".part")
-    with open(tmp, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    with deferred_interrupts():      # a Ctrl-C here waits until the file is in place
+        with open(tmp, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
 
 
 class _HistoryWriter:
@@ -64,20 +67,152 @@ class _HistoryWriter:
 
     def write(self, row: dict) -> None:
         if self.fh:
-            self.writer.writerow({k: (repr(float(v)) if isinstance(v, float) else v)
-                                  for k, v in row.items()})
-            self.fh.flush()
+            with deferred_interrupts():     # whole rows only
+                self.writer.writerow({k: (repr(float(v)) if isinstance(v, float) else v)
+                                      for k, v in row.items()})
+                self.fh.flush()
 
     def close(self) -> None:
         if self.fh:
-            self.fh.close()
-            os.replace(self.tmp, self.path)
+            with deferred_interrupts():
+                self.fh.close()
+                os.replace(self.tmp, self.path)
             self.fh = None
 
 
+@dataclass
+class Outputs:
+    """What a run writes besides history.csv and summary.json, each only when asked for:
+    `snapshots` (OUT/snapshots/snap_NNNNN.npz, one per output interval), `vtk` (OUT/vtk/*.vtu
+    and <name>.pvd; implies snapshots), `video` (a path ending in .mp4 or .gif; implies
+    snapshots, so that `sandbox render` can draw it again). `render` sets colours, size and
+    grid (default: the scene's render section), `fps` the video's frame rate (default: the
+    scene's). `on_frame(frame, snapshot)` sees every rendered frame (RGB uint8), before it is
+    encoded."""
+    snapshots: bool = False
+    vtk: bool = False
+    video: Path | None = None
+    render: object = None          # render.RenderOptions
+    fps: int | None = None
+    on_frame: object = None
+
+    @property
+    def wanted(self) -> bool:
+        return bool(self.snapshots or self.vtk or self.video is not None or self.on_frame)
+
+
+def render_options_for(scn: Scenario, **flags):
+    """The scene's render section with any flags given (None: the scene's value)."""
+    from sandbox.render import RenderOptions, frame_size
+    r = scn.render
+    color_by = flags.get("color_by") or r.color_by
+    rng = flags.get("color_range")
+    if rng is None and color_by == r.color_by:
+        rng = getattr(r, "color_range", None)
+    grid = flags.get("grid")
+    return RenderOptions(color_by=color_by, size=frame_size(flags.get("size") or r.size),
+                         grid=bool(getattr(r, "grid_lines", False) if grid is None else grid),
+                         color_range=tuple(rng) if rng is not None else None)
+
+
+class _OutputWriter:
+    """Snapshots, .vtu files and video frames, one set per output interval."""
+
+    def __init__(self, spec: Outputs, out: Path | None, sim):
+        from sandbox import snapshots
+        from sandbox.render import Renderer
+        scn = sim.scenario
+        self.spec = spec
+        self.opts = spec.render or render_options_for(scn)
+        self.fps = int(spec.fps or scn.render.fps)
+        self.static = snapshots.scene_meta(sim, render={
+            "color_by": self.opts.color_by, "size": list(self.opts.size), "fps": self.fps,
+            "grid_lines": self.opts.grid,
+            "color_range": list(self.opts.color_range) if self.opts.color_range else None})
+        self.snap_dir = self.vtk_dir = None
+        keep = spec.snapshots or spec.vtk or spec.video is not None
+        if keep and out is None:
+            raise ValueError("snapshots, .vtu files and videos need an output folder")
+        if keep:
+            self.snap_dir = out / snapshots.SNAP_DIR
+            self.snap_dir.mkdir(parents=True, exist_ok=True)
+            for old in self.snap_dir.glob("snap_*.npz"):   # a former run's would mix in
+                old.unlink()
+        if spec.vtk:
+            self.vtk_dir = out / snapshots.VTK_DIR
+            self.vtk_dir.mkdir(parents=True, exist_ok=True)
+            for old in [*self.vtk_dir.glob("snap_*.vtu"), *self.vtk_dir.glob("*.pvd")]:
+                old.unlink()
+            self.pvd = snapshots.PvdWriter(self.vtk_dir / f"{scn.name}.pvd")
+        self.draw = spec.video is not None or spec.on_frame is not None
+        self.renderer = Renderer(self.static, self.opts) if self.draw else None
+        self.video = None
+        if spec.video is not None:
+            from sandbox.video import VideoWriter
+            self.video = VideoWriter(spec.video, self.fps, (self.renderer.W, self.renderer.H))
+        self.count = 0
+        self.render_s: list[float] = []
+        self.seconds = 0.0
+
+    def record(self, sim) -> None:
+        from sandbox import snapshots
+        t0 = time.perf_counter()
+        snap = snapshots.capture(sim, self.static, self.count)
+        if self.snap_dir is not None:
+            snapshots.write(snap, self.snap_dir)
+        if self.vtk_dir is not None:
+            vtu = snapshots.write_vtu(snap, self.vtk_dir / f"snap_{self.count:05d}.vtu")
+            self.pvd.add(snap.time, vtu)
+        self.count += 1
+        if self.draw:
+            t1 = time.perf_counter()
+            frame = self.renderer.draw(snap)
+            self.render_s.append(time.perf_counter() - t1)
+            if self.spec.on_frame is not None:
+                self.spec.on_frame(frame, snap)
+            if self.video is not None:
+                self.video.write(frame)
+        self.seconds += time.perf_counter() - t0
+
+    def close(self) -> None:
+        if self.video is not None:
+            t0 = time.perf_counter()
+            self.video.close()
+            self.seconds += time.perf_counter() - t0
+
+    def summary(self, out: Path | None) -> dict:
+        def rel(p):
+            try:
+                return str(Path(p).resolve().relative_to(out.resolve())) if out else str(p)
+            except ValueError:
+                return str(p)
+        info = {"snapshots": self.count if self.snap_dir is not None else 0}
+        if self.snap_dir is not None:
+            info["snapshot_dir"] = rel(self.snap_dir)
+        if self.vtk_dir is not None:
+            info["vtk"] = rel(self.pvd.path)
+        if self.renderer is not None:
+            info.update({"color_by": self.opts.color_by, "size": [self.renderer.W,
+                                                                  self.renderer.H],
+                         "fps": self.fps, "grid_lines": self.opts.grid,
+                         "color_range": [self.renderer.lo, self.renderer.hi]
+                         if self.renderer.field else None,
+                         "render_ms_per_frame": 1e3 * statistics.median(self.render_s)
+                         if self.render_s else None})
+        if self.video is not None:
+            info["video"] = str(self.video.path)
+            info["frames"] = self.video.frames
+            if self.video.path.exists():
+                info["video_bytes"] = self.video.path.stat().st_size
+        return info
+
+
 def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cpu",
-        progress=None, keep_history: bool = True) -> RunResult:
-    """Build the scene, run it to time.end writing a history row per output interval."""
+        progress=None, keep_history: bool = True, outputs: Outputs | None = None) -> RunResult:
+    """Build the scene, run it to time.end writing a history row per output interval (and the
+    snapshots, .vtu files and video frames `outputs` asks for). `progress(sim)` is called at
+    every output; if it has `step(sim)` that is called after every step, and `close()` at the
+    end (progress.Progress has both)."""
     from sandbox.engine import Simulation, SimulationUnstable   # Taichi only once a run starts
 
     out = Path(out_dir) if out_dir is not None else None
@@ -87,7 +222,9 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     sim = Simulation(scn, arch=arch)
     t_built = time.perf_counter()
     observers = make_observers(sim)
+    extra = _OutputWriter(outputs, out, sim) if outputs is not None and outputs.wanted else None
     writer = _HistoryWriter(out / "history.csv" if out else None, history_columns(scn))
+    step_hook = getattr(progress, "step", None)
     history: list[dict] = []
     step_times: list[float] = []
     dts: list[float] = []
@@ -102,6 +239,8 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
             history.append(row)
         for ob in observers:
             ob.sample(sim, diag)
+        if extra is not None:
+            extra.record(sim)
 
     def on_step(s):
         now = time.perf_counter()
@@ -111,6 +250,8 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
         if not s.last_dt.shortened:
             full.append(s.last_dt.dt)
         limits[s.last_dt.limit] += 1
+        if step_hook is not None:
+            step_hook(s)
 
     status, message = "ok", ""
     t_end, every = scn.time.end, scn.time.output_every
@@ -131,7 +272,14 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
         status, message = "interrupted", f"interrupted at step {sim.steps}, t = {sim.time:.6g}"
     finally:
         writer.close()
+        try:
+            if extra is not None:
+                extra.close()
+        finally:
+            if hasattr(progress, "close"):
+                progress.close()
     t_done = time.perf_counter()
+    output_s = extra.seconds if extra is not None else 0.0
 
     metrics = {}
     if status == "ok":
@@ -157,7 +305,8 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
         "dt_limit": limits.most_common(1)[0][0] if limits else None,
         "dt_limits": dict(limits),
         "wall_s": {"build": t_built - t_start, "compile": compile_s,
-                   "run": (t_done - t_built) - compile_s, "total": t_done - t_start},
+                   "run": max((t_done - t_built) - compile_s - output_s, 0.0),
+                   "output": output_s, "total": t_done - t_start},
         "particles": {name: int(c) for name, c in zip(sim.phase_names, sim.counts)},
         "compiled_effects": sim.compiled_effects,
         "clamped": clamped,
@@ -166,6 +315,8 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
                     for k, v in metrics.items()},
         "arch": arch,
     }
+    if extra is not None:
+        summary["outputs"] = extra.summary(out)
     if out is not None:
         atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return RunResult(status, summary["message"], summary, out, history, sim)
