@@ -47,8 +47,8 @@ SIGNED_CMAP = "coolwarm"     # a pressure scale that spans 0 (tension and compre
 
 
 def round16(n: int) -> int:
-    """The nearest multiple of 16 (at least 16)."""
-    return max(16, int(round(n / 16.0)) * 16)
+    """The nearest multiple of 16 (halves up; at least 16)."""
+    return max(16, int(math.floor(n / 16.0 + 0.5)) * 16)
 
 
 def frame_size(size) -> tuple[int, int]:

@@ -323,14 +323,6 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
 
 
 def quiet_progress(stream=sys.stderr):
-    """One line per ~10% of the run (the full progress bar comes with rendering)."""
-    state = {"next": 0.1}
-
-    def report(sim):
-        frac = sim.time / sim.scenario.time.end
-        if frac >= state["next"] - 1e-9:
-            print(f"  {sim.scenario.name}: t = {sim.time:.4g} / {sim.scenario.time.end:g}, "
-                  f"{sim.steps} steps", file=stream, flush=True)
-            state["next"] += 0.1
-
-    return report
+    """The progress report of a command-line run (kept for callers of the former name)."""
+    from sandbox.progress import Progress
+    return Progress(stream=stream)

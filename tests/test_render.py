@@ -1,0 +1,311 @@
+"""Rendering, snapshots, video and comparisons, in-process.
+
+The first tests draw made-up snapshots (no Taichi); the `test_engine_*` ones run short, small
+scenes (a few seconds each, mostly kernel compilation)."""
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+
+from sandbox import snapshots as snp                                   # noqa: E402
+from sandbox.atomic import deferred_interrupts                         # noqa: E402
+from sandbox.progress import Progress                                  # noqa: E402
+from sandbox.render import (GRID, RenderOptions, Renderer, colormap,   # noqa: E402
+                            fixed_tones, frame_size)
+from sandbox.video import VideoWriter, probe, read_frames              # noqa: E402
+
+WATER, SOLID = (52, 120, 219), (230, 126, 34)
+
+
+def _block(x0, y0, x1, y1, d):
+    xs, ys = np.meshgrid(np.arange(x0 + d / 2, x1, d), np.arange(y0 + d / 2, y1, d))
+    return np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)
+
+
+def made_up_snapshot(time=0.25, pressure=None):
+    """A 2 x 1 box: water in the left half's upper part, a fixed stone along the bottom."""
+    d = 1.0 / 32
+    meta = {"format": 1, "scene": "made_up", "end": 1.0, "output_every": 0.05,
+            "domain": {"size": [2.0, 1.0], "cells": [32, 16], "h": 1 / 16},
+            "boundaries": {"left": "slip", "right": "slip", "bottom": "no_slip", "top": "open"},
+            "phases": [{"name": "stone", "model": "elastic", "fixed": True, "porosity": 0.4,
+                        "density": 2650.0, "color": list(SOLID), "spacing": d},
+                       {"name": "water", "model": "fluid", "fixed": False, "porosity": 0.0,
+                        "density": 1000.0, "color": list(WATER), "spacing": d}],
+            "ranges": {"pressure": [0.0, 1.0], "speed": [0.0, 1.0],
+                       "volume_fraction": [0.0, 1.0], "saturation": [0.0, 2.0],
+                       "plastic_strain": [0.0, 1.0]},
+            "render": {}, "index": 0, "time": time, "step": 10,
+            "settings": {"scheme": "svf_node", "anti_locking": "none", "mu": [4.0],
+                         "volume_constraint": True}}
+    snap = snp.Snapshot(meta=meta)
+    for name, x in (("stone", _block(0.0, 0.0, 2.0, 0.25, d)),
+                    ("water", _block(0.25, 0.5, 1.0, 0.875, d))):
+        n = len(x)
+        p = np.zeros(n, np.float32) if pressure is None or name == "stone" else \
+            np.linspace(0.0, 1.0, n).astype(np.float32)
+        snap.phases[name] = {"x": x, "v": np.zeros((n, 2), np.float32), "pressure": p,
+                             "plastic_strain": np.zeros(n, np.float32),
+                             "volume_fraction": np.ones(n, np.float32),
+                             "saturation": np.ones(n, np.float32),
+                             "mass": np.ones(n, np.float32), "active": np.ones(n, np.uint8)}
+    return snap
+
+
+def pixels_of(renderer, x):
+    px, py = renderer._pixels(np.asarray(x))
+    return py, px
+
+
+# ----------------------------------------------------------------------------- drawing
+def test_frame_size_phase_colours_and_fixed_hatching():
+    snap = made_up_snapshot()
+    r = Renderer(snap.meta, RenderOptions(size=(770, 390)))
+    img = r.draw(snap)
+    assert img.shape == (384, 768, 3) and img.dtype == np.uint8      # multiples of 16
+    assert frame_size((770, 390)) == (768, 384)
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 10            # not blank
+    water = img[pixels_of(r, snap.phases["water"]["x"])]
+    assert (water == WATER).all(axis=1).all()
+    stone = img[pixels_of(r, snap.phases["stone"]["x"])]
+    light, dark = fixed_tones(SOLID, field_mode=False)
+    is_tone = (stone == light).all(axis=1) | (stone == dark).all(axis=1)
+    assert is_tone.all()
+    assert 0.1 < (stone == dark).all(axis=1).mean() < 0.6             # hatched, distinctly
+    assert not (img == WATER).all(axis=2)[:, : r.view[0]].any()       # nothing left of the box
+    again = r.draw(snap)
+    assert np.array_equal(img, again)                                 # deterministic
+
+
+def test_colour_by_field_uses_the_fixed_scale_and_draws_a_colour_bar():
+    snap = made_up_snapshot(pressure=True)
+    r = Renderer(snap.meta, RenderOptions(color_by="pressure", size=(768, 384)))
+    img = r.draw(snap)
+    lut = colormap("viridis")
+    water = img[pixels_of(r, snap.phases["water"]["x"])]
+    # the lowest and highest pressure get the ends of the colour map (drawn in order, so the
+    # last particle's own pixel keeps its colour)
+    assert (water[-1] == lut[255]).all()
+    x0, y0, x1, y1 = r.legend_rect
+    bar = img[y0:y1, x0:x1].reshape(-1, 3)
+    for c in (lut[0], lut[128], lut[255]):
+        assert (bar == c).all(axis=1).any()
+    # a fixed phase is grey (no field on it) in a field colouring
+    stone = img[pixels_of(r, snap.phases["stone"]["x"])]
+    light, _ = fixed_tones(SOLID, field_mode=True)
+    assert (stone == light).all(axis=1).mean() > 0.4
+
+
+def test_grid_lines_show_where_there_are_no_particles():
+    snap = made_up_snapshot()
+    plain = Renderer(snap.meta, RenderOptions(size=(768, 384))).draw(snap)
+    r = Renderer(snap.meta, RenderOptions(size=(768, 384), grid=True))
+    gridded = r.draw(snap)
+    x0, y0, x1, y1 = r.view
+    assert not (plain[y0:y1, x0:x1] == GRID).all(axis=2).any()
+    lines = (gridded[y0:y1, x0:x1] == GRID).all(axis=2)
+    assert lines.any(axis=0).sum() >= 31 - 20     # vertical cell lines (some under particles)
+
+
+def test_every_frame_says_the_time_and_settings():
+    a = Renderer(made_up_snapshot().meta, RenderOptions()).draw(made_up_snapshot(time=0.25))
+    b = Renderer(made_up_snapshot().meta, RenderOptions()).draw(made_up_snapshot(time=0.75))
+    snap = made_up_snapshot()
+    snap.meta["settings"] = dict(snap.meta["settings"], scheme="bangbang_node")
+    c = Renderer(snap.meta, RenderOptions()).draw(snap)
+    rows_time = np.nonzero((a != b).any(axis=(1, 2)))[0]
+    rows_settings = np.nonzero((a != c).any(axis=(1, 2)))[0]
+    assert rows_time.size and rows_time.max() < 30             # the header's time stamp
+    assert rows_settings.size and rows_settings.min() > 384 - 30   # the footer's settings
+
+
+# ----------------------------------------------------------------------------- files
+def test_video_mp4_and_gif_frame_count_size_and_no_part_file(tmp_path):
+    frames = [np.full((64, 96, 3), 40 * i, np.uint8) for i in range(5)]
+    for name in ("v.mp4", "v.gif"):
+        with VideoWriter(tmp_path / name, 10, (96, 64)) as w:
+            for f in frames:
+                w.write(f)
+        n, secs, size = probe(tmp_path / name)
+        assert (n, size) == (5, (96, 64)), name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.gif", "v.mp4"]
+    back = read_frames(tmp_path / "v.mp4")
+    assert len(back) == 5 and abs(int(back[3].mean()) - 120) < 4
+
+
+def test_video_interrupted_mid_run_still_plays(tmp_path):
+    path = tmp_path / "v.mp4"
+    with pytest.raises(KeyboardInterrupt):
+        with VideoWriter(path, 10, (64, 48)) as w:
+            for i in range(3):
+                w.write(np.full((48, 64, 3), 50 * i, np.uint8))
+            raise KeyboardInterrupt
+    assert imageio_ffmpeg.count_frames_and_secs(str(path))[0] == 3
+    assert list(tmp_path.iterdir()) == [path]
+
+
+def test_interrupt_during_a_write_waits_for_it():
+    hits = []
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupts():
+            os.kill(os.getpid(), signal.SIGINT)
+            hits.append("finished the write")
+    assert hits == ["finished the write"]
+
+
+def test_snapshot_and_vtu_round_trip(tmp_path):
+    snap = made_up_snapshot(pressure=True)
+    path = snp.write(snap, tmp_path)
+    assert path.name == "snap_00000.npz" and not list(tmp_path.glob("*.part"))
+    back = snp.read(path)
+    assert back.meta == json.loads(json.dumps(snap.meta))
+    for name, arrs in snap.phases.items():
+        for k, a in arrs.items():
+            assert np.array_equal(back.phases[name][k], a) and back.phases[name][k].dtype == a.dtype
+    vtu = snp.write_vtu(snap, tmp_path / "snap_00000.vtu")
+    data = snp.read_vtu(vtu)
+    n = sum(len(a["x"]) for a in snap.phases.values())
+    assert data["Points"].shape == (n, 3) and data["velocity"].shape == (n, 3)
+    assert np.array_equal(data["types"], np.ones(n, np.uint8))          # VTK_VERTEX
+    assert np.array_equal(data["offsets"], np.arange(1, n + 1))
+    assert np.array_equal(data["Points"][:, :2], np.concatenate(
+        [snap.phases["stone"]["x"], snap.phases["water"]["x"]]))
+    assert set(np.unique(data["phase"])) == {0, 1}
+    assert np.allclose(data["pressure"][data["phase"] == 1], snap.phases["water"]["pressure"])
+    pvd = snp.PvdWriter(tmp_path / "s.pvd")
+    pvd.add(0.25, vtu)
+    assert 'timestep="0.25"' in pvd.path.read_text() and 'file="snap_00000.vtu"' in \
+        pvd.path.read_text()
+
+
+def test_volume_fractions_fill_the_box_and_add_up():
+    h, nx, ny = 0.1, 10, 5
+    x = _block(0.0, 0.0, 1.0, 0.5, h / 2).astype(float)
+    vol = np.full(len(x), (h / 2) ** 2)
+    (phi,) = snp.volume_fractions([x], [vol], h, nx, ny)
+    assert np.allclose(phi, 1.0)                          # walls included
+    half = [x[x[:, 0] < 0.5], x[x[:, 0] >= 0.5]]
+    a, b = snp.volume_fractions(half, [vol[: len(half[0])], vol[: len(half[1])]], h, nx, ny)
+    assert np.allclose(a + b, 1.0)
+    assert a[: len(half[0])].min() >= 0.5 - 1e-12
+
+
+def test_progress_bar_on_a_terminal_one_line_off_it(monkeypatch):
+    class Sim:
+        time, steps = 0.0, 0
+        class scenario:
+            name = "demo"
+            class time:
+                end = 2.0
+    clock = [0.0]
+    monkeypatch.setattr("sandbox.progress.time.perf_counter", lambda: clock[0])
+    for tty in (True, False):
+        out = io.StringIO()
+        clock[0] = 0.0
+        p = Progress(stream=out, tty=tty, delay=3.0)
+        for k in range(100):
+            clock[0] = 0.1 * k
+            Sim.time, Sim.steps = 0.02 * k, 10 * k
+            p.step(Sim)
+        p.close()
+        text = out.getvalue()
+        if tty:
+            assert text.count("\r") > 5 and "demo [" in text and "steps/s" in text
+            assert "left" in text and text.endswith("\r\x1b[K")
+        else:
+            assert text.count("\n") == 1 and text.startswith("demo: t = ")
+            assert "100 steps/s" in text and "about" in text
+
+
+# ----------------------------------------------------------------------------- with the engine
+def _phase_median(frame, renderer, x):
+    return np.median(frame[pixels_of(renderer, x)].astype(float), axis=0)
+
+
+def test_engine_video_frames_phase_colours_and_render_again(tmp_path):
+    from sandbox.render import render_folder
+    from sandbox.runner import Outputs, run
+    from sandbox.scenario import load_scenario
+    scn = load_scenario("porous_settling", ["time.end=0.06", "render.color_by=phase"])
+    live, snaps = [], []
+    res = run(scn, tmp_path / "o", outputs=Outputs(
+        video=tmp_path / "o" / "v.mp4", on_frame=lambda f, s: (live.append(f.copy()),
+                                                                snaps.append(s))))
+    assert res.status == "ok"
+    rows = (tmp_path / "o" / "history.csv").read_text().strip().count("\n")
+    assert len(live) == rows == len(snp.list_snapshots(tmp_path / "o")) == 4
+    n, _, size = probe(tmp_path / "o" / "v.mp4")
+    assert n == 4 and size == (256, 512) == (live[0].shape[1], live[0].shape[0])
+    assert res.summary["outputs"]["frames"] == 4
+    decoded = read_frames(tmp_path / "o" / "v.mp4")
+    r = Renderer(snaps[0].meta, RenderOptions(size=(256, 512)))
+    for frame, snap in zip(decoded, snaps):
+        assert frame.std() > 10                                           # not blank
+        water = _phase_median(frame, r, snap.phases["water"]["x"])
+        assert np.abs(water - WATER).max() < 25, water
+        stone = _phase_median(frame, r, snap.phases["stone"]["x"])
+        light, dark = fixed_tones(SOLID, field_mode=False)
+        assert np.abs(stone - (2 * light.astype(float) + dark) / 3).max() < 30, stone
+    # the same frames again from the snapshots, without simulating
+    again = []
+    info = render_folder(tmp_path / "o", tmp_path / "again.mp4",
+                         on_frame=lambda f, s: again.append(f.copy()))
+    assert info["frames"] == 4
+    assert all(np.array_equal(a, b) for a, b in zip(live, again)) and len(again) == 4
+    redecoded = read_frames(tmp_path / "again.mp4")
+    assert max(int(np.abs(a.astype(int) - b).max()) for a, b in zip(decoded, redecoded)) <= 2
+    # ... and with other colours
+    info = render_folder(tmp_path / "o", tmp_path / "sat.gif", color_by="saturation",
+                         size=(200, 400), fps=10)
+    assert info["size"] == [208, 400] and probe(tmp_path / "sat.gif")[0] == 4
+    assert not [p for p in tmp_path.rglob("*") if ".part" in p.name]
+
+
+def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
+    from sandbox.compare import VARIANT_COLORS, parse_vary, run_compare
+    vary = parse_vary(["interaction.scheme=bangbang_node,svf_node"])
+    frames = []
+    rec = run_compare("drag_relaxation", vary, ["time.end=0.04", "domain.cells=[32,16]"],
+                      tmp_path / "cmp", video=tmp_path / "cmp.mp4", color_by="speed",
+                      quiet=True, on_frame=lambda f, t: frames.append((f.copy(), t)))
+    assert rec["status"] == "ok"
+    assert [r["status"] for r in rec["variants"]] == ["ok", "ok"]
+    info = rec["video"]
+    assert [p["label"] for p in info["panels"]] == ["interaction.scheme=bangbang_node",
+                                                    "interaction.scheme=svf_node"]
+    n_snaps = len(snp.list_snapshots(tmp_path / "cmp" / rec["variants"][0]["dir"]))
+    assert info["frames"] == len(frames) == n_snaps == 9
+    assert probe(tmp_path / "cmp.mp4")[0] == 9
+    W, H = info["size"]
+    assert W % 16 == 0 and H % 16 == 0 and frames[0][0].shape == (H, W, 3)
+    # one colour scale for both: the largest speed of either variant
+    both = [snp.list_snapshots(tmp_path / "cmp" / r["dir"]) for r in rec["variants"]]
+    lo_hi = [snp.observed_range(p, "speed") for p in both]
+    assert info["color_range"] == [0.0, max(hi for _, hi in lo_hi)]
+    last = frames[-1][0]
+    lut = colormap("plasma")
+    for i, p in enumerate(info["panels"]):
+        x0, y0, x1, y1 = p["rect"]
+        panel = last[y0:y1, x0:x1]
+        title = panel[:24]
+        assert (title == VARIANT_COLORS[i]).all(axis=2).sum() > 20        # labelled, in colour
+        assert np.isin(panel.reshape(-1, 3) @ [65536, 256, 1], lut.astype(int) @ [65536, 256, 1]
+                       ).sum() > 500                                     # particles in colour
+    assert not np.array_equal(last[:, : W // 2][24:], last[:, W // 2:][24:])   # they differ
+    # the plot under the panels moves its cursor with the time
+    strip0, strip1 = frames[0][0][info["panels"][0]["rect"][3]:], last[info["panels"][0]["rect"][3]:]
+    assert not np.array_equal(strip0, strip1)
+    table = (tmp_path / "cmp" / "compare.csv").read_text().splitlines()
+    assert table[0].startswith("variant,interaction.scheme,") and "E2_rel.alpha" in table[0]
+    assert table[0].endswith("wall_s,steps,status") and len(table) == 3
+    data = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert data["variants"][1]["metrics"]["E2_rel.alpha"] < \
+        data["variants"][0]["metrics"]["E2_rel.alpha"]                  # SVF beats bang-bang
