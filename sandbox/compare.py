@@ -104,9 +104,12 @@ class Variant:
         return dict(c.split("=", 1) for c in self.changes)
 
 
-def slug(label: str) -> str:
-    s = re.sub(r"[^A-Za-z0-9._=+-]+", "_", label.replace(", ", "__")).strip("_")
-    return s or "variant"
+def slug(changes: list[str]) -> str:
+    """A folder name for a variant: [`domain.cells=[32,16]`, `anti_locking=true`] ->
+    `domain.cells=32_16__anti_locking=true`."""
+    parts = [re.sub(r"[^A-Za-z0-9._=+-]+", "_", re.sub(r"[\[\]{}()'\"]", "", c)).strip("_")
+             for c in changes]
+    return "__".join(p for p in parts if p) or "variant"
 
 
 def make_variants(source, vary: list[tuple[str, list[str]]], overrides=()) -> list[Variant]:
@@ -126,7 +129,7 @@ def make_variants(source, vary: list[tuple[str, list[str]]], overrides=()) -> li
                 lines.append(line)
             raise ScenarioError(lines) from None
         label = ", ".join(changes)
-        name = slug(label)
+        name = slug(changes)
         while name in seen:
             name += "_"
         seen.add(name)

@@ -333,9 +333,9 @@ class Renderer:
                 title = self.bar_title if text_width(self.bar_title, fs) <= lx1 - lx0 \
                     else self.bar_short
                 put_text(img, title, x, y, fs, max_w=lx1 - lx0)
-                y += line
+                y += line + fs // 2           # room for the top tick's label
                 length = max(16, int(0.55 * (self.view[3] - self.view[1])))
-                length = min(length, ly1 - y - pad - fs)
+                length = max(min(length, ly1 - y - pad - fs), 2)
                 grad = self.lut[np.linspace(255, 0, max(length, 2)).round().astype(int)]
                 img[y:y + length, x:x + self.bar_w] = grad[:, None, :]
                 for frac, v in ((0.0, self.hi), (0.5, 0.5 * (self.lo + self.hi)), (1.0, self.lo)):
