@@ -271,10 +271,12 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     except KeyboardInterrupt:
         status, message = "interrupted", f"interrupted at step {sim.steps}, t = {sim.time:.6g}"
     finally:
-        writer.close()
         try:
+            writer.close()
             if extra is not None:
                 extra.close()
+        except KeyboardInterrupt:   # a second Ctrl-C while closing: the files are in place
+            status, message = "interrupted", f"interrupted at step {sim.steps}, t = {sim.time:.6g}"
         finally:
             if hasattr(progress, "close"):
                 progress.close()
