@@ -26,6 +26,8 @@ WIDTH = 20
 
 
 def _duration(s: float) -> str:
+    if s < 1:
+        return "under 1 s"
     if s < 60:
         return f"{s:.0f} s"
     if s < 3600:
@@ -77,7 +79,8 @@ class Progress:
     def _text(self, sim, now, line=False) -> str:
         steps_s, left, end = self._rates(sim, now)
         name = self.label or sim.scenario.name
-        eta = f"about {_duration(left)} left" if left != float("inf") else "time left unknown"
+        eta = ("time left unknown" if left == float("inf") else
+               f"{_duration(left)} left" if left < 1 else f"about {_duration(left)} left")
         if line:
             return (f"{name}: t = {sim.time:.4g} / {end:g} s after {now - self.t0:.1f} s, "
                     f"{steps_s:.0f} steps/s, {eta}")
