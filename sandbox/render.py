@@ -81,7 +81,10 @@ def font(size: int, bold: bool = False):
         path = Path(matplotlib.__file__).parent / "mpl-data" / "fonts" / "ttf" / name
         return ImageFont.truetype(str(path), size)
     except (ImportError, OSError):
-        return ImageFont.load_default(size)
+        try:
+            return ImageFont.load_default(size)       # Pillow >= 10.1: a scalable font
+        except TypeError:
+            return ImageFont.load_default()
 
 
 @functools.lru_cache(maxsize=4096)
