@@ -368,8 +368,9 @@ class Darcy(Observer):
     a central difference of the outflow mass) and Darcy's k (h + L) / L, h the fluid depth above
     the stone (its volume there over the width). darcy_ratio: the mean of their ratio once the
     start-up transient is over (after `darcy_after`, by default the time the pore flow takes to
-    reach its terminal velocity, 5 k / (n g), plus two acoustic passes of the column, 4 H / c)
-    and while some fluid stands above the stone (h > one cell)."""
+    reach its terminal velocity, 5 k / (n g), plus two acoustic passes of the column, 4 H / c,
+    counted from the first outflow when the stone starts dry) and while some fluid stands above
+    the stone (h > one cell)."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -386,7 +387,7 @@ class Darcy(Observer):
         c = math.sqrt(fluid.material.bulk_modulus / fluid.material.density)
         self.gw = self.rho * self.g
         self.k0 = darcy_coefficient(sim, self.phase, self.stone_name) * self.gw
-        self.after = params.get("transient")
+        self.after = self.given_after = params.get("transient")
         if self.after is None:
             self.after = 5.0 * self.k0 / (max(self.n, 1e-12) * self.g) + 4.0 * H / c
         self.t, self.out, self.depth, self.k = [], [], [], []
@@ -411,8 +412,14 @@ class Darcy(Observer):
     def finish(self, sim):
         t, q, qd = self.series()
         h = np.array(self.depth)[1:-1] if len(t) else np.array([])
-        use = (t >= self.after) & (h > sim.h) & (qd > 0) if len(t) else np.array([], bool)
-        out = {"darcy_after": float(self.after)}
+        after = self.after
+        if self.given_after is None and len(t):
+            # a stone that starts dry: the start-up counts from the first outflow
+            out_t = np.array(self.t)[np.array(self.out) > 0]
+            if len(out_t):
+                after = max(after, float(out_t[0]) + self.after)
+        use = (t >= after) & (h > sim.h) & (qd > 0) if len(t) else np.array([], bool)
+        out = {"darcy_after": float(after)}
         if not use.any():
             return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
                     "darcy_rate": math.nan, "darcy_ratio_spread": math.nan}

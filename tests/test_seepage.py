@@ -74,6 +74,19 @@ def test_permeameter_other_porosity_and_naive():
     assert naive["darcy_ratio"] > 1.5          # the drag acts on a water fraction of 1
 
 
+def test_filter_stone_drains_at_darcys_rate():
+    """A dry stone wets and drains: drainage_rate within 25% of Darcy's rate (issue 4, item 4)."""
+    m = _metrics("filter_stone")
+    assert m["drainage_rate"] == pytest.approx(m["darcy_rate"], rel=0.25)
+    assert m["darcy_after"] > 1.0            # counted from the first outflow, not from t = 0
+
+
+@pytest.mark.verification
+def test_filter_stone_bang_bang():
+    m = _metrics("filter_stone", "interaction.scheme=bangbang_node")
+    assert m["drainage_rate"] == pytest.approx(m["darcy_rate"], rel=0.25)
+
+
 def test_darcy_observer_reads_k_from_the_drag_when_not_given():
     """k from mu (section 4's conversions inverted) equals the given k, for both forms."""
     from sandbox.observe import darcy_coefficient

@@ -1,0 +1,23 @@
+# filter_stone: a water column above a dry fixed porous stone (porosity 0.4, hydraulic
+# conductivity 0.05) that it wets, seeps through and drains out of the open bottom (physics.md
+# sections 4 to 6). Metrics: drainage_rate beside darcy_rate, k (h + L) / L, once the water
+# runs out of the stone (observer darcy), and the largest saturation.
+name: filter_stone
+description: Water seeps into a dry porous stone and drains through it at Darcy's rate.
+domain: {size: [1.0, 1.0], cells: [32, 32]}
+time: {end: 4.0, dt: auto, cfl: 0.3, output_every: 0.05}
+gravity: [0.0, -1.0]
+numerics: {shape: linear, particles_per_cell: 2, update: musl, transfer: flip, flip_ratio: 0.99}
+boundaries: {left: slip, right: slip, bottom: open, top: open}
+phases:
+  - name: stone
+    fixed: true
+    porosity: 0.4
+    material: {model: elastic, density: 2.65, bulk_modulus: 1.0e4, shear_modulus: 1.0e4}
+    bodies: [{shape: box, min: [0.0, 0.0], max: [1.0, 0.25]}]
+  - name: water
+    material: {model: fluid, density: 1.0, bulk_modulus: 676.0, viscosity: 0.0}
+    bodies: [{shape: box, min: [0.0, 0.25], max: [1.0, 0.75]}]
+interaction: {scheme: svf_node, hydraulic_conductivity: 0.05, porosity: 0.4}
+metrics: {darcy: {phase: water, stone: stone}, saturation: {}}
+render: {color_by: saturation, size: [512, 512], fps: 30}
