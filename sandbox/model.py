@@ -19,6 +19,7 @@ PRECISIONS = ("f64", "f32")
 MODELS = ("fluid", "elastic", "elastoplastic")
 SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
 ANTI_LOCKING = ("none", "cell_average", "jbar")
+ANTI_LOCKING_METHODS = ("cell", "jbar")      # anti_locking_method: cell is cell_average
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")
@@ -158,10 +159,14 @@ class Scenario:
     boundaries: Mapping[str, str]
     phases: tuple[Phase, ...]
     interaction: Interaction
-    anti_locking: str
+    anti_locking: str          # the method in use: none, cell_average or jbar
     render: Render
     metrics: Mapping[str, Mapping[str, Any]]
     source: str = "<memory>"             # the file it came from (for messages)
+    # the method anti_locking: true turns on (and a live switch to true): cell_average or jbar
+    anti_locking_method: str = "cell_average"
+    # the particle's own share of its volumetric strain under anti-locking (0: the pure average)
+    anti_locking_stabilization: float = 0.0
     resolved: Mapping[str, Any] = field(default_factory=dict, compare=False)  # plain-data form
 
     def phase(self, name: str) -> Phase:
@@ -186,6 +191,8 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "pore_pressure": {"phase": (str, True), "stone": (str, True)},
     "darcy": {"phase": (str, True), "stone": (str, True), "transient": (float, False)},
     "consolidation": {"phase": (str, True), "soil": (str, True)},
+    "cantilever": {"phase": (str, True)},
+    "leveling": {"phase": (str, True)},
 }
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
@@ -201,4 +208,7 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "darcy": ("darcy_ratio", "drainage_rate", "darcy_rate", "darcy_after", "darcy_ratio_spread"),
     "consolidation": ("consolidation_error", "consolidation_error.0.05",
                       "consolidation_error.0.2", "consolidation_error.0.5", "settlement_error"),
+    "cantilever": ("tip_deflection_ratio", "tip_deflection", "beam_theory_deflection",
+                   "residual_speed"),
+    "leveling": ("surface_slope", "surface_flatness", "residual_speed", "yield_slope"),
 }

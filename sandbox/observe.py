@@ -517,6 +517,86 @@ class Consolidation(Observer):
         return out
 
 
+def elastic_constants(material) -> tuple[float, float]:
+    """Young's modulus and Poisson's ratio from the bulk and shear moduli."""
+    K, G = material.bulk_modulus, material.shear_modulus
+    return 9 * K * G / (3 * K + G), (3 * K - 2 * G) / (2 * (3 * K + G))
+
+
+class Cantilever(Observer):
+    """A beam clamped at x = 0 (a no-slip left wall) sags under its own weight (issue 5):
+    tip_deflection_ratio is the mean downward displacement of its last particle column over the
+    plane-strain Euler-Bernoulli value q L^4 / (8 E' I), q = rho g t, I = t^3 / 12,
+    E' = E / (1 - nu^2), from the scene's own moduli; residual_speed the largest particle speed
+    at the end (a damped run should be at rest)."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        ph = scn.phase(self.phase)
+        x0, y0, x1, y1 = (min(b.bbox()[0] for b in ph.bodies), min(b.bbox()[1] for b in ph.bodies),
+                          max(b.bbox()[2] for b in ph.bodies), max(b.bbox()[3] for b in ph.bodies))
+        E, nu = elastic_constants(ph.material)
+        t, L = y1 - y0, x1
+        q = ph.material.density * float(np.linalg.norm(scn.gravity)) * t
+        self.reference = q * L ** 4 / (8 * (E / (1 - nu * nu)) * t ** 3 / 12)
+        x = sim.particles(self.phase, fields=("x",))["x"]
+        dp = sim.h / scn.numerics.particles_per_cell
+        self.tip = x[:, 0] > x[:, 0].max() - 0.5 * dp
+        self.y_tip0 = float(x[self.tip, 1].mean())
+
+    def finish(self, sim):
+        d = sim.particles(self.phase, fields=("x", "v"))
+        sag = self.y_tip0 - float(d["x"][self.tip, 1].mean())
+        return {"tip_deflection_ratio": sag / self.reference, "tip_deflection": sag,
+                "beam_theory_deflection": self.reference,
+                "residual_speed": float(np.linalg.norm(d["v"], axis=1).max())}
+
+
+def surface_profile(x: np.ndarray, y: np.ndarray, width: float, columns: int):
+    """The top particle's height per column of the box (columns without particles left out):
+    column centres and heights."""
+    col = np.clip((x / width * columns).astype(np.int64), 0, columns - 1)
+    top = np.full(columns, -np.inf)
+    np.maximum.at(top, col, y)
+    keep = np.isfinite(top)
+    return ((np.arange(columns) + 0.5) * width / columns)[keep], top[keep]
+
+
+class Leveling(Observer):
+    """A tilted free surface levels (issue 5), or freezes where the grid locks: per cell column
+    the top particle's height; surface_slope is the fitted final slope over the initial one,
+    surface_flatness the standard deviation of the top heights over the mean depth, and
+    residual_speed the largest particle speed at the end. yield_slope: the slope a yield stress
+    tau_y can hold between slip walls, 4 tau_y / (rho g W), over the initial slope (0 for a
+    material without one)."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        self.W = scn.domain.size[0]
+        self.cols = scn.domain.cells[0]
+        x = sim.particles(self.phase, fields=("x",))["x"]
+        self.slope0 = self._slope(x)
+        mat = scn.phase(self.phase).material
+        g = float(np.linalg.norm(scn.gravity))
+        tau_y = mat.cohesion if mat.model == "elastoplastic" and mat.friction_angle == 0 else 0.0
+        self.yield_slope = (4 * tau_y / (mat.density * g * self.W) / abs(self.slope0)
+                            if self.slope0 and g > 0 else math.nan)
+
+    def _slope(self, x):
+        cx, top = surface_profile(x[:, 0], x[:, 1], self.W, self.cols)
+        return float(np.polyfit(cx, top, 1)[0]) if len(cx) > 1 else math.nan
+
+    def finish(self, sim):
+        d = sim.particles(self.phase, fields=("x", "v"))
+        cx, top = surface_profile(d["x"][:, 0], d["x"][:, 1], self.W, self.cols)
+        return {"surface_slope": self._slope(d["x"]) / self.slope0,
+                "surface_flatness": float(np.std(top) / np.mean(top)),
+                "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()),
+                "yield_slope": self.yield_slope}
+
+
 OBSERVERS = {
     "free_fall": FreeFall,
     "momentum": Momentum,
@@ -528,6 +608,8 @@ OBSERVERS = {
     "pore_pressure": PorePressure,
     "darcy": Darcy,
     "consolidation": Consolidation,
+    "cantilever": Cantilever,
+    "leveling": Leveling,
 }
 
 

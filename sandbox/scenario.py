@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 from .model import (
-    ANTI_LOCKING, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS, PHI_AT_PARTICLE, PRECISIONS,
+    ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS, PHI_AT_PARTICLE, PRECISIONS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
     Pair, Phase, Render, Scenario, Surcharge, Time,
 )
@@ -453,7 +453,9 @@ _TOP = {
     "phases": (_Section("a non-empty list of phases", "phases"), REQUIRED),
     "interaction": (_Section("a mapping", "interaction"), None),
     "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
-                              "anti_locking"), "none"),
+                              "anti_locking"), False),
+    "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS), "cell"),
+    "anti_locking_stabilization": (_Number(0, 1), 0.0),
     "render": (_Section("a mapping", "render"), None),
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }
@@ -791,8 +793,10 @@ class _Validator:
         return names
 
     def anti_locking(self, path: str, value: Any) -> Any:
+        """true / false (the method from anti_locking_method, resolved in _build), or a method
+        named directly (the older form: none, cell_average, jbar)."""
         if isinstance(value, bool):
-            return "cell_average" if value else "none"
+            return value
         if isinstance(value, str) and value in ANTI_LOCKING:
             return value
         hint = _did_you_mean(value, ANTI_LOCKING) if isinstance(value, str) else ""
@@ -896,6 +900,16 @@ def _make_body(d: Mapping[str, Any]) -> Body:
                 velocity=tuple(d.get("velocity", (0.0, 0.0))))
 
 
+_METHOD = {"cell": "cell_average", "jbar": "jbar"}
+
+
+def _anti_locking(value, method: str) -> str:
+    """The method in use: true takes anti_locking_method's, false is none; a name stays."""
+    if isinstance(value, bool):
+        return _METHOD[method] if value else "none"
+    return value
+
+
 def _build(r: Mapping[str, Any], source: str) -> Scenario:
     """The frozen dataclasses from a validated resolved dict."""
     t = r["time"]
@@ -920,7 +934,9 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
         boundaries=_ReadOnlyDict(r["boundaries"]),
         phases=phases,
         interaction=Interaction(**{**r["interaction"], "pairs": pairs}),
-        anti_locking=r["anti_locking"],
+        anti_locking=_anti_locking(r["anti_locking"], r["anti_locking_method"]),
+        anti_locking_method=_METHOD[r["anti_locking_method"]],
+        anti_locking_stabilization=r["anti_locking_stabilization"],
         render=Render(color_by=r["render"]["color_by"], size=tuple(r["render"]["size"]),
                       fps=r["render"]["fps"], grid_lines=r["render"]["grid_lines"],
                       color_range=tuple(r["render"]["color_range"])

@@ -153,11 +153,17 @@ def test_video_interrupted_mid_run_still_plays(tmp_path):
 
 
 def test_interrupt_during_a_write_waits_for_it():
+    # Python's own Ctrl-C handler, whatever this process inherited (a job started in the
+    # background of a shell inherits SIGINT ignored)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     hits = []
-    with pytest.raises(KeyboardInterrupt):
-        with deferred_interrupts():
-            os.kill(os.getpid(), signal.SIGINT)
-            hits.append("finished the write")
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with deferred_interrupts():
+                os.kill(os.getpid(), signal.SIGINT)
+                hits.append("finished the write")
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert hits == ["finished the write"]
 
 

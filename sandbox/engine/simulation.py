@@ -28,6 +28,8 @@ from sandbox.model import Scenario
 PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
 N_MIN = 0.01                  # the smallest nodal porosity the pore-pressure split uses
 WALL = {"slip": 0, "no_slip": 1, "open": 2}
+# anti-locking (physics.md section 5): a compile-time code per method
+ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2}
 DIAG = ("mass", "px", "py", "ke", "count")
 
 
@@ -113,6 +115,7 @@ class Simulation:
         self.sigma = ti.Matrix.field(2, 2, fp, shape=cap)   # in-plane Cauchy stress, viscous part in
         self.pid = ti.field(ti.i32, shape=cap)              # phase index
         self.active = ti.field(ti.i32, shape=cap)
+        self.rate = ti.Matrix.field(2, 2, fp, shape=cap)    # sym(grad v), for a deferred stress
 
         # --- per-phase material parameters ----------------------------------------------
         self.mat_K = ti.field(fp, shape=P)
@@ -167,6 +170,12 @@ class Simulation:
         else:
             self.pore_smoothing = False
 
+        # --- anti-locking (section 5): a phase's elastic volumetric strain averaged per cell
+        # (cell_average) or projected through the nodes (jbar); switchable between steps
+        self.al_cell = ti.field(fp, shape=(P, self.nx, self.ny, 2))   # sum V e, sum V
+        self.al_node = ti.field(fp, shape=gshape + (2,))               # sum N V0 e, sum N V0
+        self.al_beta = ti.field(fp, shape=())      # the particle's own share (stabilisation)
+
         # --- live settings and reductions -------------------------------------------------
         self.flip_ratio = ti.field(fp, shape=())
         self.damping = ti.field(fp, shape=())
@@ -189,6 +198,8 @@ class Simulation:
         self.scheme = inter.scheme if self.multiphase else "none"
         self.volume_constraint = bool(inter.volume_constraint) and self.multiphase
         self.schemes_compiled: set[str] = set()
+        self.anti_locking = scn.anti_locking
+        self.anti_locking_compiled: set[str] = set()
         if self.multiphase:
             self._load_interaction()
         self.time = 0.0
@@ -247,6 +258,7 @@ class Simulation:
         if self.has_surcharge:
             self._load_surcharge(seeds)
         self.flip_ratio[None] = scn.numerics.flip_ratio
+        self.al_beta[None] = scn.anti_locking_stabilization
         self.damping[None] = scn.numerics.damping
         self.gravity[None] = scn.gravity
         self.outflow.fill(0.0)
@@ -347,6 +359,7 @@ class Simulation:
             eff.append("open_boundary")
         if self.has_surcharge:
             eff.append("surcharge")
+        eff += [f"anti_locking:{m}" for m in sorted(self.anti_locking_compiled) if m != "none"]
         if self.multiphase:
             eff.append("volume_fractions")
             eff += [f"interaction:{s}" for s in sorted(self.schemes_compiled) if s != "none"]
@@ -363,7 +376,14 @@ class Simulation:
         """Change a setting between steps, without rebuilding: flip_ratio, damping, gravity, and
         with several phases scheme, drag (one mu for every pair, or one per pair) and
         volume_constraint."""
-        if name == "flip_ratio":
+        if name in ("anti_locking", "anti_locking_method"):
+            self._set_anti_locking(name, value)
+        elif name == "anti_locking_stabilization":
+            if not 0.0 <= float(value) <= 1.0:
+                raise ValueError(f"anti_locking_stabilization: expected a number in [0, 1], "
+                                 f"found {value!r}")
+            self.al_beta[None] = float(value)
+        elif name == "flip_ratio":
             self.flip_ratio[None] = float(value)
         elif name == "damping":
             self.damping[None] = float(value)
@@ -391,8 +411,28 @@ class Simulation:
             else:
                 self.volume_constraint = bool(value)
         else:
-            raise KeyError(f"unknown runtime setting {name!r}; expected flip_ratio, damping, "
-                           f"gravity, scheme, drag, volume_constraint")
+            raise KeyError(f"unknown runtime setting {name!r}; expected anti_locking, "
+                           f"anti_locking_method, flip_ratio, damping, gravity, scheme, drag, "
+                           f"volume_constraint")
+
+    def _set_anti_locking(self, name: str, value) -> None:
+        """anti_locking: true / false (the scene's method when turned on) or a method name;
+        anti_locking_method: cell or jbar (takes effect at once if anti-locking is on)."""
+        methods = {"cell": "cell_average", "cell_average": "cell_average", "jbar": "jbar"}
+        if name == "anti_locking_method":
+            if value not in methods:
+                raise ValueError(f"anti_locking_method: expected cell or jbar, found {value!r}")
+            self.scenario_method = methods[value]
+            if self.anti_locking != "none":
+                self.anti_locking = methods[value]
+            return
+        if isinstance(value, bool):
+            self.anti_locking = (getattr(self, "scenario_method", None)
+                                 or self.scenario.anti_locking_method) if value else "none"
+        elif value in methods or value == "none":
+            self.anti_locking = methods.get(value, "none")
+        else:
+            raise ValueError(f"anti_locking: expected true, false, cell or jbar, found {value!r}")
 
     # =====================================================================================
     # kernels
@@ -821,7 +861,7 @@ class Simulation:
                 ti.atomic_max(self.drag_rate[None], rate)
 
     @ti.func
-    def _g2p_velocity(self, dt):
+    def _g2p_velocity(self, dt, al: ti.template()):
         """New particle velocities (PIC / FLIP blend / APIC); USL also moves and updates stress."""
         r = self.flip_ratio[None]
         for p in range(self.n):
@@ -851,7 +891,7 @@ class Simulation:
                     if ti.static(self.pore_mode):
                         if self.pore_fluid[ph] == 1:
                             trv = self._pore_rate(ph, base, w, dw, self.gv)
-                    self._constitutive(p, ph, L, dt, trv)
+                    self._constitutive(p, ph, L, dt, trv, al)
                     self._move(p, ph, xp + dt * v_pic)
 
     @ti.func
@@ -884,7 +924,7 @@ class Simulation:
             self.gw[ph, i, j] = v
 
     @ti.func
-    def _g2p_musl(self, dt):
+    def _g2p_musl(self, dt, al: ti.template()):
         """MUSL: strain rate from the remapped velocities, positions from v^{n+1}."""
         for p in range(self.n):
             ph = self.pid[p]
@@ -903,14 +943,16 @@ class Simulation:
                 if ti.static(self.pore_mode):
                     if self.pore_fluid[ph] == 1:
                         trv = self._pore_rate(ph, base, w, dw, self.gw)
-                self._constitutive(p, ph, L, dt, trv)
+                self._constitutive(p, ph, L, dt, trv, al)
                 self._move(p, ph, xp + dt * vx)
 
     @ti.func
-    def _constitutive(self, p, ph, L, dt, trv):
+    def _constitutive(self, p, ph, L, dt, trv, al: ti.template()):
         """Strain-rate update of one particle's state and stress (materials.py has the law).
         `trv` is the volumetric rate the pressure follows: tr D, or a pore fluid's mixture
-        continuity (its volume J still follows its own velocity)."""
+        continuity (its volume J still follows its own velocity). With anti-locking (al > 0)
+        only the kinematics and the trial deviatoric stress are updated here; the stress waits
+        for the averaged volumetric strain (_anti_lock)."""
         D = 0.5 * (L + L.transpose())
         trD = D[0, 0] + D[1, 1]
         F = ti.Matrix.identity(self.fp, 2) + dt * L
@@ -926,7 +968,18 @@ class Simulation:
                 W3 = ti.Matrix([[W[0, 0], W[0, 1], 0.0], [W[1, 0], W[1, 1], 0.0], [0.0, 0.0, 0.0]])
                 dev = D3 - (trD / 3.0) * ti.Matrix.identity(self.fp, 3)
                 tau += dt * (2.0 * G * dev + W3 @ tau - tau @ W3)
-        p_el = -K * (self.eps_v[p] - self.eps_vp[p])
+        if ti.static(al == 0):
+            self._stress(p, ph, tau, self.eps_v[p] - self.eps_vp[p], D)
+        else:
+            self.tau[p] = tau
+            self.rate[p] = D
+
+    @ti.func
+    def _stress(self, p, ph, tau, e_el, D):
+        """Stress from the trial deviatoric stress and the elastic volumetric strain e_el:
+        p = -K e_el, the return mapping for a plastic phase, the viscous part from D."""
+        K = self.mat_K[ph]
+        p_el = -K * e_el
         if ti.static(self.has_plastic):
             if self.mat_model[ph] == ELASTOPLASTIC:
                 tau, p_el, deps_vp, dxi = self._return_mapping(
@@ -940,6 +993,61 @@ class Simulation:
         if ti.static(self.has_viscosity):
             s += 2.0 * self.mat_mu[ph] * D
         self.sigma[p] = s
+
+    @ti.func
+    def _anti_lock(self, al: ti.template()):
+        """Anti-locking (physics.md section 5), per moving phase, on the elastic volumetric
+        strain e = eps_v - eps_vp: cell_average, theta_c = sum_{p in c} V_p e_p / sum V_p, the
+        same for every particle of the phase in cell c; jbar, projected through the nodes,
+        e_I = sum_p N_I V0_p e_p / sum_p N_I V0_p and e_p = sum_I N_I(x_p) e_I (the grid-
+        projected J-bar of Zhao, Jiang and Choo, on the logarithmic volumetric strain). Only the
+        volumetric part of the stress changes; the trial deviatoric stress stays per particle,
+        and then the return mapping and the viscous part act as without it."""
+        if ti.static(al == 1):
+            for I in ti.grouped(self.al_cell):
+                self.al_cell[I] = 0.0
+            for p in range(self.n):
+                ph = self.pid[p]
+                if self.active[p] == 1 and self.fixed[ph] == 0:
+                    c, xc = self._cell(self.x[p])
+                    V = self.vol0[p] * self.J[p]
+                    self.al_cell[ph, c[0], c[1], 0] += V * (self.eps_v[p] - self.eps_vp[p])
+                    self.al_cell[ph, c[0], c[1], 1] += V
+            for p in range(self.n):
+                ph = self.pid[p]
+                if self.active[p] == 1 and self.fixed[ph] == 0:
+                    c, xc = self._cell(self.x[p])
+                    e = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
+                    b = self.al_beta[None]
+                    e = (1.0 - b) * e + b * (self.eps_v[p] - self.eps_vp[p])
+                    self._stress(p, ph, self.tau[p], e, self.rate[p])
+        if ti.static(al == 2):
+            for I in ti.grouped(self.al_node):
+                self.al_node[I] = 0.0
+            for p in range(self.n):
+                ph = self.pid[p]
+                if self.active[p] == 1 and self.fixed[ph] == 0:
+                    base, w, dw = self._stencil(self.x[p])
+                    V0 = self.vol0[p]
+                    e = self.eps_v[p] - self.eps_vp[p]
+                    for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                        node = self._node(base, a_, b_)
+                        N = w[a_, 0] * w[b_, 1]
+                        self.al_node[ph, node[0], node[1], 0] += N * V0 * e
+                        self.al_node[ph, node[0], node[1], 1] += N * V0
+            for p in range(self.n):
+                ph = self.pid[p]
+                if self.active[p] == 1 and self.fixed[ph] == 0:
+                    base, w, dw = self._stencil(self.x[p])
+                    e = ti.cast(0.0, self.fp)
+                    for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+                        node = self._node(base, a_, b_)
+                        wv = self.al_node[ph, node[0], node[1], 1]
+                        if wv > 0:
+                            e += w[a_, 0] * w[b_, 1] * self.al_node[ph, node[0], node[1], 0] / wv
+                    b = self.al_beta[None]
+                    e = (1.0 - b) * e + b * (self.eps_v[p] - self.eps_vp[p])
+                    self._stress(p, ph, self.tau[p], e, self.rate[p])
 
     @ti.func
     def _move(self, p, ph, xn):
@@ -995,7 +1103,7 @@ class Simulation:
 
     @ti.kernel
     def _substep(self, dt_: ti.f64, cfl_h: ti.f64, scheme: ti.template(),
-                 constraint: ti.template()) -> ti.f64:
+                 constraint: ti.template(), al: ti.template()) -> ti.f64:
         """One whole step in one launch: each top-level loop below runs after the one before.
         `scheme` and `constraint` are compile-time: one cached variant per choice, compiled on
         first use. Returns the next CFL step, or -1 if the state went unstable (see _scan)."""
@@ -1009,11 +1117,13 @@ class Simulation:
         if ti.static(scheme in ia.PARTICLE_BASED):
             self._particle_drag(scheme)
         self._grid_update(dt, scheme)
-        self._g2p_velocity(dt)
+        self._g2p_velocity(dt, al)
         if ti.static(self.update == "musl"):
             self._p2g_momentum()
             self._grid_remap()
-            self._g2p_musl(dt)
+            self._g2p_musl(dt, al)
+        if ti.static(al != 0):
+            self._anti_lock(al)
         if ti.static(self.pore_smoothing):
             self._pore_smooth()
         if ti.static(scheme in ia.PARTICLE_BASED):
@@ -1089,8 +1199,9 @@ class Simulation:
         self.schemes_compiled.add(self.scheme)
         if self.has_surcharge:
             self._set_load_scale(self.time, dt)
+        self.anti_locking_compiled.add(self.anti_locking)
         self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h, code,
-                                     bool(self.volume_constraint))
+                                     bool(self.volume_constraint), ANTI_LOCK[self.anti_locking])
         self.time += dt
         self.steps += 1
         self.last_dt = info
