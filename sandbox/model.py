@@ -165,8 +165,9 @@ class Scenario:
     source: str = "<memory>"             # the file it came from (for messages)
     # the method anti_locking: true turns on (and a live switch to true): cell_average or jbar
     anti_locking_method: str = "cell_average"
-    # the particle's own share of its volumetric strain under anti-locking (0: the pure average)
-    anti_locking_stabilization: float = 0.0
+    # the particle's own share of its volumetric strain under anti-locking, in fluids and
+    # elastoplastic phases (0: the pure average of the seed)
+    anti_locking_stabilization: float = 0.3
     resolved: Mapping[str, Any] = field(default_factory=dict, compare=False)  # plain-data form
 
     def phase(self, name: str) -> Phase:
@@ -197,7 +198,7 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
     "momentum": ("momentum_drift",),
-    "hydrostatic": ("pressure_error",),
+    "hydrostatic": ("pressure_error", "pressure_noise", "residual_speed"),
     "vibrating_bar": ("frequency_error", "frequency"),
     "surge_front": ("front_shift", "front_error", "front_error_raw"),
     # names with <alpha>, <beta> are templates: the observer fills in the phase names

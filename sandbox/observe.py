@@ -111,7 +111,9 @@ class Momentum(Observer):
 
 
 class Hydrostatic(Observer):
-    """pressure_error: RMS over cell rows of the row-averaged pressure error over rho g H.
+    """pressure_error: RMS over cell rows of the row-averaged pressure error over rho g H;
+    pressure_noise: the same RMS particle by particle; residual_speed: the largest particle
+    speed at the end.
 
     Reference (physics.md section 8): p = rho |g| (H - z) in the reference configuration, that
     is the weight of the column above each particle: rho |g| (H - z0_p), H the body's top and
@@ -133,7 +135,10 @@ class Hydrostatic(Observer):
         rows = np.floor(y / sim.h).astype(int)
         errs = [p[rows == r].mean() - ref[rows == r].mean() for r in np.unique(rows)]
         scale = self.rho * self.g * self.H
-        return {"pressure_error": float(np.sqrt(np.mean(np.square(errs))) / scale)}
+        return {"pressure_error": float(np.sqrt(np.mean(np.square(errs))) / scale),
+                # particle by particle, not row-averaged: the noise anti-locking acts on
+                "pressure_noise": float(np.sqrt(np.mean(np.square(p - ref))) / scale),
+                "residual_speed": float(np.linalg.norm(parts["v"][act], axis=1).max())}
 
 
 class VibratingBar(Observer):

@@ -455,7 +455,7 @@ _TOP = {
     "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
                               "anti_locking"), False),
     "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS), "cell"),
-    "anti_locking_stabilization": (_Number(0, 1), 0.0),
+    "anti_locking_stabilization": (_Number(0, 1), 0.3),
     "render": (_Section("a mapping", "render"), None),
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }

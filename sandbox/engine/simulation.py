@@ -174,7 +174,7 @@ class Simulation:
         # (cell_average) or projected through the nodes (jbar); switchable between steps
         self.al_cell = ti.field(fp, shape=(P, self.nx, self.ny, 2))   # sum V e, sum V
         self.al_node = ti.field(fp, shape=gshape + (2,))               # sum N V0 e, sum N V0
-        self.al_beta = ti.field(fp, shape=())      # the particle's own share (stabilisation)
+        self.al_beta = ti.field(fp, shape=P)       # the particle's own share (stabilisation)
 
         # --- live settings and reductions -------------------------------------------------
         self.flip_ratio = ti.field(fp, shape=())
@@ -258,7 +258,7 @@ class Simulation:
         if self.has_surcharge:
             self._load_surcharge(seeds)
         self.flip_ratio[None] = scn.numerics.flip_ratio
-        self.al_beta[None] = scn.anti_locking_stabilization
+        self._set_al_beta(scn.anti_locking_stabilization)
         self.damping[None] = scn.numerics.damping
         self.gravity[None] = scn.gravity
         self.outflow.fill(0.0)
@@ -382,7 +382,7 @@ class Simulation:
             if not 0.0 <= float(value) <= 1.0:
                 raise ValueError(f"anti_locking_stabilization: expected a number in [0, 1], "
                                  f"found {value!r}")
-            self.al_beta[None] = float(value)
+            self._set_al_beta(float(value))
         elif name == "flip_ratio":
             self.flip_ratio[None] = float(value)
         elif name == "damping":
@@ -414,6 +414,16 @@ class Simulation:
             raise KeyError(f"unknown runtime setting {name!r}; expected anti_locking, "
                            f"anti_locking_method, flip_ratio, damping, gravity, scheme, drag, "
                            f"volume_constraint")
+
+    def _set_al_beta(self, beta: float) -> None:
+        """The stabilisation acts on the phases whose averaged modes nothing else holds: fluids
+        and elastoplastic materials (no tangent shear stiffness at yield). An elastic solid's
+        shear stiffness holds them, and any own share there brings the locking back (a
+        cantilever at nu = 0.499 with 0.05: 0.75 of the beam-theory deflection)."""
+        self.al_beta_value = beta
+        self.al_beta.from_numpy(np.array(
+            [beta if ph.material.model in ("fluid", "elastoplastic") else 0.0
+             for ph in self.scenario.phases], dtype=np.float64 if self.fp == ti.f64 else np.float32))
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
@@ -1018,7 +1028,7 @@ class Simulation:
                 if self.active[p] == 1 and self.fixed[ph] == 0:
                     c, xc = self._cell(self.x[p])
                     e = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
-                    b = self.al_beta[None]
+                    b = self.al_beta[ph]
                     e = (1.0 - b) * e + b * (self.eps_v[p] - self.eps_vp[p])
                     self._stress(p, ph, self.tau[p], e, self.rate[p])
         if ti.static(al == 2):
@@ -1045,7 +1055,7 @@ class Simulation:
                         wv = self.al_node[ph, node[0], node[1], 1]
                         if wv > 0:
                             e += w[a_, 0] * w[b_, 1] * self.al_node[ph, node[0], node[1], 0] / wv
-                    b = self.al_beta[None]
+                    b = self.al_beta[ph]
                     e = (1.0 - b) * e + b * (self.eps_v[p] - self.eps_vp[p])
                     self._stress(p, ph, self.tau[p], e, self.rate[p])
 
