@@ -194,6 +194,7 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "consolidation": {"phase": (str, True), "soil": (str, True)},
     "cantilever": {"phase": (str, True)},
     "leveling": {"phase": (str, True)},
+    "filter": {"phase": (str, True), "stone": (str, True)},
 }
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
@@ -212,4 +213,5 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "cantilever": ("tip_deflection_ratio", "tip_deflection", "beam_theory_deflection",
                    "residual_speed"),
     "leveling": ("surface_slope", "surface_flatness", "residual_speed", "yield_slope"),
+    "filter": ("surface_flatness", "penetration_spread", "penetration_time", "residual_speed"),
 }

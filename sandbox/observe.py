@@ -602,6 +602,57 @@ class Leveling(Observer):
                 "yield_slope": self.yield_slope}
 
 
+class Filter(Observer):
+    """Water over a porous stone (issue 5's filter stone): surface_flatness, the standard
+    deviation of the top particle's height per column of the water above the stone over its
+    mean depth there, at the last output where more than two cells of water stand above it;
+    penetration_spread, when the
+    stone starts dry, the standard deviation over the columns of the wetting front's depth (the
+    stone's top minus the lowest water particle in the column) over the stone's thickness, at
+    the first output where the mean front has reached half the thickness (penetration_time);
+    residual_speed, the largest water particle speed at the end."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        stone = scn.phase(params["stone"])
+        self.z0, self.z1 = _bottom(stone), _top(stone)
+        self.L = self.z1 - self.z0
+        self.W, self.cols = scn.domain.size[0], scn.domain.cells[0]
+        x = sim.particles(self.phase, fields=("x",))["x"]
+        self.dry = not (x[:, 1] < self.z1 - 0.5 * sim.h).any()
+        self.spread, self.when, self.flat = math.nan, math.nan, math.nan
+
+    def _flatness(self, x, h):
+        above = x[:, 1] >= self.z1
+        if above.sum() < 2:
+            return math.nan
+        cx, top = surface_profile(x[above, 0], x[above, 1], self.W, self.cols)
+        depth = float(np.mean(top - self.z1))
+        return float(np.std(top) / depth) if depth > 2 * h else math.nan
+
+    def sample(self, sim, diag):
+        x = sim.particles(self.phase, fields=("x",))["x"]
+        flat = self._flatness(x, sim.h)
+        if math.isfinite(flat):
+            self.flat = flat
+        if not self.dry or math.isfinite(self.spread):
+            return
+        col = np.clip((x[:, 0] / self.W * self.cols).astype(np.int64), 0, self.cols - 1)
+        low = np.full(self.cols, np.inf)
+        np.minimum.at(low, col, x[:, 1])
+        depth = np.clip(self.z1 - low[np.isfinite(low)], 0.0, self.L)
+        if len(depth) and depth.mean() >= 0.5 * self.L:
+            self.spread, self.when = float(depth.std() / self.L), sim.time
+
+    def finish(self, sim):
+        d = sim.particles(self.phase, fields=("x", "v"))
+        return {"surface_flatness": self.flat, "penetration_spread": self.spread,
+                "penetration_time": self.when,
+                "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()) if len(d["v"])
+                else math.nan}
+
+
 OBSERVERS = {
     "free_fall": FreeFall,
     "momentum": Momentum,
@@ -615,6 +666,7 @@ OBSERVERS = {
     "consolidation": Consolidation,
     "cantilever": Cantilever,
     "leveling": Leveling,
+    "filter": Filter,
 }
 
 

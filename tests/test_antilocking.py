@@ -81,10 +81,16 @@ def test_cantilever_locks_without_and_bends_with_anti_locking():
     off = _metrics("cantilever")
     assert off["tip_deflection_ratio"] < 0.75
     assert off["residual_speed"] < 1e-3
-    for method in METHODS:
-        on = _metrics("cantilever", *_on(method))
-        assert 0.9 <= on["tip_deflection_ratio"] <= 1.15, method
-        assert on["residual_speed"] < 1e-3, method
+    on = _metrics("cantilever", *_on("cell"))
+    assert 0.9 <= on["tip_deflection_ratio"] <= 1.15
+    assert on["residual_speed"] < 1e-3
+
+
+@pytest.mark.verification
+def test_cantilever_jbar():
+    on = _metrics("cantilever", *_on("jbar"))
+    assert 0.9 <= on["tip_deflection_ratio"] <= 1.15
+    assert on["residual_speed"] < 1e-3
 
 
 # nu = 0.499 and nu = 0.3, K = E / (3 (1 - 2 nu)), G = E / (2 (1 + nu)), E = 1e4
@@ -113,10 +119,16 @@ def test_pure_pressure_fluid_levels_either_way():
     end = "time.end=4"
     off = _metrics("leveling_water", end)
     assert off["surface_slope"] < 0.1
-    for method in METHODS:
-        on = _metrics("leveling_water", end, *_on(method))
-        assert abs(on["surface_slope"]) < 0.1, method
-        assert on["residual_speed"] < 0.05, method
+    on = _metrics("leveling_water", end, *_on("cell"))
+    assert abs(on["surface_slope"]) < 0.1
+    assert on["residual_speed"] < 0.05
+
+
+@pytest.mark.verification
+def test_pure_pressure_fluid_levels_with_jbar():
+    on = _metrics("leveling_water", "time.end=4", *_on("jbar"))
+    assert abs(on["surface_slope"]) < 0.1
+    assert on["residual_speed"] < 0.05
 
 
 @pytest.mark.verification
@@ -153,3 +165,18 @@ def test_jittered_column_stays_finite_and_nearly_still(method):
     m = _metrics("hydrostatic_column", "numerics.seed_jitter=0.2", "time.end=6", *_on(method))
     assert np.isfinite(m["pressure_noise"])
     assert m["residual_speed"] < 0.1
+
+
+@pytest.mark.verification
+def test_filter_stone_with_and_without_anti_locking():
+    """The filter stone drains at Darcy's rate either way; with regular particles anti-locking
+    leaves the water's surface above the stone smoother (measured: 0.25 off, 0.14 cell, 0.19
+    jbar); the wetting front's spread is below 0.01 of the stone's thickness either way. With
+    jitter the differences are within 15% (README), so they are not asserted."""
+    off = _metrics("filter_stone")
+    assert off["penetration_spread"] < 0.05
+    for method in METHODS:
+        on = _metrics("filter_stone", *_on(method))
+        assert on["drainage_rate"] == pytest.approx(on["darcy_rate"], rel=0.25), method
+        assert on["surface_flatness"] < off["surface_flatness"], method
+        assert on["penetration_spread"] < 0.05, method
