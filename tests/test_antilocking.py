@@ -131,6 +131,15 @@ def test_pure_pressure_fluid_levels_with_jbar():
     assert on["residual_speed"] < 0.05
 
 
+def test_stiff_fluid_ci_sized():
+    """The CI-sized check of the next test: one sloshing period (T = 4) already shows it."""
+    off = _metrics("leveling", "time.end=4")
+    assert off["surface_slope"] > off["yield_slope"]
+    on = _metrics("leveling", "time.end=4", *_on("cell"))
+    assert abs(on["surface_slope"]) < 0.35 * off["surface_slope"]
+    assert on["residual_speed"] < 0.05
+
+
 @pytest.mark.verification
 @pytest.mark.parametrize("jitter", [0.0, 0.2])
 def test_stiff_fluid_freezes_without_and_levels_with_anti_locking(jitter):
