@@ -82,17 +82,24 @@ def _render_flags(p, auto_range: bool, what: str) -> None:
                         + " (default: fixed from the scene, see README)")
 
 
+def _run_flags(parser, set_help: str, out_default: str) -> None:
+    """The flags every command that runs a scenario takes."""
+    parser.add_argument("scenario", help="a scenario file, or the name of a shipped scenario")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                        help=set_help)
+    parser.add_argument("--out", metavar="DIR", help=f"output folder (default: {out_default})")
+    parser.add_argument("--arch", default="cpu",
+                        help="Taichi backend: cpu (default), gpu, cuda, vulkan")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar or line")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sandbox", description="Multiphase MPM teaching sandbox.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a scenario to history.csv and summary.json")
-    r.add_argument("scenario", help="a scenario file, or the name of a shipped scenario")
-    r.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                   help="override a scenario value (dotted path; phases by name or index)")
-    r.add_argument("--out", metavar="DIR", help="output folder (default: output/<name>)")
-    r.add_argument("--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda, vulkan")
-    r.add_argument("--quiet", action="store_true", help="no progress bar or line")
+    _run_flags(r, set_help="override a scenario value (dotted path; phases by name or index)",
+               out_default="output/<name>")
     _render_flags(r, auto_range=False, what="write a video of the run")
     r.add_argument("--snapshots", action="store_true",
                    help="keep the particle arrays of every output (OUT/snapshots/*.npz), to "
@@ -108,14 +115,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="write .vtu files and a .pvd from the snapshots (FOLDER/vtk/)")
 
     cp = sub.add_parser("compare", help="run variants of a scene side by side")
-    cp.add_argument("scenario", help="a scenario file, or the name of a shipped scenario")
+    _run_flags(cp, set_help="an override for every variant", out_default="output/compare_<name>")
     cp.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2",
                     help="a --set key and the values to compare (several: every combination)")
-    cp.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="an override for every variant")
-    cp.add_argument("--out", metavar="DIR", help="output folder (default: output/compare_<name>)")
-    cp.add_argument("--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda")
-    cp.add_argument("--quiet", action="store_true", help="no progress bar or line")
     _render_flags(cp, auto_range=False, what="write a side-by-side video of the variants")
     cp.add_argument("--snapshots", action="store_true",
                     help="keep every variant's snapshots (to compose the video later with "

@@ -164,16 +164,15 @@ class Simulation:
             self.gn = ti.field(fp, shape=gshape[1:])                     # nodal porosity
             self.gfs = ti.Vector.field(2, fp, shape=gshape)   # a pore fluid's stress force
             self.pore_smoothing = bool(scn.interaction.pore_pressure_smoothing)
-            if self.pore_smoothing:
-                self.geps = ti.field(fp, shape=gshape)        # sum N m eps_v of a pore fluid
-                self.gev = ti.field(fp, shape=gshape)         # sum N m
         else:
             self.pore_smoothing = False
 
         # --- anti-locking (section 5): a phase's elastic volumetric strain averaged per cell
         # (cell_average) or projected through the nodes (jbar); switchable between steps
         self.al_cell = ti.field(fp, shape=(P, self.nx, self.ny, 2))   # sum V e, sum V
-        self.al_node = ti.field(fp, shape=gshape + (2,))               # sum N V0 e, sum N V0
+        # sum N w e, sum N w: a per-particle scalar projected through the nodes (jbar, and
+        # the pore-pressure smoothing)
+        self.al_node = ti.field(fp, shape=gshape + (2,))
         self.al_beta = ti.field(fp, shape=P)       # the particle's own share (stabilisation)
 
         # --- live settings and reductions -------------------------------------------------
@@ -467,10 +466,6 @@ class Simulation:
             if ti.static(self.pore_mode):
                 for I in ti.grouped(self.gfs):
                     self.gfs[I] = ti.Vector.zero(self.fp, 2)
-            if ti.static(self.pore_smoothing):
-                for I in ti.grouped(self.geps):
-                    self.geps[I] = 0.0
-                    self.gev[I] = 0.0
             if ti.static(self.phi_mode == "cell_linear"):
                 for I in ti.grouped(self.cvol):
                     self.cvol[I] = 0.0
@@ -605,30 +600,20 @@ class Simulation:
     def _pore_smooth(self):
         """A pore fluid's pressure measure, after its update, set to its nodal average weighted
         by the fluid's own volume (its mass: the mixture volume would overweight the fluid in
-        the pores, and water then sank into a stone and over-filled it) interpolated back (interaction.pore_pressure_smoothing): without it, rows of
-        fluid particles that cross cells while the fluid moves through a moving skeleton jump
+        the pores, and water then sank into a stone and over-filled it), interpolated back
+        (interaction.pore_pressure_smoothing): without it, rows of fluid particles that cross cells while the fluid moves through a moving skeleton jump
         in pressure (in the consolidation scene the pressure within one cell row scattered by
         0.6 p0). Only the volumetric part changes; a viscous part stays per particle."""
+        for I in ti.grouped(self.al_node):
+            self.al_node[I] = 0.0
         for p in range(self.n):
             ph = self.pid[p]
             if self.active[p] == 1 and self.pore_fluid[ph] == 1:
-                base, w, dw = self._stencil(self.x[p])
-                V = self.mass[p]    # its true volume times rho_f: the fluid's own share
-                for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a_, b_)
-                    N = w[a_, 0] * w[b_, 1]
-                    self.geps[ph, node[0], node[1]] += N * V * self.eps_v[p]
-                    self.gev[ph, node[0], node[1]] += N * V
+                self._scatter(ph, self.x[p], self.eps_v[p], self.mass[p])
         for p in range(self.n):
             ph = self.pid[p]
             if self.active[p] == 1 and self.pore_fluid[ph] == 1:
-                base, w, dw = self._stencil(self.x[p])
-                eps = ti.cast(0.0, self.fp)
-                for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a_, b_)
-                    wv = self.gev[ph, node[0], node[1]]
-                    if wv > 0:
-                        eps += w[a_, 0] * w[b_, 1] * self.geps[ph, node[0], node[1]] / wv
+                eps = self._gather(ph, self.x[p])
                 p_new = -self.mat_K[ph] * (eps - self.eps_vp[p])
                 self.sigma[p] -= (p_new - self.pressure[p]) * ti.Matrix.identity(self.fp, 2)
                 self.pressure[p] = p_new
@@ -1037,27 +1022,36 @@ class Simulation:
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
-                    base, w, dw = self._stencil(self.x[p])
-                    V0 = self.vol0[p]
-                    e = self.eps_v[p] - self.eps_vp[p]
-                    for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
-                        node = self._node(base, a_, b_)
-                        N = w[a_, 0] * w[b_, 1]
-                        self.al_node[ph, node[0], node[1], 0] += N * V0 * e
-                        self.al_node[ph, node[0], node[1], 1] += N * V0
+                    self._scatter(ph, self.x[p], self.eps_v[p] - self.eps_vp[p], self.vol0[p])
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
-                    base, w, dw = self._stencil(self.x[p])
-                    e = ti.cast(0.0, self.fp)
-                    for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
-                        node = self._node(base, a_, b_)
-                        wv = self.al_node[ph, node[0], node[1], 1]
-                        if wv > 0:
-                            e += w[a_, 0] * w[b_, 1] * self.al_node[ph, node[0], node[1], 0] / wv
+                    e = self._gather(ph, self.x[p])
                     b = self.al_beta[ph]
                     e = (1.0 - b) * e + b * (self.eps_v[p] - self.eps_vp[p])
                     self._stress(p, ph, self.tau[p], e, self.rate[p])
+
+    @ti.func
+    def _scatter(self, ph, xp, value, weight):
+        """One particle's share of a nodal projection: al_node[ph, I] += N_I (w v, w)."""
+        base, w, dw = self._stencil(xp)
+        for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+            node = self._node(base, a_, b_)
+            N = w[a_, 0] * w[b_, 1]
+            self.al_node[ph, node[0], node[1], 0] += N * weight * value
+            self.al_node[ph, node[0], node[1], 1] += N * weight
+
+    @ti.func
+    def _gather(self, ph, xp):
+        """The projection back at a point: sum_I N_I (sum N w v / sum N w)_I."""
+        base, w, dw = self._stencil(xp)
+        v = ti.cast(0.0, self.fp)
+        for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
+            node = self._node(base, a_, b_)
+            wv = self.al_node[ph, node[0], node[1], 1]
+            if wv > 0:
+                v += w[a_, 0] * w[b_, 1] * self.al_node[ph, node[0], node[1], 0] / wv
+        return v
 
     @ti.func
     def _move(self, p, ph, xn):
