@@ -293,6 +293,12 @@ class Simulation:
         self._set_load_scale(0.0, 0.0)
 
     def _set_load_scale(self, t: float, dt: float) -> None:
+        """The ramp's factor per phase for the step from t; once every ramp is complete the
+        field holds its final value and is not written again."""
+        if getattr(self, "_load_full", False):
+            return
+        self._load_full = all(ph.surcharge is None or t >= ph.surcharge.ramp
+                              for ph in self.scenario.phases)
         scale = np.zeros(self.nphase)
         for i, ph in enumerate(self.scenario.phases):
             if ph.surcharge is not None:
