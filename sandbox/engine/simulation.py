@@ -197,7 +197,8 @@ class Simulation:
         self.scheme = inter.scheme if self.multiphase else "none"
         self.volume_constraint = bool(inter.volume_constraint) and self.multiphase
         self.schemes_compiled: set[str] = set()
-        self.anti_locking = scn.anti_locking
+        self.anti_locking = scn.anti_locking             # the method in use, or none
+        self.al_method = scn.anti_locking_method         # the one anti_locking: true turns on
         self.anti_locking_compiled: set[str] = set()
         if self.multiphase:
             self._load_interaction()
@@ -378,8 +379,9 @@ class Simulation:
 
     # --- live settings ------------------------------------------------------------------
     def set_setting(self, name: str, value) -> None:
-        """Change a setting between steps, without rebuilding: flip_ratio, damping, gravity, and
-        with several phases scheme, drag (one mu for every pair, or one per pair) and
+        """Change a setting between steps, without rebuilding: anti_locking (true, false or a
+        method), anti_locking_method, anti_locking_stabilization, flip_ratio, damping, gravity,
+        and with several phases scheme, drag (one mu for every pair, or one per pair) and
         volume_constraint."""
         if name in ("anti_locking", "anti_locking_method"):
             self._set_anti_locking(name, value)
@@ -417,15 +419,14 @@ class Simulation:
                 self.volume_constraint = bool(value)
         else:
             raise KeyError(f"unknown runtime setting {name!r}; expected anti_locking, "
-                           f"anti_locking_method, flip_ratio, damping, gravity, scheme, drag, "
-                           f"volume_constraint")
+                           f"anti_locking_method, anti_locking_stabilization, flip_ratio, "
+                           f"damping, gravity, scheme, drag, volume_constraint")
 
     def _set_al_beta(self, beta: float) -> None:
         """The stabilisation acts on the phases whose averaged modes nothing else holds: fluids
         and elastoplastic materials (no tangent shear stiffness at yield). An elastic solid's
         shear stiffness holds them, and any own share there brings the locking back (a
         cantilever at nu = 0.499 with 0.05: 0.75 of the beam-theory deflection)."""
-        self.al_beta_value = beta
         self.al_beta.from_numpy(np.array(
             [beta if ph.material.model in ("fluid", "elastoplastic") else 0.0
              for ph in self.scenario.phases], dtype=np.float64 if self.fp == ti.f64 else np.float32))
@@ -437,13 +438,12 @@ class Simulation:
         if name == "anti_locking_method":
             if value not in methods:
                 raise ValueError(f"anti_locking_method: expected cell or jbar, found {value!r}")
-            self.scenario_method = methods[value]
+            self.al_method = methods[value]
             if self.anti_locking != "none":
                 self.anti_locking = methods[value]
             return
         if isinstance(value, bool):
-            self.anti_locking = (getattr(self, "scenario_method", None)
-                                 or self.scenario.anti_locking_method) if value else "none"
+            self.anti_locking = self.al_method if value else "none"
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
