@@ -316,12 +316,18 @@ class Saturation(Observer):
         return {"max_saturation": float(sim.saturation().max())}
 
 
+def _bbox(phase) -> tuple[float, float, float, float]:
+    """x0, y0, x1, y1 of the union of a phase's bodies."""
+    boxes = np.array([b.bbox() for b in phase.bodies])
+    return boxes[:, 0].min(), boxes[:, 1].min(), boxes[:, 2].max(), boxes[:, 3].max()
+
+
 def _top(phase) -> float:
-    return max(b.bbox()[3] for b in phase.bodies)
+    return _bbox(phase)[3]
 
 
 def _bottom(phase) -> float:
-    return min(b.bbox()[1] for b in phase.bodies)
+    return _bbox(phase)[1]
 
 
 class PorePressure(Observer):
@@ -539,8 +545,7 @@ class Cantilever(Observer):
         super().__init__(sim, params)
         scn = sim.scenario
         ph = scn.phase(self.phase)
-        x0, y0, x1, y1 = (min(b.bbox()[0] for b in ph.bodies), min(b.bbox()[1] for b in ph.bodies),
-                          max(b.bbox()[2] for b in ph.bodies), max(b.bbox()[3] for b in ph.bodies))
+        x0, y0, x1, y1 = _bbox(ph)
         E, nu = elastic_constants(ph.material)
         t, L = y1 - y0, x1
         q = ph.material.density * float(np.linalg.norm(scn.gravity)) * t
