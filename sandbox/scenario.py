@@ -21,7 +21,8 @@ import numpy as np
 import yaml
 
 from .model import (
-    ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS, PHI_AT_PARTICLE, PRECISIONS,
+    ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS,
+    PHI_AT_PARTICLE, PRECISIONS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
     Pair, Phase, Render, Scenario, Surcharge, Time,
 )
@@ -460,7 +461,8 @@ _TOP = {
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }
 _PARAM_CHECKS = {float: _ANY, int: _Integer(), str: _String(), bool: _Bool()}
-_PHASE_PARAMS = ("phase", "alpha", "beta", "stone", "soil")     # metric parameters that name a phase
+# metric parameters that name a phase
+_PHASE_PARAMS = ("phase", "alpha", "beta", "stone", "soil")
 
 
 # ----------------------------------------------------------------------------- validation
