@@ -108,10 +108,10 @@ def render_options_for(scn: Scenario, **flags):
     color_by = flags.get("color_by") or r.color_by
     rng = flags.get("color_range")
     if rng is None and color_by == r.color_by:
-        rng = getattr(r, "color_range", None)
+        rng = r.color_range
     grid = flags.get("grid")
     return RenderOptions(color_by=color_by, size=frame_size(flags.get("size") or r.size),
-                         grid=bool(getattr(r, "grid_lines", False) if grid is None else grid),
+                         grid=bool(r.grid_lines if grid is None else grid),
                          color_range=tuple(rng) if rng is not None else None)
 
 

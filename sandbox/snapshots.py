@@ -111,17 +111,10 @@ def default_ranges(sim) -> dict[str, list[float]]:
 
 
 def _settings(sim) -> dict:
-    scn = sim.scenario
-    al = getattr(sim, "anti_locking", None)
-    al = scn.anti_locking if al is None else al
-    if not isinstance(al, str):       # a mapping or an object with a method name in it
-        get = al.get if isinstance(al, dict) else (lambda k, d=None: getattr(al, k, d))
-        al = next((get(k) for k in ("method", "kind", "name") if get(k) is not None), al)
-    multi = getattr(sim, "multiphase", False)
-    mu = [float(m) for m in getattr(sim, "mu_values", [])] if multi else []
-    return {"scheme": str(getattr(sim, "scheme", scn.interaction.scheme)),
-            "anti_locking": str(al), "mu": mu,
-            "volume_constraint": bool(getattr(sim, "volume_constraint", False))}
+    """The settings a learner may switch while the scene runs, as they are now."""
+    mu = [float(m) for m in sim.mu_values] if sim.multiphase else []
+    return {"scheme": sim.scheme, "anti_locking": sim.anti_locking, "mu": mu,
+            "volume_constraint": bool(sim.volume_constraint)}
 
 
 def scene_meta(sim, render: dict | None = None) -> dict:

@@ -319,33 +319,43 @@ def test_engine_unstable_run(tmp_path):
     assert part_files(out) == []
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_engine_interrupted_run(tmp_path, signum):
-    out = tmp_path / "out"
-    part = out / "history.csv.part"
-    # SIGINT reset to its default in the child: a shell that started pytest in the background
-    # may have left it ignored, and an ignored SIGINT stays ignored across exec.
-    proc = subprocess.Popen(
-        _cmd("run", "hydrostatic_column", "--set", "time.end=1000", "--out", out, "--quiet"),
-        cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+def interrupt_when(cwd: Path, ready, what: str, signum, *args):
+    """Start `sandbox ARGS`, send it `signum` once ready() holds (within 60 s), and wait for it
+    to stop: (the finished process, its stderr). SIGINT is reset to its default in the child: a
+    shell that started pytest in the background may have left it ignored, and an ignored SIGINT
+    stays ignored across exec."""
+    proc = subprocess.Popen(_cmd(*args), cwd=cwd, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
-        data_rows = 0
-        while time.monotonic() < deadline and proc.poll() is None:
-            if part.exists():
-                data_rows = max(part.read_text().count("\n") - 1, 0)
-                if data_rows >= 3:
-                    break
-            time.sleep(0.1)
+        ok = False
+        while time.monotonic() < deadline and proc.poll() is None and not ok:
+            ok = ready()
+            if not ok:
+                time.sleep(0.05)
         assert proc.poll() is None, proc.communicate()
-        assert data_rows >= 3, "no 3 history rows within 60 s"
+        assert ok, f"no {what} within 60 s"
         proc.send_signal(signum)
-        stdout, stderr = proc.communicate(timeout=60)
+        _, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+    return proc, stderr
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_engine_interrupted_run(tmp_path, signum):
+    out = tmp_path / "out"
+    part = out / "history.csv.part"
+
+    def ready():
+        return part.exists() and part.read_text().count("\n") - 1 >= 3
+
+    proc, stderr = interrupt_when(
+        tmp_path, ready, "3 history rows", signum,
+        "run", "hydrostatic_column", "--set", "time.end=1000", "--out", out, "--quiet")
     assert proc.returncode == EXIT_INTERRUPTED, (proc.returncode, stderr)
     assert "Traceback" not in stderr, stderr
     assert "interrupted" in stderr

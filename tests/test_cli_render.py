@@ -5,14 +5,12 @@ from __future__ import annotations
 
 import json
 import signal
-import subprocess
-import time
 
 import numpy as np
 import pytest
 
-from tests.test_cli import (EXIT_INTERRUPTED, _cmd, _env, assert_bad_input, assert_no_taichi,
-                            part_files, sandbox, sandbox_many)
+from tests.test_cli import (EXIT_INTERRUPTED, assert_bad_input, assert_no_taichi,
+                            interrupt_when, part_files, sandbox, sandbox_many)
 
 imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 
@@ -86,27 +84,12 @@ def test_engine_run_video_vtk_and_render_again(tmp_path):
 def test_engine_interrupted_run_leaves_a_playable_video(tmp_path, signum):
     out = tmp_path / "out"
     snaps = out / "snapshots"
-    proc = subprocess.Popen(
-        _cmd("run", "hydrostatic_column", "--set", "time.end=1000", "--set",
-             "time.output_every=0.01", "--out", out, "--video", out / "v.mp4", "--quiet"),
-        cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    try:
-        deadline = time.monotonic() + 60
-        n = 0
-        while time.monotonic() < deadline and proc.poll() is None:
-            n = len(list(snaps.glob("snap_*.npz"))) if snaps.is_dir() else 0
-            if n >= 3:          # frames 0 and 1 have gone to the encoder
-                break
-            time.sleep(0.05)
-        assert proc.poll() is None, proc.communicate()
-        assert n >= 3, "no 3 snapshots within 60 s"
-        proc.send_signal(signum)
-        stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+    # frames 0 and 1 have gone to the encoder once the third snapshot exists
+    proc, stderr = interrupt_when(
+        tmp_path, lambda: snaps.is_dir() and len(list(snaps.glob("snap_*.npz"))) >= 3,
+        "3 snapshots", signum,
+        "run", "hydrostatic_column", "--set", "time.end=1000", "--set", "time.output_every=0.01",
+        "--out", out, "--video", out / "v.mp4", "--quiet")
     assert proc.returncode == EXIT_INTERRUPTED, (proc.returncode, stderr)
     assert "Traceback" not in stderr, stderr
     s = json.loads((out / "summary.json").read_text())

@@ -194,9 +194,9 @@ def test_consolidation_other_porosity_and_permeability():
     assert m["consolidation_error"] < 0.1
 
 
-def test_consolidation_without_smoothing_or_with_linear_hats_is_worse():
-    """What the scene's two choices buy (measured, README): stop the run at T_v = 0.2, where
-    both variants still run, and compare with the scene as shipped."""
+def test_consolidation_without_smoothing_is_worse():
+    """What the pressure smoothing buys (measured, README): stop the run at T_v = 0.2, where the
+    run without it is still stable, and compare with the scene as shipped."""
     end = ["time.end=1.05"]
     shipped = _metrics("consolidation", *end)["consolidation_error.0.2"]
     rough = _metrics("consolidation", *end, "interaction.pore_pressure_smoothing=false")

@@ -1018,10 +1018,8 @@ class Simulation:
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
                     c, xc = self._cell(self.x[p])
-                    e = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
-                    b = self.al_beta[ph]
-                    e = (1.0 - b) * e + b * (self.eps_v[p] - self.eps_vp[p])
-                    self._stress(p, ph, self.tau[p], e, self.rate[p])
+                    self._anti_locked_stress(
+                        p, ph, self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1])
         if ti.static(al == 2):
             for I in ti.grouped(self.al_node):
                 self.al_node[I] = 0.0
@@ -1032,10 +1030,15 @@ class Simulation:
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
-                    e = self._gather(ph, self.x[p])
-                    b = self.al_beta[ph]
-                    e = (1.0 - b) * e + b * (self.eps_v[p] - self.eps_vp[p])
-                    self._stress(p, ph, self.tau[p], e, self.rate[p])
+                    self._anti_locked_stress(p, ph, self._gather(ph, self.x[p]))
+
+    @ti.func
+    def _anti_locked_stress(self, p, ph, e_avg):
+        """The stress from the averaged elastic volumetric strain, blended with the particle's
+        own share b (the stabilisation) for fluids and elastoplastic phases."""
+        b = self.al_beta[ph]
+        e = (1.0 - b) * e_avg + b * (self.eps_v[p] - self.eps_vp[p])
+        self._stress(p, ph, self.tau[p], e, self.rate[p])
 
     @ti.func
     def _scatter(self, ph, xp, value, weight):
