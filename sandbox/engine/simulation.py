@@ -12,6 +12,7 @@ learner may change while a scene runs (flip ratio, damping, gravity vector) live
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,7 @@ from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.shapes import make_stencil, support
 from sandbox.model import Scenario
 
+PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
 N_MIN = 0.01                  # the smallest nodal porosity the pore-pressure split uses
 WALL = {"slip": 0, "no_slip": 1, "open": 2}
@@ -189,6 +191,24 @@ class Simulation:
         self.outflow = ti.field(fp, shape=(P, 3))          # mass, px, py that left through open sides
         self.clamped = ti.field(ti.i32, shape=P)           # clamp events at closed sides
 
+        # (phase, first particle, end) of each moving phase with particles, for _scan
+        self._moving_ranges = tuple(
+            (i, int(self.offsets[i]), int(self.offsets[i + 1])) for i, ph in enumerate(scn.phases)
+            if not ph.fixed and self.counts[i] > 0)
+        self._scan_speed = [ti.field(fp, shape=()) for _ in self._moving_ranges]
+        self._scan_nbad = [ti.field(ti.i32, shape=()) for _ in self._moving_ranges]
+        # On the CPU, float atomics cost about ten times a plain add: the loops that scatter
+        # particles to the grid run serialised there (their atomics become plain adds), and
+        # one thread beats all of them (docs/model.md, "Performance")
+        self.serial_scatter = arch == "cpu"
+        # and a loop over fewer items than PARALLEL_MIN runs on one thread: waking the
+        # thread pool costs tens of microseconds a loop, more than a second core gains there
+        nodes = P * (self.nx + 1 + 2 * PAD) * (self.ny + 1 + 2 * PAD)
+        self.serial_p = arch == "cpu" and n < PARALLEL_MIN
+        self.serial_g = arch == "cpu" and nodes < PARALLEL_MIN
+        # one phase and no FLIP: nothing needs v^n at the nodes, so the force is folded into
+        # the momentum as it is scattered (m v + dt f: one nodal vector instead of two)
+        self.fold_force = P == 1 and num.transfer != "flip"
         self._stencil = make_stencil(num.shape, fp, 1.0 / h, 0.5 / num.particles_per_cell)
         self._return_mapping = make_return_mapping(fp)
 
@@ -457,28 +477,34 @@ class Simulation:
 
     @ti.func
     def _clear_grid(self):
-        for I in ti.grouped(self.gm):
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.gm.shape)):
             self.gm[I] = 0.0
             self.gp[I] = ti.Vector.zero(self.fp, 2)
-            self.gf[I] = ti.Vector.zero(self.fp, 2)
+            if ti.static(not self.fold_force):
+                self.gf[I] = ti.Vector.zero(self.fp, 2)
         if ti.static(self.multiphase):
-            for I in ti.grouped(self.gm):
+            ti.loop_config(serialize=self.serial_g)
+            for I in ti.grouped(ti.ndrange(*self.gm.shape)):
                 self.gvol[I] = 0.0
                 self.gdrag[I] = ti.Vector.zero(self.fp, 2)
-            for I in ti.grouped(self.gpf):
+            ti.loop_config(serialize=self.serial_g)
+            for I in ti.grouped(ti.ndrange(*self.gpf.shape)):
                 self.gpf[I] = ti.Vector.zero(self.fp, 2)
-            for I in ti.grouped(self.gdfac):
+            ti.loop_config(serialize=self.serial_g)
+            for I in ti.grouped(ti.ndrange(*self.gdfac.shape)):
                 self.gdfac[I] = 0.0
             if ti.static(self.pore_mode):
-                for I in ti.grouped(self.gfs):
+                for I in ti.grouped(ti.ndrange(*self.gfs.shape)):
                     self.gfs[I] = ti.Vector.zero(self.fp, 2)
             if ti.static(self.phi_mode == "cell_linear"):
-                for I in ti.grouped(self.cvol):
+                for I in ti.grouped(ti.ndrange(*self.cvol.shape)):
                     self.cvol[I] = 0.0
                     self.cmom[I] = ti.Vector.zero(self.fp, 2)
 
     @ti.func
-    def _p2g(self):
+    def _p2g(self, dt):
+        ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             if self.active[p] == 1:
                 ph = self.pid[p]
@@ -495,7 +521,6 @@ class Simulation:
                         pvol = self.vol0[p]
                 vp = self.v[p]
                 stress = self.sigma[p]
-                g = self.gravity[None]
                 for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
                     node = self._node(base, a, b)
                     N = w[a, 0] * w[b, 1]
@@ -509,13 +534,14 @@ class Simulation:
                         if self.pore_fluid[ph] == 1:   # shared with the skeleton: _pore_forces
                             self.gfs[ph, node[0], node[1]] += force
                             force = ti.Vector.zero(self.fp, 2)
-                    if ti.static(self.has_gravity):
-                        force += N * mp * g
                     if ti.static(self.has_surcharge):
                         force += N * self.ftrac[p] * self.load_scale[ph]
                     self.gm[ph, node[0], node[1]] += N * mp
-                    self.gp[ph, node[0], node[1]] += N * mp * mom
-                    self.gf[ph, node[0], node[1]] += force
+                    if ti.static(self.fold_force):
+                        self.gp[ph, node[0], node[1]] += N * mp * mom + dt * force
+                    else:
+                        self.gp[ph, node[0], node[1]] += N * mp * mom
+                        self.gf[ph, node[0], node[1]] += force
                     if ti.static(self.multiphase):
                         self.gvol[ph, node[0], node[1]] += N * pvol
                 if ti.static(self.multiphase and self.phi_mode == "cell_linear"):
@@ -559,14 +585,20 @@ class Simulation:
     @ti.func
     def _grid_update_single(self, dt):
         decay = ti.exp(-self.damping[None] * dt)
-        for ph, i, j in self.gm:
+        ti.loop_config(serialize=self.serial_g)
+        for ph, i, j in ti.ndrange(*self.gm.shape):
             m = self.gm[ph, i, j]
             v_old = ti.Vector.zero(self.fp, 2)
             v_new = ti.Vector.zero(self.fp, 2)
             if m > 0 and self.fixed[ph] == 0:
-                v_old = self.gp[ph, i, j] / m
-                v_new = (v_old + dt * self.gf[ph, i, j] / m) * decay
-                v_new = self._walls(i, j, v_new)
+                if ti.static(self.fold_force):      # gp holds m v + dt f (no FLIP: no v^n)
+                    v_new = self.gp[ph, i, j] / m
+                else:
+                    v_old = self.gp[ph, i, j] / m
+                    v_new = v_old + dt * self.gf[ph, i, j] / m
+                if ti.static(self.has_gravity):
+                    v_new += dt * self.gravity[None]
+                v_new = self._walls(i, j, v_new * decay)
             self.gv[ph, i, j] = v_new
             self.gw[ph, i, j] = v_old
 
@@ -588,7 +620,8 @@ class Simulation:
         fluid's stress force F = -sum V_p sigma_p grad N (V_p its mixture volume): n F on the
         fluid (the weak form of -n grad p), the rest (1 - n) F on the skeletons in proportion
         to their fractions. Fluid and skeleton together take F: action equals reaction."""
-        for i, j in self.node_int:
+        ti.loop_config(serialize=self.serial_g)
+        for i, j in ti.ndrange(*self.node_int.shape):
             solid = ti.cast(0.0, self.fp)
             for s in ti.static(self.porous_ids):
                 solid += self._phi(s, i, j)
@@ -610,12 +643,15 @@ class Simulation:
         (interaction.pore_pressure_smoothing): without it, rows of fluid particles that cross cells while the fluid moves through a moving skeleton jump
         in pressure (in the consolidation scene the pressure within one cell row scattered by
         0.6 p0). Only the volumetric part changes; a viscous part stays per particle."""
-        for I in ti.grouped(self.al_node):
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.al_node.shape)):
             self.al_node[I] = 0.0
+        ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             ph = self.pid[p]
             if self.active[p] == 1 and self.pore_fluid[ph] == 1:
                 self._scatter(ph, self.x[p], self.eps_v[p], self.mass[p])
+        ti.loop_config(serialize=self.serial_p)
         for p in range(self.n):
             ph = self.pid[p]
             if self.active[p] == 1 and self.pore_fluid[ph] == 1:
@@ -662,7 +698,8 @@ class Simulation:
         the pair's momentum: w = v_a - v_b relaxes as w exp(-dt D (1/m_a + 1/m_b))."""
         decay = ti.exp(-self.damping[None] * dt)
         P = ti.static(self.nphase)
-        for i, j in self.node_int:
+        ti.loop_config(serialize=self.serial_g)
+        for i, j in ti.ndrange(*self.node_int.shape):
             ms = ti.Vector.zero(self.fp, P)
             vo = ti.Matrix.zero(self.fp, P, 2)
             vs = ti.Matrix.zero(self.fp, P, 2)
@@ -684,6 +721,8 @@ class Simulation:
                 if m > 0 and self.fixed[ph] == 0:
                     v_old = self.gp[ph, i, j] / m
                     v_st = v_old + dt * (self.gf[ph, i, j] + self.gdrag[ph, i, j]) / m
+                    if ti.static(self.has_gravity):
+                        v_st += dt * self.gravity[None]
                     for d in ti.static(range(2)):
                         vo[ph, d] = v_old[d]
                         vs[ph, d] = v_st[d]
@@ -758,6 +797,7 @@ class Simulation:
         N_I mu (v_h^b(x_p) - v_p) V_p, times phi^b(x_p) for SVF (clamped to [0, 1] when
         capped), where b is present at x_p. v_h^b is b's nodal velocity averaged over the
         particle's nodes that carry b's mass."""
+        ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             if self.active[p] == 1:
                 a = self.pid[p]
@@ -818,6 +858,7 @@ class Simulation:
         fraction, so it over-fills the pores only where it is itself compressed, and its own
         pressure resists that (a penalty there, stiffer than the fluid, drove a spurious
         pressure mode in a prototype)."""
+        ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             ph = self.pid[p]
             skip = False
@@ -847,7 +888,8 @@ class Simulation:
         """Largest explicit drag rate D (1/m_a + 1/m_b) over nodes and pairs (particle schemes;
         D = the mean of the two one-sided drag factors). dt <= cfl / rate keeps it monotone."""
         self.drag_rate[None] = 0.0
-        for k, i, j in self.gdfac:
+        ti.loop_config(serialize=self.serial_g)
+        for k, i, j in ti.ndrange(*self.gdfac.shape):
             D = 0.5 * self.gdfac[k, i, j]
             a = self.pair_a[k]
             b = self.pair_b[k]
@@ -865,6 +907,7 @@ class Simulation:
     def _g2p_velocity(self, dt, al: ti.template()):
         """New particle velocities (PIC / FLIP blend / APIC); USL also moves and updates stress."""
         r = self.flip_ratio[None]
+        ti.loop_config(serialize=self.serial_p)
         for p in range(self.n):
             ph = self.pid[p]
             if self.active[p] == 1 and self.fixed[ph] == 0:
@@ -898,8 +941,10 @@ class Simulation:
     @ti.func
     def _p2g_momentum(self):
         """MUSL: map the updated particle momentum back to the grid."""
-        for I in ti.grouped(self.gp):
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.gp.shape)):
             self.gp[I] = ti.Vector.zero(self.fp, 2)
+        ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             ph = self.pid[p]
             if self.active[p] == 1 and self.fixed[ph] == 0:
@@ -917,7 +962,8 @@ class Simulation:
 
     @ti.func
     def _grid_remap(self):
-        for ph, i, j in self.gm:
+        ti.loop_config(serialize=self.serial_g)
+        for ph, i, j in ti.ndrange(*self.gm.shape):
             m = self.gm[ph, i, j]
             v = ti.Vector.zero(self.fp, 2)
             if m > 0 and self.fixed[ph] == 0:
@@ -927,6 +973,7 @@ class Simulation:
     @ti.func
     def _g2p_musl(self, dt, al: ti.template()):
         """MUSL: strain rate from the remapped velocities, positions from v^{n+1}."""
+        ti.loop_config(serialize=self.serial_p)
         for p in range(self.n):
             ph = self.pid[p]
             if self.active[p] == 1 and self.fixed[ph] == 0:
@@ -1005,8 +1052,10 @@ class Simulation:
         volumetric part of the stress changes; the trial deviatoric stress stays per particle,
         and then the return mapping and the viscous part act as without it."""
         if ti.static(al == 1):
-            for I in ti.grouped(self.al_cell):
+            ti.loop_config(serialize=self.serial_g)
+            for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
                 self.al_cell[I] = 0.0
+            ti.loop_config(serialize=self.serial_scatter)
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
@@ -1014,6 +1063,7 @@ class Simulation:
                     V = self.vol0[p] * self.J[p]
                     self.al_cell[ph, c[0], c[1], 0] += V * (self.eps_v[p] - self.eps_vp[p])
                     self.al_cell[ph, c[0], c[1], 1] += V
+            ti.loop_config(serialize=self.serial_p)
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
@@ -1021,12 +1071,15 @@ class Simulation:
                     self._anti_locked_stress(
                         p, ph, self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1])
         if ti.static(al == 2):
-            for I in ti.grouped(self.al_node):
+            ti.loop_config(serialize=self.serial_g)
+            for I in ti.grouped(ti.ndrange(*self.al_node.shape)):
                 self.al_node[I] = 0.0
+            ti.loop_config(serialize=self.serial_scatter)
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
                     self._scatter(ph, self.x[p], self.eps_v[p] - self.eps_vp[p], self.vol0[p])
+            ti.loop_config(serialize=self.serial_p)
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
@@ -1095,20 +1148,33 @@ class Simulation:
 
         Returns the CFL step, or -1 if some particle is non-finite, collapsed or runaway (then
         `bad` and `speed` say which phase)."""
-        for ph in range(self.nphase):
+        for ph in ti.static(range(self.nphase)):
             self.speed[ph] = 0.0
             self.bad[ph] = 0
         self.scan_min[None] = 1e30
         self.scan_bad[None] = 0
-        for p in range(self.n):
-            ph = self.pid[p]
-            if self.active[p] == 1 and self.fixed[ph] == 0:
-                s = self.v[p].norm()
-                if not (s <= self.runaway[ph]) or not (self.J[p] > 0):   # NaN compares false
-                    self.bad[ph] += 1
-                    self.scan_bad[None] += 1
-                ti.atomic_max(self.speed[ph], s)
-                ti.atomic_min(self.scan_min[None], cfl_h / (self.c_wave[ph] + s))
+        # one loop per moving phase over its own particles, each reduction into a 0-D field:
+        # Taichi then accumulates per thread (atomics into one shared slot per particle, by
+        # every thread, cost as much as the rest of a single-phase step)
+        for q in ti.static(range(len(self._moving_ranges))):
+            k, a, b = ti.static(self._moving_ranges[q])
+            spd = ti.static(self._scan_speed[q])
+            nbad = ti.static(self._scan_nbad[q])
+            spd[None] = 0.0
+            nbad[None] = 0
+            c = self.c_wave[k]
+            lim = self.runaway[k]
+            ti.loop_config(serialize=self.serial_p)
+            for p in range(a, b):
+                if self.active[p] == 1:
+                    s = self.v[p].norm()
+                    if not (s <= lim) or not (self.J[p] > 0):   # NaN compares false
+                        nbad[None] += 1
+                    ti.atomic_max(spd[None], s)
+                    ti.atomic_min(self.scan_min[None], cfl_h / (c + s))
+            self.speed[k] = spd[None]
+            self.bad[k] = nbad[None]
+            self.scan_bad[None] += nbad[None]
         result = ti.cast(self.scan_min[None], ti.f64)
         if self.scan_bad[None] > 0:
             result = -1.0
@@ -1122,7 +1188,7 @@ class Simulation:
         first use. Returns the next CFL step, or -1 if the state went unstable (see _scan)."""
         dt = ti.cast(dt_, self.fp)
         self._clear_grid()
-        self._p2g()
+        self._p2g(dt)
         if ti.static(self.pore_mode):
             self._pore_forces()
         if ti.static(constraint):
@@ -1147,7 +1213,7 @@ class Simulation:
     def _estimate_drag_kernel(self, scheme: ti.template()):
         """The particle schemes' drag rate of the current state (before a step has run)."""
         self._clear_grid()
-        self._p2g()
+        self._p2g(0.0)
         if ti.static(self.pore_mode):
             self._pore_forces()
         self._particle_drag(scheme)
@@ -1163,8 +1229,10 @@ class Simulation:
 
     @ti.kernel
     def _diagnose(self):
-        for ph, k in self.diag:
+        ti.loop_config(serialize=True)
+        for ph, k in ti.ndrange(*self.diag.shape):
             self.diag[ph, k] = 0.0
+        ti.loop_config(serialize=self.serial_p)
         for p in range(self.n):
             if self.active[p] == 1:
                 ph = self.pid[p]
