@@ -130,6 +130,18 @@ def _parser() -> argparse.ArgumentParser:
 
     sub.add_parser("list", help="the shipped scenarios and what each shows")
 
+    b = sub.add_parser("bench", help="throughput against Taichi's mpm88, the cost of each "
+                                     "effect, start-up times (a table and bench.json)")
+    b.add_argument("--quick", action="store_true",
+                   help="small sizes and short timings (a check that every row runs)")
+    b.add_argument("--out", default="output/bench", help="folder for bench.json "
+                                                        "(default: output/bench)")
+    b.add_argument("--arch", default="cpu", help="Taichi backend (default: cpu)")
+    b.add_argument("--threads", type=int, metavar="N",
+                   help="CPU threads (default: Taichi's, all cores)")
+    b.add_argument("--profile", action="store_true",
+                   help="Taichi's kernel profiler: each row's time per loop into bench.json")
+
     st = sub.add_parser("study", help="studies over many runs (convergence rates)")
     stsub = st.add_subparsers(dest="study", required=True, parser_class=_Parser)
     c = stsub.add_parser("convergence", help="sweep h and d_p/h, fit gamma and delta "
@@ -344,11 +356,36 @@ def cmd_study(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench(args) -> int:
+    from sandbox.model import ARCHES
+    if args.arch not in ARCHES:
+        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.threads is not None and not 1 <= args.threads <= 1024:
+        print(f"--threads: expected 1 to 1024, found {args.threads}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.threads:
+        os.environ["SANDBOX_THREADS"] = str(args.threads)
+    if args.profile:
+        os.environ["SANDBOX_KERNEL_PROFILER"] = "1"
+    from sandbox import bench
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        rec = bench.run_bench(quick=args.quick, out_dir=args.out, arch=args.arch,
+                              log=lambda m: print(m, file=sys.stderr, flush=True))
+    except bench.BenchError as err:
+        print(f"bench: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(bench.table(rec))
+    print(f"-> {rec['out']}")
+    return EXIT_OK
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": cmd_run, "render": cmd_render, "compare": cmd_compare,
-                "validate": cmd_validate, "list": cmd_list,
+                "validate": cmd_validate, "list": cmd_list, "bench": cmd_bench,
                 "study": cmd_study}[args.command](args)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

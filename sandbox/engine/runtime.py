@@ -18,14 +18,19 @@ def fp_type(precision: str):
     return ti.f64 if precision == "f64" else ti.f32
 
 
-def ensure(arch: str = "cpu", precision: str = "f64") -> int:
-    """Initialise Taichi for (arch, precision) if it is not already; return the generation."""
+def ensure(arch: str = "cpu", precision: str = "f64", fresh: bool = False) -> int:
+    """Initialise Taichi for (arch, precision) if it is not already (or, with fresh, again:
+    that frees every field made before); return the generation.
+    SANDBOX_THREADS caps the CPU threads; SANDBOX_KERNEL_PROFILER=1 turns Taichi's kernel
+    profiler on (ti.profiler.print_kernel_profiler_info() then says where the time goes)."""
     key = (arch, precision)
-    if _state["key"] != key:
+    if _state["key"] != key or fresh:
         if arch not in ARCHES:
             raise ValueError(f"unknown arch {arch!r}; expected one of {', '.join(ARCHES)}")
         threads = os.environ.get("SANDBOX_THREADS")
         kwargs = {"cpu_max_num_threads": int(threads)} if threads else {}
+        if os.environ.get("SANDBOX_KERNEL_PROFILER", "0") == "1":
+            kwargs["kernel_profiler"] = True
         cache = os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0"   # Taichi's kernel cache
         ti.init(arch=getattr(ti, arch), default_fp=fp_type(precision), offline_cache=cache,
                 log_level=ti.WARN, **kwargs)

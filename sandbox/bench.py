@@ -1,0 +1,424 @@
+"""`sandbox bench`: what a particle-substep costs on this machine, against Taichi's own mpm88.
+
+Every figure is measured in the run that prints it:
+- throughput, in particle-substeps per second, with the compile (the first step) timed apart:
+  a single-phase fluid (anti-locking off, cell and jbar; f64 and f32), a two-phase mixture under
+  each interaction scheme, and the shipped dam_break scene, at three sizes;
+- in the same run, Taichi's mpm88 example as shipped inside the installed taichi package, at the
+  same particle counts (its grid scaled so that its particles per cell stay its own, and its dt
+  with the grid so that it stays as stable as shipped);
+- the time from a fresh process to the first step, with an empty and with a warm kernel cache;
+- the targets of the bench (README, "Performance"), each with its measured ratio.
+
+It prints a table and writes bench.json (atomically: a finished file is never half-written).
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+SIZES = {"full": (10_000, 100_000, 1_000_000), "quick": (500, 2_000, 8_000)}
+SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle",
+           "svf_capped")
+MPM88 = ("examples", "simulation", "mpm88.py")
+PLAY_MODULE = "sandbox.play"        # `sandbox play` (its first-frame time once it exists)
+
+
+class BenchError(RuntimeError):
+    pass
+
+
+# --- the scenes, sized by their particle count ----------------------------------------------
+def _box_cells(n: int, ppc: int, phases: int) -> int:
+    """Cells per side of a square body that holds n particles over `phases` overlapping phases."""
+    return max(2, round(math.sqrt(n / phases / ppc ** 2)))
+
+
+def fluid_scene(n: int, precision: str, anti_locking: str = "off") -> dict:
+    """A water column (quadratic B-splines, APIC, USL: as mpm88) collapsing in a closed box; the
+    body fills 0.4 x 0.4 of the box, as mpm88's particles do."""
+    side = _box_cells(n, 2, 1)
+    cells = max(8, round(side / 0.4))
+    al = {"off": {"anti_locking": False},
+          "cell": {"anti_locking": True, "anti_locking_method": "cell"},
+          "jbar": {"anti_locking": True, "anti_locking_method": "jbar"}}[anti_locking]
+    lo = 0.2
+    return {
+        "name": "bench_fluid", "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
+        "time": {"end": 1.0, "output_every": 0.1, "cfl": 0.3}, "gravity": [0.0, -9.81],
+        "numerics": {"shape": "quadratic", "particles_per_cell": 2, "precision": precision,
+                     "update": "usl", "transfer": "apic"},
+        "phases": [{"name": "water",
+                    "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 4.0e5},
+                    "bodies": [{"shape": "box", "min": [lo, lo],
+                                "max": [lo + side / cells, lo + side / cells]}]}],
+        **al,
+    }
+
+
+def mixture_scene(n: int, precision: str, scheme: str) -> dict:
+    """Water and a Drucker-Prager sand sharing one body (half the particles each), the drag
+    between them under `scheme`: a debris-flow mixture slumping in a closed box."""
+    side = _box_cells(n, 2, 2)
+    cells = max(8, round(side / 0.4))
+    body = [{"shape": "box", "min": [0.2, 0.2],
+             "max": [0.2 + side / cells, 0.2 + side / cells]}]
+    return {
+        "name": "bench_mixture", "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
+        "time": {"end": 1.0, "output_every": 0.1, "cfl": 0.3}, "gravity": [0.0, -9.81],
+        "numerics": {"shape": "quadratic", "particles_per_cell": 2, "precision": precision,
+                     "update": "usl", "transfer": "apic"},
+        "phases": [
+            {"name": "sand", "material": {"model": "elastoplastic", "density": 1600.0,
+                                          "bulk_modulus": 2.0e6, "shear_modulus": 1.0e6,
+                                          "friction_angle": 30.0}, "bodies": body},
+            {"name": "water", "material": {"model": "fluid", "density": 1000.0,
+                                           "bulk_modulus": 4.0e5}, "bodies": body}],
+        "interaction": {"scheme": scheme, "drag": 1.0e3, "volume_constraint": False},
+    }
+
+
+# --- timing -----------------------------------------------------------------------------------
+def _time_steps(step, sync, n_particles: int, target_s: float, repeats: int) -> dict:
+    """First step (the compile and one step) apart; then `repeats` blocks of steps, each about
+    target_s long; the median block gives the throughput."""
+    t0 = time.perf_counter()
+    step()
+    sync()
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(2):
+        step()
+    sync()
+    est = max((time.perf_counter() - t0) / 2, 1e-6)
+    k = int(min(max(math.ceil(target_s / est), 3), 20_000))
+    per_step = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(k):
+            step()
+        sync()
+        per_step.append((time.perf_counter() - t0) / k)
+    med = statistics.median(per_step)
+    return {"first_step_s": first, "steps_per_block": k, "blocks": repeats,
+            "ms_per_step": med * 1e3, "spread": (max(per_step) - min(per_step)) / med,
+            "mps": n_particles / med / 1e6, "ns_per_particle_step": med / n_particles * 1e9}
+
+
+def _field_mb(sim) -> float:
+    """The Taichi fields of a Simulation, in MB."""
+    import taichi as ti
+    total = 0
+    for f in vars(sim).values():
+        if isinstance(f, ti.Field):
+            count = math.prod(f.shape) * (f.n * f.m if isinstance(f, ti.MatrixField) else 1)
+            total += count * (8 if f.dtype == ti.f64 or f.dtype == ti.i64 else 4)
+    return total / 1e6
+
+
+def _profile() -> dict:
+    """With SANDBOX_KERNEL_PROFILER=1 (`--profile`): Taichi's kernel profiler table of the row
+    (each offloaded loop of the step kernel, its count and time), as lines."""
+    if os.environ.get("SANDBOX_KERNEL_PROFILER") != "1":
+        return {}
+    import contextlib
+    import io
+    import taichi as ti
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        ti.profiler.print_kernel_profiler_info("count")
+    ti.profiler.clear_kernel_profiler_info()
+    return {"profile": [ln for ln in buf.getvalue().splitlines() if ln.startswith("[")]}
+
+
+def bench_scene(scene, arch: str, target_s: float, repeats: int) -> dict:
+    """One scene (a Scenario, or a dict of one), timed on a freshly set up Taichi."""
+    import taichi as ti
+    from sandbox.engine import Simulation, runtime
+    from sandbox.scenario import scenario_from_dict
+    scn = scenario_from_dict(scene, source=scene["name"]) if isinstance(scene, dict) else scene
+    runtime.ensure(arch, scn.numerics.precision, fresh=True)   # the fields before are freed
+    sim = Simulation(scn)
+    res = _time_steps(sim.step, ti.sync, sim.n, target_s, repeats)
+    res.update(_profile())
+    res.update(particles=sim.n, cells=list(sim.scenario.domain.cells),
+               effects=sim.compiled_effects, field_mb=round(_field_mb(sim), 1))
+    return res
+
+
+def mpm88_source() -> str:
+    import taichi
+    path = Path(taichi.__file__).parent.joinpath(*MPM88)
+    if not path.is_file():
+        raise BenchError(f"{path}: Taichi's mpm88 example is not in the installed taichi package")
+    return path.read_text()
+
+
+def mpm88_module(n: int, workdir: Path):
+    """mpm88 from the installed taichi, at n particles: its grid scaled from 128 so that its
+    particles per cell stay its own (3.1), and its dt with the cell size (its P-wave CFL number
+    as shipped, 0.56); the window loop is cut off. Written to a file and imported, since Taichi
+    reads kernel source through inspect."""
+    src = mpm88_source()
+    grid = round(128 * math.sqrt(n / 8192))
+    dt = 2e-4 * 128 / grid
+    edits = [("ti.init(arch=ti.gpu)", "# ti.init: the bench initialises Taichi"),
+             ("n_particles = 8192", f"n_particles = {n}"), ("n_grid = 128", f"n_grid = {grid}"),
+             ("dt = 2e-4", f"dt = {dt!r}")]
+    for old, new in edits:
+        if old not in src:
+            raise BenchError(f"mpm88: expected {old!r} in the shipped example; this taichi "
+                             f"version's mpm88 differs")
+        src = src.replace(old, new, 1)
+    cut = src.find("\ninit()")
+    if cut < 0:
+        raise BenchError("mpm88: expected its 'init()' call before the window loop")
+    src = src[:cut] + "\n"
+    path = workdir / f"mpm88_{n}.py"
+    path.write_text(src)
+    spec = importlib.util.spec_from_file_location(f"_bench_mpm88_{n}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.init()
+    return mod, grid, dt
+
+
+def bench_mpm88(n: int, precision: str, arch: str, target_s: float, repeats: int,
+                workdir: Path) -> dict:
+    import taichi as ti
+    from sandbox.engine import runtime
+    runtime.ensure(arch, precision, fresh=True)
+    mod, grid, dt = mpm88_module(n, workdir)
+    res = _time_steps(mod.substep, ti.sync, n, target_s, repeats)
+    res.update(_profile())
+    res.update(particles=n, cells=[grid, grid], effects=["mpm88"], dt=dt)
+    return res
+
+
+# --- a fresh process to its first step --------------------------------------------------------
+def _probe() -> None:
+    """Run in a child: import, build the dam_break scene, take one step; print the times."""
+    t0 = time.perf_counter()
+    from sandbox.engine import Simulation
+    from sandbox.scenario import load_scenario
+    t_import = time.perf_counter() - t0
+    sim = Simulation(load_scenario("dam_break"))
+    sim.step()
+    print(json.dumps({"import_s": t_import, "in_process_s": time.perf_counter() - t0}))
+
+
+def first_step_times(arch: str) -> dict:
+    """Wall time from starting a fresh `python` to the end of dam_break's first step, with an
+    empty kernel cache (everything compiled) and again with the cache that run left (warm)."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="sandbox_bench_cache_") as cache:
+        env = dict(os.environ, TI_OFFLINE_CACHE_FILE_PATH=cache, SANDBOX_OFFLINE_CACHE="1")
+        env["PYTHONPATH"] = os.pathsep.join(
+            [str(Path(__file__).resolve().parent.parent)] + env.get("PYTHONPATH", "").split(
+                os.pathsep)).rstrip(os.pathsep)
+        for label in ("cold", "warm"):
+            t0 = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-c",
+                                   "from sandbox.bench import _probe; _probe()"],
+                                  env=env, capture_output=True, text=True)
+            wall = time.perf_counter() - t0
+            if proc.returncode != 0:
+                raise BenchError(f"first-step probe failed: {proc.stderr.strip()[-300:]}")
+            info = json.loads(proc.stdout.strip().splitlines()[-1])
+            out[label] = {"wall_s": wall, "import_s": info["import_s"],
+                          "in_process_s": info["in_process_s"]}
+    return out
+
+
+def play_first_frame() -> dict:
+    """The time to the first frame of `sandbox play`, once the play module exists."""
+    if importlib.util.find_spec(PLAY_MODULE) is None:
+        return {"status": "not measured", "why": "sandbox play is not built yet"}
+    from importlib import import_module
+    mod = import_module(PLAY_MODULE)
+    measure = getattr(mod, "time_to_first_frame", None)
+    if measure is None:
+        return {"status": "not measured", "why": f"{PLAY_MODULE} has no time_to_first_frame()"}
+    return {"status": "ok", **measure()}
+
+
+# --- the whole bench --------------------------------------------------------------------------
+def plan(quick: bool) -> list[dict]:
+    """Every row, in the order it runs. The full bench runs every configuration at every size;
+    --quick runs the fluid and mpm88 in f32 at its three sizes and the others at the middle one
+    (each configuration and size is a compile of its own)."""
+    sizes = SIZES["quick" if quick else "full"]
+    every = (sizes[1],) if quick else sizes
+    rows = []
+    for n in sizes:
+        rows.append({"group": "mpm88", "config": "mpm88", "precision": "f32", "size": n})
+        rows.append({"group": "fluid", "config": "anti_locking=off", "precision": "f32",
+                     "size": n, "anti_locking": "off"})
+        if n not in every:
+            continue
+        rows.append({"group": "mpm88", "config": "mpm88", "precision": "f64", "size": n})
+        for al in ("off", "cell", "jbar"):
+            rows.append({"group": "fluid", "config": f"anti_locking={al}", "precision": "f64",
+                         "size": n, "anti_locking": al})
+        for scheme in SCHEMES:
+            rows.append({"group": "mixture", "config": f"scheme={scheme}", "precision": "f64",
+                         "size": n, "scheme": scheme})
+        rows.append({"group": "mixture", "config": "scheme=svf_node", "precision": "f32",
+                     "size": n, "scheme": "svf_node"})
+    rows.append({"group": "dam_break", "config": "shipped", "precision": "f32", "size": None})
+    rows.append({"group": "mpm88", "config": "mpm88 at dam_break's count", "precision": "f32",
+                 "size": "dam_break"})
+    return rows
+
+
+def run_row(row: dict, arch: str, target_s: float, repeats: int, workdir: Path,
+            counts: dict) -> dict:
+    g = row["group"]
+    if g == "mpm88":
+        n = counts["dam_break"] if row["size"] == "dam_break" else row["size"]
+        return bench_mpm88(n, row["precision"], arch, target_s, repeats, workdir)
+    if g == "fluid":
+        data = fluid_scene(row["size"], row["precision"], row["anti_locking"])
+    elif g == "mixture":
+        data = mixture_scene(row["size"], row["precision"], row["scheme"])
+    else:
+        from sandbox.scenario import load_scenario
+        data = load_scenario("dam_break", [f"numerics.precision={row['precision']}"])
+    res = bench_scene(data, arch, target_s, repeats)
+    if g == "dam_break":
+        counts["dam_break"] = res["particles"]
+    return res
+
+
+def _find(rows, **match):
+    for r in rows:
+        if all(r.get(k) == v for k, v in match.items()) and "mps" in r:
+            return r
+    return None
+
+
+def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
+    """The bench's targets, each with its measured figure (README, "Performance")."""
+    out = []
+
+    def add(name, measured, target, ok, detail=""):
+        out.append({"target": name, "measured": measured, "goal": target, "met": bool(ok),
+                    "detail": detail})
+
+    for n in sizes:
+        ours = _find(rows, group="fluid", config="anti_locking=off", precision="f32", size=n)
+        ref = _find(rows, group="mpm88", precision="f32", size=n)
+        if ours and ref:
+            r = ours["mps"] / ref["mps"]
+            add(f"fluid f32 / mpm88 f32 at {n} particles", round(r, 3), ">= 1.0", r >= 1.0)
+    dam = _find(rows, group="dam_break")
+    ref = _find(rows, group="mpm88", size="dam_break")
+    if dam and ref:
+        r = dam["mps"] / ref["mps"]
+        add(f"dam_break f32 / mpm88 f32 at {dam['particles']} particles", round(r, 3),
+            ">= 1.0", r >= 1.0)
+    for prec in ("f64", "f32"):
+        for n in sizes:
+            two = _find(rows, group="mixture", config="scheme=svf_node", precision=prec, size=n)
+            one = _find(rows, group="fluid", config="anti_locking=off", precision=prec, size=n)
+            if two and one:
+                r = two["ns_per_particle_step"] / one["ns_per_particle_step"]
+                add(f"mixture svf_node / fluid, cost per particle-substep, {prec}, {n}",
+                    round(r, 3), "<= 2.5", r <= 2.5)
+    for group, config, prec in (("fluid", "anti_locking=off", "f32"),
+                                ("fluid", "anti_locking=off", "f64"),
+                                ("mixture", "scheme=svf_node", "f64")):
+        cost = {n: r["ns_per_particle_step"] for n in sizes
+                if (r := _find(rows, group=group, config=config, precision=prec, size=n))}
+        if len(cost) == len(sizes):
+            big = sizes[-2:]
+            r = max(cost[n] for n in big) / min(cost[n] for n in big)
+            add(f"{group} {prec}: cost per particle-substep, {big[0]} to {big[1]}", round(r, 3),
+                "<= 1.2", r <= 1.2)
+            r = cost[sizes[0]] / min(cost[n] for n in big)
+            add(f"{group} {prec}: cost at {sizes[0]} over the larger sizes' best", round(r, 3),
+                "<= 1.5", r <= 1.5)
+    if startup:
+        w = startup["warm"]["wall_s"]
+        add("warm start to the first step (dam_break, fresh process)", round(w, 2), "<= 3 s",
+            w <= 3.0)
+    return out
+
+
+def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
+              arch: str = "cpu", log=print, startup: bool = True) -> dict:
+    from sandbox import atomic
+    from sandbox.engine import runtime
+    sizes = SIZES["quick" if quick else "full"]
+    target_s, repeats = (0.05, 2) if quick else (1.0, 3)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    counts: dict = {}
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="sandbox_bench_") as tmp:
+        for row in plan(quick):
+            res = run_row(row, arch, target_s, repeats, Path(tmp), counts)
+            rec = {**row, **res}
+            if rec.get("size") == "dam_break" or rec.get("size") is None:
+                rec["size"] = rec["particles"] if rec["group"] == "dam_break" else "dam_break"
+            rows.append(rec)
+            log(f"{rec['group']:>9} {rec['config']:<28} {rec['precision']} "
+                f"{rec['particles']:>8} particles: {rec['mps']:7.2f} M particle-substeps/s "
+                f"(first step {rec['first_step_s']:.2f} s)")
+    start_times = first_step_times(arch) if startup else None
+    if start_times:
+        log(f"first step of dam_break in a fresh process: cold cache "
+            f"{start_times['cold']['wall_s']:.2f} s, warm {start_times['warm']['wall_s']:.2f} s")
+    import taichi as ti
+    record = {
+        "quick": quick, "arch": arch, "sizes": list(sizes),
+        "threads": os.environ.get("SANDBOX_THREADS") or os.cpu_count(),
+        "machine": {"platform": platform.platform(), "processor": platform.processor(),
+                    "cpus": os.cpu_count(), "python": platform.python_version(),
+                    "taichi": ".".join(map(str, ti.__version__))},
+        "rows": rows, "first_step": start_times, "play_first_frame": play_first_frame(),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "wall_s": time.perf_counter() - started,
+    }
+    record["targets"] = targets(rows, sizes, start_times)
+    atomic.write_text(out / "bench.json", json.dumps(record, indent=1))
+    runtime.ensure(arch, "f64", fresh=True)
+    record["out"] = str(out / "bench.json")
+    return record
+
+
+def table(record: dict) -> str:
+    lines = [f"{'group':<9} {'config':<28} {'prec':<4} {'particles':>9} {'M p-s/s':>8} "
+             f"{'ns/p-s':>7} {'vs mpm88':>8} {'first s':>7}"]
+    for r in record["rows"]:
+        ref = None
+        if r["group"] != "mpm88":
+            ref = _find(record["rows"], group="mpm88", precision=r["precision"],
+                        size=r["size"] if r["group"] != "dam_break" else "dam_break")
+        ratio = f"{r['mps'] / ref['mps']:.2f}" if ref else ""
+        lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
+                     f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
+                     f"{ratio:>8} {r['first_step_s']:>7.2f}")
+    fs = record.get("first_step")
+    if fs:
+        lines.append(f"first step in a fresh process (dam_break): cold cache "
+                     f"{fs['cold']['wall_s']:.2f} s, warm {fs['warm']['wall_s']:.2f} s")
+    pf = record.get("play_first_frame", {})
+    lines.append("first frame of sandbox play: " + (
+        f"{pf['seconds']:.2f} s" if pf.get("status") == "ok" else f"{pf.get('why')}"))
+    lines.append("targets:")
+    for t in record["targets"]:
+        lines.append(f"  [{'met' if t['met'] else 'MISSED':>6}] {t['target']}: {t['measured']} "
+                     f"(goal {t['goal']})")
+    return "\n".join(lines)

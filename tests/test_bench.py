@@ -1,0 +1,109 @@
+"""`sandbox bench`: no timed tests here. The quick bench runs and its JSON holds every row it
+plans; its parts fail clearly; a scene compiles only the effects it uses."""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from sandbox import bench
+from sandbox.engine import Simulation
+from tests.test_cli import sandbox
+
+
+def test_engine_quick_bench_writes_every_row(tmp_path):
+    out = tmp_path / "bench"
+    res = sandbox(tmp_path, "bench", "--quick", "--out", out, timeout=900)
+    assert res.returncode == 0, res.stderr[-2000:]
+    rec = json.loads((out / "bench.json").read_text())
+    planned = [(r["group"], r["config"], r["precision"]) for r in bench.plan(quick=True)]
+    got = [(r["group"], r["config"], r["precision"]) for r in rec["rows"]]
+    assert got == planned
+    for r in rec["rows"]:
+        assert r["particles"] > 0 and r["steps_per_block"] >= 3
+        assert math.isfinite(r["mps"]) and r["mps"] > 0 and r["first_step_s"] > 0
+        assert r["ns_per_particle_step"] == pytest.approx(1e3 / r["mps"], rel=1e-9)
+    # the same particle counts for ours and mpm88 where they are compared
+    dam = next(r for r in rec["rows"] if r["group"] == "dam_break")
+    ref = next(r for r in rec["rows"] if r["size"] == "dam_break")
+    assert ref["particles"] == dam["particles"]
+    single = next(r for r in rec["rows"] if r["group"] == "fluid")
+    assert not any(e.startswith(("interaction", "volume_fractions", "anti_locking"))
+                   for e in single["effects"])
+    assert {"cold", "warm"} <= set(rec["first_step"])
+    assert all(rec["first_step"][k]["wall_s"] > 0 for k in ("cold", "warm"))
+    names = [t["target"] for t in rec["targets"]]
+    assert any("mpm88" in n for n in names) and any("warm start" in n for n in names)
+    assert any("svf_node" in n for n in names) and any("cost per particle-substep," in n
+                                                      for n in names)
+    assert "M p-s/s" in res.stdout and "targets:" in res.stdout
+
+
+def test_mpm88_from_the_installed_package_is_resized(tmp_path):
+    """The shipped example, at another count: its grid scaled to keep its particles per cell,
+    its dt with the cell; it runs headless and stays finite."""
+    import numpy as np
+    import taichi as ti
+    from sandbox.engine import runtime
+    runtime.ensure("cpu", "f32", fresh=True)
+    try:
+        mod, grid, dt = bench.mpm88_module(2048, tmp_path)
+        assert mod.x.shape == (2048,) and grid == 64 and mod.n_grid == 64
+        assert dt == pytest.approx(4e-4) and mod.dt == pytest.approx(4e-4)
+        for _ in range(20):
+            mod.substep()
+        ti.sync()
+        x = mod.x.to_numpy()
+        assert np.isfinite(x).all() and (x > 0).all() and (x < 1).all()
+    finally:
+        runtime.ensure("cpu", "f64", fresh=True)
+
+
+def test_a_changed_mpm88_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setattr(bench, "mpm88_source", lambda: "import taichi as ti\n")
+    with pytest.raises(bench.BenchError, match="expected 'ti.init"):
+        bench.mpm88_module(1000, tmp_path)
+
+
+def test_bench_rejects_bad_flags(tmp_path):
+    res = sandbox(tmp_path, "bench", "--threads", "0")
+    assert res.returncode == 2 and "--threads" in res.stderr and "Traceback" not in res.stderr
+    res = sandbox(tmp_path, "bench", "--arch", "abacus")
+    assert res.returncode == 2 and "--arch" in res.stderr
+
+
+def test_targets_compare_like_with_like():
+    rows = [
+        {"group": "fluid", "config": "anti_locking=off", "precision": "f32", "size": n,
+         "mps": mps, "ns_per_particle_step": 1e3 / mps}
+        for n, mps in ((10, 10.0), (100, 20.0), (1000, 22.0))] + [
+        {"group": "mpm88", "config": "mpm88", "precision": "f32", "size": n, "mps": 11.0,
+         "ns_per_particle_step": 1e3 / 11.0} for n in (10, 100, 1000)]
+    t = {x["target"]: x for x in bench.targets(rows, (10, 100, 1000), None)}
+    assert t["fluid f32 / mpm88 f32 at 10 particles"]["met"] is False      # 10 / 11
+    assert t["fluid f32 / mpm88 f32 at 1000 particles"]["measured"] == pytest.approx(2.0)
+    assert t["fluid f32: cost per particle-substep, 100 to 1000"]["measured"] == \
+        pytest.approx(1.1)
+    assert t["fluid f32: cost per particle-substep, 100 to 1000"]["met"] is True
+    assert t["fluid f32: cost at 10 over the larger sizes' best"]["measured"] == \
+        pytest.approx(2.2)
+    assert t["fluid f32: cost at 10 over the larger sizes' best"]["met"] is False
+
+
+def test_a_scene_compiles_only_the_effects_it_uses(make_scenario):
+    """One elastic phase without gravity: no gravity term, no return mapping, no interaction,
+    no volume fractions, no anti-locking. Gravity and a plastic phase add theirs."""
+    plain = Simulation(make_scenario(gravity=[0.0, 0.0]))
+    plain.advance(steps=2)
+    eff = plain.compiled_effects
+    assert "gravity" not in eff and "return_mapping" not in eff
+    assert not any(e.startswith(("interaction", "volume_fractions", "anti_locking"))
+                   for e in eff)
+    soil = make_scenario(phases=[{
+        "name": "block", "material": {"model": "elastoplastic", "density": 1000.0,
+                                      "bulk_modulus": 1.0e6, "shear_modulus": 1.0e6,
+                                      "friction_angle": 30.0},
+        "bodies": [{"shape": "box", "min": [0.375, 0.0], "max": [0.625, 0.25]}]}])
+    eff = Simulation(soil).compiled_effects
+    assert "gravity" in eff and "return_mapping" in eff
