@@ -67,6 +67,7 @@ class Simulation:
         self.generation = runtime.ensure(arch, num.precision)
         self.arch = arch
         self.fp = fp = runtime.fp_type(num.precision)
+        self.np_fp = np.float64 if fp == ti.f64 else np.float32   # numpy arrays for the fields
         self.nphase = P = len(scn.phases)
         self.phase_names = [ph.name for ph in scn.phases]
         self.h = h = scn.domain.h
@@ -234,12 +235,12 @@ class Simulation:
                                          DtLimit("drag", _drag_limit)]
         self.initial = self.diagnostics()
         self.runaway.fill(1e30)
-        self.c_wave.from_numpy(self.wave_speeds.astype(np.float64 if fp == ti.f64 else np.float32))
+        self.c_wave.from_numpy(self.wave_speeds.astype(self.np_fp))
         # a speed no sound run reaches: 100 x (wave speed + initial speeds + a fall across the box)
         self.speed_scale = float(self.max_speeds().max(initial=0.0)) + math.sqrt(
             2.0 * math.hypot(*scn.gravity) * max(self.size))
         self.runaway_speed = 100.0 * (self.wave_speeds + self.speed_scale) + 1e-12
-        self.runaway.from_numpy(self.runaway_speed.astype(np.float64 if fp == ti.f64 else np.float32))
+        self.runaway.from_numpy(self.runaway_speed.astype(self.np_fp))
         self._cfl_dt = self._scan_kernel(scn.time.cfl * h)
         self._estimate_drag()
 
@@ -259,8 +260,10 @@ class Simulation:
                 m[a:b] *= self._porosity_at(s.x)
             pid[a:b] = i
             act[a:b] = 1
-        self.x.from_numpy(x); self.v.from_numpy(v); self.vol0.from_numpy(V0)
-        self.mass.from_numpy(m); self.pid.from_numpy(pid); self.active.from_numpy(act)
+        f = self.np_fp
+        self.x.from_numpy(x.astype(f)); self.v.from_numpy(v.astype(f))
+        self.vol0.from_numpy(V0.astype(f)); self.mass.from_numpy(m.astype(f))
+        self.pid.from_numpy(pid); self.active.from_numpy(act)
         self.J.fill(1.0)
         for f in (self.C, self.eps_v, self.eps_vp, self.xi, self.tau, self.pressure, self.sigma):
             f.fill(0.0)
@@ -310,7 +313,7 @@ class Simulation:
                     top[c] = k
             idx = self.offsets[i] + np.array(sorted(top.values()), dtype=np.int64)
             f[idx, 1] = -ph.surcharge.pressure * dp
-        self.ftrac.from_numpy(f)
+        self.ftrac.from_numpy(f.astype(self.np_fp))
         self._set_load_scale(0.0, 0.0)
 
     def _set_load_scale(self, t: float, dt: float) -> None:
@@ -325,7 +328,7 @@ class Simulation:
             if ph.surcharge is not None:
                 r = ph.surcharge.ramp
                 scale[i] = 1.0 if r <= 0 else min(1.0, (t + 0.5 * dt) / r)
-        self.load_scale.from_numpy(scale.astype(np.float64 if self.fp == ti.f64 else np.float32))
+        self.load_scale.from_numpy(scale.astype(self.np_fp))
 
     def _pore_wave_speeds(self):
         """A moving skeleton with a pore fluid carries the fluid's stiffness too: its speed for
@@ -351,7 +354,7 @@ class Simulation:
         lp = 0.5 / scn.numerics.particles_per_cell
         ix = ia.node_integrals_1d(self.shape, self.nx, self.h, lp, PAD)
         iy = ia.node_integrals_1d(self.shape, self.ny, self.h, lp, PAD)
-        self.node_int.from_numpy(np.outer(ix, iy))
+        self.node_int.from_numpy(np.outer(ix, iy).astype(self.np_fp))
         table = np.full((self.nphase, self.nphase), -1, dtype=np.int32)
         for k, (a, b) in enumerate(self.pairs):
             table[a, b] = table[b, a] = k
@@ -368,7 +371,7 @@ class Simulation:
 
     def _set_mu(self, mus):
         self.mu_values = np.asarray(mus, dtype=float)
-        self.mu.from_numpy(self.mu_values.astype(np.float64 if self.fp == ti.f64 else np.float32))
+        self.mu.from_numpy(self.mu_values.astype(self.np_fp))
 
     # --- the effects this scene compiles (summary.json lists them) ----------------------
     @property
@@ -449,7 +452,7 @@ class Simulation:
         cantilever at nu = 0.499 with 0.05: 0.75 of the beam-theory deflection)."""
         self.al_beta.from_numpy(np.array(
             [beta if ph.material.model in ("fluid", "elastoplastic") else 0.0
-             for ph in self.scenario.phases], dtype=np.float64 if self.fp == ti.f64 else np.float32))
+             for ph in self.scenario.phases], dtype=self.np_fp))
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
@@ -1171,7 +1174,7 @@ class Simulation:
                     if not (s <= lim) or not (self.J[p] > 0):   # NaN compares false
                         nbad[None] += 1
                     ti.atomic_max(spd[None], s)
-                    ti.atomic_min(self.scan_min[None], cfl_h / (c + s))
+                    ti.atomic_min(self.scan_min[None], ti.cast(cfl_h, self.fp) / (c + s))
             self.speed[k] = spd[None]
             self.bad[k] = nbad[None]
             self.scan_bad[None] += nbad[None]
