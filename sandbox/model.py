@@ -195,6 +195,7 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "cantilever": {"phase": (str, True)},
     "leveling": {"phase": (str, True)},
     "filter": {"phase": (str, True), "stone": (str, True)},
+    "embankment": {"phase": (str, True), "soil": (str, True)},
 }
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
@@ -214,4 +215,7 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
                    "residual_speed"),
     "leveling": ("surface_slope", "surface_flatness", "residual_speed", "yield_slope"),
     "filter": ("surface_flatness", "penetration_spread", "penetration_time", "residual_speed"),
+    "embankment": ("front_position", "front_time.25", "front_time.50", "front_time.75",
+                   "breakthrough_time", "toe_displacement", "toe_displacement_max",
+                   "crest_settlement"),
 }

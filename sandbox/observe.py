@@ -658,6 +658,67 @@ class Filter(Observer):
                 else math.nan}
 
 
+class Embankment(Observer):
+    """Seepage through an earth embankment (issue 7's earth_dam): the soil's initial extent
+    gives its upstream toe x0, downstream toe x1 and height H. The seepage front is the largest
+    x of the fluid's particles below the soil's surface (the top soil particle per cell column,
+    less half a cell) or beyond the downstream toe; front_position is its final place as a
+    fraction of the base, 0 at x0 and 1 at x1, and front_time.25, .50, .75 and breakthrough_time
+    the first times it reached 25%, 50%, 75% and the downstream toe (NaN if it did not).
+    toe_displacement: the mean horizontal displacement of the soil particles that start within
+    H / 4 of the downstream toe (downstream positive), and toe_displacement_max its largest value
+    over the run; crest_settlement: the drop of the median surface over the crest, over H."""
+
+    FRACTIONS = (0.25, 0.5, 0.75, 1.0)
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        self.soil = params["soil"]
+        x0, _, x1, H = _bbox(scn.phase(self.soil))
+        self.x0, self.x1, self.H = x0, x1, H
+        self.W, self.cols = scn.domain.size[0], scn.domain.cells[0]
+        xs = sim.particles(self.soil, include_inactive=True, fields=("x",))["x"]
+        self.start = xs.copy()
+        self.toe = np.hypot(xs[:, 0] - x1, xs[:, 1] - _bottom(scn.phase(self.soil))) < H / 4
+        cx, top = surface_profile(xs[:, 0], xs[:, 1], self.W, self.cols)
+        flat = top > H - sim.h
+        self.crest = (cx[flat].min(), cx[flat].max()) if flat.any() else (x0, x1)
+        self.crest0 = self._crest(xs)
+        self.reached = {f: math.nan for f in self.FRACTIONS}
+        self.front, self.toe_disp, self.toe_max = 0.0, 0.0, 0.0
+
+    def _crest(self, xs):
+        cx, top = surface_profile(xs[:, 0], xs[:, 1], self.W, self.cols)
+        on = (cx >= self.crest[0]) & (cx <= self.crest[1])
+        return float(np.median(top[on])) if on.any() else math.nan
+
+    def sample(self, sim, diag):
+        xs = sim.particles(self.soil, include_inactive=True, fields=("x",))["x"]
+        xw = sim.particles(self.phase, fields=("x",))["x"]
+        cx, top = surface_profile(xs[:, 0], xs[:, 1], self.W, self.cols)
+        surface = np.interp(xw[:, 0], cx, top, left=0.0, right=0.0) if len(cx) else 0.0 * xw[:, 0]
+        inside = ((xw[:, 1] < surface - 0.5 * sim.h) & (xw[:, 0] >= self.x0)) | (
+            xw[:, 0] > self.x1)
+        front = float(xw[inside, 0].max()) if inside.any() else self.x0
+        self.front = float(min(max((front - self.x0) / (self.x1 - self.x0), 0.0), 1.0))
+        for f in self.FRACTIONS:
+            if math.isnan(self.reached[f]) and self.front >= f - 1e-9:
+                self.reached[f] = sim.time
+        if self.toe.any():
+            self.toe_disp = float(np.mean(xs[self.toe, 0] - self.start[self.toe, 0]))
+            self.toe_max = max(self.toe_max, self.toe_disp)
+        self.crest_now = self._crest(xs)
+
+    def finish(self, sim):
+        self.sample(sim, None)
+        return {"front_position": self.front, "front_time.25": self.reached[0.25],
+                "front_time.50": self.reached[0.5], "front_time.75": self.reached[0.75],
+                "breakthrough_time": self.reached[1.0], "toe_displacement": self.toe_disp,
+                "toe_displacement_max": self.toe_max,
+                "crest_settlement": float((self.crest0 - self.crest_now) / self.H)}
+
+
 OBSERVERS = {
     "free_fall": FreeFall,
     "momentum": Momentum,
@@ -672,6 +733,7 @@ OBSERVERS = {
     "cantilever": Cantilever,
     "leveling": Leveling,
     "filter": Filter,
+    "embankment": Embankment,
 }
 
 
