@@ -6,6 +6,7 @@ attribute is spelled exactly as its YAML key.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -90,6 +91,15 @@ class Body:
         ys = [v[1] for v in self.vertices]
         return (min(xs), min(ys), max(xs), max(ys))
 
+    def area(self) -> float:
+        if self.shape == "box":
+            return (self.max[0] - self.min[0]) * (self.max[1] - self.min[1])
+        if self.shape == "circle":
+            return math.pi * self.radius ** 2
+        v = self.vertices                                   # the shoelace formula
+        return 0.5 * abs(sum(v[i][0] * v[i - 1][1] - v[i - 1][0] * v[i][1]
+                             for i in range(len(v))))
+
 
 @dataclass(frozen=True)
 class Surcharge:
@@ -97,6 +107,20 @@ class Surcharge:
     ramped linearly from 0 over `ramp` (0: applied at once)."""
     pressure: float
     ramp: float = 0.0
+
+
+@dataclass(frozen=True)
+class Emit:
+    """A source: the phase's bodies are seeded again every `every` seconds from `start` to
+    `end` (a batch at start, and one each interval after it while the time is <= end): rain,
+    when the body is a thin layer at the top of the box falling at its body velocity."""
+    every: float
+    end: float
+    start: float = 0.0
+
+    def times(self) -> list[float]:
+        n = int(math.floor((self.end - self.start) / self.every + 1e-9)) + 1
+        return [self.start + k * self.every for k in range(n)]
 
 
 @dataclass(frozen=True)
@@ -108,6 +132,7 @@ class Phase:
     # the particles stand for (1 - porosity) of their lattice cell volume (a porous skeleton)
     porosity: float = 0.0
     surcharge: Surcharge | None = None
+    emit: Emit | None = None
 
 
 @dataclass(frozen=True)
@@ -196,6 +221,7 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "leveling": {"phase": (str, True)},
     "filter": {"phase": (str, True), "stone": (str, True)},
     "embankment": {"phase": (str, True), "soil": (str, True)},
+    "infiltration": {"phase": (str, True), "soil": (str, True)},
 }
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
@@ -218,4 +244,6 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "embankment": ("front_position", "front_time.25", "front_time.50", "front_time.75",
                    "breakthrough_time", "toe_displacement", "toe_displacement_max",
                    "crest_settlement"),
+    "infiltration": ("infiltration_depth", "infiltration_fraction", "infiltration_time.50",
+                     "infiltration_time.90", "slide_displacement", "slide_displacement_max"),
 }

@@ -719,6 +719,70 @@ class Embankment(Observer):
                 "crest_settlement": float((self.crest0 - self.crest_now) / self.H)}
 
 
+class Infiltration(Observer):
+    """Rain on a soil slope (issue 7's rain_slope). From the soil's initial surface (its top
+    particle per cell column): the plateau (columns within a cell of the highest top), the face
+    (columns between the lowest and the highest top, a cell away from each) and its height Hf.
+    infiltration_depth: the mean over the plateau's columns of how far below the initial surface
+    the fluid has reached (its lowest particle there), infiltration_fraction that over the
+    plateau's thickness, infiltration_time.50 and .90 the first times the fraction reached 0.5
+    and 0.9 (NaN if it did not). slide_displacement: the mean displacement (magnitude) of the
+    soil particles that start in the face's columns within Hf / 4 of its surface, and
+    slide_displacement_max its largest value over the run."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        self.soil = params["soil"]
+        self.W, self.cols = scn.domain.size[0], scn.domain.cells[0]
+        xs = sim.particles(self.soil, include_inactive=True, fields=("x",))["x"]
+        self.start = xs.copy()
+        col = self._col(xs[:, 0])
+        top = np.full(self.cols, -np.inf)
+        np.maximum.at(top, col, xs[:, 1])
+        self.top0 = top
+        h = sim.h
+        has = np.isfinite(top)
+        hi, lo = top[has].max(), top[has].min()
+        self.plateau = has & (top > hi - h)
+        self.thickness = hi - _bottom(scn.phase(self.soil))
+        face_cols = has & (top > lo + h) & (top < hi - h)
+        Hf = hi - lo
+        self.face = face_cols[col] & (xs[:, 1] > top[col] - Hf / 4)
+        self.reached = {0.5: math.nan, 0.9: math.nan}
+        self.depth, self.slide, self.slide_max = 0.0, 0.0, 0.0
+
+    def _col(self, x):
+        return np.clip((x / self.W * self.cols).astype(np.int64), 0, self.cols - 1)
+
+    def sample(self, sim, diag):
+        xw = sim.particles(self.phase, fields=("x",))["x"]
+        low = np.full(self.cols, np.inf)
+        if len(xw):
+            c = self._col(xw[:, 0])
+            below = xw[:, 1] < self.top0[c]
+            np.minimum.at(low, c[below], xw[below, 1])
+        reach = np.where(np.isfinite(low), self.top0 - low, 0.0)
+        self.depth = float(np.mean(reach[self.plateau])) if self.plateau.any() else 0.0
+        frac = self.depth / self.thickness
+        for f in self.reached:
+            if math.isnan(self.reached[f]) and frac >= f:
+                self.reached[f] = sim.time
+        if self.face.any():
+            xs = sim.particles(self.soil, include_inactive=True, fields=("x",))["x"]
+            d = np.linalg.norm(xs[self.face] - self.start[self.face], axis=1)
+            self.slide = float(d.mean())
+            self.slide_max = max(self.slide_max, self.slide)
+
+    def finish(self, sim):
+        self.sample(sim, None)
+        return {"infiltration_depth": self.depth,
+                "infiltration_fraction": float(self.depth / self.thickness),
+                "infiltration_time.50": self.reached[0.5],
+                "infiltration_time.90": self.reached[0.9],
+                "slide_displacement": self.slide, "slide_displacement_max": self.slide_max}
+
+
 OBSERVERS = {
     "free_fall": FreeFall,
     "momentum": Momentum,
@@ -734,6 +798,7 @@ OBSERVERS = {
     "leveling": Leveling,
     "filter": Filter,
     "embankment": Embankment,
+    "infiltration": Infiltration,
 }
 
 

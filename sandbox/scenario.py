@@ -24,7 +24,7 @@ from .model import (
     ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS,
     PHI_AT_PARTICLE, PRECISIONS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
-    Pair, Phase, Render, Scenario, Surcharge, Time,
+    Emit, Pair, Phase, Render, Scenario, Surcharge, Time,
 )
 
 __all__ = [
@@ -614,6 +614,7 @@ class _Validator:
             "fixed": (_Bool(), False),
             "porosity": (_Number(0, 1, hi_open=True), 0.0),
             "surcharge": (_Section("a mapping with pressure (and ramp)", "surcharge"), None),
+            "emit": (_Section("a mapping with every and end (and start)", "emit"), None),
             "material": (_Section("a mapping with model, density, bulk_modulus, ...",
                                   "material"), REQUIRED),
             "bodies": (_Section("a non-empty list of bodies", "bodies"), REQUIRED),
@@ -625,6 +626,27 @@ class _Validator:
         return self.fields(path, value, {"pressure": (_NONNEG, REQUIRED),
                                          "ramp": (_NONNEG, 0.0)},
                            what="a mapping with pressure (and ramp)")
+
+    MAX_BATCHES = 10_000
+
+    def emit(self, path: str, value: Any) -> Any:
+        if value is None:
+            return None
+        out = self.fields(path, value, {"every": (_POS, REQUIRED), "end": (_NONNEG, REQUIRED),
+                                        "start": (_NONNEG, 0.0)},
+                          what="a mapping with every and end (and start)")
+        if out is BAD or not isinstance(out, dict):
+            return out
+        start, end, every = out.get("start"), out.get("end"), out.get("every")
+        if all(isinstance(v, float) for v in (start, end, every)):
+            if end < start:
+                return self.error(_join(path, "end"), f"expected a time >= start "
+                                                      f"({_fmt(start)}), found {_fmt(end)}")
+            if (end - start) / every + 1 > self.MAX_BATCHES:
+                return self.error(_join(path, "every"), f"expected at most "
+                                  f"{self.MAX_BATCHES} batches from start to end, found "
+                                  f"{int((end - start) / every) + 1} (every {_fmt(every)})")
+        return out
 
     def required_choice(self, path: str, value: dict, key: str, options) -> Any:
         """value[key], which must be one of options (the key that selects a variant's schema)."""
@@ -919,7 +941,8 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
         Phase(name=p["name"], material=Material(**p["material"]),
               bodies=tuple(_make_body(b) for b in p["bodies"]), fixed=p["fixed"],
               porosity=p["porosity"],
-              surcharge=Surcharge(**p["surcharge"]) if p["surcharge"] else None)
+              surcharge=Surcharge(**p["surcharge"]) if p["surcharge"] else None,
+              emit=Emit(**p["emit"]) if p["emit"] else None)
         for p in r["phases"])
     pairs = tuple(Pair(phases=tuple(q["phases"]), drag=q["drag"],
                        hydraulic_conductivity=q["hydraulic_conductivity"],

@@ -566,6 +566,7 @@ def test_render_grid_lines_and_color_range():
 # ----------------------------------------------------------------------------- malformed files
 
 BAD_EXPECTED = {
+    "emit_end_before_start": "phases[0].emit.end: expected a time >= start (0.4), found 0.2",
     "surcharge_negative_pressure": "phases[0].surcharge.pressure: expected a number >= 0, "
                                    "found -1.0",
     "pore_pressure_not_bool": "interaction.pore_pressure: expected true or false, found "

@@ -56,3 +56,60 @@ def test_earth_dam_as_shipped():
     dry = run_metrics("earth_dam", [DRY])
     check_earth_dam(wet, dry, toe_ratio=15.0)
     assert math.isfinite(wet["breakthrough_time"]) and wet["breakthrough_time"] < 12.0, wet
+
+
+def test_a_source_emits_its_batches_on_time_with_the_bodies_area(make_scenario):
+    """phases[].emit: a batch of the bodies at start and every interval after it; each holds
+    the bodies' area (here a layer a third of the lattice spacing thick, which holds one row
+    of lattice sites) at the phase's density."""
+    scn = make_scenario(gravity=[0.0, 0.0], phases=[{
+        "name": "rain", "material": {"model": "fluid", "density": 2.0, "bulk_modulus": 10.0},
+        "bodies": [{"shape": "box", "min": [0.0, 0.885], "max": [1.0, 0.895],
+                    "velocity": [0.0, -0.5]}],
+        "emit": {"every": 0.02, "end": 0.05}}])
+    sim = Simulation(scn)
+    assert "emit" in sim.compiled_effects
+    batch = sim.counts[0] // 3
+    assert sim.counts[0] == 3 * batch and batch > 0          # t = 0, 0.02, 0.04
+    d = sim.diagnostics()["rain"]
+    assert d["count"] == batch and d["mass"] == pytest.approx(2.0 * 1.0 * 0.01, rel=1e-9)
+    assert d["vy"] == pytest.approx(-0.5)
+    sim.advance(until=0.019)
+    assert sim.diagnostics()["rain"]["count"] == batch
+    sim.advance(until=0.03)
+    assert sim.diagnostics()["rain"]["count"] == 2 * batch
+    sim.advance(until=0.05)
+    d = sim.diagnostics()["rain"]
+    assert d["count"] == 3 * batch and d["mass"] == pytest.approx(0.06, rel=1e-9)
+
+
+NO_RAIN = ["phases.rain.emit.end=0",
+           "phases.rain.bodies=[{shape: box, min: [2.9, 1.0], max: [2.92, 1.02]}]"]
+
+
+def check_rain_slope(wet: dict, dry: dict, slide_ratio: float) -> None:
+    assert wet["infiltration_fraction"] > 0.8, wet
+    assert wet["infiltration_time.50"] < wet["infiltration_time.90"], wet
+    assert wet["slide_displacement"] > 0.05, wet
+    assert wet["slide_displacement"] > slide_ratio * max(dry["slide_displacement"], 1e-4), (
+        wet, dry)
+    assert dry["infiltration_depth"] == 0.0 and dry["slide_displacement"] < 0.01, dry
+
+
+def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
+    """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16). Measured: the water soaks
+    to half the plateau's depth at t = 4.1 and to 0.9 at 6.8; the face moves 0.068 with rain
+    and 0.0008 without."""
+    cells = ["domain.cells=[48,20]", "time.end=10"]
+    wet = run_metrics("rain_slope", cells)
+    dry = run_metrics("rain_slope", [*cells, *NO_RAIN])
+    check_rain_slope(wet, dry, slide_ratio=10.0)
+
+
+@pytest.mark.verification
+def test_rain_slope_as_shipped():
+    """Measured: half the plateau's depth at t = 4.0, 0.9 at 6.2; the face moves 0.205 with rain
+    and 0.0009 without."""
+    wet = run_metrics("rain_slope")
+    dry = run_metrics("rain_slope", NO_RAIN)
+    check_rain_slope(wet, dry, slide_ratio=50.0)

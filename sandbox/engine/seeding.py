@@ -55,6 +55,7 @@ class Seeded:
     v: np.ndarray        # (n, 2) velocities
     volume: np.ndarray   # (n,) initial volumes
     lattice: np.ndarray  # (n, 2) positions before jitter (the lattice sites)
+    t_emit: np.ndarray | None = None   # (n,) when each particle appears (a phase with emit)
 
 
 def seed_phase(scn: Scenario, phase_index: int) -> Seeded:
@@ -87,6 +88,16 @@ def seed_phase(scn: Scenario, phase_index: int) -> Seeded:
         pos += rng.uniform(-jitter, jitter, size=pos.shape) * dp
         pos[:, 0] = np.clip(pos[:, 0], 0.0, scn.domain.size[0])
         pos[:, 1] = np.clip(pos[:, 1], 0.0, scn.domain.size[1])
+    if phase.emit is not None:      # one batch of the bodies per emission time
+        times = np.array(phase.emit.times())
+        k = len(times)
+        # a batch holds the bodies' area exactly (a layer thinner than the lattice spacing
+        # would otherwise carry one whole row): the flux is area / every at any resolution.
+        # A source's bodies are taken not to overlap.
+        vol = sum(b.area() for b in phase.bodies) / len(pos) if len(pos) else dp * dp
+        return Seeded(x=np.tile(pos, (k, 1)), v=np.tile(vel, (k, 1)),
+                      volume=np.full(k * len(pos), vol), lattice=np.tile(lattice, (k, 1)),
+                      t_emit=np.repeat(times, len(pos)))
     return Seeded(x=pos, v=vel, volume=np.full(len(pos), dp * dp), lattice=lattice)
 
 

@@ -119,6 +119,10 @@ class Simulation:
         self.pid = ti.field(ti.i32, shape=cap)              # phase index
         self.active = ti.field(ti.i32, shape=cap)
         self.rate = ti.Matrix.field(2, 2, fp, shape=cap)    # sym(grad v), for a deferred stress
+        # sources (phases[].emit): a particle waits inactive until its time comes
+        self.has_emit = any(s.t_emit is not None for s in seeds)
+        if self.has_emit:
+            self.t_emit = ti.field(fp, shape=cap)           # when it appears; -1 once it has
 
         # --- per-phase material parameters ----------------------------------------------
         self.mat_K = ti.field(fp, shape=P)
@@ -259,11 +263,20 @@ class Simulation:
             if i in self.pore_fluid_ids:   # a pore fluid stands for the pores of its lattice cell
                 m[a:b] *= self._porosity_at(s.x)
             pid[a:b] = i
-            act[a:b] = 1
+            act[a:b] = 1 if s.t_emit is None else (s.t_emit <= 0.0)
         f = self.np_fp
         self.x.from_numpy(x.astype(f)); self.v.from_numpy(v.astype(f))
         self.vol0.from_numpy(V0.astype(f)); self.mass.from_numpy(m.astype(f))
         self.pid.from_numpy(pid); self.active.from_numpy(act)
+        self._emit_pending: list[float] = []
+        if self.has_emit:
+            te = np.full(cap, -1.0)
+            for i, s in enumerate(seeds):
+                if s.t_emit is not None:
+                    te[self.offsets[i]:self.offsets[i + 1]] = np.where(s.t_emit > 0.0, s.t_emit,
+                                                                       -1.0)
+            self.t_emit.from_numpy(te.astype(f))
+            self._emit_pending = sorted(set(float(t) for t in te if t > 0.0))
         self.J.fill(1.0)
         for f in (self.C, self.eps_v, self.eps_vp, self.xi, self.tau, self.pressure, self.sigma):
             f.fill(0.0)
@@ -388,6 +401,8 @@ class Simulation:
             eff.append("open_boundary")
         if self.has_surcharge:
             eff.append("surcharge")
+        if self.has_emit:
+            eff.append("emit")
         eff += [f"anti_locking:{m}" for m in sorted(self.anti_locking_compiled) if m != "none"]
         if self.multiphase:
             eff.append("volume_fractions")
@@ -1227,6 +1242,14 @@ class Simulation:
             self._estimate_drag_kernel(ia.CODE[self.scheme])
 
     @ti.kernel
+    def _emit(self, t: ti.f64):
+        """A source's next batches appear (their positions and velocities were set at seeding)."""
+        for p in range(self.n):
+            if self.t_emit[p] >= 0 and self.t_emit[p] <= t:
+                self.active[p] = 1
+                self.t_emit[p] = -1.0
+
+    @ti.kernel
     def _scan_kernel(self, cfl_h: ti.f64) -> ti.f64:
         return self._scan(cfl_h)
 
@@ -1284,6 +1307,10 @@ class Simulation:
         if self.has_surcharge:
             self._set_load_scale(self.time, dt)
         self.anti_locking_compiled.add(self.anti_locking)
+        if self._emit_pending and self.time >= self._emit_pending[0] - 1e-12:
+            while self._emit_pending and self.time >= self._emit_pending[0] - 1e-12:
+                self._emit_pending.pop(0)
+            self._emit(self.time + 1e-12)
         self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h, code,
                                      bool(self.volume_constraint), ANTI_LOCK[self.anti_locking])
         self.time += dt
