@@ -1,4 +1,4 @@
-"""The `sandbox` command line: run, render, compare, validate, list, study.
+"""The `sandbox` command line: run, render, compare, validate, list, study, bench, play.
 
 Exit codes: 0 ok, 2 bad input (one line per problem, no traceback), 3 unstable, 130 interrupted.
 """
@@ -141,6 +141,23 @@ def _parser() -> argparse.ArgumentParser:
                    help="CPU threads (default: Taichi's, all cores)")
     b.add_argument("--profile", action="store_true",
                    help="Taichi's kernel profiler: each row's time per loop into bench.json")
+
+    pl = sub.add_parser("play", help="the scene in a window: switch the scheme, anti-locking, "
+                                     "the volume constraint and mu while it runs")
+    pl.add_argument("scenario", help="a scenario file, or the name of a shipped scenario")
+    pl.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="override a scenario value (dotted path; phases by name or index)")
+    pl.add_argument("--size", type=_size, metavar="WxH",
+                    help="window size in pixels, rounded to multiples of 16 (default: the "
+                         "scene's render.size)")
+    pl.add_argument("--out", metavar="DIR", help="folder for screenshots and videos (default: "
+                                                 "output/play_<name>)")
+    pl.add_argument("--arch", default="cpu",
+                    help="Taichi backend: cpu (default), gpu, cuda, vulkan")
+    pl.add_argument("--record", action="store_true",
+                    help="record a video from the first frame (v stops it; so does quitting)")
+    pl.add_argument("--frames", type=int, metavar="N",
+                    help="quit after N frames (for scripted checks)")
 
     st = sub.add_parser("study", help="studies over many runs (convergence rates)")
     stsub = st.add_subparsers(dest="study", required=True, parser_class=_Parser)
@@ -381,12 +398,61 @@ def cmd_bench(args) -> int:
     return EXIT_OK
 
 
+def cmd_play(args) -> int:
+    from sandbox.play import display_problem, no_display_message
+    problem = display_problem()        # before Taichi and the scene: the answer is immediate
+    if problem:
+        print(no_display_message(problem), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    scn, err = _load(args.scenario, args.set)
+    if err:
+        print(err, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from sandbox.model import ARCHES
+    if args.arch not in ARCHES:
+        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from sandbox.play import size_problem
+    problem = size_problem(scn, args.size)
+    if problem:
+        print(f"--size: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.frames is not None and args.frames < 1:
+        print(f"--frames: expected a count of 1 or more, found {args.frames}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    import time
+    t0 = time.perf_counter()
+    signal.signal(signal.SIGTERM, _interrupt)
+    from sandbox.play import FIRST_FRAME, Controller, WindowError, run_window
+    out = Path(args.out) if args.out else Path("output") / f"play_{scn.name}"
+    try:
+        ctrl = Controller(scn, size=args.size, out_dir=out, arch=args.arch,
+                          log=lambda m: print(m, flush=True))
+    except ValueError as exc:     # a scene the loader accepts but the engine cannot build
+        print(f"{scn.source}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.record:
+        ctrl.toggle_recording()
+    try:
+        run_window(ctrl, frames=args.frames, on_first_frame=lambda: print(
+            f"{scn.name}: {FIRST_FRAME} {time.perf_counter() - t0:.2f} s", flush=True))
+    except WindowError as exc:
+        print(f"sandbox play: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    finally:
+        ctrl.close()                  # a video being recorded is finished, on Ctrl-C too
+    sim = ctrl.sim
+    print(f"{scn.name}: left at t = {sim.time:.6g}, step {sim.steps}"
+          + (f"; {len(ctrl.files)} file(s) in {out}" if ctrl.files else ""))
+    return EXIT_OK
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": cmd_run, "render": cmd_render, "compare": cmd_compare,
                 "validate": cmd_validate, "list": cmd_list, "bench": cmd_bench,
-                "study": cmd_study}[args.command](args)
+                "study": cmd_study, "play": cmd_play}[args.command](args)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except BrokenPipeError:

@@ -1,0 +1,720 @@
+"""`sandbox play SCENARIO`: a scene in a window, with its switches on keys and a slider.
+
+The Controller owns a Simulation and the play state and knows nothing of windows: its events
+come from any source (a key by name, the mu slider's value), so a test drives it with synthetic
+events just as the window does. `frame()` advances the scene by one output interval (unless it
+is paused) and returns the RGB frame: a heads-up band (state, frames per second, the volume
+constraint, the colour mode, the scene's metric live, the last message or the keys) above the
+Renderer's picture of the particles (which carries the scene's name, the time and step, scheme,
+anti_locking and mu). A switch never restarts the scene; only reset does, at t = 0 with the
+switches as they stand.
+
+The window is Taichi's ti.GUI (X11; GGUI would need Vulkan): `run_window` shows the frames,
+hands the key presses to the Controller and the slider's value to `set_slider("mu", ...)`.
+Where there is no display, `display_problem()` says so without importing Taichi.
+
+    ctrl = Controller(load_scenario("dam_break"))
+    ctrl.handle_key("c")          # colour by the next quantity
+    rgb = ctrl.frame()            # (H, W, 3) uint8, H and W multiples of 16
+"""
+from __future__ import annotations
+
+import ctypes
+import io
+import math
+import os
+import select
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sandbox.atomic import write_bytes
+from sandbox.model import COLOR_BY, METRIC_FIGURES, SCHEMES, Scenario
+from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
+
+# key (as ti.GUI names it) -> what it does; the README's table and the HUD's hint follow it
+KEYS = (
+    ("1 ... 6", "interaction scheme: " + ", ".join(SCHEMES) + " (two or more phases)"),
+    ("a", "anti-locking on / off"),
+    ("m", "anti-locking method: cell / jbar"),
+    ("k", "volume constraint on / off (two or more phases)"),
+    ("Up / Down", "mu up / down by a quarter decade (or the slider: log10 mu)"),
+    ("c", "colour by the next of " + ", ".join(COLOR_BY)),
+    ("space", "pause / run"),
+    ("n", "one step (pauses first)"),
+    ("r", "reset: the scene again from t = 0, with the switches as they stand"),
+    ("s", "screenshot (PNG)"),
+    ("v", "start / stop recording a video (MP4)"),
+    ("Esc, q", "quit (a video being recorded is finished first)"),
+)
+MU_STEP = 0.25               # decades per Up / Down
+MU_DECADES = 3               # the slider spans the scene's mu times 10^-3 ... 10^3
+SLIDER_W, SLIDER_H = 208, 39  # the room ti.GUI's slider takes at the window's top right
+MESSAGE_S = 6.0              # seconds a message stays in the band
+METRIC_EVERY_S = 0.5         # the live metric is evaluated at most this often (wall time)
+FRAME_BUDGET_S = 0.25        # wall time a frame may step before it is shown part-way
+BAND_BG = (232, 232, 232)
+ERROR = (180, 30, 30)
+RECORDING = (200, 20, 20)
+# the figure each metric shows live (the first of model.METRIC_FIGURES otherwise)
+HEADLINE = {"surge_front": "front_error", "drag_relaxation": "E2_rel.<alpha>"}
+# what a metric shows while its figure waits for the end of the run (surge_front's error needs
+# the front up to T = 2.5): the quantity it follows, as it stands
+LIVE = {"surge_front": lambda ob: ("front Z", ob.Z[-1] if ob.Z else math.nan)}
+NO_DISPLAY_HINT = ("`sandbox run SCENARIO --video out.mp4` draws the same frames into a video, "
+                   "`sandbox compare SCENARIO --vary KEY=A,B --video out.mp4` shows variants "
+                   "side by side")
+
+
+class WindowError(RuntimeError):
+    pass
+
+
+@dataclass(frozen=True)
+class Event:
+    """One input: a key press (`key` as ti.GUI names it: "a", "1", " ", "Up", "Escape") or a
+    slider's new value (`slider` "mu", `value` log10 of mu)."""
+    key: str | None = None
+    modifiers: tuple[str, ...] = ()
+    slider: str | None = None
+    value: float = 0.0
+
+
+LINE_GAP = 5                 # pixels between the band's lines
+
+
+def band_font(size) -> int:
+    return 13 if size[0] >= 640 else 11
+
+
+def band_height(size, lines: int) -> int:
+    """Height of the heads-up band: `lines` lines of text, a multiple of 16 (so that the frame
+    stays one)."""
+    fs = band_font(size)
+    return int(math.ceil((lines * (fs + LINE_GAP) + 6) / 16.0)) * 16
+
+
+def band_lines(scenario: Scenario) -> int:
+    """Four lines with several phases (two beside the mu slider), else three."""
+    return 4 if len(scenario.phases) > 1 else 3
+
+
+def size_problem(scenario: Scenario, size=None) -> str | None:
+    """None if a window of `size` (default: the scene's render.size) has room for the band and
+    a picture, else what is wrong."""
+    W, H = frame_size(size or scenario.render.size)
+    need = band_height((W, H), band_lines(scenario)) + 64
+    if W < 320 or H < need:
+        return f"a play window needs at least 320x{need} pixels, found {W}x{H}"
+    return None
+
+
+def wrap(text: str, size: int, width: int, lines: int) -> list[str]:
+    """`text` broken at spaces into at most `lines` lines of `width` pixels (the last one cut
+    with an ellipsis by put_text)."""
+    out, line = [], ""
+    for word in text.split(" "):
+        trial = f"{line} {word}" if line else word
+        if line and text_width(trial, size) > width and len(out) < lines - 1:
+            out.append(line)
+            line = word
+        else:
+            line = trial
+    return out + [line]
+
+
+class Controller:
+    """A scene and its play state: paused, colour mode, messages, the recording, the files."""
+
+    def __init__(self, scenario: Scenario, size=None, out_dir=None, arch: str = "cpu",
+                 frame_budget_s: float = FRAME_BUDGET_S, clock=time.perf_counter, log=None):
+        self.scenario = scenario
+        self.arch = arch
+        problem = size_problem(scenario, size)
+        if problem:
+            raise ValueError(problem)
+        self.size = W, H = frame_size(size or scenario.render.size)
+        self.band_h = band_height(self.size, band_lines(scenario))
+        self.out_dir = Path(out_dir) if out_dir is not None else Path("output") / \
+            f"play_{scenario.name}"
+        self.budget = float(frame_budget_s)
+        self.clock = clock
+        self.log = log
+        self.color_by = scenario.render.color_by
+        self.user: dict[str, object] = {}      # the switches made, in order (replayed on reset)
+        self.files: list[Path] = []
+        self.recorder = None
+        self.quit = False
+        self.sim = None
+        self._build()
+
+    # ---------------------------------------------------------------------------- the scene
+    def _build(self) -> None:
+        from sandbox import snapshots
+        from sandbox.engine import Simulation
+        from sandbox.observe import make_observers
+        self.sim = sim = Simulation(self.scenario, arch=self.arch)
+        for name, value in self.user.items():
+            sim.set_setting(name, value)
+        self.multiphase = sim.multiphase
+        self.static = snapshots.scene_meta(sim, render={"color_by": self.color_by,
+                                                        "size": list(self.size)})
+        self._renderer = None
+        self.observers = make_observers(sim)
+        self._observe()
+        self.paused = False
+        self.past_end = False
+        self.unstable: str | None = None
+        self.message, self.message_error, self._message_t = "", False, -math.inf
+        self.fps: float | None = None
+        self._last_frame_t: float | None = None
+        self._metric_text, self._metric_t = "", -math.inf
+        self._fresh = True          # the picture has changed since the last frame recorded
+        self._cached = None         # (key, frame) while nothing changes
+        if not hasattr(self, "mu_lo"):   # the slider's span stays that of the scene as loaded
+            self.mu_lo, self.mu_hi = self._mu_range()
+
+    def _mu_range(self) -> tuple[float, float]:
+        if not self.multiphase:
+            return 0.0, 1.0
+        mus = [float(m) for m in self.sim.mu_values if m > 0]
+        centre = math.log10(max(mus)) if mus else 3.0
+        return math.floor(centre) - MU_DECADES, math.ceil(centre) + MU_DECADES
+
+    @property
+    def mu(self) -> list[float]:
+        return [float(m) for m in self.sim.mu_values] if self.multiphase else []
+
+    @property
+    def mu_log(self) -> float:
+        """log10 of the largest mu (the slider's position); the slider's low end if mu is 0."""
+        m = max(self.mu, default=0.0)
+        return min(max(math.log10(m), self.mu_lo), self.mu_hi) if m > 0 else self.mu_lo
+
+    def _observe(self) -> None:
+        diag = self.sim.diagnostics()
+        for ob in self.observers:
+            ob.sample(self.sim, diag)
+        self._metric_t = -math.inf          # evaluate the live figure again
+
+    def _set(self, name: str, value) -> None:
+        self.sim.set_setting(name, value)
+        self.user.pop(name, None)
+        self.user[name] = value
+        self._cached = None
+
+    def say(self, text: str, error: bool = False) -> None:
+        self.message, self.message_error, self._message_t = text, error, self.clock()
+        self._cached = None
+
+    # ---------------------------------------------------------------------------- events
+    def handle(self, event: Event) -> None:
+        if event.slider is not None:
+            self.set_slider(event.slider, event.value)
+        elif event.key is not None:
+            self.handle_key(event.key, event.modifiers)
+
+    def handle_key(self, key: str, modifiers=()) -> None:
+        """One key press, named as ti.GUI names it."""
+        if key in ("Control_L", "Control_R", "Shift_L", "Shift_R", "Alt_L", "Alt_R"):
+            return
+        if "Control" in modifiers and key == "c":
+            key = "Escape"                     # Ctrl-C in the window quits as in a terminal
+        k = key.lower() if len(key) == 1 else key
+        if k in ("1", "2", "3", "4", "5", "6"):
+            self.set_scheme(SCHEMES[int(k) - 1])
+        elif k == "a":
+            on = self.sim.anti_locking == "none"
+            self._set("anti_locking", on)
+            self.say(f"anti_locking {self.sim.anti_locking}")
+        elif k == "m":
+            method = "jbar" if self.sim.al_method == "cell_average" else "cell"
+            self._set("anti_locking_method", method)
+            self.say(f"anti_locking_method {self.sim.al_method}"
+                     + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)"))
+        elif k == "k":
+            if self._one_phase("the volume constraint"):
+                return
+            self._set("volume_constraint", not self.sim.volume_constraint)
+            self.say(f"volume_constraint {'on' if self.sim.volume_constraint else 'off'}")
+        elif k in ("Up", "Down"):
+            if self._one_phase("mu"):
+                return
+            self.set_slider("mu", self.mu_log + (MU_STEP if k == "Up" else -MU_STEP))
+        elif k == "c":
+            self.cycle_color()
+        elif k == " ":
+            self.toggle_pause()
+        elif k == "n":
+            self.single_step()
+        elif k == "r":
+            self.reset()
+        elif k == "s":
+            self.screenshot()
+        elif k == "v":
+            self.toggle_recording()
+        elif k in ("Escape", "q"):
+            self.quit = True
+
+    def _one_phase(self, what: str) -> bool:
+        if self.multiphase:
+            return False
+        self.say(f"one phase: no interaction, so {what} does not apply here")
+        return True
+
+    def set_scheme(self, scheme: str) -> None:
+        if self._one_phase(f"the scheme ({scheme})"):
+            return
+        self._set("scheme", scheme)
+        self.say(f"scheme {scheme}")
+
+    def set_slider(self, name: str, value: float) -> None:
+        """A slider's value: "mu" takes log10 of mu (clamped to the slider's span) and sets it
+        for every pair of phases."""
+        if name != "mu":
+            raise KeyError(f"unknown slider {name!r}; expected mu")
+        if self._one_phase("mu"):
+            return
+        v = min(max(float(value), self.mu_lo), self.mu_hi)
+        self._set("drag", 10.0 ** v)
+        self.say(f"mu {fmt_number(10.0 ** v)}")
+
+    def cycle_color(self) -> None:
+        self.color_by = COLOR_BY[(COLOR_BY.index(self.color_by) + 1) % len(COLOR_BY)]
+        self._renderer = None
+        self._cached = None
+        self.say(f"colour by {self.color_by}")
+
+    def toggle_pause(self) -> None:
+        if self.unstable:
+            self.say("unstable: r resets the scene", error=True)
+            return
+        self.paused = not self.paused
+        if not self.paused and self.sim.time >= self.scenario.time.end * (1 - 1e-12):
+            self.past_end = True               # run on past time.end once asked to
+        self._last_frame_t = None
+        self.say("paused" if self.paused else "running")
+
+    def single_step(self) -> None:
+        if self.unstable:
+            self.say("unstable: r resets the scene", error=True)
+            return
+        self.paused = True
+        from sandbox.engine import SimulationUnstable
+        try:
+            self.sim.step()
+        except SimulationUnstable as exc:
+            self._went_unstable(exc)
+            return
+        self._after_steps()
+        self.say(f"one step: dt = {fmt_number(self.sim.last_dt.dt)} s "
+                 f"({self.sim.last_dt.limit})")
+
+    def reset(self) -> None:
+        self._build()
+        self.say("reset: t = 0" + (", switches kept" if self.user else ""))
+
+    # ---------------------------------------------------------------------------- files
+    def _next_path(self, suffix: str) -> Path:
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        k = 1
+        while True:
+            p = self.out_dir / f"{self.scenario.name}_{k:03d}{suffix}"
+            if not p.exists():
+                return p
+            k += 1
+
+    def _wrote(self, path: Path, what: str) -> None:
+        self.files.append(path)
+        if self.log:
+            self.log(f"{what}: {path}")
+
+    def screenshot(self) -> Path | None:
+        from PIL import Image
+        frame = self._cached[1] if self._cached is not None else self._compose()
+        try:
+            path = self._next_path(".png")
+            buf = io.BytesIO()
+            Image.fromarray(frame).save(buf, format="PNG")
+            write_bytes(path, buf.getvalue())
+        except OSError as exc:
+            self.say(f"screenshot: cannot write into {self.out_dir}: {exc.strerror or exc}",
+                     error=True)
+            return None
+        self._wrote(path, "screenshot")
+        self.say(f"screenshot {path}")
+        return path
+
+    def toggle_recording(self) -> Path | None:
+        """Start a video, or finish the one being recorded (then it is in place and plays)."""
+        if self.recorder is None:
+            from sandbox.video import VideoError, VideoWriter
+            try:
+                path = self._next_path(".mp4")
+                self.recorder = VideoWriter(path, self.scenario.render.fps, self.size)
+            except (OSError, VideoError) as exc:
+                self.say(f"video: cannot start: {exc}", error=True)
+                return None
+            self._fresh = True                 # the picture now is the video's first frame
+            self.say(f"recording {path.name}")
+            return None
+        return self.stop_recording()
+
+    def stop_recording(self) -> Path | None:
+        rec, self.recorder = self.recorder, None
+        if rec is None:
+            return None
+        from sandbox.video import VideoError
+        frames = rec.frames
+        try:
+            path = rec.close()
+        except VideoError as exc:
+            self.say(f"video: {exc}", error=True)
+            return None
+        if path is None:
+            self.say("video: no frame recorded, so no file")
+        else:
+            self._wrote(path, f"video ({frames} frames)")
+            self.say(f"video {path} ({frames} frames)")
+        self._cached = None
+        return path
+
+    def close(self) -> list[Path]:
+        """Finish any video; the files written."""
+        self.stop_recording()
+        return list(self.files)
+
+    # ---------------------------------------------------------------------------- frames
+    def frame(self) -> np.ndarray:
+        """Advance one output interval (unless paused) and return the frame, (H, W, 3) uint8.
+        A frame that would step longer than the budget is shown part-way (the window stays
+        responsive); the next one goes on to the output time."""
+        now = self.clock()
+        if not self.paused:
+            if self._last_frame_t is not None:
+                dt = now - self._last_frame_t
+                if dt > 0:
+                    self.fps = 1.0 / dt if self.fps is None else 0.8 * self.fps + 0.2 / dt
+            self._last_frame_t = now
+            self._advance()
+        img = self._compose()
+        if self.recorder is not None and self._fresh:
+            from sandbox.video import VideoError
+            try:
+                self.recorder.write(img)
+            except VideoError as exc:
+                self.recorder = None
+                self.say(f"video stopped: {exc}", error=True)
+        self._fresh = False
+        return img
+
+    def _advance(self) -> None:
+        from sandbox.engine import SimulationUnstable
+        sim, scn = self.sim, self.scenario
+        every, end = scn.time.output_every, scn.time.end
+        k = math.floor(sim.time / every * (1 + 1e-9) + 1e-9) + 1
+        target = k * every
+        if not self.past_end:
+            target = min(target, end)
+        deadline = self.clock() + self.budget
+        steps = sim.steps
+        try:
+            while sim.time < target - 1e-12 * max(target, 1.0):
+                sim.advance(steps=1, until=target)
+                if self.clock() > deadline:
+                    break
+        except SimulationUnstable as exc:
+            self._went_unstable(exc)
+            return
+        if sim.steps > steps:
+            self._after_steps()
+        if not self.past_end and sim.time >= end * (1 - 1e-12):
+            self.paused = True
+            self.past_end = True
+            self.say(f"time.end = {fmt_number(end)} s reached: space runs on, r resets")
+
+    def _after_steps(self) -> None:
+        self._fresh = True
+        self._cached = None
+        every = self.scenario.time.output_every
+        t = self.sim.time
+        if abs(t / every - round(t / every)) < 1e-6 or t >= self.scenario.time.end:
+            self._observe()
+
+    def _went_unstable(self, exc) -> None:
+        self.unstable = str(exc)
+        self.paused = True
+        self._fresh = True
+        self.say(str(exc), error=True)
+
+    @property
+    def renderer(self):
+        if self._renderer is None:
+            from sandbox.render import Renderer
+            from sandbox.runner import render_options_for
+            W, H = self.size
+            self._renderer = Renderer(self.static, render_options_for(
+                self.scenario, color_by=self.color_by, size=(W, H - self.band_h)))
+        return self._renderer
+
+    def metric_text(self) -> str:
+        """The scene's metrics as they stand now (each observer's headline figure)."""
+        now = self.clock()
+        if now - self._metric_t < METRIC_EVERY_S:
+            return self._metric_text
+        self._metric_t = now
+        parts = []
+        for ob, (name, params) in zip(self.observers, self.scenario.metrics.items()):
+            figure = HEADLINE.get(name) or METRIC_FIGURES[name][0]
+            for role in ("alpha", "beta"):
+                figure = figure.replace(f"<{role}>", str((params or {}).get(role, role)))
+            try:
+                value = ob.finish(self.sim).get(figure)
+            except Exception:                  # an observer not ready yet (too few samples)
+                value = None
+            parts.append(f"{figure} {_number(value)}")
+            if name in LIVE:
+                label, now_value = LIVE[name](ob)
+                parts.append(f"{label} {_number(now_value)}")
+        self._metric_text = "metric: " + ("   ".join(parts) if parts else "none in this scene")
+        return self._metric_text
+
+    def _state_text(self) -> str:
+        if self.unstable:
+            return "UNSTABLE"
+        if self.paused:
+            return "paused"
+        return f"running  {self.fps:.1f} fps" if self.fps else "running"
+
+    def _hint(self) -> str:
+        keys = ["1-6 scheme"] if self.multiphase else []
+        keys += ["a anti-locking", "m method"]
+        keys += ["k constraint", "Up/Down mu"] if self.multiphase else []
+        keys += ["c colour", "space pause", "n step", "r reset", "s screenshot", "v video",
+                 "Esc quit"]
+        return "  ".join(keys)
+
+    def hud_lines(self) -> list[tuple[str, tuple]]:
+        """The band's lines: the state (and frames per second) and the switches; the metric;
+        the last message, or the keys. An instability's message takes the last two."""
+        sim = self.sim
+        state = [self._state_text()]
+        if self.recorder is not None:
+            state.append(f"REC {self.recorder.frames} frames")
+        switches = [f"colour {self.color_by}"]
+        if self.multiphase:
+            switches.append(f"volume_constraint {'on' if sim.volume_constraint else 'off'}")
+        top = [("   ".join(state), RECORDING if self.recorder is not None else TEXT)]
+        if self.multiphase:        # two short lines beside the slider
+            top.append(("   ".join(switches), TEXT))
+        else:
+            top = [("   ".join(state + switches), top[0][1])]
+        if self.unstable:
+            fs, W = band_font(self.size), self.size[0]
+            return top + [(t, ERROR) for t in wrap(self.unstable, fs, W - 12, 2)]
+        recent = self.clock() - self._message_t < MESSAGE_S and self.message
+        last = (self.message, ERROR if self.message_error else TEXT) if recent \
+            else (self._hint(), MUTED)
+        return top + [(self.metric_text(), TEXT), last]
+
+    def _band(self, lines) -> np.ndarray:
+        W = self.size[0]
+        fs = band_font(self.size)
+        img = np.empty((self.band_h, W, 3), np.uint8)
+        img[:] = BAND_BG
+        pad = 6
+        if self.multiphase:           # under the window's slider; the frame alone shows mu here
+            put_text(img, "mu " + ", ".join(fmt_number(m) for m in sorted(set(self.mu))),
+                     W - SLIDER_W + pad, 3, fs, fg=MUTED, bg=BAND_BG, max_w=SLIDER_W - 2 * pad)
+        for i, (text, color) in enumerate(lines):
+            y = 3 + i * (fs + LINE_GAP)
+            right = W - SLIDER_W if self.multiphase and y < SLIDER_H else W
+            put_text(img, text, pad, y, fs, fg=color, bg=BAND_BG, max_w=right - 2 * pad)
+        img[-1, :] = (200, 200, 200)
+        return img
+
+    def _compose(self) -> np.ndarray:
+        from sandbox import snapshots
+        lines = self.hud_lines()
+        key = (self.sim.steps, self.color_by, tuple(lines))
+        if self._cached is not None and self._cached[0] == key:
+            return self._cached[1]
+        snap = snapshots.capture(self.sim, self.static, 0)
+        img = np.vstack([self._band(lines), self.renderer.draw(snap)])
+        self._cached = (key, img)
+        return img
+
+
+def _number(value) -> str:
+    ok = isinstance(value, (int, float)) and math.isfinite(value)
+    return fmt_number(float(value)) if ok else "-"
+
+
+# -------------------------------------------------------------------------------- the display
+def display_problem(env=None) -> str | None:
+    """None if a window can be opened here, else why not (one line). Taichi is not imported:
+    Xlib is asked directly (Taichi's GUI uses the same libX11)."""
+    env = os.environ if env is None else env
+    display = env.get("DISPLAY", "").strip()
+    if not display:
+        return "no display (DISPLAY is not set)"
+    try:
+        xlib = ctypes.CDLL("libX11.so.6")
+    except OSError:
+        xlib = None
+    if xlib is not None:
+        xlib.XOpenDisplay.restype = ctypes.c_void_p
+        xlib.XOpenDisplay.argtypes = [ctypes.c_char_p]
+        xlib.XCloseDisplay.argtypes = [ctypes.c_void_p]
+        handle = xlib.XOpenDisplay(display.encode())
+        if not handle:
+            return f"no display (the X server at DISPLAY={display} does not answer)"
+        xlib.XCloseDisplay(handle)
+        return None
+    host, _, rest = display.rpartition(":")
+    number = rest.split(".")[0]
+    try:
+        if host in ("", "unix"):
+            with socket.socket(socket.AF_UNIX) as s:
+                s.connect(f"/tmp/.X11-unix/X{int(number)}")
+        else:
+            socket.create_connection((host, 6000 + int(number)), timeout=2).close()
+    except (OSError, ValueError):
+        return f"no display (no X server at DISPLAY={display})"
+    return None
+
+
+def no_display_message(problem: str) -> str:
+    return f"sandbox play: {problem}, so no window; {NO_DISPLAY_HINT}"
+
+
+@contextmanager
+def virtual_display(size: str = "1280x1024x24"):
+    """An Xvfb server for as long as the block runs; yields its DISPLAY (":N"). Needs Xvfb."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        raise FileNotFoundError("Xvfb is not installed")
+    r, w = os.pipe()
+    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", size, "-nolisten", "tcp"],
+                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(w)
+    try:
+        ready, _, _ = select.select([r], [], [], 30)
+        number = os.read(r, 64).decode().strip() if ready else ""
+        if not number.isdigit():
+            raise RuntimeError("Xvfb did not start")
+        yield f":{number}"
+    finally:
+        os.close(r)
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+# -------------------------------------------------------------------------------- the window
+def gui_image(frame: np.ndarray) -> np.ndarray:
+    """A frame (rows from the top) as ti.GUI wants it: x first, y from the bottom."""
+    return np.ascontiguousarray(np.flipud(frame).transpose(1, 0, 2))
+
+
+def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None) -> int:
+    """Show the Controller's frames in a ti.GUI window until Esc, q or the window is closed (or
+    `frames` have been shown); returns the frames shown. The caller closes the Controller."""
+    import taichi as ti
+    W, H = ctrl.size
+    try:
+        gui = ti.GUI(f"sandbox play: {ctrl.scenario.name}", res=(W, H),
+                     background_color=0xFFFFFF)
+    except Exception as exc:            # Taichi's GUI raises RuntimeError, or its own kinds
+        raise WindowError(f"cannot open a window: {exc}") from None
+    slider = None
+    if ctrl.multiphase:
+        slider = gui.slider("log10 mu", ctrl.mu_lo, ctrl.mu_hi, step=0.05)
+        slider.value = ctrl.mu_log
+    last = slider.value if slider is not None else None
+    shown = 0
+    try:
+        while gui.running and not ctrl.quit:
+            for e in gui.get_events(ti.GUI.PRESS):
+                if e.key == ti.GUI.EXIT:
+                    ctrl.quit = True
+                else:
+                    ctrl.handle(Event(key=e.key, modifiers=tuple(e.modifier)))
+            if slider is not None:
+                if abs(slider.value - last) > 1e-9:
+                    ctrl.set_slider("mu", slider.value)
+                slider.value = last = ctrl.mu_log      # a switch or reset may move mu too
+            if ctrl.quit:
+                break
+            gui.set_image(gui_image(ctrl.frame()))
+            gui.show()
+            shown += 1
+            if shown == 1 and on_first_frame is not None:
+                on_first_frame()
+            if frames is not None and shown >= frames:
+                break
+            if ctrl.paused:
+                time.sleep(1.0 / 60.0)     # nothing moves: no need to spin a core
+    finally:
+        gui.close()
+    return shown
+
+
+# -------------------------------------------------------------------------------- first frame
+FIRST_FRAME = "first frame shown after"     # the line `sandbox play` prints (the bench reads it)
+
+
+def time_to_first_frame(scenario: str = "dam_break", timeout: float = 300.0) -> dict:
+    """Wall time from starting a fresh `python -m sandbox play SCENARIO` to its first frame shown
+    (it shows the scene at t = 0, then quits): under this DISPLAY, else under an Xvfb started
+    for it. {"status": "ok", "seconds": s, "display": ...}, or {"status": "not measured",
+    "why": ...} where there is neither."""
+    if display_problem() is None:
+        return _first_frame(scenario, dict(os.environ), "DISPLAY", timeout)
+    if shutil.which("Xvfb") is None:
+        return {"status": "not measured",
+                "why": "no display and no Xvfb (install it: apt-get install xvfb)"}
+    try:
+        with virtual_display() as display:
+            return _first_frame(scenario, dict(os.environ, DISPLAY=display), "Xvfb", timeout)
+    except RuntimeError as exc:
+        return {"status": "not measured", "why": str(exc)}
+
+
+def _first_frame(scenario: str, env: dict, where: str, timeout: float) -> dict:
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
+    with tempfile.TemporaryDirectory(prefix="sandbox_play_") as tmp:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "sandbox", "play", scenario, "--frames",
+                                 "1", "--out", tmp], cwd=tmp, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        seconds = None
+        try:
+            deadline = t0 + timeout
+            for line in proc.stdout:
+                if FIRST_FRAME in line:
+                    seconds = time.perf_counter() - t0
+                    break
+                if time.perf_counter() > deadline:
+                    break
+            out, err = proc.communicate(timeout=max(deadline - time.perf_counter(), 10))
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, err = proc.communicate()
+    if seconds is None or proc.returncode != 0:
+        tail = (err or "").strip().splitlines()
+        return {"status": "not measured", "why": f"sandbox play {scenario} failed (exit "
+                f"{proc.returncode}): {tail[-1] if tail else 'no message'}"}
+    return {"status": "ok", "seconds": seconds, "display": where, "scenario": scenario}
