@@ -241,7 +241,8 @@ def first_step_times(arch: str) -> dict:
 
 
 def play_first_frame() -> dict:
-    """The time to the first frame of `sandbox play`, once the play module exists."""
+    """The time from a fresh process to the first frame `sandbox play` shows (play's
+    time_to_first_frame: {"status": "ok", "seconds": s} or {"status": "not measured", "why"})."""
     if importlib.util.find_spec(PLAY_MODULE) is None:
         return {"status": "not measured", "why": "sandbox play is not built yet"}
     from importlib import import_module
@@ -249,7 +250,15 @@ def play_first_frame() -> dict:
     measure = getattr(mod, "time_to_first_frame", None)
     if measure is None:
         return {"status": "not measured", "why": f"{PLAY_MODULE} has no time_to_first_frame()"}
-    return {"status": "ok", **measure()}
+    res = dict(measure())
+    if res.get("status") == "not measured":      # no display and no Xvfb, say: it says why
+        return {**res, "why": str(res.get("why") or "(no reason given)")}
+    seconds = res.get("seconds")
+    if res.get("status") != "ok" or not isinstance(seconds, (int, float)) or \
+            not math.isfinite(seconds) or seconds <= 0:
+        return {"status": "not measured",
+                "why": f"time_to_first_frame() returned {res!r}, expected status ok and seconds"}
+    return {**res, "seconds": float(seconds)}
 
 
 # --- the whole bench --------------------------------------------------------------------------
