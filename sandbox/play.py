@@ -40,21 +40,6 @@ from sandbox.atomic import write_bytes
 from sandbox.model import COLOR_BY, METRIC_FIGURES, SCHEMES, Scenario
 from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
 
-# key (as ti.GUI names it) -> what it does; the README's table and the HUD's hint follow it
-KEYS = (
-    ("1 ... 6", "interaction scheme: " + ", ".join(SCHEMES) + " (two or more phases)"),
-    ("a", "anti-locking on / off"),
-    ("m", "anti-locking method: cell / jbar"),
-    ("k", "volume constraint on / off (two or more phases)"),
-    ("Up / Down", "mu up / down by a quarter decade (or the slider: log10 mu)"),
-    ("c", "colour by the next of " + ", ".join(COLOR_BY)),
-    ("space", "pause / run"),
-    ("n", "one step (pauses first)"),
-    ("r", "reset: the scene again from t = 0, with the switches as they stand"),
-    ("s", "screenshot (PNG)"),
-    ("v", "start / stop recording a video (MP4)"),
-    ("Esc, q", "quit (a video being recorded is finished first)"),
-)
 MU_STEP = 0.25               # decades per Up / Down
 MU_DECADES = 3               # the slider spans the scene's mu times 10^-3 ... 10^3
 SLIDER_W, SLIDER_H = 208, 39  # the room ti.GUI's slider takes at the window's top right
@@ -223,7 +208,11 @@ class Controller:
             self.handle_key(event.key, event.modifiers)
 
     def handle_key(self, key: str, modifiers=()) -> None:
-        """One key press, named as ti.GUI names it."""
+        """One key press, named as ti.GUI names it: 1 ... 6 the scheme (SCHEMES in order),
+        a anti-locking on / off, m its method, k the volume constraint, Up / Down mu by a
+        quarter decade, c the colour mode, space pause, n one step, r reset, s screenshot,
+        v video start / stop, Escape or q quit (Ctrl-C in the window too). The README's table
+        says the same."""
         if key in ("Control_L", "Control_R", "Shift_L", "Shift_R", "Alt_L", "Alt_R"):
             return
         if "Control" in modifiers and key == "c":
@@ -628,16 +617,22 @@ def gui_image(frame: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.flipud(frame).transpose(1, 0, 2))
 
 
-def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None) -> int:
-    """Show the Controller's frames in a ti.GUI window until Esc, q or the window is closed (or
-    `frames` have been shown); returns the frames shown. The caller closes the Controller."""
+def open_window(ctrl: Controller):
+    """A ti.GUI window of the Controller's frame size."""
     import taichi as ti
-    W, H = ctrl.size
     try:
-        gui = ti.GUI(f"sandbox play: {ctrl.scenario.name}", res=(W, H),
-                     background_color=0xFFFFFF)
+        return ti.GUI(f"sandbox play: {ctrl.scenario.name}", res=ctrl.size,
+                      background_color=0xFFFFFF)
     except Exception as exc:            # Taichi's GUI raises RuntimeError, or its own kinds
         raise WindowError(f"cannot open a window: {exc}") from None
+
+
+def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None,
+               gui=None) -> int:
+    """Show the Controller's frames in a window (`gui`: a ti.GUI, or anything with its methods;
+    default: a new one) until Esc, q or the window is closed (or `frames` have been shown);
+    returns the frames shown. The caller closes the Controller."""
+    gui = gui if gui is not None else open_window(ctrl)
     slider = None
     if ctrl.multiphase:
         slider = gui.slider("log10 mu", ctrl.mu_lo, ctrl.mu_hi, step=0.05)
@@ -646,15 +641,17 @@ def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None)
     shown = 0
     try:
         while gui.running and not ctrl.quit:
-            for e in gui.get_events(ti.GUI.PRESS):
-                if e.key == ti.GUI.EXIT:
+            for e in gui.get_events(gui.PRESS):
+                if e.key == gui.EXIT:
                     ctrl.quit = True
                 else:
                     ctrl.handle(Event(key=e.key, modifiers=tuple(e.modifier)))
             if slider is not None:
-                if abs(slider.value - last) > 1e-9:
+                if abs(slider.value - last) > 1e-4:    # it holds float32: 1e-7 is no move
                     ctrl.set_slider("mu", slider.value)
-                slider.value = last = ctrl.mu_log      # a switch or reset may move mu too
+                if abs(ctrl.mu_log - last) > 1e-4:     # a key, a switch or reset moved mu
+                    slider.value = ctrl.mu_log
+                last = slider.value
             if ctrl.quit:
                 break
             gui.set_image(gui_image(ctrl.frame()))

@@ -235,6 +235,62 @@ def test_metric_shows_live(pair):
     assert re.search(r"momentum_drift [0-9]", pair.metric_text())
 
 
+class FakeGUI:
+    """ti.GUI's surface as run_window uses it, scripted: the keys pressed before each frame, the
+    slider holding float32 as Taichi's does."""
+    PRESS, EXIT = "press", "WMClose"
+
+    def __init__(self, keys, slide=None):
+        self.keys, self.slide = list(keys), dict(slide or {})
+        self.images, self.running, self.closed, self.value = [], True, False, None
+
+    def slider(self, text, lo, hi, step):
+        gui = self
+
+        class Widget:
+            @property
+            def value(self):
+                return float(gui.value)
+
+            @value.setter
+            def value(self, v):
+                gui.value = np.float32(v)
+        return Widget()
+
+    def get_events(self, kind):
+        k = len(self.images)
+        if k in self.slide:
+            self.value = np.float32(self.slide[k])
+        for key in (self.keys[k] if k < len(self.keys) else []):
+            yield type("E", (), {"key": key, "modifier": []})()
+
+    def set_image(self, img):
+        self.images.append(img)
+
+    def show(self):
+        pass
+
+    def close(self):
+        self.closed = True
+
+
+def test_window_loop_hands_keys_and_the_slider_to_the_controller(pair):
+    running(pair)
+    pair.set_slider("mu", math.log10(4.0))
+    pair.user.pop("drag")
+    gui = FakeGUI([[], ["5"], [], ["Escape"]], slide={2: 1.0})
+    shown = play.run_window(pair, gui=gui)
+    assert shown == 3 and gui.closed and pair.quit
+    assert gui.images[0].shape == (pair.size[0], pair.size[1], 3)     # x first, for ti.GUI
+    assert pair.sim.scheme == "svf_particle" and pair.mu == pytest.approx([10.0])
+    pair.quit = False
+    # a slider left alone changes nothing (float32 rounding is not a move)
+    pair.set_slider("mu", math.log10(4.0))
+    pair.user.pop("drag")
+    play.run_window(pair, gui=FakeGUI([[], [], []]), frames=3)
+    assert "drag" not in pair.user and pair.mu == pytest.approx([4.0])
+
+
 # --------------------------------------------------------------------------- one phase
 def test_one_phase_says_so_and_changes_nothing(block):
     sim = block.sim
