@@ -181,9 +181,12 @@ def series_for(metrics: dict, phases: list[dict], history: dict, snaps: dict) ->
 # ----------------------------------------------------------------------------- running
 def run_compare(source, vary, overrides=(), out_dir=None, *, video=None, color_by=None,
                 size=None, fps=None, grid=None, color_range=None, snapshots=False, vtk=False,
-                arch="cpu", quiet=False, log=None, on_frame=None) -> dict:
+                arch="cpu", quiet=False, log=None, on_frame=None, progress_for=None) -> dict:
     """Run every variant, write compare.csv / compare.json (and the video); returns the
-    compare record (its `status`: ok, unstable (some variant), or interrupted)."""
+    compare record (its `status`: ok, unstable (some variant), or interrupted).
+    `progress_for(variant)`, if given, makes each variant's `progress` for runner.run (called
+    at every output, its `step(sim)` after every step): a caller that measures something
+    every step (a lesson) plugs in there; by default a Progress bar unless `quiet`."""
     from sandbox import runner
     from sandbox.progress import Progress
     variants = make_variants(source, vary, overrides)
@@ -204,7 +207,8 @@ def run_compare(source, vary, overrides=(), out_dir=None, *, video=None, color_b
                                   render=runner.render_options_for(
                                       v.scenario, color_by=color_by, size=size, grid=grid,
                                       color_range=color_range))
-            prog = None if quiet else Progress(label=f"{base.name} [{v.label}]")
+            prog = (progress_for(v) if progress_for is not None else
+                    None if quiet else Progress(label=f"{base.name} [{v.label}]"))
             try:
                 res = runner.run(v.scenario, out / v.dirname, arch=arch, progress=prog,
                                  keep_history=False, outputs=opts)
