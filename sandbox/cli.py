@@ -1,4 +1,4 @@
-"""The `sandbox` command line: run, render, compare, validate, list, study.
+"""The `sandbox` command line: run, render, compare, validate, list, study, bench, lesson.
 
 Exit codes: 0 ok, 2 bad input (one line per problem, no traceback), 3 unstable, 130 interrupted.
 """
@@ -164,7 +164,20 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--out", metavar="DIR", help="output folder (default: output/study_<name>)")
     c.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="an override added to every run (such as time.end=0.2)")
+
+    from sandbox.lesson import add_flags
+    ls = sub.add_parser("lesson", help="a guided lesson: goal, predict, run, observe, explain, "
+                                       "extend (without N: the list)")
+    ls.add_argument("number", nargs="?", type=_lesson_number, metavar="N",
+                    help="the lesson's number (sandbox lesson lists them)")
+    add_flags(ls)
     return p
+
+
+def _lesson_number(text: str) -> int:
+    if not text.strip().isdigit():
+        raise argparse.ArgumentTypeError(f"expected a lesson number such as 1, found {text!r}")
+    return int(text)
 
 
 def _load(source, overrides):
@@ -381,12 +394,26 @@ def cmd_bench(args) -> int:
     return EXIT_OK
 
 
+def cmd_lesson(args) -> int:
+    from sandbox import lesson
+    files = lesson.lesson_files()
+    if args.number is None:
+        print(lesson.listing())
+        return EXIT_OK
+    if args.number not in files:
+        have = ", ".join(map(str, files)) or "none"
+        print(f"lesson {args.number}: expected the number of a lesson ({have}; `sandbox lesson` "
+              f"lists them), found none numbered {args.number}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return lesson.start(lesson.load_lesson(args.number), args)
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": cmd_run, "render": cmd_render, "compare": cmd_compare,
                 "validate": cmd_validate, "list": cmd_list, "bench": cmd_bench,
-                "study": cmd_study}[args.command](args)
+                "study": cmd_study, "lesson": cmd_lesson}[args.command](args)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except BrokenPipeError:
