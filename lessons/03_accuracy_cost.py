@@ -1,0 +1,212 @@
+"""Lesson 3: bang-bang against SVF, what accuracy costs in time.
+
+A small convergence study (physics.md section 7): the drag_relaxation strip at two (--quick) or
+three grids, node-based bang-bang against node-based SVF, each run's RMS velocity error against
+the rigid-body solution and its run time. Measured: the error ratio at equal grid and equal
+cost, the fitted convergence rates, and what bang-bang would need to catch up.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+if __name__ == "__main__":      # run as a script from a checkout: use the sandbox beside lessons/
+    _root = Path(__file__).resolve().parents[1]
+    if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
+        sys.path.insert(0, str(_root))
+
+from sandbox.lesson import (Extension, Finding, Lesson, Observation, compared,  # noqa: E402
+                            duration, main, num, ratio, times)
+
+SCHEMES = ("bangbang_node", "svf_node")
+
+
+def _at_time(runs, t) -> float:
+    """A scheme's error at run time t, on the log-log line through its (run_s, E) points
+    (the nearest two; beyond the ends, the line through the last two)."""
+    pts = [(r["run_s"], r["E_rel"]) for r in runs if r["run_s"] > 0 and r["E_rel"] > 0]
+    if len(pts) < 2 or t <= 0:
+        return math.nan
+    i = next((k for k in range(1, len(pts) - 1) if pts[k][0] >= t), len(pts) - 1)
+    (t0, e0), (t1, e1) = pts[i - 1], pts[i]
+    if t1 == t0:
+        return math.nan
+    slope = math.log(e1 / e0) / math.log(t1 / t0)
+    return e0 * (t / t0) ** slope
+
+
+class AccuracyCost(Lesson):
+    number = 3
+    name = "accuracy_cost"
+    title = "Bang-bang against SVF: what accuracy costs in time"
+    goal = ("Measure how the error of two drag schemes falls as the grid is refined, and what "
+            "each costs in run time: accuracy against cost, not against h alone.")
+    question = ("Bang-bang counts the drag with a cell's whole volume wherever both phases have "
+                "mass; SVF weighs it with the phases' volume fractions. Both take the same steps "
+                "on the same grid. For the same computing time, which is more accurate?")
+    choices = {"a": "bang-bang: its arithmetic is simpler, so it buys a finer grid",
+               "b": "about the same: the grid sets the accuracy, not the scheme",
+               "c": "SVF, by a large factor at every grid, for about the same time",
+               "d": "SVF, but only on a fine grid"}
+    explanation = """
+        Bang-bang switches the drag on at every node where both phases have mass, with the
+        whole nodal volume h^2: at the edges of the strip, where a node is only partly shared,
+        it over-counts the shared volume in a layer one cell thick. That layer shrinks with h,
+        so the error falls like h (slope 1). SVF multiplies by the two volume fractions at the
+        node, which sum the shared volume correctly to second order (slope 2); with the disk
+        wholly inside the other phase they are exact and only the O(dt) splitting of the
+        nodal exchange remains (sandbox run drag_relaxation_inside). The extra cost of SVF is
+        a few multiplications per node against the scatter of every particle: {cost}
+
+        The general lesson: compare schemes at equal cost. A first-order scheme needs a grid
+        two times finer for every halving of its error, which in 2-D costs eight times the
+        time (four times the cells and particles, twice the steps).
+    """
+
+    def run(self, ctx):
+        grids = ctx.pick(["[32,16]", "[64,32]", "[128,64]"], ["[32,16]", "[64,32]"])
+        over = ctx.pick(["time.output_every=0.01"], ["time.output_every=0.02"])
+        cmp = ctx.compare("accuracy_cost", "drag_relaxation",
+                          [("interaction.scheme", SCHEMES), ("domain.cells", grids)], over)
+        runs = []
+        for v in cmp.variants:
+            ny = int(v.values["domain.cells"].strip("[]").split(",")[1])
+            runs.append({"scheme": v.values["interaction.scheme"], "N": ny, "h": 1.0 / ny,
+                         "E_rel": math.sqrt(max(v.metrics["E2_rel.alpha"], 0.0)),
+                         "run_s": v.summary["wall_s"]["run"],
+                         "total_s": v.summary["wall_s"]["total"], "steps": v.summary["steps"],
+                         "particles": sum(v.summary["particles"].values())})
+        from sandbox.study import fit_slope
+        fits = {}
+        for s in SCHEMES:
+            rs = [r for r in runs if r["scheme"] == s]
+            gamma, a = fit_slope([r["h"] for r in rs], [r["E_rel"] for r in rs])
+            fits[s] = {"gamma": gamma, "a": a}
+        with ctx.figure("accuracy_cost", ncols=2, size=(10, 4.2)) as (fig, (ax1, ax2)):
+            for s, color in zip(SCHEMES, ("C3", "C0")):
+                rs = sorted((r for r in runs if r["scheme"] == s), key=lambda r: r["h"])
+                hs, es = [r["h"] for r in rs], [r["E_rel"] for r in rs]
+                ax1.loglog(hs, es, "o-", color=color, lw=2,
+                           label=f"{s} (slope {num(fits[s]['gamma'], 2)})")
+                ax2.loglog([r["run_s"] for r in rs], es, "o-", color=color, lw=2, label=s)
+                for r in rs:
+                    ax2.annotate(f"1/{r['N']}", (r["run_s"], r["E_rel"]), fontsize=8,
+                                 textcoords="offset points", xytext=(4, 4))
+            ax1.set(xlabel="h [m]", ylabel="RMS velocity error E / |w0|",
+                    title="error against grid size")
+            ax2.set(xlabel="run time [s] (compiling and output left out)",
+                    ylabel="E / |w0|", title="error against cost")
+            for ax in (ax1, ax2):
+                ax.grid(True, which="both", alpha=0.3)
+                ax.legend()
+        return {"runs": runs, "fits": fits, "grids": grids}
+
+    def observe(self, m):
+        runs, fits = m["runs"], m["fits"]
+        by = {(r["scheme"], r["N"]): r for r in runs}
+        Ns = sorted({r["N"] for r in runs})
+        table = [f"{'h':>6} {'bang-bang E':>12} {'SVF E':>10} {'error ratio':>12} "
+                 f"{'bang-bang s':>12} {'SVF s':>7} {'steps':>6}"]
+        ratios, costs = [], []
+        for N in Ns:
+            bb, sv = by[("bangbang_node", N)], by[("svf_node", N)]
+            ratios.append(ratio(bb["E_rel"], sv["E_rel"]))
+            costs.append(ratio(sv["run_s"], bb["run_s"]))
+            table.append(f"{'1/' + str(N):>6} {num(bb['E_rel']):>12} {num(sv['E_rel']):>10} "
+                         f"{num(ratios[-1]):>12} {bb['run_s']:>12.2f} {sv['run_s']:>7.2f} "
+                         f"{sv['steps']:>6}")
+        table.append("(E: RMS velocity error of the disk over its initial relative velocity; "
+                     "s: run seconds)")
+        headline = []
+        for N, c in zip(Ns, costs):
+            e_sv, e_bb = by[("svf_node", N)]["E_rel"], by[("bangbang_node", N)]["E_rel"]
+            headline.append(f"At h = 1/{N}: SVF's error is {compared(e_sv, e_bb)} than "
+                            f"bang-bang's ({num(e_sv)} against {num(e_bb)}), in {num(c, 2)} "
+                            f"times its run time")
+        g_bb, g_sv = fits["bangbang_node"]["gamma"], fits["svf_node"]["gamma"]
+        headline.append(f"Fitted convergence rates: bang-bang {num(g_bb, 2)}, SVF {num(g_sv, 2)}")
+        findings = []
+        # equal cost: bang-bang's error at SVF's run time, read off bang-bang's own
+        # error-against-time line (log-log, through its measured points)
+        bb_runs = sorted((r for r in runs if r["scheme"] == "bangbang_node"),
+                         key=lambda r: r["run_s"])
+        at_cost = [ratio(_at_time(bb_runs, by[("svf_node", N)]["run_s"]),
+                         by[("svf_node", N)]["E_rel"]) for N in Ns]
+        better = all(math.isfinite(r) and r > 2 for r in at_cost)
+        findings.append(Finding(
+            "equal_cost",
+            (f"At equal cost SVF is the more accurate scheme: bang-bang's error at SVF's run "
+             f"times (read off bang-bang's error-against-time line) is "
+             f"{', '.join(times(r) for r in at_cost)} SVF's." if better else
+             f"At equal cost SVF is not clearly more accurate here: bang-bang's error at SVF's "
+             f"run times is {', '.join(num(r, 2) for r in at_cost)} times SVF's."), better))
+        same_steps = all(abs(by[("svf_node", N)]["steps"] - by[("bangbang_node", N)]["steps"])
+                         <= 0.01 * by[("bangbang_node", N)]["steps"] for N in Ns)
+        findings.append(Finding(
+            "same_steps",
+            f"On each grid both schemes take the same steps "
+            f"({', '.join(str(by[('svf_node', N)]['steps']) for N in Ns)} for SVF); SVF's run "
+            f"took {', '.join(num(c, 2) for c in costs)} times bang-bang's (run seconds on a "
+            f"shared machine vary by tens of percent between runs).", same_steps))
+        sv_c, bb_f = by[("svf_node", Ns[0])], by[("bangbang_node", Ns[-1])]
+        beats = sv_c["E_rel"] < bb_f["E_rel"]
+        findings.append(Finding(
+            "coarse_beats_fine",
+            f"SVF on the coarsest grid (h = 1/{Ns[0]}, {num(sv_c['run_s'], 2)} s) is "
+            + (f"more accurate than bang-bang on the finest (h = 1/{Ns[-1]}, "
+               f"{num(bb_f['run_s'], 2)} s): {num(sv_c['E_rel'])} against "
+               f"{num(bb_f['E_rel'])}, in {num(ratio(sv_c['run_s'], bb_f['run_s']), 2)} of "
+               f"its time." if beats else
+               f"less accurate than bang-bang on the finest (h = 1/{Ns[-1]}): "
+               f"{num(sv_c['E_rel'])} against {num(bb_f['E_rel'])}."), beats))
+        rates = math.isfinite(g_bb) and math.isfinite(g_sv) and g_sv > g_bb + 0.5
+        findings.append(Finding(
+            "rates",
+            f"The error falls as h^{num(g_bb, 2)} with bang-bang and h^{num(g_sv, 2)} with SVF"
+            + (": SVF converges faster, and its lead grows as the grid is refined."
+               if rates else ": here SVF does not converge clearly faster."), rates))
+        sv_f = by[("svf_node", Ns[-1])]
+        if math.isfinite(g_bb) and g_bb > 0:
+            shrink = (bb_f["E_rel"] / sv_f["E_rel"]) ** (1 / g_bb)     # h_finest / h_needed
+            est = bb_f["run_s"] * shrink ** 3
+            findings.append(Finding(
+                "catch_up",
+                f"To match SVF's error at h = 1/{Ns[-1]} by refining alone, bang-bang would "
+                f"need a grid {num(shrink, 2)} times finer (h = 1/{Ns[-1] * shrink:.0f}), "
+                f"about {num(shrink ** 3, 2)} times the run time ({duration(est)} instead of "
+                f"{num(sv_f['run_s'], 2)} s): an estimate from its fitted rate, cells x steps "
+                f"growing as (1/h)^3.", shrink > 1))
+        if better:
+            answer = "c"
+        elif all(math.isfinite(r) and r < 0.5 for r in at_cost):
+            answer = "a"
+        elif at_cost[-1] > 2 and at_cost[0] <= 2:
+            answer = "d"
+        else:
+            answer = "b"
+        return Observation(headline, table, findings, answer)
+
+    def explain(self, m, obs):
+        costs = [ratio(r["run_s"], b["run_s"]) for r in m["runs"] for b in m["runs"]
+                 if r["scheme"] == "svf_node" and b["scheme"] == "bangbang_node"
+                 and r["N"] == b["N"]]
+        free = all(math.isfinite(c) and c < 1.5 for c in costs)
+        cost = ("on one grid the two ran in about the same time here, so the accuracy is free."
+                if free else
+                f"on one grid SVF's runs took {', '.join(num(c, 2) for c in costs)} times "
+                f"bang-bang's here (the same steps; short runs on a shared machine vary).")
+        return self.explanation.format(cost=cost)
+
+    def extend(self, m):
+        return Extension(
+            "The full study, with a sweep of the particle spacing as well (error model "
+            "E <= a h^gamma + b (d_p/h)^delta), its tables and plots (about 5 minutes on 2 "
+            "cores):",
+            "sandbox study convergence drag_relaxation --cells 16,32,64 --ppc 1,2,3,4")
+
+
+LESSON = AccuracyCost()
+
+if __name__ == "__main__":
+    raise SystemExit(main(LESSON))

@@ -1,0 +1,263 @@
+"""The guided lessons: each runs at --quick and what it tells the learner is what it measured.
+
+A test per lesson runs it in this process (Taichi starts once; a quick lesson is a few runs of
+a few seconds each), checks the measured outcome against the physics it teaches, checks that
+the findings it printed agree with those numbers, and that its video and plots are there.
+Lesson 1 runs through the command line instead, with stdin an open pipe that never sends a
+line: it must not wait for a prediction. The framework's own behaviour (asking, not asking,
+the listing, bad numbers) is tested with a lesson that runs nothing.
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from sandbox import lesson as L
+from tests.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, sandbox
+
+LESSONS = [1, 2, 3, 4, 5, 6]
+
+
+def run_quick(number: int, tmp_path) -> L.LessonResult:
+    les = L.load_lesson(number)
+    res = L.execute(les, quick=True, no_input=True, out=tmp_path / les.slug,
+                    stdout=io.StringIO(), progress=False)
+    assert res.status == "ok", res.report
+    return res
+
+
+def check_outputs(res: L.LessonResult, videos: list[str], plots: list[str]) -> None:
+    from sandbox.video import probe
+    for name in videos:
+        path = res.out / name
+        frames, fps, size = probe(path)
+        assert frames > 1 and size[0] > 0, (name, frames, size)
+        for which in ("first", "last"):
+            assert (res.out / name.replace(".mp4", f"_{which}.png")).stat().st_size > 0
+    for name in plots:
+        assert (res.out / name).stat().st_size > 1000, name
+    rec = json.loads((res.out / "lesson.json").read_text())
+    assert rec["status"] == "ok" and rec["quick"] is True
+    assert rec["findings"] and rec["outcome"]
+    report = (res.out / "report.txt").read_text()
+    assert report == res.report
+    for f in res.observation.findings:       # what it found is what it printed
+        assert " ".join(f.text.split())[:60] in " ".join(report.split())
+
+
+def agree(res: L.LessonResult, *keys: str) -> None:
+    for k in keys:
+        f = res.observation.finding(k)
+        assert f.agrees, f.text
+
+
+# ----------------------------------------------------------------------------- the lessons
+def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
+    # stdin is a pipe that stays open and silent: a lesson that read it would hang here
+    proc = subprocess.run([sys.executable, "-m", "sandbox", "lesson", "1", "--quick", "--out",
+                           str(tmp_path / "l1")], cwd=tmp_path, env=_env(),
+                          stdin=subprocess.PIPE, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "not asked: stdin is not a terminal" in proc.stdout
+    rec = json.loads((tmp_path / "l1" / "lesson.json").read_text())
+    assert rec["prediction"] is None and rec["answer"] == "c"
+    m = rec["outcome"]
+    assert m["none"]["drift_alpha"] < 1e-9 and m["none"]["drift_beta"] < 1e-9
+    assert m["alone"]["max_velocity_difference"] < 1e-9
+    assert m["none"]["speed_left"] > 0.999           # they pass through each other
+    assert m["svf_node"]["speed_left"] < 0.2         # drag pulls them together
+    assert m["svf_node"]["drift_total"] < 1e-9
+    assert all(f["agrees"] for f in rec["findings"]), rec["findings"]
+    # the first screen shows the phenomenon: the measured numbers within the first 30 lines
+    head = proc.stdout.splitlines()[:30]
+    assert any(line.strip().startswith("- No interaction") for line in head), head
+    assert (tmp_path / "l1" / "two_phases.mp4").stat().st_size > 0
+    assert (tmp_path / "l1" / "momentum.png").stat().st_size > 0
+
+
+def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(tmp_path):
+    res = run_quick(2, tmp_path)
+    r1, r5 = res.outcome["runs"]["1"], res.outcome["runs"]["5"]
+    assert r1["E_rel"] < 0.05 and r5["E_rel"] < 0.05
+    speedup = r1["tau_fitted"] / r5["tau_fitted"]
+    assert 4.5 < speedup < 5.5
+    assert r5["left_simulated"] < r1["left_simulated"]
+    agree(res, "analytic_mu1", "analytic_mu5", "speedup", "same_final")
+    assert res.observation.answer == "c"
+    assert f"relaxes {L.num(speedup)} times faster" in res.report
+    check_outputs(res, ["drag.mp4"], ["relaxation.png"])
+
+
+def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
+    res = run_quick(3, tmp_path)
+    runs = res.outcome["runs"]
+    by = {(r["scheme"], r["N"]): r for r in runs}
+    for N in {r["N"] for r in runs}:
+        assert by[("svf_node", N)]["E_rel"] * 5 < by[("bangbang_node", N)]["E_rel"]
+        assert by[("svf_node", N)]["steps"] == pytest.approx(by[("bangbang_node", N)]["steps"],
+                                                             rel=0.01)
+    fits = res.outcome["fits"]
+    assert fits["svf_node"]["gamma"] > fits["bangbang_node"]["gamma"] + 0.5
+    agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps")
+    assert res.observation.answer == "c"
+    check_outputs(res, ["accuracy_cost.mp4"], ["accuracy_cost.png"])
+
+
+def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(tmp_path):
+    res = run_quick(4, tmp_path)
+    sc = res.outcome["schemes"]
+    assert all(sc[s]["drift"] < 1e-9 for s in sc)
+    bb, svf = sc["bangbang_particle"], sc["svf_particle"]
+    assert bb["measured"] and svf["measured"]
+    assert bb["net_impulse"] > 1e-2 and bb["local_mismatch"] > 0.1
+    assert svf["local_mismatch"] > 0.01
+    assert min(sc, key=lambda s: sc[s]["E_rel"]) == "svf_node"
+    assert sc["bangbang_particle"]["E_rel"] < sc["bangbang_node"]["E_rel"]
+    agree(res, "momentum_kept", "imbalance_bangbang_particle", "imbalance_svf_particle", "best")
+    assert res.observation.answer == "b"
+    check_outputs(res, ["node_particle.mp4"], ["node_particle.png"])
+
+
+def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_free(tmp_path):
+    res = run_quick(5, tmp_path)
+    c, lv, wa = (res.outcome[k] for k in ("cantilever", "leveling", "water"))
+    off, on = c["off"]["tip_deflection_ratio"], c["on"]["tip_deflection_ratio"]
+    assert off < 0.75 and abs(on - 1) < abs(off - 1)            # toward 1
+    assert lv["off"]["surface_slope"] > 1.5 * lv["off"]["yield_slope"]
+    assert lv["on"]["surface_slope"] < lv["off"]["surface_slope"] / 3
+    assert abs(wa["off"]["surface_slope"]) < 0.1                 # plain water does not lock
+    assert wa["on"]["residual_speed"] > 5 * wa["off"]["residual_speed"]   # the price
+    agree(res, "beam_locks", "beam_cured", "fluid_freezes", "fluid_levels",
+          "water_does_not_lock", "price_pure_average")
+    assert res.observation.answer == "c"
+    check_outputs(res, ["cantilever.mp4", "leveling.mp4", "water_pure_average.mp4"],
+                  ["locking.png"])
+
+
+def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
+    res = run_quick(6, tmp_path)
+    p, f = res.outcome["permeameter"], res.outcome["filter_stone"]
+    assert 0.75 <= p["pore"]["darcy_ratio"] <= 1.25
+    assert p["naive"]["darcy_ratio"] > 1.5
+    assert p["naive"]["drained"] > p["pore"]["drained"]
+    assert p["naive"]["max_saturation"] > 1.3
+    for side in ("off", "on"):
+        assert 0.75 <= f[side]["drainage_rate"] / f[side]["darcy_rate"] <= 1.25
+    agree(res, "darcy", "naive_fast", "overfill", "filter_darcy")
+    # the surface sentence says what was measured, whichever way it came out
+    text = res.observation.finding("filter_surface").text
+    fo, fn = f["off"]["surface_flatness"], f["on"]["surface_flatness"]
+    word = ("about the same" if abs(fn / fo - 1) <= 0.1 else
+            "smoother" if fn < fo else "rougher")
+    assert word in text
+    assert res.observation.answer == "b"
+    check_outputs(res, ["permeameter.mp4", "filter_stone.mp4"], ["seepage.png"])
+
+
+# ----------------------------------------------------------------------------- the framework
+class _Nothing(L.Lesson):
+    """A lesson that runs nothing: the framework's course without a simulation."""
+    number, name, title = 9, "nothing", "Nothing runs"
+    goal = "Test the framework."
+    question = "Which?"
+    choices = {"a": "this one", "b": "that one"}
+    explanation = "Because."
+
+    def run(self, ctx):
+        with ctx.figure("plot") as (fig, ax):
+            ax.plot([0, 1], [0, 1])
+        return {"x": 1.5, "nan": math.nan}
+
+    def observe(self, m):
+        return L.Observation([f"x = {L.num(m['x'])}"], ["a table"],
+                             [L.Finding("k", f"x is {L.num(m['x'])}", True)], answer="a")
+
+    def extend(self, m):
+        return L.Extension("Try this.", "sandbox list")
+
+
+class _Stdin:
+    def __init__(self, lines, tty):
+        self.lines, self.tty, self.reads = list(lines), tty, 0
+
+    def isatty(self):
+        return self.tty
+
+    def readline(self):
+        self.reads += 1
+        if self.tty is False:
+            raise AssertionError("read a stdin that is not a terminal")
+        return self.lines.pop(0) if self.lines else ""
+
+
+def test_no_input_and_a_pipe_never_read_stdin(tmp_path):
+    # --no-input with a terminal that would answer; no flag with a pipe that must not be read
+    for case, no_input, stdin in (("flag", True, _Stdin(["b\n"], True)),
+                                  ("pipe", False, _Stdin(["b\n"], False))):
+        out = io.StringIO()
+        res = L.execute(_Nothing(), no_input=no_input, out=tmp_path / case, stdin=stdin,
+                        stdout=out)
+        assert stdin.reads == 0 and res.prediction is None and res.status == "ok"
+        assert "not asked" in out.getvalue()
+        rec = json.loads((tmp_path / case / "lesson.json").read_text())
+        assert rec["outcome"]["nan"] is None and rec["answer"] == "a"
+        assert (tmp_path / case / "plot.png").is_file()
+
+
+def test_a_terminal_is_asked_and_the_answer_is_compared(tmp_path):
+    stdin = _Stdin(["x\n", "B\n"], True)
+    out = io.StringIO()
+    res = L.execute(_Nothing(), out=tmp_path, stdin=stdin, stdout=out)
+    assert res.prediction == "b" and stdin.reads == 2
+    text = out.getvalue()
+    assert "expected one of a, b, found 'x'" in text
+    assert "You predicted b); the measurement supports a) this one" in text
+    assert text.index("x = 1.5") < text.index("Explain:")
+    # end of input (Ctrl-D) skips the prediction
+    assert L.ask({"a": "", "b": ""}, _Stdin([], True), lambda *a, **k: None) is None
+
+
+def test_words_follow_the_numbers():
+    assert L.compared(1.0, 10.0) == "10 times smaller"
+    assert L.compared(3.0, 1.0, larger="rougher") == "3 times rougher"
+    assert L.compared(1.02, 1.0).startswith("about the same")
+    assert L.pct(0.153) == "15%" and L.pct(1.2) == "120%" and L.num(3.4e-5) == "3.40e-5"
+    assert L.fit_decay([0, 1, 2, 3], [1, math.exp(-2), math.exp(-4), math.exp(-6)],
+                       lo=1e-3, hi=1.0) == pytest.approx(0.5)
+
+
+def test_lesson_files_are_numbered_in_order_and_name_themselves():
+    files = L.lesson_files()
+    assert list(files) == list(range(1, len(files) + 1)) and len(files) >= 6
+    for n, path in files.items():
+        les = L.load_lesson(n)
+        assert les.number == n and path.stem == les.slug
+        assert les.goal and les.question and len(les.choices) >= 2 and les.explanation
+
+
+def test_lesson_command_lists_and_rejects_before_taichi(tmp_path):
+    ok = sandbox(tmp_path, "lesson")
+    assert ok.returncode == 0, ok.stderr
+    assert_no_taichi(ok)
+    assert all(f" {n}  " in ok.stdout for n in LESSONS), ok.stdout
+    for args in (("lesson", "99"), ("lesson", "abc"), ("lesson", "1", "--quick", "--out",
+                                                       str(REPO / "pyproject.toml"))):
+        res = sandbox(tmp_path, *args)
+        lines = assert_bad_input(res)
+        assert_no_taichi(res)
+        if args[1] == "99":
+            assert "lesson 99" in lines[0] and "1, 2, 3" in lines[0]
+
+
+def test_lesson_file_runs_as_a_script(tmp_path):
+    env = _env()
+    env.pop("PYTHONPATH")       # the file finds the sandbox package beside lessons/ itself
+    res = subprocess.run([sys.executable, str(REPO / "lessons" / "02_drag.py"), "--help"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert "--quick" in res.stdout and "--no-input" in res.stdout
