@@ -521,9 +521,8 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
     out.mkdir(parents=True, exist_ok=True)
     total = len(lesson_files())
     say(f"Lesson {lesson.number}{f' of {total}' if total >= lesson.number else ''}: "
-        f"{lesson.title}" + ("   (--quick: a small size)" if quick else ""))
+        f"{lesson.title}")
     say.para(f"Goal: {lesson.goal}", indent="")
-    say("")
     say.para(f"Predict: {lesson.question}", indent="")
     for k, text in lesson.choices.items():
         say.item(text, indent=f"  {k}) ")
@@ -533,8 +532,7 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
     else:
         say("  (not asked: " + ("--no-input" if no_input else "stdin is not a terminal")
             + "; think of your answer now)")
-    say("")
-    say(f"Run: {'quick, small size' if quick else 'full size'}; outputs in {out}")
+    say(f"Run ({'--quick, a small size' if quick else 'full size'}), outputs in {out}:")
     ctx = Context(lesson, out, quick, arch=arch, say=say, progress=progress)
     status, m, obs = "ok", {}, None
     try:
