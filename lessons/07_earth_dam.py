@@ -130,8 +130,8 @@ class EarthDam(Lesson):
 
     def extend(self, m):
         return Extension(
-            "Lower the permeability ten times: the front slows ten times (Darcy), and the face "
-            "fails later or, within the run, not at all.",
+            "Lower the permeability ten times: Darcy's law says the front should move ten "
+            "times slower; measure whether it does, and whether the face still fails in the run.",
             "sandbox compare earth_dam --vary interaction.hydraulic_conductivity=0.3,0.03 "
             "--video dam_k.mp4")
 
