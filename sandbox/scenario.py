@@ -14,6 +14,7 @@ import difflib
 import math
 import os
 import re
+import reprlib
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -41,8 +42,9 @@ class ScenarioError(Exception):
     """A scenario could not be loaded; `.errors` holds one line per problem."""
 
     def __init__(self, errors: Sequence[str]):
-        # one problem per line, whatever a YAML message or a --set value contained
-        self.errors = [" ".join(str(e).split("\n")) for e in errors]
+        # one problem per line, whatever a YAML message or a --set value contained (any line
+        # break: a carriage return or a record separator in a value breaks a line too)
+        self.errors = [" ".join(str(e).splitlines()) for e in errors]
         super().__init__("\n".join(self.errors))
 
     def __str__(self) -> str:
@@ -52,7 +54,21 @@ class ScenarioError(Exception):
 # ----------------------------------------------------------------------------- YAML reading
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads `1e-3`, `1E5`, `-2.5e+4` as floats (YAML 1.1 needs a dot)."""
+    """SafeLoader that also reads `1e-3`, `1E5`, `-2.5e+4` as floats (YAML 1.1 needs a dot),
+    and reports a scalar its tag cannot read (`!!float x`, `!!int`, `!!bool maybe`) as a YAML
+    error at its place: PyYAML's own constructors raise ValueError, IndexError, KeyError or
+    AttributeError there."""
+
+    def construct_object(self, node, deep=False):
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, TypeError, IndexError, KeyError, AttributeError, OverflowError):
+            kind = str(node.tag).rsplit(":", 1)[-1]
+            found = (_short(repr(node.value[:60])) if isinstance(node.value, str)
+                     else "a collection")
+            raise yaml.constructor.ConstructorError(
+                None, None, f"expected a value its tag ({kind}) can read, found {found}",
+                node.start_mark) from None
 
 
 _Loader.add_implicit_resolver(
@@ -62,12 +78,41 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."),
 )
 
+# Python refuses to read integers of more digits than this (int_max_str_digits); a document's
+# integer that long is refused as bad input, with its place, rather than escaping as ValueError
+_MAX_INT_DIGITS = 4300
 
-def _yaml_error_line(source: str, exc: yaml.YAMLError) -> str:
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    digits = sum(c.isdigit() for c in node.value)
+    if digits > _MAX_INT_DIGITS:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"expected an integer of at most {_MAX_INT_DIGITS} digits, found one "
+                        f"of {digits}", node.start_mark)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def _yaml_error_line(source: str, exc: yaml.YAMLError, text: str = "") -> str:
+    if isinstance(exc, yaml.reader.ReaderError):
+        # raised before parsing starts, with a character position rather than a mark
+        before = text[: exc.position]
+        line, column = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
+        what = (f"#x{exc.character:04x}" if isinstance(exc.character, int)
+                else repr(exc.character))
+        return (f"{source}:{line}:{column}: YAML syntax error: unacceptable character {what}: "
+                f"{exc.reason}")
     mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     problem = getattr(exc, "problem", None) or getattr(exc, "context", None) or str(exc)
     where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark is not None else source
     return f"{where}: YAML syntax error: {problem}"
+
+
+def _too_deep(source: str) -> ScenarioError:
+    return ScenarioError([f"{source}: expected collections nested at most a few hundred levels "
+                          f"deep, found deeper nesting (too deep to read)"])
 
 
 def _duplicate_keys(node: yaml.Node, path: str, out: list[str], seen: set[int]) -> None:
@@ -95,17 +140,21 @@ def _duplicate_keys(node: yaml.Node, path: str, out: list[str], seen: set[int]) 
 
 def _read_yaml(text: str, source: str) -> tuple[Any, list[str]]:
     """Parse one YAML document; return (data, duplicate-key errors). Syntax errors raise."""
-    loader = _Loader(text)
+    loader = None
     try:
+        loader = _Loader(text)       # the reader refuses control characters here already
         node = loader.get_single_node()
         duplicates: list[str] = []
         if node is not None:
             _duplicate_keys(node, "", duplicates, set())
         data = loader.construct_document(node) if node is not None else None
     except yaml.YAMLError as exc:
-        raise ScenarioError([_yaml_error_line(source, exc)]) from None
+        raise ScenarioError([_yaml_error_line(source, exc, text)]) from None
+    except RecursionError:           # PyYAML composes nested collections recursively
+        raise _too_deep(source) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     return data, [f"{source}: {line}" for line in duplicates]
 
 
@@ -124,6 +173,26 @@ def _short(text: str, limit: int = 40) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+class _BoundedRepr(reprlib.Repr):
+    """repr for messages, whose cost does not grow with the value: YAML aliases can build a
+    list of a billion items from a few lines (each level repeating the one before), and a
+    full repr of that never finishes. Integers too long to print are described by length."""
+
+    def __init__(self):
+        super().__init__()
+        self.maxlevel, self.maxlist, self.maxtuple, self.maxdict = 3, 6, 6, 6
+        self.maxset = self.maxfrozenset = self.maxdeque = 6
+        self.maxstring, self.maxlong, self.maxother = 40, 40, 40
+
+    def repr_int(self, x, level):
+        if x.bit_length() > 128:
+            return f"an integer of {len(str(abs(x))) if x.bit_length() < 14000 else 'many'} digits"
+        return super().repr_int(x, level)
+
+
+_bounded_repr = _BoundedRepr().repr
+
+
 def describe(value: Any) -> str:
     """A brief description of a found value for error messages: `'abc' (a string)`."""
     if value is None:
@@ -131,18 +200,20 @@ def describe(value: Any) -> str:
     if isinstance(value, bool):
         return f"{str(value).lower()} (a boolean)"
     if isinstance(value, (int, float)):
-        return _short(repr(value))
+        return _short(_bounded_repr(value))
     if isinstance(value, str):
-        return f"{_short(repr(value))} (a string)"
+        return f"{_short(repr(value[:60]))} (a string)"
     if isinstance(value, list):
         if not value:
             return "[] (an empty list)"
-        return f"{_short(repr(value))} (a list of {len(value)})"
+        return f"{_short(_bounded_repr(value))} (a list of {len(value)})"
     if isinstance(value, dict):
         if not value:
             return "{} (an empty mapping)"
-        return _short("a mapping with keys " + ", ".join(map(str, value)), 60)
-    return f"{_short(repr(value))} (a {type(value).__name__})"
+        return _short("a mapping with keys " + ", ".join(_short(_bounded_repr(k) if not
+                                                                isinstance(k, str) else k)
+                                                         for k in list(value)[:8]), 60)
+    return f"{_short(_bounded_repr(value))} (a {type(value).__name__})"
 
 
 def _did_you_mean(word: str, options: Sequence[str]) -> str:
@@ -173,6 +244,18 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _finite(value: Any) -> float | None:
+    """The value as a finite float, or None: not a number, nan, infinite, or an integer beyond
+    the range of a float (float() of that raises OverflowError)."""
+    if not _is_number(value):
+        return None
+    try:
+        x = float(value)
+    except OverflowError:
+        return None
+    return x if math.isfinite(x) else None
+
+
 class _Number:
     def __init__(self, lo=None, hi=None, lo_open=False, hi_open=False):
         self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
@@ -194,9 +277,10 @@ class _Number:
         return not (self.hi is not None and (x > self.hi or (self.hi_open and x == self.hi)))
 
     def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
-        if not _is_number(value) or not self.ok(float(value)):
+        x = _finite(value)
+        if x is None or not self.ok(x):
             return v.expected(path, self.what, value)
-        return float(value)
+        return x
 
 
 class _Integer:
@@ -317,7 +401,8 @@ def expression_ok(text: str, x: np.ndarray, y: np.ndarray) -> bool:
         return False
     try:
         tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError:
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        # ValueError: a NUL character (Python 3.10); the others: nesting too deep to parse
         return False
     for node in ast.walk(tree):
         if not isinstance(node, _EXPR_NODES):
@@ -328,8 +413,9 @@ def expression_ok(text: str, x: np.ndarray, y: np.ndarray) -> bool:
             return False
         if isinstance(node, ast.Constant) and not _is_number(node.value):
             return False
-    tree = ast.fix_missing_locations(_FloatConstants().visit(tree))
     try:
+        # an integer constant beyond a float's range makes float() raise OverflowError
+        tree = ast.fix_missing_locations(_FloatConstants().visit(tree))
         with np.errstate(all="ignore"):
             result = eval(compile(tree, "<velocity>", "eval"),  # noqa: S307 (names whitelisted)
                           {"__builtins__": {}}, {**_EXPR_NAMES, "x": x, "y": y})
@@ -346,7 +432,8 @@ def _sample_points(bbox: tuple[float, float, float, float] | None) -> tuple[np.n
     """A 3 x 3 grid of points well inside the body (or the unit square when it is unknown)."""
     x0, y0, x1, y1 = bbox if bbox is not None else (0.0, 0.0, 1.0, 1.0)
     f = np.array([0.3, 0.5, 0.7])
-    return np.meshgrid(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+    with np.errstate(all="ignore"):      # a body far too large overflows; it is refused anyway
+        return np.meshgrid(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
 
 
 class _Velocity:
@@ -356,8 +443,9 @@ class _Velocity:
         self.x, self.y = _sample_points(bbox)
 
     def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
-        if _is_number(value) and math.isfinite(value):
-            return float(value)
+        x = _finite(value)
+        if x is not None:
+            return x
         if isinstance(value, str) and expression_ok(value, self.x, self.y):
             return value
         return v.expected(path, self.what, value)
@@ -371,7 +459,8 @@ _ANY = _Number()
 
 _DOMAIN = {
     "size": (_Pair(_POS, ("Lx", "Ly")), REQUIRED),
-    "cells": (_Pair(_Integer(1), ("nx", "ny")), REQUIRED),
+    # a bound that no 2-D grid on one machine reaches, and cells / size then stays a float
+    "cells": (_Pair(_Integer(1, 1_000_000), ("nx", "ny")), REQUIRED),
 }
 _TIME = {
     "end": (_POS, REQUIRED),
@@ -559,8 +648,9 @@ class _Validator:
     def dt(self, path: str, value: Any) -> Any:
         if value == "auto":
             return "auto"
-        if _is_number(value) and _POS.ok(float(value)):
-            return float(value)
+        x = _finite(value)
+        if x is not None and _POS.ok(x):
+            return x
         return self.expected(path, "'auto' or a number > 0", value)
 
     def time(self, path: str, value: Any) -> Any:
@@ -701,12 +791,17 @@ class _Validator:
         points = [_POINT(self, f"{path}[{i}]", p) for i, p in enumerate(value)]
         if BAD in points:
             return BAD
-        xs, ys = np.array(points).T
+        # in units of the largest coordinate, so that no product overflows
+        pts = np.array(points, dtype=float)
+        scale = float(np.abs(pts).max()) or 1.0
+        xs, ys = (pts / scale).T
         area = 0.5 * abs(np.dot(xs, np.roll(ys, -1)) - np.dot(ys, np.roll(xs, -1)))
         extent = max(xs.max() - xs.min(), ys.max() - ys.min())
         if not area > 1e-12 * extent * extent:
+            with np.errstate(over="ignore"):
+                found = area * scale * scale
             return self.error(path, f"expected a polygon with nonzero area, found area "
-                                    f"{_fmt(area)} (the vertices are on one line)")
+                                    f"{_fmt(found)} (the vertices are on one line)")
         return points
 
     def bodies_inside(self, domain: Any, phases: Any) -> None:
@@ -961,7 +1056,10 @@ def _validate(data: Any, source: str, origins: Mapping[str, str] | None = None,
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
     """Validate a plain-data dict (as YAML would give) into a Scenario."""
-    return _validate(data, source)
+    try:
+        return _validate(data, source)
+    except RecursionError:
+        raise _too_deep(source) from None
 
 
 # ----------------------------------------------------------------------------- --set overrides
@@ -970,9 +1068,15 @@ class _SetError(Exception):
     pass
 
 
+def _is_index(part: str) -> bool:
+    # ASCII digits only: str.isdigit() also holds for '²' and other digits int() refuses, and
+    # a number too long to read as an index is no index either
+    return part.isascii() and part.isdigit() and len(part) < 20
+
+
 def _list_index(items: list, part: str, path: str) -> int:
     """A list item by index, or (for lists of named mappings such as phases) by name."""
-    if part.isdigit():
+    if _is_index(part):
         index = int(part)
         if index >= len(items):
             raise _SetError(f"{path} has no item {index} (it has {len(items)}, "
@@ -1002,7 +1106,7 @@ def _set_path(data: dict, parts: Sequence[str], value: Any) -> tuple[str, list[s
             if last:
                 node[part] = value
             elif node.get(part) is None:      # a missing (or empty) section is created
-                if parts[i + 1].isdigit():    # ... but not a list, whose items are not there
+                if _is_index(parts[i + 1]):   # ... but not a list, whose items are not there
                     raise _SetError(f"{path} has no item {parts[i + 1]} (it has none)")
                 node[part] = {}
                 created.append(path)
@@ -1075,8 +1179,11 @@ def load_scenario_text(text: str, source: str = "<string>", overrides: Sequence[
     if not isinstance(data, dict):
         raise ScenarioError([*errors, f"{source}: expected a mapping of scenario keys at the "
                                       f"top level, found {describe(data)}"])
-    data, set_errors, origins = _apply(data, overrides, source)
-    return _validate(data, source, origins, [*errors, *set_errors])
+    try:     # copying and checking walk the document recursively too
+        data, set_errors, origins = _apply(data, overrides, source)
+        return _validate(data, source, origins, [*errors, *set_errors])
+    except RecursionError:
+        raise _too_deep(source) from None
 
 
 def scenario_dirs() -> list[Path]:
