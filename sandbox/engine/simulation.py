@@ -967,8 +967,38 @@ class Simulation:
             m = self.gm[ph, i, j]
             v = ti.Vector.zero(self.fp, 2)
             if m > 0 and self.fixed[ph] == 0:
-                v = self._walls(i, j, self.gp[ph, i, j] / m)
+                v = self._walls_as_decided(i, j, self.gp[ph, i, j] / m, self.gv[ph, i, j])
             self.gw[ph, i, j] = v
+
+    @ti.func
+    def _walls_as_decided(self, i, j, v, v_new):
+        """The walls on MUSL's remapped velocity, as the grid update decided them: a slip side
+        holds the normal component where it held v^{n+1}'s (zero there) and leaves it free where
+        the node was let go. Deciding afresh on the remapped velocity could hold a node in the
+        strain rate that the positions let go, or the reverse, and with FLIP that mismatch fed
+        energy into every bounce (a block dropped on a slip floor rose higher each time; a block
+        hitting a wall at half its wave speed came back with 32% more energy than it had)."""
+        ii = i - PAD
+        jj = j - PAD
+        for s in ti.static(range(4)):
+            kind = ti.static(self.walls[s])
+            if ti.static(kind != WALL["open"]):
+                axis = ti.static(self._sides[s][0])
+                on = False
+                if ti.static(s == 0):
+                    on = ii <= 0
+                if ti.static(s == 1):
+                    on = ii >= self.nx
+                if ti.static(s == 2):
+                    on = jj <= 0
+                if ti.static(s == 3):
+                    on = jj >= self.ny
+                if on:
+                    if ti.static(kind == WALL["no_slip"]):
+                        v = ti.Vector.zero(self.fp, 2)
+                    elif v_new[axis] == 0.0:
+                        v[axis] = 0.0
+        return v
 
     @ti.func
     def _g2p_musl(self, dt, al: ti.template()):
