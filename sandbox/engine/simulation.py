@@ -36,11 +36,15 @@ DIAG = ("mass", "px", "py", "ke", "count")
 
 
 class SimulationUnstable(RuntimeError):
-    """A run went unstable; the message says where (phase, step, time) and what to try."""
+    """A run went unstable; the message says where (phase, step, time), what went wrong, the
+    time-step limit the step broke (`limit`: cfl, viscous, drag, or None if it kept to all of
+    them) and what to try (`stable_dt`)."""
 
-    def __init__(self, message: str, phase: str, step: int, time: float, stable_dt: float | None):
+    def __init__(self, message: str, phase: str, step: int, time: float, stable_dt: float | None,
+                 limit: str | None = None):
         super().__init__(message)
         self.phase, self.step, self.time, self.stable_dt = phase, step, time, stable_dt
+        self.limit = limit
 
 
 @dataclass
@@ -1311,6 +1315,7 @@ class Simulation:
         if self.has_surcharge:
             self._set_load_scale(self.time, dt)
         self.anti_locking_compiled.add(self.anti_locking)
+        self._cfl_before = self._cfl_dt      # the CFL limit this step had (for _check_stable)
         self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h, code,
                                      bool(self.volume_constraint), ANTI_LOCK[self.anti_locking])
         self.time += dt
@@ -1323,18 +1328,7 @@ class Simulation:
         """NaN, a collapsed volume or a runaway speed stops the run, naming where and what to try."""
         if self._cfl_dt >= 0:
             return
-        bad = self.bad.to_numpy()
-        speeds = self.speed.to_numpy()
-        i = int(np.argmax(bad))
-        name = self.phase_names[i]
-        stable = self.scenario.time.cfl * self.h / (self.wave_speeds[i] + self.speed_scale)
-        what = (f"{bad[i]} particle(s) with a non-finite, runaway (> {self.runaway_speed[i]:.3g}) "
-                f"or collapsed state; fastest {speeds[i]:.3g}")
-        hint = (f"try time.dt <= {stable:.3g}, or time.dt: auto" if self.last_dt.limit != "cfl"
-                else "try a smaller time.cfl, numerics.update: musl, or numerics.damping")
-        raise SimulationUnstable(
-            f"unstable: phase '{name}' at step {self.steps}, t = {self.time:.6g} (dt = {dt:.3g}): "
-            f"{what}; {hint}", name, self.steps, self.time, stable)
+        raise _unstable(self, dt)
 
     def advance(self, steps: int | None = None, until: float | None = None, callback=None) -> None:
         """Step `steps` times, or until `time >= until` (the last step is shortened to land on it)."""
@@ -1418,6 +1412,59 @@ class Simulation:
     def saturation(self) -> np.ndarray:
         """Nodal saturation s = sum of the phases' volume fractions (box nodes, last step)."""
         return sum(self.nodal(i)["phi"] for i in range(self.nphase))
+
+
+# how an unstable run names the limit its step broke (physics.md sections 1, 2, 4)
+LIMIT_WORDS = {"cfl": "the CFL limit cfl h / (c + |v|)",
+               "viscous": "the viscous limit cfl h^2 / (4 nu)",
+               "drag": "the drag limit cfl / (D (1/m_a + 1/m_b))"}
+
+
+def _unstable(sim: Simulation, dt: float) -> SimulationUnstable:
+    """The error for a step that left some particle non-finite, runaway or collapsed: the phase,
+    step and time; what went wrong, counted from the particles; the time-step limits of the
+    state the step started from that dt broke (none when dt kept to them all); and a step
+    that would be stable."""
+    i = int(np.argmax(sim.bad.to_numpy()))
+    name = sim.phase_names[i]
+    a, b = int(sim.offsets[i]), int(sim.offsets[i + 1])
+    act = sim.active.to_numpy()[a:b] == 1
+    v, J = sim.v.to_numpy()[a:b][act], sim.J.to_numpy()[a:b][act]
+    with np.errstate(all="ignore"):
+        speed = np.sqrt((v * v).sum(axis=1))
+    finite = np.isfinite(speed) & np.isfinite(J)
+    fast = finite & (speed > sim.runaway_speed[i])
+    collapsed = finite & ~fast & (J <= 0)
+    what = []
+    if (~finite).sum():
+        what.append(f"{(~finite).sum()} particle(s) not finite (NaN or Inf)")
+    if fast.sum():
+        what.append(f"{fast.sum()} particle(s) faster than the runaway limit "
+                    f"{sim.runaway_speed[i]:.3g} (fastest {speed[fast].max():.3g})")
+    if collapsed.sum():
+        what.append(f"{collapsed.sum()} particle(s) with a collapsed volume (J <= 0)")
+    before = getattr(sim, "_cfl_before", math.inf)
+    limits = {"cfl": before if 0 <= before < 1e29 else math.inf,
+              "viscous": _viscous_limit(sim), "drag": _drag_limit(sim)}
+    # a stable step: the CFL step at the speeds a sound run reaches, and the other limits
+    stable = min(sim.scenario.time.cfl * sim.h / (sim.wave_speeds[i] + sim.speed_scale),
+                 limits["viscous"], limits["drag"])
+    broken = [k for k, lim in limits.items() if dt > lim * (1 + 1e-9)]
+    if broken:
+        worst = max(broken, key=lambda k: dt / limits[k])
+        why = (f"dt = {dt:.3g} exceeds {LIMIT_WORDS[worst]} = {limits[worst]:.3g}"
+               + "".join(f", and {LIMIT_WORDS[k]} = {limits[k]:.3g}" for k in broken
+                         if k != worst))
+        hint = f"try time.dt <= {stable:.3g}, or time.dt: auto"
+    else:
+        worst = None
+        why = f"dt = {dt:.3g} kept to every time-step limit ({sim.last_dt.limit})"
+        hint = (f"try a smaller time.cfl, numerics.update: musl, numerics.damping, or "
+                f"time.dt <= {stable:.3g}")
+    return SimulationUnstable(
+        f"unstable: phase '{name}' at step {sim.steps}, t = {sim.time:.6g} (dt = {dt:.3g}): "
+        f"{'; '.join(what) or 'a non-finite state'}; {why}; {hint}",
+        name, sim.steps, sim.time, stable, worst)
 
 
 def _cfl_limit(sim: Simulation) -> float:
