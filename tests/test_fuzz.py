@@ -18,8 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sandbox.model import Scenario
-from sandbox.scenario import (ScenarioError, load_scenario, load_scenario_text,
-                              scenario_from_dict)
+from sandbox.scenario import ScenarioError, load_scenario_text, scenario_from_dict
 from tests.conftest import BASE
 
 SOURCE = "fuzz.yaml"
@@ -222,7 +221,8 @@ FRAGMENTS = ["name: t", "domain:", " size: [1, 1]", " cells: [4, 4]", "time: {en
              "  bodies: [{shape: box, min: [0, 0], max: [1, 1]}]", "\n", "  ", "- ", ": ", "[",
              "]", "{", "}", ",", "&a ", "*a", "*b", "<<: *a", "!!binary aGk=", "!!set {a}",
              "!!python/object:os.system", "!!float", "!!int 1", "!!int", "!!bool",
-             "!!timestamp", "!!null", "!!str", "!!seq", "!!map", "!!omap", "!!pairs", "? [1, 2]", "1" + "0" * 400,
+             "!!timestamp", "!!null", "!!str", "!!seq", "!!map", "!!omap", "!!pairs", "? [1, 2]",
+             "1" + "0" * 400,
              ".nan", ".inf", "-.inf", "0x1F", "0o17", "1_000", "2020-01-01", "~", "null",
              "yes", "'", '"', "\\", "|", ">", "#", "---", "...", "%YAML 1.1", "\t", "\x00",
              "\ufeff", "é"]
@@ -293,8 +293,9 @@ FOUND = {
     "velocity_beyond_a_float": (VALID.replace("0.75]}", f"0.75], velocity: [1{'0' * 400}, 0]}}"),
                                 (), "velocity[0]: expected a number or an expression in x and y, "
                                     "found an integer of 401 digits"),
-    "expression_beyond_a_float": (VALID.replace("0.75]}", f"0.75], velocity: ['1{'0' * 400}', 0]}}"),
-                                  (), "velocity[0]: expected a number or an expression in x and y"),
+    "expression_beyond_a_float": (
+        VALID.replace("0.75]}", f"0.75], velocity: ['1{'0' * 400}', 0]}}"), (),
+        "velocity[0]: expected a number or an expression in x and y"),
     "control_character": ("name: t\x1f\n", (), "fuzz.yaml:1:8: YAML syntax error: unacceptable "
                                                "character #x001f"),
     "nul_character": (VALID.replace("name: t", "name: \x00"), (),
