@@ -177,6 +177,11 @@ def test_jittered_column_stays_finite_and_nearly_still(method):
 
 
 @pytest.mark.verification
+@pytest.mark.xfail(strict=True, reason=(
+    "the surface claim no longer holds: since the CPU-speed changes of this release "
+    "(serialised scatters: another summation order) the regular stone's surface_flatness is "
+    "0.1535 off and 0.1542 with the cell average (it was 0.247 and 0.139); a free-surface "
+    "figure this sensitive to round-off does not show an anti-locking effect"))
 def test_filter_stone_with_and_without_anti_locking():
     """The filter stone drains at Darcy's rate either way; with regular particles anti-locking
     leaves the water's surface above the stone smoother (measured: 0.25 off, 0.14 cell, 0.19

@@ -194,6 +194,7 @@ def test_consolidation_other_porosity_and_permeability():
     assert m["consolidation_error"] < 0.1
 
 
+@pytest.mark.verification      # 27 s; the fast tier keeps test_consolidation_follows_terzaghi
 def test_consolidation_without_smoothing_is_worse():
     """What the pressure smoothing buys (measured, README): stop the run at T_v = 0.2, where the
     run without it is still stable, and compare with the scene as shipped."""

@@ -32,8 +32,10 @@ def ensure(arch: str = "cpu", precision: str = "f64", fresh: bool = False) -> in
         if os.environ.get("SANDBOX_KERNEL_PROFILER", "0") == "1":
             kwargs["kernel_profiler"] = True
         cache = os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0"   # Taichi's kernel cache
+        # 1 GB rather than Taichi's 100 MB: the test suite's kernels alone fill 100 MB, and the
+        # oldest, evicted, were compiled again later in the same run
         ti.init(arch=getattr(ti, arch), default_fp=fp_type(precision), offline_cache=cache,
-                log_level=ti.WARN, **kwargs)
+                offline_cache_max_size_of_files=2 ** 30, log_level=ti.WARN, **kwargs)
         _state["key"] = key
         _state["generation"] += 1
     return _state["generation"]
