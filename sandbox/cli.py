@@ -215,9 +215,9 @@ def cmd_run(args) -> int:
     if err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.model import ARCHES
-    if args.arch not in ARCHES:
-        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
+    from sandbox.model import arch_problem
+    if arch_problem(args.arch):
+        print(arch_problem(args.arch), file=sys.stderr)
         return EXIT_BAD_INPUT
     from sandbox.progress import Progress
     from sandbox.runner import Outputs, render_options_for, run
@@ -317,9 +317,9 @@ def cmd_compare(args) -> int:
     except (CompareError, ScenarioError) as err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.model import ARCHES
-    if args.arch not in ARCHES:
-        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
+    from sandbox.model import arch_problem
+    if arch_problem(args.arch):
+        print(arch_problem(args.arch), file=sys.stderr)
         return EXIT_BAD_INPUT
     from sandbox.compare import run_compare, table
     signal.signal(signal.SIGTERM, _interrupt)
@@ -388,9 +388,9 @@ def cmd_study(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from sandbox.model import ARCHES
-    if args.arch not in ARCHES:
-        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
+    from sandbox.model import arch_problem
+    if arch_problem(args.arch):
+        print(arch_problem(args.arch), file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.threads is not None and not 1 <= args.threads <= 1024:
         print(f"--threads: expected 1 to 1024, found {args.threads}", file=sys.stderr)
@@ -422,9 +422,9 @@ def cmd_play(args) -> int:
     if err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.model import ARCHES
-    if args.arch not in ARCHES:
-        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}", file=sys.stderr)
+    from sandbox.model import arch_problem
+    if arch_problem(args.arch):
+        print(arch_problem(args.arch), file=sys.stderr)
         return EXIT_BAD_INPUT
     from sandbox.play import size_problem
     problem = size_problem(scn, args.size)

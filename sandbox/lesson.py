@@ -670,10 +670,9 @@ def _interrupt(signum, frame):
 
 def start(lesson: Lesson, args) -> int:
     """Run a lesson from parsed flags (sandbox lesson N, python lessons/NN_name.py)."""
-    from sandbox.model import ARCHES
-    if args.arch not in ARCHES:
-        print(f"--arch: expected one of {', '.join(ARCHES)}, found {args.arch!r}",
-              file=sys.stderr)
+    from sandbox.model import arch_problem
+    if arch_problem(args.arch):
+        print(arch_problem(args.arch), file=sys.stderr)
         return EXIT_BAD_INPUT
     out = Path(args.out) if args.out else default_out(lesson)
     try:

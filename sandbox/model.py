@@ -11,6 +11,12 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")   # Taichi backends (--arch)
+
+
+def arch_problem(arch: str) -> str | None:
+    """The one-line complaint about an --arch that Taichi has no backend for, or None."""
+    return None if arch in ARCHES else (f"--arch: expected one of {', '.join(ARCHES)}, "
+                                        f"found {arch!r}")
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("slip", "no_slip", "open")
 SHAPES = ("linear", "gimp", "quadratic")
