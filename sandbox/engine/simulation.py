@@ -574,28 +574,31 @@ class Simulation:
     @ti.func
     def _walls(self, i, j, v):
         """Boundary conditions at the nodes on and beyond each side of the box."""
-        ii = i - PAD
-        jj = j - PAD
         for s in ti.static(range(4)):
             kind = ti.static(self.walls[s])
             if ti.static(kind != WALL["open"]):
                 axis = ti.static(self._sides[s][0])
                 outward = ti.static(self._sides[s][2])
-                on = False
-                if ti.static(s == 0):
-                    on = ii <= 0
-                if ti.static(s == 1):
-                    on = ii >= self.nx
-                if ti.static(s == 2):
-                    on = jj <= 0
-                if ti.static(s == 3):
-                    on = jj >= self.ny
-                if on:
+                if self._on_side(s, i, j):
                     if ti.static(kind == WALL["no_slip"]):
                         v = ti.Vector.zero(self.fp, 2)
                     elif v[axis] * outward > 0:
                         v[axis] = 0.0          # slip: no flow into the wall, free to leave it
         return v
+
+    @ti.func
+    def _on_side(self, s: ti.template(), i, j):
+        """Whether grid node (i, j) (ghost-padded indices) lies on or beyond side s."""
+        on = False
+        if ti.static(s == 0):
+            on = i - PAD <= 0
+        if ti.static(s == 1):
+            on = i - PAD >= self.nx
+        if ti.static(s == 2):
+            on = j - PAD <= 0
+        if ti.static(s == 3):
+            on = j - PAD >= self.ny
+        return on
 
     @ti.func
     def _grid_update(self, dt, scheme: ti.template()):
@@ -1000,22 +1003,11 @@ class Simulation:
         strain rate that the positions let go, or the reverse, and with FLIP that mismatch fed
         energy into every bounce (a block dropped on a slip floor rose higher each time; a block
         hitting a wall at half its wave speed came back with 32% more energy than it had)."""
-        ii = i - PAD
-        jj = j - PAD
         for s in ti.static(range(4)):
             kind = ti.static(self.walls[s])
             if ti.static(kind != WALL["open"]):
                 axis = ti.static(self._sides[s][0])
-                on = False
-                if ti.static(s == 0):
-                    on = ii <= 0
-                if ti.static(s == 1):
-                    on = ii >= self.nx
-                if ti.static(s == 2):
-                    on = jj <= 0
-                if ti.static(s == 3):
-                    on = jj >= self.ny
-                if on:
+                if self._on_side(s, i, j):
                     if ti.static(kind == WALL["no_slip"]):
                         v = ti.Vector.zero(self.fp, 2)
                     elif v_new[axis] == 0.0:
