@@ -78,3 +78,12 @@ def write_bytes(path: Path, data: bytes) -> None:
 
 def write_text(path: Path, text: str) -> None:
     write_bytes(path, text.encode("utf-8"))
+
+
+def make_out_dir(out: Path) -> str | None:
+    """Make an output folder (and its parents); the one-line --out complaint if it cannot be."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"--out {out}: expected a folder that can be written, found: {exc.strerror}"
+    return None

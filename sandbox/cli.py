@@ -222,11 +222,10 @@ def cmd_run(args) -> int:
     from sandbox.progress import Progress
     from sandbox.runner import Outputs, render_options_for, run
     out = Path(args.out) if args.out else Path("output") / scn.name
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        print(f"--out {out}: expected a folder that can be written, found: {exc.strerror}",
-              file=sys.stderr)
+    from sandbox.atomic import make_out_dir
+    problem = make_out_dir(out)
+    if problem:
+        print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)   # SIGTERM stops a run as cleanly as Ctrl-C does
     outputs = Outputs(snapshots=args.snapshots, vtk=args.vtk, video=args.video, fps=args.fps,

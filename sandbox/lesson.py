@@ -675,11 +675,10 @@ def start(lesson: Lesson, args) -> int:
         print(arch_problem(args.arch), file=sys.stderr)
         return EXIT_BAD_INPUT
     out = Path(args.out) if args.out else default_out(lesson)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        print(f"--out {out}: expected a folder that can be written, found: {exc.strerror}",
-              file=sys.stderr)
+    from sandbox.atomic import make_out_dir
+    problem = make_out_dir(out)
+    if problem:
+        print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)
     try:
