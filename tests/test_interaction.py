@@ -215,6 +215,138 @@ def test_svf_beats_bang_bang_by_far_inside(n):
     assert e["bangbang_node"] >= 100 * e["svf_node"]
 
 
-def test_fixed_stone_terminal_velocity():
-    res = run(load_scenario("drag_fixed_stone"), keep_history=False)
-    assert res.metrics["terminal_velocity_error"] < 0.02
+# --- drag at every stiffness (physics.md section 4, "Time integration of drag") ---------------
+# mu = 10 .. 1e7 is x = dt D / m_a from about 2e-3 to 2e3 at drag_fixed_stone's CFL step; the
+# steady state must be m g / (mu V) at every x (relaxing the velocity after the forces kept
+# x e^-x / (1 - e^-x) of it: 0.33 at x = 2, 0 at x = 10; the disk stood still at mu = 1e5).
+STIFFNESS = [10.0, 1e3, 1e5, 1e7]
+
+
+@pytest.mark.parametrize("mu", STIFFNESS)
+def test_fixed_stone_terminal_velocity_at_every_stiffness(mu):
+    """svf_node: a disk in a fixed stone reaches m g / (mu V) within 1% (measured: 0.25% at
+    mu = 10, what is left of the transient at 6 tau; round-off above). From mu = 1e3 on, tau is
+    1e-3 or less, and 0.05 s is 50 tau."""
+    end = 0.6 if mu < 100 else 0.05
+    res = run(load_scenario("drag_fixed_stone", [f"interaction.drag={mu}",
+                                                 f"time.end={end}"]), keep_history=False)
+    assert res.status == "ok", res.message
+    assert res.metrics["terminal_velocity_error"] < 0.01
+
+
+def _filled_stone(scheme, mu, cells=16, end=0.05, **extra):
+    """alpha fills a fixed stone that fills the box: every node, the wall nodes included, holds
+    both phases wholly, so that bang-bang's shared volume (the node's integral) is exact too and
+    the terminal velocity is rho g / mu. Slip sides hold x; the open top and bottom let alpha
+    fall through (it leaves the box at the bottom)."""
+    doc = {
+        "name": "filled_stone", "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
+        "time": {"end": end, "output_every": end / 5}, "gravity": [0.0, -1.0],
+        "boundaries": {"left": "slip", "right": "slip", "bottom": "open", "top": "open"},
+        "phases": [
+            {"name": "stone", "fixed": True,
+             "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 1e3,
+                          "shear_modulus": 1e3},
+             "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]},
+            {"name": "alpha",
+             "material": {"model": "elastic", "density": 1.0, "bulk_modulus": 10.0,
+                          "shear_modulus": 10.0},
+             "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]},
+        ],
+        "interaction": {"scheme": scheme, "drag": mu, "volume_constraint": False},
+    }
+    doc.update(extra)
+    return scenario_from_dict(doc)
+
+
+def _inner_velocity(sim, phase):
+    """The mass-averaged velocity of a phase's particles more than two cells from the top and
+    bottom of the box."""
+    d = sim.particles(phase)
+    y = d["x"][:, 1]
+    inner = (y > 2 * sim.h) & (y < sim.size[1] - 2 * sim.h)
+    return (d["mass"][inner, None] * d["v"][inner]).sum(axis=0) / d["mass"][inner].sum()
+
+
+@pytest.mark.parametrize("mu", STIFFNESS[1:])
+def test_bang_bang_reaches_the_terminal_velocity_at_every_stiffness(mu):
+    """bangbang_node where its shared volume is exact: alpha (soft, K = G = 10, so that x = 4,
+    400 and 4e4 at 16 cells) fills a stone that fills the box. From rest, the particles more
+    than two cells from the open top and bottom reach rho g / mu within 1% in 0.05 s (50 tau or
+    more), the side walls' columns included (with mu h^2 there, twice their shared volume, they
+    fell at half speed). Near the open top and bottom the nodes hold half their mass against
+    whole node integrals: bang-bang's over-count at a body's edge (an O(h) layer; it is also
+    why drag_fixed_stone's disk falls 33% slow under bang-bang at every mu at h = 1/32), which is
+    its spatial error, not the time integration's. mu = 10 is not here: at x = 0.04 the form the
+    engine had kept 0.98 of the steady state already, and within the 0.1 s of tau the whole box
+    moves as one body, the edge rows' over-count slowing its interior too (1.2% in 0.05 s from
+    rho g / mu, measured)."""
+    v_inf = 1.0 / mu
+    sim = Simulation(_filled_stone("bangbang_node", mu))
+    sim.advance(until=0.05)
+    vbar = _inner_velocity(sim, "alpha")
+    assert abs(vbar[1] + v_inf) < 0.01 * v_inf
+    assert abs(vbar[0]) < 1e-6 * v_inf
+
+
+def test_three_phases_reach_the_coupled_steady_state():
+    """Three phases (backward Euler on each node's 3 x 3 system): alpha and gamma fill a fixed
+    stone, each dragged by the stone (mu1, mu2) and by each other (mu3). The steady state is
+    rho_a g = mu1 v_a + mu3 (v_a - v_g), rho_g g = mu2 v_g + mu3 (v_g - v_a), per unit volume
+    (bang-bang, every node full); x is about 40 to 100, far past where explicit drag holds.
+    Without the third pair they would fall at 1e-4 and 3e-4; with it, 1.67e-4 and 2.33e-4."""
+    mu1, mu2, mu3 = 1e4, 1e4, 1e4
+    soft = {"model": "elastic", "bulk_modulus": 10.0, "shear_modulus": 10.0}
+    box = [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]
+    phases = [
+        {"name": "stone", "fixed": True, "bodies": box,
+         "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 1e3,
+                      "shear_modulus": 1e3}},
+        {"name": "alpha", "material": {**soft, "density": 1.0}, "bodies": box},
+        {"name": "gamma", "material": {**soft, "density": 3.0}, "bodies": box}]
+    pairs = [{"phases": ["stone", "alpha"], "drag": mu1},
+             {"phases": ["stone", "gamma"], "drag": mu2},
+             {"phases": ["alpha", "gamma"], "drag": mu3}]
+    sim = Simulation(_filled_stone("bangbang_node", 1.0, phases=phases,
+                                   interaction={"scheme": "bangbang_node", "pairs": pairs,
+                                                "volume_constraint": False}))
+    sim.advance(until=0.02)
+    A = np.array([[mu1 + mu3, -mu3], [-mu3, mu2 + mu3]])
+    va, vg = np.linalg.solve(A, [-1.0, -3.0])
+    assert _inner_velocity(sim, "alpha")[1] == pytest.approx(va, rel=0.01)
+    assert _inner_velocity(sim, "gamma")[1] == pytest.approx(vg, rel=0.01)
+    assert abs(va - vg) > 0.1 * abs(va)          # the pair's own drag did not tie them
+
+
+def test_three_free_phases_keep_momentum_and_lose_energy_under_stiff_drag():
+    """No fixed phase, no gravity: backward Euler keeps the nodes' total momentum to
+    round-off and the kinetic energy falls (x up to about 1e3)."""
+    doc = {
+        "name": "three", "domain": {"size": [2.0, 1.0], "cells": [32, 16]},
+        "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0.0, 0.0],
+        "phases": [
+            {"name": "beta", "material": {"model": "elastic", "density": 1.0,
+                                          "bulk_modulus": 1e3, "shear_modulus": 1e3},
+             "bodies": [{"shape": "box", "min": [0.27, 0.41], "max": [1.73, 0.59],
+                         "velocity": [-0.1, 0.02]}]},
+            {"name": "alpha", "material": {"model": "elastic", "density": 2.0,
+                                           "bulk_modulus": 1e3, "shear_modulus": 1e3},
+             "bodies": [{"shape": "circle", "center": [0.71, 0.5], "radius": 0.14,
+                         "velocity": [0.5, -0.05]}]},
+            {"name": "gamma", "material": {"model": "fluid", "density": 1.0,
+                                           "bulk_modulus": 1e3, "viscosity": 0.0},
+             "bodies": [{"shape": "circle", "center": [1.2, 0.5], "radius": 0.2,
+                         "velocity": [-0.3, 0.1]}]},
+        ],
+        "interaction": {"scheme": "svf_node", "drag": 1e6, "volume_constraint": False},
+    }
+    sim = Simulation(scenario_from_dict(doc))
+    p0 = total_momentum(sim)
+    scale = sum(np.hypot(d["px"], d["py"]) for d in sim.initial.values())
+    ke0 = sum(d["ke"] for d in sim.initial.values())
+    for _ in range(100):
+        sim.step()
+        ke = sum(d["ke"] for d in sim.diagnostics().values())
+        assert np.isfinite(ke) and ke <= ke0 * (1 + 1e-12)
+    assert np.linalg.norm(total_momentum(sim) - p0) / scale < 1e-10
+    assert ke < 0.9 * ke0

@@ -31,19 +31,21 @@ def shape_1d(shape: str, r: np.ndarray, lp: float) -> np.ndarray:
                              np.where(a < 1 + lp, (1 + lp - a) ** 2 / (4 * lp), 0.0)))
 
 
-def node_integrals_1d(shape: str, cells: int, h: float, lp: float, pad: int) -> np.ndarray:
+def node_integrals_1d(shape: str, cells: int, h: float, lp: float, pad: int,
+                      open_lo: bool = False, open_hi: bool = False) -> np.ndarray:
     """integral over [0, L] of each grid node's 1-D shape function (ghost nodes included).
 
     The SVF denominator of physics.md section 3: h inside, less at a wall (using h there would
-    halve phi at wall nodes). Gauss-Legendre on the pieces between breakpoints is exact for
-    these piecewise polynomials."""
+    halve phi at wall nodes); the node-based drag integrates over it too. An open end is no
+    wall: the domain goes on past it by the ghost layer (open_lo, open_hi). Gauss-Legendre on
+    the pieces between breakpoints is exact for these piecewise polynomials."""
     gx, gw = np.polynomial.legendre.leggauss(6)
     breaks = np.unique([-1.5, -1 - lp, -1, -1 + lp, -0.5, -lp, 0.0, lp, 0.5, 1 - lp, 1, 1 + lp,
                         1.5])
     out = np.zeros(cells + 1 + 2 * pad)
     for idx in range(len(out)):
         xi = idx - pad                      # node position in cells
-        pts = np.clip(xi + breaks, 0.0, cells)
+        pts = np.clip(xi + breaks, -pad if open_lo else 0.0, cells + pad if open_hi else cells)
         total = 0.0
         for lo, hi in zip(pts[:-1], pts[1:]):
             if hi > lo:

@@ -15,6 +15,11 @@ def support(shape: str) -> int:
     return 2 if shape == "linear" else 3
 
 
+def reach(shape: str, lp_over_h: float) -> float:
+    """How far (in cells) a particle's weights reach: beyond it no node sees the particle."""
+    return {"linear": 1.0, "quadratic": 1.5}.get(shape, 1.0 + lp_over_h)
+
+
 def make_stencil(shape: str, fp, inv_h: float, lp_over_h: float):
     """A ti.func x -> (base: ivec2, w: (n x 2), dw: (n x 2)); derivatives are d/dx (1/length)."""
     n = support(shape)

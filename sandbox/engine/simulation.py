@@ -23,7 +23,7 @@ from sandbox.engine import runtime
 from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, drucker_prager,
                                       make_return_mapping, wave_speed)
 from sandbox.engine.seeding import inside, seed_phase
-from sandbox.engine.shapes import make_stencil, support
+from sandbox.engine.shapes import make_stencil, reach, support
 from sandbox.model import Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
@@ -59,6 +59,15 @@ class StepInfo:
     dt: float
     limit: str               # the criterion that set dt: cfl, viscous, fixed, given, ...
     shortened: bool = False  # cut short to land on a requested time
+
+
+@ti.func
+def _phi1(x):
+    """(1 - e^-x) / x, by its series where x is small (the quotient cancels there)."""
+    r = 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0))
+    if x > 1e-4:
+        r = (1.0 - ti.exp(-x)) / x
+    return r
 
 
 @ti.data_oriented
@@ -219,6 +228,7 @@ class Simulation:
         # the momentum as it is scattered (m v + dt f: one nodal vector instead of two)
         self.fold_force = P == 1 and num.transfer != "flip"
         self._stencil = make_stencil(num.shape, fp, 1.0 / h, 0.5 / num.particles_per_cell)
+        self._reach = reach(num.shape, 0.5 / num.particles_per_cell)   # support radius / h
         self._return_mapping = make_return_mapping(fp)
 
         self._load(seeds)
@@ -369,8 +379,11 @@ class Simulation:
     def _load_interaction(self):
         scn = self.scenario
         lp = 0.5 / scn.numerics.particles_per_cell
-        ix = ia.node_integrals_1d(self.shape, self.nx, self.h, lp, PAD)
-        iy = ia.node_integrals_1d(self.shape, self.ny, self.h, lp, PAD)
+        # an open side is no wall: the domain goes on beyond it (particles leave it only once
+        # their support has left the box, _move), so its nodes' integrals are whole there
+        op = [w == WALL["open"] for w in self.walls]
+        ix = ia.node_integrals_1d(self.shape, self.nx, self.h, lp, PAD, op[0], op[1])
+        iy = ia.node_integrals_1d(self.shape, self.ny, self.h, lp, PAD, op[2], op[3])
         self.node_int.from_numpy(np.outer(ix, iy).astype(self.np_fp))
         table = np.full((self.nphase, self.nphase), -1, dtype=np.int32)
         for k, (a, b) in enumerate(self.pairs):
@@ -719,8 +732,9 @@ class Simulation:
         """Per node: velocities without drag, the interaction (section 4), walls, fixed phases.
 
         Particle-based schemes arrive as forces (one-sided sums with the equilibrium correction);
-        node-based ones are integrated exactly per pair, which is unconditionally stable and keeps
-        the pair's momentum: w = v_a - v_b relaxes as w exp(-dt D (1/m_a + 1/m_b))."""
+        node-based ones are integrated together with the step's forces (physics.md section 4,
+        "Time integration of drag"): unconditionally stable, the momentum kept, and the steady
+        state a / lambda (Darcy's velocity) kept at any x = lambda dt."""
         decay = ti.exp(-self.damping[None] * dt)
         P = ti.static(self.nphase)
         ti.loop_config(serialize=self.serial_g)
@@ -752,43 +766,128 @@ class Simulation:
                         vo[ph, d] = v_old[d]
                         vs[ph, d] = v_st[d]
             if ti.static(scheme in ia.NODE_BASED):
-                for k in ti.static(range(len(self.pairs))):
-                    a, b = ti.static(self.pairs[k])
-                    ma = ms[a]
-                    mb = ms[b]
-                    mu = self.mu[k]
-                    fa = self.fixed[a]
-                    fb = self.fixed[b]
-                    if ma > 0 and mb > 0 and mu > 0 and (fa == 0 or fb == 0):
-                        D = mu * self.h * self.h
-                        if ti.static(scheme in ia.SVF):
-                            D *= self._phi(a, i, j) * self._phi(b, i, j)
-                        va = ti.Vector([vs[a, 0], vs[a, 1]])
-                        vb = ti.Vector([vs[b, 0], vs[b, 1]])
-                        na = va
-                        nb = vb
-                        if fa == 0 and fb == 0:
-                            M = ma + mb
-                            vc = (ma * va + mb * vb) / M
-                            w = (va - vb) * ti.exp(-dt * D * (1.0 / ma + 1.0 / mb))
-                            na = vc + (mb / M) * w
-                            nb = vc - (ma / M) * w
-                        elif fb == 1:
-                            na = va * ti.exp(-dt * D / ma)
-                        else:
-                            nb = vb * ti.exp(-dt * D / mb)
-                        fab = ma * (na - va) / dt if fa == 0 else -mb * (nb - vb) / dt
-                        self.gdrag[a, i, j] += fab
-                        self.gdrag[b, i, j] -= fab
-                        for d in ti.static(range(2)):
-                            vs[a, d] = na[d]
-                            vs[b, d] = nb[d]
+                if ti.static(P == 2):
+                    vs = self._exchange_pair(i, j, dt, scheme, ms, vo, vs)
+                else:
+                    vs = self._exchange_implicit(i, j, dt, scheme, ms, vs)
             for ph in ti.static(range(P)):
                 v_new = ti.Vector([vs[ph, 0], vs[ph, 1]]) * decay
                 if ms[ph] > 0 and self.fixed[ph] == 0:
                     v_new = self._walls(i, j, v_new)
                 self.gv[ph, i, j] = v_new
                 self.gw[ph, i, j] = ti.Vector([vo[ph, 0], vo[ph, 1]])
+
+    @ti.func
+    def _drag_factor(self, k: ti.template(), i, j, scheme: ti.template()):
+        """The node-based drag factor D of pair k at node (i, j): mu times the shared volume
+        there, the nodal shape-function integral (h^d inside, less at a wall, as the volume
+        fractions use: physics.md section 3), times phi_a phi_b for SVF."""
+        a, b = ti.static(self.pairs[k])
+        D = self.mu[k] * self.node_int[i, j]
+        if ti.static(scheme in ia.SVF):
+            D *= self._phi(a, i, j) * self._phi(b, i, j)
+        return D
+
+    @ti.func
+    def _exchange_pair(self, i, j, dt, scheme: ti.template(), ms, vo, vs_in):
+        """Two phases: the exponential-Euler update of the relative velocity w = v_a - v_b,
+        exact for a constant force over the step: w' = w^n e^-x + (w* - w^n) (1 - e^-x) / x,
+        x = dt D (1/m_a + 1/m_b), w* the velocity after the step's forces alone; the centre of
+        mass keeps what the forces gave it. Its steady state is the true a / lambda at any x
+        (relaxing w* instead keeps only x e^-x / (1 - e^-x) of it: seepage stops as k falls).
+        A fixed phase b: the same for v_a with x = dt D / m_a. The exchange force goes to
+        gdrag, equal and opposite. Returns the velocities after the exchange."""
+        vs = vs_in
+        a, b = ti.static(self.pairs[0])
+        ma = ms[a]
+        mb = ms[b]
+        fa = self.fixed[a]
+        fb = self.fixed[b]
+        D = self._drag_factor(0, i, j, scheme)
+        if ma > 0 and mb > 0 and D > 0 and (fa == 0 or fb == 0):
+            va = ti.Vector([vs[a, 0], vs[a, 1]])
+            vb = ti.Vector([vs[b, 0], vs[b, 1]])
+            ua = ti.Vector([vo[a, 0], vo[a, 1]])
+            ub = ti.Vector([vo[b, 0], vo[b, 1]])
+            na = va
+            nb = vb
+            if fa == 0 and fb == 0:
+                x = dt * D * (1.0 / ma + 1.0 / mb)
+                M = ma + mb
+                vc = (ma * va + mb * vb) / M
+                w0 = ua - ub
+                w = w0 * ti.exp(-x) + ((va - vb) - w0) * _phi1(x)
+                na = vc + (mb / M) * w
+                nb = vc - (ma / M) * w
+            elif fb == 1:
+                x = dt * D / ma
+                na = ua * ti.exp(-x) + (va - ua) * _phi1(x)
+            else:
+                x = dt * D / mb
+                nb = ub * ti.exp(-x) + (vb - ub) * _phi1(x)
+            fab = ma * (na - va) / dt if fa == 0 else -mb * (nb - vb) / dt
+            self.gdrag[a, i, j] += fab
+            self.gdrag[b, i, j] -= fab
+            for d in ti.static(range(2)):
+                vs[a, d] = na[d]
+                vs[b, d] = nb[d]
+        return vs
+
+    @ti.func
+    def _exchange_implicit(self, i, j, dt, scheme: ti.template(), ms, vs_in):
+        """Three or more phases: backward Euler on the node's small system,
+        (M + dt L) v' = M v*, L the drag's Laplacian over the pairs (a fixed phase's velocity
+        is 0 and takes the reaction). Its steady state is exact, its transient first order;
+        the sum over moving phases of m v is kept, since L's off-diagonal terms are symmetric.
+        The matrix is diagonally dominant: elimination needs no pivoting. Returns the
+        velocities after the exchange."""
+        vs = vs_in
+        P = ti.static(self.nphase)
+        A = ti.Matrix.zero(self.fp, P, P)
+        r = ti.Matrix.zero(self.fp, P, 2)
+        for ph in ti.static(range(P)):
+            free = ms[ph] > 0 and self.fixed[ph] == 0
+            A[ph, ph] = ms[ph] if free else 1.0
+            for d in ti.static(range(2)):
+                r[ph, d] = ms[ph] * vs[ph, d] if free else 0.0
+        for k in ti.static(range(len(self.pairs))):
+            a, b = ti.static(self.pairs[k])
+            ma = ms[a]
+            mb = ms[b]
+            D = self._drag_factor(k, i, j, scheme)
+            if ma > 0 and mb > 0 and D > 0:
+                c = dt * D
+                if self.fixed[a] == 0:
+                    A[a, a] += c
+                    if self.fixed[b] == 0:
+                        A[a, b] -= c
+                if self.fixed[b] == 0:
+                    A[b, b] += c
+                    if self.fixed[a] == 0:
+                        A[b, a] -= c
+        for c in ti.static(range(P)):             # forward elimination
+            for rr in ti.static(range(c + 1, P)):
+                f = A[rr, c] / A[c, c]
+                for cc in ti.static(range(c, P)):
+                    A[rr, cc] -= f * A[c, cc]
+                for d in ti.static(range(2)):
+                    r[rr, d] -= f * r[c, d]
+        v = ti.Matrix.zero(self.fp, P, 2)
+        for cr in ti.static(range(P)):            # back substitution
+            c = ti.static(P - 1 - cr)
+            for d in ti.static(range(2)):
+                acc = r[c, d]
+                for cc in ti.static(range(c + 1, P)):
+                    acc -= A[c, cc] * v[cc, d]
+                v[c, d] = acc / A[c, c]
+        for ph in ti.static(range(P)):
+            if ms[ph] > 0 and self.fixed[ph] == 0:
+                vn = ti.Vector([v[ph, 0], v[ph, 1]])
+                vst = ti.Vector([vs[ph, 0], vs[ph, 1]])
+                self.gdrag[ph, i, j] += ms[ph] * (vn - vst) / dt
+                for d in ti.static(range(2)):
+                    vs[ph, d] = v[ph, d]
+        return vs
 
     @ti.func
     def _cell(self, xp):
@@ -1174,7 +1273,12 @@ class Simulation:
                 past = xq[axis] > edge
             if past:
                 if ti.static(self.walls[s] == WALL["open"]):
-                    gone = True
+                    # it goes once no node on or inside the side can see it: until then it
+                    # still fills its share of the edge node's support, as the fluid beyond an
+                    # outlet does (deleted at the side, it left the edge node half empty)
+                    beyond = edge - xq[axis] if ti.static(s % 2 == 0) else xq[axis] - edge
+                    if beyond >= self._reach * self.h:
+                        gone = True
                 else:
                     xq[axis] = edge
                     ti.atomic_add(self.clamped[ph], 1)
