@@ -66,7 +66,10 @@ def fluid_scene(n: int, precision: str, anti_locking: str = "off") -> dict:
     }
 
 
-def mixture_scene(n: int, precision: str, scheme: str) -> dict:
+STIFF_MU = 1.0e4
+
+
+def mixture_scene(n: int, precision: str, scheme: str, drag: float = 1.0e3) -> dict:
     """Water and a Drucker-Prager sand sharing one body (half the particles each), the drag
     between them under `scheme`: a debris-flow mixture slumping in a closed box."""
     side = _box_cells(n, 2, 2)
@@ -84,7 +87,7 @@ def mixture_scene(n: int, precision: str, scheme: str) -> dict:
                                           "friction_angle": 30.0}, "bodies": body},
             {"name": "water", "material": {"model": "fluid", "density": 1000.0,
                                            "bulk_modulus": 4.0e5}, "bodies": body}],
-        "interaction": {"scheme": scheme, "drag": 1.0e3, "volume_constraint": False},
+        "interaction": {"scheme": scheme, "drag": drag, "volume_constraint": False},
     }
 
 
@@ -151,6 +154,9 @@ def bench_scene(scene, arch: str, target_s: float, repeats: int) -> dict:
     sim = Simulation(scn)
     res = _time_steps(sim.step, ti.sync, sim.n, target_s, repeats)
     res.update(_profile())
+    # the step the scene takes and what set it: cost per simulated second = ms_per_step / dt
+    res.update(dt=sim.last_dt.dt, dt_limit=sim.last_dt.limit,
+               ms_per_sim_second=res["ms_per_step"] / sim.last_dt.dt)
     res.update(particles=sim.n, cells=list(sim.scenario.domain.cells),
                effects=sim.compiled_effects, field_mb=round(_field_mb(sim), 1))
     return res
@@ -284,6 +290,12 @@ def plan(quick: bool) -> list[dict]:
                          "size": n, "scheme": scheme})
         rows.append({"group": "mixture", "config": "scheme=svf_node", "precision": "f32",
                      "size": n, "scheme": "svf_node"})
+        # stiff drag (mu = 1e4): the node-based schemes keep the CFL step, the explicit
+        # particle-based ones take the drag limit's; what a simulated second costs each
+        # (--quick: one of each kind)
+        for scheme in ("svf_node", "svf_particle") if quick else SCHEMES[1:]:
+            rows.append({"group": "stiff_drag", "config": f"scheme={scheme}, mu=1e4",
+                         "precision": "f64", "size": n, "scheme": scheme, "drag": STIFF_MU})
     rows.append({"group": "dam_break", "config": "shipped", "precision": "f32", "size": None})
     rows.append({"group": "mpm88", "config": "mpm88 at dam_break's count", "precision": "f32",
                  "size": "dam_break"})
@@ -298,8 +310,9 @@ def run_row(row: dict, arch: str, target_s: float, repeats: int, workdir: Path,
         return bench_mpm88(n, row["precision"], arch, target_s, repeats, workdir)
     if g == "fluid":
         data = fluid_scene(row["size"], row["precision"], row["anti_locking"])
-    elif g == "mixture":
-        data = mixture_scene(row["size"], row["precision"], row["scheme"])
+    elif g in ("mixture", "stiff_drag"):
+        data = mixture_scene(row["size"], row["precision"], row["scheme"],
+                             row.get("drag", 1.0e3))
     else:
         from sandbox.scenario import load_scenario
         data = load_scenario("dam_break", [f"numerics.precision={row['precision']}"])
@@ -419,6 +432,15 @@ def table(record: dict) -> str:
         lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
                      f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
                      f"{ratio:>8} {r['first_step_s']:>7.2f}")
+    stiff = [r for r in record["rows"] if r["group"] == "stiff_drag"]
+    if stiff:
+        best = min(r["ms_per_sim_second"] for r in stiff)
+        lines.append(f"stiff drag, mu = {STIFF_MU:g}: the step each scheme takes, and the cost "
+                     f"of a simulated second against the cheapest")
+        for r in stiff:
+            lines.append(f"  {r['config']:<36} dt {r['dt']:.3g} ({r['dt_limit']}), "
+                         f"{r['ms_per_sim_second'] / 1e3:.3g} s per simulated s, "
+                         f"x{r['ms_per_sim_second'] / best:.1f}")
     fs = record.get("first_step")
     if fs:
         lines.append(f"first step in a fresh process (dam_break): cold cache "

@@ -381,7 +381,10 @@ class Darcy(Observer):
     start-up transient is over (after `darcy_after`, by default the time the pore flow takes to
     reach its terminal velocity, 5 k / (n g), plus two acoustic passes of the column, 4 H / c,
     counted from the first outflow when the stone starts dry) and while some fluid stands above
-    the stone (h > one cell)."""
+    the stone (h > one cell). darcy_flux_ratio: the same for the flux through the stone itself,
+    q_s = sum m_p v_p / (rho L W) over the fluid's particles in it (the superficial velocity),
+    which needs no outflow: where the conductivity is low (the stiff-drag regime) the outflow in
+    a run's time is a few particles, but the flux is a steady field at once."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -401,15 +404,19 @@ class Darcy(Observer):
         self.after = self.given_after = params.get("transient")
         if self.after is None:
             self.after = 5.0 * self.k0 / (max(self.n, 1e-12) * self.g) + 4.0 * H / c
-        self.t, self.out, self.depth, self.k = [], [], [], []
+        self.t, self.out, self.depth, self.k, self.flux = [], [], [], [], []
 
     def sample(self, sim, diag):
-        d = sim.particles(self.phase, fields=("x", "volume"))
-        above = d["x"][:, 1] >= self.z1
+        d = sim.particles(self.phase, fields=("x", "volume", "v", "mass"))
+        y = d["x"][:, 1]
+        above = y >= self.z1
+        inside = (y >= self.z0) & (y < self.z1)
         self.t.append(sim.time)
         self.out.append(diag[self.phase]["outflow_mass"])
         self.depth.append(float(d["volume"][above].sum()) / self.W)
         self.k.append(darcy_coefficient(sim, self.phase, self.stone_name) * self.gw)
+        self.flux.append(-float((d["mass"][inside] * d["v"][inside, 1]).sum())
+                         / (self.rho * self.L * self.W))
 
     def series(self):
         """time, outflow rate q and Darcy's rate, at the interior samples."""
@@ -433,10 +440,13 @@ class Darcy(Observer):
         out = {"darcy_after": float(after)}
         if not use.any():
             return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
-                    "darcy_rate": math.nan, "darcy_ratio_spread": math.nan}
+                    "darcy_rate": math.nan, "darcy_ratio_spread": math.nan,
+                    "darcy_flux_ratio": math.nan}
         ratio = q[use] / qd[use]
+        flux = np.array(self.flux)[1:-1][use]
         return {**out, "darcy_ratio": float(ratio.mean()), "drainage_rate": float(q[use].mean()),
-                "darcy_rate": float(qd[use].mean()), "darcy_ratio_spread": float(ratio.std())}
+                "darcy_rate": float(qd[use].mean()), "darcy_ratio_spread": float(ratio.std()),
+                "darcy_flux_ratio": float(np.mean(flux / qd[use]))}
 
 
 def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):

@@ -51,17 +51,37 @@ def test_naive_model_overfills_the_stone():
 
 
 # -------------------------------------------------------------------------- Darcy's law
+# measured (README): darcy_ratio 1.057 (svf_node) and 1.050 (bangbang_node) at 16 x 32, 1.038
+# and 1.078 at 32 x 64; the open outlet's nodes keep max_saturation at 1.11 to 1.13
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_drains_at_darcys_rate(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}")
-    assert 0.75 <= m["darcy_ratio"] <= 1.25
+    assert 0.9 <= m["darcy_ratio"] <= 1.1
+    assert m["max_saturation"] < 1.2
 
 
 @pytest.mark.verification
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_fine(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}", "domain.cells=[32,64]")
-    assert 0.75 <= m["darcy_ratio"] <= 1.25
+    assert 0.9 <= m["darcy_ratio"] <= 1.1
+    assert m["max_saturation"] < 1.2
+
+
+# the stiff regime: k = 5e-5 is x = dt n g / k = 2.9 at the CFL step (16 x 32); the outflow in a
+# second is a few particles, so the flux through the stone itself is what is measured. Relaxing
+# the velocity after the forces (the form the engine had) gave 0.243 of Darcy here.
+STIFF = ["interaction.hydraulic_conductivity=5e-5", "time.end=0.6"]
+
+
+@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
+    sim = Simulation(load_scenario("permeameter", STIFF + [f"interaction.scheme={scheme}"]))
+    sim.step()
+    x = sim.last_dt.dt * 0.4 * 1.0 / 5e-5            # dt n g / k
+    assert x > 1.0
+    m = _metrics("permeameter", *STIFF, f"interaction.scheme={scheme}")
+    assert 0.9 <= m["darcy_flux_ratio"] <= 1.1
 
 
 @pytest.mark.verification
