@@ -143,15 +143,19 @@ class Hydrostatic(Observer):
 
 class VibratingBar(Observer):
     """frequency_error: |omega - omega_exact| / omega_exact of the bar's first mode, omega from the
-    zero crossings of the mass-averaged velocity; omega_exact = pi / (2 L) sqrt(E / rho), E the
-    constrained (1-D strain) modulus K + 4G/3 and L the body's length along x (section 8)."""
+    zero crossings of the mass-averaged velocity; omega_exact = pi / (2 L) sqrt(E' / rho), L the
+    body's length along x (section 8) and E' the bar's axial modulus: in plane strain with a free
+    top (lateral stress 0, out-of-plane strain 0) that is E / (1 - nu^2), E and nu from K and G.
+    (K + 4G/3, the 1-D strain modulus, is right only for a bar held laterally too; at nu = 0.3
+    it is 10.7% above E / (1 - nu^2) in omega, at nu = 0 they agree.)"""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
         ph = sim.scenario.phase(self.phase)
         mat = ph.material
         x0, _, x1, _ = ph.bodies[0].bbox()
-        modulus = mat.bulk_modulus + 4.0 * mat.shear_modulus / 3.0
+        E, nu = elastic_constants(mat)
+        modulus = E / (1.0 - nu * nu)
         self.omega = math.pi / (2.0 * (x1 - x0)) * math.sqrt(modulus / mat.density)
         self.t, self.v = [], []
 

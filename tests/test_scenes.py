@@ -65,6 +65,22 @@ def test_vibrating_bar_converges_under_refinement(bar_errors):
     assert bar_errors["[52,2]"] < bar_errors["[26,1]"]
 
 
+# nu = 0.3 at E = 100: K = E / (3 (1 - 2 nu)), G = E / (2 (1 + nu))
+BAR_NU03 = ["phases.bar.material.bulk_modulus=83.33333333333333",
+            "phases.bar.material.shear_modulus=38.46153846153846", "time.end=12"]
+
+
+def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
+    """The bar's top is free, so its axial modulus is E / (1 - nu^2), not K + 4G/3 (issue 14):
+    at nu = 0.3 the run (measured: frequency_error 1.4e-3, 1.5 periods on the default grid)
+    matches the new reference and misses the old one by 9.5%."""
+    res = run_scene("vibrating_bar", *BAR_NU03)
+    assert res.metrics["frequency_error"] < 3e-3
+    K, G = 83.33333333333333, 38.46153846153846
+    omega_old = np.pi / 50.0 * np.sqrt(K + 4.0 * G / 3.0)
+    assert abs(res.metrics["frequency"] - omega_old) / omega_old > 0.05
+
+
 @pytest.mark.verification
 def test_vibrating_bar_fine_grid_beats_default():
     fine = run_scene("vibrating_bar", "domain.cells=[104,4]").metrics["frequency_error"]
