@@ -541,9 +541,13 @@ def elastic_constants(material) -> tuple[float, float]:
 class Cantilever(Observer):
     """A beam clamped at x = 0 (a no-slip left wall) sags under its own weight (issue 5):
     tip_deflection_ratio is the mean downward displacement of its last particle column over the
-    plane-strain Euler-Bernoulli value q L^4 / (8 E' I), q = rho g t, I = t^3 / 12,
-    E' = E / (1 - nu^2), from the scene's own moduli; residual_speed the largest particle speed
-    at the end (a damped run should be at rest)."""
+    plane-strain Timoshenko value q L^4 / (8 E' I) + q L^2 / (2 kappa G A), q = rho g t,
+    I = t^3 / 12, A = t, E' = E / (1 - nu^2), shear correction kappa = 5/6, from the scene's own
+    moduli (at L / t = 8 and nu = 0.49 the shear term adds 2.45%: 0.0125 (L/t = 8) / (1 - nu));
+    tip_deflection_ratio_eb the same over the Euler-Bernoulli value alone (the bending term);
+    residual_speed the largest particle speed at the end (a damped run should be at rest)."""
+
+    KAPPA = 5.0 / 6.0
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -553,7 +557,9 @@ class Cantilever(Observer):
         E, nu = elastic_constants(ph.material)
         t, L = y1 - y0, x1
         q = ph.material.density * float(np.linalg.norm(scn.gravity)) * t
-        self.reference = q * L ** 4 / (8 * (E / (1 - nu * nu)) * t ** 3 / 12)
+        self.euler_bernoulli = q * L ** 4 / (8 * (E / (1 - nu * nu)) * t ** 3 / 12)
+        G = ph.material.shear_modulus
+        self.reference = self.euler_bernoulli + q * L ** 2 / (2 * self.KAPPA * G * t)
         x = sim.particles(self.phase, fields=("x",))["x"]
         dp = sim.h / scn.numerics.particles_per_cell
         self.tip = x[:, 0] > x[:, 0].max() - 0.5 * dp
@@ -562,8 +568,10 @@ class Cantilever(Observer):
     def finish(self, sim):
         d = sim.particles(self.phase, fields=("x", "v"))
         sag = self.y_tip0 - float(d["x"][self.tip, 1].mean())
-        return {"tip_deflection_ratio": sag / self.reference, "tip_deflection": sag,
+        return {"tip_deflection_ratio": sag / self.reference,
+                "tip_deflection_ratio_eb": sag / self.euler_bernoulli, "tip_deflection": sag,
                 "beam_theory_deflection": self.reference,
+                "euler_bernoulli_deflection": self.euler_bernoulli,
                 "residual_speed": float(np.linalg.norm(d["v"], axis=1).max())}
 
 

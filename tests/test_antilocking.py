@@ -77,19 +77,29 @@ def test_cell_average_gives_one_pressure_per_cell_and_keeps_the_deviatoric_part(
 
 
 # -------------------------------------------------------------------------- locking cured
+# |tip_deflection_ratio - 1| allowed, against Timoshenko's deflection (kappa = 5/6), twice the
+# measured distance rounded up (README, "Anti-locking"): nu = 0.49 cell 0.008, jbar 0.065;
+# nu = 0.499 cell 0.010, jbar 0.084; nu = 0.3 off 0.029, cell 0.007, jbar 0.012
+CURED = {(0.49, "cell"): 0.02, (0.49, "jbar"): 0.13, (0.499, "cell"): 0.02,
+         (0.499, "jbar"): 0.17, (0.3, None): 0.06, (0.3, "cell"): 0.015, (0.3, "jbar"): 0.025}
+
+
 def test_cantilever_locks_without_and_bends_with_anti_locking():
     off = _metrics("cantilever")
-    assert off["tip_deflection_ratio"] < 0.75
+    assert off["tip_deflection_ratio"] < 0.75                    # measured 0.594
     assert off["residual_speed"] < 1e-3
     on = _metrics("cantilever", *_on("cell"))
-    assert 0.9 <= on["tip_deflection_ratio"] <= 1.15
+    assert abs(on["tip_deflection_ratio"] - 1) < CURED[0.49, "cell"]
+    # the shear term of Timoshenko's beam adds 0.0125 (L/t = 8) / (1 - nu) to Euler-Bernoulli
+    assert on["tip_deflection_ratio_eb"] == pytest.approx(
+        on["tip_deflection_ratio"] * (1 + 0.0125 / 0.51), rel=1e-6)
     assert on["residual_speed"] < 1e-3
 
 
 @pytest.mark.verification
 def test_cantilever_jbar():
     on = _metrics("cantilever", *_on("jbar"))
-    assert 0.9 <= on["tip_deflection_ratio"] <= 1.15
+    assert abs(on["tip_deflection_ratio"] - 1) < CURED[0.49, "jbar"]
     assert on["residual_speed"] < 1e-3
 
 
@@ -104,12 +114,12 @@ def test_cantilever_other_poisson_ratios(nu):
     mat = [f"phases.beam.material.bulk_modulus={K}", f"phases.beam.material.shear_modulus={G}"]
     off = _metrics("cantilever", *mat)
     if nu == 0.499:
-        assert off["tip_deflection_ratio"] < 0.3
+        assert off["tip_deflection_ratio"] < 0.3                 # measured 0.146
     else:
-        assert 0.9 <= off["tip_deflection_ratio"] <= 1.15
+        assert abs(off["tip_deflection_ratio"] - 1) < CURED[nu, None]
     for method in METHODS:
         on = _metrics("cantilever", *mat, *_on(method))
-        assert 0.9 <= on["tip_deflection_ratio"] <= 1.15, method
+        assert abs(on["tip_deflection_ratio"] - 1) < CURED[nu, method], method
         assert on["residual_speed"] < 1e-3, method
 
 
