@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from sandbox.engine.materials import biot_fast_wave_speed
 from sandbox.engine.simulation import Simulation
 from sandbox.observe import terzaghi
 from sandbox.runner import run
@@ -129,6 +130,33 @@ def test_pore_pressure_split_and_drag_keep_the_mixtures_momentum():
     scale = np.linalg.norm(p0)
     assert np.linalg.norm(p1 - p0) < 1e-9 * scale
     assert abs(diag["soil"]["px"]) > 1e-3 * scale         # the skeleton was pushed
+
+
+# -------------------------------------------------------------------------- the CFL speed
+def test_biot_fast_wave_bounds_the_old_speeds_and_meets_its_limits():
+    """The fast wave of skeleton and pore fluid without drag (docs/seepage.md, "The time step"):
+    at least the undrained mixture's speed and the skeleton's alone, which the CFL step took
+    before; the undrained speed exactly where the phases move together (dynamic compatibility,
+    Q / rho_f = (Ms + Q (1 - n)) / ((1 - n) rho_s), Q = Kf / n); the closed form
+    Q ((1 - n) / rho_s + n / rho_f) for c^2 of a skeleton without stiffness; and 66.4 for the
+    consolidation scene (63.0 undrained)."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        Ms, rs, rf = 10.0 ** rng.uniform(0, 4), rng.uniform(1, 4), rng.uniform(0.5, 2)
+        n, Kf = rng.uniform(0.05, 0.95), 10.0 ** rng.uniform(1, 5)
+        fast = biot_fast_wave_speed(Ms, rs, n, Kf, rf)
+        undrained = math.sqrt((Ms + Kf / n) / (n * rf + (1 - n) * rs))
+        alone = math.sqrt(((1 - n) * Kf / n + Ms / (1 - n)) / rs)
+        assert fast >= max(undrained, alone, math.sqrt(Kf / rf)) * (1 - 1e-12)
+    Ms, rs, n, Kf = 100.0, 2.0, 0.4, 2500.0
+    Q = Kf / n
+    rf = Q * (1 - n) * rs / (Ms + Q * (1 - n))        # compatible: no relative motion
+    undrained = math.sqrt((Ms + Q) / (n * rf + (1 - n) * rs))
+    assert biot_fast_wave_speed(Ms, rs, n, Kf, rf) == pytest.approx(undrained, rel=1e-12)
+    assert biot_fast_wave_speed(0.0, rs, n, Kf, 1.0) == pytest.approx(
+        math.sqrt(Q * ((1 - n) / rs + n / 1.0)), rel=1e-12)
+    sim = Simulation(load_scenario("consolidation"))
+    assert sim.wave_speeds == pytest.approx([66.416, 66.416], abs=1e-3)
 
 
 # -------------------------------------------------------------------------- surcharge

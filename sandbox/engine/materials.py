@@ -41,6 +41,22 @@ def wave_speed(material) -> float:
     return math.sqrt((material.bulk_modulus + 4.0 * material.shear_modulus / 3.0) / material.density)
 
 
+def biot_fast_wave_speed(Ms: float, rho_s: float, n: float, Kf: float, rho_f: float) -> float:
+    """The fast (Biot) compressional wave of a skeleton (P-wave modulus Ms, grain density rho_s,
+    porosity n) and its pore fluid (bulk modulus Kf, density rho_f) without drag: the larger
+    root c^2 of det(A - c^2 R) = 0 (docs/seepage.md, "The time step"), with per unit of
+    mixture volume the masses R = diag((1 - n) rho_s, n rho_f) and the stiffness
+    A = [[Ms + Q (1 - n)^2, Q n (1 - n)], [Q n (1 - n), Q n^2]], Q = Kf / n. It is at least
+    the undrained mixture's speed, the skeleton's alone (fluid held) and the fluid's alone
+    (skeleton held): those are Rayleigh quotients of the same pencil."""
+    r1, r2, Q = (1.0 - n) * rho_s, n * rho_f, Kf / n
+    a11, a22 = Ms + Q * (1.0 - n) ** 2, Q * n * n
+    b = a11 * r2 + a22 * r1
+    det = Ms * Q * n * n                      # a11 a22 - a12^2
+    disc = math.sqrt(max(b * b - 4.0 * r1 * r2 * det, 0.0))
+    return math.sqrt((b + disc) / (2.0 * r1 * r2))
+
+
 def make_return_mapping(fp):
     @ti.func
     def return_mapping(tau, p, K, G, alpha, k, beta):

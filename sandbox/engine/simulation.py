@@ -20,8 +20,8 @@ import taichi as ti
 
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
-from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, drucker_prager,
-                                      make_return_mapping, wave_speed)
+from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, biot_fast_wave_speed,
+                                      drucker_prager, make_return_mapping, wave_speed)
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.shapes import make_stencil, support
 from sandbox.model import Scenario
@@ -348,10 +348,11 @@ class Simulation:
         self.load_scale.from_numpy(scale.astype(self.np_fp))
 
     def _pore_wave_speeds(self):
-        """A moving skeleton with a pore fluid carries the fluid's stiffness too: its speed for
-        the CFL step is the larger of the undrained mixture's, sqrt((M_s + K_f / n) / rho_mix),
-        and the skeleton's alone under its share of the pore pressure (weak drag),
-        sqrt(((1 - n) K_f / n + M_s / (1 - n)) / rho_s); M_s = K + 4 G / 3."""
+        """A moving skeleton with a pore fluid carries the fluid's stiffness too: both phases'
+        speed for the CFL step is the fast (Biot) wave of the coupled pair without drag (the
+        high-frequency bound: drag only slows it towards the undrained speed), at least the
+        undrained mixture's and the skeleton's alone (docs/seepage.md, "The time step");
+        M_s = K + 4 G / 3."""
         for s in self.porous_ids:
             ph = self.scenario.phases[s]
             if ph.fixed:
@@ -360,11 +361,9 @@ class Simulation:
             Ms = mat.bulk_modulus + 4.0 * mat.shear_modulus / 3.0
             for f in self.pore_fluid_ids:
                 fm = self.scenario.phases[f].material
-                undrained = math.sqrt((Ms + fm.bulk_modulus / n)
-                                      / (n * fm.density + (1 - n) * mat.density))
-                alone = math.sqrt(((1 - n) * fm.bulk_modulus / n + Ms / (1 - n)) / mat.density)
-                self.wave_speeds[s] = max(self.wave_speeds[s], undrained, alone)
-                self.wave_speeds[f] = max(self.wave_speeds[f], undrained)
+                fast = biot_fast_wave_speed(Ms, mat.density, n, fm.bulk_modulus, fm.density)
+                self.wave_speeds[s] = max(self.wave_speeds[s], fast)
+                self.wave_speeds[f] = max(self.wave_speeds[f], fast)
 
     def _load_interaction(self):
         scn = self.scenario
