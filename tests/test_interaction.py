@@ -146,8 +146,45 @@ def test_volume_constraint_keeps_a_porous_block_from_over_filling():
     off = run(load_scenario("porous_settling", ["interaction.volume_constraint=false"]),
               keep_history=False)
     assert on.status == off.status == "ok"
-    assert on.metrics["max_saturation"] < 1.05
+    assert on.metrics["max_saturation"] < 1.04          # measured 1.020
     assert off.metrics["max_saturation"] > 1.2
+
+
+def test_volume_constraint_is_an_exchange_that_keeps_the_momentum():
+    """Two free elastic blocks that over-fill where they overlap at the start (saturation 2),
+    no drag, no gravity, walls out of reach: the constraint pushes them apart (each phase's
+    momentum changes by far more than round-off, and the overlap shrinks) while the total
+    momentum stays put: the constraint is an exchange, equal and opposite at every node."""
+    doc = {
+        "name": "overlap", "domain": {"size": [1.0, 1.0], "cells": [16, 16]},
+        "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0.0, 0.0],
+        "phases": [
+            {"name": "a", "material": {"model": "elastic", "density": 1.0, "bulk_modulus": 100.0,
+                                       "shear_modulus": 50.0},
+             "bodies": [{"shape": "box", "min": [0.3, 0.35], "max": [0.55, 0.65],
+                         "velocity": [0.1, 0.03]}]},
+            {"name": "b", "material": {"model": "elastic", "density": 2.5, "bulk_modulus": 100.0,
+                                       "shear_modulus": 50.0},
+             "bodies": [{"shape": "box", "min": [0.45, 0.3], "max": [0.7, 0.6]}]},
+        ],
+        "interaction": {"scheme": "none", "drag": 0.0, "volume_constraint": True},
+    }
+    sim = Simulation(scenario_from_dict(doc))
+    assert "volume_constraint" in sim.compiled_effects
+    d0 = sim.diagnostics()
+    p0 = total_momentum(sim)
+    sim.advance(steps=1)
+    assert sim.saturation().max() > 1.99
+    sim.advance(until=0.05)           # measured: saturation 2.0 -> 1.06 by t = 0.048
+    d1 = sim.diagnostics()
+    # each block's momentum changed by about 25 times the total (measured: 0.19 and 0.20,
+    # the total 0.0082); block a was pushed back (it started at +0.1 in x), b forwards
+    dpa = np.hypot(d1["a"]["px"] - d0["a"]["px"], d1["a"]["py"] - d0["a"]["py"])
+    dpb = np.hypot(d1["b"]["px"] - d0["b"]["px"], d1["b"]["py"] - d0["b"]["py"])
+    assert min(dpa, dpb) > 10 * np.linalg.norm(p0)
+    assert d1["a"]["px"] < 0 < d1["b"]["px"]
+    assert np.linalg.norm(total_momentum(sim) - p0) < 1e-12 * dpa
+    assert sim.saturation().max() < 1.12
 
 
 # --- the rigid-body reference (physics.md section 7) -------------------------------------
