@@ -50,8 +50,8 @@ def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
 
 @pytest.mark.verification
 def test_earth_dam_as_shipped():
-    """The shipped size. Measured: breakthrough at t = 7.8; wet toe 0.056, dry 0.0014; crest
-    settlement 0.080 against 0.019."""
+    """The shipped size. Measured: breakthrough at t = 8.3; wet toe 0.061, dry 0.0014; crest
+    settlement 0.082 against 0.019."""
     wet = run_metrics("earth_dam")
     dry = run_metrics("earth_dam", [DRY])
     check_earth_dam(wet, dry, toe_ratio=15.0)
@@ -108,7 +108,7 @@ def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
 
 @pytest.mark.verification
 def test_rain_slope_as_shipped():
-    """Measured: half the plateau's depth at t = 4.1, 0.9 at 6.2; the face moves 0.198 with rain
+    """Measured: half the plateau's depth at t = 4.1, 0.9 at 6.6; the face moves 0.189 with rain
     and 0.0009 without."""
     wet = run_metrics("rain_slope")
     dry = run_metrics("rain_slope", NO_RAIN)
