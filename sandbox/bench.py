@@ -66,7 +66,9 @@ def fluid_scene(n: int, precision: str, anti_locking: str = "off") -> dict:
     }
 
 
-STIFF_MU = 1.0e4
+# stiff drag: a sand's conductivity, k = n^2 gamma_w / mu = 1.6e-4 m/s at n = 0.4 (at mu = 1e4
+# this mixture's drag rate is 16 /s, x = 0.003 at the CFL step: not stiff at these densities)
+STIFF_MU = 1.0e7
 
 
 def mixture_scene(n: int, precision: str, scheme: str, drag: float = 1.0e3) -> dict:
@@ -290,11 +292,11 @@ def plan(quick: bool) -> list[dict]:
                          "size": n, "scheme": scheme})
         rows.append({"group": "mixture", "config": "scheme=svf_node", "precision": "f32",
                      "size": n, "scheme": "svf_node"})
-        # stiff drag (mu = 1e4): the node-based schemes keep the CFL step, the explicit
+        # stiff drag (STIFF_MU): the node-based schemes keep the CFL step, the explicit
         # particle-based ones take the drag limit's; what a simulated second costs each
         # (--quick: one of each kind)
         for scheme in ("svf_node", "svf_particle") if quick else SCHEMES[1:]:
-            rows.append({"group": "stiff_drag", "config": f"scheme={scheme}, mu=1e4",
+            rows.append({"group": "stiff_drag", "config": f"scheme={scheme}, mu={STIFF_MU:g}",
                          "precision": "f64", "size": n, "scheme": scheme, "drag": STIFF_MU})
     rows.append({"group": "dam_break", "config": "shipped", "precision": "f32", "size": None})
     rows.append({"group": "mpm88", "config": "mpm88 at dam_break's count", "precision": "f32",
