@@ -228,6 +228,8 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "filter": {"phase": (str, True), "stone": (str, True)},
     "embankment": {"phase": (str, True), "soil": (str, True)},
     "infiltration": {"phase": (str, True), "soil": (str, True)},
+    # window: [t0, t1], the outputs averaged over (a tuple parameter: two times, t0 < t1)
+    "pressure_scatter": {"phase": (str, True), "window": (tuple, False)},
 }
 METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "free_fall": ("velocity_error",),
@@ -240,16 +242,19 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
                         "shared_volume", "tau", "terminal_velocity_error"),
     "saturation": ("max_saturation",),
     "pore_pressure": ("pore_pressure_error",),
-    "darcy": ("darcy_ratio", "drainage_rate", "darcy_rate", "darcy_after", "darcy_ratio_spread"),
+    "darcy": ("darcy_ratio", "drainage_rate", "darcy_rate", "darcy_after", "darcy_ratio_spread",
+              "pressure_field_error"),
     "consolidation": ("consolidation_error", "consolidation_error.0.05",
                       "consolidation_error.0.2", "consolidation_error.0.5", "settlement_error"),
     "cantilever": ("tip_deflection_ratio", "tip_deflection", "beam_theory_deflection",
                    "residual_speed"),
     "leveling": ("surface_slope", "surface_flatness", "residual_speed", "yield_slope"),
-    "filter": ("surface_flatness", "penetration_spread", "penetration_time", "residual_speed"),
+    "filter": ("surface_flatness", "penetration_spread", "penetration_time", "residual_speed",
+               "pressure_field_error"),
     "embankment": ("front_position", "front_time.25", "front_time.50", "front_time.75",
                    "breakthrough_time", "toe_displacement", "toe_displacement_max",
                    "crest_settlement"),
     "infiltration": ("infiltration_depth", "infiltration_fraction", "infiltration_time.50",
                      "infiltration_time.90", "slide_displacement", "slide_displacement_max"),
+    "pressure_scatter": ("pressure_scatter.<phase>", "pressure_scatter_samples"),
 }

@@ -309,6 +309,75 @@ class DragRelaxation(Observer):
         return out
 
 
+def block_scatter(x: np.ndarray, p: np.ndarray, h: float) -> tuple[float, int]:
+    """The particle pressures' scatter within blocks of 2 x 2 cells (block b holds the particles
+    with floor(x / 2h) = b): per block, the residual of p after its own least-squares plane
+    a + b (x - x_b) + c (y - y_b), that is its mean and its linear trend (a hydrostatic or
+    seepage gradient is not noise). Returns the sum of the squared residuals and their degrees
+    of freedom, sum over the blocks of (n_b - 3); blocks of fewer than 4 particles (a plane
+    leaves them no residual) count for nothing. sqrt(sum / dof) is the unbiased RMS: an exact
+    linear field gives 0 and independent noise of RMS s on top of it gives s."""
+    x = np.asarray(x, dtype=np.float64)
+    p = np.asarray(p, dtype=np.float64)
+    if len(p) == 0:
+        return 0.0, 0
+    ij = np.floor(x / (2.0 * h)).astype(np.int64)
+    _, blk, cnt = np.unique(ij, axis=0, return_inverse=True, return_counts=True)
+    blk = blk.ravel()
+    nb = len(cnt)
+
+    def bsum(v):
+        return np.bincount(blk, weights=v, minlength=nb)
+
+    xm = np.stack([bsum(x[:, 0]), bsum(x[:, 1])], axis=1) / cnt[:, None]
+    pm = bsum(p) / cnt
+    dx, dp_ = x - xm[blk], p - pm[blk]
+    M = np.empty((nb, 2, 2))
+    M[:, 0, 0], M[:, 1, 1] = bsum(dx[:, 0] ** 2), bsum(dx[:, 1] ** 2)
+    M[:, 0, 1] = M[:, 1, 0] = bsum(dx[:, 0] * dx[:, 1])
+    rhs = np.stack([bsum(dx[:, 0] * dp_), bsum(dx[:, 1] * dp_)], axis=1)
+    grad = np.einsum("bij,bj->bi", np.linalg.pinv(M), rhs)    # pinv: a block in one line
+    r = dp_ - np.einsum("pi,pi->p", dx, grad[blk])
+    use = cnt[blk] >= 4
+    return float(np.sum(r[use] ** 2)), int(np.sum(cnt[cnt >= 4] - 3))
+
+
+class PressureScatter(Observer):
+    """pressure_scatter.<phase>: the noise in a phase's particle pressures, the salt and pepper
+    a learner sees colouring by pressure (issue 15). At each output in the window [t0, t1]
+    (parameter `window`; by default the second half of the run) the unbiased RMS residual of
+    the active particles' pressures about the plane fitted to their 2 x 2-cell block
+    (block_scatter: the block's mean and linear trend taken out, so an exact hydrostatic field
+    reads 0), over rho g H: rho the phase's density, H its initial height span (the union of its
+    bodies, top minus bottom). The figure is the mean over the window's outputs (NaN if none, or
+    without gravity); pressure_scatter_samples is their number."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        ph = scn.phase(self.phase)
+        _, y0, _, y1 = _bbox(ph)
+        self.scale = ph.material.density * float(np.linalg.norm(scn.gravity)) * (y1 - y0)
+        w = params.get("window")
+        self.t0, self.t1 = (float(w[0]), float(w[1])) if w else (0.5 * scn.time.end,
+                                                                  scn.time.end)
+        self.values = []
+
+    def sample(self, sim, diag):
+        eps = 1e-9 * max(abs(self.t1), 1.0)
+        if not (self.t0 - eps <= sim.time <= self.t1 + eps) or self.scale <= 0:
+            return
+        d = sim.particles(self.phase, fields=("x", "pressure"))
+        ss, dof = block_scatter(d["x"], d["pressure"], sim.h)
+        if dof > 0:
+            self.values.append(math.sqrt(ss / dof) / self.scale)
+
+    def finish(self, sim):
+        return {f"pressure_scatter.{self.phase}":
+                float(np.mean(self.values)) if self.values else math.nan,
+                "pressure_scatter_samples": len(self.values)}
+
+
 class Saturation(Observer):
     """max_saturation: the largest nodal saturation sum(phi) at the end of the run (section 6)."""
 
@@ -373,6 +442,89 @@ def darcy_coefficient(sim, fluid: str, stone: str) -> float:
     return n / ((1 - n) * mu) if ia.CODE[sim.scheme] in ia.SVF else n * n / mu
 
 
+def seepage_pressure(y: np.ndarray, surface: float, z0: float, z1: float, rho: float,
+                     g: float) -> np.ndarray:
+    """The 1-D seepage solution's pressure (compression positive, as the engine's `pressure`)
+    for water standing to `surface` over a stone from z0 (its outlet, drained to p = 0) to z1:
+    hydrostatic rho g (surface - y) in the pool, rho g h (y - z0) / L in the stone (the total
+    head falls linearly from h + L to 0 across it), h = surface - z1 the pool's depth."""
+    y = np.asarray(y, dtype=np.float64)
+    h, L = max(surface - z1, 0.0), z1 - z0
+    return np.where(y >= z1, rho * g * (surface - y), rho * g * h * (y - z0) / L)
+
+
+def steady_start(t, outflow, base: float, given: bool) -> float:
+    """When a seepage scene's start-up is over: `base` (a given transient, or the default of
+    Darcy's observer), counted from the first outflow when it is the default."""
+    if given:
+        return base
+    out_t = np.asarray(t)[np.asarray(outflow) > 0]
+    return max(base, float(out_t[0]) + base) if len(out_t) else base
+
+
+def default_transient(sim, fluid: str, stone: str) -> float:
+    """The start-up of a seepage scene (Darcy's observer's default): the time the pore flow
+    takes to reach its terminal velocity, 5 k / (n g), plus two acoustic passes of the column,
+    4 H / c (H the fluid's initial top above the stone's bottom)."""
+    scn = sim.scenario
+    f, s = scn.phase(fluid), scn.phase(stone)
+    g = float(np.linalg.norm(scn.gravity))
+    k0 = darcy_coefficient(sim, fluid, stone) * f.material.density * g
+    c = math.sqrt(f.material.bulk_modulus / f.material.density)
+    return 5.0 * k0 / (max(s.porosity, 1e-12) * g) + 4.0 * (_top(f) - _bottom(s)) / c
+
+
+class SeepageField:
+    """pressure_field_error (observers darcy and filter, issue 15): at each output, the RMS over
+    the fluid's active particles at or above the stone's bottom (the outlet: both scenes drain
+    through the open bottom of the box, where the stone sits) of the pressure's deviation from
+    seepage_pressure of the current state, over rho_w g h0. The surface is the mean over cell
+    columns of the top particle above the stone, plus half a particle spacing (a particle stands
+    for its lattice square; the hydrostatic observer's reference is the same); h0 the initial
+    pool depth (the fluid's initial top minus the stone's). The figure is the mean over the
+    outputs of the steady window: after the start-up (`darcy_after`) and while more than one
+    cell of water stands above the stone."""
+
+    def __init__(self, sim, fluid: str, stone: str):
+        scn = sim.scenario
+        self.phase = fluid
+        f, s = scn.phase(fluid), scn.phase(stone)
+        self.rho = f.material.density
+        self.g = float(np.linalg.norm(scn.gravity))
+        self.z0, self.z1 = _bottom(s), _top(s)
+        self.scale = self.rho * self.g * (_top(f) - self.z1)
+        self.half = 0.5 * sim.h / scn.numerics.particles_per_cell
+        self.W, self.cols = scn.domain.size[0], scn.domain.cells[0]
+        self.t, self.out, self.depth, self.err = [], [], [], []
+
+    def error(self, x: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+        """The pressure field error of one state, and the pool depth it assumed."""
+        above = x[:, 1] >= self.z1
+        surface = self.z1
+        if above.any():
+            _, top = surface_profile(x[above, 0], x[above, 1], self.W, self.cols)
+            surface = float(np.mean(top)) + self.half
+        keep = x[:, 1] >= self.z0
+        if not keep.any() or self.scale <= 0:
+            return math.nan, surface - self.z1
+        ref = seepage_pressure(x[keep, 1], surface, self.z0, self.z1, self.rho, self.g)
+        return float(np.sqrt(np.mean((p[keep] - ref) ** 2)) / self.scale), surface - self.z1
+
+    def sample(self, sim, diag) -> None:
+        d = sim.particles(self.phase, fields=("x", "pressure"))
+        diag = diag if diag is not None else sim.diagnostics()
+        err, depth = self.error(d["x"], d["pressure"])
+        self.t.append(sim.time)
+        self.out.append(diag[self.phase]["outflow_mass"])
+        self.err.append(err)
+        self.depth.append(depth)
+
+    def mean(self, after: float, h: float) -> float:
+        t, e, d = np.array(self.t), np.array(self.err), np.array(self.depth)
+        use = (t >= after) & (d > h) & np.isfinite(e) if len(t) else np.array([], bool)
+        return float(e[use].mean()) if use.any() else math.nan
+
+
 class Darcy(Observer):
     """A falling-head permeameter (issue 4): the fluid above a stone of thickness L drains through
     it and out of the open bottom. Per output: the outflow rate q (volume per unit width and time,
@@ -381,7 +533,7 @@ class Darcy(Observer):
     start-up transient is over (after `darcy_after`, by default the time the pore flow takes to
     reach its terminal velocity, 5 k / (n g), plus two acoustic passes of the column, 4 H / c,
     counted from the first outflow when the stone starts dry) and while some fluid stands above
-    the stone (h > one cell)."""
+    the stone (h > one cell); pressure_field_error (SeepageField) over the same start-up."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -394,16 +546,16 @@ class Darcy(Observer):
         self.L = self.z1 - self.z0
         self.W = scn.domain.size[0]
         self.n = stone.porosity
-        H = _top(fluid) - self.z0
-        c = math.sqrt(fluid.material.bulk_modulus / fluid.material.density)
         self.gw = self.rho * self.g
         self.k0 = darcy_coefficient(sim, self.phase, self.stone_name) * self.gw
         self.after = self.given_after = params.get("transient")
         if self.after is None:
-            self.after = 5.0 * self.k0 / (max(self.n, 1e-12) * self.g) + 4.0 * H / c
+            self.after = default_transient(sim, self.phase, self.stone_name)
         self.t, self.out, self.depth, self.k = [], [], [], []
+        self.field = SeepageField(sim, self.phase, self.stone_name)
 
     def sample(self, sim, diag):
+        self.field.sample(sim, diag)
         d = sim.particles(self.phase, fields=("x", "volume"))
         above = d["x"][:, 1] >= self.z1
         self.t.append(sim.time)
@@ -423,14 +575,11 @@ class Darcy(Observer):
     def finish(self, sim):
         t, q, qd = self.series()
         h = np.array(self.depth)[1:-1] if len(t) else np.array([])
-        after = self.after
-        if self.given_after is None and len(t):
-            # a stone that starts dry: the start-up counts from the first outflow
-            out_t = np.array(self.t)[np.array(self.out) > 0]
-            if len(out_t):
-                after = max(after, float(out_t[0]) + self.after)
+        # a stone that starts dry: the start-up counts from the first outflow
+        after = steady_start(self.t, self.out, self.after, self.given_after is not None)
         use = (t >= after) & (h > sim.h) & (qd > 0) if len(t) else np.array([], bool)
-        out = {"darcy_after": float(after)}
+        out = {"darcy_after": float(after),
+               "pressure_field_error": self.field.mean(after, sim.h)}
         if not use.any():
             return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
                     "darcy_rate": math.nan, "darcy_ratio_spread": math.nan}
@@ -615,7 +764,9 @@ class Filter(Observer):
     stone starts dry, the standard deviation over the columns of the wetting front's depth (the
     stone's top minus the lowest water particle in the column) over the stone's thickness, at
     the first output where the mean front has reached half the thickness (penetration_time);
-    residual_speed, the largest water particle speed at the end."""
+    residual_speed, the largest water particle speed at the end; pressure_field_error, the
+    water's pressure against the 1-D seepage solution (SeepageField) after the start-up the
+    darcy observer uses by default (counted from the first outflow)."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -627,6 +778,8 @@ class Filter(Observer):
         x = sim.particles(self.phase, fields=("x",))["x"]
         self.dry = not (x[:, 1] < self.z1 - 0.5 * sim.h).any()
         self.spread, self.when, self.flat = math.nan, math.nan, math.nan
+        self.field = SeepageField(sim, self.phase, params["stone"])
+        self.after = default_transient(sim, self.phase, params["stone"])
 
     def _flatness(self, x, h):
         above = x[:, 1] >= self.z1
@@ -637,6 +790,7 @@ class Filter(Observer):
         return float(np.std(top) / depth) if depth > 2 * h else math.nan
 
     def sample(self, sim, diag):
+        self.field.sample(sim, diag)
         x = sim.particles(self.phase, fields=("x",))["x"]
         flat = self._flatness(x, sim.h)
         if math.isfinite(flat):
@@ -652,8 +806,10 @@ class Filter(Observer):
 
     def finish(self, sim):
         d = sim.particles(self.phase, fields=("x", "v"))
+        after = steady_start(self.field.t, self.field.out, self.after, False)
         return {"surface_flatness": self.flat, "penetration_spread": self.spread,
                 "penetration_time": self.when,
+                "pressure_field_error": self.field.mean(after, sim.h),
                 "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()) if len(d["v"])
                 else math.nan}
 
@@ -799,6 +955,7 @@ OBSERVERS = {
     "filter": Filter,
     "embankment": Embankment,
     "infiltration": Infiltration,
+    "pressure_scatter": PressureScatter,
 }
 
 

@@ -463,7 +463,7 @@ class Controller:
         parts = []
         for ob, (name, params) in zip(self.observers, self.scenario.metrics.items()):
             figure = HEADLINE.get(name) or METRIC_FIGURES[name][0]
-            for role in ("alpha", "beta"):
+            for role in ("alpha", "beta", "phase"):
                 figure = figure.replace(f"<{role}>", str((params or {}).get(role, role)))
             try:
                 value = ob.finish(self.sim).get(figure)

@@ -549,7 +549,8 @@ _TOP = {
     "render": (_Section("a mapping", "render"), None),
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }
-_PARAM_CHECKS = {float: _ANY, int: _Integer(), str: _String(), bool: _Bool()}
+_PARAM_CHECKS = {float: _ANY, int: _Integer(), str: _String(), bool: _Bool(),
+                 tuple: _Pair(_Number(0), ("t0", "t1"))}   # a time window
 # metric parameters that name a phase
 _PHASE_PARAMS = ("phase", "alpha", "beta", "stone", "soil")
 
@@ -965,6 +966,10 @@ class _Validator:
                 if BAD not in (alpha, beta) and alpha == beta:
                     self.error(_join(name_path, "beta"), f"expected a phase other than alpha "
                                                          f"({alpha!r}), found {beta!r}")
+            win = out[name].get("window") if isinstance(out[name], dict) else None
+            if isinstance(win, list) and BAD not in win and not win[0] < win[1]:
+                self.error(_join(name_path, "window"), f"expected [t0, t1] with t0 < t1, "
+                                                       f"found [{_fmt(win[0])}, {_fmt(win[1])}]")
         return out
 
     def _param_check(self, key: str, typ: type):

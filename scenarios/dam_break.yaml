@@ -13,5 +13,5 @@ phases:
   - name: water
     material: {model: fluid, density: 1000.0, bulk_modulus: 2.0e6, viscosity: 0.001}
     bodies: [{shape: box, min: [0.0, 0.0], max: [1.0, 2.0]}]
-metrics: {surge_front: {phase: water}}
+metrics: {surge_front: {phase: water}, pressure_scatter: {phase: water, window: [0.33, 0.6]}}
 render: {color_by: speed, size: [768, 480], fps: 30}

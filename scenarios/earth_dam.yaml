@@ -23,5 +23,5 @@ phases:
     material: {model: fluid, density: 1.0, bulk_modulus: 400.0, viscosity: 0.0}
     bodies: [{shape: polygon, vertices: [[0.0, 0.0], [0.8, 0.0], [1.3, 0.5], [0.0, 0.5]]}]
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.3, porosity: 0.35}
-metrics: {embankment: {phase: water, soil: soil}}
+metrics: {embankment: {phase: water, soil: soil}, pressure_scatter: {phase: water}}
 render: {color_by: phase, size: [768, 256], fps: 20}

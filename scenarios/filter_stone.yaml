@@ -19,5 +19,6 @@ phases:
     material: {model: fluid, density: 1.0, bulk_modulus: 676.0, viscosity: 0.0}
     bodies: [{shape: box, min: [0.0, 0.25], max: [1.0, 0.75]}]
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.05, porosity: 0.4}
-metrics: {darcy: {phase: water, stone: stone}, saturation: {}, filter: {phase: water, stone: stone}}
+metrics: {darcy: {phase: water, stone: stone}, saturation: {}, filter: {phase: water, stone: stone},
+          pressure_scatter: {phase: water}}
 render: {color_by: saturation, size: [512, 512], fps: 30}
