@@ -81,6 +81,32 @@ def _render_flags(p, auto_range: bool, what: str) -> None:
                    help="colour scale of --color-by" + (" (or auto: over the snapshots)"
                                                         if auto_range else "")
                         + " (default: fixed from the scene, see README)")
+    _phases_flag(p)
+
+
+def _phases_flag(p) -> None:
+    p.add_argument("--phases", type=_phase_list, metavar="A,B",
+                   help="the phases to draw, in drawing order, the last on top (default: all, "
+                        "fixed ones behind); e.g. a saturated soil with its pore water: "
+                        "--phases water,soil, or --phases soil --color-by saturation")
+
+
+def _phase_list(text: str) -> tuple[str, ...]:
+    names = tuple(t.strip() for t in text.split(","))
+    if not all(names) or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"expected distinct phase names separated by commas, "
+                                         f"found {text!r}")
+    return names
+
+
+def _phases_problem(scn, names) -> str | None:
+    """--phases naming a phase the scene lacks: the one line to print (exit 2)."""
+    known = [ph.name for ph in scn.phases]
+    bad = [n for n in names or () if n not in known]
+    if bad:
+        return (f"--phases: expected names of {scn.name}'s phases ({', '.join(known)}), "
+                f"found {', '.join(map(repr, bad))}")
+    return None
 
 
 def _run_flags(parser, set_help: str, out_default: str) -> None:
@@ -159,6 +185,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="record a video from the first frame (v stops it; so does quitting)")
     pl.add_argument("--frames", type=int, metavar="N",
                     help="quit after N frames (for scripted checks)")
+    _phases_flag(pl)
 
     st = sub.add_parser("study", help="studies over many runs (convergence rates)")
     stsub = st.add_subparsers(dest="study", required=True, parser_class=_Parser)
@@ -228,9 +255,13 @@ def cmd_run(args) -> int:
         print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)   # SIGTERM stops a run as cleanly as Ctrl-C does
+    if _phases_problem(scn, args.phases):
+        print(_phases_problem(scn, args.phases), file=sys.stderr)
+        return EXIT_BAD_INPUT
     outputs = Outputs(snapshots=args.snapshots, vtk=args.vtk, video=args.video, fps=args.fps,
                       render=render_options_for(scn, color_by=args.color_by, size=args.size,
-                                                grid=args.grid, color_range=args.color_range))
+                                                grid=args.grid, color_range=args.color_range,
+                                                phases=args.phases))
     try:
         res = run(scn, out, arch=args.arch, progress=None if args.quiet else Progress(),
                   outputs=outputs)
@@ -289,17 +320,21 @@ def cmd_render(args) -> int:
             return EXIT_OK
     video = args.video or folder / "render.mp4"
     flags = dict(color_by=args.color_by, size=args.size, fps=args.fps, grid=args.grid,
-                 color_range=args.color_range)
+                 color_range=args.color_range, phases=args.phases)
     if is_compare:
         from sandbox.compare import CompareError, compose
         try:
             info = compose(folder, video, **flags)
-        except CompareError as err:
-            print(err, file=sys.stderr)
+        except (CompareError, ValueError) as err:
+            print(f"{folder}: --{err}" if isinstance(err, ValueError) else err, file=sys.stderr)
             return EXIT_BAD_INPUT
     else:
         from sandbox.render import render_folder
-        info = render_folder(folder, video, **flags)
+        try:
+            info = render_folder(folder, video, **flags)
+        except ValueError as err:      # --phases naming a phase the run does not have
+            print(f"{folder}: --{err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     ms = info.get("render_ms_per_frame")
     print(f"video: {info['path']} ({info['frames']} frames, {info['size'][0]}x{info['size'][1]}"
           f" at {info['fps']} fps, colour by {info['color_by']}"
@@ -312,10 +347,14 @@ def cmd_compare(args) -> int:
     from sandbox.scenario import ScenarioError
     try:
         vary = parse_vary(args.vary)
-        make_variants(args.scenario, vary, args.set)    # every variant checked before any runs
+        variants = make_variants(args.scenario, vary, args.set)   # every variant checked first
     except (CompareError, ScenarioError) as err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
+    for v in variants:
+        if _phases_problem(v.scenario, args.phases):
+            print(_phases_problem(v.scenario, args.phases), file=sys.stderr)
+            return EXIT_BAD_INPUT
     from sandbox.model import arch_problem
     if arch_problem(args.arch):
         print(arch_problem(args.arch), file=sys.stderr)
@@ -325,7 +364,7 @@ def cmd_compare(args) -> int:
     rec = run_compare(args.scenario, vary, args.set, args.out, video=args.video,
                       color_by=args.color_by, size=args.size, fps=args.fps, grid=args.grid,
                       color_range=args.color_range, snapshots=args.snapshots, vtk=args.vtk,
-                      arch=args.arch, quiet=args.quiet)
+                      arch=args.arch, quiet=args.quiet, phases=args.phases)
     print(table(rec))
     for r in rec["variants"]:
         if r["status"] not in ("ok", "not run"):
@@ -430,6 +469,9 @@ def cmd_play(args) -> int:
     if problem:
         print(f"--size: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if _phases_problem(scn, args.phases):
+        print(_phases_problem(scn, args.phases), file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.frames is not None and args.frames < 1:
         print(f"--frames: expected a count of 1 or more, found {args.frames}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -440,7 +482,7 @@ def cmd_play(args) -> int:
     out = Path(args.out) if args.out else Path("output") / f"play_{scn.name}"
     try:
         ctrl = Controller(scn, size=args.size, out_dir=out, arch=args.arch,
-                          log=lambda m: print(m, flush=True))
+                          log=lambda m: print(m, flush=True), phases=args.phases)
     except ValueError as exc:     # a scene the loader accepts but the engine cannot build
         print(f"{scn.source}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

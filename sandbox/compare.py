@@ -181,7 +181,8 @@ def series_for(metrics: dict, phases: list[dict], history: dict, snaps: dict) ->
 # ----------------------------------------------------------------------------- running
 def run_compare(source, vary, overrides=(), out_dir=None, *, video=None, color_by=None,
                 size=None, fps=None, grid=None, color_range=None, snapshots=False, vtk=False,
-                arch="cpu", quiet=False, log=None, on_frame=None, progress_for=None) -> dict:
+                arch="cpu", quiet=False, log=None, on_frame=None, progress_for=None,
+                phases=None) -> dict:
     """Run every variant, write compare.csv / compare.json (and the video); returns the
     compare record (its `status`: ok, unstable (some variant), or interrupted).
     `progress_for(variant)`, if given, makes each variant's `progress` for runner.run (called
@@ -206,7 +207,7 @@ def run_compare(source, vary, overrides=(), out_dir=None, *, video=None, color_b
             opts = runner.Outputs(snapshots=keep, vtk=vtk,
                                   render=runner.render_options_for(
                                       v.scenario, color_by=color_by, size=size, grid=grid,
-                                      color_range=color_range))
+                                      color_range=color_range, phases=phases))
             prog = (progress_for(v) if progress_for is not None else
                     None if quiet else Progress(label=f"{base.name} [{v.label}]"))
             try:
@@ -237,7 +238,7 @@ def run_compare(source, vary, overrides=(), out_dir=None, *, video=None, color_b
         if done:
             try:
                 info = compose(out, video, color_by=color_by, size=size, fps=fps, grid=grid,
-                               color_range=color_range, on_frame=on_frame)
+                               color_range=color_range, on_frame=on_frame, phases=phases)
                 record["video"] = info
             except KeyboardInterrupt:
                 record["status"] = "interrupted"
@@ -350,8 +351,9 @@ def load_record(folder: Path) -> dict:
 
 
 def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
-            color_range=None, on_frame=None) -> dict:
-    """The side-by-side video of a comparison folder's variants, from their snapshots."""
+            color_range=None, on_frame=None, phases=None) -> dict:
+    """The side-by-side video of a comparison folder's variants, from their snapshots
+    (`phases`: the phases drawn, in order, as render.RenderOptions; by default the run's)."""
     from sandbox import snapshots as snp
     from sandbox.observe import read_csv_table
     from sandbox.render import (BG, TEXT, RenderOptions, Renderer, frame_size, put_text,
@@ -377,6 +379,7 @@ def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
     pw, ph = frame_size(size)
     fps = int(fps or rmeta.get("fps", 30))
     grid = bool(rmeta.get("grid_lines", False) if grid is None else grid)
+    phases = tuple(phases or rmeta.get("phases") or ()) or None
 
     # one pass over every snapshot: the shared colour scale and the snapshot-made series
     series_snap, times = [], []
@@ -419,7 +422,7 @@ def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
         title = r["label"] + ("" if r["status"] == "ok" else f" ({r['status']})")
         renderers.append(Renderer(s0.meta, RenderOptions(
             color_by=color_by, size=(pw, ph), grid=grid, color_range=shared, title=title,
-            title_color=colors[i], show_time=False)))
+            title_color=colors[i], show_time=False, phases=phases)))
 
     curves, ylabel = [], ""
     for i, r in enumerate(rows):

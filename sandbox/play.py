@@ -120,8 +120,10 @@ class Controller:
     """A scene and its play state: paused, colour mode, messages, the recording, the files."""
 
     def __init__(self, scenario: Scenario, size=None, out_dir=None, arch: str = "cpu",
-                 frame_budget_s: float = FRAME_BUDGET_S, clock=time.perf_counter, log=None):
+                 frame_budget_s: float = FRAME_BUDGET_S, clock=time.perf_counter, log=None,
+                 phases=None):
         self.scenario = scenario
+        self.phases = tuple(phases) if phases else None   # drawn, in order (render.draw_order)
         self.arch = arch
         problem = size_problem(scenario, size)
         if problem:
@@ -451,7 +453,8 @@ class Controller:
             from sandbox.runner import render_options_for
             W, H = self.size
             self._renderer = Renderer(self.static, render_options_for(
-                self.scenario, color_by=self.color_by, size=(W, H - self.band_h)))
+                self.scenario, color_by=self.color_by, size=(W, H - self.band_h),
+                phases=self.phases))
         return self._renderer
 
     def metric_text(self) -> str:

@@ -64,6 +64,9 @@ class RenderOptions:
     title: str | None = None                         # None: the scene's name
     title_color: tuple[int, int, int] = TEXT
     show_time: bool = True
+    # the phases drawn, in drawing order (the last on top); None: every phase, the fixed ones
+    # first, then the moving ones in the scene's order
+    phases: tuple[str, ...] | None = None
 
     def __post_init__(self):
         if self.color_by not in COLOR_BY:
@@ -188,6 +191,22 @@ def time_text(t: float, output_every: float, step: int | None = None) -> str:
     return s if step is None else f"{s}   step {step}"
 
 
+def draw_order(phases: list[dict], names) -> list[int]:
+    """The indices of the phases to draw, in order: `names` (phases by name, the last drawn on
+    top), or every phase, the fixed ones behind the moving ones. Where phases share space the
+    one drawn last hides the others: a saturated soil drawn before its pore water shows as
+    water; `soil` alone coloured by saturation, or `water,soil`, shows the skeleton."""
+    known = [ph["name"] for ph in phases]
+    if names is None:
+        return [i for i, ph in enumerate(phases) if ph["fixed"]] + \
+               [i for i, ph in enumerate(phases) if not ph["fixed"]]
+    bad = [n for n in names if n not in known]
+    if bad or not names or len(set(names)) != len(names):
+        raise ValueError(f"phases: expected distinct names of this scene's phases "
+                         f"({', '.join(known)}), found {','.join(names) or 'none'}")
+    return [known.index(n) for n in names]
+
+
 # ----------------------------------------------------------------------------- the renderer
 class Renderer:
     """Draws snapshots of one scene (their meta fixes the layout) with fixed options."""
@@ -198,6 +217,7 @@ class Renderer:
         self.W, self.H = frame_size(opt.size)
         self.field = opt.color_by != "phase"
         self.phases = meta["phases"]
+        self.order = draw_order(self.phases, opt.phases)
         self.Lx, self.Ly = (float(s) for s in meta["domain"]["size"])
         self.fs = fs = int(min(max(round(min(self.W, self.H) / 28), 9), 18))
         self.line = fs + max(4, fs // 2)
@@ -220,7 +240,7 @@ class Renderer:
     # -- layout
     def _legend_entries(self) -> list[tuple[str, dict]]:
         out = []
-        for ph in self.phases:
+        for ph in (self.phases[i] for i in sorted(self.order)):
             if self.field and not ph["fixed"]:
                 continue
             out.append((ph["name"] + (" (fixed)" if ph["fixed"] else ""), ph))
@@ -399,9 +419,7 @@ class Renderer:
         """The frame of one snapshot, (H, W, 3) uint8."""
         from sandbox.snapshots import quantity_values
         img = self.base.copy()
-        order = [i for i, ph in enumerate(self.phases) if ph["fixed"]] + \
-                [i for i, ph in enumerate(self.phases) if not ph["fixed"]]
-        for i in order:
+        for i in self.order:
             ph = self.phases[i]
             arrs = snap.phases[ph["name"]]
             act = arrs["active"].astype(bool)
@@ -440,8 +458,8 @@ def options_with(options: RenderOptions, **changes) -> RenderOptions:
 
 
 # ----------------------------------------------------------------------------- again, later
-def options_from_meta(meta: dict, color_by=None, size=None, grid=None, color_range=None
-                      ) -> RenderOptions:
+def options_from_meta(meta: dict, color_by=None, size=None, grid=None, color_range=None,
+                      phases=None) -> RenderOptions:
     """Options for drawing saved snapshots again: each flag given, else what the run used.
     `color_range` is (lo, hi), "auto" (the range observed over the snapshots: pass it through
     resolve_range) or None (the run's range for the run's quantity, else the scene's)."""
@@ -452,11 +470,12 @@ def options_from_meta(meta: dict, color_by=None, size=None, grid=None, color_ran
     return RenderOptions(color_by=color_by, size=frame_size(size or r.get("size", (768, 384))),
                          grid=bool(r.get("grid_lines", False) if grid is None else grid),
                          color_range=None if color_range in (None, "auto") else
-                         tuple(float(v) for v in color_range))
+                         tuple(float(v) for v in color_range),
+                         phases=tuple(phases or r.get("phases") or ()) or None)
 
 
 def render_folder(folder, video, *, color_by=None, size=None, fps=None, grid=None,
-                  color_range=None, on_frame=None) -> dict:
+                  color_range=None, phases=None, on_frame=None) -> dict:
     """Draw a run folder's snapshots (OUT/snapshots/*.npz) into a video again, without
     simulating; with the options the run used, the frames are the run's own."""
     from sandbox import snapshots as snp
@@ -466,7 +485,7 @@ def render_folder(folder, video, *, color_by=None, size=None, fps=None, grid=Non
         raise FileNotFoundError(f"{folder}: no snapshots (snap_*.npz) to render; run with "
                                 f"--video, --snapshots or --vtk to keep them")
     first = snp.read(paths[0])
-    opts = options_from_meta(first.meta, color_by, size, grid, color_range)
+    opts = options_from_meta(first.meta, color_by, size, grid, color_range, phases)
     if color_range == "auto" and opts.color_by != "phase":
         opts = replace(opts, color_range=tuple(snp.observed_range(paths, opts.color_by)))
     rend = Renderer(first.meta, opts)

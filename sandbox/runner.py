@@ -110,9 +110,11 @@ def render_options_for(scn: Scenario, **flags):
     if rng is None and color_by == r.color_by:
         rng = r.color_range
     grid = flags.get("grid")
+    phases = flags.get("phases")
     return RenderOptions(color_by=color_by, size=frame_size(flags.get("size") or r.size),
                          grid=bool(r.grid_lines if grid is None else grid),
-                         color_range=tuple(rng) if rng is not None else None)
+                         color_range=tuple(rng) if rng is not None else None,
+                         phases=tuple(phases) if phases else None)
 
 
 class _OutputWriter:
@@ -128,7 +130,8 @@ class _OutputWriter:
         self.static = snapshots.scene_meta(sim, render={
             "color_by": self.opts.color_by, "size": list(self.opts.size), "fps": self.fps,
             "grid_lines": self.opts.grid,
-            "color_range": list(self.opts.color_range) if self.opts.color_range else None})
+            "color_range": list(self.opts.color_range) if self.opts.color_range else None,
+            "phases": list(self.opts.phases) if self.opts.phases else None})
         self.snap_dir = self.vtk_dir = None
         keep = spec.snapshots or spec.vtk or spec.video is not None
         if keep and out is None:

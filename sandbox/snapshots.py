@@ -18,10 +18,11 @@ VTK_VERTEX cell per active particle, the arrays as point data) per snapshot and 
 collection with their times.
 
 volume_fraction is the particle's own phase's volume fraction and saturation the sum over the
-phases, both at the particle: the nodal fields phi_I = sum_p N_I(x_p) V_p / integral(N_I) of
-physics.md section 3 with linear hats, computed here from the particles at the snapshot's time
-(the engine's own nodal fields are those of the last step, and empty before the first) and
-interpolated back to each particle with the same hats. It is a display field, not the drag's.
+phases, both at the particle, and both the engine's own: the nodal fields phi_I the physics uses
+(Simulation.nodal, physics.md section 3, a pore fluid's n_I times its mixture fraction) of the
+last step, interpolated to each particle with the engine's shape functions; before the first
+step, or in a scene of one phase (the engine keeps no phi then), the same rule computed here
+from the particles. So a picture shows what max_saturation says.
 """
 from __future__ import annotations
 
@@ -138,58 +139,99 @@ def scene_meta(sim, render: dict | None = None) -> dict:
     }
 
 
-def _hat_weights(x: np.ndarray, h: float, nx: int, ny: int):
-    """Linear-hat weights of each point's four nodes: (i0, j0, wx0, wx1, wy0, wy1)."""
-    fx, fy = x[:, 0] / h, x[:, 1] / h
-    i0 = np.clip(np.floor(fx).astype(np.int64), 0, nx - 1)
-    j0 = np.clip(np.floor(fy).astype(np.int64), 0, ny - 1)
-    tx, ty = np.clip(fx - i0, 0.0, 1.0), np.clip(fy - j0, 0.0, 1.0)
-    return i0, j0, 1.0 - tx, tx, 1.0 - ty, ty
+def _weights(x: np.ndarray, shape: str, h: float, lp: float):
+    """The engine's shape functions (engine/shapes.py) in numpy: per point the index of its first
+    node on the grid with its PAD ghost nodes, and the per-axis weights (n, support, 2)."""
+    from sandbox.engine.interaction import shape_1d
+    from sandbox.engine.shapes import support
+    from sandbox.engine.simulation import PAD
+    ns = support(shape)
+    g = np.asarray(x, dtype=np.float64) / h
+    base = np.floor(g - (0.0 if shape == "linear" else 0.5)).astype(np.int64)
+    f = g - base
+    w = np.stack([shape_1d(shape, f - k, lp) for k in range(ns)], axis=1)
+    return base + PAD, w
 
 
-def volume_fractions(xs: list[np.ndarray], vols: list[np.ndarray], h: float, nx: int, ny: int
-                     ) -> list[np.ndarray]:
-    """Each phase's volume fraction at each of its particles and at every other phase's: returns
-    per phase k the array phi_k at the points of every phase, concatenated in phase order."""
-    vint = np.full((nx + 1, ny + 1), h * h)
-    vint[0, :] *= 0.5; vint[-1, :] *= 0.5; vint[:, 0] *= 0.5; vint[:, -1] *= 0.5
-    allx = np.concatenate(xs) if xs else np.zeros((0, 2))
-    wq = _hat_weights(allx, h, nx, ny)
+def nodal_fractions(xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=0.25):
+    """Each phase's nodal volume fraction on the grid with its ghost nodes, by the engine's rule
+    (physics.md section 3, Simulation._p2g and _phi): phi_I = sum_p N_I(x_p) V_p / integral N_I,
+    V_p a porous phase's grain volume and any other phase's current volume; a pore fluid's
+    phi is n_I times that, n_I = 1 - the porous phases' fractions, clamped to [N_MIN, 1]. For a
+    state the engine has no nodal fields of (before its first step, or one phase alone)."""
+    from sandbox.engine.interaction import node_integrals_1d
+    from sandbox.engine.simulation import N_MIN, PAD
+    vint = np.outer(node_integrals_1d(shape, nx, h, lp, PAD),
+                    node_integrals_1d(shape, ny, h, lp, PAD))
     out = []
     for x, vol in zip(xs, vols):
-        g = np.zeros((nx + 1, ny + 1))
+        g = np.zeros_like(vint)
         if len(x):
-            i0, j0, ax, bx, ay, by = _hat_weights(x, h, nx, ny)
-            for di, wx in ((0, ax), (1, bx)):
-                for dj, wy in ((0, ay), (1, by)):
-                    np.add.at(g, (i0 + di, j0 + dj), wx * wy * vol)
-        phi = g / vint
-        i0, j0, ax, bx, ay, by = wq
-        out.append(ax * ay * phi[i0, j0] + bx * ay * phi[i0 + 1, j0]
-                   + ax * by * phi[i0, j0 + 1] + bx * by * phi[i0 + 1, j0 + 1])
+            base, w = _weights(x, shape, h, lp)
+            ns = w.shape[1]
+            for a in range(ns):
+                for b in range(ns):
+                    np.add.at(g, (base[:, 0] + a, base[:, 1] + b), w[:, a, 0] * w[:, b, 1] * vol)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out.append(np.where(vint > 0, g / vint, 0.0))
+    if any(pore_fluid):
+        n = np.clip(1.0 - sum(out[i] for i, q in enumerate(porous) if q), N_MIN, 1.0)
+        out = [phi * n if q else phi for phi, q in zip(out, pore_fluid)]
     return out
 
 
-READ = ("x", "v", "mass", "volume", "pressure", "plastic_strain", "active")
+def at_particles(phi: np.ndarray, x: np.ndarray, shape: str, h: float, lp: float) -> np.ndarray:
+    """A nodal field (grid with ghost nodes) interpolated to points with the shape functions."""
+    if len(x) == 0:
+        return np.zeros(0)
+    base, w = _weights(x, shape, h, lp)
+    ns = w.shape[1]
+    out = np.zeros(len(x))
+    for a in range(ns):
+        for b in range(ns):
+            out += w[:, a, 0] * w[:, b, 1] * phi[base[:, 0] + a, base[:, 1] + b]
+    return out
+
+
+def engine_fractions(sim, xs: list[np.ndarray], vols: list[np.ndarray]) -> list[np.ndarray]:
+    """Each phase's nodal volume fraction as the physics uses it (ghost nodes included): the
+    engine's own (Simulation.nodal, the fields of its last step: what the drag, the pore
+    pressure and max_saturation read) once it has stepped with several phases, else the same
+    rule in numpy from the particles (nodal_fractions)."""
+    if sim.multiphase and sim.steps > 0:
+        return [sim.nodal(i, ghosts=True)["phi"] for i in range(sim.nphase)]
+    scn = sim.scenario
+    porous = [i in sim.porous_ids for i in range(sim.nphase)]
+    pore = [i in sim.pore_fluid_ids for i in range(sim.nphase)]
+    return nodal_fractions(xs, vols, porous, pore, scn.domain.h, *scn.domain.cells,
+                           shape=sim.shape, lp=0.5 / scn.numerics.particles_per_cell)
+
+
+READ = ("x", "v", "mass", "volume", "J", "pressure", "plastic_strain", "active")
 
 
 def capture(sim, static: dict, index: int) -> Snapshot:
-    """The simulation's state now, as a Snapshot (float32 arrays; reads the particles once)."""
+    """The simulation's state now, as a Snapshot (float32 arrays; reads the particles once).
+    volume_fraction and saturation are the engine's nodal fields (engine_fractions; saturation
+    the sum over the phases, as Simulation.saturation) interpolated to each particle with the
+    engine's shape functions."""
     scn = sim.scenario
     parts = [sim.particles(i, include_inactive=True, fields=READ) for i in range(sim.nphase)]
     act = [p["active"].astype(bool) for p in parts]
     xs = [p["x"][a] for p, a in zip(parts, act)]
-    vols = [p["volume"][a] for p, a in zip(parts, act)]
-    phis = volume_fractions(xs, vols, scn.domain.h, *scn.domain.cells)
-    counts = np.cumsum([0] + [len(x) for x in xs])
-    saturation = sum(phis) if phis else None
+    # the volume a particle fills: a skeleton's grains keep theirs, V0 (docs/seepage.md)
+    vols = [p["volume"][a] / p["J"][a] if i in sim.porous_ids else p["volume"][a]
+            for i, (p, a) in enumerate(zip(parts, act))]
+    nodal = engine_fractions(sim, xs, vols)
+    sat_nodes = sum(nodal) if nodal else None
+    lp = 0.5 / scn.numerics.particles_per_cell
     snap = Snapshot(meta={**static, "index": index, "time": float(sim.time),
                           "step": int(sim.steps), "settings": _settings(sim)})
     for i, (name, p, a) in enumerate(zip(sim.phase_names, parts, act)):
         n = len(a)
         own = np.zeros(n); sat = np.zeros(n)
-        own[a] = phis[i][counts[i]:counts[i + 1]]
-        sat[a] = saturation[counts[i]:counts[i + 1]]
+        own[a] = at_particles(nodal[i], xs[i], sim.shape, scn.domain.h, lp)
+        sat[a] = at_particles(sat_nodes, xs[i], sim.shape, scn.domain.h, lp)
         f32 = np.float32
         snap.phases[name] = {
             "x": p["x"].astype(f32), "v": p["v"].astype(f32),

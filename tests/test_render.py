@@ -196,12 +196,22 @@ def test_volume_fractions_fill_the_box_and_add_up():
     h, nx, ny = 0.1, 10, 5
     x = _block(0.0, 0.0, 1.0, 0.5, h / 2).astype(float)
     vol = np.full(len(x), (h / 2) ** 2)
-    (phi,) = snp.volume_fractions([x], [vol], h, nx, ny)
+
+    def at(phis, pts):
+        return [snp.at_particles(phi, pts, "linear", h, 0.25) for phi in phis]
+
+    (phi,) = at(snp.nodal_fractions([x], [vol], [False], [False], h, nx, ny), x)
     assert np.allclose(phi, 1.0)                          # walls included
     half = [x[x[:, 0] < 0.5], x[x[:, 0] >= 0.5]]
-    a, b = snp.volume_fractions(half, [vol[: len(half[0])], vol[: len(half[1])]], h, nx, ny)
+    a, b = at(snp.nodal_fractions(half, [vol[: len(half[0])], vol[: len(half[1])]],
+                                  [False] * 2, [False] * 2, h, nx, ny), np.concatenate(half))
     assert np.allclose(a + b, 1.0)
     assert a[: len(half[0])].min() >= 0.5 - 1e-12
+    # a pore fluid fills n of its mixture volume: over a porous phase of grain fraction 0.6
+    # (porosity 0.4) it reads 0.4 and the two sum to 1
+    st, wa = at(snp.nodal_fractions([x, x], [0.6 * vol, vol], [True, False], [False, True],
+                                    h, nx, ny), x)
+    assert np.allclose(st, 0.6) and np.allclose(wa, 0.4)
 
 
 def test_progress_bar_on_a_terminal_one_line_off_it(monkeypatch):
