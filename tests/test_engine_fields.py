@@ -127,3 +127,23 @@ def test_phases_flag_names_a_phase_of_the_scene(tmp_path, capsys):
     assert err == ["--phases: expected names of filter_stone's phases (stone, water), "
                    "found 'sand'"]
     assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def test_a_runs_phases_are_kept_for_render_again():
+    from sandbox.render import options_from_meta
+    meta = saturated_column().meta
+    assert options_from_meta(meta).phases is None
+    meta["render"] = {"phases": ["water", "soil"]}
+    assert options_from_meta(meta).phases == ("water", "soil")
+    assert options_from_meta(meta, phases=("soil",)).phases == ("soil",)
+
+
+def test_the_window_draws_the_phases_asked_for(tmp_path):
+    from sandbox.play import Controller
+    ctrl = Controller(load_scenario("permeameter", ["domain.cells=[8,16]"]), size=(512, 512),
+                      out_dir=tmp_path,
+                      phases=("water", "stone"))
+    try:
+        assert ctrl.renderer.order == [1, 0]                # the stone over its water
+    finally:
+        ctrl.close()
