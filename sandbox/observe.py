@@ -446,11 +446,13 @@ def seepage_pressure(y: np.ndarray, surface: float, z0: float, z1: float, rho: f
                      g: float) -> np.ndarray:
     """The 1-D seepage solution's pressure (compression positive, as the engine's `pressure`)
     for water standing to `surface` over a stone from z0 (its outlet, drained to p = 0) to z1:
-    hydrostatic rho g (surface - y) in the pool, rho g h (y - z0) / L in the stone (the total
-    head falls linearly from h + L to 0 across it), h = surface - z1 the pool's depth."""
+    hydrostatic rho g (surface - y) in the pool (0 above the mean surface, where a wavy
+    surface's crests stand), rho g h (y - z0) / L in the stone (the total head falls linearly
+    from h + L to 0 across it), h = surface - z1 the pool's depth."""
     y = np.asarray(y, dtype=np.float64)
     h, L = max(surface - z1, 0.0), z1 - z0
-    return np.where(y >= z1, rho * g * (surface - y), rho * g * h * (y - z0) / L)
+    return np.where(y >= z1, rho * g * np.maximum(surface - y, 0.0),
+                    rho * g * h * (y - z0) / L)
 
 
 def steady_start(t, outflow, base: float, given: bool) -> float:
