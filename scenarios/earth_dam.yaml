@@ -6,6 +6,9 @@
 # along a shear band (colour by plastic_strain to see it): a Teton-like failure on first filling.
 # Metrics (observer embankment): the seepage front's progress along the base (front_time.25 to
 # breakthrough_time) and the downstream toe's displacement; the same embankment dry stands.
+# pressure_scatter.water: the reservoir water's pressure noise over rho g H (H = 0.5, its depth),
+# averaged over the second half of the run (issue 15). --phases soil --color-by saturation shows
+# the embankment with its phreatic surface (the water drawn last would hide it).
 name: earth_dam
 description: A reservoir seeps through a weak earth embankment; its downstream face wets and sloughs.
 domain: {size: [3.0, 1.0], cells: [72, 24]}
