@@ -27,6 +27,7 @@ from the particles. So a picture shows what max_saturation says.
 from __future__ import annotations
 
 import base64
+import functools
 import io
 import json
 import math
@@ -153,16 +154,25 @@ def _weights(x: np.ndarray, shape: str, h: float, lp: float):
     return base + PAD, w
 
 
+@functools.lru_cache(maxsize=16)
+def _node_integrals(shape: str, nx: int, ny: int, h: float, lp: float) -> np.ndarray:
+    """The integral of each node's shape function over the box (ghost nodes included), as the
+    engine's (interaction.node_integrals_1d); cached: it is a Python loop over the nodes."""
+    from sandbox.engine.interaction import node_integrals_1d
+    from sandbox.engine.simulation import PAD
+    out = np.outer(node_integrals_1d(shape, nx, h, lp, PAD), node_integrals_1d(shape, ny, h, lp, PAD))
+    out.setflags(write=False)
+    return out
+
+
 def nodal_fractions(xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=0.25):
     """Each phase's nodal volume fraction on the grid with its ghost nodes, by the engine's rule
     (physics.md section 3, Simulation._p2g and _phi): phi_I = sum_p N_I(x_p) V_p / integral N_I,
     V_p a porous phase's grain volume and any other phase's current volume; a pore fluid's
     phi is n_I times that, n_I = 1 - the porous phases' fractions, clamped to [N_MIN, 1]. For a
     state the engine has no nodal fields of (before its first step, or one phase alone)."""
-    from sandbox.engine.interaction import node_integrals_1d
-    from sandbox.engine.simulation import N_MIN, PAD
-    vint = np.outer(node_integrals_1d(shape, nx, h, lp, PAD),
-                    node_integrals_1d(shape, ny, h, lp, PAD))
+    from sandbox.engine.simulation import N_MIN
+    vint = _node_integrals(shape, int(nx), int(ny), float(h), float(lp))
     out = []
     for x, vol in zip(xs, vols):
         g = np.zeros_like(vint)
@@ -180,16 +190,18 @@ def nodal_fractions(xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=
     return out
 
 
-def at_particles(phi: np.ndarray, x: np.ndarray, shape: str, h: float, lp: float) -> np.ndarray:
-    """A nodal field (grid with ghost nodes) interpolated to points with the shape functions."""
+def at_particles(fields, x: np.ndarray, shape: str, h: float, lp: float) -> list[np.ndarray]:
+    """Nodal fields (grids with ghost nodes) interpolated to points with the shape functions."""
     if len(x) == 0:
-        return np.zeros(0)
+        return [np.zeros(0) for _ in fields]
     base, w = _weights(x, shape, h, lp)
     ns = w.shape[1]
-    out = np.zeros(len(x))
+    out = [np.zeros(len(x)) for _ in fields]
     for a in range(ns):
         for b in range(ns):
-            out += w[:, a, 0] * w[:, b, 1] * phi[base[:, 0] + a, base[:, 1] + b]
+            wab, i, j = w[:, a, 0] * w[:, b, 1], base[:, 0] + a, base[:, 1] + b
+            for o, phi in zip(out, fields):
+                o += wab * phi[i, j]
     return out
 
 
@@ -230,8 +242,7 @@ def capture(sim, static: dict, index: int) -> Snapshot:
     for i, (name, p, a) in enumerate(zip(sim.phase_names, parts, act)):
         n = len(a)
         own = np.zeros(n); sat = np.zeros(n)
-        own[a] = at_particles(nodal[i], xs[i], sim.shape, scn.domain.h, lp)
-        sat[a] = at_particles(sat_nodes, xs[i], sim.shape, scn.domain.h, lp)
+        own[a], sat[a] = at_particles((nodal[i], sat_nodes), xs[i], sim.shape, scn.domain.h, lp)
         f32 = np.float32
         snap.phases[name] = {
             "x": p["x"].astype(f32), "v": p["v"].astype(f32),

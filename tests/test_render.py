@@ -198,7 +198,7 @@ def test_volume_fractions_fill_the_box_and_add_up():
     vol = np.full(len(x), (h / 2) ** 2)
 
     def at(phis, pts):
-        return [snp.at_particles(phi, pts, "linear", h, 0.25) for phi in phis]
+        return snp.at_particles(phis, pts, "linear", h, 0.25)
 
     (phi,) = at(snp.nodal_fractions([x], [vol], [False], [False], h, nx, ny), x)
     assert np.allclose(phi, 1.0)                          # walls included
