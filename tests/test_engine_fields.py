@@ -140,10 +140,11 @@ def test_a_runs_phases_are_kept_for_render_again():
 
 def test_the_window_draws_the_phases_asked_for(tmp_path):
     from sandbox.play import Controller
-    ctrl = Controller(load_scenario("permeameter", ["domain.cells=[8,16]"]), size=(512, 512),
-                      out_dir=tmp_path,
-                      phases=("water", "stone"))
+    ctrl = Controller(load_scenario("filter_stone", ["domain.cells=[16,16]"]), size=(512, 512),
+                      out_dir=tmp_path, phases=("water", "stone"))
     try:
         assert ctrl.renderer.order == [1, 0]                # the stone over its water
+        # the live metric names its phase (pressure_scatter.<phase>), with no figure yet
+        assert "pressure_scatter.water -" in ctrl.metric_text()
     finally:
         ctrl.close()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sandbox.observe import Darcy, Filter, PressureScatter, block_scatter
-from sandbox.scenario import load_scenario
+from sandbox.scenario import ScenarioError, load_scenario
 
 
 class FakeSim:
@@ -76,6 +76,18 @@ def test_pressure_scatter_window_defaults_to_the_second_half_of_the_run():
     sim = _dam_break_sim(0.0)
     ob = PressureScatter(sim, {"phase": "water"})
     assert (ob.t0, ob.t1) == (0.3, 0.6)
+
+
+@pytest.mark.parametrize("window, expected", [
+    ("[0.6,0.3]", "metrics.pressure_scatter.window=[0.6,0.3]: expected [t0, t1] with t0 < t1, "
+                  "found [0.6, 0.3]"),
+    ("[-1,0.3]", "metrics.pressure_scatter.window[0]: expected a number >= 0, found -1"),
+    ("[0.3]", "expected [t0, t1], each a number >= 0, found [0.3] (a list of 1)")])
+def test_a_bad_window_is_one_line(window, expected):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("dam_break", [f"metrics.pressure_scatter.window={window}"])
+    lines = str(info.value).splitlines()
+    assert len(lines) == 1 and expected in lines[0], lines
 
 
 # ------------------------------------------------------------------------- pressure_field_error
