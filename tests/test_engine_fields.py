@@ -148,3 +148,23 @@ def test_the_window_draws_the_phases_asked_for(tmp_path):
         assert "pressure_scatter.water -" in ctrl.metric_text()
     finally:
         ctrl.close()
+
+
+def test_render_again_with_phases_and_a_bad_name(tmp_path, capsys):
+    folder = tmp_path / "run"
+    (folder / snp.SNAP_DIR).mkdir(parents=True)
+    snp.write(saturated_column(), folder / snp.SNAP_DIR)
+    assert main(["render", str(folder), "--phases", "water,soil", "--video",
+                 str(tmp_path / "a.gif")]) == 0
+    from sandbox.video import read_frames
+    frame = read_frames(tmp_path / "a.gif")[0]
+    r = Renderer(saturated_column().meta, RenderOptions(size=(768, 384)))
+    px, py = r._pixels(np.array([[0.5, 0.25]]))
+    assert np.abs(frame[py[0], px[0]].astype(int) - SOIL).max() <= 12   # the soil on top
+    capsys.readouterr()
+    assert main(["render", str(folder), "--phases", "sand", "--video",
+                 str(tmp_path / "b.gif")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{folder}: --phases: expected distinct names of this scene's phases "
+                   f"(soil, water), found sand"]
+    assert not (tmp_path / "b.gif").exists()
