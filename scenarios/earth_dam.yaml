@@ -6,6 +6,9 @@
 # along a shear band (colour by plastic_strain to see it): a Teton-like failure on first filling.
 # Metrics (observer embankment): the seepage front's progress along the base (front_time.25 to
 # breakthrough_time) and the downstream toe's displacement; the same embankment dry stands.
+# pressure_scatter.water: the reservoir water's pressure noise over rho g H (H = 0.5, its depth),
+# averaged over the second half of the run (issue 15). --phases soil --color-by saturation shows
+# the embankment with its phreatic surface (the water drawn last would hide it).
 name: earth_dam
 description: A reservoir seeps through a weak earth embankment; its downstream face wets and sloughs.
 domain: {size: [3.0, 1.0], cells: [72, 24]}
@@ -23,5 +26,5 @@ phases:
     material: {model: fluid, density: 1.0, bulk_modulus: 400.0, viscosity: 0.0}
     bodies: [{shape: polygon, vertices: [[0.0, 0.0], [0.8, 0.0], [1.3, 0.5], [0.0, 0.5]]}]
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.3, porosity: 0.35}
-metrics: {embankment: {phase: water, soil: soil}}
+metrics: {embankment: {phase: water, soil: soil}, pressure_scatter: {phase: water}}
 render: {color_by: phase, size: [768, 256], fps: 20}

@@ -1,7 +1,9 @@
 # filter_stone: a water column above a dry fixed porous stone (porosity 0.4, hydraulic
 # conductivity 0.05) that it wets, seeps through and drains out of the open bottom (physics.md
 # sections 4 to 6). Metrics: drainage_rate beside darcy_rate, k (h + L) / L, once the water
-# runs out of the stone (observer darcy), and the largest saturation.
+# runs out of the stone (observer darcy), and the largest saturation; pressure_field_error
+# (observers darcy and filter): the water's pressure against the 1-D seepage solution, and
+# pressure_scatter.water its noise about 2 x 2-cell blocks (issue 15; README, Pressure metrics).
 name: filter_stone
 description: Water seeps into a dry porous stone and drains through it at Darcy's rate.
 domain: {size: [1.0, 1.0], cells: [32, 32]}
@@ -19,5 +21,6 @@ phases:
     material: {model: fluid, density: 1.0, bulk_modulus: 676.0, viscosity: 0.0}
     bodies: [{shape: box, min: [0.0, 0.25], max: [1.0, 0.75]}]
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.05, porosity: 0.4}
-metrics: {darcy: {phase: water, stone: stone}, saturation: {}, filter: {phase: water, stone: stone}}
+metrics: {darcy: {phase: water, stone: stone}, saturation: {}, filter: {phase: water, stone: stone},
+          pressure_scatter: {phase: water}}
 render: {color_by: saturation, size: [512, 512], fps: 30}
