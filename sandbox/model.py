@@ -161,7 +161,8 @@ class Interaction:
     volume_constraint: bool = True
     pairs: tuple[Pair, ...] = ()
     constraint_modulus: float | None = None     # None: the engine chooses
-    phi_at_particle: str = "nodal"              # one of PHI_AT_PARTICLE
+    phi_at_particle: str | None = None          # one of PHI_AT_PARTICLE; None: the scheme's
+    # default (engine/interaction.py: cell_linear for svf_capped, else nodal)
     # a fluid in the pores of porous phases: its volume fraction follows the pore space, its
     # continuity is the mixture's, and the pore pressure is shared with the skeleton
     # (engine/docs/seepage.md); false keeps the naive model (each phase its own continuity)

@@ -514,7 +514,7 @@ _INTERACTION = {
     "volume_constraint": (_Bool(), True),
     "pairs": (_Section(_PAIRS_WHAT, "pairs"), None),
     "constraint_modulus": (_Maybe(_POS), None),
-    "phi_at_particle": (_Choice(PHI_AT_PARTICLE), "nodal"),
+    "phi_at_particle": (_Maybe(_Choice(PHI_AT_PARTICLE)), None),   # None: the scheme's own
     "pore_pressure": (_Bool(), True),
     "pore_pressure_smoothing": (_Bool(), False),
 }

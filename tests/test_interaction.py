@@ -133,6 +133,55 @@ def test_scheme_drag_and_constraint_switch_while_running():
         sim.set_setting("scheme", "svf_nodal")
 
 
+def cell_linear_phi(sim, phase, x):
+    """physics.md section 3's cell-wise linear reconstruction of `phase` at points x, in numpy:
+    phi_0 + grad phi . (x - x_c), phi_0 = sum_{p in c} V_p / h^2,
+    grad phi = 12 / h^4 sum_{p in c} (x_p - x_c) V_p."""
+    h, top = sim.h, [sim.nx - 1, sim.ny - 1]
+    q = sim.particles(phase, fields=("x", "volume"))
+    c = np.clip(np.floor(q["x"] / h).astype(int), 0, top)
+    vol = np.zeros((sim.nx, sim.ny))
+    mom = np.zeros((sim.nx, sim.ny, 2))
+    np.add.at(vol, (c[:, 0], c[:, 1]), q["volume"])
+    np.add.at(mom, (c[:, 0], c[:, 1]), (q["x"] - (c + 0.5) * h) * q["volume"][:, None])
+    k = np.clip(np.floor(x / h).astype(int), 0, top)
+    grad = 12.0 / h ** 4 * mom[k[:, 0], k[:, 1]]
+    return vol[k[:, 0], k[:, 1]] / h ** 2 + np.einsum("ij,ij->i", grad, x - (k + 0.5) * h)
+
+
+def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
+    """svf_capped takes phi^b(x_p) from the cell-wise linear reconstruction by default and
+    clamps it to [0, 1] (physics.md sections 3, 4); an explicit phi_at_particle overrides it.
+    The drag factors sum_I N_I mu V_p phi^b(x_p) of a state, both sides of the pair, equal the
+    formula evaluated here in numpy. Once the disk's lattice has slid along beta's, the
+    reconstruction overshoots in partly filled cells, and the clamp removes some of it."""
+    mu = 4.0
+    for scheme, setting in (("svf_capped", None), ("svf_particle", "cell_linear")):
+        extra = {} if setting is None else {"phi_at_particle": setting}
+        sim = Simulation(two_bodies(scheme, mu=mu, interaction={
+            "scheme": scheme, "drag": mu, "volume_constraint": False, **extra}))
+        assert sim.phi_at_particle(scheme) == "cell_linear"
+        sim.advance(until=0.03)       # the disk's lattice slides h/4 along beta's
+        sim._estimate_drag()          # the drag factors of the present state
+        raw, clamped, peak = 0.0, 0.0, 0.0
+        for a, b in (("alpha", "beta"), ("beta", "alpha")):
+            q = sim.particles(a, fields=("x", "volume"))
+            phi = cell_linear_phi(sim, b, q["x"])
+            peak = max(peak, phi.max())
+            raw += mu * float((q["volume"] * phi).sum())
+            clamped += mu * float((q["volume"] * np.clip(phi, 0.0, 1.0)).sum())
+        expect = clamped if scheme == "svf_capped" else raw
+        assert float(sim.gdfac.to_numpy().sum()) == pytest.approx(expect, rel=1e-12)
+        if scheme == "svf_capped":
+            # measured (h = 1/16, t = 0.03): phi^b up to 1.64 at the particles, and the clamp
+            # takes 15% off the drag factors (0.293 against 0.343)
+            assert peak > 1.3
+            assert clamped < (1 - 0.07) * raw
+    assert Simulation(two_bodies("svf_capped", interaction={
+        "scheme": "svf_capped", "drag": mu, "phi_at_particle": "nodal"})).phi_at_particle(
+        "svf_capped") == "nodal"
+
+
 def test_drag_from_hydraulic_conductivity_depends_on_the_form():
     scn = load_scenario("porous_settling", ["interaction.hydraulic_conductivity=0.01",
                                             "interaction.porosity=0.4"])

@@ -84,7 +84,7 @@ def test_minimal_document_loads_with_defaults():
     assert sc.interaction.scheme == "none" and sc.interaction.porosity is None
     assert sc.interaction.volume_constraint is True
     assert sc.interaction.pairs == () and sc.interaction.constraint_modulus is None
-    assert sc.interaction.phi_at_particle == "nodal"
+    assert sc.interaction.phi_at_particle is None      # the scheme's own default
     assert sc.anti_locking == "none"
     assert sc.render.size == (768, 384) and sc.render.fps == 30
     assert dict(sc.metrics) == {}

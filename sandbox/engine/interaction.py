@@ -13,6 +13,17 @@ CODE = {name: i for i, name in enumerate(SCHEMES)}
 NODE_BASED = (CODE["bangbang_node"], CODE["svf_node"])
 PARTICLE_BASED = (CODE["bangbang_particle"], CODE["svf_particle"], CODE["svf_capped"])
 SVF = (CODE["svf_node"], CODE["svf_particle"], CODE["svf_capped"])
+# phi^b at a particle (physics.md section 4) when interaction.phi_at_particle is not given: the
+# capped scheme clamps the cell-wise linear reconstruction of section 3, which overshoots [0, 1]
+# in partly filled cells (with the nodal field the clamp never acts); the others take the nodal
+# field
+PHI_AT_PARTICLE_DEFAULT = {"svf_capped": "cell_linear"}
+
+
+def phi_at_particle(scheme: str, setting: str | None) -> str:
+    """How a particle-based SVF scheme evaluates phi^b(x_p): the scene's setting, else the
+    scheme's own default."""
+    return setting if setting is not None else PHI_AT_PARTICLE_DEFAULT.get(scheme, "nodal")
 
 
 def pairs_of(nphase: int) -> list[tuple[int, int]]:

@@ -154,7 +154,12 @@ class Simulation:
         # --- interaction (physics.md sections 3, 4, 6): only scenes with more than one phase ---
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
-        self.phi_mode = scn.interaction.phi_at_particle
+        self.phi_mode = scn.interaction.phi_at_particle     # None: each scheme's default
+        # the cell-wise reconstruction is gathered unless every scheme is told to use nodal phi
+        # (a scene may switch to svf_capped, whose default it is, between steps)
+        self.cell_phi = self.multiphase and self.phi_mode != "nodal"
+        self._cell_phi_of = {ia.CODE[s]: self.phi_at_particle(s) == "cell_linear"
+                             for s in ia.SCHEMES}    # per scheme code, for the kernels
         if self.multiphase:
             npair = len(self.pairs)
             self.gvol = ti.field(fp, shape=gshape)                        # sum N V_p
@@ -411,6 +416,8 @@ class Simulation:
         if self.multiphase:
             eff.append("volume_fractions")
             eff += [f"interaction:{s}" for s in sorted(self.schemes_compiled) if s != "none"]
+            eff += [f"phi_at_particle:{s}={self.phi_at_particle(s)}"
+                    for s in sorted(self.schemes_compiled) if s in ("svf_particle", "svf_capped")]
             if self.volume_constraint:
                 eff.append("volume_constraint")
             if self.pore_mode:
@@ -519,7 +526,7 @@ class Simulation:
             if ti.static(self.pore_mode):
                 for I in ti.grouped(ti.ndrange(*self.gfs.shape)):
                     self.gfs[I] = ti.Vector.zero(self.fp, 2)
-            if ti.static(self.phi_mode == "cell_linear"):
+            if ti.static(self.cell_phi):
                 for I in ti.grouped(ti.ndrange(*self.cvol.shape)):
                     self.cvol[I] = 0.0
                     self.cmom[I] = ti.Vector.zero(self.fp, 2)
@@ -566,7 +573,7 @@ class Simulation:
                         self.gf[ph, node[0], node[1]] += force
                     if ti.static(self.multiphase):
                         self.gvol[ph, node[0], node[1]] += N * pvol
-                if ti.static(self.multiphase and self.phi_mode == "cell_linear"):
+                if ti.static(self.cell_phi):
                     c, xc = self._cell(xp)
                     self.cvol[ph, c[0], c[1]] += pvol
                     self.cmom[ph, c[0], c[1]] += (xp - xc) * pvol
@@ -797,12 +804,17 @@ class Simulation:
                    ti.Vector([self.nx - 1, self.ny - 1]))
         return c, (ti.cast(c, self.fp) + 0.5) * self.h
 
+    def phi_at_particle(self, scheme: str) -> str:
+        """How `scheme` evaluates phi^b(x_p): interaction.phi_at_particle, else the scheme's
+        default (cell_linear for svf_capped, nodal otherwise)."""
+        return ia.phi_at_particle(scheme, self.phi_mode)
+
     @ti.func
-    def _phi_at(self, b, xp, base, w):
-        """phi of phase b at a point: from the nodal field, or the cell-wise linear
-        reconstruction phi_0 + grad phi . (x - x_c) (section 3), as the scene chose."""
+    def _phi_at(self, b, xp, base, w, cell: ti.template()):
+        """phi of phase b at a point: from the nodal field, or (cell) the cell-wise linear
+        reconstruction phi_0 + grad phi . (x - x_c) (section 3)."""
         phi = ti.cast(0.0, self.fp)
-        if ti.static(self.phi_mode == "cell_linear"):
+        if ti.static(cell):
             c, xc = self._cell(xp)
             h2 = self.h * self.h
             grad = (12.0 / (h2 * h2)) * self.cmom[b, c[0], c[1]]
@@ -820,8 +832,8 @@ class Simulation:
     def _particle_drag(self, scheme: ti.template()):
         """One-sided particle sums (section 4): on each particle p of phase a from phase b,
         N_I mu (v_h^b(x_p) - v_p) V_p, times phi^b(x_p) for SVF (clamped to [0, 1] when
-        capped), where b is present at x_p. v_h^b is b's nodal velocity averaged over the
-        particle's nodes that carry b's mass."""
+        capped; phi_at_particle says which phi), where b is present at x_p. v_h^b is b's nodal
+        velocity averaged over the particle's nodes that carry b's mass."""
         ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             if self.active[p] == 1:
@@ -860,7 +872,8 @@ class Simulation:
                         if wsum > 0:
                             frac = ti.cast(1.0, self.fp)
                             if ti.static(scheme in ia.SVF):
-                                frac = self._phi_at(b, xp, base, w)
+                                frac = self._phi_at(b, xp, base, w,
+                                                    ti.static(self._cell_phi_of[scheme]))
                                 if ti.static(scheme == ia.CODE["svf_capped"]):
                                     frac = ti.min(ti.max(frac, 0.0), 1.0)
                             factor = mu * vol * frac
