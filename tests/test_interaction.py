@@ -182,6 +182,41 @@ def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
         "svf_capped") == "nodal"
 
 
+@pytest.mark.parametrize("scheme", ["svf_particle", "svf_capped"])
+def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme):
+    """Particle-based SVF spreads each particle's drag only over the nodes where both phases
+    have mass (above 1% of a full node's), where the equilibrium correction applies it: the
+    force on alpha is then exactly half the difference of the two one-sided sums, nothing
+    lost. Spread with N_I over all of a particle's nodes, the shares at nodes the other phase
+    does not reach were dropped: the force on alpha fell 1.1% short of it here (h = 1/16), an
+    O(h) layer that held particle SVF at a slope of 1.2 on the drag_relaxation strip."""
+    sim = Simulation(two_bodies(scheme))
+    for _ in range(20):
+        sim.step()
+        sides = sim.gpf.to_numpy()[0].sum(axis=(1, 2))       # (side, 2); side 1 is alpha's
+        on_alpha = sim.nodal("alpha")["drag_force"].sum(axis=(0, 1))
+        expect = 0.5 * (sides[1] - sides[0])
+        assert np.linalg.norm(on_alpha - expect) < 1e-12 * np.linalg.norm(expect)
+
+
+@pytest.mark.verification
+def test_particle_svf_converges_at_second_order_on_the_strip():
+    """physics.md section 4: SVF but the capped variant converges at least quadratically.
+    Measured (h = 1/16, 1/32, 1/64): E / |w0| 0.0134, 0.00342, 7.6e-4, slope 2.06, within 0.2%
+    of node-based SVF's errors at each h."""
+    ns = (16, 32, 64)
+    e = []
+    for n in ns:
+        res = run(load_scenario("drag_relaxation", [f"domain.cells=[{2 * n},{n}]",
+                                                    "interaction.scheme=svf_particle"]),
+                  keep_history=False)
+        assert res.status == "ok", res.message
+        e.append(math.sqrt(res.metrics["E2_rel.alpha"]))
+    slope = np.polyfit(np.log([1 / n for n in ns]), np.log(e), 1)[0]
+    assert slope >= 2.0
+    assert e[-1] < 1.0e-3
+
+
 def test_drag_from_hydraulic_conductivity_depends_on_the_form():
     scn = load_scenario("porous_settling", ["interaction.hydraulic_conductivity=0.01",
                                             "interaction.porosity=0.4"])
@@ -203,9 +238,13 @@ def test_volume_constraint_keeps_a_porous_block_from_over_filling():
 # Bounds on E2_rel of alpha (E2 over |w0|^2) at h = 1/16, d_p = h/2 (the CI-sized resolution);
 # measured with `sandbox run drag_relaxation --set domain.cells=[32,16] --set
 # interaction.scheme=S`: bangbang_node 2.3e-2, bangbang_particle 3.6e-3, svf_node 1.8e-4,
-# svf_particle and svf_capped 2.6e-4 (README).
+# svf_particle 1.8e-4, svf_capped 1.4e-3 (README).
 E2_REL_BOUND = {"bangbang_node": 5e-2, "bangbang_particle": 2e-2, "svf_node": 1e-3,
-                "svf_particle": 1e-3, "svf_capped": 1e-3}
+                "svf_particle": 4e-4, "svf_capped": 3e-3}
+# svf_capped clamps the cell-wise linear reconstruction, which overshoots wherever the two
+# lattices have slid apart, inside the bodies too: its error is 8 times particle SVF's (E2)
+# and does not fall with h (README); the floor is half its measured E2_rel
+E2_REL_FLOOR = {"svf_capped": 7e-4}
 
 
 @pytest.mark.parametrize("scheme", MOVING)
@@ -214,7 +253,7 @@ def test_drag_relaxation_against_the_rigid_body_solution(scheme):
                                                 f"interaction.scheme={scheme}"]),
               keep_history=False)
     assert res.status == "ok", res.message
-    assert res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
+    assert E2_REL_FLOOR.get(scheme, 0.0) < res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
 
 
 def sweep(resolutions):

@@ -829,11 +829,25 @@ class Simulation:
         return phi
 
     @ti.func
+    def _pair_acts(self, a, b, node):
+        """Whether the pair (a, b) acts at a node: both phases above 1% of a full node's mass,
+        the condition under which _grid_update_multi applies the equilibrium correction."""
+        return (self.gm[a, node[0], node[1]] > self.m_min[a]
+                and self.gm[b, node[0], node[1]] > self.m_min[b])
+
+    @ti.func
     def _particle_drag(self, scheme: ti.template()):
         """One-sided particle sums (section 4): on each particle p of phase a from phase b,
         N_I mu (v_h^b(x_p) - v_p) V_p, times phi^b(x_p) for SVF (clamped to [0, 1] when
         capped; phi_at_particle says which phi), where b is present at x_p. v_h^b is b's nodal
-        velocity averaged over the particle's nodes that carry b's mass."""
+        velocity averaged over the particle's nodes that carry b's mass. SVF spreads the
+        particle's force over the nodes where the pair acts (both phases above 1% of a full
+        node's mass), with weights N_I renormalised over them: spread with N_I over all its
+        nodes, the shares at nodes the other phase does not reach were dropped there (1.7% of
+        the drag at h = 1/32 on the drag_relaxation strip, an O(h) layer that held particle
+        SVF at a slope of 1.2). Bang-bang keeps N_I: its O(h) over-count of the shared volume
+        is what the dropped shares partly offset (renormalised, its error grew from 0.034 to
+        0.056 at h = 1/32; docs/model.md)."""
         ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             if self.active[p] == 1:
@@ -861,15 +875,21 @@ class Simulation:
                         mu = self.mu[k]
                     if mu > 0:
                         wsum = ti.cast(0.0, self.fp)
+                        ssum = ti.cast(0.0, self.fp)
                         vb = ti.Vector.zero(self.fp, 2)
                         for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
                             node = self._node(base, a_, b_)
                             m = self.gm[b, node[0], node[1]]
+                            N = w[a_, 0] * w[b_, 1]
                             if m > 0:
-                                N = w[a_, 0] * w[b_, 1]
                                 wsum += N
                                 vb += N * self.gp[b, node[0], node[1]] / m
-                        if wsum > 0:
+                            if ti.static(scheme in ia.SVF):
+                                if self._pair_acts(a, b, node):
+                                    ssum += N
+                            else:
+                                ssum = 1.0
+                        if wsum > 0 and ssum > 0:
                             frac = ti.cast(1.0, self.fp)
                             if ti.static(scheme in ia.SVF):
                                 frac = self._phi_at(b, xp, base, w,
@@ -882,6 +902,8 @@ class Simulation:
                             for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
                                 node = self._node(base, a_, b_)
                                 N = w[a_, 0] * w[b_, 1]
+                                if ti.static(scheme in ia.SVF):
+                                    N = N / ssum if self._pair_acts(a, b, node) else 0.0
                                 self.gpf[k, side, node[0], node[1]] += N * force
                                 self.gdfac[k, node[0], node[1]] += N * factor
 
