@@ -97,9 +97,13 @@ class NodeParticle(Lesson):
         kept to round-off, as the drift column shows.
 
         Accuracy is a separate question: the particle-based sums see where the particles are
-        inside a cell, which helps bang-bang (it no longer counts a whole cell as shared), but
-        for SVF they smear the drag over the interpolated velocities and lose the node-based
-        scheme's second order (README, Drag between phases).
+        inside a cell, which helps bang-bang (it no longer counts a whole cell as shared). For
+        SVF the particle sum over alpha's particles of phi_beta(x_p) V_p is the node-based
+        sum of h^2 phi_alpha phi_beta, the same shared volume, and since each particle's drag
+        goes only to the nodes where both phases are present, particle-based SVF is as
+        accurate as the node-based one and converges at second order too. Spread over all of
+        a particle's nodes instead, the shares at nodes the other phase does not reach were
+        lost, an O(h) layer (README, Drag between phases).
     """
 
     def run(self, ctx):
@@ -219,12 +223,15 @@ class NodeParticle(Lesson):
                 f"{family}: the particle-based error is "
                 f"{compared(sc[part]['E_rel'], sc[node]['E_rel'])} than the node-based "
                 f"({num(sc[part]['E_rel'])} against {num(sc[node]['E_rel'])}).", True))
+        svf = ("svf_node", "svf_particle")
+        gap = abs(sc["svf_particle"]["E_rel"] / sc["svf_node"]["E_rel"] - 1.0)
         findings.append(Finding(
-            "best", f"The node-based SVF is the most accurate of the four (E = "
-                    f"{num(sc['svf_node']['E_rel'])})." if best == "svf_node" else
-                    f"Here {best} is the most accurate, not the node-based SVF "
-                    f"({num(sc[best]['E_rel'])} against {num(sc['svf_node']['E_rel'])}).",
-            best == "svf_node"))
+            "best", f"SVF is the most accurate, node-based and particle-based alike (E = "
+                    f"{num(sc['svf_node']['E_rel'])} and {num(sc['svf_particle']['E_rel'])}, "
+                    f"{pct(gap)} apart)." if best in svf and gap < 0.05 else
+                    f"Here {best} is the most accurate (E = {num(sc[best]['E_rel'])}), and the "
+                    f"two SVF schemes are {pct(gap)} apart.",
+            best in svf and gap < 0.05))
         imp = [sc[s]["net_impulse"] for s in PARTICLE if sc[s].get("measured")]
         answer = None
         if imp:

@@ -116,7 +116,7 @@ def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(
     assert bb["measured"] and svf["measured"]
     assert bb["net_impulse"] > 1e-2 and bb["local_mismatch"] > 0.1
     assert svf["local_mismatch"] > 0.01
-    assert min(sc, key=lambda s: sc[s]["E_rel"]) == "svf_node"
+    assert min(sc, key=lambda s: sc[s]["E_rel"]) in ("svf_node", "svf_particle")
     assert sc["bangbang_particle"]["E_rel"] < sc["bangbang_node"]["E_rel"]
     agree(res, "momentum_kept", "imbalance_bangbang_particle", "imbalance_svf_particle", "best")
     assert res.observation.answer == "b"
