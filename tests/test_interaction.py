@@ -189,7 +189,7 @@ def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme):
     force on alpha is then exactly half the difference of the two one-sided sums, nothing
     lost. Spread with N_I over all of a particle's nodes, the shares at nodes the other phase
     does not reach were dropped: the force on alpha fell 1.1% short of it here (h = 1/16), an
-    O(h) layer that held particle SVF at a slope of 1.2 on the drag_relaxation strip."""
+    O(h) layer that held particle SVF at a slope of 1.28 on the drag_relaxation strip."""
     sim = Simulation(two_bodies(scheme))
     for _ in range(20):
         sim.step()
@@ -202,7 +202,7 @@ def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme):
 @pytest.mark.verification
 def test_particle_svf_converges_at_second_order_on_the_strip():
     """physics.md section 4: SVF but the capped variant converges at least quadratically.
-    Measured (h = 1/16, 1/32, 1/64): E / |w0| 0.0134, 0.00342, 7.6e-4, slope 2.06, within 0.2%
+    Measured (h = 1/16, 1/32, 1/64): E / |w0| 0.0134, 0.00342, 7.6e-4, slope 2.06, within 0.4%
     of node-based SVF's errors at each h."""
     ns = (16, 32, 64)
     e = []

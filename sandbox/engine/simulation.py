@@ -845,7 +845,7 @@ class Simulation:
         node's mass), with weights N_I renormalised over them: spread with N_I over all its
         nodes, the shares at nodes the other phase does not reach were dropped there (1.7% of
         the drag at h = 1/32 on the drag_relaxation strip, an O(h) layer that held particle
-        SVF at a slope of 1.2). Bang-bang keeps N_I: its O(h) over-count of the shared volume
+        SVF at a slope of 1.28). Bang-bang keeps N_I: its O(h) over-count of the shared volume
         is what the dropped shares partly offset (renormalised, its error grew from 0.034 to
         0.056 at h = 1/32; docs/model.md)."""
         ti.loop_config(serialize=self.serial_scatter)
