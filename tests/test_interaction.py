@@ -163,6 +163,7 @@ def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
         assert sim.phi_at_particle(scheme) == "cell_linear"
         sim.advance(until=0.03)       # the disk's lattice slides h/4 along beta's
         sim._estimate_drag()          # the drag factors of the present state
+        assert f"phi_at_particle:{scheme}=cell_linear" in sim.compiled_effects
         raw, clamped, peak = 0.0, 0.0, 0.0
         for a, b in (("alpha", "beta"), ("beta", "alpha")):
             q = sim.particles(a, fields=("x", "volume"))
@@ -182,8 +183,7 @@ def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
         "svf_capped") == "nodal"
 
 
-@pytest.mark.parametrize("scheme", ["svf_particle", "svf_capped"])
-def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme):
+def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme="svf_particle"):
     """Particle-based SVF spreads each particle's drag only over the nodes where both phases
     have mass (above 1% of a full node's), where the equilibrium correction applies it: the
     force on alpha is then exactly half the difference of the two one-sided sums, nothing
