@@ -133,6 +133,90 @@ def test_scheme_drag_and_constraint_switch_while_running():
         sim.set_setting("scheme", "svf_nodal")
 
 
+def cell_linear_phi(sim, phase, x):
+    """physics.md section 3's cell-wise linear reconstruction of `phase` at points x, in numpy:
+    phi_0 + grad phi . (x - x_c), phi_0 = sum_{p in c} V_p / h^2,
+    grad phi = 12 / h^4 sum_{p in c} (x_p - x_c) V_p."""
+    h, top = sim.h, [sim.nx - 1, sim.ny - 1]
+    q = sim.particles(phase, fields=("x", "volume"))
+    c = np.clip(np.floor(q["x"] / h).astype(int), 0, top)
+    vol = np.zeros((sim.nx, sim.ny))
+    mom = np.zeros((sim.nx, sim.ny, 2))
+    np.add.at(vol, (c[:, 0], c[:, 1]), q["volume"])
+    np.add.at(mom, (c[:, 0], c[:, 1]), (q["x"] - (c + 0.5) * h) * q["volume"][:, None])
+    k = np.clip(np.floor(x / h).astype(int), 0, top)
+    grad = 12.0 / h ** 4 * mom[k[:, 0], k[:, 1]]
+    return vol[k[:, 0], k[:, 1]] / h ** 2 + np.einsum("ij,ij->i", grad, x - (k + 0.5) * h)
+
+
+def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
+    """svf_capped takes phi^b(x_p) from the cell-wise linear reconstruction by default and
+    clamps it to [0, 1] (physics.md sections 3, 4); an explicit phi_at_particle overrides it.
+    The drag factors sum_I N_I mu V_p phi^b(x_p) of a state, both sides of the pair, equal the
+    formula evaluated here in numpy. Once the disk's lattice has slid along beta's, the
+    reconstruction overshoots in partly filled cells, and the clamp removes some of it."""
+    mu = 4.0
+    for scheme, setting in (("svf_capped", None), ("svf_particle", "cell_linear")):
+        extra = {} if setting is None else {"phi_at_particle": setting}
+        sim = Simulation(two_bodies(scheme, mu=mu, interaction={
+            "scheme": scheme, "drag": mu, "volume_constraint": False, **extra}))
+        assert sim.phi_at_particle(scheme) == "cell_linear"
+        sim.advance(until=0.03)       # the disk's lattice slides h/4 along beta's
+        sim._estimate_drag()          # the drag factors of the present state
+        assert f"phi_at_particle:{scheme}=cell_linear" in sim.compiled_effects
+        raw, clamped, peak = 0.0, 0.0, 0.0
+        for a, b in (("alpha", "beta"), ("beta", "alpha")):
+            q = sim.particles(a, fields=("x", "volume"))
+            phi = cell_linear_phi(sim, b, q["x"])
+            peak = max(peak, phi.max())
+            raw += mu * float((q["volume"] * phi).sum())
+            clamped += mu * float((q["volume"] * np.clip(phi, 0.0, 1.0)).sum())
+        expect = clamped if scheme == "svf_capped" else raw
+        assert float(sim.gdfac.to_numpy().sum()) == pytest.approx(expect, rel=1e-12)
+        if scheme == "svf_capped":
+            # measured (h = 1/16, t = 0.03): phi^b up to 1.64 at the particles, and the clamp
+            # takes 15% off the drag factors (0.293 against 0.343)
+            assert peak > 1.3
+            assert clamped < (1 - 0.07) * raw
+    assert Simulation(two_bodies("svf_capped", interaction={
+        "scheme": "svf_capped", "drag": mu, "phi_at_particle": "nodal"})).phi_at_particle(
+        "svf_capped") == "nodal"
+
+
+def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme="svf_particle"):
+    """Particle-based SVF spreads each particle's drag only over the nodes where both phases
+    have mass (above 1% of a full node's), where the equilibrium correction applies it: the
+    force on alpha is then exactly half the difference of the two one-sided sums, nothing
+    lost. Spread with N_I over all of a particle's nodes, the shares at nodes the other phase
+    does not reach were dropped: the force on alpha fell 1.1% short of it here (h = 1/16), an
+    O(h) layer that held particle SVF at a slope of 1.28 on the drag_relaxation strip."""
+    sim = Simulation(two_bodies(scheme))
+    for _ in range(20):
+        sim.step()
+        sides = sim.gpf.to_numpy()[0].sum(axis=(1, 2))       # (side, 2); side 1 is alpha's
+        on_alpha = sim.nodal("alpha")["drag_force"].sum(axis=(0, 1))
+        expect = 0.5 * (sides[1] - sides[0])
+        assert np.linalg.norm(on_alpha - expect) < 1e-12 * np.linalg.norm(expect)
+
+
+@pytest.mark.verification
+def test_particle_svf_converges_at_second_order_on_the_strip():
+    """physics.md section 4: SVF but the capped variant converges at least quadratically.
+    Measured (h = 1/16, 1/32, 1/64): E / |w0| 0.0134, 0.00342, 7.6e-4, slope 2.06, within 0.4%
+    of node-based SVF's errors at each h."""
+    ns = (16, 32, 64)
+    e = []
+    for n in ns:
+        res = run(load_scenario("drag_relaxation", [f"domain.cells=[{2 * n},{n}]",
+                                                    "interaction.scheme=svf_particle"]),
+                  keep_history=False)
+        assert res.status == "ok", res.message
+        e.append(math.sqrt(res.metrics["E2_rel.alpha"]))
+    slope = np.polyfit(np.log([1 / n for n in ns]), np.log(e), 1)[0]
+    assert slope >= 2.0
+    assert e[-1] < 1.0e-3
+
+
 def test_drag_from_hydraulic_conductivity_depends_on_the_form():
     scn = load_scenario("porous_settling", ["interaction.hydraulic_conductivity=0.01",
                                             "interaction.porosity=0.4"])
@@ -191,9 +275,13 @@ def test_volume_constraint_is_an_exchange_that_keeps_the_momentum():
 # Bounds on E2_rel of alpha (E2 over |w0|^2) at h = 1/16, d_p = h/2 (the CI-sized resolution);
 # measured with `sandbox run drag_relaxation --set domain.cells=[32,16] --set
 # interaction.scheme=S`: bangbang_node 2.3e-2, bangbang_particle 3.6e-3, svf_node 1.8e-4,
-# svf_particle and svf_capped 2.6e-4 (README).
+# svf_particle 1.8e-4, svf_capped 1.4e-3 (README).
 E2_REL_BOUND = {"bangbang_node": 5e-2, "bangbang_particle": 2e-2, "svf_node": 1e-3,
-                "svf_particle": 1e-3, "svf_capped": 1e-3}
+                "svf_particle": 4e-4, "svf_capped": 3e-3}
+# svf_capped clamps the cell-wise linear reconstruction, which overshoots wherever the two
+# lattices have slid apart, inside the bodies too: its error is 8 times particle SVF's (E2)
+# and does not fall with h (README); the floor is half its measured E2_rel
+E2_REL_FLOOR = {"svf_capped": 7e-4}
 
 
 @pytest.mark.parametrize("scheme", MOVING)
@@ -202,7 +290,7 @@ def test_drag_relaxation_against_the_rigid_body_solution(scheme):
                                                 f"interaction.scheme={scheme}"]),
               keep_history=False)
     assert res.status == "ok", res.message
-    assert res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
+    assert E2_REL_FLOOR.get(scheme, 0.0) < res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
 
 
 def sweep(resolutions):
