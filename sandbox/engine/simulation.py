@@ -164,11 +164,12 @@ class Simulation:
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
         self.phi_mode = scn.interaction.phi_at_particle     # None: each scheme's default
-        # the cell-wise reconstruction is gathered unless every scheme is told to use nodal phi
-        # (a scene may switch to svf_capped, whose default it is, between steps)
-        self.cell_phi = self.multiphase and self.phi_mode != "nodal"
-        self._cell_phi_of = {ia.CODE[s]: self.phi_at_particle(s) == "cell_linear"
-                             for s in ia.SCHEMES}    # per scheme code, for the kernels
+        # the cell-wise reconstruction is gathered only in the step variants of the schemes that
+        # read it (svf_capped by default; a compile-time choice, like the scheme itself)
+        # (per scheme code, for the kernels)
+        self._cell_phi_of = {
+            ia.CODE[s]: ia.CODE[s] in ia.SVF and ia.CODE[s] in ia.PARTICLE_BASED
+            and self.phi_at_particle(s) == "cell_linear" for s in ia.SCHEMES}
         if self.multiphase:
             npair = len(self.pairs)
             self.gvol = ti.field(fp, shape=gshape)                        # sum N V_p
@@ -517,7 +518,7 @@ class Simulation:
         return base + ti.Vector([a, b]) + PAD
 
     @ti.func
-    def _clear_grid(self):
+    def _clear_grid(self, scheme: ti.template()):
         ti.loop_config(serialize=self.serial_g)
         for I in ti.grouped(ti.ndrange(*self.gm.shape)):
             self.gm[I] = 0.0
@@ -538,13 +539,13 @@ class Simulation:
             if ti.static(self.pore_mode):
                 for I in ti.grouped(ti.ndrange(*self.gfs.shape)):
                     self.gfs[I] = ti.Vector.zero(self.fp, 2)
-            if ti.static(self.cell_phi):
+            if ti.static(self._cell_phi_of[scheme]):
                 for I in ti.grouped(ti.ndrange(*self.cvol.shape)):
                     self.cvol[I] = 0.0
                     self.cmom[I] = ti.Vector.zero(self.fp, 2)
 
     @ti.func
-    def _p2g(self, dt):
+    def _p2g(self, dt, scheme: ti.template()):
         ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             if self.active[p] == 1:
@@ -585,7 +586,7 @@ class Simulation:
                         self.gf[ph, node[0], node[1]] += force
                     if ti.static(self.multiphase):
                         self.gvol[ph, node[0], node[1]] += N * pvol
-                if ti.static(self.cell_phi):
+                if ti.static(self.multiphase and self._cell_phi_of[scheme]):
                     c, xc = self._cell(xp)
                     self.cvol[ph, c[0], c[1]] += pvol
                     self.cmom[ph, c[0], c[1]] += (xp - xc) * pvol
@@ -1398,8 +1399,8 @@ class Simulation:
         `scheme` and `constraint` are compile-time: one cached variant per choice, compiled on
         first use. Returns the next CFL step, or -1 if the state went unstable (see _scan)."""
         dt = ti.cast(dt_, self.fp)
-        self._clear_grid()
-        self._p2g(dt)
+        self._clear_grid(scheme)
+        self._p2g(dt, scheme)
         if ti.static(self.pore_mode):
             self._pore_forces()
         if ti.static(constraint):
@@ -1423,8 +1424,8 @@ class Simulation:
     @ti.kernel
     def _estimate_drag_kernel(self, scheme: ti.template()):
         """The particle schemes' drag rate of the current state (before a step has run)."""
-        self._clear_grid()
-        self._p2g(0.0)
+        self._clear_grid(scheme)
+        self._p2g(0.0, scheme)
         if ti.static(self.pore_mode):
             self._pore_forces()
         self._particle_drag(scheme)
