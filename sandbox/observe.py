@@ -628,7 +628,9 @@ class Consolidation(Observer):
     and 0.5 (the first output at or after each) the pore fluid's pressure, averaged per cell row
     inside the soil, against the series (convolved with the surcharge's ramp), over p0:
     consolidation_error (the largest over the three) and one figure per T_v; settlement_error:
-    the soil top's settlement at the last of them against the theory's, relative.
+    the soil top's settlement at the last of them against the theory's, relative;
+    consolidation_scatter.<T_v>: the pressure's RMS deviation from its row's mean, over p0 (what
+    the pore-pressure smoothing cures: rows of water crossing cells jump in pressure).
     c_v = (k / gamma_w) / (1 / E_oed + n / K_f) and the undrained share B = (1 / E_oed) /
     (1 / E_oed + n / K_f) take the fluid's compressibility into account (E_oed = K + 4 G / 3)."""
 
@@ -656,7 +658,7 @@ class Consolidation(Observer):
         dp = sim.h / scn.numerics.particles_per_cell
         self.top_rows = x[:, 1] > x[:, 1].max() - 0.5 * dp
         self.top0 = float(x[self.top_rows, 1].mean())
-        self.errors, self.settle = {}, None
+        self.errors, self.scatter, self.settle = {}, {}, None
 
     def reference(self, z, t):
         return terzaghi(self.z1 - z, t, self.H, self.cv, self.B * self.p0, self.ramp)
@@ -675,18 +677,22 @@ class Consolidation(Observer):
         z, p = d["x"][:, 1], d["pressure"]
         rows = np.floor((z - self.z0) / sim.h).astype(np.int64)
         nrow = int(np.floor(self.H / sim.h))
-        worst = 0.0
+        worst, dev = 0.0, []
         for r in range(nrow):
             m = rows == r
             if m.any():
                 ref = float(self.reference(np.array([z[m].mean()]), sim.time)[0])
                 worst = max(worst, abs(float(p[m].mean()) - ref) / self.p0)
+                dev.append((p[m] - p[m].mean()) / self.p0)
         self.errors[self.TV[k]] = worst
+        self.scatter[self.TV[k]] = (float(np.sqrt(np.mean(np.concatenate(dev) ** 2)))
+                                    if dev else math.nan)
         top = sim.particles(self.soil, fields=("x",))["x"][self.top_rows, 1].mean()
         self.settle = (self.top0 - float(top), self.settlement(sim.time))
 
     def finish(self, sim):
         out = {f"consolidation_error.{tv:g}": self.errors.get(tv, math.nan) for tv in self.TV}
+        out.update({f"consolidation_scatter.{tv:g}": self.scatter[tv] for tv in self.scatter})
         out["consolidation_error"] = (max(self.errors.values())
                                       if len(self.errors) == len(self.TV) else math.nan)
         out["settlement_error"] = (abs(self.settle[0] - self.settle[1]) / abs(self.settle[1])

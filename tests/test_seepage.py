@@ -245,9 +245,13 @@ def test_consolidation_other_porosity_and_permeability():
 @pytest.mark.verification      # 27 s; the fast tier keeps test_consolidation_follows_terzaghi
 def test_consolidation_without_smoothing_is_worse():
     """What the pressure smoothing buys (measured, README): stop the run at T_v = 0.2, where the
-    run without it is still stable, and compare with the scene as shipped."""
+    run without it is still stable, and compare the pressure's scatter within the cell rows
+    (what the smoothing cures) with the scene as shipped: 0.0146 against 0.0065 of p0. (The rows'
+    mean error is no measure of it: both runs drain a little faster than the series now that
+    the wall nodes' drag is right, 0.025 without and 0.037 with, so the row means say little
+    about the noise.)"""
     end = ["time.end=1.05"]
-    shipped = _metrics("consolidation", *end)["consolidation_error.0.2"]
+    shipped = _metrics("consolidation", *end)
     rough = _metrics("consolidation", *end, "interaction.pore_pressure_smoothing=false")
-    assert shipped < 0.05
-    assert rough["consolidation_error.0.2"] > shipped
+    assert shipped["consolidation_error.0.2"] < 0.05
+    assert rough["consolidation_scatter.0.2"] > 1.5 * shipped["consolidation_scatter.0.2"]
