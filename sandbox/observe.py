@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.model import Scenario
+from sandbox.engine.materials import biot_fast_wave_speed
 
 DATA = Path(__file__).resolve().parent / "data"
 PHASE_COLUMNS = ("mass", "px", "py", "vx", "vy", "ke")
@@ -542,6 +543,50 @@ class Consolidation(Observer):
         return out
 
 
+class Undrained(Observer):
+    """The undrained closed column (issue 15): a saturated elastic soil (`soil`) under the
+    surcharge p0 on its top, with no water let out anywhere. The load is shared as Skempton's
+    B, in 1-D (oedometric, plane strain) with incompressible grains B = (K_f / n) / (K_f / n +
+    E_oed), E_oed = K + 4 G / 3 (docs/seepage.md, "A closed loaded top"). undrained_ratio: the
+    pore fluid's pressure, averaged over its particles in the soil and over the outputs from
+    settle_time on, over B p0; undrained_ratio_spread: the standard deviation over those
+    outputs of that mean, over B p0 (the ringing left); skempton_B: B. settle_time defaults to
+    the ramp plus two undrained wave periods 4 H / c (c the Biot fast wave's speed)."""
+
+    def __init__(self, sim, params):
+        super().__init__(sim, params)
+        scn = sim.scenario
+        self.soil = params["soil"]
+        soil, fluid = scn.phase(self.soil), scn.phase(self.phase)
+        if soil.surcharge is None:
+            raise ValueError(f"metrics.undrained: expected a surcharge on phase "
+                             f"'{self.soil}', found none")
+        mat, n, Kf = soil.material, soil.porosity, fluid.material.bulk_modulus
+        E_oed = mat.bulk_modulus + 4.0 * mat.shear_modulus / 3.0
+        self.B = (Kf / n) / (Kf / n + E_oed)
+        self.p0 = soil.surcharge.pressure
+        self.z1 = _top(soil)
+        c = biot_fast_wave_speed(E_oed, mat.density, n, Kf, fluid.material.density)
+        period = 4.0 * (self.z1 - _bottom(soil)) / c
+        self.after = params.get("settle_time", soil.surcharge.ramp + 2.0 * period)
+        self.means = []
+
+    def sample(self, sim, diag):
+        if sim.time < self.after - 1e-12:
+            return
+        d = sim.particles(self.phase, fields=("x", "pressure"))
+        inside = d["x"][:, 1] < self.z1
+        if inside.any():
+            self.means.append(float(d["pressure"][inside].mean()))
+
+    def finish(self, sim):
+        ref = self.B * self.p0
+        m = np.array(self.means)
+        return {"undrained_ratio": float(m.mean() / ref) if len(m) else math.nan,
+                "undrained_ratio_spread": float(m.std() / ref) if len(m) else math.nan,
+                "skempton_B": self.B}
+
+
 def elastic_constants(material) -> tuple[float, float]:
     """Young's modulus and Poisson's ratio from the bulk and shear moduli."""
     K, G = material.bulk_modulus, material.shear_modulus
@@ -816,6 +861,7 @@ OBSERVERS = {
     "pore_pressure": PorePressure,
     "darcy": Darcy,
     "consolidation": Consolidation,
+    "undrained": Undrained,
     "cantilever": Cantilever,
     "leveling": Leveling,
     "filter": Filter,

@@ -110,6 +110,13 @@ class Simulation:
         self.pore_fluid_ids = fluids if self.pore_mode else ()
         self.has_surcharge = any(ph.surcharge is not None and ph.surcharge.pressure > 0
                                  and not ph.fixed for ph in scn.phases)
+        # a surcharge under a closed top (the undrained column): the loading plate is impermeable,
+        # so at the top side's nodes the pore fluids move normally with their skeletons
+        # (_closed_top_tie; docs/seepage.md, "A closed loaded top")
+        self.tie_ids = (tuple(i for i in self.porous_ids if not scn.phases[i].fixed)
+                        + self.pore_fluid_ids
+                        if self.pore_mode and self.has_surcharge
+                        and self.walls[3] != WALL["open"] else ())
 
         # --- particles: seed each phase, concatenate -----------------------------------
         seeds = [seed_phase(scn, i) for i in range(P)]
@@ -769,12 +776,35 @@ class Simulation:
                     vs = self._exchange_pair(i, j, dt, scheme, ms, vo, vs)
                 else:
                     vs = self._exchange_implicit(i, j, dt, scheme, ms, vs)
+            if ti.static(len(self.tie_ids) > 0):
+                if self._on_side(3, i, j):
+                    vs = self._closed_top_tie(ms, vs)
             for ph in ti.static(range(P)):
                 v_new = ti.Vector([vs[ph, 0], vs[ph, 1]]) * decay
                 if ms[ph] > 0 and self.fixed[ph] == 0:
                     v_new = self._walls(i, j, v_new)
                 self.gv[ph, i, j] = v_new
                 self.gw[ph, i, j] = ti.Vector([vo[ph, 0], vo[ph, 1]])
+
+    @ti.func
+    def _closed_top_tie(self, ms, vs_in):
+        """At a node of a closed top under a surcharge: the skeletons' and pore fluids' vertical
+        velocities set to their mass-weighted mean (momentum kept), as an impermeable loading
+        plate holds them: no water passes it. Without it the slip wall held the pore water while
+        the surcharge pushed the skeleton down beneath it: the wall took the water's share n p of
+        the pressure, the load balanced p0 = sigma' + (1 - n) p, and the column settled at
+        p = 1.62 p0 instead of Skempton's B p0 = 0.98 p0 (docs/seepage.md)."""
+        vs = vs_in
+        M = ti.cast(0.0, self.fp)
+        Py = ti.cast(0.0, self.fp)
+        for k in ti.static(self.tie_ids):
+            M += ms[k]
+            Py += ms[k] * vs[k, 1]
+        if M > 0:
+            for k in ti.static(self.tie_ids):
+                if ms[k] > 0:
+                    vs[k, 1] = Py / M
+        return vs
 
     @ti.func
     def _drag_factor(self, k: ti.template(), i, j, scheme: ti.template()):
