@@ -8,7 +8,11 @@
 # pressure over the column after the ramp and two wave periods, over B p0 (1 is exact). Before
 # the closed top's tie (the loading plate is impermeable: the water moves down with the
 # skeleton under it) the wall held the water while the skeleton was pushed down beneath it,
-# took the water's share n p, and the column settled at 1.62 p0 (p0 = sigma' + (1 - n) p).
+# took the water's share n p, and the column settled at 1.60 p0 (p0 = sigma' + (1 - n) p
+# predicts 1.62 p0). No pore_pressure_smoothing (consolidation needs it for rows of water that
+# cross cells; here nothing moves): with it the ratio reads 1.013 and, from t = 0.6 on, the
+# pressure of the closed column grows (doubling about every 0.1 s, unstable by t = 1.4; with or
+# without the tie), while without it the ratio stays 1.0054 to t = 1.5 at least.
 name: undrained_column
 description: Skempton's B - a loaded saturated soil column with a closed top carries p0 in its pore water.
 domain: {size: [0.125, 1.0], cells: [4, 32]}
@@ -25,6 +29,6 @@ phases:
   - name: water
     material: {model: fluid, density: 1.0, bulk_modulus: 2500.0, viscosity: 0.0}
     bodies: [{shape: box, min: [0.0, 0.0], max: [0.125, 1.0]}]
-interaction: {scheme: svf_node, drag: 333.333333, volume_constraint: false, pore_pressure_smoothing: true}
+interaction: {scheme: svf_node, drag: 333.333333, volume_constraint: false}
 metrics: {undrained: {phase: water, soil: soil}}
 render: {color_by: pressure, size: [128, 1024], fps: 30}

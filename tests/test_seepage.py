@@ -236,11 +236,11 @@ def test_consolidation_follows_terzaghi():
 def test_undrained_column_carries_skempton_b():
     """The closed column (issue 15): with no water let out, the pore water carries Skempton's
     B p0, B = (K_f / n) / (K_f / n + E_oed) = 6250 / 6350 (docs/seepage.md, "A closed loaded
-    top"). Measured 1.013 at t = 0.25 (1.639 before the closed top's tie: the slip wall held the
-    water and took its share n p); the tolerance 0.025 is below twice that distance."""
+    top"). Measured 1.0054 at t = 0.25 (1.626 before the closed top's tie: the slip wall held
+    the water and took its share n p); the tolerance 0.01 is below twice that distance."""
     m = _metrics("undrained_column", "time.end=0.25")
     assert m["skempton_B"] == pytest.approx(6250.0 / 6350.0, rel=1e-12)
-    assert abs(m["undrained_ratio"] - 1.0) < 0.025
+    assert abs(m["undrained_ratio"] - 1.0) < 0.01
     assert m["undrained_ratio_spread"] < 0.01        # settled: the ringing has gone
     # the tie compiles only into a closed top under a surcharge: Terzaghi's open top keeps none
     assert Simulation(load_scenario("consolidation")).tie_ids == ()

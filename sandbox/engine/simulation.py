@@ -793,7 +793,8 @@ class Simulation:
         plate holds them: no water passes it. Without it the slip wall held the pore water while
         the surcharge pushed the skeleton down beneath it: the wall took the water's share n p of
         the pressure, the load balanced p0 = sigma' + (1 - n) p, and the column settled at
-        p = 1.62 p0 instead of Skempton's B p0 = 0.98 p0 (docs/seepage.md)."""
+        p = 1.60 p0 (that balance: 1.62 p0) instead of Skempton's B p0 = 0.98 p0
+        (docs/seepage.md)."""
         vs = vs_in
         M = ti.cast(0.0, self.fp)
         Py = ti.cast(0.0, self.fp)
