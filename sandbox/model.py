@@ -130,6 +130,27 @@ class Emit:
 
 
 @dataclass(frozen=True)
+class Geostatic:
+    """A gravity-settling phase before t = 0 (Simulation.settle): the named phases alone (the
+    others held inactive, sources not yet emitted) under gravity, ramped linearly from 0 over
+    `ramp`, with nodal velocity damping `damping` [1/s], until their largest particle speed is
+    at most `speed` (checked once the ramp is complete; 0: never) or `duration` has passed;
+    then their velocities are set to zero (stresses, strains and positions kept) and the
+    clock starts at t = 0 with every phase."""
+    phases: tuple[str, ...]
+    duration: float
+    damping: float = 10.0
+    ramp: float = 0.0
+    speed: float = 0.0
+
+
+@dataclass(frozen=True)
+class Initial:
+    """How the scene starts: as seeded (stress-free, at rest), or after `geostatic` settling."""
+    geostatic: Geostatic | None = None
+
+
+@dataclass(frozen=True)
 class Phase:
     name: str
     material: Material
@@ -199,6 +220,7 @@ class Scenario:
     # the particle's own share of its volumetric strain under anti-locking, in fluids and
     # elastoplastic phases (0: the pure average of the seed)
     anti_locking_stabilization: float = 0.3
+    initial: Initial = field(default_factory=Initial)   # a geostatic start, or as seeded
     resolved: Mapping[str, Any] = field(default_factory=dict, compare=False)  # plain-data form
 
     def phase(self, name: str) -> Phase:

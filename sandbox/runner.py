@@ -316,6 +316,7 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
                    "run": max((t_done - t_built) - compile_s - output_s, 0.0),
                    "output": output_s, "total": t_done - t_start},
         "particles": {name: int(c) for name, c in zip(sim.phase_names, sim.counts)},
+        "settling": sim.settled,
         "compiled_effects": sim.compiled_effects,
         "clamped": clamped,
         "warnings": warnings,

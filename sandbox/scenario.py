@@ -25,7 +25,7 @@ from .model import (
     ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS,
     PHI_AT_PARTICLE, PRECISIONS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
-    Emit, Pair, Phase, Render, Scenario, Surcharge, Time,
+    Emit, Geostatic, Initial, Pair, Phase, Render, Scenario, Surcharge, Time,
 )
 
 __all__ = [
@@ -542,6 +542,7 @@ _TOP = {
     "boundaries": (_Section("a boundary kind or a mapping side -> kind", "boundaries"), None),
     "phases": (_Section("a non-empty list of phases", "phases"), REQUIRED),
     "interaction": (_Section("a mapping", "interaction"), None),
+    "initial": (_Section("a mapping with geostatic", "initial"), None),
     "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
                               "anti_locking"), False),
     "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS), "cell"),
@@ -717,6 +718,38 @@ class _Validator:
         return self.fields(path, value, {"pressure": (_NONNEG, REQUIRED),
                                          "ramp": (_NONNEG, 0.0)},
                            what="a mapping with pressure (and ramp)")
+
+    def initial(self, path: str, value: Any) -> Any:
+        return self.fields(path, value, {"geostatic": (_Section(
+            "a mapping with phases and duration (and damping, ramp, speed)", "geostatic"),
+            None)}, what="a mapping with geostatic")
+
+    def geostatic(self, path: str, value: Any) -> Any:
+        """The settling phase before t = 0 (model.Geostatic)."""
+        if value is None:
+            return None
+        out = self.fields(path, value, {
+            "phases": (_Section("a non-empty list of phase names", "geostatic_phases"),
+                       REQUIRED),
+            "duration": (_POS, REQUIRED), "damping": (_NONNEG, 10.0),
+            "ramp": (_NONNEG, 0.0), "speed": (_NONNEG, 0.0)},
+            what="a mapping with phases and duration (and damping, ramp, speed)")
+        if isinstance(out, dict):
+            ramp, duration = out.get("ramp"), out.get("duration")
+            if isinstance(ramp, float) and isinstance(duration, float) and ramp > duration:
+                self.error(_join(path, "ramp"), f"expected a time <= duration "
+                                                f"({_fmt(duration)}), found {_fmt(ramp)}")
+        return out
+
+    def geostatic_phases(self, path: str, value: Any) -> Any:
+        if self.nonempty_list(path, value, "a non-empty list of phase names") is BAD:
+            return BAD
+        check = self._phase_name_check() if self.phase_names is not None else _String()
+        names = [check(self, f"{path}[{i}]", x) for i, x in enumerate(value)]
+        for i, name in enumerate(names):
+            if name is not BAD and name in names[:i]:
+                self.error(f"{path}[{i}]", f"expected each phase once, found {name!r} again")
+        return BAD if BAD in names else names
 
     MAX_BATCHES = 10_000
 
@@ -1034,6 +1067,11 @@ def _anti_locking(value, method: str) -> str:
     return value
 
 
+def _initial(d: Mapping[str, Any]) -> Initial:
+    g = d["geostatic"]
+    return Initial(geostatic=Geostatic(**{**g, "phases": tuple(g["phases"])}) if g else None)
+
+
 def _build(r: Mapping[str, Any], source: str) -> Scenario:
     """The frozen dataclasses from a validated resolved dict."""
     t = r["time"]
@@ -1062,6 +1100,7 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
         anti_locking=_anti_locking(r["anti_locking"], r["anti_locking_method"]),
         anti_locking_method=_METHOD[r["anti_locking_method"]],
         anti_locking_stabilization=r["anti_locking_stabilization"],
+        initial=_initial(r["initial"]),
         render=Render(color_by=r["render"]["color_by"], size=tuple(r["render"]["size"]),
                       fps=r["render"]["fps"], grid_lines=r["render"]["grid_lines"],
                       color_range=tuple(r["render"]["color_range"])

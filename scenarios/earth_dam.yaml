@@ -9,6 +9,10 @@
 # pressure_scatter.water: the reservoir water's pressure noise over rho g H (H = 0.5, its depth),
 # averaged over the second half of the run (issue 15). --phases soil --color-by saturation shows
 # the embankment with its phreatic surface (the water drawn last would hide it).
+# It starts at rest (initial.geostatic, issue 15): before t = 0 the embankment alone settles
+# under gravity ramped from 0 over 0.5 with velocity damping 5 for 2 time units (the water held
+# back), its velocities are then zeroed with its stresses kept, and the water arrives at t = 0.
+# Without it the first second was the dry soil's drop under gravity switched on at once.
 name: earth_dam
 description: A reservoir seeps through a weak earth embankment; its downstream face wets and sloughs.
 domain: {size: [3.0, 1.0], cells: [72, 24]}
@@ -26,5 +30,6 @@ phases:
     material: {model: fluid, density: 1.0, bulk_modulus: 400.0, viscosity: 0.0}
     bodies: [{shape: polygon, vertices: [[0.0, 0.0], [0.8, 0.0], [1.3, 0.5], [0.0, 0.5]]}]
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.3, porosity: 0.35}
+initial: {geostatic: {phases: [soil], duration: 2.0, damping: 5.0, ramp: 0.5}}
 metrics: {embankment: {phase: water, soil: soil}, pressure_scatter: {phase: water}}
 render: {color_by: phase, size: [768, 256], fps: 20}

@@ -6,7 +6,10 @@
 # (the pore-pressure model, physics.md sections 4 to 6), a water table rises from the base, the
 # effective stress in the face falls and the face slides out over the toe. Metrics (observer
 # infiltration): how deep the water has soaked below the plateau and the face's displacement;
-# the same slope without rain stands.
+# the same slope without rain stands. It starts at rest (initial.geostatic, issue 15): before
+# t = 0 the slope alone settles under gravity ramped from 0 over 0.5 with velocity damping 5
+# for 2 time units (no rain yet), its velocities are then zeroed with its stresses kept, and
+# the first rain falls at t = 0.
 name: rain_slope
 description: Rain falls on a soil slope, soaks in, and the slope slides.
 domain: {size: [3.0, 1.25], cells: [72, 30]}
@@ -25,5 +28,6 @@ phases:
     bodies: [{shape: box, min: [0.0, 0.85], max: [3.0, 0.87], velocity: [0.0, -0.3]}]
     emit: {every: 1.0, end: 16.0}
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.05, porosity: 0.35}
+initial: {geostatic: {phases: [soil], duration: 2.0, damping: 5.0, ramp: 0.5}}
 metrics: {infiltration: {phase: rain, soil: soil}}
 render: {color_by: phase, size: [768, 320], fps: 20}

@@ -615,6 +615,12 @@ BAD_EXPECTED = {
     "phase_porosity_out_of_range": "phases[0].porosity: expected a number in [0, 1), found 1.0",
     "drag_relaxation_same_phase": "metrics.drag_relaxation.beta: expected a phase other than "
                                   "alpha ('water'), found 'water'",
+    "geostatic_unknown_phase": "initial.geostatic.phases[0]: expected the name of a phase "
+                               "(water), found 'sand'",
+    "geostatic_misspelled_key": "initial.geostatic.dampng: unknown key (did you mean "
+                                "'damping'?)",
+    "geostatic_ramp_past_duration": "initial.geostatic.ramp: expected a time <= duration (1), "
+                                    "found 2",
 }
 
 

@@ -113,3 +113,32 @@ def test_rain_slope_as_shipped():
     wet = run_metrics("rain_slope")
     dry = run_metrics("rain_slope", NO_RAIN)
     check_rain_slope(wet, dry, slide_ratio=50.0)
+
+
+def first_second_speed(name: str, overrides=()) -> tuple[float, "Simulation"]:
+    """The largest soil-particle speed over the scene's first second (t in (0, 1])."""
+    sim = Simulation(load_scenario(name, list(overrides)))
+    k = sim.phase_names.index("soil")
+    best = [0.0]
+    sim.advance(until=1.0, callback=lambda s: best.__setitem__(
+        0, max(best[0], float(s.speed.to_numpy()[k]))))
+    return best[0], sim
+
+
+GEO_CELLS = "domain.cells=[36,12]"
+
+
+def test_a_geostatic_start_leaves_the_dry_embankment_at_rest():
+    """initial.geostatic (the scene's: 2 time units, gravity ramped over 0.5, damping 5): the
+    dry embankment's largest speed in its first second. Measured at 36 x 12 cells: 1.9e-4
+    settled against 0.026 with gravity switched on at t = 0 (a drop; ratio 0.0074); the
+    settling ends with the soil at 1.5e-4 and the water, held back meanwhile, all present at
+    t = 0."""
+    cold, _ = first_second_speed("earth_dam", [GEO_CELLS, DRY, "initial.geostatic=null"])
+    settled, sim = first_second_speed("earth_dam", [GEO_CELLS, DRY])
+    rec = sim.settled
+    assert rec["steps"] > 0 and rec["time"] == pytest.approx(2.0) and rec["phases"] == ["soil"]
+    assert rec["final_speed"] < 3e-4, rec
+    assert sim.diagnostics()["water"]["count"] == sim.counts[1] > 0
+    assert cold > 0.01, cold                     # the drop the settling removes
+    assert settled < 0.015 * cold, (settled, cold)

@@ -261,8 +261,87 @@ class Simulation:
         self.runaway.from_numpy(self.runaway_speed.astype(self.np_fp))
         self._cfl_dt = self._scan_kernel(scn.time.cfl * h)
         self._estimate_drag()
+        # a geostatic start (initial.geostatic): the scene is handed out at rest, settled
+        self.settled: dict | None = None
+        if scn.initial.geostatic is not None:
+            self.settled = self.settle(scn.initial.geostatic)
 
     # ------------------------------------------------------------------------------------
+    def settle(self, geo) -> dict:
+        """A gravity-settling phase before t = 0 (model.Geostatic; docs/model.md, "A geostatic
+        start"): the phases `geo.phases` alone (every other moving phase's particles held
+        inactive, no source emitting, surcharges off) are stepped with the scene's own kernels
+        under gravity ramped linearly from 0 over `geo.ramp` and the nodal damping
+        `geo.damping`, until their largest particle speed is at most `geo.speed` (once the ramp
+        is done) or `geo.duration` has passed. Then their velocities (and affine and rate
+        matrices) are set to zero, their stresses, strains and positions kept, the held
+        particles restored, the damping and gravity set back, and the clock stays at t = 0.
+        Returns the settling's record (steps, time, final speed, wall time)."""
+        import time as _time
+        scn = self.scenario
+        t_wall = _time.perf_counter()
+        ids = [self.phase_names.index(name) for name in geo.phases]
+        held = [i for i, ph in enumerate(scn.phases) if i not in ids and not ph.fixed]
+        pid = self.pid.to_numpy()
+        act0 = self.active.to_numpy()
+        hold = np.isin(pid, held) & (np.arange(len(pid)) < self.n)
+        act = act0.copy()
+        act[hold] = 0
+        self.active.from_numpy(act)
+        pending, self._emit_pending = self._emit_pending, []
+        if self.has_surcharge:
+            self.load_scale.fill(0.0)
+        g = np.array(scn.gravity, dtype=float)
+        self.damping[None] = geo.damping
+        code = ia.CODE[self.scheme]
+        self.schemes_compiled.add(self.scheme)
+        self.anti_locking_compiled.add(self.anti_locking)
+        cfl_h = scn.time.cfl * self.h
+        self._cfl_dt = self._scan_kernel(cfl_h)
+        t, steps, speed = 0.0, 0, math.inf
+        try:
+            while t < geo.duration * (1 - 1e-12):
+                dt = min(self.choose_dt().dt, geo.duration - t)
+                if geo.ramp > 0:
+                    self.gravity[None] = (g * min(1.0, (t + 0.5 * dt) / geo.ramp)).tolist()
+                self._cfl_before = self._cfl_dt
+                self._cfl_dt = self._substep(dt, cfl_h, code, bool(self.volume_constraint),
+                                             ANTI_LOCK[self.anti_locking])
+                t += dt
+                steps += 1
+                self._check_stable(dt)
+                if t >= geo.ramp and (steps % 10 == 0 or t >= geo.duration * (1 - 1e-12)):
+                    speed = float(self.speed.to_numpy()[ids].max(initial=0.0))
+                    if speed <= geo.speed:
+                        break
+        finally:
+            self.gravity[None] = scn.gravity
+            self.damping[None] = scn.numerics.damping
+        ke = float(sum(self.diagnostics()[self.phase_names[i]]["ke"] for i in ids))
+        # at rest: the settled phases' velocities zero; the held particles as they were
+        sel = np.isin(pid, ids) & (np.arange(len(pid)) < self.n)
+        for f in (self.v, self.C, self.rate):
+            a = f.to_numpy()
+            a[sel] = 0.0
+            f.from_numpy(a)
+        act = self.active.to_numpy()      # a settled particle that left the box stays gone
+        act[hold] = act0[hold]
+        self.active.from_numpy(act)
+        self._emit_pending = pending
+        clamped = self.clamp_counts()
+        out_mass = self.outflow.to_numpy()[:, 0]
+        self.clamped.fill(0)
+        self.outflow.fill(0.0)
+        self._cfl_dt = self._scan_kernel(cfl_h)
+        self._estimate_drag()
+        self.initial = self.diagnostics()
+        return {"phases": list(geo.phases), "steps": steps, "time": t,
+                "stopped_by": "speed" if speed <= geo.speed else "duration",
+                "final_speed": speed, "final_ke": ke,
+                "clamped": {self.phase_names[i]: clamped[self.phase_names[i]] for i in ids},
+                "outflow_mass": {self.phase_names[i]: float(out_mass[i]) for i in ids},
+                "wall_s": _time.perf_counter() - t_wall}
+
     def _load(self, seeds):
         scn = self.scenario
         n, cap = self.n, max(self.n, 1)

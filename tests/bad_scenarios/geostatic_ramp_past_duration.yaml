@@ -1,0 +1,10 @@
+# Mistake: a gravity ramp longer than the settling it belongs to.
+name: bad_example
+domain: {size: [2.0, 1.0], cells: [20, 10]}
+time: {end: 0.5}
+phases:
+  - name: water
+    material: {model: fluid, density: 1000, bulk_modulus: 2.0e6}
+    bodies:
+      - {shape: box, min: [0.0, 0.0], max: [1.0, 0.5]}
+initial: {geostatic: {phases: [water], duration: 1.0, ramp: 2.0}}
