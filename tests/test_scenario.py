@@ -662,3 +662,16 @@ def test_shipped_lookup_by_name(tmp_path, monkeypatch):
     with pytest.raises(ScenarioError) as info:
         load_scenario("dam_brake")
     assert "did you mean 'dam_break'?" in str(info.value)
+
+
+def test_geostatic_start_reads_with_its_defaults_and_can_be_switched_off():
+    from sandbox.model import Geostatic
+    sc = load_scenario_text(VALID, "x.yaml", ["initial.geostatic={phases: [water], duration: 2}"])
+    assert sc.initial.geostatic == Geostatic(phases=("water",), duration=2.0, damping=10.0,
+                                             ramp=0.0, speed=0.0)
+    assert load_scenario_text(VALID, "x.yaml").initial.geostatic is None
+    dam = load_scenario("earth_dam")
+    assert dam.initial.geostatic == Geostatic(("soil",), 2.0, 5.0, 0.5, 0.0)
+    assert load_scenario("earth_dam", ["initial.geostatic=null"]).initial.geostatic is None
+    (line,) = errors_of(VALID, ["initial.geostatic={phases: [], duration: 1}"])
+    assert "initial.geostatic.phases: expected a non-empty list of phase names" in line
