@@ -39,8 +39,10 @@ class EarthDam(Lesson):
                "c": "the weaker one, by far (twice as much or more)",
                "d": "the stronger one: it holds more water"}
     explanation = """
-        The embankment starts dry: its skeleton carries its own weight by friction and a little
-        cohesion. Water enters through the upstream face and flows through the pores by Darcy's
+        The embankment starts dry and at rest: before the water arrives it settles under its
+        own weight (the scene's initial.geostatic: gravity ramped up under damping, then the
+        velocities zeroed), so its skeleton already carries that weight by friction and a
+        little cohesion when the clock starts. Water enters through the upstream face and flows through the pores by Darcy's
         law (lesson 6): drag between water and skeleton (mu = n^2 gamma_w / k) and the pore
         pressure, shared between the phases in proportion to their volume fractions. The flow
         pushes the skeleton along with it (the seepage force, i gamma_w per unit volume) and the

@@ -27,34 +27,39 @@ def run_metrics(name: str, overrides=()) -> dict:
     return out
 
 
-def check_earth_dam(wet: dict, dry: dict, toe_ratio: float) -> None:
+def check_earth_dam(wet: dict, dry: dict, toe_min: float, toe_ratio: float,
+                    crest_ratio: float, dry_toe: float) -> None:
     # the front advances along the base, in order, and most of the way across
     times = [wet["front_time.25"], wet["front_time.50"], wet["front_time.75"]]
     assert all(math.isfinite(t) for t in times) and times == sorted(times), wet
     assert wet["front_position"] > 0.9, wet
-    # the wetted downstream face moves out; dry, the embankment stands
-    assert wet["toe_displacement"] > 0.01, wet
+    # the wetted downstream face moves out; dry (and settled: initial.geostatic), the
+    # embankment stands
+    assert wet["toe_displacement"] > toe_min, wet
     assert wet["toe_displacement"] > toe_ratio * max(dry["toe_displacement"], 1e-4), (wet, dry)
-    assert wet["crest_settlement"] > 3 * dry["crest_settlement"], (wet, dry)
-    assert dry["front_position"] == 0.0 and dry["toe_displacement"] < 0.005, dry
+    assert wet["crest_settlement"] > crest_ratio * max(dry["crest_settlement"], 1e-4), (wet, dry)
+    assert dry["front_position"] == 0.0 and dry["toe_displacement"] < dry_toe, dry
 
 
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
-    """48 x 16 cells (the scene: 72 x 24). Measured: wet toe 0.0153, dry 0.0008; crest
-    settlement 0.055 against 0.009; front at 95% of the base at t = 14."""
+    """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. Measured: wet
+    toe 0.0088, dry 4.3e-9; crest settlement 0.043 against 2.0e-7; the front across the whole
+    base at t = 14 (breakthrough at 14.0). (Before the geostatic start the docstring gave wet
+    toe 0.0153, dry 0.0008, crest 0.055 against 0.009: the dry figures were the drop.)"""
     cells = "domain.cells=[48,16]"
     wet = run_metrics("earth_dam", [cells])
     dry = run_metrics("earth_dam", [cells, DRY])
-    check_earth_dam(wet, dry, toe_ratio=8.0)
+    check_earth_dam(wet, dry, toe_min=0.0044, toe_ratio=44.0, crest_ratio=215.0, dry_toe=8.6e-9)
 
 
 @pytest.mark.verification
 def test_earth_dam_as_shipped():
-    """The shipped size. Measured: breakthrough at t = 8.3; wet toe 0.061, dry 0.0014; crest
-    settlement 0.082 against 0.019."""
+    """The shipped size. Measured: breakthrough at t = 8.3; wet toe 0.065, dry 8.0e-5; crest
+    settlement 0.069 against 9.3e-4 (without the geostatic start, on the same engine: 8.1;
+    0.057 against 0.0014; 0.080 against 0.019)."""
     wet = run_metrics("earth_dam")
     dry = run_metrics("earth_dam", [DRY])
-    check_earth_dam(wet, dry, toe_ratio=15.0)
+    check_earth_dam(wet, dry, toe_min=0.033, toe_ratio=326.0, crest_ratio=37.0, dry_toe=1.6e-4)
     assert math.isfinite(wet["breakthrough_time"]) and wet["breakthrough_time"] < 12.0, wet
 
 
@@ -87,32 +92,35 @@ NO_RAIN = ["phases.rain.emit.end=0",
            "phases.rain.bodies=[{shape: box, min: [2.9, 1.0], max: [2.92, 1.02]}]"]
 
 
-def check_rain_slope(wet: dict, dry: dict, slide_ratio: float) -> None:
+def check_rain_slope(wet: dict, dry: dict, slide_min: float, slide_ratio: float,
+                     dry_slide: float) -> None:
     assert wet["infiltration_fraction"] > 0.8, wet
     assert wet["infiltration_time.50"] < wet["infiltration_time.90"], wet
-    assert wet["slide_displacement"] > 0.05, wet
+    assert wet["slide_displacement"] > slide_min, wet
     assert wet["slide_displacement"] > slide_ratio * max(dry["slide_displacement"], 1e-4), (
         wet, dry)
-    assert dry["infiltration_depth"] == 0.0 and dry["slide_displacement"] < 0.01, dry
+    assert dry["infiltration_depth"] == 0.0 and dry["slide_displacement"] < dry_slide, dry
 
 
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
-    """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16). Measured: the water soaks
-    to half the plateau's depth at t = 4.1 and to 0.9 at 6.8; the face moves 0.068 with rain
-    and 0.0008 without."""
+    """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
+    scene is. Measured: the water soaks to half the plateau's depth at t = 4.0 and to 0.9 at
+    7.0; the face moves 0.064 with rain and 2.8e-8 without (before the geostatic start the
+    docstring gave 4.1, 6.8, 0.068 and 0.0008)."""
     cells = ["domain.cells=[48,20]", "time.end=10"]
     wet = run_metrics("rain_slope", cells)
     dry = run_metrics("rain_slope", [*cells, *NO_RAIN])
-    check_rain_slope(wet, dry, slide_ratio=10.0)
+    check_rain_slope(wet, dry, slide_min=0.032, slide_ratio=318.0, dry_slide=5.7e-8)
 
 
 @pytest.mark.verification
 def test_rain_slope_as_shipped():
-    """Measured: half the plateau's depth at t = 4.1, 0.9 at 6.6; the face moves 0.189 with rain
-    and 0.0009 without."""
+    """Measured: half the plateau's depth at t = 4.0, 0.9 at 6.3; the face moves 0.178 with rain
+    and 6.0e-8 without (without the geostatic start, on the same engine: 4.1, 6.3, 0.179 and
+    9.1e-4)."""
     wet = run_metrics("rain_slope")
     dry = run_metrics("rain_slope", NO_RAIN)
-    check_rain_slope(wet, dry, slide_ratio=50.0)
+    check_rain_slope(wet, dry, slide_min=0.089, slide_ratio=892.0, dry_slide=1.2e-7)
 
 
 def first_second_speed(name: str, overrides=()) -> tuple[float, "Simulation"]:
