@@ -44,8 +44,9 @@ def check_earth_dam(wet: dict, dry: dict, toe_min: float, toe_ratio: float,
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
     """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. Measured: wet
     toe 0.0088, dry 4.3e-9; crest settlement 0.043 against 2.0e-7; the front across the whole
-    base at t = 14 (breakthrough at 14.0). (Before the geostatic start the docstring gave wet
-    toe 0.0153, dry 0.0008, crest 0.055 against 0.009: the dry figures were the drop.)"""
+    base at t = 14 (breakthrough at 14.0). Without the geostatic start, on the same engine:
+    wet toe 0.018, dry 7.9e-4, crest 0.054 against 0.0093, breakthrough at 13.3 (the dry
+    figures were the drop, and the drop's plastic strain had loosened the face)."""
     cells = "domain.cells=[48,16]"
     wet = run_metrics("earth_dam", [cells])
     dry = run_metrics("earth_dam", [cells, DRY])
@@ -105,8 +106,8 @@ def check_rain_slope(wet: dict, dry: dict, slide_min: float, slide_ratio: float,
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
     scene is. Measured: the water soaks to half the plateau's depth at t = 4.0 and to 0.9 at
-    7.0; the face moves 0.064 with rain and 2.8e-8 without (before the geostatic start the
-    docstring gave 4.1, 6.8, 0.068 and 0.0008)."""
+    7.0; the face moves 0.064 with rain and 2.8e-8 without (without the geostatic start, on
+    the same engine: 4.1, 6.8, 0.065 and 8.2e-4)."""
     cells = ["domain.cells=[48,20]", "time.end=10"]
     wet = run_metrics("rain_slope", cells)
     dry = run_metrics("rain_slope", [*cells, *NO_RAIN])

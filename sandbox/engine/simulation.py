@@ -309,7 +309,14 @@ class Simulation:
                                              ANTI_LOCK[self.anti_locking])
                 t += dt
                 steps += 1
-                self._check_stable(dt)
+                try:
+                    self._check_stable(dt)
+                except SimulationUnstable as exc:   # a build error of the scene: exit 2
+                    raise ValueError(
+                        f"initial.geostatic: the settling went unstable at its step {steps} "
+                        f"(t = {t:.4g} of {geo.duration:.4g}): "
+                        f"{str(exc).splitlines()[0]}; try a larger damping or ramp, or a "
+                        f"smaller time.cfl") from exc
                 if t >= geo.ramp and (steps % 10 == 0 or t >= geo.duration * (1 - 1e-12)):
                     speed = float(self.speed.to_numpy()[ids].max(initial=0.0))
                     if speed <= geo.speed:
