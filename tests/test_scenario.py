@@ -615,6 +615,12 @@ BAD_EXPECTED = {
     "phase_porosity_out_of_range": "phases[0].porosity: expected a number in [0, 1), found 1.0",
     "drag_relaxation_same_phase": "metrics.drag_relaxation.beta: expected a phase other than "
                                   "alpha ('water'), found 'water'",
+    "geostatic_unknown_phase": "initial.geostatic.phases[0]: expected the name of a phase "
+                               "(water), found 'sand'",
+    "geostatic_misspelled_key": "initial.geostatic.dampng: unknown key (did you mean "
+                                "'damping'?)",
+    "geostatic_ramp_past_duration": "initial.geostatic.ramp: expected a time <= duration (1), "
+                                    "found 2",
 }
 
 
@@ -656,3 +662,16 @@ def test_shipped_lookup_by_name(tmp_path, monkeypatch):
     with pytest.raises(ScenarioError) as info:
         load_scenario("dam_brake")
     assert "did you mean 'dam_break'?" in str(info.value)
+
+
+def test_geostatic_start_reads_with_its_defaults_and_can_be_switched_off():
+    from sandbox.model import Geostatic
+    sc = load_scenario_text(VALID, "x.yaml", ["initial.geostatic={phases: [water], duration: 2}"])
+    assert sc.initial.geostatic == Geostatic(phases=("water",), duration=2.0, damping=10.0,
+                                             ramp=0.0, speed=0.0)
+    assert load_scenario_text(VALID, "x.yaml").initial.geostatic is None
+    dam = load_scenario("earth_dam")
+    assert dam.initial.geostatic == Geostatic(("soil",), 2.0, 5.0, 0.5, 0.0)
+    assert load_scenario("earth_dam", ["initial.geostatic=null"]).initial.geostatic is None
+    (line,) = errors_of(VALID, ["initial.geostatic={phases: [], duration: 1}"])
+    assert "initial.geostatic.phases: expected a non-empty list of phase names" in line
