@@ -109,8 +109,9 @@ def test_open_side_lets_particles_go_and_counts_outflow(make_scenario):
     assert d["mass"] + d["outflow_mass"] == pytest.approx(d0["mass"], rel=1e-12)
     assert d["px"] + d["outflow_px"] == pytest.approx(d0["px"], rel=1e-10)
     assert d["py"] + d["outflow_py"] == pytest.approx(d0["py"], rel=1e-10)
+    # a particle goes once its support has left the box (linear hats: one cell past the side)
     x = sim.particles("block")["x"]
-    assert x[:, 0].max() <= 1.0
+    assert x[:, 0].max() <= 1.0 + sim.h
     assert "open_boundary" in sim.compiled_effects
 
 
