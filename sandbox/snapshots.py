@@ -144,8 +144,7 @@ def _weights(x: np.ndarray, shape: str, h: float, lp: float):
     """The engine's shape functions (engine/shapes.py) in numpy: per point the index of its first
     node on the grid with its PAD ghost nodes, and the per-axis weights (n, support, 2)."""
     from sandbox.engine.interaction import shape_1d
-    from sandbox.engine.shapes import support
-    from sandbox.engine.simulation import PAD
+    from sandbox.engine.grid import PAD, support
     ns = support(shape)
     g = np.asarray(x, dtype=np.float64) / h
     base = np.floor(g - (0.0 if shape == "linear" else 0.5)).astype(np.int64)
@@ -155,24 +154,29 @@ def _weights(x: np.ndarray, shape: str, h: float, lp: float):
 
 
 @functools.lru_cache(maxsize=16)
-def _node_integrals(shape: str, nx: int, ny: int, h: float, lp: float) -> np.ndarray:
+def _node_integrals(shape: str, nx: int, ny: int, h: float, lp: float,
+                    open_sides: tuple[bool, bool, bool, bool] = (False,) * 4) -> np.ndarray:
     """The integral of each node's shape function over the box (ghost nodes included), as the
-    engine's (interaction.node_integrals_1d); cached: it is a Python loop over the nodes."""
+    engine's (interaction.node_integrals_1d: whole past an open side, given left, right, bottom,
+    top); cached: it is a Python loop over the nodes."""
+    from sandbox.engine.grid import PAD
     from sandbox.engine.interaction import node_integrals_1d
-    from sandbox.engine.simulation import PAD
-    out = np.outer(node_integrals_1d(shape, nx, h, lp, PAD), node_integrals_1d(shape, ny, h, lp, PAD))
+    out = np.outer(node_integrals_1d(shape, nx, h, lp, PAD, *open_sides[:2]),
+                   node_integrals_1d(shape, ny, h, lp, PAD, *open_sides[2:]))
     out.setflags(write=False)
     return out
 
 
-def nodal_fractions(xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=0.25):
+def nodal_fractions(xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=0.25,
+                    open_sides=(False,) * 4):
     """Each phase's nodal volume fraction on the grid with its ghost nodes, by the engine's rule
     (physics.md section 3, Simulation._p2g and _phi): phi_I = sum_p N_I(x_p) V_p / integral N_I,
     V_p a porous phase's grain volume and any other phase's current volume; a pore fluid's
     phi is n_I times that, n_I = 1 - the porous phases' fractions, clamped to [N_MIN, 1]. For a
     state the engine has no nodal fields of (before its first step, or one phase alone)."""
-    from sandbox.engine.simulation import N_MIN
-    vint = _node_integrals(shape, int(nx), int(ny), float(h), float(lp))
+    from sandbox.engine.grid import N_MIN
+    vint = _node_integrals(shape, int(nx), int(ny), float(h), float(lp),
+                           tuple(bool(o) for o in open_sides))
     out = []
     for x, vol in zip(xs, vols):
         g = np.zeros_like(vint)
@@ -216,7 +220,8 @@ def engine_fractions(sim, xs: list[np.ndarray], vols: list[np.ndarray]) -> list[
     porous = [i in sim.porous_ids for i in range(sim.nphase)]
     pore = [i in sim.pore_fluid_ids for i in range(sim.nphase)]
     return nodal_fractions(xs, vols, porous, pore, scn.domain.h, *scn.domain.cells,
-                           shape=sim.shape, lp=0.5 / scn.numerics.particles_per_cell)
+                           shape=sim.shape, lp=0.5 / scn.numerics.particles_per_cell,
+                           open_sides=sim.open_sides)
 
 
 READ = ("x", "v", "mass", "volume", "J", "pressure", "plastic_strain", "active")

@@ -24,7 +24,9 @@ class FakeSim:
 
     def particles(self, phase, include_inactive=False, fields=("x", "pressure")):
         d = self.data[phase]
-        return {k: d[k] if k in d else np.zeros_like(d["x"]) for k in fields}   # v: at rest
+        # what a test does not give: at rest (v), massless (mass and any other scalar)
+        return {k: d[k] if k in d else np.zeros_like(d["x"]) if k == "v" else
+                np.zeros(len(d["x"])) for k in fields}
 
 
 def lattice(x0, y0, x1, y1, dp):

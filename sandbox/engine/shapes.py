@@ -10,14 +10,9 @@ from __future__ import annotations
 
 import taichi as ti
 
-
-def support(shape: str) -> int:
-    return 2 if shape == "linear" else 3
+from sandbox.engine.grid import reach, support  # noqa: F401 (their home is grid.py)
 
 
-def reach(shape: str, lp_over_h: float) -> float:
-    """How far (in cells) a particle's weights reach: beyond it no node sees the particle."""
-    return {"linear": 1.0, "quadratic": 1.5}.get(shape, 1.0 + lp_over_h)
 
 
 def make_stencil(shape: str, fp, inv_h: float, lp_over_h: float):

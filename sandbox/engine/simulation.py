@@ -23,13 +23,11 @@ from sandbox.engine import runtime
 from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, biot_fast_wave_speed,
                                       drucker_prager, make_return_mapping, wave_speed)
 from sandbox.engine.seeding import inside, seed_phase
-from sandbox.engine.shapes import make_stencil, reach, support
+from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
+from sandbox.engine.shapes import make_stencil
 from sandbox.model import Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
-PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
-N_MIN = 0.01                  # the smallest nodal porosity the pore-pressure split uses
-WALL = {"slip": 0, "no_slip": 1, "open": 2}
 # anti-locking (physics.md section 5): a compile-time code per method
 ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2}
 DIAG = ("mass", "px", "py", "ke", "count")
@@ -91,6 +89,7 @@ class Simulation:
         self.transfer = num.transfer
         self.ns = support(num.shape)
         self.walls = tuple(WALL[scn.boundaries[s]] for s in ("left", "right", "bottom", "top"))
+        self.open_sides = tuple(w == WALL["open"] for w in self.walls)   # left, right, bottom, top
         # per side: (axis, coordinate of the side, outward normal sign)
         self._sides = ((0, 0.0, -1.0), (0, float(self.size[0]), 1.0),
                        (1, 0.0, -1.0), (1, float(self.size[1]), 1.0))
@@ -479,7 +478,7 @@ class Simulation:
         lp = 0.5 / scn.numerics.particles_per_cell
         # an open side is no wall: the domain goes on beyond it (particles leave it only once
         # their support has left the box, _move), so its nodes' integrals are whole there
-        op = [w == WALL["open"] for w in self.walls]
+        op = self.open_sides
         ix = ia.node_integrals_1d(self.shape, self.nx, self.h, lp, PAD, op[0], op[1])
         iy = ia.node_integrals_1d(self.shape, self.ny, self.h, lp, PAD, op[2], op[3])
         self.node_int.from_numpy(np.outer(ix, iy).astype(self.np_fp))
