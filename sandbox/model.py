@@ -30,6 +30,8 @@ ANTI_LOCKING_METHODS = ("cell", "jbar")      # anti_locking_method: cell is cell
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")
+# a pore fluid's relative permeability: k_r = S or S^3 (interaction.relative_permeability)
+RELATIVE_PERMEABILITY = ("linear", "cubic")
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,9 @@ class Material:
     bulk_modulus: float
     shear_modulus: float = 0.0
     viscosity: float = 0.0
+    # a fluid's pressure stops at zero where it would go into tension, and its volumetric
+    # measure forgets the expansion (unsaturated flow without suction: engine/docs/seepage.md)
+    tension_cutoff: bool = True     # fluid only
     friction_angle: float = 0.0     # degrees; elastoplastic only
     cohesion: float = 0.0           # elastoplastic only
     dilatancy_angle: float = 0.0    # degrees; elastoplastic only
@@ -168,6 +173,9 @@ class Interaction:
     pore_pressure: bool = True
     # a pore fluid's pressure measure set each step to its volume-weighted nodal average
     pore_pressure_smoothing: bool = False
+    # a pore fluid's relative permeability in partly filled pores, k_r = S (linear) or S^3
+    # (cubic), S its nodal saturation of the pore space (svf_node; engine/docs/seepage.md)
+    relative_permeability: str = "linear"
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ import yaml
 
 from .model import (
     ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS,
-    PHI_AT_PARTICLE, PRECISIONS,
+    PHI_AT_PARTICLE, PRECISIONS, RELATIVE_PERMEABILITY,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
     Emit, Pair, Phase, Render, Scenario, Surcharge, Time,
 )
@@ -486,7 +486,7 @@ _MATERIAL_COMMON = {
     "viscosity": (_NONNEG, 0.0),
 }
 _MATERIAL_EXTRA = {
-    "fluid": {},
+    "fluid": {"tension_cutoff": (_Bool(), True)},
     "elastic": {"shear_modulus": (_NONNEG, REQUIRED)},
     "elastoplastic": {
         "shear_modulus": (_POS, REQUIRED),
@@ -517,6 +517,7 @@ _INTERACTION = {
     "phi_at_particle": (_Choice(PHI_AT_PARTICLE), "nodal"),
     "pore_pressure": (_Bool(), True),
     "pore_pressure_smoothing": (_Bool(), False),
+    "relative_permeability": (_Choice(RELATIVE_PERMEABILITY), "linear"),
 }
 _PAIR_FIELDS = {                 # one item of interaction.pairs; the coupling is checked after
     "phases": (_Section("two different phase names [a, b]", "pair_phases"), REQUIRED),
@@ -855,6 +856,12 @@ class _Validator:
                 else ("hydraulic_conductivity", "porosity")
             self.error(path, f"expected hydraulic_conductivity and porosity together, "
                              f"found {given} without {missing}")
+        kr, scheme = out["relative_permeability"], out["scheme"]
+        if kr == "cubic" and scheme not in (BAD, "svf_node"):
+            # only the node-based SVF drag factor carries k_r (engine/docs/seepage.md)
+            self.error(_join(path, "relative_permeability"),
+                       f"expected linear with scheme {scheme!r} (cubic needs scheme svf_node), "
+                       f"found 'cubic'")
         return out
 
     def pairs(self, path: str, value: Any) -> Any:

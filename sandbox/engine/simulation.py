@@ -29,6 +29,7 @@ from sandbox.model import Scenario
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
 N_MIN = 0.01                  # the smallest nodal porosity the pore-pressure split uses
+S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
 WALL = {"slip": 0, "no_slip": 1, "open": 2}
 # anti-locking (physics.md section 5): a compile-time code per method
 ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2}
@@ -99,6 +100,9 @@ class Simulation:
         self.has_shear = any(ph.material.shear_modulus > 0 for ph in scn.phases if not ph.fixed)
         self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
         self.has_gravity = any(g != 0.0 for g in scn.gravity)
+        # fluids whose pressure stops at zero instead of going into tension (tension_cutoff)
+        self.has_cutoff = any(ph.material.model == "fluid" and ph.material.tension_cutoff
+                              for ph in scn.phases if not ph.fixed)
         # porous phases (a skeleton whose particles stand for their solid share) and, with
         # interaction.pore_pressure, the fluids that fill their pores (docs/seepage.md)
         self.porous_ids = tuple(i for i, ph in enumerate(scn.phases) if ph.porosity > 0)
@@ -145,6 +149,7 @@ class Simulation:
         self.mat_k = ti.field(fp, shape=P)
         self.mat_beta = ti.field(fp, shape=P)
         self.mat_model = ti.field(ti.i32, shape=P)
+        self.mat_cut = ti.field(ti.i32, shape=P)           # 1: a fluid with tension_cutoff
         self.fixed = ti.field(ti.i32, shape=P)
         self.phase_n = ti.field(fp, shape=P)                # porosity of a porous phase, else 0
         self.pore_fluid = ti.field(ti.i32, shape=P)         # 1: a fluid in the pores (pore_mode)
@@ -184,8 +189,10 @@ class Simulation:
             self.gn = ti.field(fp, shape=gshape[1:])                     # nodal porosity
             self.gfs = ti.Vector.field(2, fp, shape=gshape)   # a pore fluid's stress force
             self.pore_smoothing = bool(scn.interaction.pore_pressure_smoothing)
+            self.kr_cubic = scn.interaction.relative_permeability == "cubic"
         else:
             self.pore_smoothing = False
+            self.kr_cubic = False
 
         # --- anti-locking (section 5): a phase's elastic volumetric strain averaged per cell
         # (cell_average) or projected through the nodes (jbar); switchable between steps
@@ -302,6 +309,7 @@ class Simulation:
             self.mat_mu[i] = mat.viscosity
             self.mat_alpha[i], self.mat_k[i], self.mat_beta[i] = alpha, k, beta
             self.mat_model[i] = MODEL_CODES[mat.model]
+            self.mat_cut[i] = int(mat.model == "fluid" and mat.tension_cutoff)
             self.fixed[i] = int(ph.fixed)
             self.phase_n[i] = ph.porosity
             self.pore_fluid[i] = int(i in self.pore_fluid_ids)
@@ -694,6 +702,10 @@ class Simulation:
             if self.active[p] == 1 and self.pore_fluid[ph] == 1:
                 eps = self._gather(ph, self.x[p])
                 p_new = -self.mat_K[ph] * (eps - self.eps_vp[p])
+                if ti.static(self.has_cutoff):
+                    if self.mat_cut[ph] == 1 and p_new < 0:   # no tension: the measure forgets
+                        p_new = 0.0
+                        eps = self.eps_vp[p]
                 self.sigma[p] -= (p_new - self.pressure[p]) * ti.Matrix.identity(self.fp, 2)
                 self.pressure[p] = p_new
                 self.eps_v[p] = eps
@@ -785,6 +797,17 @@ class Simulation:
         D = self.mu[k] * self.node_int[i, j]
         if ti.static(scheme in ia.SVF):
             D *= self._phi(a, i, j) * self._phi(b, i, j)
+            if ti.static(self.kr_cubic):
+                # relative permeability k_r = S^3 (docs/seepage.md): the phi factors give
+                # k_r = S, so 1/S^2 more, S = the pore fluid's share of the pore space at the
+                # node, in [S_MIN, 1]. Both phases take the same D: action equals reaction.
+                for f in ti.static((a, b)):
+                    if self.pore_fluid[f] == 1:
+                        vint = self.node_int[i, j]
+                        S = ti.cast(1.0, self.fp)
+                        if vint > 0:
+                            S = ti.min(ti.max(self.gvol[f, i, j] / vint, S_MIN), 1.0)
+                        D /= S * S
         return D
 
     @ti.func
@@ -1199,6 +1222,14 @@ class Simulation:
         p = -K e_el, the return mapping for a plastic phase, the viscous part from D."""
         K = self.mat_K[ph]
         p_el = -K * e_el
+        if ti.static(self.has_cutoff):
+            if self.mat_cut[ph] == 1 and p_el < 0:
+                # a fluid holds no tension (pores that are not full, free water that parts):
+                # p = 0, and the particle's measure forgets its expansion, so that it is
+                # pressed again from zero (with anti-locking e_el is the blend; a particle
+                # whose own measure is compressed keeps it)
+                p_el = 0.0
+                self.eps_v[p] = ti.min(self.eps_v[p], self.eps_vp[p])
         if ti.static(self.has_plastic):
             if self.mat_model[ph] == ELASTOPLASTIC:
                 tau, p_el, deps_vp, dxi = self._return_mapping(
