@@ -703,9 +703,8 @@ class Simulation:
                 eps = self._gather(ph, self.x[p])
                 p_new = -self.mat_K[ph] * (eps - self.eps_vp[p])
                 if ti.static(self.has_cutoff):
-                    if self.mat_cut[ph] == 1 and p_new < 0:   # no tension: the measure forgets
-                        p_new = 0.0
-                        eps = self.eps_vp[p]
+                    if self.mat_cut[ph] == 1:   # no tension; the measure keeps its expansion
+                        p_new = self._no_tension(p, ph, p_new)
                 self.sigma[p] -= (p_new - self.pressure[p]) * ti.Matrix.identity(self.fp, 2)
                 self.pressure[p] = p_new
                 self.eps_v[p] = eps
@@ -1223,13 +1222,8 @@ class Simulation:
         K = self.mat_K[ph]
         p_el = -K * e_el
         if ti.static(self.has_cutoff):
-            if self.mat_cut[ph] == 1 and p_el < 0:
-                # a fluid holds no tension (pores that are not full, free water that parts):
-                # p = 0, and the particle's measure forgets its expansion, so that it is
-                # pressed again from zero (with anti-locking e_el is the blend; a particle
-                # whose own measure is compressed keeps it)
-                p_el = 0.0
-                self.eps_v[p] = ti.min(self.eps_v[p], self.eps_vp[p])
+            if self.mat_cut[ph] == 1:
+                p_el = self._no_tension(p, ph, p_el)
         if ti.static(self.has_plastic):
             if self.mat_model[ph] == ELASTOPLASTIC:
                 tau, p_el, deps_vp, dxi = self._return_mapping(
@@ -1243,6 +1237,17 @@ class Simulation:
         if ti.static(self.has_viscosity):
             s += 2.0 * self.mat_mu[ph] * D
         self.sigma[p] = s
+
+    @ti.func
+    def _no_tension(self, p, ph, p_el):
+        """A fluid holds no tension (pores that are not full, free water that parts):
+        p = max(p_el, 0). The measure keeps its expansion, the space the water has left
+        unfilled: pressed again, the water fills it first and its pressure rises only then.
+        (Forgetting it, eps_v = eps_vp, ratcheted the pressure noise of full pores into a
+        mean compression: the permeameter drained at darcy_ratio 0.82. Keeping tension where
+        the fluid's nodal share S_p is near 1 went unstable in the bang-bang permeameter, and
+        a blend of the two raised its pressure_field_error from 0.89 to 3.7.)"""
+        return ti.max(p_el, 0.0)
 
     @ti.func
     def _anti_lock(self, al: ti.template()):
