@@ -28,6 +28,7 @@ from sandbox.engine.shapes import make_stencil
 from sandbox.model import Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
+S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
 # anti-locking (physics.md section 5): a compile-time code per method
 ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2}
 DIAG = ("mass", "px", "py", "ke", "count")
@@ -98,6 +99,9 @@ class Simulation:
         self.has_shear = any(ph.material.shear_modulus > 0 for ph in scn.phases if not ph.fixed)
         self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
         self.has_gravity = any(g != 0.0 for g in scn.gravity)
+        # fluids whose pressure stops at zero instead of going into tension (tension_cutoff)
+        self.has_cutoff = any(ph.material.model == "fluid" and ph.material.tension_cutoff
+                              for ph in scn.phases if not ph.fixed)
         # porous phases (a skeleton whose particles stand for their solid share) and, with
         # interaction.pore_pressure, the fluids that fill their pores (docs/seepage.md)
         self.porous_ids = tuple(i for i, ph in enumerate(scn.phases) if ph.porosity > 0)
@@ -151,6 +155,7 @@ class Simulation:
         self.mat_k = ti.field(fp, shape=P)
         self.mat_beta = ti.field(fp, shape=P)
         self.mat_model = ti.field(ti.i32, shape=P)
+        self.mat_cut = ti.field(ti.i32, shape=P)           # 1: a fluid with tension_cutoff
         self.fixed = ti.field(ti.i32, shape=P)
         self.phase_n = ti.field(fp, shape=P)                # porosity of a porous phase, else 0
         self.pore_fluid = ti.field(ti.i32, shape=P)         # 1: a fluid in the pores (pore_mode)
@@ -196,8 +201,10 @@ class Simulation:
             self.gn = ti.field(fp, shape=gshape[1:])                     # nodal porosity
             self.gfs = ti.Vector.field(2, fp, shape=gshape)   # a pore fluid's stress force
             self.pore_smoothing = bool(scn.interaction.pore_pressure_smoothing)
+            self.kr_cubic = scn.interaction.relative_permeability == "cubic"
         else:
             self.pore_smoothing = False
+            self.kr_cubic = False
 
         # --- anti-locking (section 5): a phase's elastic volumetric strain averaged per cell
         # (cell_average) or projected through the nodes (jbar); switchable between steps
@@ -400,6 +407,7 @@ class Simulation:
             self.mat_mu[i] = mat.viscosity
             self.mat_alpha[i], self.mat_k[i], self.mat_beta[i] = alpha, k, beta
             self.mat_model[i] = MODEL_CODES[mat.model]
+            self.mat_cut[i] = int(mat.model == "fluid" and mat.tension_cutoff)
             self.fixed[i] = int(ph.fixed)
             self.phase_n[i] = ph.porosity
             self.pore_fluid[i] = int(i in self.pore_fluid_ids)
@@ -794,6 +802,9 @@ class Simulation:
             if self.active[p] == 1 and self.pore_fluid[ph] == 1:
                 eps = self._gather(ph, self.x[p])
                 p_new = -self.mat_K[ph] * (eps - self.eps_vp[p])
+                if ti.static(self.has_cutoff):
+                    if self.mat_cut[ph] == 1:   # no tension; the measure keeps its expansion
+                        p_new = self._no_tension(p, ph, p_new)
                 self.sigma[p] -= (p_new - self.pressure[p]) * ti.Matrix.identity(self.fp, 2)
                 self.pressure[p] = p_new
                 self.eps_v[p] = eps
@@ -909,6 +920,17 @@ class Simulation:
         D = self.mu[k] * self.node_int[i, j]
         if ti.static(scheme in ia.SVF):
             D *= self._phi(a, i, j) * self._phi(b, i, j)
+            if ti.static(self.kr_cubic):
+                # relative permeability k_r = S^3 (docs/seepage.md): the phi factors give
+                # k_r = S, so 1/S^2 more, S = the pore fluid's share of the pore space at the
+                # node, in [S_MIN, 1]. Both phases take the same D: action equals reaction.
+                for f in ti.static((a, b)):
+                    if self.pore_fluid[f] == 1:
+                        vint = self.node_int[i, j]
+                        S = ti.cast(1.0, self.fp)
+                        if vint > 0:
+                            S = ti.min(ti.max(self.gvol[f, i, j] / vint, S_MIN), 1.0)
+                        D /= S * S
         return D
 
     @ti.func
@@ -1351,6 +1373,9 @@ class Simulation:
         p = -K e_el, the return mapping for a plastic phase, the viscous part from D."""
         K = self.mat_K[ph]
         p_el = -K * e_el
+        if ti.static(self.has_cutoff):
+            if self.mat_cut[ph] == 1:
+                p_el = self._no_tension(p, ph, p_el)
         if ti.static(self.has_plastic):
             if self.mat_model[ph] == ELASTOPLASTIC:
                 tau, p_el, deps_vp, dxi = self._return_mapping(
@@ -1364,6 +1389,17 @@ class Simulation:
         if ti.static(self.has_viscosity):
             s += 2.0 * self.mat_mu[ph] * D
         self.sigma[p] = s
+
+    @ti.func
+    def _no_tension(self, p, ph, p_el):
+        """A fluid holds no tension (pores that are not full, free water that parts):
+        p = max(p_el, 0). The measure keeps its expansion, the space the water has left
+        unfilled: pressed again, the water fills it first and its pressure rises only then.
+        (Forgetting it, eps_v = eps_vp, ratcheted the pressure noise of full pores into a
+        mean compression: the permeameter drained at darcy_ratio 0.82. Keeping tension where
+        the fluid's nodal share S_p is near 1 went unstable in the bang-bang permeameter, and
+        a blend of the two raised its pressure_field_error from 0.89 to 3.7.)"""
+        return ti.max(p_el, 0.0)
 
     @ti.func
     def _anti_lock(self, al: ti.template()):
