@@ -4,8 +4,10 @@ Everything before, in one scene: a reservoir against a dry, porous embankment of
 Drucker-Prager soil (lab units, g = 1). The water seeps in through the pore-pressure model of
 lesson 6, a phreatic surface forms and falls towards the downstream toe, and where the seepage
 leaves the downstream face the effective stress there drops and the face sloughs, as the Teton
-Dam's did on first filling in 1976. Two cohesions side by side, 0.02 (the scene) and 0.03:
-both seep alike; only the weaker face fails. Measured: the front's progress along the base, the
+Dam's did on first filling in 1976. Two cohesions side by side, 0.02 (the scene) and 0.04:
+both seep alike; only the weaker face fails (0.03 was the stronger one while the no-slip base
+also pinned the pore water; with the water sliding along it, as it should, the front comes
+sooner and a 0.03 face sloughs too, 0.63 of the weaker one's toe displacement). Measured: the front's progress along the base, the
 downstream toe's displacement and the crest's settlement.
 """
 from __future__ import annotations
@@ -21,7 +23,7 @@ if __name__ == "__main__":      # run as a script from a checkout: use the sandb
 
 from sandbox.lesson import Extension, Finding, Lesson, Observation, main, num, ratio  # noqa: E402
 
-COHESIONS = (0.02, 0.03)
+COHESIONS = (0.02, 0.04)
 FRONT = ("front_time.25", "front_time.50", "front_time.75", "breakthrough_time")
 
 
@@ -31,8 +33,8 @@ class EarthDam(Lesson):
     title = "Capstone: seepage through an earth dam"
     goal = ("Watch a reservoir seep into a dry earth embankment, a phreatic surface form and "
             "reach the downstream toe, and the wetted downstream face slough; see that a "
-            "slightly stronger soil seeps the same way and stands.")
-    question = ("Two embankments, cohesion 0.02 and 0.03, the same permeability. The water "
+            "stronger soil seeps the same way and stands.")
+    question = ("Two embankments, cohesion 0.02 and 0.04, the same permeability. The water "
                 "seeps through both. Which downstream toe moves more, and by how much?")
     choices = {"a": "both the same: the water does the same thing in both",
                "b": "the weaker one, a little (under 1.5 times as much)",

@@ -19,6 +19,7 @@ def arch_problem(arch: str) -> str | None:
                                         f"found {arch!r}")
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("slip", "no_slip", "open")
+WALL_KINDS = ("slip", "no_slip")          # the kinds a side may give one phase (open: all of them)
 SHAPES = ("linear", "gimp", "quadratic")
 UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
@@ -143,8 +144,9 @@ class Phase:
 
 @dataclass(frozen=True)
 class Pair:
-    """The coupling of two phases: either `drag`, or `hydraulic_conductivity` with `porosity`
-    (exactly one of the two is given; the other stays None)."""
+    """The coupling of two phases: either `drag`, or `hydraulic_conductivity` (exactly one of
+    the two is given; the other stays None). `porosity` goes with the conductivity: the pair's
+    porous phase's porosity if given (it must equal it), needed where neither phase is porous."""
     phases: tuple[str, str]
     drag: float | None = None
     hydraulic_conductivity: float | None = None
@@ -154,7 +156,8 @@ class Pair:
 @dataclass(frozen=True)
 class Interaction:
     scheme: str = "none"
-    # drag, hydraulic_conductivity and porosity: the default for every pair of phases
+    # drag, hydraulic_conductivity and porosity: the default for every pair of phases (the
+    # conductivity converts with the pair's porous phase's porosity, coupling_porosity)
     drag: float = 0.0
     hydraulic_conductivity: float | None = None
     porosity: float | None = None
@@ -187,7 +190,8 @@ class Scenario:
     time: Time
     gravity: tuple[float, float]
     numerics: Numerics
-    boundaries: Mapping[str, str]
+    # side -> a kind, or a mapping phase name -> slip / no_slip (wall_kind reads it per phase)
+    boundaries: Mapping[str, str | Mapping[str, str]]
     phases: tuple[Phase, ...]
     interaction: Interaction
     anti_locking: str          # the method in use: none, cell_average or jbar
@@ -206,6 +210,67 @@ class Scenario:
             if p.name == name:
                 return p
         raise KeyError(name)
+
+    def walls(self) -> dict[str, tuple[str, ...]]:
+        """side -> the kind each phase meets there, in phase order (see wall_kind)."""
+        return {side: tuple(wall_kind(self.boundaries[side], ph) for ph in self.phases)
+                for side in SIDES}
+
+
+def wall_kind(boundary: str | Mapping[str, str], phase: Phase) -> str:
+    """The condition a side imposes on one phase. A side given per phase (a mapping phase name
+    -> slip / no_slip) gives each named phase its kind and the others slip. A side given as one
+    kind gives it to every phase, except that a fluid (material model fluid) slips along a
+    no_slip side: a no_slip wall pins the solids, while for a fluid it removes only the normal
+    flow (an impermeable base under a soil holds the soil and lets the pore water move along
+    it). A fluid to be pinned is named: {water: no_slip}."""
+    if isinstance(boundary, Mapping):
+        return boundary.get(phase.name, "slip")
+    if boundary == "no_slip" and phase.material.model == "fluid":
+        return "slip"
+    return boundary
+
+
+POROSITY_TOL = 1e-12
+
+
+class PorosityError(ValueError):
+    """A coupling whose porosity cannot be decided: `path` is the key it concerns (for messages
+    that name where a file went wrong), `message` the rest of the line."""
+
+    def __init__(self, path: str, message: str):
+        super().__init__(f"{path}: {message}")
+        self.path, self.message = path, message
+
+
+def coupling_porosity(pair: tuple[tuple[str, int, float], tuple[str, int, float]],
+                      given: float | None, key: str, where: str) -> float:
+    """The porosity n with which a pair's hydraulic conductivity becomes its drag coefficient:
+    that of the pair's porous phase (phases[].porosity > 0), the one the phase's particles and
+    the observers use too. A porosity given with the coupling (`given`, at `key`:
+    interaction.porosity or the pair's) must equal it within POROSITY_TOL; where neither phase
+    is porous the given one is n and must be there (`where`: the coupling's key). `pair`: each
+    phase's (name, index, porosity). PorosityError otherwise."""
+    names = f"{pair[0][0]}-{pair[1][0]}"
+    porous = [p for p in pair if p[2] > 0]
+    if not porous:
+        if given is None:
+            raise PorosityError(where, f"expected porosity with hydraulic_conductivity for the "
+                                       f"pair {names} (neither phase is porous), found none")
+        return float(given)
+    if len(porous) == 2 and abs(porous[0][2] - porous[1][2]) > POROSITY_TOL:
+        (a, ia, na), (b, ib, nb) = porous
+        raise PorosityError(where, f"expected one porosity in the pair {names} (a hydraulic "
+                                   f"conductivity converts with the porous phase's), found "
+                                   f"phases[{ia}].porosity = {na:g} ({a}) and "
+                                   f"phases[{ib}].porosity = {nb:g} ({b}): couple them by drag")
+    name, index, n = porous[0]
+    if given is not None and abs(given - n) > POROSITY_TOL:
+        raise PorosityError(key, f"expected {n:g}, the porosity of phase {name!r} "
+                                 f"(phases[{index}].porosity), found {given:g}: the hydraulic "
+                                 f"conductivity converts with the porous phase's porosity "
+                                 f"(leave {key} out, or make it equal)")
+    return float(n)
 
 
 # The scene metrics a scenario may ask for (`metrics:` mapping observer -> params), with each

@@ -23,9 +23,9 @@ import yaml
 
 from .model import (
     ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS,
-    PHI_AT_PARTICLE, PRECISIONS,
+    PHI_AT_PARTICLE, PRECISIONS, WALL_KINDS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
-    Emit, Pair, Phase, Render, Scenario, Surcharge, Time,
+    Emit, Pair, Phase, PorosityError, Render, Scenario, Surcharge, Time, coupling_porosity,
 )
 
 __all__ = [
@@ -480,6 +480,9 @@ _NUMERICS = {
     "damping": (_NONNEG, 0.0),
 }
 _BOUNDARY_KIND = _Choice(BOUNDARY_KINDS, aliases={"no-slip": "no_slip"})
+_WALL_KIND = _Choice(WALL_KINDS, aliases={"no-slip": "no_slip"})
+_SIDE_WHAT = ("a boundary kind (" + ", ".join(BOUNDARY_KINDS) + ") or a mapping phase -> "
+              + " or ".join(WALL_KINDS))
 _MATERIAL_COMMON = {
     "density": (_POS, REQUIRED),
     "bulk_modulus": (_POS, REQUIRED),
@@ -539,7 +542,8 @@ _TOP = {
     "time": (_Section("a mapping with at least end", "time"), REQUIRED),
     "gravity": (_Pair(_ANY, ("gx", "gy")), [0.0, -9.81]),
     "numerics": (_Section("a mapping", "numerics"), None),
-    "boundaries": (_Section("a boundary kind or a mapping side -> kind", "boundaries"), None),
+    "boundaries": (_Section("a boundary kind or a mapping side -> kind (or side -> phase -> "
+                            "kind)", "boundaries"), None),
     "phases": (_Section("a non-empty list of phases", "phases"), REQUIRED),
     "interaction": (_Section("a mapping", "interaction"), None),
     "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
@@ -632,6 +636,8 @@ class _Validator:
                                   f"found {describe(data)}")
         out = self.fields("", data, _TOP)
         self.bodies_inside(out.get("domain"), out.get("phases"))
+        self.boundary_phases(out.get("boundaries"))
+        self.coupling_porosities(out.get("phases"), out.get("interaction"))
         return out
 
     def domain(self, path: str, value: Any) -> Any:
@@ -675,7 +681,76 @@ class _Validator:
         if not isinstance(value, dict):
             return self.expected(path, "a boundary kind (" + ", ".join(BOUNDARY_KINDS)
                                  + ") or a mapping side -> kind", value)
-        return self.fields(path, value, {side: (_BOUNDARY_KIND, "slip") for side in SIDES})
+        side = _Custom(_SIDE_WHAT, _Validator.side)
+        return self.fields(path, value, {s: (side, "slip") for s in SIDES})
+
+    def side(self, path: str, value: Any) -> Any:
+        """One side: a kind for every phase, or a mapping phase -> slip / no_slip (the phase
+        names are checked once the phases are, in boundary_phases)."""
+        if not isinstance(value, dict):
+            if isinstance(value, str) or value is None:
+                return _BOUNDARY_KIND(self, path, value)
+            return self.expected(path, _SIDE_WHAT, value)
+        if not value:
+            return self.expected(path, _SIDE_WHAT, value)
+        out = {}
+        for name, kind in value.items():
+            kind_path = _join(path, name)
+            if kind == "open":
+                side = path.rsplit(".", 1)[-1]
+                out[name] = self.error(kind_path, f"expected {' or '.join(WALL_KINDS)}, found "
+                                                  f"'open' (an open side is open to every "
+                                                  f"phase: write {side}: open)")
+            else:
+                out[name] = _WALL_KIND(self, kind_path, kind)
+        return BAD if BAD in out.values() else out
+
+    def boundary_phases(self, boundaries: Any) -> None:
+        """The phases a per-phase side names must be the scenario's."""
+        names = self.phase_names
+        if names is None or not isinstance(boundaries, dict):
+            return
+        for side, kinds in boundaries.items():
+            for name in kinds if isinstance(kinds, dict) else ():
+                if name not in names:
+                    hint = _did_you_mean(name, names) if isinstance(name, str) else ""
+                    self.error(f"boundaries.{side}.{name}", f"expected the name of a phase "
+                                                            f"({', '.join(names)}), found "
+                                                            f"{describe(name)}{hint}")
+
+    def coupling_porosities(self, phases: Any, interaction: Any) -> None:
+        """Each pair coupled by a hydraulic conductivity: its porosity is its porous phase's
+        (a porosity given with the conductivity must equal it), or the given one where neither
+        phase is porous (model.coupling_porosity)."""
+        if self.phase_names is None or not isinstance(interaction, dict) or any(
+                not isinstance(p, dict) or not isinstance(p.get("porosity"), float)
+                for p in phases):
+            return
+        pairs = interaction.get("pairs")
+        if not isinstance(pairs, list) or any(
+                not isinstance(q, dict) or q.get("phases", BAD) is BAD for q in pairs):
+            return
+        entries = {frozenset(q["phases"]): (i, q) for i, q in enumerate(pairs)}
+        reported: set[str] = set()
+        for a in range(len(phases)):
+            for b in range(a + 1, len(phases)):
+                found = entries.get(frozenset((phases[a]["name"], phases[b]["name"])))
+                if found is not None:
+                    i, q = found
+                    where = f"interaction.pairs[{i}]"
+                else:
+                    q, where = interaction, "interaction"
+                k, n = q.get("hydraulic_conductivity"), q.get("porosity")
+                if (found is not None and q.get("drag") is not None) or k is None \
+                        or BAD in (k, n):
+                    continue                     # coupled by drag, or already refused
+                pair = tuple((phases[j]["name"], j, phases[j]["porosity"]) for j in (a, b))
+                try:
+                    coupling_porosity(pair, n, _join(where, "porosity"), where)
+                except PorosityError as exc:
+                    if exc.path not in reported:
+                        reported.add(exc.path)
+                        self.error(exc.path, exc.message)
 
     def phases(self, path: str, value: Any) -> Any:
         if self.nonempty_list(path, value, "a non-empty list of phases") is BAD:
@@ -848,12 +923,10 @@ class _Validator:
         out = self.fields(path, value, _INTERACTION)
         if out is BAD:
             return out
-        k, n = out["hydraulic_conductivity"], out["porosity"]
-        if (k is None) != (n is None):
-            given, missing = ("porosity", "hydraulic_conductivity") if k is None \
-                else ("hydraulic_conductivity", "porosity")
-            self.error(path, f"expected hydraulic_conductivity and porosity together, "
-                             f"found {given} without {missing}")
+        if out["hydraulic_conductivity"] is None and out["porosity"] is not None:
+            # (the conductivity without porosity: checked per pair, coupling_porosities)
+            self.error(path, "expected hydraulic_conductivity and porosity together, "
+                             "found porosity without hydraulic_conductivity")
         return out
 
     def pairs(self, path: str, value: Any) -> Any:
@@ -891,11 +964,9 @@ class _Validator:
                                                          ("porosity", n)) if given)
             self.error(path, f"expected {_COUPLING_WHAT} (not both), found drag together "
                              f"with {others}")
-        elif k != n:
-            given, missing = ("hydraulic_conductivity", "porosity") if k \
-                else ("porosity", "hydraulic_conductivity")
-            self.error(path, f"expected hydraulic_conductivity and porosity together, "
-                             f"found {given} without {missing}")
+        elif n and not k:      # (k without n: checked with the phases, coupling_porosities)
+            self.error(path, "expected hydraulic_conductivity and porosity together, "
+                             "found porosity without hydraulic_conductivity")
         elif not (drag or k):
             self.error(path, f"expected {_COUPLING_WHAT}, found none of them")
 
@@ -1051,7 +1122,8 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
                   output_every=t["output_every"]),
         gravity=tuple(r["gravity"]),
         numerics=Numerics(**r["numerics"]),
-        boundaries=_ReadOnlyDict(r["boundaries"]),
+        boundaries=_ReadOnlyDict({side: _ReadOnlyDict(kind) if isinstance(kind, dict) else kind
+                                  for side, kind in r["boundaries"].items()}),
         phases=phases,
         interaction=Interaction(**{**r["interaction"], "pairs": pairs}),
         anti_locking=_anti_locking(r["anti_locking"], r["anti_locking_method"]),

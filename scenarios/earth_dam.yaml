@@ -1,6 +1,6 @@
 # earth_dam: a reservoir against a trapezoidal embankment of weak, porous Drucker-Prager soil
-# (porosity 0.35, friction 30 degrees, cohesion 0.02) on a no-slip, impermeable foundation (the
-# bottom wall), in lab units (g = 1). The water seeps into the dry embankment (physics.md
+# (porosity 0.35, friction 30 degrees, cohesion 0.02) on a rough, impermeable foundation (the
+# bottom wall: no_slip holds the soil, the water slides along it), in lab units (g = 1). The water seeps into the dry embankment (physics.md
 # sections 4 to 6, the pore-pressure model), a phreatic surface forms and falls towards the
 # downstream toe, the downstream face wets and, where the seepage leaves it, the face sloughs
 # along a shear band (colour by plastic_strain to see it): a Teton-like failure on first filling.

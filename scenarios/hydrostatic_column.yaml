@@ -1,13 +1,15 @@
 # hydrostatic_column: a water column on a no-slip floor between slip walls settles (damped) to
 # p(z) = rho g (H - z) (physics.md section 8). Released from zero stress, it first rings at the
-# column's acoustic period; the damping takes that out.
+# column's acoustic period; the damping takes that out. The floor is no-slip for the water too,
+# named per phase (a plain no_slip side lets a fluid slip): on a slip floor a jittered column
+# (--set numerics.seed_jitter=0.2) sloshes, and its pressure noise grows from 0.074 to 0.30.
 name: hydrostatic_column
 description: A damped water column settles to the hydrostatic pressure rho g (H - z).
 domain: {size: [0.5, 1.25], cells: [8, 20]}
 time: {end: 1.5, dt: auto, cfl: 0.3, output_every: 0.05}
 gravity: [0.0, -9.81]
 numerics: {shape: linear, particles_per_cell: 2, update: musl, transfer: flip, flip_ratio: 0.99, damping: 10.0}
-boundaries: {left: slip, right: slip, bottom: no_slip, top: open}
+boundaries: {left: slip, right: slip, bottom: {water: no_slip}, top: open}
 phases:
   - name: water
     material: {model: fluid, density: 1000.0, bulk_modulus: 1.0e6, viscosity: 0.0}

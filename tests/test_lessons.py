@@ -141,7 +141,7 @@ def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_fr
 
 def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path):
     res = run_quick(7, tmp_path)
-    weak, strong = res.outcome["runs"]["0.02"], res.outcome["runs"]["0.03"]
+    weak, strong = res.outcome["runs"]["0.02"], res.outcome["runs"]["0.04"]
     for r in (weak, strong):
         assert r["front_position"] > 0.9 and r["front_time.25"] < r["front_time.75"]
     assert weak["toe_displacement"] > 2 * strong["toe_displacement"] > 0

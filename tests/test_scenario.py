@@ -335,8 +335,9 @@ interaction:
     ("[{phases: [water, stone], porosity: 0.4}]",
      "interaction.pairs[0]: expected hydraulic_conductivity and porosity together, "
      "found porosity without hydraulic_conductivity"),
-    ("[{phases: [water, stone], hydraulic_conductivity: 1e-3}]",
-     "found hydraulic_conductivity without porosity"),
+    ("[{phases: [water, stone], hydraulic_conductivity: 1e-3, porosity: 0.3}]",
+     "interaction.pairs[0].porosity: expected 0.4, the porosity of phase 'stone' "
+     "(phases[1].porosity), found 0.3"),
     ("[{phases: [water, stone], drag: -1}]",
      "interaction.pairs[0].drag: expected a number >= 0, found -1"),
     ("[{phases: [water, stone], hydraulic_conductivity: 0, porosity: 0.4}]",
@@ -353,6 +354,99 @@ def test_interaction_pairs_invalid(pairs, message):
     lines = errors_of(TWO + f"interaction: {{pairs: {pairs}}}\n")
     assert len(lines) == 1 or "drg" in message, lines          # drg: and then no coupling
     assert message in lines[0], lines
+
+
+# ----------------------------------------------------------------------------- walls per phase
+
+def test_a_side_may_name_a_kind_per_phase():
+    sc = load_scenario_text(TWO + "boundaries: {bottom: {water: no-slip}, left: no_slip}\n")
+    assert sc.boundaries["bottom"] == {"water": "no_slip"} and sc.boundaries["left"] == "no_slip"
+    walls = sc.walls()                                      # per side, in phase order
+    assert walls["bottom"] == ("no_slip", "slip")           # the stone, not named, slips
+    assert walls["left"] == ("slip", "no_slip")             # a plain no_slip: the fluid slips
+    assert walls["top"] == ("slip", "slip")
+    back = json.loads(json.dumps(sc.resolved))
+    assert back["boundaries"]["bottom"] == {"water": "no_slip"}
+    assert scenario_from_dict(back, "<string>") == sc
+    assert hash(sc) == hash(copy.deepcopy(sc)) and pickle.loads(pickle.dumps(sc)) == sc
+    with pytest.raises(TypeError):
+        sc.boundaries["bottom"]["water"] = "slip"           # type: ignore[index]
+    sc = load_scenario_text(TWO, overrides=["boundaries.bottom={stone: no_slip, water: slip}"])
+    assert sc.walls()["bottom"] == ("slip", "no_slip")
+    # a plain string keeps meaning what it did for solids; open stays open to all
+    sc = load_scenario_text(TWO + "boundaries: no_slip\n")
+    assert set(sc.boundaries.values()) == {"no_slip"}
+    assert all(w == ("slip", "no_slip") for w in sc.walls().values())
+    assert load_scenario_text(TWO + "boundaries: open\n").walls()["left"] == ("open", "open")
+
+
+@pytest.mark.parametrize("side, message", [
+    ("{bottom: {sand: slip}}", "x.yaml: boundaries.bottom.sand: expected the name of a phase "
+                               "(water, stone), found 'sand' (a string)"),
+    ("{bottom: {ston: slip}}", "(did you mean 'stone'?)"),
+    ("{bottom: {water: sticky}}", "x.yaml: boundaries.bottom.water: expected one of slip, "
+                                  "no_slip, found 'sticky' (a string)"),
+    ("{bottom: {water: open}}", "x.yaml: boundaries.bottom.water: expected slip or no_slip, "
+                                "found 'open' (an open side is open to every phase: write "
+                                "bottom: open)"),
+    ("{bottom: {}}", "x.yaml: boundaries.bottom: expected a boundary kind (slip, no_slip, open) "
+                     "or a mapping phase -> slip or no_slip, found {} (an empty mapping)"),
+    ("{bottom: [slip]}", "boundaries.bottom: expected a boundary kind (slip, no_slip, open) or a "
+                         "mapping phase -> slip or no_slip, found ['slip'] (a list of 1)"),
+    ("{bottom: {water: 3}}", "boundaries.bottom.water: expected one of slip, no_slip, found 3"),
+])
+def test_walls_per_phase_invalid(side, message):
+    (line,) = errors_of(TWO + f"boundaries: {side}\n")
+    assert message in line, line
+
+
+def test_walls_per_phase_invalid_from_set():
+    (line,) = errors_of(TWO, ["boundaries.top={water: slip, sand: no_slip}"])
+    assert line.startswith("x.yaml: --set boundaries.top={water: slip, sand: no_slip}: "
+                           "boundaries.top.sand: expected the name of a phase"), line
+
+
+# ----------------------------------------------------------------------------- one porosity
+
+K = "interaction: {scheme: svf_node, hydraulic_conductivity: 0.05"
+
+
+def test_the_conductivity_converts_with_the_porous_phases_porosity():
+    """interaction.porosity (or a pair's) may be left out where the pair has a porous phase,
+    and is read where it equals that phase's porosity (within 1e-12)."""
+    assert load_scenario_text(TWO + K + "}\n").interaction.porosity is None
+    assert load_scenario_text(TWO + K + ", porosity: 0.4}\n").interaction.porosity == 0.4
+    load_scenario_text(TWO + K + ", porosity: 0.4000000000001}\n")
+    load_scenario_text(TWO + "interaction: {pairs: [{phases: [water, stone], "
+                             "hydraulic_conductivity: 0.05}]}\n")
+    load_scenario_text(TWO, ["interaction.hydraulic_conductivity=0.05",
+                             "interaction.porosity=0.4"])
+
+
+@pytest.mark.parametrize("text, overrides, message", [
+    (TWO + K + ", porosity: 0.25}\n", (),
+     "x.yaml: interaction.porosity: expected 0.4, the porosity of phase 'stone' "
+     "(phases[1].porosity), found 0.25: the hydraulic conductivity converts with the porous "
+     "phase's porosity (leave interaction.porosity out, or make it equal)"),
+    (TWO + K + ", porosity: 0.400001}\n", (), "found 0.400001"),
+    (TWO, ["interaction.hydraulic_conductivity=0.05", "interaction.porosity=0.3"],
+     "x.yaml: --set interaction.porosity=0.3: expected 0.4, the porosity of phase 'stone'"),
+    (TWO + "interaction: {pairs: [{phases: [stone, water], hydraulic_conductivity: 0.05, "
+           "porosity: 0.3}]}\n", (),
+     "x.yaml: interaction.pairs[0].porosity: expected 0.4, the porosity of phase 'stone'"),
+    # neither phase porous: the porosity must be given
+    (TWO.replace("porosity: 0.4", "porosity: 0") + K + "}\n", (),
+     "x.yaml: interaction: expected porosity with hydraulic_conductivity for the pair "
+     "water-stone (neither phase is porous), found none"),
+    # two porous phases of different porosities
+    (TWO.replace("  - name: water\n", "  - name: water\n    porosity: 0.2\n") + K + "}\n", (),
+     "x.yaml: interaction: expected one porosity in the pair water-stone (a hydraulic "
+     "conductivity converts with the porous phase's), found phases[0].porosity = 0.2 (water) "
+     "and phases[1].porosity = 0.4 (stone): couple them by drag"),
+])
+def test_a_porosity_other_than_the_porous_phases_is_refused(text, overrides, message):
+    (line,) = errors_of(text, overrides)
+    assert message in line, line
 
 
 def test_interaction_pairs_checked_without_valid_phases():
@@ -615,6 +709,12 @@ BAD_EXPECTED = {
     "phase_porosity_out_of_range": "phases[0].porosity: expected a number in [0, 1), found 1.0",
     "drag_relaxation_same_phase": "metrics.drag_relaxation.beta: expected a phase other than "
                                   "alpha ('water'), found 'water'",
+    "boundary_unknown_phase": "boundaries.bottom.watr: expected the name of a phase (water), "
+                              "found 'watr' (a string) (did you mean 'water'?)",
+    "boundary_open_per_phase": "boundaries.right.water: expected slip or no_slip, found 'open' "
+                               "(an open side is open to every phase: write right: open)",
+    "porosity_mismatch": "interaction.porosity: expected 0.4, the porosity of phase 'stone' "
+                         "(phases[1].porosity), found 0.25",
 }
 
 

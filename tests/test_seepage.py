@@ -87,6 +87,30 @@ def test_filter_stone_bang_bang():
     assert m["drainage_rate"] == pytest.approx(m["darcy_rate"], rel=0.25)
 
 
+def test_the_conductivity_converts_with_the_stones_porosity():
+    """One porosity: mu from k takes the porous phase's (phases[].porosity), whether or not
+    interaction.porosity repeats it; a Scenario that slipped past the loader with another one
+    (dataclasses.replace) is refused by the engine with the loader's line."""
+    import dataclasses
+
+    from sandbox.engine import interaction as ia
+    from sandbox.model import PorosityError
+    n, k, gw = 0.4, 0.05, 1.0 * 9.81
+    for sets in ([], ["interaction.porosity=null"], ["interaction.porosity=0.4"]):
+        scn = load_scenario("permeameter", ["gravity=[0, -9.81]", *sets])
+        assert ia.drag_coefficients(scn, "svf_node")[0] == pytest.approx(
+            n * gw / ((1 - n) * k), rel=1e-12)
+        assert ia.drag_coefficients(scn, "bangbang_node")[0] == pytest.approx(
+            n * n * gw / k, rel=1e-12)
+    scn = load_scenario("permeameter")
+    other = dataclasses.replace(scn, interaction=dataclasses.replace(scn.interaction,
+                                                                      porosity=0.25))
+    with pytest.raises(PorosityError) as info:
+        ia.drag_coefficients(other, "svf_node")
+    assert str(info.value).startswith("interaction.porosity: expected 0.4, the porosity of phase "
+                                      "'stone' (phases[0].porosity), found 0.25")
+
+
 def test_darcy_observer_reads_k_from_the_drag_when_not_given():
     """k from mu (section 4's conversions inverted) equals the given k, for both forms."""
     from sandbox.observe import darcy_coefficient

@@ -40,8 +40,9 @@ def check_earth_dam(wet: dict, dry: dict, toe_ratio: float) -> None:
 
 
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
-    """48 x 16 cells (the scene: 72 x 24). Measured: wet toe 0.0153, dry 0.0008; crest
-    settlement 0.055 against 0.009; front at 95% of the base at t = 14."""
+    """48 x 16 cells (the scene: 72 x 24). Measured: wet toe 0.041, dry 0.0008; crest
+    settlement 0.056 against 0.009; the front at the downstream toe at t = 3.4 (before the
+    water slid along the no-slip base: toe 0.018, the front at 93% of the base at t = 14)."""
     cells = "domain.cells=[48,16]"
     wet = run_metrics("earth_dam", [cells])
     dry = run_metrics("earth_dam", [cells, DRY])
@@ -50,8 +51,9 @@ def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
 
 @pytest.mark.verification
 def test_earth_dam_as_shipped():
-    """The shipped size. Measured: breakthrough at t = 7.8; wet toe 0.056, dry 0.0014; crest
-    settlement 0.080 against 0.019."""
+    """The shipped size. Measured: breakthrough at t = 3.3; wet toe 0.091, dry 0.0014; crest
+    settlement 0.093 against 0.019 (before the water slid along the no-slip base: breakthrough
+    at t = 7.8, wet toe 0.056, crest 0.080)."""
     wet = run_metrics("earth_dam")
     dry = run_metrics("earth_dam", [DRY])
     check_earth_dam(wet, dry, toe_ratio=15.0)
@@ -98,7 +100,7 @@ def check_rain_slope(wet: dict, dry: dict, slide_ratio: float) -> None:
 
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16). Measured: the water soaks
-    to half the plateau's depth at t = 4.1 and to 0.9 at 6.8; the face moves 0.068 with rain
+    to half the plateau's depth at t = 4.1 and to 0.9 at 6.3; the face moves 0.072 with rain
     and 0.0008 without."""
     cells = ["domain.cells=[48,20]", "time.end=10"]
     wet = run_metrics("rain_slope", cells)
@@ -108,7 +110,7 @@ def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
 
 @pytest.mark.verification
 def test_rain_slope_as_shipped():
-    """Measured: half the plateau's depth at t = 4.1, 0.9 at 6.2; the face moves 0.198 with rain
+    """Measured: half the plateau's depth at t = 4.0, 0.9 at 6.2; the face moves 0.193 with rain
     and 0.0009 without."""
     wet = run_metrics("rain_slope")
     dry = run_metrics("rain_slope", NO_RAIN)

@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 
+from sandbox.model import coupling_porosity
+
 SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
 CODE = {name: i for i, name in enumerate(SCHEMES)}
 NODE_BASED = (CODE["bangbang_node"], CODE["svf_node"])
@@ -70,21 +72,26 @@ def fluid_unit_weight(scn, a: int, b: int) -> float:
 def drag_coefficients(scn, scheme: str) -> np.ndarray:
     """mu for every pair (physics.md section 4): given directly, or from k and n, in the mixture
     form n^2 gamma_w / k for bang-bang and n gamma_w / ((1 - n) k) for SVF, so that both give
-    the same Darcy drag in a uniform mixture."""
+    the same Darcy drag in a uniform mixture. n is the porosity of the pair's porous phase
+    (model.coupling_porosity: a porosity given with k must equal it), the one its particles
+    and the observers use."""
     names = [ph.name for ph in scn.phases]
     inter = scn.interaction
-    entries = {frozenset(p.phases): p for p in inter.pairs}
+    entries = {frozenset(p.phases): (i, p) for i, p in enumerate(inter.pairs)}
     mus = []
     for a, b in pairs_of(len(names)):
-        entry = entries.get(frozenset((names[a], names[b])))
+        i, entry = entries.get(frozenset((names[a], names[b])), (None, None))
         if entry is not None and entry.drag is not None:
             mus.append(float(entry.drag))
             continue
-        k, n = (entry.hydraulic_conductivity, entry.porosity) if entry is not None else (
+        k, given = (entry.hydraulic_conductivity, entry.porosity) if entry is not None else (
             inter.hydraulic_conductivity, inter.porosity)
         if k is None:
             mus.append(float(inter.drag))
             continue
+        where = "interaction" if entry is None else f"interaction.pairs[{i}]"
+        n = coupling_porosity(tuple((names[j], j, scn.phases[j].porosity) for j in (a, b)),
+                              given, f"{where}.porosity", where)
         gw = fluid_unit_weight(scn, a, b)
         mus.append(n * gw / ((1 - n) * k) if CODE[scheme] in SVF else n * n * gw / k)
     return np.array(mus, dtype=float)

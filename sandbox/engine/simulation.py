@@ -24,7 +24,7 @@ from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, drucker_prager
                                       make_return_mapping, wave_speed)
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.shapes import make_stencil, support
-from sandbox.model import Scenario
+from sandbox.model import SIDES, Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
@@ -81,7 +81,12 @@ class Simulation:
         self.update = num.update
         self.transfer = num.transfer
         self.ns = support(num.shape)
-        self.walls = tuple(WALL[scn.boundaries[s]] for s in ("left", "right", "bottom", "top"))
+        # per side (left, right, bottom, top), the kind each phase meets there (model.wall_kind:
+        # a fluid slips along a plain no_slip side); compile-time, so a side that treats every
+        # phase alike compiles as one kind, as a single-phase scene's sides all do
+        walls = scn.walls()
+        self.walls = tuple(tuple(WALL[k] for k in walls[s]) for s in SIDES)
+        self.side_open = tuple(all(k == WALL["open"] for k in w) for w in self.walls)
         # per side: (axis, coordinate of the side, outward normal sign)
         self._sides = ((0, 0.0, -1.0), (0, float(self.size[0]), 1.0),
                        (1, 0.0, -1.0), (1, float(self.size[1]), 1.0))
@@ -401,8 +406,10 @@ class Simulation:
             eff.append("viscosity")
         if self.has_gravity:
             eff.append("gravity")
-        if any(w == WALL["open"] for w in self.walls):
+        if any(self.side_open):
             eff.append("open_boundary")
+        if any(len(set(w)) > 1 for w in self.walls):
+            eff.append("walls_per_phase")
         if self.has_surcharge:
             eff.append("surcharge")
         if self.has_emit:
@@ -572,19 +579,39 @@ class Simulation:
                     self.cmom[ph, c[0], c[1]] += (xp - xc) * pvol
 
     @ti.func
-    def _walls(self, i, j, v):
-        """Boundary conditions at the nodes on and beyond each side of the box."""
+    def _walls(self, ph, i, j, v):
+        """Boundary conditions of phase ph at the nodes on and beyond each side of the box. A
+        side that treats every phase alike compiles its one kind; one that does not (walls per
+        phase: open is never one of them) picks the phase's kind."""
         for s in ti.static(range(4)):
-            kind = ti.static(self.walls[s])
-            if ti.static(kind != WALL["open"]):
-                axis = ti.static(self._sides[s][0])
-                outward = ti.static(self._sides[s][2])
+            kinds = ti.static(self.walls[s])
+            axis = ti.static(self._sides[s][0])
+            outward = ti.static(self._sides[s][2])
+            if ti.static(len(set(kinds)) == 1):
+                kind = ti.static(kinds[0])
+                if ti.static(kind != WALL["open"]):
+                    if self._on_side(s, i, j):
+                        if ti.static(kind == WALL["no_slip"]):
+                            v = ti.Vector.zero(self.fp, 2)
+                        elif v[axis] * outward > 0:
+                            v[axis] = 0.0      # slip: no flow into the wall, free to leave it
+            else:
                 if self._on_side(s, i, j):
-                    if ti.static(kind == WALL["no_slip"]):
+                    if self._pinned(s, ph):
                         v = ti.Vector.zero(self.fp, 2)
                     elif v[axis] * outward > 0:
-                        v[axis] = 0.0          # slip: no flow into the wall, free to leave it
+                        v[axis] = 0.0
         return v
+
+    @ti.func
+    def _pinned(self, s: ti.template(), ph):
+        """Whether side s (one that treats the phases differently) is no_slip for phase ph."""
+        pinned = False
+        for k in ti.static(range(self.nphase)):
+            if ti.static(self.walls[s][k] == WALL["no_slip"]):
+                if ph == k:
+                    pinned = True
+        return pinned
 
     @ti.func
     def _on_side(self, s: ti.template(), i, j):
@@ -623,7 +650,7 @@ class Simulation:
                     v_new = v_old + dt * self.gf[ph, i, j] / m
                 if ti.static(self.has_gravity):
                     v_new += dt * self.gravity[None]
-                v_new = self._walls(i, j, v_new * decay)
+                v_new = self._walls(ph, i, j, v_new * decay)
             self.gv[ph, i, j] = v_new
             self.gw[ph, i, j] = v_old
 
@@ -786,7 +813,7 @@ class Simulation:
             for ph in ti.static(range(P)):
                 v_new = ti.Vector([vs[ph, 0], vs[ph, 1]]) * decay
                 if ms[ph] > 0 and self.fixed[ph] == 0:
-                    v_new = self._walls(i, j, v_new)
+                    v_new = self._walls(ph, i, j, v_new)
                 self.gv[ph, i, j] = v_new
                 self.gw[ph, i, j] = ti.Vector([vo[ph, 0], vo[ph, 1]])
 
@@ -992,11 +1019,11 @@ class Simulation:
             m = self.gm[ph, i, j]
             v = ti.Vector.zero(self.fp, 2)
             if m > 0 and self.fixed[ph] == 0:
-                v = self._walls_as_decided(i, j, self.gp[ph, i, j] / m, self.gv[ph, i, j])
+                v = self._walls_as_decided(ph, i, j, self.gp[ph, i, j] / m, self.gv[ph, i, j])
             self.gw[ph, i, j] = v
 
     @ti.func
-    def _walls_as_decided(self, i, j, v, v_new):
+    def _walls_as_decided(self, ph, i, j, v, v_new):
         """The walls on MUSL's remapped velocity, as the grid update decided them: a slip side
         holds the normal component where it held v^{n+1}'s (zero there) and leaves it free where
         the node was let go. Deciding afresh on the remapped velocity could hold a node in the
@@ -1004,11 +1031,19 @@ class Simulation:
         energy into every bounce (a block dropped on a slip floor rose higher each time; a block
         hitting a wall at half its wave speed came back with 32% more energy than it had)."""
         for s in ti.static(range(4)):
-            kind = ti.static(self.walls[s])
-            if ti.static(kind != WALL["open"]):
-                axis = ti.static(self._sides[s][0])
+            kinds = ti.static(self.walls[s])
+            axis = ti.static(self._sides[s][0])
+            if ti.static(len(set(kinds)) == 1):
+                kind = ti.static(kinds[0])
+                if ti.static(kind != WALL["open"]):
+                    if self._on_side(s, i, j):
+                        if ti.static(kind == WALL["no_slip"]):
+                            v = ti.Vector.zero(self.fp, 2)
+                        elif v_new[axis] == 0.0:
+                            v[axis] = 0.0
+            else:
                 if self._on_side(s, i, j):
-                    if ti.static(kind == WALL["no_slip"]):
+                    if self._pinned(s, ph):
                         v = ti.Vector.zero(self.fp, 2)
                     elif v_new[axis] == 0.0:
                         v[axis] = 0.0
@@ -1173,7 +1208,7 @@ class Simulation:
             else:
                 past = xq[axis] > edge
             if past:
-                if ti.static(self.walls[s] == WALL["open"]):
+                if ti.static(self.side_open[s]):
                     gone = True
                 else:
                     xq[axis] = edge

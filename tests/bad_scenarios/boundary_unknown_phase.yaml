@@ -1,0 +1,10 @@
+# Mistake: a side given per phase names a phase the scenario does not have.
+name: bad_example
+domain: {size: [2.0, 1.0], cells: [20, 10]}
+time: {end: 0.5}
+phases:
+  - name: water
+    material: {model: fluid, density: 1000, bulk_modulus: 2.0e6}
+    bodies:
+      - {shape: box, min: [0.0, 0.0], max: [1.0, 0.5]}
+boundaries: {bottom: {watr: no_slip}}

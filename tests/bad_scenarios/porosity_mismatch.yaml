@@ -1,0 +1,17 @@
+# Mistake: interaction.porosity differs from the porous phase's porosity (the hydraulic
+# conductivity converts with the phase's).
+name: bad_example
+domain: {size: [2.0, 1.0], cells: [20, 10]}
+time: {end: 0.5}
+phases:
+  - name: water
+    material: {model: fluid, density: 1000, bulk_modulus: 2.0e6}
+    bodies:
+      - {shape: box, min: [0.0, 0.0], max: [1.0, 0.5]}
+  - name: stone
+    fixed: true
+    porosity: 0.4
+    material: {model: elastic, density: 2600, bulk_modulus: 1.0e7, shear_modulus: 5.0e6}
+    bodies:
+      - {shape: box, min: [1.0, 0.0], max: [2.0, 0.5]}
+interaction: {scheme: svf_node, hydraulic_conductivity: 0.05, porosity: 0.25}
