@@ -221,7 +221,7 @@ def engine_fractions(sim, xs: list[np.ndarray], vols: list[np.ndarray]) -> list[
     pore = [i in sim.pore_fluid_ids for i in range(sim.nphase)]
     return nodal_fractions(xs, vols, porous, pore, scn.domain.h, *scn.domain.cells,
                            shape=sim.shape, lp=0.5 / scn.numerics.particles_per_cell,
-                           open_sides=sim.open_sides)
+                           open_sides=sim.side_open)
 
 
 READ = ("x", "v", "mass", "volume", "J", "pressure", "plastic_strain", "active")

@@ -46,7 +46,11 @@ def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
     toe 0.0088, dry 4.3e-9; crest settlement 0.043 against 2.0e-7; the front across the whole
     base at t = 14 (breakthrough at 14.0). Without the geostatic start, on the same engine:
     wet toe 0.018, dry 7.9e-4, crest 0.054 against 0.0093, breakthrough at 13.3 (the dry
-    figures were the drop, and the drop's plastic strain had loosened the face)."""
+    figures were the drop, and the drop's plastic strain had loosened the face).
+    With the water sliding along the no-slip base (per-phase walls), measured without the
+    geostatic start: wet toe 0.041, dry 0.0008; crest settlement 0.056 against 0.009; the
+    front at the downstream toe at t = 3.4 (before the water slid along the no-slip base:
+    toe 0.018, the front at 93% of the base at t = 14)."""
     cells = "domain.cells=[48,16]"
     wet = run_metrics("earth_dam", [cells])
     dry = run_metrics("earth_dam", [cells, DRY])
@@ -57,7 +61,11 @@ def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
 def test_earth_dam_as_shipped():
     """The shipped size. Measured: breakthrough at t = 8.3; wet toe 0.065, dry 8.0e-5; crest
     settlement 0.069 against 9.3e-4 (without the geostatic start, on the same engine: 8.1;
-    0.057 against 0.0014; 0.080 against 0.019)."""
+    0.057 against 0.0014; 0.080 against 0.019).
+    With the water sliding along the no-slip base (per-phase walls), measured without the
+    geostatic start: breakthrough at t = 3.3; wet toe 0.091, dry 0.0014; crest settlement
+    0.093 against 0.019 (before the water slid along the no-slip base: breakthrough at t =
+    7.8, wet toe 0.056, crest 0.080)."""
     wet = run_metrics("earth_dam")
     dry = run_metrics("earth_dam", [DRY])
     check_earth_dam(wet, dry, toe_min=0.033, toe_ratio=326.0, crest_ratio=37.0, dry_toe=1.6e-4)
@@ -107,7 +115,10 @@ def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
     scene is. Measured: the water soaks to half the plateau's depth at t = 4.0 and to 0.9 at
     7.0; the face moves 0.064 with rain and 2.8e-8 without (without the geostatic start, on
-    the same engine: 4.1, 6.8, 0.065 and 8.2e-4)."""
+    the same engine: 4.1, 6.8, 0.065 and 8.2e-4).
+    With the water sliding along the no-slip base (per-phase walls), measured without the
+    geostatic start: the water soaks to half the plateau's depth at t = 4.1 and to 0.9 at
+    6.3; the face moves 0.072 with rain and 0.0008 without."""
     cells = ["domain.cells=[48,20]", "time.end=10"]
     wet = run_metrics("rain_slope", cells)
     dry = run_metrics("rain_slope", [*cells, *NO_RAIN])
@@ -118,7 +129,10 @@ def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
 def test_rain_slope_as_shipped():
     """Measured: half the plateau's depth at t = 4.0, 0.9 at 6.3; the face moves 0.178 with rain
     and 6.0e-8 without (without the geostatic start, on the same engine: 4.1, 6.3, 0.179 and
-    9.1e-4)."""
+    9.1e-4).
+    With the water sliding along the no-slip base (per-phase walls), measured without the
+    geostatic start: half the plateau's depth at t = 4.0, 0.9 at 6.2; the face moves 0.193
+    with rain and 0.0009 without."""
     wet = run_metrics("rain_slope")
     dry = run_metrics("rain_slope", NO_RAIN)
     check_rain_slope(wet, dry, slide_min=0.089, slide_ratio=892.0, dry_slide=1.2e-7)

@@ -25,7 +25,7 @@ from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, biot_fast_wave
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
 from sandbox.engine.shapes import make_stencil
-from sandbox.model import Scenario
+from sandbox.model import SIDES, Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
@@ -89,8 +89,12 @@ class Simulation:
         self.update = num.update
         self.transfer = num.transfer
         self.ns = support(num.shape)
-        self.walls = tuple(WALL[scn.boundaries[s]] for s in ("left", "right", "bottom", "top"))
-        self.open_sides = tuple(w == WALL["open"] for w in self.walls)   # left, right, bottom, top
+        # per side (left, right, bottom, top), the kind each phase meets there (model.wall_kind:
+        # a fluid slips along a plain no_slip side); compile-time, so a side that treats every
+        # phase alike compiles as one kind, as a single-phase scene's sides all do
+        walls = scn.walls()
+        self.walls = tuple(tuple(WALL[k] for k in walls[s]) for s in SIDES)
+        self.side_open = tuple(all(k == WALL["open"] for k in w) for w in self.walls)
         # per side: (axis, coordinate of the side, outward normal sign)
         self._sides = ((0, 0.0, -1.0), (0, float(self.size[0]), 1.0),
                        (1, 0.0, -1.0), (1, float(self.size[1]), 1.0))
@@ -119,7 +123,7 @@ class Simulation:
         self.tie_ids = (tuple(i for i in self.porous_ids if not scn.phases[i].fixed)
                         + self.pore_fluid_ids
                         if self.pore_mode and self.has_surcharge
-                        and self.walls[3] != WALL["open"] else ())
+                        and not self.side_open[3] else ())
 
         # --- particles: seed each phase, concatenate -----------------------------------
         seeds = [seed_phase(scn, i) for i in range(P)]
@@ -486,7 +490,7 @@ class Simulation:
         lp = 0.5 / scn.numerics.particles_per_cell
         # an open side is no wall: the domain goes on beyond it (particles leave it only once
         # their support has left the box, _move), so its nodes' integrals are whole there
-        op = self.open_sides
+        op = self.side_open
         ix = ia.node_integrals_1d(self.shape, self.nx, self.h, lp, PAD, op[0], op[1])
         iy = ia.node_integrals_1d(self.shape, self.ny, self.h, lp, PAD, op[2], op[3])
         self.node_int.from_numpy(np.outer(ix, iy).astype(self.np_fp))
@@ -519,8 +523,10 @@ class Simulation:
             eff.append("viscosity")
         if self.has_gravity:
             eff.append("gravity")
-        if any(w == WALL["open"] for w in self.walls):
+        if any(self.side_open):
             eff.append("open_boundary")
+        if any(len(set(w)) > 1 for w in self.walls):
+            eff.append("walls_per_phase")
         if self.has_surcharge:
             eff.append("surcharge")
         if self.has_emit:
@@ -692,19 +698,39 @@ class Simulation:
                     self.cmom[ph, c[0], c[1]] += (xp - xc) * pvol
 
     @ti.func
-    def _walls(self, i, j, v):
-        """Boundary conditions at the nodes on and beyond each side of the box."""
+    def _walls(self, ph, i, j, v):
+        """Boundary conditions of phase ph at the nodes on and beyond each side of the box. A
+        side that treats every phase alike compiles its one kind; one that does not (walls per
+        phase: open is never one of them) picks the phase's kind."""
         for s in ti.static(range(4)):
-            kind = ti.static(self.walls[s])
-            if ti.static(kind != WALL["open"]):
-                axis = ti.static(self._sides[s][0])
-                outward = ti.static(self._sides[s][2])
+            kinds = ti.static(self.walls[s])
+            axis = ti.static(self._sides[s][0])
+            outward = ti.static(self._sides[s][2])
+            if ti.static(len(set(kinds)) == 1):
+                kind = ti.static(kinds[0])
+                if ti.static(kind != WALL["open"]):
+                    if self._on_side(s, i, j):
+                        if ti.static(kind == WALL["no_slip"]):
+                            v = ti.Vector.zero(self.fp, 2)
+                        elif v[axis] * outward > 0:
+                            v[axis] = 0.0      # slip: no flow into the wall, free to leave it
+            else:
                 if self._on_side(s, i, j):
-                    if ti.static(kind == WALL["no_slip"]):
+                    if self._pinned(s, ph):
                         v = ti.Vector.zero(self.fp, 2)
                     elif v[axis] * outward > 0:
-                        v[axis] = 0.0          # slip: no flow into the wall, free to leave it
+                        v[axis] = 0.0
         return v
+
+    @ti.func
+    def _pinned(self, s: ti.template(), ph):
+        """Whether side s (one that treats the phases differently) is no_slip for phase ph."""
+        pinned = False
+        for k in ti.static(range(self.nphase)):
+            if ti.static(self.walls[s][k] == WALL["no_slip"]):
+                if ph == k:
+                    pinned = True
+        return pinned
 
     @ti.func
     def _on_side(self, s: ti.template(), i, j):
@@ -743,7 +769,7 @@ class Simulation:
                     v_new = v_old + dt * self.gf[ph, i, j] / m
                 if ti.static(self.has_gravity):
                     v_new += dt * self.gravity[None]
-                v_new = self._walls(i, j, v_new * decay)
+                v_new = self._walls(ph, i, j, v_new * decay)
             self.gv[ph, i, j] = v_new
             self.gw[ph, i, j] = v_old
 
@@ -886,7 +912,7 @@ class Simulation:
             for ph in ti.static(range(P)):
                 v_new = ti.Vector([vs[ph, 0], vs[ph, 1]]) * decay
                 if ms[ph] > 0 and self.fixed[ph] == 0:
-                    v_new = self._walls(i, j, v_new)
+                    v_new = self._walls(ph, i, j, v_new)
                 self.gv[ph, i, j] = v_new
                 self.gw[ph, i, j] = ti.Vector([vo[ph, 0], vo[ph, 1]])
 
@@ -1293,11 +1319,11 @@ class Simulation:
             m = self.gm[ph, i, j]
             v = ti.Vector.zero(self.fp, 2)
             if m > 0 and self.fixed[ph] == 0:
-                v = self._walls_as_decided(i, j, self.gp[ph, i, j] / m, self.gv[ph, i, j])
+                v = self._walls_as_decided(ph, i, j, self.gp[ph, i, j] / m, self.gv[ph, i, j])
             self.gw[ph, i, j] = v
 
     @ti.func
-    def _walls_as_decided(self, i, j, v, v_new):
+    def _walls_as_decided(self, ph, i, j, v, v_new):
         """The walls on MUSL's remapped velocity, as the grid update decided them: a slip side
         holds the normal component where it held v^{n+1}'s (zero there) and leaves it free where
         the node was let go. Deciding afresh on the remapped velocity could hold a node in the
@@ -1305,11 +1331,19 @@ class Simulation:
         energy into every bounce (a block dropped on a slip floor rose higher each time; a block
         hitting a wall at half its wave speed came back with 32% more energy than it had)."""
         for s in ti.static(range(4)):
-            kind = ti.static(self.walls[s])
-            if ti.static(kind != WALL["open"]):
-                axis = ti.static(self._sides[s][0])
+            kinds = ti.static(self.walls[s])
+            axis = ti.static(self._sides[s][0])
+            if ti.static(len(set(kinds)) == 1):
+                kind = ti.static(kinds[0])
+                if ti.static(kind != WALL["open"]):
+                    if self._on_side(s, i, j):
+                        if ti.static(kind == WALL["no_slip"]):
+                            v = ti.Vector.zero(self.fp, 2)
+                        elif v_new[axis] == 0.0:
+                            v[axis] = 0.0
+            else:
                 if self._on_side(s, i, j):
-                    if ti.static(kind == WALL["no_slip"]):
+                    if self._pinned(s, ph):
                         v = ti.Vector.zero(self.fp, 2)
                     elif v_new[axis] == 0.0:
                         v[axis] = 0.0
@@ -1488,7 +1522,7 @@ class Simulation:
             else:
                 past = xq[axis] > edge
             if past:
-                if ti.static(self.walls[s] == WALL["open"]):
+                if ti.static(self.side_open[s]):
                     # it goes once no node on or inside the side can see it: until then it
                     # still fills its share of the edge node's support, as the fluid beyond an
                     # outlet does (deleted at the side, it left the edge node half empty)
