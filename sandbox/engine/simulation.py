@@ -179,9 +179,9 @@ class Simulation:
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
         self.phi_mode = scn.interaction.phi_at_particle     # None: each scheme's default
-        # the cell-wise reconstruction is gathered only in the step variants of the schemes that
-        # read it (svf_capped by default; a compile-time choice, like the scheme itself)
-        # (per scheme code, for the kernels)
+        # per scheme code: whether its step variant gathers the cell-wise reconstruction (only
+        # the particle SVF schemes that read it, svf_capped by default; compile-time, like the
+        # scheme itself)
         self._cell_phi_of = {
             ia.CODE[s]: ia.CODE[s] in ia.SVF and ia.CODE[s] in ia.PARTICLE_BASED
             and self.phi_at_particle(s) == "cell_linear" for s in ia.SCHEMES}
