@@ -59,6 +59,16 @@ class Observer:
     def finish(self, sim) -> dict[str, float]:
         return {}
 
+    def _loaded_soil(self, scn, params, metric: str):
+        """The observer's porous phase (params soil, kept as self.soil) and its pore fluid (the
+        observer's phase); the soil must carry a surcharge."""
+        self.soil = params["soil"]
+        soil, fluid = scn.phase(self.soil), scn.phase(self.phase)
+        if soil.surcharge is None:
+            raise ValueError(f"metrics.{metric}: expected a surcharge on phase "
+                             f"'{self.soil}', found none")
+        return soil, fluid
+
 
 class FreeFall(Observer):
     """velocity_error: largest relative deviation of the mean velocity from v0 + g t while the
@@ -640,11 +650,7 @@ class Consolidation(Observer):
     def __init__(self, sim, params):
         super().__init__(sim, params)
         scn = sim.scenario
-        self.soil = params["soil"]
-        soil, fluid = scn.phase(self.soil), scn.phase(self.phase)
-        if soil.surcharge is None:
-            raise ValueError(f"metrics.consolidation: expected a surcharge on phase "
-                             f"'{self.soil}', found none")
+        soil, fluid = self._loaded_soil(scn, params, "consolidation")
         self.p0, self.ramp = soil.surcharge.pressure, soil.surcharge.ramp
         self.z0, self.z1 = _bottom(soil), _top(soil)
         self.H = self.z1 - self.z0
@@ -714,11 +720,7 @@ class Undrained(Observer):
     def __init__(self, sim, params):
         super().__init__(sim, params)
         scn = sim.scenario
-        self.soil = params["soil"]
-        soil, fluid = scn.phase(self.soil), scn.phase(self.phase)
-        if soil.surcharge is None:
-            raise ValueError(f"metrics.undrained: expected a surcharge on phase "
-                             f"'{self.soil}', found none")
+        soil, fluid = self._loaded_soil(scn, params, "undrained")
         mat, n, Kf = soil.material, soil.porosity, fluid.material.bulk_modulus
         E_oed = mat.bulk_modulus + 4.0 * mat.shear_modulus / 3.0
         self.B = (Kf / n) / (Kf / n + E_oed)

@@ -699,37 +699,43 @@ class Simulation:
 
     @ti.func
     def _walls(self, ph, i, j, v):
-        """Boundary conditions of phase ph at the nodes on and beyond each side of the box. A
-        side that treats every phase alike compiles its one kind; one that does not (walls per
-        phase: open is never one of them) picks the phase's kind."""
+        """Boundary conditions of phase ph at the nodes on and beyond each side of the box."""
+        return self._apply_walls(ph, i, j, v, v, False)
+
+    @ti.func
+    def _apply_walls(self, ph, i, j, v, v_new, decided: ti.template()):
+        """The walls on v for phase ph: no_slip zeroes it; slip zeroes its normal component where
+        it points into the wall, or (decided: MUSL's remap) exactly where the grid update zeroed
+        v_new's. An open side (open to every phase) does nothing. A side that treats every phase
+        alike compiles its one kind; one that does not picks the phase's kind (_pinned)."""
         for s in ti.static(range(4)):
-            kinds = ti.static(self.walls[s])
-            axis = ti.static(self._sides[s][0])
-            outward = ti.static(self._sides[s][2])
-            if ti.static(len(set(kinds)) == 1):
-                kind = ti.static(kinds[0])
-                if ti.static(kind != WALL["open"]):
-                    if self._on_side(s, i, j):
-                        if ti.static(kind == WALL["no_slip"]):
-                            v = ti.Vector.zero(self.fp, 2)
-                        elif v[axis] * outward > 0:
-                            v[axis] = 0.0      # slip: no flow into the wall, free to leave it
-            else:
+            if ti.static(not self.side_open[s]):
+                axis = ti.static(self._sides[s][0])
+                outward = ti.static(self._sides[s][2])
                 if self._on_side(s, i, j):
                     if self._pinned(s, ph):
                         v = ti.Vector.zero(self.fp, 2)
-                    elif v[axis] * outward > 0:
-                        v[axis] = 0.0
+                    else:
+                        held = v[axis] * outward > 0      # slip: no flow into the wall
+                        if ti.static(decided):
+                            held = v_new[axis] == 0.0
+                        if held:
+                            v[axis] = 0.0
         return v
 
     @ti.func
     def _pinned(self, s: ti.template(), ph):
-        """Whether side s (one that treats the phases differently) is no_slip for phase ph."""
+        """Whether side s is no_slip for phase ph (compile-time where the side treats every
+        phase alike)."""
         pinned = False
-        for k in ti.static(range(self.nphase)):
-            if ti.static(self.walls[s][k] == WALL["no_slip"]):
-                if ph == k:
-                    pinned = True
+        kinds = ti.static(self.walls[s])
+        if ti.static(len(set(kinds)) == 1):
+            pinned = ti.static(kinds[0] == WALL["no_slip"])
+        else:
+            for k in ti.static(range(self.nphase)):
+                if ti.static(kinds[k] == WALL["no_slip"]):
+                    if ph == k:
+                        pinned = True
         return pinned
 
     @ti.func
@@ -1330,24 +1336,7 @@ class Simulation:
         strain rate that the positions let go, or the reverse, and with FLIP that mismatch fed
         energy into every bounce (a block dropped on a slip floor rose higher each time; a block
         hitting a wall at half its wave speed came back with 32% more energy than it had)."""
-        for s in ti.static(range(4)):
-            kinds = ti.static(self.walls[s])
-            axis = ti.static(self._sides[s][0])
-            if ti.static(len(set(kinds)) == 1):
-                kind = ti.static(kinds[0])
-                if ti.static(kind != WALL["open"]):
-                    if self._on_side(s, i, j):
-                        if ti.static(kind == WALL["no_slip"]):
-                            v = ti.Vector.zero(self.fp, 2)
-                        elif v_new[axis] == 0.0:
-                            v[axis] = 0.0
-            else:
-                if self._on_side(s, i, j):
-                    if self._pinned(s, ph):
-                        v = ti.Vector.zero(self.fp, 2)
-                    elif v_new[axis] == 0.0:
-                        v[axis] = 0.0
-        return v
+        return self._apply_walls(ph, i, j, v, v_new, True)
 
     @ti.func
     def _g2p_musl(self, dt, al: ti.template()):
