@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.model import Scenario
-from sandbox.engine.materials import biot_fast_wave_speed
 
 DATA = Path(__file__).resolve().parent / "data"
 PHASE_COLUMNS = ("mass", "px", "py", "vx", "vy", "ke")
@@ -726,6 +725,7 @@ class Undrained(Observer):
         self.B = (Kf / n) / (Kf / n + E_oed)
         self.p0 = soil.surcharge.pressure
         self.z1 = _top(soil)
+        from sandbox.engine.materials import biot_fast_wave_speed   # (imports Taichi)
         c = biot_fast_wave_speed(E_oed, mat.density, n, Kf, fluid.material.density)
         period = 4.0 * (self.z1 - _bottom(soil)) / c
         self.after = params.get("settle_time", soil.surcharge.ramp + 2.0 * period)
