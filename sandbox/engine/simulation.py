@@ -727,16 +727,18 @@ class Simulation:
     def _pinned(self, s: ti.template(), ph):
         """Whether side s is no_slip for phase ph (compile-time where the side treats every
         phase alike)."""
-        pinned = False
+        # (a Taichi variable: one set from Python constants under ti.static alone keeps False)
+        pinned = ti.cast(0, ti.i32)
         kinds = ti.static(self.walls[s])
         if ti.static(len(set(kinds)) == 1):
-            pinned = ti.static(kinds[0] == WALL["no_slip"])
+            if ti.static(kinds[0] == WALL["no_slip"]):
+                pinned = 1
         else:
             for k in ti.static(range(self.nphase)):
                 if ti.static(kinds[k] == WALL["no_slip"]):
                     if ph == k:
-                        pinned = True
-        return pinned
+                        pinned = 1
+        return pinned == 1
 
     @ti.func
     def _on_side(self, s: ti.template(), i, j):
