@@ -438,7 +438,9 @@ def test_particles_leaving_through_an_open_side_are_counted_out():
     assert 0 < row["count"] < sim.counts[0] and row["outflow_mass"] > 0
     assert row["px"] + row["outflow_px"] == pytest.approx(p0[0], rel=1e-10)
     assert sim.clamp_counts()["jet"] > 0
-    assert sim.particles("jet")["x"].max() <= 1.0
+    # held below the closed top; past the open side only until their support has left the box
+    x = sim.particles("jet")["x"]
+    assert x[:, 1].max() <= 1.0 and x[:, 0].max() <= 1.0 + sim._reach * sim.h
 
 
 def test_held_particles_are_reported_in_the_summary(tmp_path):
