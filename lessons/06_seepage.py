@@ -85,7 +85,7 @@ class Seepage(Lesson):
                            ["interaction.volume_constraint=false",
                             ctx.pick("time.end=4", "time.end=2")])
         filt = ctx.compare("filter_stone", "filter_stone", [("anti_locking", ["false", "true"])],
-                           ctx.pick([], ["domain.cells=[16,16]", "time.end=2.5"]))
+                           ctx.pick([], ["domain.cells=[24,24]", "time.end=2.5"]))
         m = {"permeameter": {}, "filter_stone": {}}
         curves = {}
         for v in perm.variants:
