@@ -1136,7 +1136,7 @@ def _make_body(d: Mapping[str, Any]) -> Body:
                 velocity=tuple(d.get("velocity", (0.0, 0.0))))
 
 
-_METHOD = {"cell": "cell_average", "jbar": "jbar"}
+_METHOD = {"cell": "cell_average", "jbar": "jbar", "smooth": "smoothed"}
 
 
 def _anti_locking(value, method: str) -> str:

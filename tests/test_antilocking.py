@@ -178,8 +178,41 @@ def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
     assert on["pressure_noise"] <= 0.75 * off["pressure_noise"]
 
 
+# ------------------------------------------------------------- smoothed (issue 15, item 2)
+def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
+    """The stored smoothing (anti_locking_method: smooth) against off, t = 0.33 to 0.6:
+    measured 0.162 against 0.546 (README, Pressure metrics); the raw front error 0.147
+    against 0.138. The cell average and J-bar give 0.42 here."""
+    off = _metrics("dam_break")
+    on = _metrics("dam_break", *_on("smooth"))
+    assert on["pressure_scatter.water"] < 0.25
+    assert on["pressure_scatter.water"] < 0.45 * off["pressure_scatter.water"]
+    assert on["front_error_raw"] < 0.2
+
+
+def test_smooth_keeps_a_fluids_cell_sums_and_a_linear_field():
+    """A resting regular column, smoothed: the hydrostatic field (linear within
+    each cell) comes through the relaxation unchanged, so the column's pressure stays within
+    the off run's error of rho g (H - z)."""
+    on = _metrics("hydrostatic_column", *_on("smooth"))
+    off = _metrics("hydrostatic_column")
+    assert on["pressure_error"] < 1.5 * off["pressure_error"] + 1e-3     # 0.00446 both
+    assert on["residual_speed"] < 1e-3
+
+
 @pytest.mark.verification
-@pytest.mark.parametrize("method", METHODS)
+def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
+    """Measured (32 x 32, t = 2 to 4): pressure_field_error 0.312 (off 1.08, cell 0.90, jbar
+    0.73), pressure_scatter.water 0.230 (off 1.11), drainage 1.14 of Darcy (off 1.06)."""
+    on = _metrics("filter_stone", *_on("smooth"))
+    assert on["pressure_field_error"] < 0.45
+    assert on["pressure_scatter.water"] < 0.35
+    assert 0.75 <= on["darcy_ratio"] <= 1.25
+    assert on["max_saturation"] < 1.25
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("method", METHODS + ("smooth",))
 def test_jittered_column_stays_finite_and_nearly_still(method):
     m = _metrics("hydrostatic_column", "numerics.seed_jitter=0.2", "time.end=6", *_on(method))
     assert np.isfinite(m["pressure_noise"])

@@ -112,8 +112,10 @@ def test_anti_locking_toggles_and_its_method_cycles(pair):
     pair.handle_key("a")
     assert sim.anti_locking == "none"
     pair.handle_key("m")
-    assert sim.al_method == "cell_average" and sim.anti_locking == "none"
+    assert sim.al_method == "smoothed" and sim.anti_locking == "none"
     assert "when turned on" in pair.message
+    pair.handle_key("m")
+    assert sim.al_method == "cell_average" and sim.anti_locking == "none"
 
 
 def test_volume_constraint_toggles(pair):

@@ -20,7 +20,7 @@ import taichi as ti
 
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
-from sandbox.engine.materials import (ELASTOPLASTIC, MODEL_CODES, biot_fast_wave_speed,
+from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, biot_fast_wave_speed,
                                       drucker_prager, make_return_mapping, wave_speed)
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
@@ -30,7 +30,8 @@ from sandbox.model import SIDES, Scenario
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
 # anti-locking (physics.md section 5): a compile-time code per method
-ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2}
+SMOOTH_RELAX = 0.5   # smoothed: a fluid's strain relaxes this share toward its cell's fit each step
+ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3}
 DIAG = ("mass", "px", "py", "ke", "count")
 
 
@@ -216,6 +217,9 @@ class Simulation:
         # sum N w e, sum N w: a per-particle scalar projected through the nodes (jbar, and
         # the pore-pressure smoothing)
         self.al_node = ti.field(fp, shape=gshape + (2,))
+        # smoothed: per cell the sums of a weighted linear fit of a fluid's strain to its
+        # particles (V, V dx, V dy, V dx dx, V dx dy, V dy dy, V e, V e dx, V e dy, count)
+        self.al_fit = ti.field(fp, shape=(P, self.nx, self.ny, 10))
         self.al_beta = ti.field(fp, shape=P)       # the particle's own share (stabilisation)
 
         # --- live settings and reductions -------------------------------------------------
@@ -601,11 +605,13 @@ class Simulation:
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
-        anti_locking_method: cell or jbar (takes effect at once if anti-locking is on)."""
-        methods = {"cell": "cell_average", "cell_average": "cell_average", "jbar": "jbar"}
+        anti_locking_method: cell, jbar or smooth (takes effect at once if anti-locking is on)."""
+        methods = {"cell": "cell_average", "cell_average": "cell_average", "jbar": "jbar",
+                   "smooth": "smoothed", "smoothed": "smoothed"}
         if name == "anti_locking_method":
             if value not in methods:
-                raise ValueError(f"anti_locking_method: expected cell or jbar, found {value!r}")
+                raise ValueError(f"anti_locking_method: expected cell, jbar or smooth, "
+                                 f"found {value!r}")
             self.al_method = methods[value]
             if self.anti_locking != "none":
                 self.anti_locking = methods[value]
@@ -615,7 +621,8 @@ class Simulation:
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
-            raise ValueError(f"anti_locking: expected true, false, cell or jbar, found {value!r}")
+            raise ValueError(f"anti_locking: expected true, false, cell, jbar or smooth, "
+                             f"found {value!r}")
 
     # =====================================================================================
     # kernels
@@ -1468,6 +1475,88 @@ class Simulation:
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
                     self._anti_locked_stress(p, ph, self._gather(ph, self.x[p]))
+
+        if ti.static(al == 3):
+            self._smooth_strain()
+
+    @ti.func
+    def _smooth_strain(self):
+        """smoothed (docs/seepage.md, "Smoothed anti-locking"), per moving phase: the stress
+        takes its volumetric strain from the cells' means carried cell -> node -> cell (a node
+        the volume-weighted mean of its cells, a cell the mean of its four nodes: a cell
+        checkerboard averages away at the nodes, and the operator is symmetric, so the
+        stress it gives has an energy), blended with the particle's own by the stabilising
+        share. A fluid also stores a smoothed strain: each step its particles' strain
+        relaxes by SMOOTH_RELAX toward their cell's weighted least-squares linear fit, so
+        noise cannot freeze in the particles' history (a particle that crosses into another
+        cell takes on its neighbours' strain), while the cell's sum of V e and a linear
+        field within it stay as they are (relaxing toward a cell mean, or toward the
+        smoothed field, made a fluid at rest creep, and a jittered column collapsed). A
+        solid's own strain stays unchanged (stored, a linear-hat cantilever turned several
+        times too soft)."""
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.al_fit.shape)):
+            self.al_fit[I] = 0.0
+        ti.loop_config(serialize=self.serial_scatter)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c, xc = self._cell(self.x[p])
+                V = self.vol0[p]
+                e = self.eps_v[p] - self.eps_vp[p]
+                d = (self.x[p] - xc) / self.h
+                sums = ti.Vector([V, V * d[0], V * d[1], V * d[0] * d[0], V * d[0] * d[1],
+                                  V * d[1] * d[1], V * e, V * e * d[0], V * e * d[1], 1.0])
+                for k in ti.static(range(10)):
+                    self.al_fit[ph, c[0], c[1], k] += sums[k]
+        ti.loop_config(serialize=self.serial_g)
+        for ph, i, j in ti.ndrange(self.al_fit.shape[0], self.nx + 1, self.ny + 1):
+            se = ti.cast(0.0, self.fp)
+            sw = ti.cast(0.0, self.fp)
+            for a_, b_ in ti.static(ti.ndrange(2, 2)):
+                ci = i - 1 + a_
+                cj = j - 1 + b_
+                if 0 <= ci and ci < self.nx and 0 <= cj and cj < self.ny:
+                    se += self.al_fit[ph, ci, cj, 6]
+                    sw += self.al_fit[ph, ci, cj, 0]
+            self.al_node[ph, i + PAD, j + PAD, 0] = se / sw if sw > 0 else 0.0
+            self.al_node[ph, i + PAD, j + PAD, 1] = sw
+        ti.loop_config(serialize=self.serial_p)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c, xc = self._cell(self.x[p])
+                e_avg = ti.cast(0.0, self.fp)
+                for a_, b_ in ti.static(ti.ndrange(2, 2)):
+                    e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD, 0]
+                if self.mat_model[ph] == FLUID:
+                    fit = self._cell_fit(ph, c, (self.x[p] - xc) / self.h)
+                    self.eps_v[p] += SMOOTH_RELAX * (self.eps_vp[p] + fit - self.eps_v[p])
+                self._anti_locked_stress(p, ph, e_avg)
+
+    @ti.func
+    def _cell_fit(self, ph, c, d):
+        """The weighted least-squares linear fit of the phase's strain over the particles of
+        cell c, at offset d (in cells) from its centre: e_mean + g . (d - d_mean). It keeps the
+        cell's sum of V e and a linear field exactly; with fewer than three particles, or
+        particles in a line, the mean alone (or the fit along the line)."""
+        S = ti.Vector([self.al_fit[ph, c[0], c[1], k] for k in ti.static(range(10))])
+        w = S[0]
+        em = S[6] / w
+        m = ti.Vector([S[1] / w, S[2] / w])
+        cxx = S[3] / w - m[0] * m[0]
+        cxy = S[4] / w - m[0] * m[1]
+        cyy = S[5] / w - m[1] * m[1]
+        cex = S[7] / w - em * m[0]
+        cey = S[8] / w - em * m[1]
+        out = em
+        if S[9] > 2.5:
+            eps = 1e-3
+            det = (cxx + eps) * (cyy + eps) - cxy * cxy
+            gx = ((cyy + eps) * cex - cxy * cey) / det
+            gy = ((cxx + eps) * cey - cxy * cex) / det
+            out = em + gx * (d[0] - m[0]) + gy * (d[1] - m[1])
+        return out
 
     @ti.func
     def _anti_locked_stress(self, p, ph, e_avg):
