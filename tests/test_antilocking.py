@@ -181,32 +181,33 @@ def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
 # ------------------------------------------------------------- smoothed (issue 15, item 2)
 def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
     """The stored smoothing (anti_locking_method: smooth) against off, t = 0.33 to 0.6:
-    measured 0.162 against 0.546 (README, Pressure metrics); the raw front error 0.147
-    against 0.138. The cell average and J-bar give 0.42 here."""
+    measured 0.047 against 0.546 (README, Pressure metrics; issue 15 asks below 0.1), the
+    raw front error 0.164 against 0.138. The cell average and J-bar give 0.42 here."""
     off = _metrics("dam_break")
     on = _metrics("dam_break", *_on("smooth"))
-    assert on["pressure_scatter.water"] < 0.25
-    assert on["pressure_scatter.water"] < 0.45 * off["pressure_scatter.water"]
+    assert on["pressure_scatter.water"] < 0.1
+    assert on["pressure_scatter.water"] < 0.2 * off["pressure_scatter.water"]
     assert on["front_error_raw"] < 0.2
 
 
-def test_smooth_keeps_a_fluids_cell_sums_and_a_linear_field():
-    """A resting regular column, smoothed: the hydrostatic field (linear within
-    each cell) comes through the relaxation unchanged, so the column's pressure stays within
-    the off run's error of rho g (H - z)."""
+def test_smooth_keeps_a_resting_column_hydrostatic_and_quiets_it():
+    """A regular resting column, smoothed: the hydrostatic field (linear) is what the fit
+    keeps, so the pressure stays within the off run's error of rho g (H - z) (0.00441 and
+    0.00446), and the particle noise about it drops (0.0044 against 0.0162)."""
     on = _metrics("hydrostatic_column", *_on("smooth"))
     off = _metrics("hydrostatic_column")
-    assert on["pressure_error"] < 1.5 * off["pressure_error"] + 1e-3     # 0.00446 both
+    assert on["pressure_error"] < 1.5 * off["pressure_error"]
+    assert on["pressure_noise"] < 0.5 * off["pressure_noise"]
     assert on["residual_speed"] < 1e-3
 
 
 @pytest.mark.verification
 def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
-    """Measured (32 x 32, t = 2 to 4): pressure_field_error 0.312 (off 1.08, cell 0.90, jbar
-    0.73), pressure_scatter.water 0.230 (off 1.11), drainage 1.14 of Darcy (off 1.06)."""
+    """Measured (32 x 32, t = 2 to 4): pressure_field_error 0.134 (off 1.08, cell 0.90, jbar
+    0.73), pressure_scatter.water 0.078 (off 1.11), drainage 1.15 of Darcy (off 1.06)."""
     on = _metrics("filter_stone", *_on("smooth"))
-    assert on["pressure_field_error"] < 0.45
-    assert on["pressure_scatter.water"] < 0.35
+    assert on["pressure_field_error"] < 0.2
+    assert on["pressure_scatter.water"] < 0.1
     assert 0.75 <= on["darcy_ratio"] <= 1.25
     assert on["max_saturation"] < 1.25
 

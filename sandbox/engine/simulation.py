@@ -30,7 +30,10 @@ from sandbox.model import SIDES, Scenario
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
 # anti-locking (physics.md section 5): a compile-time code per method
-SMOOTH_RELAX = 0.5   # smoothed: a fluid's strain relaxes this share toward its cell's fit each step
+# smoothed (docs/seepage.md): per step a moving fluid particle's strain relaxes this share
+# toward its block's linear fit, in full from a speed of SMOOTH_MACH times the wave speed up
+SMOOTH_RELAX = 0.5
+SMOOTH_MACH = 0.01
 ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3}
 DIAG = ("mass", "px", "py", "ke", "count")
 
@@ -220,6 +223,7 @@ class Simulation:
         # smoothed: per cell the sums of a weighted linear fit of a fluid's strain to its
         # particles (V, V dx, V dy, V dx dx, V dx dy, V dy dy, V e, V e dx, V e dy, count)
         self.al_fit = ti.field(fp, shape=(P, self.nx, self.ny, 10))
+        self.al_par = ti.field(ti.i32, shape=())      # the blocks' parity, alternating
         self.al_beta = ti.field(fp, shape=P)       # the particle's own share (stabilisation)
 
         # --- live settings and reductions -------------------------------------------------
@@ -1481,19 +1485,21 @@ class Simulation:
 
     @ti.func
     def _smooth_strain(self):
-        """smoothed (docs/seepage.md, "Smoothed anti-locking"), per moving phase: the stress
-        takes its volumetric strain from the cells' means carried cell -> node -> cell (a node
-        the volume-weighted mean of its cells, a cell the mean of its four nodes: a cell
-        checkerboard averages away at the nodes, and the operator is symmetric, so the
-        stress it gives has an energy), blended with the particle's own by the stabilising
-        share. A fluid also stores a smoothed strain: each step its particles' strain
-        relaxes by SMOOTH_RELAX toward their cell's weighted least-squares linear fit, so
-        noise cannot freeze in the particles' history (a particle that crosses into another
-        cell takes on its neighbours' strain), while the cell's sum of V e and a linear
-        field within it stay as they are (relaxing toward a cell mean, or toward the
-        smoothed field, made a fluid at rest creep, and a jittered column collapsed). A
-        solid's own strain stays unchanged (stored, a linear-hat cantilever turned several
-        times too soft)."""
+        """smoothed (docs/seepage.md, "Smoothed anti-locking"), per moving phase.
+        A fluid stores a smoothed strain: each step a particle's elastic volumetric strain
+        relaxes by lam toward the weighted least-squares linear fit of its 2 x 2-cell block
+        (the blocks' offset alternating step by step), and its volume J with it, so that its
+        density and its pressure stay one; its stress is then its own. The fit keeps a linear
+        field (a fluid at rest under gravity) exactly, and, an orthogonal projection, it only
+        lowers the strain energy; noise cannot freeze in the particles' history (one that
+        crosses into another cell takes on its neighbours' strain in a few steps). lam =
+        SMOOTH_RELAX min(1, |v| / (SMOOTH_MACH c)): a fluid at rest keeps the particle-scale
+        pressures that hold irregular particles in equilibrium (with lam constant, a jittered
+        column never settled). A solid's or an elastoplastic phase's own strain stays
+        unchanged (stored, a linear-hat cantilever turned several times too soft in a
+        prototype); its stress takes the cells' means carried cell -> node -> cell (a node the
+        volume-weighted mean of its cells, a cell the mean of its four nodes, which averages a
+        cell checkerboard away), blended with its own strain by the stabilising share."""
         ti.loop_config(serialize=self.serial_g)
         for I in ti.grouped(ti.ndrange(*self.al_fit.shape)):
             self.al_fit[I] = 0.0
@@ -1530,17 +1536,51 @@ class Simulation:
                 for a_, b_ in ti.static(ti.ndrange(2, 2)):
                     e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD, 0]
                 if self.mat_model[ph] == FLUID:
-                    fit = self._cell_fit(ph, c, (self.x[p] - xc) / self.h)
-                    self.eps_v[p] += SMOOTH_RELAX * (self.eps_vp[p] + fit - self.eps_v[p])
-                self._anti_locked_stress(p, ph, e_avg)
+                    fit = self._block_fit(ph, c, (self.x[p] - xc) / self.h, self.al_par[None])
+                    lam = SMOOTH_RELAX * ti.min(1.0, self.v[p].norm() / (
+                        SMOOTH_MACH * self.c_wave[ph]))
+                    de = lam * (self.eps_vp[p] + fit - self.eps_v[p])
+                    self.eps_v[p] += de
+                    self.J[p] *= ti.exp(de)
+                    self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p],
+                                 self.rate[p])
+                else:
+                    self._anti_locked_stress(p, ph, e_avg)
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            self.al_par[None] = 1 - self.al_par[None]
 
     @ti.func
-    def _cell_fit(self, ph, c, d):
+    def _block_fit(self, ph, c, d, off):
         """The weighted least-squares linear fit of the phase's strain over the particles of
-        cell c, at offset d (in cells) from its centre: e_mean + g . (d - d_mean). It keeps the
-        cell's sum of V e and a linear field exactly; with fewer than three particles, or
-        particles in a line, the mean alone (or the fit along the line)."""
-        S = ti.Vector([self.al_fit[ph, c[0], c[1], k] for k in ti.static(range(10))])
+        the 2 x 2-cell block holding cell c (blocks start at cells of parity `off`, which
+        alternates step by step; cells outside the domain hold none), at offset d (in cells)
+        from c's centre. Per step it is an orthogonal projection in the volume-weighted inner
+        product, so relaxing toward it only lowers the strain energy."""
+        of = ti.Vector([ti.floor((c[0] - off) / 2.0), ti.floor((c[1] - off) / 2.0)])
+        o = ti.cast(of, ti.i32) * 2 + off
+        S = ti.Vector([0.0] * 10, self.fp)
+        for a_, b_ in ti.static(ti.ndrange(2, 2)):
+            ci = o[0] + a_
+            cj = o[1] + b_
+            if 0 <= ci and ci < self.nx and 0 <= cj and cj < self.ny:
+                T = ti.Vector([self.al_fit[ph, ci, cj, k] for k in ti.static(range(10))])
+                ox = ti.cast(ci - c[0], self.fp)
+                oy = ti.cast(cj - c[1], self.fp)
+                S[0] += T[0]
+                S[1] += T[1] + ox * T[0]
+                S[2] += T[2] + oy * T[0]
+                S[3] += T[3] + 2.0 * ox * T[1] + ox * ox * T[0]
+                S[4] += T[4] + ox * T[2] + oy * T[1] + ox * oy * T[0]
+                S[5] += T[5] + 2.0 * oy * T[2] + oy * oy * T[0]
+                S[6] += T[6]
+                S[7] += T[7] + ox * T[6]
+                S[8] += T[8] + oy * T[6]
+                S[9] += T[9]
+        return self._fit_at(S, d)
+
+    @ti.func
+    def _fit_at(self, S, d):
         w = S[0]
         em = S[6] / w
         m = ti.Vector([S[1] / w, S[2] / w])
