@@ -213,6 +213,21 @@ def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
 
 
 @pytest.mark.verification
+def test_smooth_jittered_column_sinks_a_little_the_price_of_the_smoothing():
+    """The stored smoothing changes a particle's volume without moving it: under gravity a
+    jittered column creeps. Measured at t = 6: top 0.962 of the domain's unit height against
+    0.986 off (README); a regular column keeps its top exactly (0.9795 either way)."""
+    def top(*sets):
+        sim = Simulation(load_scenario("hydrostatic_column", ["numerics.seed_jitter=0.2",
+                                                              "time.end=6", *sets]))
+        sim.advance(until=6.0)
+        return float(sim.particles("water", fields=("x",))["x"][:, 1].max())
+    off, on = top(), top(*_on("smooth"))
+    assert on < off - 0.01                 # the cost is there, and stated
+    assert on > off - 0.05
+
+
+@pytest.mark.verification
 @pytest.mark.parametrize("method", METHODS + ("smooth",))
 def test_jittered_column_stays_finite_and_nearly_still(method):
     m = _metrics("hydrostatic_column", "numerics.seed_jitter=0.2", "time.end=6", *_on(method))
