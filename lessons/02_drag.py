@@ -74,6 +74,9 @@ class Drag(Lesson):
                 "left_simulated": float(w[-1] / w[0]), "left_analytic": float(w_ref[-1] / w[0]),
                 "t_end": float(t[-1]), "steps": v.summary["steps"],
                 "final_velocity": float(velocity(h, "alpha")[-1][0]), "vc": float(vc),
+                "vc_end": float((ma * velocity(h, "alpha")[-1][0] + mb * velocity(h, "beta")[-1][0])
+                                / (ma + mb)),
+                "w0": float(w[0]),
                 "wall_s": v.summary["wall_s"]["total"]}
             curves.append((mu, t, w / w[0], w_ref / w[0], h, vc, ma, mb, tau))
         with ctx.figure("relaxation", ncols=2, size=(10, 4)) as (fig, (ax1, ax2)):
@@ -125,12 +128,23 @@ class Drag(Lesson):
             "speedup", f"Five times the drag coefficient relaxed {num(speedup)} times faster"
             + (": tau is proportional to 1 / mu." if agree else
                f", not the 5 times that tau ~ 1 / mu says."), agree))
-        same_end = abs(r1["vc"] - r5["vc"]) < 1e-9
+        # the common velocity each run heads for is its centre-of-mass velocity at the end
+        # (drag is internal: it cannot change it); the same in both, and mu = 5 nearer to it
+        gap = abs(r1["vc_end"] - r5["vc_end"]) / abs(r1["w0"])
+        kept = max(abs(r["vc_end"] - r["vc"]) / abs(r["w0"]) for r in (r1, r5))
+        nearer = abs(r5["final_velocity"] - r5["vc_end"]) < abs(r1["final_velocity"] - r1["vc_end"])
+        same_end = gap < 1e-3 and kept < 1e-3 and nearer
         findings.append(Finding(
-            "same_final", f"Both runs head for the same common velocity, the centre-of-mass "
-            f"velocity {num(r1['vc'])} m/s: mu = 5 ends at {num(r5['final_velocity'])} m/s, "
-            f"mu = 1 at {num(r1['final_velocity'])} m/s (still {pct(r1['left_simulated'])} of "
-            f"its relative velocity to lose).", same_end))
+            "same_final",
+            (f"Both runs head for the same common velocity, their centre-of-mass velocity at the "
+             f"end ({num(r1['vc_end'])} and {num(r5['vc_end'])} m/s, as at the start: drag is "
+             f"internal): mu = 5 ends at {num(r5['final_velocity'])} m/s, mu = 1 at "
+             f"{num(r1['final_velocity'])} m/s (still {pct(r1['left_simulated'])} of its "
+             f"relative velocity to lose)." if same_end else
+             f"The runs do not head for one common velocity as drag alone would have them: "
+             f"centre-of-mass velocity at the end {num(r1['vc_end'])} (mu = 1) and "
+             f"{num(r5['vc_end'])} m/s (mu = 5), at the start {num(r1['vc'])}; the disk ends "
+             f"at {num(r1['final_velocity'])} and {num(r5['final_velocity'])} m/s."), same_end))
         answer = None
         if math.isfinite(speedup) and speedup > 0:
             options = {"a": 1.0, "b": math.sqrt(5), "c": 5.0, "d": 25.0}

@@ -216,13 +216,21 @@ class NodeParticle(Lesson):
                 f"{s}: the one-sided sums nearly cancel here, node by node "
                 f"({pct(r['local_mismatch'])} of the drag) and in total "
                 f"({pct(r['net_impulse'])} of the disk's momentum).", local))
+        # what the explanation teaches: the particle sums help bang-bang (a smaller error than
+        # its node-based form), and leave SVF as accurate as node-based SVF (within 5%)
         for node, part in (("bangbang_node", "bangbang_particle"), ("svf_node", "svf_particle")):
             family = node.split("_")[0]
+            en, ep = sc[node]["E_rel"], sc[part]["E_rel"]
+            ok = (ep < en if family == "bangbang" else abs(ep / en - 1.0) <= 0.05) \
+                if math.isfinite(en) and math.isfinite(ep) and en > 0 else False
             findings.append(Finding(
                 f"accuracy_{family}",
-                f"{family}: the particle-based error is "
-                f"{compared(sc[part]['E_rel'], sc[node]['E_rel'])} than the node-based "
-                f"({num(sc[part]['E_rel'])} against {num(sc[node]['E_rel'])}).", True))
+                f"{family}: the particle-based error is {compared(ep, en)} than the node-based "
+                f"({num(ep)} against {num(en)})"
+                + ((": the particle sums see where the particles are in a cell." if ok else
+                    ": the particle sums did not help here.") if family == "bangbang" else
+                   (": the same shared volume either way." if ok else
+                    ": more than 5% apart, although the shared volume is the same.")), ok))
         svf = ("svf_node", "svf_particle")
         gap = abs(sc["svf_particle"]["E_rel"] / sc["svf_node"]["E_rel"] - 1.0)
         findings.append(Finding(

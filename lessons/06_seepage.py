@@ -69,11 +69,12 @@ class Seepage(Lesson):
         water takes a fraction 1 instead of n, over-fills the pores (saturation above 1), and
         the drag, computed with that fraction, lets it through at k i / n with SVF (2.5 times
         Darcy at n = 0.4) or k i / n^2 with bang-bang. A penalty on over-filling (the volume
-        constraint) keeps the pores from over-filling, but then blocks the flow altogether:
-        what is missing is the continuity, not a constraint.
+        constraint) pushes over-filled water back out of the pores, but a penalty is not the
+        continuity: whether the water then drains at Darcy's rate is the extension's question.
 
-        The filter stone starts dry: the water wets it from the top, the front moves down
-        evenly, and once it runs out of the open bottom the stone drains at Darcy's rate. The
+        The filter stone starts dry: the water wets it from the top (the Observe lines say how
+        evenly the front moves down), and once it runs out of the open bottom the stone drains
+        at the rate they give. The
         seed reported an uneven front and a surface that does not level without anti-locking;
         with the pore-fluid model and the stabilised cell average the sandbox measures what
         the Observe lines say.
@@ -210,7 +211,7 @@ class Seepage(Lesson):
             (f"The wetting front moves down evenly either way (spread {num(so)} off, {num(sn)} "
              f"on, of the stone's thickness): no uneven penetration to cure here." if even else
              f"The wetting front is uneven: spread {num(so)} off, {num(sn)} on, of the stone's "
-             f"thickness."), True))
+             f"thickness."), even))
         answer = "b" if fast else "c" if slow else "a"
         return Observation(headline, table, findings, answer)
 

@@ -108,8 +108,10 @@ class EarthDam(Lesson):
         table += [f"{r['cohesion']:>9} " + " ".join(f"{num(r[k]):>7}" for k in FRONT)
                   + f" {num(r['toe_displacement']):>10} {num(r['crest_settlement']):>7}"
                   for r in (weak, strong)]
+        # alike: within 10% of the stronger dam's time or one output interval (the times'
+        # resolution), whichever is larger
         same = all(math.isfinite(weak[k]) and math.isfinite(strong[k])
-                   and abs(weak[k] - strong[k]) <= 0.15 * strong[k] + 2 * weak["output_every"]
+                   and abs(weak[k] - strong[k]) <= max(0.1 * strong[k], weak["output_every"])
                    for k in FRONT[:3])
         findings = [
             Finding("same_seepage",

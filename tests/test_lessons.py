@@ -9,6 +9,7 @@ the listing, bad numbers) is tested with a lesson that runs nothing.
 """
 from __future__ import annotations
 
+import copy
 import io
 import json
 import math
@@ -56,6 +57,40 @@ def agree(res: L.LessonResult, *keys: str) -> None:
         assert f.agrees, f.text
 
 
+def contradicts(number: int, outcome: dict, mutations: dict) -> None:
+    """Each finding can come out the other way: the lesson's own observe(), fed its measured
+    outcome with the numbers the finding rests on changed to contradict the lesson, marks
+    that finding as disagreeing (and says so in words other than the agreeing ones)."""
+    les = L.load_lesson(number)
+    agreeing = {f.key: f.text for f in les.observe(copy.deepcopy(outcome)).findings}
+    for key, mutate in mutations.items():
+        m = copy.deepcopy(outcome)
+        mutate(m)
+        f = les.observe(m).finding(key)
+        assert not f.agrees, (number, key, f.text)
+        assert f.text != agreeing[key], (number, key)
+
+
+def _set(path: str, value):
+    """A mutation: m[a][b]... = value (or value(old) if callable)."""
+    keys = path.split("/")
+
+    def mutate(m):
+        d = m
+        for k in keys[:-1]:
+            d = d[int(k)] if isinstance(d, list) else d[k]
+        last = int(keys[-1]) if isinstance(d, list) else keys[-1]
+        d[last] = value(d[last]) if callable(value) else value
+    return mutate
+
+
+def _both(*mutations):
+    def mutate(m):
+        for f in mutations:
+            f(m)
+    return mutate
+
+
 # ----------------------------------------------------------------------------- the lessons
 def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
     # stdin is a pipe that stays open and silent: a lesson that read it would hang here
@@ -73,6 +108,9 @@ def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
     assert m["svf_node"]["speed_left"] < 0.2         # drag pulls them together
     assert m["svf_node"]["drift_total"] < 1e-9
     assert all(f["agrees"] for f in rec["findings"]), rec["findings"]
+    contradicts(1, m, {"separate_momentum": _set("none/drift_alpha", 0.1),
+                       "parallel_analyses": _set("alone/max_velocity_difference", 1.0),
+                       "drag_exchanges": _set("svf_node/speed_left", 0.9)})
     # the first screen shows the phenomenon: the measured numbers within the first 30 lines
     head = proc.stdout.splitlines()[:30]
     assert any(line.strip().startswith("- No interaction") for line in head), head
@@ -88,6 +126,15 @@ def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(
     assert 4.5 < speedup < 5.5
     assert r5["left_simulated"] < r1["left_simulated"]
     agree(res, "analytic_mu1", "analytic_mu5", "speedup", "same_final")
+    w0 = abs(r1["w0"])
+    contradicts(2, res.outcome, {
+        "analytic_mu1": _set("runs/1/E_rel", 0.2),
+        "speedup": _set("runs/5/tau_fitted", r1["tau_fitted"] / 2),
+        # a centre-of-mass velocity that drifted: not the common velocity drag leads to
+        "same_final": _set("runs/5/vc_end", lambda v: v + 0.1 * w0),
+    })
+    contradicts(2, res.outcome, {"same_final": _set("runs/5/final_velocity",    # mu = 5 further
+                                                    lambda v: v + 10 * w0)})
     assert res.observation.answer == "c"
     assert f"relaxes {L.num(speedup)} times faster" in res.report
     check_outputs(res, ["drag.mp4"], ["relaxation.png"])
@@ -104,6 +151,18 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
     fits = res.outcome["fits"]
     assert fits["svf_node"]["gamma"] > fits["bangbang_node"]["gamma"] + 0.5
     agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps")
+    i_sv = [i for i, r in enumerate(runs) if r["scheme"] == "svf_node"]
+    Ns = sorted({r["N"] for r in runs})
+    i_fine_bb = next(i for i, r in enumerate(runs) if r["scheme"] == "bangbang_node"
+                     and r["N"] == Ns[-1])
+    i_coarse_sv = next(i for i in i_sv if runs[i]["N"] == Ns[0])
+    contradicts(3, res.outcome, {
+        "equal_cost": _both(*(_set(f"runs/{i}/E_rel", lambda e: e * 100) for i in i_sv)),
+        "same_steps": _set(f"runs/{i_sv[0]}/steps", lambda n: int(n * 1.5)),
+        "coarse_beats_fine": _set(f"runs/{i_coarse_sv}/E_rel",
+                                  10 * runs[i_fine_bb]["E_rel"]),
+        "rates": _set("fits/svf_node/gamma", fits["bangbang_node"]["gamma"]),
+    })
     assert res.observation.answer == "c"
     check_outputs(res, ["accuracy_cost.mp4"], ["accuracy_cost.png"])
 
@@ -118,7 +177,16 @@ def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(
     assert svf["local_mismatch"] > 0.01
     assert min(sc, key=lambda s: sc[s]["E_rel"]) in ("svf_node", "svf_particle")
     assert sc["bangbang_particle"]["E_rel"] < sc["bangbang_node"]["E_rel"]
-    agree(res, "momentum_kept", "imbalance_bangbang_particle", "imbalance_svf_particle", "best")
+    agree(res, "momentum_kept", "imbalance_bangbang_particle", "imbalance_svf_particle", "best",
+          "accuracy_bangbang", "accuracy_svf")
+    contradicts(4, res.outcome, {
+        "momentum_kept": _set("schemes/svf_node/drift", 1e-3),
+        "imbalance_bangbang_particle": _set("schemes/bangbang_particle/local_mismatch", 1e-3),
+        "accuracy_bangbang": _set("schemes/bangbang_particle/E_rel",
+                                  2 * sc["bangbang_node"]["E_rel"]),
+        "accuracy_svf": _set("schemes/svf_particle/E_rel", 1.5 * sc["svf_node"]["E_rel"]),
+        "best": _set("schemes/bangbang_particle/E_rel", 1e-12),
+    })
     assert res.observation.answer == "b"
     check_outputs(res, ["node_particle.mp4"], ["node_particle.png"])
 
@@ -134,6 +202,15 @@ def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_fr
     assert wa["on"]["residual_speed"] > 5 * wa["off"]["residual_speed"]   # the price
     agree(res, "beam_locks", "beam_cured", "fluid_freezes", "fluid_levels",
           "water_does_not_lock", "price_pure_average")
+    contradicts(5, res.outcome, {
+        "beam_locks": _set("cantilever/off/tip_deflection_ratio", 0.95),
+        "beam_cured": _set("cantilever/on/tip_deflection_ratio", 0.7),
+        "fluid_freezes": _set("leveling/off/surface_slope", lv["off"]["yield_slope"]),
+        "fluid_levels": _set("leveling/on/surface_slope", lv["off"]["surface_slope"]),
+        "water_does_not_lock": _set("water/off/surface_slope", 0.5),
+        "price_pure_average": _set("water/on/residual_speed", wa["off"]["residual_speed"]),
+        "price_default_share": _set("leveling/on/residual_speed", 0.5),
+    })
     assert res.observation.answer == "c"
     check_outputs(res, ["cantilever.mp4", "leveling.mp4", "water_pure_average.mp4"],
                   ["locking.png"])
@@ -147,6 +224,12 @@ def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path)
     assert weak["toe_displacement"] > 2 * strong["toe_displacement"] > 0
     assert weak["crest_settlement"] > strong["crest_settlement"]
     agree(res, "same_seepage", "weak_face_fails")
+    contradicts(7, res.outcome, {
+        "same_seepage": _set("runs/0.02/front_time.50",
+                             lambda t: t + max(0.2 * strong["front_time.50"],
+                                               2 * weak["output_every"])),
+        "weak_face_fails": _set("runs/0.02/toe_displacement", strong["toe_displacement"]),
+    })
     assert res.observation.answer == "c"
     check_outputs(res, ["dam.mp4"], ["seepage_and_failure.png"])
 
@@ -160,7 +243,16 @@ def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     assert p["naive"]["max_saturation"] > 1.3
     for side in ("off", "on"):
         assert 0.75 <= f[side]["drainage_rate"] / f[side]["darcy_rate"] <= 1.25
-    agree(res, "darcy", "naive_fast", "overfill", "filter_darcy")
+    agree(res, "darcy", "naive_fast", "overfill", "filter_darcy", "front_even")
+    contradicts(6, res.outcome, {
+        "darcy": _set("permeameter/pore/darcy_ratio", 0.5),
+        "naive_fast": _set("permeameter/naive/darcy_ratio", 1.0),
+        "overfill": _set("permeameter/naive/max_saturation", p["pore"]["max_saturation"]),
+        "filter_darcy": _set("filter_stone/on/drainage_rate", 2 * f["on"]["darcy_rate"]),
+        "filter_surface": _set("filter_stone/on/surface_flatness",
+                               2 * f["off"]["surface_flatness"]),
+        "front_even": _set("filter_stone/off/penetration_spread", 0.2),
+    })
     # the surface sentence says what was measured, whichever way it came out
     text = res.observation.finding("filter_surface").text
     fo, fn = f["off"]["surface_flatness"], f["on"]["surface_flatness"]
