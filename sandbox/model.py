@@ -313,7 +313,7 @@ METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
     "momentum": {},
     "hydrostatic": {"phase": (str, True), "settle_time": (float, False)},
     "vibrating_bar": {"phase": (str, True)},
-    "surge_front": {"phase": (str, True), "width": (float, False)},
+    "surge_front": {"phase": (str, True), "width": (float, False), "gate_lag": (float, False)},
     "drag_relaxation": {"alpha": (str, True), "beta": (str, True)},
     "saturation": {},
     "pore_pressure": {"phase": (str, True), "stone": (str, True)},

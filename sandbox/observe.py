@@ -211,11 +211,17 @@ class SurgeFront(Observer):
     """Dam break against Martin and Moyce (1952): the front is the largest x reached by the phase
     (particle centre plus half a particle spacing); T = t sqrt(2 g / a), Z = x / a.
 
-    front_shift: the constant delay s (0 <= s <= 1) that minimises the largest relative error
-    |Z(T - s) - Z_data(T)| / Z_data(T) over the data with T in [0.5, 2.5] (the experiment's gate
-    lags an instantaneous release); front_error: that error; front_error_raw: with s = 0."""
+    The experiment's gate lags an instantaneous release: the simulated front at T - s is
+    compared with the data at T. front_error: the largest relative error
+    |Z(T - s) - Z_data(T)| / Z_data(T) over the data with T in [0.5, 2.5], at the experiment's
+    gate lag s = GATE_LAG (one constant for every run and grid; `gate_lag` overrides it);
+    front_error_raw: with s = 0; front_shift: the delay in [0, 1] this run alone would fit (a
+    diagnostic: a grid-dependent fit is not the experiment's lag)."""
 
     T_RANGE = (0.5, 2.5)
+    # fitted once, at the finest grid run here (h = a/32: `sandbox run dam_break --set
+    # domain.cells=[128,80]`, 2026-12-18), and frozen: the front_shift that run fits
+    GATE_LAG = 0.232
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -224,6 +230,8 @@ class SurgeFront(Observer):
         self.a = float(params.get("width") or (x1 - x0))
         self.g = float(np.linalg.norm(sim.scenario.gravity))
         self.half = 0.5 * sim.h / sim.scenario.numerics.particles_per_cell
+        lag = params.get("gate_lag")
+        self.lag = float(self.GATE_LAG if lag is None else lag)
         self.T, self.Z = [], []
         self.sample(sim, None)
 
@@ -246,7 +254,8 @@ class SurgeFront(Observer):
         shifts = np.linspace(0.0, 1.0, 1001)
         errs = np.array([self.errors(s, Td, Zd) for s in shifts])
         best = int(np.argmin(errs))
-        return {"front_shift": float(shifts[best]), "front_error": float(errs[best]),
+        return {"front_shift": float(shifts[best]),
+                "front_error": self.errors(self.lag, Td, Zd),
                 "front_error_raw": float(errs[0])}
 
 

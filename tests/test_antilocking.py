@@ -235,20 +235,22 @@ def test_jittered_column_stays_finite_and_nearly_still(method):
 
 
 @pytest.mark.verification
-@pytest.mark.xfail(strict=True, reason=(
-    "the surface claim no longer holds: since the CPU-speed changes of this release "
-    "(serialised scatters: another summation order) the regular stone's surface_flatness is "
-    "0.1535 off and 0.1542 with the cell average (it was 0.247 and 0.139); a free-surface "
-    "figure this sensitive to round-off does not show an anti-locking effect"))
-def test_filter_stone_with_and_without_anti_locking():
-    """The filter stone drains at Darcy's rate either way; with regular particles anti-locking
-    leaves the water's surface above the stone smoother (measured: 0.25 off, 0.14 cell, 0.19
-    jbar); the wetting front's spread is below 0.01 of the stone's thickness either way. With
-    jitter the differences are within 15% (README), so they are not asserted."""
+@pytest.mark.parametrize("method", (None,) + METHODS)
+def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
+    """With anti-locking off, cell and jbar alike (measured darcy_ratio 1.06, 1.09, 1.08;
+    penetration_spread 0.008, 0.012, 0.014 of the stone's thickness)."""
+    m = _metrics("filter_stone", *(_on(method) if method else ()))
+    assert m["drainage_rate"] == pytest.approx(m["darcy_rate"], rel=0.25)
+    assert m["penetration_spread"] < 0.05
+
+
+@pytest.mark.verification
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "the seed's surface claim does not hold here: the water's surface above the stone is "
+    "rougher with the cell average (surface_flatness 0.0776 against 0.0610 off; J-bar 0.0534, "
+    "smooth 0.0778); it moved with the summation order before (0.1535 off, 0.1542 cell), a "
+    "free-surface figure too sensitive to show an anti-locking effect"))
+def test_filter_stone_surface_is_smoother_with_the_cell_average():
     off = _metrics("filter_stone")
-    assert off["penetration_spread"] < 0.05
-    for method in METHODS:
-        on = _metrics("filter_stone", *_on(method))
-        assert on["drainage_rate"] == pytest.approx(on["darcy_rate"], rel=0.25), method
-        assert on["surface_flatness"] < off["surface_flatness"], method
-        assert on["penetration_spread"] < 0.05, method
+    on = _metrics("filter_stone", *_on("cell"))
+    assert on["surface_flatness"] < off["surface_flatness"]

@@ -88,16 +88,21 @@ def test_vibrating_bar_fine_grid_beats_default():
     assert fine < default < 0.02
 
 
+# the front against Martin and Moyce at the experiment's gate lag, one constant (observe.py's
+# SurgeFront.GATE_LAG = 0.232, fitted once at h = a/32 and frozen): measured front_error 0.0435
+# at a/16 and 0.0216 at a/32; without the lag (front_error_raw) 0.138 and 0.175
 def test_dam_break_front_against_martin_and_moyce():
-    res = run_scene("dam_break")
-    m = res.metrics
-    assert 0.1 <= m["front_shift"] <= 0.4
+    m = run_scene("dam_break").metrics
     assert m["front_error"] < 0.05
-    assert np.isfinite(m["front_error_raw"])      # reported, not tuned to
+    assert m["front_error_raw"] < 0.2
+    assert m["front_error"] < m["front_error_raw"]
+    # a different lag is a different comparison: the error at the frozen one is what is tested
+    other = run_scene("dam_break", "metrics.surge_front.gate_lag=0.0").metrics
+    assert other["front_error"] == pytest.approx(m["front_error_raw"], rel=1e-12)
 
 
 @pytest.mark.verification
 def test_dam_break_finer_grid():
     m = run_scene("dam_break", "domain.cells=[128,80]").metrics
-    assert 0.1 <= m["front_shift"] <= 0.4
     assert m["front_error"] < 0.05
+    assert m["front_error_raw"] < 0.25
