@@ -128,7 +128,7 @@ def test_pure_pressure_fluid_levels_either_way():
     anti-locking off, and on (with the stabilisation) it levels too and settles."""
     end = "time.end=4"
     off = _metrics("leveling_water", end)
-    assert off["surface_slope"] < 0.1
+    assert abs(off["surface_slope"]) < 0.1               # an overshoot is no levelling either
     on = _metrics("leveling_water", end, *_on("cell"))
     assert abs(on["surface_slope"]) < 0.1
     assert on["residual_speed"] < 0.05

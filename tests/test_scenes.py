@@ -42,7 +42,7 @@ def test_colliding_blocks_conserve_momentum():
 
 def test_hydrostatic_column_settles_to_rho_g_depth():
     res = run_scene("hydrostatic_column")
-    assert res.metrics["pressure_error"] < 0.05
+    assert res.metrics["pressure_error"] < 0.009            # measured 0.0044 (README)
     ke = column(res, "water.ke")
     assert ke[-1] < 1e-3 * ke.max()           # it has settled
 
