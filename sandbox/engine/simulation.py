@@ -1581,6 +1581,9 @@ class Simulation:
 
     @ti.func
     def _fit_at(self, S, d):
+        """The fit from its sums S (al_fit's order) at offset d: the weighted mean plus the
+        least-squares gradient about the weighted centre (a 1e-3 ridge keeps particles in a
+        line from a wild slope; with fewer than three particles, the mean alone)."""
         w = S[0]
         em = S[6] / w
         m = ti.Vector([S[1] / w, S[2] / w])
