@@ -181,9 +181,13 @@ class Seepage(Lesson):
         findings.append(Finding(
             "naive_fast",
             (f"The naive model drains {times(naive['darcy_ratio'])} as fast as Darcy (k i / n "
-             f"with SVF would be {num(1 / n, 2)} times): its water over-fills the stone (largest "
-             f"saturation {num(naive['max_saturation'])}) and the drag lets it through too "
-             f"easily." if fast else
+             f"with SVF would be {num(1 / n, 2)} times): "
+             + (f"its water over-fills the stone (largest saturation "
+                f"{num(naive['max_saturation'])}) and the drag lets it through too easily."
+                if naive["max_saturation"] > 1.05 else
+                f"the drag, computed with the water's own volume, lets it through too easily "
+                f"(largest saturation {num(naive['max_saturation'])} in the measured window).")
+             if fast else
              f"The naive model drains at {pct(naive['darcy_ratio'])} of Darcy's rate here"
              + (": slower, not faster." if slow else ": about Darcy's.")), fast))
         overfill = naive["max_saturation"] > pore["max_saturation"] + 0.2
