@@ -225,7 +225,8 @@ class NodeParticle(Lesson):
                 if math.isfinite(en) and math.isfinite(ep) and en > 0 else False
             findings.append(Finding(
                 f"accuracy_{family}",
-                f"{family}: the particle-based error is {compared(ep, en)} than the node-based "
+                f"{family}: the particle-based error is {compared(ep, en)} "
+                f"{'as' if compared(ep, en).startswith('about') else 'than'} the node-based "
                 f"({num(ep)} against {num(en)})"
                 + ((": the particle sums see where the particles are in a cell." if ok else
                     ": the particle sums did not help here.") if family == "bangbang" else
