@@ -172,11 +172,14 @@ class AccuracyCost(Lesson):
             est = bb_f["run_s"] * shrink ** 3
             findings.append(Finding(
                 "catch_up",
-                f"To match SVF's error at h = 1/{Ns[-1]} by refining alone, bang-bang would "
-                f"need a grid {num(shrink, 2)} times finer (h = 1/{Ns[-1] * shrink:.0f}), "
-                f"about {num(shrink ** 3, 2)} times the run time ({duration(est)} instead of "
-                f"{num(sv_f['run_s'], 2)} s): an estimate from its fitted rate, cells x steps "
-                f"growing as (1/h)^3.", shrink > 1))
+                (f"To match SVF's error at h = 1/{Ns[-1]} by refining alone, bang-bang would "
+                 f"need a grid {num(shrink, 2)} times finer (h = 1/{Ns[-1] * shrink:.0f}), "
+                 f"about {num(shrink ** 3, 2)} times the run time ({duration(est)} instead of "
+                 f"{num(sv_f['run_s'], 2)} s): an estimate from its fitted rate, cells x steps "
+                 f"growing as (1/h)^3." if shrink > 1 else
+                 f"Bang-bang at h = 1/{Ns[-1]} is already as accurate as SVF there "
+                 f"({num(bb_f['E_rel'])} against {num(sv_f['E_rel'])}): no finer grid needed."),
+                shrink > 1))
         if better:
             answer = "c"
         elif all(math.isfinite(r) and r < 0.5 for r in at_cost):

@@ -162,6 +162,9 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
         "coarse_beats_fine": _set(f"runs/{i_coarse_sv}/E_rel",
                                   10 * runs[i_fine_bb]["E_rel"]),
         "rates": _set("fits/svf_node/gamma", fits["bangbang_node"]["gamma"]),
+        # bang-bang already as accurate on the finest grid: no finer grid needed
+        "catch_up": _set(f"runs/{i_fine_bb}/E_rel",
+                         0.5 * min(runs[i]["E_rel"] for i in i_sv)),
     })
     assert res.observation.answer == "c"
     check_outputs(res, ["accuracy_cost.mp4"], ["accuracy_cost.png"])
@@ -182,6 +185,7 @@ def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(
     contradicts(4, res.outcome, {
         "momentum_kept": _set("schemes/svf_node/drift", 1e-3),
         "imbalance_bangbang_particle": _set("schemes/bangbang_particle/local_mismatch", 1e-3),
+        "imbalance_svf_particle": _set("schemes/svf_particle/local_mismatch", 1e-3),
         "accuracy_bangbang": _set("schemes/bangbang_particle/E_rel",
                                   2 * sc["bangbang_node"]["E_rel"]),
         "accuracy_svf": _set("schemes/svf_particle/E_rel", 1.5 * sc["svf_node"]["E_rel"]),

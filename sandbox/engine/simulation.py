@@ -1532,9 +1532,6 @@ class Simulation:
             ph = self.pid[p]
             if self.active[p] == 1 and self.fixed[ph] == 0:
                 c, xc = self._cell(self.x[p])
-                e_avg = ti.cast(0.0, self.fp)
-                for a_, b_ in ti.static(ti.ndrange(2, 2)):
-                    e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD, 0]
                 if self.mat_model[ph] == FLUID:
                     fit = self._block_fit(ph, c, (self.x[p] - xc) / self.h, self.al_par[None])
                     lam = SMOOTH_RELAX * ti.min(1.0, self.v[p].norm() / (
@@ -1545,6 +1542,9 @@ class Simulation:
                     self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p],
                                  self.rate[p])
                 else:
+                    e_avg = ti.cast(0.0, self.fp)
+                    for a_, b_ in ti.static(ti.ndrange(2, 2)):
+                        e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD, 0]
                     self._anti_locked_stress(p, ph, e_avg)
         ti.loop_config(serialize=True)
         for _ in range(1):
