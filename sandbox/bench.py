@@ -172,14 +172,14 @@ def mpm88_source() -> str:
     return path.read_text()
 
 
-def mpm88_module(n: int, workdir: Path):
+def mpm88_module(n: int, workdir: Path, grid: int | None = None):
     """mpm88 from the installed taichi, at n particles: its grid scaled from 128 so that its
-    particles per cell stay its own (3.1), and its dt with the cell size (its P-wave CFL number
-    as shipped, 0.56); the window loop is cut off. Written to a file and imported, since Taichi
-    reads kernel source through inspect."""
+    particles per cell stay its own (3.1), or `grid`, and its dt with the cell size (its P-wave
+    CFL number as shipped, 0.56); the window loop is cut off. Written to a file and imported,
+    since Taichi reads kernel source through inspect."""
     src = mpm88_source()
-    grid = round(128 * math.sqrt(n / 8192))
-    dt = 2e-4 * 128 / grid
+    grid = grid or round(128 * math.sqrt(n / 8192))
+    dt = mpm88_dt(grid)
     edits = [("ti.init(arch=ti.gpu)", "# ti.init: the bench initialises Taichi"),
              ("n_particles = 8192", f"n_particles = {n}"), ("n_grid = 128", f"n_grid = {grid}"),
              ("dt = 2e-4", f"dt = {dt!r}")]
@@ -199,6 +199,77 @@ def mpm88_module(n: int, workdir: Path):
     spec.loader.exec_module(mod)
     mod.init()
     return mod, grid, dt
+
+
+def mpm88_dt(grid: int) -> float:
+    """mpm88's fixed step, 2e-4 at its 128 cells, scaled with the cell size."""
+    return 2e-4 * 128 / grid
+
+
+# --- like for like: mpm88's own scene, run by our engine and by mpm88 --------------------------
+def like_for_like_grid(n: int) -> int:
+    """The grid of mpm88's scene holding about n particles at our 2 x 2 per cell: its block
+    [0.2, 0.6]^2 covers (0.4 g)^2 cells, so n = 0.64 g^2; g a multiple of 5 so that the block's
+    sides lie on cell faces."""
+    return max(10, 5 * round(math.sqrt(n / 0.64) / 5))
+
+
+def like_for_like_scene(n: int) -> dict:
+    """mpm88's scene in our scenario format: its block [0.2, 0.6]^2 moving down at 1 m/s, its
+    fluid (density 1, bulk modulus 400 = its E; its particle volume (dx / 2)^2 is our 2 x 2
+    seeding's), its gravity 9.8, quadratic B-splines, APIC, USL, f32, its fixed dt scaled with
+    the cell. What differs: our walls are the box's sides (slip), mpm88's a band of 3 cells;
+    our seeding is a lattice, which mpm88 is given (the same particles on both sides)."""
+    grid = like_for_like_grid(n)
+    return {
+        "name": "mpm88_scene", "domain": {"size": [1.0, 1.0], "cells": [grid, grid]},
+        "time": {"end": 1.0, "output_every": 0.1, "dt": mpm88_dt(grid)},
+        "gravity": [0.0, -9.8],
+        "numerics": {"shape": "quadratic", "particles_per_cell": 2, "precision": "f32",
+                     "update": "usl", "transfer": "apic"},
+        "boundaries": "slip",
+        "phases": [{"name": "water",
+                    "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 400.0},
+                    "bodies": [{"shape": "box", "min": [0.2, 0.2], "max": [0.6, 0.6],
+                                "velocity": [0.0, -1.0]}]}],
+    }
+
+
+def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
+                        workdir: Path) -> dict:
+    """mpm88's scene at about n particles, timed per step (compile excluded) by our engine and
+    then by mpm88 given our particles; `ran` records what each side actually ran."""
+    import numpy as np
+    import taichi as ti
+    from sandbox.engine import Simulation, runtime
+    from sandbox.scenario import scenario_from_dict
+    data = like_for_like_scene(n)
+    scn = scenario_from_dict(data, source=data["name"])
+    runtime.ensure(arch, "f32", fresh=True)
+    sim = Simulation(scn)
+    x0 = sim.x.to_numpy()[:sim.n].astype(np.float32)
+    ours = _time_steps(sim.step, ti.sync, sim.n, target_s, repeats)
+    ran_ours = {"particles": sim.n, "grid": [sim.nx, sim.ny], "dt": float(sim.last_dt.dt),
+                "shape": sim.shape, "transfer": sim.transfer, "update": sim.update,
+                "precision": "f32" if sim.fp == ti.f32 else "f64"}
+    n_ours, grid = sim.n, sim.nx
+    del sim
+    runtime.ensure(arch, "f32", fresh=True)
+    mod, grid88, dt88 = mpm88_module(n_ours, workdir, grid=grid)
+    mod.x.from_numpy(x0)
+    ref = _time_steps(mod.substep, ti.sync, n_ours, target_s, repeats)
+    src = mpm88_source()
+    ran_ref = {"particles": int(mod.x.shape[0]), "grid": [int(mod.n_grid)] * 2,
+               "dt": float(mod.dt),
+               "shape": "quadratic" if "0.5 * (1.5 - fx) ** 2" in src else "unknown",
+               "transfer": "apic" if "C[p] = new_C" in src else "unknown",
+               # J updated from the new velocity gradient in G2P: the stress updated last
+               "update": "usl" if "J[p] *= 1 + dt * new_C.trace()" in src else "unknown",
+               "precision": "f32" if mod.x.dtype == ti.f32 else "f64"}
+    return {**ours, "particles": n_ours, "cells": [grid, grid], "dt": ran_ours["dt"],
+            "effects": ["like_for_like"], "mpm88": ref,
+            "ratio": ref["ms_per_step"] / ours["ms_per_step"],
+            "ran": {"ours": ran_ours, "mpm88": ran_ref}}
 
 
 def bench_mpm88(n: int, precision: str, arch: str, target_s: float, repeats: int,
@@ -276,7 +347,8 @@ def plan(quick: bool) -> list[dict]:
     (each configuration and size is a compile of its own)."""
     sizes = SIZES["quick" if quick else "full"]
     every = (sizes[1],) if quick else sizes
-    rows = []
+    rows = [{"group": "like_for_like", "config": "mpm88's scene, both engines",
+             "precision": "f32", "size": n} for n in sizes]
     for n in sizes:
         rows.append({"group": "mpm88", "config": "mpm88", "precision": "f32", "size": n})
         rows.append({"group": "fluid", "config": "anti_locking=off", "precision": "f32",
@@ -307,6 +379,8 @@ def plan(quick: bool) -> list[dict]:
 def run_row(row: dict, arch: str, target_s: float, repeats: int, workdir: Path,
             counts: dict) -> dict:
     g = row["group"]
+    if g == "like_for_like":
+        return bench_like_for_like(row["size"], arch, target_s, repeats, workdir)
     if g == "mpm88":
         n = counts["dam_break"] if row["size"] == "dam_break" else row["size"]
         return bench_mpm88(n, row["precision"], arch, target_s, repeats, workdir)
@@ -339,6 +413,11 @@ def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
         out.append({"target": name, "measured": measured, "goal": target, "met": bool(ok),
                     "detail": detail})
 
+    for r in rows:
+        if r.get("group") == "like_for_like" and "ratio" in r:
+            add(f"like for like: mpm88's scene, mpm88's time per step over ours, "
+                f"{r['particles']} particles", round(r["ratio"], 3), ">= 1.5 (goal 2.0)",
+                r["ratio"] >= 1.5)
     for n in sizes:
         ours = _find(rows, group="fluid", config="anti_locking=off", precision="f32", size=n)
         ref = _find(rows, group="mpm88", precision="f32", size=n)
@@ -379,10 +458,23 @@ def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
     return out
 
 
+GROUPS = ("like_for_like", "mpm88", "fluid", "mixture", "stiff_drag", "dam_break")
+
+
 def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
-              arch: str = "cpu", log=print, startup: bool = True) -> dict:
+              arch: str = "cpu", log=print, startup: bool = True,
+              only: tuple[str, ...] | None = None) -> dict:
+    """The whole bench, or the rows of the groups in `only` (GROUPS; the start-up times are
+    then measured only if asked with startup)."""
     from sandbox import atomic
     from sandbox.engine import runtime
+    unknown = sorted(set(only or ()) - set(GROUPS))
+    if unknown:
+        import difflib
+        near = difflib.get_close_matches(unknown[0], GROUPS, n=1)
+        raise BenchError(f"--only: unknown group {unknown[0]!r}"
+                         + (f" (did you mean {near[0]!r}?)" if near else "")
+                         + f"; expected one of {', '.join(GROUPS)}")
     sizes = SIZES["quick" if quick else "full"]
     target_s, repeats = (0.05, 2) if quick else (1.0, 3)
     out = Path(out_dir)
@@ -392,6 +484,8 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="sandbox_bench_") as tmp:
         for row in plan(quick):
+            if only and row["group"] not in only:
+                continue
             res = run_row(row, arch, target_s, repeats, Path(tmp), counts)
             rec = {**row, **res}
             if rec.get("size") == "dam_break" or rec.get("size") is None:
@@ -406,12 +500,13 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
             f"{start_times['cold']['wall_s']:.2f} s, warm {start_times['warm']['wall_s']:.2f} s")
     import taichi as ti
     record = {
-        "quick": quick, "arch": arch, "sizes": list(sizes),
+        "quick": quick, "arch": arch, "sizes": list(sizes), "only": list(only or GROUPS),
         "threads": os.environ.get("SANDBOX_THREADS") or os.cpu_count(),
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "cpus": os.cpu_count(), "python": platform.python_version(),
                     "taichi": ".".join(map(str, ti.__version__))},
-        "rows": rows, "first_step": start_times, "play_first_frame": play_first_frame(),
+        "rows": rows, "first_step": start_times, "play_first_frame": play_first_frame() if startup else
+        {"status": "not measured", "why": "not asked (bench --only)"},
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "wall_s": time.perf_counter() - started,
     }
@@ -427,6 +522,13 @@ def table(record: dict) -> str:
              f"{'ns/p-s':>7} {'vs mpm88':>8} {'first s':>7}"]
     for r in record["rows"]:
         ref = None
+        if r["group"] == "like_for_like":
+            lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
+                         f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
+                         f"{r['ratio']:>8.2f} {r['first_step_s']:>7.2f}   "
+                         f"({r['ms_per_step']:.3g} ms against mpm88's "
+                         f"{r['mpm88']['ms_per_step']:.3g} ms per step)")
+            continue
         if r["group"] != "mpm88":
             ref = _find(record["rows"], group="mpm88", precision=r["precision"],
                         size=r["size"] if r["group"] != "dam_break" else "dam_break")

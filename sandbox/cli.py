@@ -168,6 +168,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="CPU threads (default: Taichi's, all cores)")
     b.add_argument("--profile", action="store_true",
                    help="Taichi's kernel profiler: each row's time per loop into bench.json")
+    b.add_argument("--only", metavar="GROUP[,GROUP]",
+                   help="only these groups' rows (like_for_like, mpm88, fluid, mixture, "
+                        "stiff_drag, dam_break); no start-up times")
 
     pl = sub.add_parser("play", help="the scene in a window: switch the scheme, anti-locking, "
                                      "the volume constraint and mu while it runs")
@@ -440,8 +443,10 @@ def cmd_bench(args) -> int:
     from sandbox import bench
     signal.signal(signal.SIGTERM, _interrupt)
     try:
+        only = tuple(g.strip() for g in args.only.split(",")) if args.only else None
         rec = bench.run_bench(quick=args.quick, out_dir=args.out, arch=args.arch,
-                              log=lambda m: print(m, file=sys.stderr, flush=True))
+                              log=lambda m: print(m, file=sys.stderr, flush=True),
+                              only=only, startup=only is None)
     except bench.BenchError as err:
         print(f"bench: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

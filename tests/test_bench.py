@@ -12,6 +12,44 @@ from sandbox.engine import Simulation
 from tests.test_cli import sandbox
 
 
+def test_like_for_like_runs_the_same_scene_on_both_sides(tmp_path):
+    """mpm88's scene run by our engine and by mpm88 agree in what each actually ran: particle
+    count, grid, dt, shape function, transfer, update and precision (read from the Simulation
+    and from the imported mpm88 module)."""
+    from sandbox.engine import runtime
+    try:
+        row = bench.bench_like_for_like(600, "cpu", 0.01, 1, tmp_path)
+    finally:
+        runtime.ensure("cpu", "f64", fresh=True)
+    ours, ref = row["ran"]["ours"], row["ran"]["mpm88"]
+    assert ours["particles"] == ref["particles"] == row["particles"] == 576   # 30 x 30 grid
+    assert ours["grid"] == ref["grid"] == [30, 30]
+    assert ours["dt"] == pytest.approx(ref["dt"], rel=1e-6)
+    assert ours["dt"] == pytest.approx(2e-4 * 128 / 30, rel=1e-6)
+    for key in ("shape", "transfer", "update", "precision"):
+        assert ours[key] == ref[key], key
+    assert (ours["shape"], ours["transfer"], ours["update"], ours["precision"]) == \
+        ("quadratic", "apic", "usl", "f32")
+    assert row["ratio"] == pytest.approx(row["mpm88"]["ms_per_step"] / row["ms_per_step"])
+
+
+def test_bench_only_runs_the_groups_asked(tmp_path):
+    out = tmp_path / "bench"
+    res = sandbox(tmp_path, "bench", "--quick", "--only", "like_for_like", "--out", out,
+                  timeout=900)
+    assert res.returncode == 0, res.stderr[-2000:]
+    rec = json.loads((out / "bench.json").read_text())
+    assert {r["group"] for r in rec["rows"]} == {"like_for_like"}
+    assert len(rec["rows"]) == len(bench.SIZES["quick"])
+    names = [t["target"] for t in rec["targets"]]
+    assert sum(n.startswith("like for like") for n in names) == len(bench.SIZES["quick"])
+    assert "like_for_like" in res.stdout and "against mpm88's" in res.stdout
+    res = sandbox(tmp_path, "bench", "--only", "like_for_lik")
+    assert res.returncode == 2 and "did you mean 'like_for_like'" in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+@pytest.mark.verification
 def test_engine_quick_bench_writes_every_row(tmp_path):
     out = tmp_path / "bench"
     res = sandbox(tmp_path, "bench", "--quick", "--out", out, timeout=900)
