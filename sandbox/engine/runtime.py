@@ -6,12 +6,16 @@ generation it was built in and refuses to run after a re-init.
 """
 from __future__ import annotations
 
+import gc
 import os
+import weakref
 
 import taichi as ti
 
 from sandbox.model import ARCHES
-_state = {"key": None, "generation": 0}
+# "used": something was built in this program since it was initialised
+_state = {"key": None, "generation": 0, "used": False}
+_live: "weakref.WeakSet" = weakref.WeakSet()     # what holds fields of the current program
 
 
 def fp_type(precision: str):
@@ -38,7 +42,35 @@ def ensure(arch: str = "cpu", precision: str = "f64", fresh: bool = False) -> in
                 offline_cache_max_size_of_files=2 ** 30, log_level=ti.WARN, **kwargs)
         _state["key"] = key
         _state["generation"] += 1
+        _state["used"] = False
+        _live.clear()
     return _state["generation"]
+
+
+def hold(owner) -> None:
+    """`owner` keeps fields of the current Taichi program (a Simulation, mpm88's module, a
+    window): no `ensure_for` re-initialises Taichi while it is alive."""
+    _live.add(owner)
+    _state["used"] = True
+
+
+def ensure_for(owner, arch: str = "cpu", precision: str = "f64") -> int:
+    """`ensure` for a new Simulation `owner`, in a fresh Taichi program whenever nothing built
+    in the current one is alive any more; return the generation.
+
+    Why: Taichi's kernel cache (in memory and on disk) knows a kernel by its code and by the
+    ids of the fields it touches, and those ids only repeat in a fresh program. A scene built
+    again in the same program (a second run of the same variant: a test, a lesson's second
+    run, a study's repeat) is otherwise compiled again from scratch; in a fresh program it is
+    a cache hit. A fresh program also frees the fields of the Simulations before it."""
+    if _state["key"] == (arch, precision) and _state["used"]:
+        if len(_live):
+            gc.collect()                        # a Simulation in a reference cycle
+        if not len(_live):
+            ensure(arch, precision, fresh=True)
+    gen = ensure(arch, precision)
+    hold(owner)
+    return gen
 
 
 def generation() -> int:

@@ -80,7 +80,7 @@ class Simulation:
     def __init__(self, scenario: Scenario, arch: str = "cpu"):
         self.scenario = scn = scenario
         num = scn.numerics
-        self.generation = runtime.ensure(arch, num.precision)
+        self.generation = runtime.ensure_for(self, arch, num.precision)
         self.arch = arch
         self.fp = fp = runtime.fp_type(num.precision)
         self.np_fp = np.float64 if fp == ti.f64 else np.float32   # numpy arrays for the fields
