@@ -1,6 +1,14 @@
 import copy
+import os
 
 import pytest
+
+# Under pytest-xdist (`-n auto`, pyproject.toml) each worker is a process of its own with its
+# own Taichi thread pool: give each its share of the cores, so that the workers (and the
+# `sandbox` commands they start, which inherit it) do not oversubscribe the machine.
+if os.environ.get("PYTEST_XDIST_WORKER") and "SANDBOX_THREADS" not in os.environ:
+    _workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    os.environ["SANDBOX_THREADS"] = str(max(1, (os.cpu_count() or 1) // max(1, _workers)))
 
 from sandbox.scenario import scenario_from_dict
 
