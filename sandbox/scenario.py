@@ -676,7 +676,22 @@ class _Validator:
         return out
 
     def numerics(self, path: str, value: Any) -> Any:
-        return self.fields(path, value, _NUMERICS)
+        out = self.fields(path, value, _NUMERICS)
+        # APIC's affine matrix is the velocity gradient, its B D^-1 exact only for splines; on
+        # linear hats D_p is singular where a particle sits on a node, and the stress suite's
+        # impact collapsed a particle (J < 0) at step 98 (tests/test_stress.py)
+        if isinstance(out, dict) and out.get("transfer") == "apic" \
+                and out.get("shape") == "linear":
+            shape, transfer = _join(path, "shape"), _join(path, "transfer")
+            if self._origin(shape) is not None and self._origin(transfer) is None:
+                # the --set that made the combination is the one to name
+                self.error(shape, "linear needs transfer flip or pic: apic (numerics."
+                                  "transfer) collapses particles on linear hats; with apic "
+                                  "use quadratic or gimp")
+            else:
+                self.error(transfer, "apic needs shape quadratic or gimp (it collapses "
+                                     "particles on linear hats); with linear use flip")
+        return out
 
     def boundaries(self, path: str, value: Any) -> Any:
         if value is None or isinstance(value, str):

@@ -175,6 +175,8 @@ BAD_SETS = {
     "unknown_phase": ("phases.blok.material.density=2", "did you mean 'block'?"),
     "phase_index": ("phases.3.fixed=true", "phases has no item 3"),
     "unreadable_value": ("time.end=[1", "cannot read the value"),
+    # free_fall is on linear hats, where APIC collapses particles (tests/test_stress.py)
+    "apic_on_linear_hats": ("numerics.transfer=apic", "apic needs shape quadratic or gimp"),
 }
 
 

@@ -59,7 +59,7 @@ def test_shape_functions_partition_of_unity_and_gradients(shape):
 
 @pytest.mark.parametrize("shape,update,transfer", [
     ("linear", "musl", "flip"), ("linear", "usl", "flip"), ("linear", "musl", "pic"),
-    ("linear", "musl", "apic"), ("gimp", "musl", "flip"), ("gimp", "usl", "apic"),
+    ("quadratic", "musl", "apic"), ("gimp", "musl", "flip"), ("gimp", "usl", "apic"),
     ("quadratic", "musl", "flip"), ("quadratic", "usl", "pic"),
 ])
 def test_free_fall_is_exact_for_every_shape_update_and_transfer(make_scenario, shape, update, transfer):

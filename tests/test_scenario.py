@@ -196,6 +196,25 @@ def test_elastic_needs_shear_modulus():
     assert "phases[0].material.shear_modulus: expected a number >= 0, found no value" in line
 
 
+def test_apic_only_on_splines():
+    """APIC collapses particles on linear hats (tests/test_stress.py, the impact): refused
+    there, in one line that names what works; accepted on GIMP and quadratic B-splines. A
+    --set that makes the combination is the key named."""
+    apic = VALID + "numerics: {transfer: apic}\n"
+    (line,) = errors_of(apic)
+    assert line == ("x.yaml: numerics.transfer: apic needs shape quadratic or gimp (it "
+                    "collapses particles on linear hats); with linear use flip")
+    for shape in ("gimp", "quadratic"):
+        assert load_scenario_text(apic, "x.yaml", [f"numerics.shape={shape}"]) \
+            .numerics.transfer == "apic"
+    (line,) = errors_of(apic.replace("apic}", "apic, shape: gimp}"), ["numerics.shape=linear"])
+    assert line.startswith("x.yaml: --set numerics.shape=linear: linear needs transfer flip "
+                           "or pic"), line
+    (line,) = errors_of(VALID, ["numerics.transfer=apic"])
+    assert line.startswith("x.yaml: --set numerics.transfer=apic: apic needs shape quadratic "
+                           "or gimp"), line
+
+
 def test_square_cells():
     assert load_scenario_text(VALID.replace("[20, 10]", "[40, 20]")).domain.h == 0.05
     (line,) = errors_of(VALID.replace("[20, 10]", "[20, 11]"))
@@ -721,6 +740,8 @@ BAD_EXPECTED = {
                                "(an open side is open to every phase: write right: open)",
     "porosity_mismatch": "interaction.porosity: expected 0.4, the porosity of phase 'stone' "
                          "(phases[1].porosity), found 0.25",
+    "apic_on_linear_hats": "numerics.transfer: apic needs shape quadratic or gimp (it "
+                           "collapses particles on linear hats); with linear use flip",
 }
 
 

@@ -30,7 +30,7 @@ from sandbox.engine import Simulation, SimulationUnstable
 from sandbox.engine.interaction import NODE_BASED, PARTICLE_BASED, SCHEMES, CODE
 from sandbox.model import SHAPES
 from sandbox.runner import run
-from sandbox.scenario import load_scenario, scenario_from_dict
+from sandbox.scenario import ScenarioError, load_scenario, scenario_from_dict
 from tests.conftest import merge
 
 G = 9.81
@@ -352,25 +352,16 @@ HYPOELASTIC = pytest.mark.xfail(
            "measured +4.7% of the budget (linear hats, 16 x 16) and +2.0% (APIC, quadratic), "
            "+27% (linear) and +31% (quadratic) at 32 x 32; FLIP on quadratic B-splines keeps "
            "it at 16 x 16, and the fluid's volumetric law, which has a potential, everywhere")
-APIC_LINEAR = pytest.mark.xfail(
-    strict=True, raises=SimulationUnstable,
-    reason="APIC's affine matrix is the velocity gradient, which is its B D^-1 only for "
-           "quadratic B-splines; with linear hats (D_p singular where a particle sits on a "
-           "node) the impact collapses a particle's volume (J < 0) at the automatic step "
-           "(step 98 of this scene)")
-
 IMPACT_FAST = [("fluid", "linear", "flip"), ("fluid", "gimp", "apic"),
                ("elastic", "quadratic", "flip"),
                pytest.param("elastic", "quadratic", "apic", marks=HYPOELASTIC),
                pytest.param("elastic", "linear", "flip", marks=HYPOELASTIC)]
 
 
-def _impact(model, shape, transfer, cells, energy_check=True):
+def _impact(model, shape, transfer, cells):
     scn, c = impact(model, shape, transfer, cells)
     sim = Simulation(scn)
     checked = Checked(sim)
-    if not energy_check:
-        checked.TOL = math.inf
     d = checked.run(until=0.12, every=2)
     x = sim.particles("block")["x"]
     assert x.min() >= 0.0 and x.max() <= 1.0                  # held inside the box
@@ -386,11 +377,17 @@ def test_block_hits_a_wall_at_half_its_wave_speed(model, shape, transfer):
     _impact(model, shape, transfer, 16)
 
 
-@APIC_LINEAR
-def test_apic_on_linear_hats_survives_the_impact():
-    """The same impact with APIC on linear hats, the energy left unchecked (it gains 5% before
-    it fails): only stability is asked here."""
-    _impact("elastic", "linear", "apic", 16, energy_check=False)
+def test_apic_on_linear_hats_is_refused_before_the_impact():
+    """APIC's affine matrix is the velocity gradient, which is its B D^-1 only for splines;
+    on linear hats (D_p singular where a particle sits on a node) this impact collapsed a
+    particle's volume (J < 0) at step 98 of the automatic step. The validator refuses the
+    combination, in one line that names what works (the command line's exit 2:
+    tests/test_cli.py, apic_on_linear_hats); on GIMP the same impact holds (IMPACT_FAST)."""
+    with pytest.raises(ScenarioError) as info:
+        impact("elastic", "linear", "apic")
+    assert info.value.errors == [
+        "<dict>: numerics.transfer: apic needs shape quadratic or gimp (it collapses "
+        "particles on linear hats); with linear use flip"]
 
 
 @pytest.mark.verification
