@@ -389,6 +389,8 @@ def cmd_validate(args) -> int:
         else:
             n = len(scn.phases)
             print(f"{f}: ok ({scn.name}, {n} phase{'s' if n != 1 else ''})")
+            for w in scn.warnings:
+                print(f"warning: {w}", file=sys.stderr)
     return code
 
 

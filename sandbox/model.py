@@ -235,6 +235,9 @@ class Scenario:
     anti_locking_stabilization: float = 0.3
     initial: Initial = field(default_factory=Initial)   # a geostatic start, or as seeded
     resolved: Mapping[str, Any] = field(default_factory=dict, compare=False)  # plain-data form
+    # what the loader warns about: a combination that runs but is known to go wrong, each line
+    # naming what works (summary.json's warnings and stderr carry them)
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def phase(self, name: str) -> Phase:
         for p in self.phases:

@@ -294,8 +294,9 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     typical = statistics.median(step_times) if step_times else 0.0
     compile_s = max(step_times[0] - typical, 0.0) if step_times else 0.0
     clamped = sim.clamp_counts()
-    warnings = [f"phase '{name}': {n} particle step(s) held inside a closed side of the box"
-                for name, n in clamped.items() if n > 0]
+    warnings = list(scn.warnings)         # the loader's (sandbox/scenario.py, scene_warnings)
+    warnings += [f"phase '{name}': {n} particle step(s) held inside a closed side of the box"
+                 for name, n in clamped.items() if n > 0]
     warnings += [f"phase '{name}': its bodies hold no lattice site at this resolution (lattice "
                  f"spacing {scn.domain.h / scn.numerics.particles_per_cell:.4g}); it has no "
                  f"particles" for name, n in zip(sim.phase_names, sim.counts) if n == 0]

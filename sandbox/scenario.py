@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import copy
+import dataclasses
 import difflib
 import math
 import os
@@ -571,6 +572,7 @@ class _Validator:
         self.source = source
         self.origins = dict(origins or {})     # canonical key path -> "--set K=V"
         self.errors: list[str] = []
+        self.warnings: list[str] = []     # a scene that runs, with a known limit: said, not refused
         self.phase_names: list[str] | None = None
 
     # -- reporting
@@ -583,6 +585,12 @@ class _Validator:
             path = "" if path == set_path else path
         self.errors.append(f"{prefix}: {path}: {message}" if path else f"{prefix}: {message}")
         return BAD
+
+    def warn(self, path: str, message: str) -> None:
+        """A line like an error's (file, the --set that made it, key path), kept as a warning."""
+        n = len(self.errors)
+        self.error(path, message)
+        self.warnings.append(self.errors.pop(n))
 
     def expected(self, path: str, what: str, found: Any) -> Any:
         return self.error(path, f"expected {what}, found {describe(found)}")
@@ -1099,6 +1107,21 @@ class _Validator:
                                                        f"found [{_fmt(win[0])}, {_fmt(win[1])}]")
         return out
 
+    # -- warnings: combinations that run but are known to go wrong (the stress suite measured
+    # them, tests/test_stress.py), each naming what works; checked on a valid document only
+    def scene_warnings(self, r: Mapping[str, Any]) -> None:
+        ppc = r["numerics"]["particles_per_cell"]
+        for i, ph in enumerate(r["phases"]):
+            mat = ph["material"]
+            if ph["fixed"]:
+                continue
+            if mat["model"] == "fluid" and ppc == 1 and any(g != 0 for g in r["gravity"]):
+                self.warn("numerics.particles_per_cell",
+                          f"one particle per cell lets a fluid (phases[{i}], {ph['name']!r}) "
+                          f"compact under its own weight (a water column 0.5 m tall sank 72 mm "
+                          f"in 0.4 s at 64 x 64 cells, 99 mm in 1 s at 32 x 32, where its "
+                          f"static sink is 8 mm); use 2 (2 x 2 per cell) or more")
+
     def _param_check(self, key: str, typ: type):
         if key not in _PHASE_PARAMS or self.phase_names is None:
             return _PARAM_CHECKS[typ]
@@ -1213,7 +1236,8 @@ def _validate(data: Any, source: str, origins: Mapping[str, str] | None = None,
     errors = [*earlier, *v.errors]
     if errors:
         raise ScenarioError(errors)
-    return _build(resolved, source)
+    v.scene_warnings(resolved)
+    return dataclasses.replace(_build(resolved, source), warnings=tuple(v.warnings))
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:

@@ -260,6 +260,22 @@ def test_validate_shipped(tmp_path):
     assert_no_taichi(res)
 
 
+def test_validate_warns_but_accepts(tmp_path):
+    """A combination the loader warns about (one particle per cell with a fluid under
+    gravity: tests/test_stress.py) validates (exit 0) with one warning line on stderr that
+    names the file, the --set and what works; a run writes the same line into summary.json
+    (tests/test_stress.py, test_one_particle_per_cell_fluid_is_warned_about)."""
+    (res,) = sandbox_many(tmp_path, ("validate", "hydrostatic_column", "--set",
+                                     "numerics.particles_per_cell=1"))
+    assert res.returncode == 0, res.stderr
+    assert "Traceback" not in res.stderr
+    (line,) = res.stderr.splitlines()
+    assert line.startswith(f"warning: {REPO / 'scenarios' / 'hydrostatic_column.yaml'}: --set "
+                           f"numerics.particles_per_cell=1: one particle per cell"), line
+    assert "use 2 (2 x 2 per cell) or more" in line, line
+    assert_no_taichi(res)
+
+
 # ----------------------------------------------------------------------------- real runs (Taichi)
 
 FREE_FALL_COLUMNS = ["block.mass", "block.px", "block.py", "block.vx", "block.vy", "block.ke"]

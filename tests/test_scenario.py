@@ -215,6 +215,22 @@ def test_apic_only_on_splines():
                            "or gimp"), line
 
 
+def test_warnings_name_what_works():
+    """Combinations that run but are known to go wrong (tests/test_stress.py) load with a
+    warning each, in the errors' form (file, key path), naming what works; VALID has none."""
+    assert load_scenario_text(VALID, "x.yaml").warnings == ()
+    # one particle per cell: a fluid under gravity compacts; 2 x 2 holds
+    (w,) = load_scenario_text(VALID + "numerics: {particles_per_cell: 1}\n", "x.yaml").warnings
+    assert w.startswith("x.yaml: numerics.particles_per_cell: one particle per cell lets a "
+                        "fluid (phases[0], 'water') compact under its own weight"), w
+    assert w.endswith("use 2 (2 x 2 per cell) or more"), w
+    assert load_scenario_text(VALID, "x.yaml", ["numerics.particles_per_cell=2"]).warnings == ()
+    assert load_scenario_text(VALID, "x.yaml", ["numerics.particles_per_cell=1",
+                                                "gravity=[0, 0]"]).warnings == ()
+    assert load_scenario_text(VALID, "x.yaml", ["numerics.particles_per_cell=1",
+                                                "phases.water.fixed=true"]).warnings == ()
+
+
 def test_square_cells():
     assert load_scenario_text(VALID.replace("[20, 10]", "[40, 20]")).domain.h == 0.05
     (line,) = errors_of(VALID.replace("[20, 10]", "[20, 11]"))

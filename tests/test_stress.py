@@ -20,6 +20,7 @@ this is an estimate; the criterion's 1% then measures the estimate too.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -516,11 +517,17 @@ class Sinks(AssertionError):
 STATIC_SINK = 1000.0 * G * 0.5 ** 2 / (3 * 1e5)
 ONE_PPC_FINE = pytest.mark.xfail(
     strict=True, raises=Sinks,
-    reason="with one particle per cell on a fine grid the column compacts, without any energy "
-           "gain (an accuracy failure, not a blow-up): at 64 x 64 its mean height is 72 mm down "
-           "after 0.4 s on linear hats (J down to 0.82; 16 mm at 32 x 32), where the static "
-           "sink is 8 mm; GIMP and quadratic B-splines hold it for 0.4 s and are 33 mm down by "
-           "1 s")
+    reason="with one particle per cell the column compacts, without any energy gain (an "
+           "accuracy failure, not a blow-up): at 64 x 64 its mean height is 72 mm down after "
+           "0.4 s on linear hats (16 mm at 32 x 32, 99 mm there by 1 s), where the static sink "
+           "is 8 mm; GIMP and quadratic B-splines hold it for 0.4 s and are 33 mm down by 1 s. "
+           "Its particles are not compressed: at 0.4 s their volumes sum V0 J add up to 0.970 "
+           "of the start while its top row is 23% lower (0.378 m against 0.492 m) "
+           "(test_one_particle_per_cell_column_closes_up_without_compressing): one velocity "
+           "gradient per cell leaves nodal motions it does not see, and the particles close "
+           "up along them without any strain; 2 x 2 per cell holds (6.8 mm at 64 x 64, 0.4 s). "
+           "Not fixed: the loader warns about it "
+           "(test_one_particle_per_cell_fluid_is_warned_about)")
 
 
 def _column(cells, ppc, shape="linear", until=0.4):
@@ -543,6 +550,39 @@ def _column(cells, ppc, shape="linear", until=0.4):
                                              (16, 6, "gimp"), (64, 1, "quadratic")])
 def test_coarse_and_fine_grids_few_and_many_particles(cells, ppc, shape):
     _column(cells, ppc, shape)
+
+
+def test_one_particle_per_cell_fluid_is_warned_about(tmp_path):
+    """The limit ONE_PPC_FINE measures is not fixed, so the loader says so: a fluid under
+    gravity at one particle per cell loads with a warning naming 2 x 2 per cell, which a run
+    carries into summary.json (and the command line onto stderr: tests/test_cli.py)."""
+    scn = column(16, 1)
+    (w,) = scn.warnings
+    assert w.startswith("<dict>: numerics.particles_per_cell: one particle per cell lets a "
+                        "fluid (phases[0], 'water') compact under its own weight"), w
+    assert w.endswith("use 2 (2 x 2 per cell) or more"), w
+    assert column(16, 2).warnings == ()
+    short = dataclasses.replace(scn, time=dataclasses.replace(scn.time, end=0.01,
+                                                              output_every=0.01))
+    res = run(short, tmp_path, keep_history=False)
+    assert res.status == "ok"
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["warnings"][0] == w, s["warnings"]
+
+
+@pytest.mark.verification
+def test_one_particle_per_cell_column_closes_up_without_compressing():
+    """Why ONE_PPC_FINE fails (64 x 64, linear hats, 0.4 s): the column's top row comes down
+    by 23% (0.492 m to 0.378 m) while its particles' volumes sum V0 J keep 0.970 of their
+    start: the particles close up without straining, along nodal motions that one velocity
+    gradient per cell does not see (2 x 2 per cell: 6.8 mm of sink, ONE_PPC_FINE's figures)."""
+    sim = Simulation(column(64, 1))
+    V0 = sim.vol0.to_numpy()[:sim.n]
+    top0 = np.sort(sim.x.to_numpy()[:sim.n, 1])[-64:].mean()
+    sim.advance(until=0.4)
+    top = np.sort(sim.x.to_numpy()[:sim.n, 1])[-64:].mean()
+    assert top < 0.85 * top0, (top, top0)                             # measured 0.77
+    assert (V0 * sim.J.to_numpy()[:sim.n]).sum() > 0.95 * V0.sum()    # measured 0.970
 
 
 @pytest.mark.verification
