@@ -493,6 +493,8 @@ _MATERIAL_COMMON = {
 _MATERIAL_EXTRA = {
     "fluid": {"tension_cutoff": (_Bool(), False)},
     "elastic": {"shear_modulus": (_NONNEG, REQUIRED)},
+    # hyperelastic (engine/materials.py): lambda = K - 2G/3, a solid, so G > 0
+    "neo_hookean": {"shear_modulus": (_POS, REQUIRED)},
     "elastoplastic": {
         "shear_modulus": (_POS, REQUIRED),
         "friction_angle": (_Number(0, 90, hi_open=True), 0.0),
@@ -1121,6 +1123,16 @@ class _Validator:
                           f"compact under its own weight (a water column 0.5 m tall sank 72 mm "
                           f"in 0.4 s at 64 x 64 cells, 99 mm in 1 s at 32 x 32, where its "
                           f"static sink is 8 mm); use 2 (2 x 2 per cell) or more")
+            if mat["model"] == "elastic":
+                c = wave_speed_of(mat)
+                for j, body in enumerate(ph["bodies"]):
+                    speed = _body_speed(body)
+                    if c > 0 and speed > IMPACT_SPEED_SHARE * c:
+                        self.warn(f"phases[{i}].bodies[{j}].velocity",
+                                  f"speed {_fmt(speed)} is {speed / c:.2g} of the P-wave speed "
+                                  f"{_fmt(c)} of {ph['name']!r}: an impact this fast strains "
+                                  f"it by tens of percent, past the small-strain elastic law, "
+                                  f"which then gains energy; use model neo_hookean")
 
     def _param_check(self, key: str, typ: type):
         if key not in _PHASE_PARAMS or self.phase_names is None:
@@ -1140,6 +1152,32 @@ class _Validator:
 
         return _Custom(what, phase_name)
 
+
+
+# an elastic body's initial speed above this share of its P-wave speed gets a warning: at 0.5
+# the stress suite's impact compressed the block by 30 to 70% and gained 2 to 31% of its energy
+IMPACT_SPEED_SHARE = 0.2
+
+
+def wave_speed_of(mat: Mapping[str, Any]) -> float:
+    """sqrt((K + 4G/3) / rho) of a resolved material (engine/materials.py's wave_speed)."""
+    return math.sqrt((mat["bulk_modulus"] + 4.0 * mat.get("shear_modulus", 0.0) / 3.0)
+                     / mat["density"])
+
+
+def _body_speed(body: Mapping[str, Any]) -> float:
+    """A resolved body's largest initial speed (an expression at its validation points)."""
+    x, y = _sample_points(_make_body(body).bbox())
+    comps = []
+    for value in body["velocity"]:
+        if isinstance(value, str):
+            tree = ast.fix_missing_locations(_FloatConstants().visit(
+                ast.parse(value.strip(), mode="eval")))
+            with np.errstate(all="ignore"):
+                value = eval(compile(tree, "<velocity>", "eval"),  # noqa: S307 (checked names)
+                             {"__builtins__": {}}, {**_EXPR_NAMES, "x": x, "y": y})
+        comps.append(np.broadcast_to(np.asarray(value, dtype=float), x.shape))
+    return float(np.hypot(*comps).max())
 
 
 # ----------------------------------------------------------------------------- building

@@ -6,7 +6,7 @@ import pytest
 import taichi as ti
 
 from sandbox.engine import Simulation, SimulationUnstable, runtime
-from sandbox.engine.materials import drucker_prager, make_return_mapping
+from sandbox.engine.materials import drucker_prager, make_return_mapping, neo_hookean_energy
 from sandbox.engine.seeding import seed_phase
 from sandbox.engine.shapes import make_stencil, support
 from sandbox.model import SHAPES
@@ -72,6 +72,43 @@ def test_free_fall_is_exact_for_every_shape_update_and_transfer(make_scenario, s
     assert abs(d["vx"]) < 1e-12
     assert d["mass"] == pytest.approx(m0, rel=1e-14)
     assert sim.time == pytest.approx(0.05, rel=1e-12)
+
+
+def test_neo_hookean_stress_is_the_derivative_of_its_energy(make_scenario):
+    """neo_hookean (materials.py): after a strong homogeneous stretch and shear (F several
+    tens of percent from I), every particle's stress is its energy's derivative, J sigma =
+    (d psi / d F) F^T in plane and J sigma_zz = lambda ln J; its F is the product of the steps'
+    (I + dt L), so det F is the particle's volume ratio J. Scenes without the model carry no F."""
+    soft = {"model": "neo_hookean", "density": 1000.0, "bulk_modulus": 100.0,
+            "shear_modulus": 60.0}
+    scn = make_scenario(gravity=[0.0, 0.0], phases=[{
+        "name": "block", "material": soft,
+        "bodies": [{"shape": "box", "min": [0.3, 0.3], "max": [0.6, 0.6],
+                    "velocity": ["1.5 * (x - 0.45) + 0.8 * (y - 0.45)", "-0.6 * (y - 0.45)"]}]}])
+    sim = Simulation(scn)
+    assert "deformation_gradient" in sim.compiled_effects
+    sim.advance(until=0.3)
+    F = sim.F.to_numpy()[:sim.n]
+    sig = sim.sigma.to_numpy()[:sim.n]
+    J = np.linalg.det(F)
+    assert np.abs(F - np.eye(2)).max() > 0.3                  # far from small strain
+    assert J == pytest.approx(sim.J.to_numpy()[:sim.n], rel=1e-9)
+    Gm, lam = 60.0, 100.0 - 2.0 * 60.0 / 3.0
+    eps = 1e-6
+    P = np.zeros_like(F)                                       # d psi / d F, central differences
+    for a in range(2):
+        for b in range(2):
+            dF = np.zeros((2, 2))
+            dF[a, b] = eps
+            P[:, a, b] = (neo_hookean_energy(F + dF, Gm, lam)
+                          - neo_hookean_energy(F - dF, Gm, lam)) / (2 * eps)
+    kirchhoff = np.einsum("pab,pcb->pac", P, F)
+    assert np.abs(J[:, None, None] * sig - kirchhoff).max() < 1e-6 * np.abs(kirchhoff).max()
+    p = sim.pressure.to_numpy()[:sim.n]
+    szz = lam * np.log(J) / J
+    assert p == pytest.approx(-(sig[:, 0, 0] + sig[:, 1, 1] + szz) / 3.0, rel=1e-9, abs=1e-12)
+    plain = Simulation(make_scenario())
+    assert not hasattr(plain, "F") and "deformation_gradient" not in plain.compiled_effects
 
 
 def test_fixed_phase_never_moves(make_scenario):

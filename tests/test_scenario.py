@@ -217,7 +217,8 @@ def test_apic_only_on_splines():
 
 def test_warnings_name_what_works():
     """Combinations that run but are known to go wrong (tests/test_stress.py) load with a
-    warning each, in the errors' form (file, key path), naming what works; VALID has none."""
+    warning each, in the errors' form (file, key path), naming what works; the shipped
+    scenes and VALID have none."""
     assert load_scenario_text(VALID, "x.yaml").warnings == ()
     # one particle per cell: a fluid under gravity compacts; 2 x 2 holds
     (w,) = load_scenario_text(VALID + "numerics: {particles_per_cell: 1}\n", "x.yaml").warnings
@@ -229,6 +230,41 @@ def test_warnings_name_what_works():
                                                 "gravity=[0, 0]"]).warnings == ()
     assert load_scenario_text(VALID, "x.yaml", ["numerics.particles_per_cell=1",
                                                 "phases.water.fixed=true"]).warnings == ()
+    # an elastic body faster than 0.2 of its P-wave speed (c = sqrt((K + 4G/3) / rho) = 100
+    # here): neo_hookean holds such an impact
+    solid = VALID.replace("model: fluid, density: 1000, bulk_modulus: 2.0e6",
+                          "model: elastic, density: 1000, bulk_modulus: 6.0e6, "
+                          "shear_modulus: 3.0e6")
+    assert load_scenario_text(solid, "x.yaml").warnings == ()
+    assert load_scenario_text(solid, "x.yaml", ["phases.water.bodies.0.velocity=[19, 0]"]) \
+        .warnings == ()
+    (w,) = load_scenario_text(solid, "x.yaml",
+                              ["phases.water.bodies.0.velocity=[0, -21]"]).warnings
+    assert w == ("x.yaml: --set phases.water.bodies.0.velocity=[0, -21]: speed 21 is 0.21 of "
+                 "the P-wave speed 100 of 'water': an impact this fast strains it by tens of "
+                 "percent, past the small-strain elastic law, which then gains energy; use "
+                 "model neo_hookean"), w
+    # an expression is judged at the body's sample points (x up to 0.7 here: 30 x = 21)
+    (w,) = load_scenario_text(solid, "x.yaml",
+                              ['phases.water.bodies.0.velocity=["30 * x", 0]']).warnings
+    assert "speed 21 is 0.21 of the P-wave speed 100" in w, w
+    hyper = solid.replace("model: elastic", "model: neo_hookean")
+    assert load_scenario_text(hyper, "x.yaml", ["phases.water.bodies.0.velocity=[0, -21]"]) \
+        .warnings == ()
+
+
+def test_neo_hookean_takes_the_elastic_keys_with_some_shear():
+    text = VALID.replace("model: fluid", "model: neo_hookean")
+    (line,) = errors_of(text)
+    assert "phases[0].material.shear_modulus: expected a number > 0, found no value" in line
+    m = load_scenario_text(text, "x.yaml", ["phases.water.material.shear_modulus=1e6"]) \
+        .phases[0].material
+    assert (m.model, m.bulk_modulus, m.shear_modulus) == ("neo_hookean", 2.0e6, 1.0e6)
+    (line,) = errors_of(text, ["phases.water.material.shear_modulus=0"])
+    assert "expected a number > 0, found 0" in line, line
+    (line,) = errors_of(text, ["phases.water.material.shear_modulus=1",
+                               "phases.water.material.cohesion=1"])
+    assert "cohesion=1: not a parameter of model 'neo_hookean'" in line, line
 
 
 def test_square_cells():
@@ -709,7 +745,7 @@ BAD_EXPECTED = {
     "cfl_out_of_range": "time.cfl: expected a number in (0, 1], found 1.5",
     "negative_modulus": "phases[0].material.bulk_modulus: expected a number > 0, found -5.0",
     "unknown_model": "phases[0].material.model: expected one of fluid, elastic, elastoplastic, "
-                     "found 'plastic'",
+                     "neo_hookean, found 'plastic'",
     "body_outside_domain": "phases[0].bodies[0]: expected a body inside the domain "
                            "[0, 2] x [0, 1], found bounds [0, 2.5] x [0, 0.5]",
     "non_square_cells": "domain.cells: expected square cells",

@@ -16,7 +16,8 @@ The strain energy of a particle (docs/model.md; materials.py's law), from its st
                 potential of p = -K ln J (d U = -p dV exactly; K e^2 V0 / 2 for small e)
     deviatoric  |tau|^2 / (4 G) V, tau the deviatoric stress (zz included; G |dev eps|^2)
 The hypoelastic deviatoric law has no exact potential, so at large strains (tens of percent)
-this is an estimate; the criterion's 1% then measures the estimate too.
+this is an estimate; the criterion's 1% then measures the estimate too. A neo_hookean particle
+stores V0 psi(F), its law's own energy (materials.py), exact at any strain.
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ import pytest
 
 from sandbox.engine import Simulation, SimulationUnstable
 from sandbox.engine.interaction import NODE_BASED, PARTICLE_BASED, SCHEMES, CODE
+from sandbox.engine.materials import lame_lambda, neo_hookean_energy
 from sandbox.model import SHAPES
 from sandbox.runner import run
 from sandbox.scenario import ScenarioError, load_scenario, scenario_from_dict
@@ -61,6 +63,11 @@ def energy(sim: Simulation) -> dict[str, float]:
     u = K * V0 * ((e - 1.0) * np.exp(e) + 1.0)
     u += np.where(Gs > 0, (tau * tau).sum(axis=(1, 2)) / (4.0 * np.where(Gs > 0, Gs, 1.0)), 0.0) \
         * V0 * J
+    hyper = np.array([ph.material.model == "neo_hookean" for ph in scn.phases])[pid]
+    if hyper.any():           # a hyperelastic particle's own stored energy, exact (from F)
+        lam = np.array([lame_lambda(ph.material) for ph in scn.phases])[pid]
+        F = sim.F.to_numpy()[:n]
+        u[hyper] = V0[hyper] * neo_hookean_energy(F[hyper], Gs[hyper], lam[hyper])
     ke = 0.5 * m * (v * v).sum(axis=1)
     pe = -m * (x @ np.array(scn.gravity, dtype=float))
     k, s, q = ke[moving].sum(), u[moving].sum(), pe[moving].sum()
@@ -338,7 +345,7 @@ def test_near_incompressible_every_combination(material, method, shape, request)
 
 def impact(model: str, shape: str, transfer="flip", cells=16):
     """A block moving at half its P-wave speed at a slip wall, no gravity."""
-    K, Gm = 1e5, (5e4 if model == "elastic" else None)
+    K, Gm = 1e5, (None if model == "fluid" else 5e4)
     c = math.sqrt((K + 4.0 * (Gm or 0.0) / 3.0) / 1000.0)
     return scene(domain={"size": [1.0, 1.0], "cells": [cells, cells]},
                  numerics={"shape": shape, "transfer": transfer},
@@ -352,9 +359,15 @@ HYPOELASTIC = pytest.mark.xfail(
            "far outside the small-strain hypoelastic law, which has no energy it conserves: "
            "measured +4.7% of the budget (linear hats, 16 x 16) and +2.0% (APIC, quadratic), "
            "+27% (linear) and +31% (quadratic) at 32 x 32; FLIP on quadratic B-splines keeps "
-           "it at 16 x 16, and the fluid's volumetric law, which has a potential, everywhere")
+           "it at 16 x 16, and the fluid's volumetric law, which has a potential, everywhere. "
+           "Kept for small strains; the hyperelastic neo_hookean holds this impact (its "
+           "cases below), and the loader warns when an elastic body starts faster than 0.2 "
+           "of its wave speed")
+# neo_hookean (the same K and G) never rose above its start (worst excess +0.0000%, J down
+# to 0.44, bounced at 0.34 c on linear hats, 0.36 c with APIC on quadratic splines)
 IMPACT_FAST = [("fluid", "linear", "flip"), ("fluid", "gimp", "apic"),
-               ("elastic", "quadratic", "flip"),
+               ("elastic", "quadratic", "flip"), ("neo_hookean", "linear", "flip"),
+               ("neo_hookean", "quadratic", "apic"),
                pytest.param("elastic", "quadratic", "apic", marks=HYPOELASTIC),
                pytest.param("elastic", "linear", "flip", marks=HYPOELASTIC)]
 
@@ -368,7 +381,7 @@ def _impact(model, shape, transfer, cells):
     assert x.min() >= 0.0 and x.max() <= 1.0                  # held inside the box
     vx = d["block"]["vx"]
     assert -0.5 * c <= vx <= 0.0, vx / c                       # it stopped or came back, no faster
-    if model == "elastic":
+    if model != "fluid":
         assert vx < -0.2 * c, vx / c          # a solid bounces (measured 0.33 to 0.4 of c)
     return sim
 
@@ -393,7 +406,8 @@ def test_apic_on_linear_hats_is_refused_before_the_impact():
 
 @pytest.mark.verification
 @pytest.mark.parametrize("model,shape", [
-    ("fluid", "linear"), ("fluid", "quadratic"),
+    ("fluid", "linear"), ("fluid", "quadratic"), ("neo_hookean", "linear"),
+    ("neo_hookean", "quadratic"),
     pytest.param("elastic", "linear", marks=HYPOELASTIC),
     pytest.param("elastic", "quadratic", marks=HYPOELASTIC)])
 def test_block_hits_a_wall_finer(model, shape):

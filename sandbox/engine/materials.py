@@ -15,15 +15,37 @@ compression.
   k = 3 c / sqrt(9 + 12 tan^2 phi), beta the same as alpha with the dilatancy angle psi.
   friction angle 0 gives J2 (von Mises) with shear strength c. History variable xi: the
   equivalent plastic strain.
+- neo_hookean: hyperelastic, for large strains (docs/model.md, "The hyperelastic solid"). The
+  particle carries its deformation gradient F (in plane, F_zz = 1), F <- (I + dt grad v) F,
+  and the compressible Neo-Hookean energy per unit reference volume
+      psi = G/2 (tr(F^T F) - 3) - G ln J + lambda/2 (ln J)^2,   J = det F,
+  lambda = K - 2G/3 (the 3-D Lame constant: plane strain keeps F_zz = 1, not sigma_zz = 0);
+  the Kirchhoff stress tau_K = G (F F^T - I) + lambda ln J I, the Cauchy stress tau_K / J. For
+  small strains it is the elastic law with the same K and G.
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import taichi as ti
 
-FLUID, ELASTIC, ELASTOPLASTIC = 0, 1, 2
-MODEL_CODES = {"fluid": FLUID, "elastic": ELASTIC, "elastoplastic": ELASTOPLASTIC}
+FLUID, ELASTIC, ELASTOPLASTIC, NEO_HOOKEAN = 0, 1, 2, 3
+MODEL_CODES = {"fluid": FLUID, "elastic": ELASTIC, "elastoplastic": ELASTOPLASTIC,
+               "neo_hookean": NEO_HOOKEAN}
+
+
+def lame_lambda(material) -> float:
+    """The 3-D Lame constant lambda = K - 2G/3 (neo_hookean's volumetric coefficient)."""
+    return material.bulk_modulus - 2.0 * material.shear_modulus / 3.0
+
+
+def neo_hookean_energy(F, G, lam):
+    """The stored energy per unit reference volume of the compressible Neo-Hookean law in
+    plane strain (F: in-plane deformation gradients, shape (n, 2, 2); F_zz = 1), numpy:
+    psi = G/2 (tr(F^T F) + 1 - 3) - G ln J + lambda/2 (ln J)^2."""
+    lnJ = np.log(np.linalg.det(F))
+    return 0.5 * G * ((F * F).sum(axis=(-2, -1)) - 2.0) - G * lnJ + 0.5 * lam * lnJ * lnJ
 
 
 def drucker_prager(friction_deg: float, cohesion: float, dilatancy_deg: float):

@@ -20,8 +20,9 @@ import taichi as ti
 
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
-from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, biot_fast_wave_speed,
-                                      drucker_prager, make_return_mapping, wave_speed)
+from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOOKEAN,
+                                      biot_fast_wave_speed, drucker_prager, lame_lambda,
+                                      make_return_mapping, wave_speed)
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
 from sandbox.engine.shapes import make_stencil
@@ -104,6 +105,9 @@ class Simulation:
                        (1, 0.0, -1.0), (1, float(self.size[1]), 1.0))
         self.models_used = sorted({ph.material.model for ph in scn.phases if not ph.fixed})
         self.has_plastic = "elastoplastic" in self.models_used
+        # a hyperelastic phase carries its deformation gradient; other scenes allocate no F
+        # and compile none of its code
+        self.has_hyper = "neo_hookean" in self.models_used
         self.has_shear = any(ph.material.shear_modulus > 0 for ph in scn.phases if not ph.fixed)
         self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
         self.has_gravity = any(g != 0.0 for g in scn.gravity)
@@ -150,6 +154,8 @@ class Simulation:
         self.pid = ti.field(ti.i32, shape=cap)              # phase index
         self.active = ti.field(ti.i32, shape=cap)
         self.rate = ti.Matrix.field(2, 2, fp, shape=cap)    # sym(grad v), for a deferred stress
+        if self.has_hyper:
+            self.F = ti.Matrix.field(2, 2, fp, shape=cap)   # deformation gradient (neo_hookean)
         # sources (phases[].emit): a particle waits inactive until its time comes
         self.has_emit = any(s.t_emit is not None for s in seeds)
         if self.has_emit:
@@ -158,6 +164,7 @@ class Simulation:
         # --- per-phase material parameters ----------------------------------------------
         self.mat_K = ti.field(fp, shape=P)
         self.mat_G = ti.field(fp, shape=P)
+        self.mat_lam = ti.field(fp, shape=P)                # lambda = K - 2G/3 (neo_hookean)
         self.mat_mu = ti.field(fp, shape=P)
         self.mat_alpha = ti.field(fp, shape=P)
         self.mat_k = ti.field(fp, shape=P)
@@ -409,6 +416,8 @@ class Simulation:
             self.t_emit.from_numpy(te.astype(f))
             self._emit_pending = sorted(set(float(t) for t in te if t > 0.0))
         self.J.fill(1.0)
+        if self.has_hyper:
+            self.F.from_numpy(np.broadcast_to(np.eye(2), (cap, 2, 2)).astype(f))
         for f in (self.C, self.eps_v, self.eps_vp, self.xi, self.tau, self.pressure, self.sigma):
             f.fill(0.0)
         for i, ph in enumerate(scn.phases):
@@ -416,6 +425,7 @@ class Simulation:
             alpha, k, beta = drucker_prager(mat.friction_angle, mat.cohesion, mat.dilatancy_angle)
             self.mat_K[i] = mat.bulk_modulus
             self.mat_G[i] = mat.shear_modulus
+            self.mat_lam[i] = lame_lambda(mat)
             self.mat_mu[i] = mat.viscosity
             self.mat_alpha[i], self.mat_k[i], self.mat_beta[i] = alpha, k, beta
             self.mat_model[i] = MODEL_CODES[mat.model]
@@ -527,6 +537,8 @@ class Simulation:
         eff += [f"material:{m}" for m in self.models_used]
         if self.has_plastic:
             eff.append("return_mapping")
+        if self.has_hyper:
+            eff.append("deformation_gradient")
         if self.has_viscosity:
             eff.append("viscosity")
         if self.has_gravity:
@@ -1387,11 +1399,20 @@ class Simulation:
         F = ti.Matrix.identity(self.fp, 2) + dt * L
         self.J[p] *= F.determinant()
         self.eps_v[p] += dt * trv
+        hyper = ti.cast(0, ti.i32)      # (a Taichi variable, not a Python bool: see _pinned)
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                # F <- (I + dt L) F; its volumetric strain is ln det F, exactly (the
+                # anti-locking averages read it as any phase's eps_v)
+                hyper = 1
+                Fp = F @ self.F[p]
+                self.F[p] = Fp
+                self.eps_v[p] = ti.log(Fp.determinant())
         K = self.mat_K[ph]
         tau = self.tau[p]
         if ti.static(self.has_shear):
             G = self.mat_G[ph]
-            if G > 0:
+            if G > 0 and hyper == 0:    # neo_hookean's deviator comes from F (_stress)
                 W = 0.5 * (L - L.transpose())
                 D3 = ti.Matrix([[D[0, 0], D[0, 1], 0.0], [D[1, 0], D[1, 1], 0.0], [0.0, 0.0, 0.0]])
                 W3 = ti.Matrix([[W[0, 0], W[0, 1], 0.0], [W[1, 0], W[1, 1], 0.0], [0.0, 0.0, 0.0]])
@@ -1409,6 +1430,9 @@ class Simulation:
         p = -K e_el, the return mapping for a plastic phase, the viscous part from D."""
         K = self.mat_K[ph]
         p_el = -K * e_el
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                tau, p_el = self._neo_hookean(p, ph, e_el)
         if ti.static(self.has_cutoff):
             if self.mat_cut[ph] == 1:
                 p_el = self._no_tension(p, ph, p_el)
@@ -1425,6 +1449,23 @@ class Simulation:
         if ti.static(self.has_viscosity):
             s += 2.0 * self.mat_mu[ph] * D
         self.sigma[p] = s
+
+    @ti.func
+    def _neo_hookean(self, p, ph, lnJ):
+        """The Cauchy stress of the compressible Neo-Hookean law (materials.py), from the
+        particle's F: tau_K = G (F F^T - I) + lambda lnJ I (3 x 3, F_zz = 1), sigma = tau_K / J.
+        lnJ is ln det F, or under anti-locking the averaged volumetric strain that replaces it
+        in the lambda term. Returns (deviator of sigma, pressure -tr(sigma) / 3)."""
+        Fp = self.F[p]
+        J = Fp.determinant()
+        b = Fp @ Fp.transpose()
+        G = self.mat_G[ph]
+        lam = self.mat_lam[ph]
+        s3 = ti.Matrix([[G * (b[0, 0] - 1.0) + lam * lnJ, G * b[0, 1], 0.0],
+                        [G * b[1, 0], G * (b[1, 1] - 1.0) + lam * lnJ, 0.0],
+                        [0.0, 0.0, lam * lnJ]]) / J
+        pr = -(s3[0, 0] + s3[1, 1] + s3[2, 2]) / 3.0
+        return s3 + pr * ti.Matrix.identity(self.fp, 3), pr
 
     @ti.func
     def _no_tension(self, p, ph, p_el):
