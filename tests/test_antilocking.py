@@ -178,6 +178,29 @@ def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
     assert on["pressure_noise"] <= 0.75 * off["pressure_noise"]
 
 
+def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
+    """What the cell average does not reach there (above, 0.65 of off), the stored smoothing
+    does: measured 0.0703 against 0.2166 off (0.32; cell 0.1412), the pressure error 0.0420
+    against 0.0443 (README, "Anti-locking"; issue 18, item 5)."""
+    quad = "numerics.shape=quadratic"
+    off = _metrics("hydrostatic_column", quad)
+    on = _metrics("hydrostatic_column", quad, *_on("smooth"))
+    assert on["pressure_noise"] <= 0.5 * off["pressure_noise"]
+    assert on["pressure_error"] < 1.5 * off["pressure_error"]
+
+
+@pytest.mark.verification
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "on quadratic B-splines the smoothed jittered column does not settle: residual_speed "
+    "0.159 at T = 6 (off 0.026; on linear hats smooth gives 0.024), its kinetic energy flat at "
+    "about 0.2 J from t = 1 to 6 under the scene's damping; so the smoothing that halves the "
+    "regular quadratic column's noise is not yet the anti-locking issue 18 asks for there"))
+def test_smooth_jittered_column_on_quadratic_splines_settles():
+    m = _metrics("hydrostatic_column", "numerics.shape=quadratic", "numerics.seed_jitter=0.2",
+                 "time.end=6", *_on("smooth"))
+    assert m["residual_speed"] < 0.1
+
+
 # ------------------------------------------------------------- smoothed (issue 15, item 2)
 def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
     """The stored smoothing (anti_locking_method: smooth) against off, t = 0.33 to 0.6:
