@@ -1177,7 +1177,8 @@ def _body_speed(body: Mapping[str, Any]) -> float:
                 value = eval(compile(tree, "<velocity>", "eval"),  # noqa: S307 (checked names)
                              {"__builtins__": {}}, {**_EXPR_NAMES, "x": x, "y": y})
         comps.append(np.broadcast_to(np.asarray(value, dtype=float), x.shape))
-    return float(np.hypot(*comps).max())
+    with np.errstate(all="ignore"):      # a speed beyond a float is inf, and warned about
+        return float(np.hypot(*comps).max())
 
 
 # ----------------------------------------------------------------------------- building
