@@ -26,8 +26,9 @@ TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
 MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
 SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
-ANTI_LOCKING = ("none", "cell_average", "jbar", "smoothed")
-ANTI_LOCKING_METHODS = ("cell", "jbar", "smooth")   # cell is cell_average, smooth is smoothed
+ANTI_LOCKING = ("none", "cell_average", "jbar", "smoothed", "bbar")
+# cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average
+ANTI_LOCKING_METHODS = ("cell", "jbar", "smooth", "bbar")
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")

@@ -1213,7 +1213,7 @@ def _make_body(d: Mapping[str, Any]) -> Body:
                 velocity=tuple(d.get("velocity", (0.0, 0.0))))
 
 
-_METHOD = {"cell": "cell_average", "jbar": "jbar", "smooth": "smoothed"}
+_METHOD = {"cell": "cell_average", "jbar": "jbar", "smooth": "smoothed", "bbar": "bbar"}
 
 
 def _anti_locking(value, method: str) -> str:

@@ -81,7 +81,8 @@ def test_cell_average_gives_one_pressure_per_cell_and_keeps_the_deviatoric_part(
 # measured distance rounded up (README, "Anti-locking"): nu = 0.49 cell 0.008, jbar 0.065;
 # nu = 0.499 cell 0.010, jbar 0.084; nu = 0.3 off 0.029, cell 0.007, jbar 0.012
 CURED = {(0.49, "cell"): 0.02, (0.49, "jbar"): 0.13, (0.499, "cell"): 0.02,
-         (0.499, "jbar"): 0.17, (0.3, None): 0.06, (0.3, "cell"): 0.015, (0.3, "jbar"): 0.025}
+         (0.499, "jbar"): 0.17, (0.3, None): 0.06, (0.3, "cell"): 0.015, (0.3, "jbar"): 0.025,
+         (0.49, "bbar"): 0.02, (0.499, "bbar"): 0.02}     # bbar: 0.008 and 0.010
 
 
 def test_cantilever_locks_without_and_bends_with_anti_locking():
@@ -93,6 +94,21 @@ def test_cantilever_locks_without_and_bends_with_anti_locking():
     # the shear term of Timoshenko's beam adds 0.0125 (L/t = 8) / (1 - nu) to Euler-Bernoulli
     assert on["tip_deflection_ratio_eb"] == pytest.approx(
         on["tip_deflection_ratio"] * (1 + 0.0125 / 0.51), rel=1e-6)
+    assert on["residual_speed"] < 1e-3
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("nu", [0.49, 0.499])
+def test_cantilever_bbar(nu):
+    """The energy-consistent cell average (bbar) cures the locking as the cell average does:
+    measured 0.9921 at nu = 0.49 and 0.9903 at nu = 0.499 (the cell average's figures; a
+    beam at rest has no particle crossing cells, where the two differ)."""
+    mat = []
+    if nu == 0.499:
+        K, G = NU[nu]
+        mat = [f"phases.beam.material.bulk_modulus={K}", f"phases.beam.material.shear_modulus={G}"]
+    on = _metrics("cantilever", *mat, *_on("bbar"))
+    assert abs(on["tip_deflection_ratio"] - 1) < CURED[nu, "bbar"]
     assert on["residual_speed"] < 1e-3
 
 

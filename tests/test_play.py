@@ -115,6 +115,8 @@ def test_anti_locking_toggles_and_its_method_cycles(pair):
     assert sim.al_method == "smoothed" and sim.anti_locking == "none"
     assert "when turned on" in pair.message
     pair.handle_key("m")
+    assert sim.al_method == "bbar" and sim.anti_locking == "none"
+    pair.handle_key("m")
     assert sim.al_method == "cell_average" and sim.anti_locking == "none"
 
 

@@ -39,7 +39,8 @@ from tests.conftest import merge
 G = 9.81
 NODE_SCHEMES = [s for s in SCHEMES if CODE[s] in NODE_BASED]            # bangbang_node, svf_node
 PARTICLE_SCHEMES = [s for s in SCHEMES if CODE[s] in PARTICLE_BASED]
-AL = {"off": (False, "cell"), "cell": (True, "cell"), "jbar": (True, "jbar")}
+AL = {"off": (False, "cell"), "cell": (True, "cell"), "jbar": (True, "jbar"),
+      "bbar": (True, "bbar")}
 
 
 # ============================================================================ the common checks
@@ -285,7 +286,9 @@ CELL_GAINS = pytest.mark.xfail(
            "(measured over 1 s from rest on the floor: +52% at K/G = 500 and x36 at 1e4 with "
            "linear hats, where the block then flies out of the open top; +15% / x6 GIMP, "
            "+6.5% / +45% quadratic; jbar, and the cell average at K/G <= 100, keep the "
-           "criterion)")
+           "criterion): a particle that crosses into a cell changes the cell's mean, and every "
+           "pressure there jumps. bbar, the energy-consistent cell average, keeps it (its "
+           "cases below)")
 
 
 def near_incompressible(material: str, method: str, shape: str):
@@ -323,6 +326,9 @@ NI_FAST = [
     ("fluid", "jbar", "quadratic"), ("stiff_fluid_KG1e4", "cell", "gimp"),
     ("stiff_fluid_KG1e4", "jbar", "linear"),
     pytest.param("solid_nu0.499", "cell", "linear", marks=CELL_GAINS),
+    # bbar where the cell average gains (over 1 s, 16 x 8 cells: the worst excess -3.7% of the
+    # budget at nu = 0.499 on linear hats, -5.6% at K/G = 1e4 on quadratic B-splines)
+    ("solid_nu0.499", "bbar", "linear"), ("solid_KG1e4", "bbar", "quadratic"),
 ]
 
 
@@ -333,7 +339,7 @@ def test_near_incompressible_with_anti_locking(material, method, shape):
 
 @pytest.mark.verification
 @pytest.mark.parametrize("shape", SHAPES)
-@pytest.mark.parametrize("method", ["cell", "jbar"])
+@pytest.mark.parametrize("method", ["cell", "jbar", "bbar"])
 @pytest.mark.parametrize("material", sorted(NEAR_INCOMPRESSIBLE))
 def test_near_incompressible_every_combination(material, method, shape, request):
     if method == "cell" and material.startswith("solid"):
@@ -663,14 +669,16 @@ def two_phase(scheme: str, method: str, shape: str):
 def _matrix(scheme, method, shape):
     sim = Simulation(two_phase(scheme, method, shape))
     Checked(sim).run(steps=40)
-    assert sim.anti_locking == {"off": "none", "cell": "cell_average", "jbar": "jbar"}[method]
+    assert sim.anti_locking == {"off": "none", "cell": "cell_average", "jbar": "jbar",
+                                "bbar": "bbar"}[method]
 
 
 # every scheme once, every shape and every anti-locking setting twice (a covering subset of
 # the 54 combinations, each of which compiles its own kernels)
 MATRIX_FAST = [("none", "off", "linear"), ("bangbang_node", "cell", "gimp"),
                ("bangbang_particle", "jbar", "quadratic"), ("svf_node", "jbar", "linear"),
-               ("svf_particle", "off", "gimp"), ("svf_capped", "cell", "quadratic")]
+               ("svf_particle", "off", "gimp"), ("svf_capped", "cell", "quadratic"),
+               ("svf_node", "bbar", "gimp")]
 
 
 @pytest.mark.parametrize("scheme,method,shape", MATRIX_FAST)
@@ -680,7 +688,7 @@ def test_scheme_anti_locking_and_shape(scheme, method, shape):
 
 @pytest.mark.verification
 @pytest.mark.parametrize("shape", SHAPES)
-@pytest.mark.parametrize("method", list(AL))
+@pytest.mark.parametrize("method", ["off", "cell", "jbar"])     # bbar: one cell above
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_scheme_anti_locking_and_shape_all(scheme, method, shape):
     _matrix(scheme, method, shape)

@@ -35,7 +35,7 @@ S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at
 # toward its block's linear fit, in full from a speed of SMOOTH_MACH times the wave speed up
 SMOOTH_RELAX = 0.5
 SMOOTH_MACH = 0.01
-ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3}
+ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3, "bbar": 4}
 DIAG = ("mass", "px", "py", "ke", "count")
 
 
@@ -232,6 +232,9 @@ class Simulation:
         self.al_fit = ti.field(fp, shape=(P, self.nx, self.ny, 10))
         self.al_par = ti.field(ti.i32, shape=())      # the blocks' parity, alternating
         self.al_beta = ti.field(fp, shape=P)       # the particle's own share (stabilisation)
+        # bbar: a particle's volumetric rate of the step and the cell it was taken in
+        self.al_trv = ti.field(fp, shape=cap)
+        self.al_c0 = ti.Vector.field(2, ti.i32, shape=cap)
 
         # --- live settings and reductions -------------------------------------------------
         self.flip_ratio = ti.field(fp, shape=())
@@ -621,12 +624,13 @@ class Simulation:
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
-        anti_locking_method: cell, jbar or smooth (takes effect at once if anti-locking is on)."""
+        anti_locking_method: cell, jbar, smooth or bbar (takes effect at once if anti-locking is
+        on)."""
         methods = {"cell": "cell_average", "cell_average": "cell_average", "jbar": "jbar",
-                   "smooth": "smoothed", "smoothed": "smoothed"}
+                   "smooth": "smoothed", "smoothed": "smoothed", "bbar": "bbar"}
         if name == "anti_locking_method":
             if value not in methods:
-                raise ValueError(f"anti_locking_method: expected cell, jbar or smooth, "
+                raise ValueError(f"anti_locking_method: expected cell, jbar, smooth or bbar, "
                                  f"found {value!r}")
             self.al_method = methods[value]
             if self.anti_locking != "none":
@@ -637,7 +641,7 @@ class Simulation:
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
-            raise ValueError(f"anti_locking: expected true, false, cell, jbar or smooth, "
+            raise ValueError(f"anti_locking: expected true, false, cell, jbar, smooth or bbar, "
                              f"found {value!r}")
 
     # =====================================================================================
@@ -1397,8 +1401,18 @@ class Simulation:
         D = 0.5 * (L + L.transpose())
         trD = D[0, 0] + D[1, 1]
         F = ti.Matrix.identity(self.fp, 2) + dt * L
-        self.J[p] *= F.determinant()
-        self.eps_v[p] += dt * trv
+        if ti.static(al == 4):
+            # bbar: the volume and the volumetric strain follow the cell's mean rate
+            # (_anti_lock); a pore fluid's volume still follows its own velocity
+            self.al_trv[p] = trv
+            c0, xc0 = self._cell(self.x[p])
+            self.al_c0[p] = c0
+            if ti.static(self.pore_mode):
+                if self.pore_fluid[ph] == 1:
+                    self.J[p] *= F.determinant()
+        else:
+            self.J[p] *= F.determinant()
+            self.eps_v[p] += dt * trv
         hyper = ti.cast(0, ti.i32)      # (a Taichi variable, not a Python bool: see _pinned)
         if ti.static(self.has_hyper):
             if self.mat_model[ph] == NEO_HOOKEAN:
@@ -1479,7 +1493,7 @@ class Simulation:
         return ti.max(p_el, 0.0)
 
     @ti.func
-    def _anti_lock(self, al: ti.template()):
+    def _anti_lock(self, al: ti.template(), dt):
         """Anti-locking (physics.md section 5), per moving phase, on the elastic volumetric
         strain e = eps_v - eps_vp: cell_average, theta_c = sum_{p in c} V_p e_p / sum V_p, the
         same for every particle of the phase in cell c; jbar, projected through the nodes,
@@ -1523,6 +1537,67 @@ class Simulation:
 
         if ti.static(al == 3):
             self._smooth_strain()
+        if ti.static(al == 4):
+            self._bbar(dt)
+
+    @ti.func
+    def _bbar(self, dt):
+        """bbar, the energy-consistent cell average (B-bar, mean dilatation; Hughes 1980): the
+        averaged volumetric measure is used the same way in the strain and in the force. Each
+        particle's volumetric strain (and volume) grows by its cell's volume-weighted mean
+        rate, Dbar_c = sum V trD / sum V over the cell it had when its rate was taken; its
+        stress is then its own; the force takes, for the volumetric part, the cell's mean
+        pressure pbar_c = sum V p / sum V over the cell it has for the next step's P2G. Then
+        the pressure's work on the grid, sum_q V_q pbar_c trD_q = sum_c pbar_c V_c Dbar_c, is
+        the rate of the particles' stored energy, sum_p V_p p_p Dbar_c, also when particles
+        change cells. Fluids and elastoplastic phases blend in their own share b (rate and
+        pressure alike, which keeps the identity)."""
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
+            self.al_cell[I] = 0.0
+        ti.loop_config(serialize=self.serial_scatter)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c = self.al_c0[p]
+                V = self.vol0[p] * self.J[p]
+                self.al_cell[ph, c[0], c[1], 0] += V * self.al_trv[p]
+                self.al_cell[ph, c[0], c[1], 1] += V
+        ti.loop_config(serialize=self.serial_p)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c = self.al_c0[p]
+                b = self.al_beta[ph]
+                dbar = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
+                rate = (1.0 - b) * dbar + b * self.al_trv[p]
+                own = ti.cast(0, ti.i32)
+                if ti.static(self.pore_mode):
+                    if self.pore_fluid[ph] == 1:
+                        own = 1
+                if own == 0:
+                    self.J[p] *= ti.exp(dt * rate)
+                self.eps_v[p] += dt * rate
+                self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p], self.rate[p])
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
+            self.al_cell[I] = 0.0
+        ti.loop_config(serialize=self.serial_scatter)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c, xc = self._cell(self.x[p])
+                V = self.vol0[p] * self.J[p]
+                self.al_cell[ph, c[0], c[1], 0] += V * self.pressure[p]
+                self.al_cell[ph, c[0], c[1], 1] += V
+        ti.loop_config(serialize=self.serial_p)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c, xc = self._cell(self.x[p])
+                pbar = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
+                shift = (1.0 - self.al_beta[ph]) * (self.pressure[p] - pbar)
+                self.sigma[p] += shift * ti.Matrix.identity(self.fp, 2)
 
     @ti.func
     def _smooth_strain(self):
@@ -1764,7 +1839,7 @@ class Simulation:
             self._grid_remap()
             self._g2p_musl(dt, al)
         if ti.static(al != 0):
-            self._anti_lock(al)
+            self._anti_lock(al, dt)
         if ti.static(self.pore_smoothing):
             self._pore_smooth()
         if ti.static(scheme in ia.PARTICLE_BASED):
