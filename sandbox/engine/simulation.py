@@ -1403,13 +1403,13 @@ class Simulation:
         F = ti.Matrix.identity(self.fp, 2) + dt * L
         if ti.static(al == 4):
             # bbar: the volume and the volumetric strain follow the cell's mean rate
-            # (_anti_lock); a pore fluid's volume still follows its own velocity
+            # (_bbar); a pore fluid's and a neo_hookean particle's volume still follow its own
+            # velocity (the latter's is det F)
             self.al_trv[p] = trv
             c0, xc0 = self._cell(self.x[p])
             self.al_c0[p] = c0
-            if ti.static(self.pore_mode):
-                if self.pore_fluid[ph] == 1:
-                    self.J[p] *= F.determinant()
+            if self._own_volume(ph) == 1:
+                self.J[p] *= F.determinant()
         else:
             self.J[p] *= F.determinant()
             self.eps_v[p] += dt * trv
@@ -1421,7 +1421,8 @@ class Simulation:
                 hyper = 1
                 Fp = F @ self.F[p]
                 self.F[p] = Fp
-                self.eps_v[p] = ti.log(Fp.determinant())
+                if ti.static(al != 4):        # (bbar integrates the cell's mean rate instead)
+                    self.eps_v[p] = ti.log(Fp.determinant())
         K = self.mat_K[ph]
         tau = self.tau[p]
         if ti.static(self.has_shear):
@@ -1541,6 +1542,20 @@ class Simulation:
             self._bbar(dt)
 
     @ti.func
+    def _own_volume(self, ph):
+        """1 where bbar leaves a particle's volume to its own velocity: a pore fluid (its
+        pressure measure is the mixture continuity's) and a neo_hookean solid (J = det F; its
+        lambda term takes the cell-rate strain, as the other methods put their average there)."""
+        own = ti.cast(0, ti.i32)
+        if ti.static(self.pore_mode):
+            if self.pore_fluid[ph] == 1:
+                own = 1
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                own = 1
+        return own
+
+    @ti.func
     def _bbar(self, dt):
         """bbar, the energy-consistent cell average (B-bar, mean dilatation; Hughes 1980): the
         averaged volumetric measure is used the same way in the strain and in the force. Each
@@ -1571,11 +1586,7 @@ class Simulation:
                 b = self.al_beta[ph]
                 dbar = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
                 rate = (1.0 - b) * dbar + b * self.al_trv[p]
-                own = ti.cast(0, ti.i32)
-                if ti.static(self.pore_mode):
-                    if self.pore_fluid[ph] == 1:
-                        own = 1
-                if own == 0:
+                if self._own_volume(ph) == 0:
                     self.J[p] *= ti.exp(dt * rate)
                 self.eps_v[p] += dt * rate
                 self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p], self.rate[p])
