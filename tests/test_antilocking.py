@@ -81,7 +81,8 @@ def test_cell_average_gives_one_pressure_per_cell_and_keeps_the_deviatoric_part(
 # measured distance rounded up (README, "Anti-locking"): nu = 0.49 cell 0.008, jbar 0.065;
 # nu = 0.499 cell 0.010, jbar 0.084; nu = 0.3 off 0.029, cell 0.007, jbar 0.012
 CURED = {(0.49, "cell"): 0.02, (0.49, "jbar"): 0.13, (0.499, "cell"): 0.02,
-         (0.499, "jbar"): 0.17, (0.3, None): 0.06, (0.3, "cell"): 0.015, (0.3, "jbar"): 0.025}
+         (0.499, "jbar"): 0.17, (0.3, None): 0.06, (0.3, "cell"): 0.015, (0.3, "jbar"): 0.025,
+         (0.49, "bbar"): 0.02, (0.499, "bbar"): 0.02}     # bbar: 0.008 and 0.010
 
 
 def test_cantilever_locks_without_and_bends_with_anti_locking():
@@ -93,6 +94,21 @@ def test_cantilever_locks_without_and_bends_with_anti_locking():
     # the shear term of Timoshenko's beam adds 0.0125 (L/t = 8) / (1 - nu) to Euler-Bernoulli
     assert on["tip_deflection_ratio_eb"] == pytest.approx(
         on["tip_deflection_ratio"] * (1 + 0.0125 / 0.51), rel=1e-6)
+    assert on["residual_speed"] < 1e-3
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("nu", [0.49, 0.499])
+def test_cantilever_bbar(nu):
+    """The energy-consistent cell average (bbar) cures the locking as the cell average does:
+    measured 0.9921 at nu = 0.49 and 0.9903 at nu = 0.499 (the cell average's figures; a
+    beam at rest has no particle crossing cells, where the two differ)."""
+    mat = []
+    if nu == 0.499:
+        K, G = NU[nu]
+        mat = [f"phases.beam.material.bulk_modulus={K}", f"phases.beam.material.shear_modulus={G}"]
+    on = _metrics("cantilever", *mat, *_on("bbar"))
+    assert abs(on["tip_deflection_ratio"] - 1) < CURED[nu, "bbar"]
     assert on["residual_speed"] < 1e-3
 
 
@@ -176,6 +192,29 @@ def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
     off = _metrics("hydrostatic_column", quad)
     on = _metrics("hydrostatic_column", quad, *_on("cell"))
     assert on["pressure_noise"] <= 0.75 * off["pressure_noise"]
+
+
+def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
+    """What the cell average does not reach there (above, 0.65 of off), the stored smoothing
+    does: measured 0.0703 against 0.2166 off (0.32; cell 0.1412), the pressure error 0.0420
+    against 0.0443 (README, "Anti-locking"; issue 18, item 5)."""
+    quad = "numerics.shape=quadratic"
+    off = _metrics("hydrostatic_column", quad)
+    on = _metrics("hydrostatic_column", quad, *_on("smooth"))
+    assert on["pressure_noise"] <= 0.5 * off["pressure_noise"]
+    assert on["pressure_error"] < 1.5 * off["pressure_error"]
+
+
+@pytest.mark.verification
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "on quadratic B-splines the smoothed jittered column does not settle: residual_speed "
+    "0.159 at T = 6 (off 0.026; on linear hats smooth gives 0.024), its kinetic energy flat at "
+    "about 0.2 J from t = 1 to 6 under the scene's damping; so the smoothing that halves the "
+    "regular quadratic column's noise is not yet the anti-locking issue 18 asks for there"))
+def test_smooth_jittered_column_on_quadratic_splines_settles():
+    m = _metrics("hydrostatic_column", "numerics.shape=quadratic", "numerics.seed_jitter=0.2",
+                 "time.end=6", *_on("smooth"))
+    assert m["residual_speed"] < 0.1
 
 
 # ------------------------------------------------------------- smoothed (issue 15, item 2)

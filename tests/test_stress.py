@@ -16,10 +16,12 @@ The strain energy of a particle (docs/model.md; materials.py's law), from its st
                 potential of p = -K ln J (d U = -p dV exactly; K e^2 V0 / 2 for small e)
     deviatoric  |tau|^2 / (4 G) V, tau the deviatoric stress (zz included; G |dev eps|^2)
 The hypoelastic deviatoric law has no exact potential, so at large strains (tens of percent)
-this is an estimate; the criterion's 1% then measures the estimate too.
+this is an estimate; the criterion's 1% then measures the estimate too. A neo_hookean particle
+stores V0 psi(F), its law's own energy (materials.py), exact at any strain.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -28,15 +30,17 @@ import pytest
 
 from sandbox.engine import Simulation, SimulationUnstable
 from sandbox.engine.interaction import NODE_BASED, PARTICLE_BASED, SCHEMES, CODE
+from sandbox.engine.materials import lame_lambda, neo_hookean_energy
 from sandbox.model import SHAPES
 from sandbox.runner import run
-from sandbox.scenario import load_scenario, scenario_from_dict
+from sandbox.scenario import ScenarioError, load_scenario, scenario_from_dict
 from tests.conftest import merge
 
 G = 9.81
 NODE_SCHEMES = [s for s in SCHEMES if CODE[s] in NODE_BASED]            # bangbang_node, svf_node
 PARTICLE_SCHEMES = [s for s in SCHEMES if CODE[s] in PARTICLE_BASED]
-AL = {"off": (False, "cell"), "cell": (True, "cell"), "jbar": (True, "jbar")}
+AL = {"off": (False, "cell"), "cell": (True, "cell"), "jbar": (True, "jbar"),
+      "bbar": (True, "bbar")}
 
 
 # ============================================================================ the common checks
@@ -60,6 +64,11 @@ def energy(sim: Simulation) -> dict[str, float]:
     u = K * V0 * ((e - 1.0) * np.exp(e) + 1.0)
     u += np.where(Gs > 0, (tau * tau).sum(axis=(1, 2)) / (4.0 * np.where(Gs > 0, Gs, 1.0)), 0.0) \
         * V0 * J
+    hyper = np.array([ph.material.model == "neo_hookean" for ph in scn.phases])[pid]
+    if hyper.any():           # a hyperelastic particle's own stored energy, exact (from F)
+        lam = np.array([lame_lambda(ph.material) for ph in scn.phases])[pid]
+        F = sim.F.to_numpy()[:n]
+        u[hyper] = V0[hyper] * neo_hookean_energy(F[hyper], Gs[hyper], lam[hyper])
     ke = 0.5 * m * (v * v).sum(axis=1)
     pe = -m * (x @ np.array(scn.gravity, dtype=float))
     k, s, q = ke[moving].sum(), u[moving].sum(), pe[moving].sum()
@@ -277,7 +286,9 @@ CELL_GAINS = pytest.mark.xfail(
            "(measured over 1 s from rest on the floor: +52% at K/G = 500 and x36 at 1e4 with "
            "linear hats, where the block then flies out of the open top; +15% / x6 GIMP, "
            "+6.5% / +45% quadratic; jbar, and the cell average at K/G <= 100, keep the "
-           "criterion)")
+           "criterion): a particle that crosses into a cell changes the cell's mean, and every "
+           "pressure there jumps. bbar, the energy-consistent cell average, keeps it (its "
+           "cases below)")
 
 
 def near_incompressible(material: str, method: str, shape: str):
@@ -315,6 +326,9 @@ NI_FAST = [
     ("fluid", "jbar", "quadratic"), ("stiff_fluid_KG1e4", "cell", "gimp"),
     ("stiff_fluid_KG1e4", "jbar", "linear"),
     pytest.param("solid_nu0.499", "cell", "linear", marks=CELL_GAINS),
+    # bbar where the cell average gains (over 1 s, 16 x 8 cells: the worst excess -3.7% of the
+    # budget at nu = 0.499 on linear hats, -5.6% at K/G = 1e4 on quadratic B-splines)
+    ("solid_nu0.499", "bbar", "linear"), ("solid_KG1e4", "bbar", "quadratic"),
 ]
 
 
@@ -325,7 +339,7 @@ def test_near_incompressible_with_anti_locking(material, method, shape):
 
 @pytest.mark.verification
 @pytest.mark.parametrize("shape", SHAPES)
-@pytest.mark.parametrize("method", ["cell", "jbar"])
+@pytest.mark.parametrize("method", ["cell", "jbar", "bbar"])
 @pytest.mark.parametrize("material", sorted(NEAR_INCOMPRESSIBLE))
 def test_near_incompressible_every_combination(material, method, shape, request):
     if method == "cell" and material.startswith("solid"):
@@ -337,7 +351,7 @@ def test_near_incompressible_every_combination(material, method, shape, request)
 
 def impact(model: str, shape: str, transfer="flip", cells=16):
     """A block moving at half its P-wave speed at a slip wall, no gravity."""
-    K, Gm = 1e5, (5e4 if model == "elastic" else None)
+    K, Gm = 1e5, (None if model == "fluid" else 5e4)
     c = math.sqrt((K + 4.0 * (Gm or 0.0) / 3.0) / 1000.0)
     return scene(domain={"size": [1.0, 1.0], "cells": [cells, cells]},
                  numerics={"shape": shape, "transfer": transfer},
@@ -351,32 +365,29 @@ HYPOELASTIC = pytest.mark.xfail(
            "far outside the small-strain hypoelastic law, which has no energy it conserves: "
            "measured +4.7% of the budget (linear hats, 16 x 16) and +2.0% (APIC, quadratic), "
            "+27% (linear) and +31% (quadratic) at 32 x 32; FLIP on quadratic B-splines keeps "
-           "it at 16 x 16, and the fluid's volumetric law, which has a potential, everywhere")
-APIC_LINEAR = pytest.mark.xfail(
-    strict=True, raises=SimulationUnstable,
-    reason="APIC's affine matrix is the velocity gradient, which is its B D^-1 only for "
-           "quadratic B-splines; with linear hats (D_p singular where a particle sits on a "
-           "node) the impact collapses a particle's volume (J < 0) at the automatic step "
-           "(step 98 of this scene)")
-
+           "it at 16 x 16, and the fluid's volumetric law, which has a potential, everywhere. "
+           "Kept for small strains; the hyperelastic neo_hookean holds this impact (its "
+           "cases below), and the loader warns when an elastic body starts faster than 0.2 "
+           "of its wave speed")
+# neo_hookean (the same K and G) never rose above its start (worst excess +0.0000%, J down
+# to 0.44, bounced at 0.34 c on linear hats, 0.36 c with APIC on quadratic splines)
 IMPACT_FAST = [("fluid", "linear", "flip"), ("fluid", "gimp", "apic"),
-               ("elastic", "quadratic", "flip"),
+               ("elastic", "quadratic", "flip"), ("neo_hookean", "linear", "flip"),
+               ("neo_hookean", "quadratic", "apic"),
                pytest.param("elastic", "quadratic", "apic", marks=HYPOELASTIC),
                pytest.param("elastic", "linear", "flip", marks=HYPOELASTIC)]
 
 
-def _impact(model, shape, transfer, cells, energy_check=True):
+def _impact(model, shape, transfer, cells):
     scn, c = impact(model, shape, transfer, cells)
     sim = Simulation(scn)
     checked = Checked(sim)
-    if not energy_check:
-        checked.TOL = math.inf
     d = checked.run(until=0.12, every=2)
     x = sim.particles("block")["x"]
     assert x.min() >= 0.0 and x.max() <= 1.0                  # held inside the box
     vx = d["block"]["vx"]
     assert -0.5 * c <= vx <= 0.0, vx / c                       # it stopped or came back, no faster
-    if model == "elastic":
+    if model != "fluid":
         assert vx < -0.2 * c, vx / c          # a solid bounces (measured 0.33 to 0.4 of c)
     return sim
 
@@ -386,16 +397,23 @@ def test_block_hits_a_wall_at_half_its_wave_speed(model, shape, transfer):
     _impact(model, shape, transfer, 16)
 
 
-@APIC_LINEAR
-def test_apic_on_linear_hats_survives_the_impact():
-    """The same impact with APIC on linear hats, the energy left unchecked (it gains 5% before
-    it fails): only stability is asked here."""
-    _impact("elastic", "linear", "apic", 16, energy_check=False)
+def test_apic_on_linear_hats_is_refused_before_the_impact():
+    """APIC's affine matrix is the velocity gradient, which is its B D^-1 only for splines;
+    on linear hats (D_p singular where a particle sits on a node) this impact collapsed a
+    particle's volume (J < 0) at step 98 of the automatic step. The validator refuses the
+    combination, in one line that names what works (the command line's exit 2:
+    tests/test_cli.py, apic_on_linear_hats); on GIMP the same impact holds (IMPACT_FAST)."""
+    with pytest.raises(ScenarioError) as info:
+        impact("elastic", "linear", "apic")
+    assert info.value.errors == [
+        "<dict>: numerics.transfer: apic needs shape quadratic or gimp (it collapses "
+        "particles on linear hats); with linear use flip"]
 
 
 @pytest.mark.verification
 @pytest.mark.parametrize("model,shape", [
-    ("fluid", "linear"), ("fluid", "quadratic"),
+    ("fluid", "linear"), ("fluid", "quadratic"), ("neo_hookean", "linear"),
+    ("neo_hookean", "quadratic"),
     pytest.param("elastic", "linear", marks=HYPOELASTIC),
     pytest.param("elastic", "quadratic", marks=HYPOELASTIC)])
 def test_block_hits_a_wall_finer(model, shape):
@@ -519,11 +537,17 @@ class Sinks(AssertionError):
 STATIC_SINK = 1000.0 * G * 0.5 ** 2 / (3 * 1e5)
 ONE_PPC_FINE = pytest.mark.xfail(
     strict=True, raises=Sinks,
-    reason="with one particle per cell on a fine grid the column compacts, without any energy "
-           "gain (an accuracy failure, not a blow-up): at 64 x 64 its mean height is 72 mm down "
-           "after 0.4 s on linear hats (J down to 0.82; 16 mm at 32 x 32), where the static "
-           "sink is 8 mm; GIMP and quadratic B-splines hold it for 0.4 s and are 33 mm down by "
-           "1 s")
+    reason="with one particle per cell the column compacts, without any energy gain (an "
+           "accuracy failure, not a blow-up): at 64 x 64 its mean height is 72 mm down after "
+           "0.4 s on linear hats (16 mm at 32 x 32, 99 mm there by 1 s), where the static sink "
+           "is 8 mm; GIMP and quadratic B-splines hold it for 0.4 s and are 33 mm down by 1 s. "
+           "Its particles are not compressed: at 0.4 s their volumes sum V0 J add up to 0.970 "
+           "of the start while its top row is 23% lower (0.378 m against 0.492 m) "
+           "(test_one_particle_per_cell_column_closes_up_without_compressing): one velocity "
+           "gradient per cell leaves nodal motions it does not see, and the particles close "
+           "up along them without any strain; 2 x 2 per cell holds (6.8 mm at 64 x 64, 0.4 s). "
+           "Not fixed: the loader warns about it "
+           "(test_one_particle_per_cell_fluid_is_warned_about)")
 
 
 def _column(cells, ppc, shape="linear", until=0.4):
@@ -546,6 +570,39 @@ def _column(cells, ppc, shape="linear", until=0.4):
                                              (16, 6, "gimp"), (64, 1, "quadratic")])
 def test_coarse_and_fine_grids_few_and_many_particles(cells, ppc, shape):
     _column(cells, ppc, shape)
+
+
+def test_one_particle_per_cell_fluid_is_warned_about(tmp_path):
+    """The limit ONE_PPC_FINE measures is not fixed, so the loader says so: a fluid under
+    gravity at one particle per cell loads with a warning naming 2 x 2 per cell, which a run
+    carries into summary.json (and the command line onto stderr: tests/test_cli.py)."""
+    scn = column(16, 1)
+    (w,) = scn.warnings
+    assert w.startswith("<dict>: numerics.particles_per_cell: one particle per cell lets a "
+                        "fluid (phases[0], 'water') compact under its own weight"), w
+    assert w.endswith("use 2 (2 x 2 per cell) or more"), w
+    assert column(16, 2).warnings == ()
+    short = dataclasses.replace(scn, time=dataclasses.replace(scn.time, end=0.01,
+                                                              output_every=0.01))
+    res = run(short, tmp_path, keep_history=False)
+    assert res.status == "ok"
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["warnings"][0] == w, s["warnings"]
+
+
+@pytest.mark.verification
+def test_one_particle_per_cell_column_closes_up_without_compressing():
+    """Why ONE_PPC_FINE fails (64 x 64, linear hats, 0.4 s): the column's top row comes down
+    by 23% (0.492 m to 0.378 m) while its particles' volumes sum V0 J keep 0.970 of their
+    start: the particles close up without straining, along nodal motions that one velocity
+    gradient per cell does not see (2 x 2 per cell: 6.8 mm of sink, ONE_PPC_FINE's figures)."""
+    sim = Simulation(column(64, 1))
+    V0 = sim.vol0.to_numpy()[:sim.n]
+    top0 = np.sort(sim.x.to_numpy()[:sim.n, 1])[-64:].mean()
+    sim.advance(until=0.4)
+    top = np.sort(sim.x.to_numpy()[:sim.n, 1])[-64:].mean()
+    assert top < 0.85 * top0, (top, top0)                             # measured 0.77
+    assert (V0 * sim.J.to_numpy()[:sim.n]).sum() > 0.95 * V0.sum()    # measured 0.970
 
 
 @pytest.mark.verification
@@ -612,14 +669,16 @@ def two_phase(scheme: str, method: str, shape: str):
 def _matrix(scheme, method, shape):
     sim = Simulation(two_phase(scheme, method, shape))
     Checked(sim).run(steps=40)
-    assert sim.anti_locking == {"off": "none", "cell": "cell_average", "jbar": "jbar"}[method]
+    assert sim.anti_locking == {"off": "none", "cell": "cell_average", "jbar": "jbar",
+                                "bbar": "bbar"}[method]
 
 
 # every scheme once, every shape and every anti-locking setting twice (a covering subset of
 # the 54 combinations, each of which compiles its own kernels)
 MATRIX_FAST = [("none", "off", "linear"), ("bangbang_node", "cell", "gimp"),
                ("bangbang_particle", "jbar", "quadratic"), ("svf_node", "jbar", "linear"),
-               ("svf_particle", "off", "gimp"), ("svf_capped", "cell", "quadratic")]
+               ("svf_particle", "off", "gimp"), ("svf_capped", "cell", "quadratic"),
+               ("svf_node", "bbar", "gimp")]
 
 
 @pytest.mark.parametrize("scheme,method,shape", MATRIX_FAST)
@@ -629,7 +688,7 @@ def test_scheme_anti_locking_and_shape(scheme, method, shape):
 
 @pytest.mark.verification
 @pytest.mark.parametrize("shape", SHAPES)
-@pytest.mark.parametrize("method", list(AL))
+@pytest.mark.parametrize("method", ["off", "cell", "jbar"])     # bbar: one cell above
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_scheme_anti_locking_and_shape_all(scheme, method, shape):
     _matrix(scheme, method, shape)

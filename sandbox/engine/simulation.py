@@ -20,8 +20,9 @@ import taichi as ti
 
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
-from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, biot_fast_wave_speed,
-                                      drucker_prager, make_return_mapping, wave_speed)
+from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOOKEAN,
+                                      biot_fast_wave_speed, drucker_prager, lame_lambda,
+                                      make_return_mapping, wave_speed)
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
 from sandbox.engine.shapes import make_stencil
@@ -34,7 +35,7 @@ S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at
 # toward its block's linear fit, in full from a speed of SMOOTH_MACH times the wave speed up
 SMOOTH_RELAX = 0.5
 SMOOTH_MACH = 0.01
-ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3}
+ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3, "bbar": 4}
 DIAG = ("mass", "px", "py", "ke", "count")
 
 
@@ -104,6 +105,9 @@ class Simulation:
                        (1, 0.0, -1.0), (1, float(self.size[1]), 1.0))
         self.models_used = sorted({ph.material.model for ph in scn.phases if not ph.fixed})
         self.has_plastic = "elastoplastic" in self.models_used
+        # a hyperelastic phase carries its deformation gradient; other scenes allocate no F
+        # and compile none of its code
+        self.has_hyper = "neo_hookean" in self.models_used
         self.has_shear = any(ph.material.shear_modulus > 0 for ph in scn.phases if not ph.fixed)
         self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
         self.has_gravity = any(g != 0.0 for g in scn.gravity)
@@ -150,6 +154,8 @@ class Simulation:
         self.pid = ti.field(ti.i32, shape=cap)              # phase index
         self.active = ti.field(ti.i32, shape=cap)
         self.rate = ti.Matrix.field(2, 2, fp, shape=cap)    # sym(grad v), for a deferred stress
+        if self.has_hyper:
+            self.F = ti.Matrix.field(2, 2, fp, shape=cap)   # deformation gradient (neo_hookean)
         # sources (phases[].emit): a particle waits inactive until its time comes
         self.has_emit = any(s.t_emit is not None for s in seeds)
         if self.has_emit:
@@ -158,6 +164,7 @@ class Simulation:
         # --- per-phase material parameters ----------------------------------------------
         self.mat_K = ti.field(fp, shape=P)
         self.mat_G = ti.field(fp, shape=P)
+        self.mat_lam = ti.field(fp, shape=P)                # lambda = K - 2G/3 (neo_hookean)
         self.mat_mu = ti.field(fp, shape=P)
         self.mat_alpha = ti.field(fp, shape=P)
         self.mat_k = ti.field(fp, shape=P)
@@ -225,6 +232,9 @@ class Simulation:
         self.al_fit = ti.field(fp, shape=(P, self.nx, self.ny, 10))
         self.al_par = ti.field(ti.i32, shape=())      # the blocks' parity, alternating
         self.al_beta = ti.field(fp, shape=P)       # the particle's own share (stabilisation)
+        # bbar: a particle's volumetric rate of the step and the cell it was taken in
+        self.al_trv = ti.field(fp, shape=cap)
+        self.al_c0 = ti.Vector.field(2, ti.i32, shape=cap)
 
         # --- live settings and reductions -------------------------------------------------
         self.flip_ratio = ti.field(fp, shape=())
@@ -409,6 +419,8 @@ class Simulation:
             self.t_emit.from_numpy(te.astype(f))
             self._emit_pending = sorted(set(float(t) for t in te if t > 0.0))
         self.J.fill(1.0)
+        if self.has_hyper:
+            self.F.from_numpy(np.broadcast_to(np.eye(2), (cap, 2, 2)).astype(f))
         for f in (self.C, self.eps_v, self.eps_vp, self.xi, self.tau, self.pressure, self.sigma):
             f.fill(0.0)
         for i, ph in enumerate(scn.phases):
@@ -416,6 +428,7 @@ class Simulation:
             alpha, k, beta = drucker_prager(mat.friction_angle, mat.cohesion, mat.dilatancy_angle)
             self.mat_K[i] = mat.bulk_modulus
             self.mat_G[i] = mat.shear_modulus
+            self.mat_lam[i] = lame_lambda(mat)
             self.mat_mu[i] = mat.viscosity
             self.mat_alpha[i], self.mat_k[i], self.mat_beta[i] = alpha, k, beta
             self.mat_model[i] = MODEL_CODES[mat.model]
@@ -527,6 +540,8 @@ class Simulation:
         eff += [f"material:{m}" for m in self.models_used]
         if self.has_plastic:
             eff.append("return_mapping")
+        if self.has_hyper:
+            eff.append("deformation_gradient")
         if self.has_viscosity:
             eff.append("viscosity")
         if self.has_gravity:
@@ -609,12 +624,13 @@ class Simulation:
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
-        anti_locking_method: cell, jbar or smooth (takes effect at once if anti-locking is on)."""
+        anti_locking_method: cell, jbar, smooth or bbar (takes effect at once if anti-locking is
+        on)."""
         methods = {"cell": "cell_average", "cell_average": "cell_average", "jbar": "jbar",
-                   "smooth": "smoothed", "smoothed": "smoothed"}
+                   "smooth": "smoothed", "smoothed": "smoothed", "bbar": "bbar"}
         if name == "anti_locking_method":
             if value not in methods:
-                raise ValueError(f"anti_locking_method: expected cell, jbar or smooth, "
+                raise ValueError(f"anti_locking_method: expected cell, jbar, smooth or bbar, "
                                  f"found {value!r}")
             self.al_method = methods[value]
             if self.anti_locking != "none":
@@ -625,7 +641,7 @@ class Simulation:
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
-            raise ValueError(f"anti_locking: expected true, false, cell, jbar or smooth, "
+            raise ValueError(f"anti_locking: expected true, false, cell, jbar, smooth or bbar, "
                              f"found {value!r}")
 
     # =====================================================================================
@@ -1385,13 +1401,33 @@ class Simulation:
         D = 0.5 * (L + L.transpose())
         trD = D[0, 0] + D[1, 1]
         F = ti.Matrix.identity(self.fp, 2) + dt * L
-        self.J[p] *= F.determinant()
-        self.eps_v[p] += dt * trv
+        if ti.static(al == 4):
+            # bbar: the volume and the volumetric strain follow the cell's mean rate
+            # (_bbar); a pore fluid's and a neo_hookean particle's volume still follow its own
+            # velocity (the latter's is det F)
+            self.al_trv[p] = trv
+            c0, xc0 = self._cell(self.x[p])
+            self.al_c0[p] = c0
+            if self._own_volume(ph) == 1:
+                self.J[p] *= F.determinant()
+        else:
+            self.J[p] *= F.determinant()
+            self.eps_v[p] += dt * trv
+        hyper = ti.cast(0, ti.i32)      # (a Taichi variable, not a Python bool: see _pinned)
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                # F <- (I + dt L) F; its volumetric strain is ln det F, exactly (the
+                # anti-locking averages read it as any phase's eps_v)
+                hyper = 1
+                Fp = F @ self.F[p]
+                self.F[p] = Fp
+                if ti.static(al != 4):        # (bbar integrates the cell's mean rate instead)
+                    self.eps_v[p] = ti.log(Fp.determinant())
         K = self.mat_K[ph]
         tau = self.tau[p]
         if ti.static(self.has_shear):
             G = self.mat_G[ph]
-            if G > 0:
+            if G > 0 and hyper == 0:    # neo_hookean's deviator comes from F (_stress)
                 W = 0.5 * (L - L.transpose())
                 D3 = ti.Matrix([[D[0, 0], D[0, 1], 0.0], [D[1, 0], D[1, 1], 0.0], [0.0, 0.0, 0.0]])
                 W3 = ti.Matrix([[W[0, 0], W[0, 1], 0.0], [W[1, 0], W[1, 1], 0.0], [0.0, 0.0, 0.0]])
@@ -1409,6 +1445,9 @@ class Simulation:
         p = -K e_el, the return mapping for a plastic phase, the viscous part from D."""
         K = self.mat_K[ph]
         p_el = -K * e_el
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                tau, p_el = self._neo_hookean(p, ph, e_el)
         if ti.static(self.has_cutoff):
             if self.mat_cut[ph] == 1:
                 p_el = self._no_tension(p, ph, p_el)
@@ -1427,6 +1466,23 @@ class Simulation:
         self.sigma[p] = s
 
     @ti.func
+    def _neo_hookean(self, p, ph, lnJ):
+        """The Cauchy stress of the compressible Neo-Hookean law (materials.py), from the
+        particle's F: tau_K = G (F F^T - I) + lambda lnJ I (3 x 3, F_zz = 1), sigma = tau_K / J.
+        lnJ is ln det F, or under anti-locking the averaged volumetric strain that replaces it
+        in the lambda term. Returns (deviator of sigma, pressure -tr(sigma) / 3)."""
+        Fp = self.F[p]
+        J = Fp.determinant()
+        b = Fp @ Fp.transpose()
+        G = self.mat_G[ph]
+        lam = self.mat_lam[ph]
+        s3 = ti.Matrix([[G * (b[0, 0] - 1.0) + lam * lnJ, G * b[0, 1], 0.0],
+                        [G * b[1, 0], G * (b[1, 1] - 1.0) + lam * lnJ, 0.0],
+                        [0.0, 0.0, lam * lnJ]]) / J
+        pr = -(s3[0, 0] + s3[1, 1] + s3[2, 2]) / 3.0
+        return s3 + pr * ti.Matrix.identity(self.fp, 3), pr
+
+    @ti.func
     def _no_tension(self, p, ph, p_el):
         """A fluid holds no tension (pores that are not full, free water that parts):
         p = max(p_el, 0). The measure keeps its expansion, the space the water has left
@@ -1438,7 +1494,7 @@ class Simulation:
         return ti.max(p_el, 0.0)
 
     @ti.func
-    def _anti_lock(self, al: ti.template()):
+    def _anti_lock(self, al: ti.template(), dt):
         """Anti-locking (physics.md section 5), per moving phase, on the elastic volumetric
         strain e = eps_v - eps_vp: cell_average, theta_c = sum_{p in c} V_p e_p / sum V_p, the
         same for every particle of the phase in cell c; jbar, projected through the nodes,
@@ -1482,6 +1538,77 @@ class Simulation:
 
         if ti.static(al == 3):
             self._smooth_strain()
+        if ti.static(al == 4):
+            self._bbar(dt)
+
+    @ti.func
+    def _own_volume(self, ph):
+        """1 where bbar leaves a particle's volume to its own velocity: a pore fluid (its
+        pressure measure is the mixture continuity's) and a neo_hookean solid (J = det F; its
+        lambda term takes the cell-rate strain, as the other methods put their average there)."""
+        own = ti.cast(0, ti.i32)
+        if ti.static(self.pore_mode):
+            if self.pore_fluid[ph] == 1:
+                own = 1
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                own = 1
+        return own
+
+    @ti.func
+    def _bbar(self, dt):
+        """bbar, the energy-consistent cell average (B-bar, mean dilatation; Hughes 1980): the
+        averaged volumetric measure is used the same way in the strain and in the force. Each
+        particle's volumetric strain (and volume) grows by its cell's volume-weighted mean
+        rate, Dbar_c = sum V trD / sum V over the cell it had when its rate was taken; its
+        stress is then its own; the force takes, for the volumetric part, the cell's mean
+        pressure pbar_c = sum V p / sum V over the cell it has for the next step's P2G. Then
+        the pressure's work on the grid, sum_q V_q pbar_c trD_q = sum_c pbar_c V_c Dbar_c, is
+        the rate of the particles' stored energy, sum_p V_p p_p Dbar_c, also when particles
+        change cells. Fluids and elastoplastic phases blend in their own share b (rate and
+        pressure alike, which keeps the identity)."""
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
+            self.al_cell[I] = 0.0
+        ti.loop_config(serialize=self.serial_scatter)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c = self.al_c0[p]
+                V = self.vol0[p] * self.J[p]
+                self.al_cell[ph, c[0], c[1], 0] += V * self.al_trv[p]
+                self.al_cell[ph, c[0], c[1], 1] += V
+        ti.loop_config(serialize=self.serial_p)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c = self.al_c0[p]
+                b = self.al_beta[ph]
+                dbar = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
+                rate = (1.0 - b) * dbar + b * self.al_trv[p]
+                if self._own_volume(ph) == 0:
+                    self.J[p] *= ti.exp(dt * rate)
+                self.eps_v[p] += dt * rate
+                self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p], self.rate[p])
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
+            self.al_cell[I] = 0.0
+        ti.loop_config(serialize=self.serial_scatter)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c, xc = self._cell(self.x[p])
+                V = self.vol0[p] * self.J[p]
+                self.al_cell[ph, c[0], c[1], 0] += V * self.pressure[p]
+                self.al_cell[ph, c[0], c[1], 1] += V
+        ti.loop_config(serialize=self.serial_p)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c, xc = self._cell(self.x[p])
+                pbar = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
+                shift = (1.0 - self.al_beta[ph]) * (self.pressure[p] - pbar)
+                self.sigma[p] += shift * ti.Matrix.identity(self.fp, 2)
 
     @ti.func
     def _smooth_strain(self):
@@ -1723,7 +1850,7 @@ class Simulation:
             self._grid_remap()
             self._g2p_musl(dt, al)
         if ti.static(al != 0):
-            self._anti_lock(al)
+            self._anti_lock(al, dt)
         if ti.static(self.pore_smoothing):
             self._pore_smooth()
         if ti.static(scheme in ia.PARTICLE_BASED):
