@@ -2,8 +2,15 @@
 
 A small convergence study (physics.md section 7): the drag_relaxation strip at two (--quick) or
 three grids, node-based bang-bang against node-based SVF, each run's RMS velocity error against
-the rigid-body solution and its run time. Measured: the error ratio at equal grid and equal
-cost, the fitted convergence rates, and what bang-bang would need to catch up.
+the rigid-body solution and its cost. Measured: the error ratio at equal grid and equal cost,
+the fitted convergence rates, and what bang-bang would need to catch up.
+
+The cost is not the runs' wall time (they share the machine with whatever else runs, and with
+the lesson's own video): after the runs, each scheme's step is timed alone on each grid with
+the bench's machinery (sandbox.bench.time_alternating: the compile apart, then blocks of steps,
+the two schemes' blocks taken in turn, the median block), and a run's cost is its steps times
+that time per step. The spread of the blocks is printed with it: it is how noisy the figure is
+on the learner's machine.
 """
 from __future__ import annotations
 
@@ -20,12 +27,13 @@ from sandbox.lesson import (Extension, Finding, Lesson, Observation, compared,  
                             duration, main, num, ratio, times)
 
 SCHEMES = ("bangbang_node", "svf_node")
+SAME_COST = 1.5        # SVF's step at most this many times bang-bang's: "about the same time"
 
 
 def _at_time(runs, t) -> float:
     """A scheme's error at run time t, on the log-log line through its (run_s, E) points
     (the nearest two; beyond the ends, the line through the last two)."""
-    pts = [(r["run_s"], r["E_rel"]) for r in runs if r["run_s"] > 0 and r["E_rel"] > 0]
+    pts = [(r["cost_s"], r["E_rel"]) for r in runs if r["cost_s"] > 0 and r["E_rel"] > 0]
     if len(pts) < 2 or t <= 0:
         return math.nan
     i = next((k for k in range(1, len(pts) - 1) if pts[k][0] >= t), len(pts) - 1)
@@ -73,10 +81,26 @@ class AccuracyCost(Lesson):
         for v in cmp.variants:
             ny = int(v.values["domain.cells"].strip("[]").split(",")[1])
             runs.append({"scheme": v.values["interaction.scheme"], "N": ny, "h": 1.0 / ny,
+                         "grid": v.values["domain.cells"],
                          "E_rel": math.sqrt(max(v.metrics["E2_rel.alpha"], 0.0)),
                          "run_s": v.summary["wall_s"]["run"],
                          "total_s": v.summary["wall_s"]["total"], "steps": v.summary["steps"],
                          "particles": sum(v.summary["particles"].values())})
+        # the cost: each scheme's step timed alone, the two schemes' blocks in turn, per grid
+        from sandbox import bench
+        from sandbox.scenario import load_scenario
+        target_s, blocks = ctx.pick((0.5, 5), (0.1, 5))
+        ctx.say(f"Timing each scheme's step alone ({blocks} blocks of about {target_s} s per "
+                f"scheme and grid, in turn)...")
+        for grid in grids:
+            pair = [r for s in SCHEMES for r in runs if r["scheme"] == s and r["grid"] == grid]
+            timed = bench.time_alternating(
+                [load_scenario("drag_relaxation", [f"interaction.scheme={r['scheme']}",
+                                                   f"domain.cells={grid}", *over])
+                 for r in pair], ctx.arch, target_s, blocks)
+            for r, t in zip(pair, timed):
+                r.update(step_ms=t["ms_per_step"], step_spread=t["spread"],
+                         blocks=t["blocks"], cost_s=r["steps"] * t["ms_per_step"] / 1e3)
         from sandbox.study import fit_slope
         fits = {}
         for s in SCHEMES:
@@ -89,13 +113,13 @@ class AccuracyCost(Lesson):
                 hs, es = [r["h"] for r in rs], [r["E_rel"] for r in rs]
                 ax1.loglog(hs, es, "o-", color=color, lw=2,
                            label=f"{s} (slope {num(fits[s]['gamma'], 2)})")
-                ax2.loglog([r["run_s"] for r in rs], es, "o-", color=color, lw=2, label=s)
+                ax2.loglog([r["cost_s"] for r in rs], es, "o-", color=color, lw=2, label=s)
                 for r in rs:
-                    ax2.annotate(f"1/{r['N']}", (r["run_s"], r["E_rel"]), fontsize=8,
+                    ax2.annotate(f"1/{r['N']}", (r["cost_s"], r["E_rel"]), fontsize=8,
                                  textcoords="offset points", xytext=(4, 4))
             ax1.set(xlabel="h [m]", ylabel="RMS velocity error E / |w0|",
                     title="error against grid size")
-            ax2.set(xlabel="run time [s] (compiling and output left out)",
+            ax2.set(xlabel="cost [s]: steps x time per step, timed alone",
                     ylabel="E / |w0|", title="error against cost")
             for ax in (ax1, ax2):
                 ax.grid(True, which="both", alpha=0.3)
@@ -112,52 +136,68 @@ class AccuracyCost(Lesson):
         for N in Ns:
             bb, sv = by[("bangbang_node", N)], by[("svf_node", N)]
             ratios.append(ratio(bb["E_rel"], sv["E_rel"]))
-            costs.append(ratio(sv["run_s"], bb["run_s"]))
+            costs.append(ratio(sv["cost_s"], bb["cost_s"]))
             table.append(f"{'1/' + str(N):>6} {num(bb['E_rel']):>12} {num(sv['E_rel']):>10} "
-                         f"{num(ratios[-1]):>12} {bb['run_s']:>12.2f} {sv['run_s']:>7.2f} "
+                         f"{num(ratios[-1]):>12} {bb['cost_s']:>12.2f} {sv['cost_s']:>7.2f} "
                          f"{sv['steps']:>6}")
+        spread = max(r["step_spread"] for r in runs)
+        noise = (f"timed alone: the median of {runs[0]['blocks']} blocks of steps per scheme and "
+                 f"grid, the two schemes' blocks in turn; the blocks of one scheme spread by up "
+                 f"to {spread:.0%} of their median on this machine")
         table.append("(E: RMS velocity error of the disk over its initial relative velocity; "
-                     "s: run seconds)")
+                     f"s: steps x time per step, {noise})")
         headline = []
         for N, c in zip(Ns, costs):
             e_sv, e_bb = by[("svf_node", N)]["E_rel"], by[("bangbang_node", N)]["E_rel"]
             headline.append(f"At h = 1/{N}: SVF's error is {compared(e_sv, e_bb)} than "
-                            f"bang-bang's ({num(e_sv)} against {num(e_bb)}), in {num(c, 2)} "
-                            f"times its run time")
+                            f"bang-bang's ({num(e_sv)} against {num(e_bb)}), at {num(c, 2)} "
+                            f"times its cost")
         g_bb, g_sv = fits["bangbang_node"]["gamma"], fits["svf_node"]["gamma"]
         headline.append(f"Fitted convergence rates: bang-bang {num(g_bb, 2)}, SVF {num(g_sv, 2)}")
         findings = []
-        # equal cost: bang-bang's error at SVF's run time, read off bang-bang's own
-        # error-against-time line (log-log, through its measured points)
+        # equal cost: bang-bang's error at SVF's cost, read off bang-bang's own
+        # error-against-cost line (log-log, through its measured points)
         bb_runs = sorted((r for r in runs if r["scheme"] == "bangbang_node"),
-                         key=lambda r: r["run_s"])
-        at_cost = [ratio(_at_time(bb_runs, by[("svf_node", N)]["run_s"]),
+                         key=lambda r: r["cost_s"])
+        at_cost = [ratio(_at_time(bb_runs, by[("svf_node", N)]["cost_s"]),
                          by[("svf_node", N)]["E_rel"]) for N in Ns]
         better = all(math.isfinite(r) and r > 2 for r in at_cost)
         findings.append(Finding(
             "equal_cost",
-            (f"At equal cost SVF is the more accurate scheme: bang-bang's error at SVF's run "
-             f"times (read off bang-bang's error-against-time line) is "
+            (f"At equal cost SVF is the more accurate scheme: bang-bang's error at SVF's costs "
+             f"(read off bang-bang's error-against-cost line) is "
              f"{', '.join(times(r) for r in at_cost)} SVF's." if better else
              f"At equal cost SVF is not clearly more accurate here: bang-bang's error at SVF's "
-             f"run times is {', '.join(num(r, 2) for r in at_cost)} times SVF's."), better))
+             f"costs is {', '.join(num(r, 2) for r in at_cost)} times SVF's."), better))
         same_steps = all(abs(by[("svf_node", N)]["steps"] - by[("bangbang_node", N)]["steps"])
                          <= 0.01 * by[("bangbang_node", N)]["steps"] for N in Ns)
         findings.append(Finding(
             "same_steps",
-            f"On each grid both schemes take the same steps "
-            f"({', '.join(str(by[('svf_node', N)]['steps']) for N in Ns)} for SVF); SVF's run "
-            f"took {', '.join(num(c, 2) for c in costs)} times bang-bang's (run seconds on a "
-            f"shared machine vary by tens of percent between runs).", same_steps))
+            (f"On each grid both schemes take the same steps "
+             f"({', '.join(str(by[('svf_node', N)]['steps']) for N in Ns)} for SVF)."
+             if same_steps else
+             f"The schemes do not take the same steps: SVF "
+             f"{', '.join(str(by[('svf_node', N)]['steps']) for N in Ns)}, bang-bang "
+             f"{', '.join(str(by[('bangbang_node', N)]['steps']) for N in Ns)}."),
+            same_steps))
+        same_cost = all(math.isfinite(c) and c <= SAME_COST for c in costs)
+        findings.append(Finding(
+            "same_cost",
+            (f"SVF's step costs about what bang-bang's does: "
+             f"{', '.join(num(c, 2) for c in costs)} times it at h = "
+             f"{', '.join('1/' + str(N) for N in Ns)} ({noise})." if same_cost else
+             f"SVF's step costs more than bang-bang's here: "
+             f"{', '.join(num(c, 2) for c in costs)} times it at h = "
+             f"{', '.join('1/' + str(N) for N in Ns)} ({noise})."), same_cost))
         sv_c, bb_f = by[("svf_node", Ns[0])], by[("bangbang_node", Ns[-1])]
         beats = sv_c["E_rel"] < bb_f["E_rel"]
         findings.append(Finding(
             "coarse_beats_fine",
-            f"SVF on the coarsest grid (h = 1/{Ns[0]}, {num(sv_c['run_s'], 2)} s) is "
+            f"SVF on the coarsest grid (h = 1/{Ns[0]}, {num(sv_c['cost_s'], 2)} s) is "
             + (f"more accurate than bang-bang on the finest (h = 1/{Ns[-1]}, "
-               f"{num(bb_f['run_s'], 2)} s): {num(sv_c['E_rel'])} against "
-               f"{num(bb_f['E_rel'])}, in {num(ratio(sv_c['run_s'], bb_f['run_s']), 2)} of "
-               f"its time." if beats else
+               f"{num(bb_f['cost_s'], 2)} s): {num(sv_c['E_rel'])} against "
+               f"{num(bb_f['E_rel'])}, at {num(ratio(sv_c['cost_s'], bb_f['cost_s']), 2)} of "
+               f"its cost." if beats else
                f"less accurate than bang-bang on the finest (h = 1/{Ns[-1]}): "
                f"{num(sv_c['E_rel'])} against {num(bb_f['E_rel'])}."), beats))
         rates = math.isfinite(g_bb) and math.isfinite(g_sv) and g_sv > g_bb + 0.5
@@ -169,13 +209,13 @@ class AccuracyCost(Lesson):
         sv_f = by[("svf_node", Ns[-1])]
         if math.isfinite(g_bb) and g_bb > 0:
             shrink = (bb_f["E_rel"] / sv_f["E_rel"]) ** (1 / g_bb)     # h_finest / h_needed
-            est = bb_f["run_s"] * shrink ** 3
+            est = bb_f["cost_s"] * shrink ** 3
             findings.append(Finding(
                 "catch_up",
                 (f"To match SVF's error at h = 1/{Ns[-1]} by refining alone, bang-bang would "
                  f"need a grid {num(shrink, 2)} times finer (h = 1/{Ns[-1] * shrink:.0f}), "
-                 f"about {num(shrink ** 3, 2)} times the run time ({duration(est)} instead of "
-                 f"{num(sv_f['run_s'], 2)} s): an estimate from its fitted rate, cells x steps "
+                 f"about {num(shrink ** 3, 2)} times the cost ({duration(est)} instead of "
+                 f"{num(sv_f['cost_s'], 2)} s): an estimate from its fitted rate, cells x steps "
                  f"growing as (1/h)^3." if shrink > 1 else
                  f"Bang-bang at h = 1/{Ns[-1]} is already as accurate as SVF there "
                  f"({num(bb_f['E_rel'])} against {num(sv_f['E_rel'])}): no finer grid needed."),
@@ -191,14 +231,15 @@ class AccuracyCost(Lesson):
         return Observation(headline, table, findings, answer)
 
     def explain(self, m, obs):
-        costs = [ratio(r["run_s"], b["run_s"]) for r in m["runs"] for b in m["runs"]
+        f = obs.finding("same_cost")
+        costs = [ratio(r["cost_s"], b["cost_s"]) for r in m["runs"] for b in m["runs"]
                  if r["scheme"] == "svf_node" and b["scheme"] == "bangbang_node"
                  and r["N"] == b["N"]]
-        free = all(math.isfinite(c) and c < 1.5 for c in costs)
-        cost = ("on one grid the two ran in about the same time here, so the accuracy is free."
-                if free else
-                f"on one grid SVF's runs took {', '.join(num(c, 2) for c in costs)} times "
-                f"bang-bang's here (the same steps; short runs on a shared machine vary).")
+        spread = max(r["step_spread"] for r in m["runs"])
+        cost = (f"timed alone, SVF's step cost {', '.join(num(c, 2) for c in costs)} times "
+                f"bang-bang's on the grids here (the blocks spread by up to {spread:.0%}), "
+                + ("so the accuracy comes at about the same cost." if f.agrees else
+                   "so here the accuracy is not free."))
         return self.explanation.format(cost=cost)
 
     def extend(self, m):

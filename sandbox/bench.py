@@ -164,6 +164,54 @@ def bench_scene(scene, arch: str, target_s: float, repeats: int) -> dict:
     return res
 
 
+def time_alternating(scenes, arch: str, target_s: float, repeats: int) -> list[dict]:
+    """Several scenes timed one at a time, their blocks taken in turn (A B C A B C ...), so that
+    a change in the machine's load falls on each alike: per scene the first step (the compile)
+    apart, then `repeats` blocks of about target_s each; the median block's time per step, and
+    the spread of the blocks, (max - min) / median, which says how noisy the figure is."""
+    import taichi as ti
+    from sandbox.engine import Simulation, runtime
+    from sandbox.scenario import scenario_from_dict
+    scns = [scenario_from_dict(s, source=s["name"]) if isinstance(s, dict) else s for s in scenes]
+    precisions = {s.numerics.precision for s in scns}
+    if len(precisions) != 1:
+        raise BenchError(f"time_alternating: expected one precision, found {sorted(precisions)}")
+    runtime.ensure(arch, precisions.pop(), fresh=True)
+    sims = [Simulation(s, arch=arch) for s in scns]
+    out = []
+    for sim in sims:
+        t0 = time.perf_counter()
+        sim.step()
+        ti.sync()
+        first = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for _ in range(2):
+            sim.step()
+        ti.sync()
+        est = max((time.perf_counter() - t0) / 2, 1e-6)
+        out.append({"first_step_s": first,
+                    "steps_per_block": int(min(max(math.ceil(target_s / est), 3), 20_000)),
+                    "per_step": []})
+    for _ in range(repeats):
+        for sim, rec in zip(sims, out):
+            k = rec["steps_per_block"]
+            t0 = time.perf_counter()
+            for _ in range(k):
+                sim.step()
+            ti.sync()
+            rec["per_step"].append((time.perf_counter() - t0) / k)
+    for sim, rec in zip(sims, out):
+        per = rec.pop("per_step")
+        med = statistics.median(per)
+        rec.update(blocks=repeats, ms_per_step=med * 1e3,
+                   ms_per_step_blocks=[p * 1e3 for p in per],
+                   spread=(max(per) - min(per)) / med, particles=sim.n,
+                   dt=sim.last_dt.dt, dt_limit=sim.last_dt.limit)
+    del sims
+    runtime.ensure(arch, "f64", fresh=True)        # the timed fields are freed
+    return out
+
+
 def mpm88_source() -> str:
     import taichi
     path = Path(taichi.__file__).parent.joinpath(*MPM88)

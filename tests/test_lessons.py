@@ -150,7 +150,12 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
                                                              rel=0.01)
     fits = res.outcome["fits"]
     assert fits["svf_node"]["gamma"] > fits["bangbang_node"]["gamma"] + 0.5
-    agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps")
+    agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps", "same_cost")
+    # the cost is each scheme's step timed alone (the bench's machinery), not the runs' seconds
+    for r in runs:
+        assert r["blocks"] >= 3 and r["step_ms"] > 0 and r["step_spread"] >= 0
+        assert r["cost_s"] == pytest.approx(r["steps"] * r["step_ms"] / 1e3, rel=1e-12)
+    assert "spread by up to" in res.report
     i_sv = [i for i, r in enumerate(runs) if r["scheme"] == "svf_node"]
     Ns = sorted({r["N"] for r in runs})
     i_fine_bb = next(i for i, r in enumerate(runs) if r["scheme"] == "bangbang_node"
@@ -162,6 +167,8 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
         "coarse_beats_fine": _set(f"runs/{i_coarse_sv}/E_rel",
                                   10 * runs[i_fine_bb]["E_rel"]),
         "rates": _set("fits/svf_node/gamma", fits["bangbang_node"]["gamma"]),
+        # SVF's step timed at three times bang-bang's: not the same cost
+        "same_cost": _both(*(_set(f"runs/{i}/cost_s", lambda c: 3 * c) for i in i_sv)),
         # bang-bang already as accurate on the finest grid: no finer grid needed
         "catch_up": _set(f"runs/{i_fine_bb}/E_rel",
                          0.5 * min(runs[i]["E_rel"] for i in i_sv)),
