@@ -1,5 +1,5 @@
 """The `sandbox` command line: run, render, compare, validate, list, study, bench, play,
-lesson.
+lesson, verify.
 
 Exit codes: 0 ok, 2 bad input (one line per problem, no traceback), 3 unstable, 130 interrupted.
 """
@@ -209,6 +209,21 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--out", metavar="DIR", help="output folder (default: output/study_<name>)")
     c.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="an override added to every run (such as time.end=0.2)")
+
+    vf = sub.add_parser("verify", help="run the measurements behind the README's measured "
+                                       "tables and write them as a page")
+    vf.add_argument("--write", metavar="PATH",
+                    help="write the page there (such as docs/verification.md; default: print "
+                         "it)")
+    vf.add_argument("--quick", action="store_true",
+                    help="the small subset (a few fast runs; sandbox verify --list marks them)")
+    vf.add_argument("--only", action="append", default=[], metavar="NAME",
+                    help="run this entry alone (again for more; --list names them)")
+    vf.add_argument("--list", action="store_true",
+                    help="the entries: name, command, metrics, guarding test and tier")
+    vf.add_argument("--out", metavar="DIR",
+                    help="keep each run's outputs in DIR/NAME (default: a temporary folder)")
+    vf.add_argument("--arch", default="cpu", help="Taichi backend (default: cpu)")
 
     from sandbox.lesson import add_flags
     ls = sub.add_parser("lesson", help="a guided lesson: goal, predict, run, observe, explain, "
@@ -502,6 +517,41 @@ def cmd_play(args) -> int:
     return EXIT_OK
 
 
+def cmd_verify(args) -> int:
+    """Exit 0 when every figure passes its test's tolerance, 1 when one does not, 3 when a run
+    went unstable, 2 for bad input."""
+    from sandbox import verify
+    if args.list:
+        for e in verify.ENTRIES:
+            print(f"{e.name:<26} {'quick ' if e.quick else '      '}{e.command}\n"
+                  f"{'':<33}{', '.join(c.metric for c in e.checks)}; {e.test} ({e.tier})")
+        return EXIT_OK
+    _, problem = verify.select(args.only, args.quick)
+    if problem:
+        print(problem, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from sandbox.model import arch_problem
+    if arch_problem(args.arch):
+        print(arch_problem(args.arch), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    write = Path(args.write) if args.write else None
+    if write is not None:
+        from sandbox.atomic import make_out_dir
+        problem = make_out_dir(write.parent)
+        if problem or write.is_dir():
+            print(f"--write {write}: expected a file path in a folder that can be written"
+                  + (f" ({problem})" if problem else ", found a folder"), file=sys.stderr)
+            return EXIT_BAD_INPUT
+    signal.signal(signal.SIGTERM, _interrupt)
+    records, text = verify.verify(quick=args.quick, only=args.only or None, write=write,
+                                  out=Path(args.out) if args.out else None, arch=args.arch,
+                                  log=lambda m: print(m, file=sys.stderr, flush=True))
+    print(f"-> {write}" if write is not None else text)
+    if any(r["status"] != "ok" for r in records):
+        return EXIT_UNSTABLE
+    return EXIT_OK if all(c["passes"] for r in records for c in r["checks"]) else 1
+
+
 def cmd_lesson(args) -> int:
     from sandbox import lesson
     files = lesson.lesson_files()
@@ -521,7 +571,8 @@ def main(argv=None) -> int:
     try:
         return {"run": cmd_run, "render": cmd_render, "compare": cmd_compare,
                 "validate": cmd_validate, "list": cmd_list, "bench": cmd_bench,
-                "study": cmd_study, "play": cmd_play, "lesson": cmd_lesson}[args.command](args)
+                "study": cmd_study, "play": cmd_play, "lesson": cmd_lesson,
+                "verify": cmd_verify}[args.command](args)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except BrokenPipeError:

@@ -7,6 +7,10 @@ import pytest
 
 from sandbox.runner import run
 from sandbox.scenario import load_scenario
+from sandbox.verify import tolerance, within
+
+# The tolerances are the verify registry's (sandbox/verify.py): the figures docs/verification.md
+# shows are the ones these tests guard, each within twice its distance from its reference.
 
 
 def run_scene(name, *overrides):
@@ -21,7 +25,7 @@ def column(res, key):
 
 def test_free_fall_follows_g_t_and_keeps_its_mass():
     res = run_scene("free_fall")
-    assert res.metrics["velocity_error"] < 1e-10
+    assert within("free_fall", "velocity_error", res.metrics["velocity_error"]), res.metrics
     mass = column(res, "block.mass")
     assert np.abs(mass - mass[0]).max() <= 1e-14 * mass[0]
     # the metric saw most of the fall before the block reached the floor
@@ -33,7 +37,8 @@ def test_free_fall_follows_g_t_and_keeps_its_mass():
 
 def test_colliding_blocks_conserve_momentum():
     res = run_scene("colliding_blocks")
-    assert res.metrics["momentum_drift"] < 1e-10
+    assert within("colliding_blocks", "momentum_drift", res.metrics["momentum_drift"]), \
+        res.metrics
     # they did collide: the block (x < 1 at the start, moving at +0.6) was slowed down
     parts = res.sim.particles("blocks")
     block = parts["x"][:, 0] < np.median(parts["x"][:, 0])
@@ -42,7 +47,8 @@ def test_colliding_blocks_conserve_momentum():
 
 def test_hydrostatic_column_settles_to_rho_g_depth():
     res = run_scene("hydrostatic_column")
-    assert res.metrics["pressure_error"] < 0.009            # measured 0.0044 (README)
+    assert within("hydrostatic_column", "pressure_error", res.metrics["pressure_error"]), \
+        res.metrics
     ke = column(res, "water.ke")
     assert ke[-1] < 1e-3 * ke.max()           # it has settled
 
@@ -52,11 +58,15 @@ def bar_errors():
     return {}
 
 
+BAR_ENTRY = {"[26,1]": "vibrating_bar_h1", "[52,2]": "vibrating_bar"}     # h = 1, 0.5
+
+
 @pytest.mark.parametrize("cells", ["[26,1]", "[52,2]"])
 def test_vibrating_bar_frequency(cells, bar_errors):
     res = run_scene("vibrating_bar", f"domain.cells={cells}")
     bar_errors[cells] = res.metrics["frequency_error"]
-    assert res.metrics["frequency_error"] < 0.02
+    assert within(BAR_ENTRY[cells], "frequency_error", res.metrics["frequency_error"]), \
+        res.metrics
 
 
 def test_vibrating_bar_converges_under_refinement(bar_errors):
@@ -75,7 +85,8 @@ def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
     at nu = 0.3 the run (measured: frequency_error 1.4e-3, 1.5 periods on the default grid)
     matches the new reference and misses the old one by 9.5%."""
     res = run_scene("vibrating_bar", *BAR_NU03)
-    assert res.metrics["frequency_error"] < 3e-3
+    assert within("vibrating_bar_nu03", "frequency_error", res.metrics["frequency_error"]), \
+        res.metrics
     K, G = 83.33333333333333, 38.46153846153846
     omega_old = np.pi / 50.0 * np.sqrt(K + 4.0 * G / 3.0)
     assert abs(res.metrics["frequency"] - omega_old) / omega_old > 0.05
@@ -85,7 +96,8 @@ def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
 def test_vibrating_bar_fine_grid_beats_default():
     fine = run_scene("vibrating_bar", "domain.cells=[104,4]").metrics["frequency_error"]
     default = run_scene("vibrating_bar").metrics["frequency_error"]
-    assert fine < default < 0.02
+    assert within("vibrating_bar_h025", "frequency_error", fine), fine
+    assert fine < default < tolerance("vibrating_bar", "frequency_error")
 
 
 # the front against Martin and Moyce at the experiment's gate lag, one constant (observe.py's
@@ -93,8 +105,8 @@ def test_vibrating_bar_fine_grid_beats_default():
 # at a/16 and 0.0216 at a/32; without the lag (front_error_raw) 0.138 and 0.175
 def test_dam_break_front_against_martin_and_moyce():
     m = run_scene("dam_break").metrics
-    assert m["front_error"] < 0.05
-    assert m["front_error_raw"] < 0.2
+    assert within("dam_break", "front_error", m["front_error"]), m
+    assert within("dam_break", "front_error_raw", m["front_error_raw"]), m
     assert m["front_error"] < m["front_error_raw"]
     # a different lag is a different comparison: the error at the frozen one is what is tested
     other = run_scene("dam_break", "metrics.surge_front.gate_lag=0.0").metrics
@@ -104,5 +116,5 @@ def test_dam_break_front_against_martin_and_moyce():
 @pytest.mark.verification
 def test_dam_break_finer_grid():
     m = run_scene("dam_break", "domain.cells=[128,80]").metrics
-    assert m["front_error"] < 0.05
-    assert m["front_error_raw"] < 0.25
+    assert within("dam_break_a32", "front_error", m["front_error"]), m
+    assert within("dam_break_a32", "front_error_raw", m["front_error_raw"]), m

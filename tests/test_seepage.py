@@ -12,6 +12,16 @@ from sandbox.engine.simulation import Simulation
 from sandbox.observe import terzaghi
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
+from sandbox.verify import within
+
+# the tolerances of the figures docs/verification.md shows are the verify registry's
+# (sandbox/verify.py), each within twice its distance from its reference (a ratio: 20%)
+SCHEME_ENTRY = {"svf_node": "", "bangbang_node": "_bangbang"}
+
+
+def _within(name, m, *metrics):
+    for k in metrics:
+        assert within(name, k, m[k]), (name, k, m[k])
 
 
 def _metrics(name, *sets):
@@ -24,16 +34,14 @@ def _metrics(name, *sets):
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_stone_static_pore_pressure_is_hydrostatic(scheme):
     m = _metrics("stone_static", f"interaction.scheme={scheme}")
-    assert m["pore_pressure_error"] < 0.05
-    assert m["max_saturation"] < 1.05
+    _within("stone_static" + SCHEME_ENTRY[scheme], m, "pore_pressure_error", "max_saturation")
 
 
 def test_stone_static_other_porosity():
     """No constant tuned to the shipped stone: porosity 0.25 and another k pass the same test."""
     m = _metrics("stone_static", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
                  "interaction.hydraulic_conductivity=0.02")
-    assert m["pore_pressure_error"] < 0.05
-    assert m["max_saturation"] < 1.05
+    _within("stone_static_n025", m, "pore_pressure_error", "max_saturation")
 
 
 def test_naive_model_overfills_the_stone():
@@ -57,16 +65,14 @@ def test_naive_model_overfills_the_stone():
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_drains_at_darcys_rate(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}")
-    assert 0.9 <= m["darcy_ratio"] <= 1.1
-    assert m["max_saturation"] < 1.2
+    _within("permeameter" + SCHEME_ENTRY[scheme], m, "darcy_ratio", "max_saturation")
 
 
 @pytest.mark.verification
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_fine(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}", "domain.cells=[32,64]")
-    assert 0.9 <= m["darcy_ratio"] <= 1.1
-    assert m["max_saturation"] < 1.2
+    _within("permeameter_fine" + SCHEME_ENTRY[scheme], m, "darcy_ratio", "max_saturation")
 
 
 # the stiff regime: k = 5e-5 is x = dt n g / k = 2.9 at the CFL step (16 x 32); the outflow in a
@@ -89,7 +95,7 @@ def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
 def test_permeameter_other_porosity_and_naive():
     m = _metrics("permeameter", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
                  "interaction.hydraulic_conductivity=0.02")
-    assert 0.75 <= m["darcy_ratio"] <= 1.25
+    _within("permeameter_n025", m, "darcy_ratio")
     naive = _metrics("permeameter", "interaction.pore_pressure=false",
                      "interaction.volume_constraint=false")
     assert naive["darcy_ratio"] > 1.5          # the drag acts on a water fraction of 1
@@ -252,9 +258,8 @@ def test_terzaghi_series():
 def test_consolidation_follows_terzaghi():
     m = _metrics("consolidation")
     assert m["consolidation_error"] < 0.1
-    for tv in ("0.05", "0.2", "0.5"):
-        assert m[f"consolidation_error.{tv}"] < 0.1
-    assert m["settlement_error"] < 0.1
+    _within("consolidation", m, "consolidation_error.0.05", "consolidation_error.0.2",
+            "consolidation_error.0.5", "settlement_error")
 
 
 def test_undrained_column_carries_skempton_b():
@@ -264,7 +269,7 @@ def test_undrained_column_carries_skempton_b():
     the water and took its share n p); the tolerance 0.01 is below twice that distance."""
     m = _metrics("undrained_column", "time.end=0.25")
     assert m["skempton_B"] == pytest.approx(6250.0 / 6350.0, rel=1e-12)
-    assert abs(m["undrained_ratio"] - 1.0) < 0.01
+    _within("undrained_column", m, "undrained_ratio")
     assert m["undrained_ratio_spread"] < 0.01        # settled: the ringing has gone
     # the tie compiles only into a closed top under a surcharge: Terzaghi's open top keeps none
     assert Simulation(load_scenario("consolidation")).tie_ids == ()

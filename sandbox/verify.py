@@ -1,0 +1,371 @@
+"""`sandbox verify`: the measurements behind the README's measured tables, run again and written
+as one page (`sandbox verify --write docs/verification.md`).
+
+ENTRIES is the one registry of them. Each entry is a scene and the `--set`s a user types, the
+metrics read from that run's summary.json, and for each metric its reference (analytic or
+experimental), the figure last measured (the one the README's page shows), the tolerance of the
+test that guards it and that test's node id and tier. The guarding tests read their tolerance
+from here (`tolerance()`, `within()`), so a tolerance cannot drift from what the page says, and
+tests/test_verify.py checks every entry: its node id is collected by pytest at the tier the
+entry names, its figure passes its own tolerance, and the tolerance is within a factor of 2 of
+the figure's distance from its reference (for a ratio: within 20% of the figure), issue 16's
+rule: a test far looser than the figure it guards guards nothing.
+
+Each entry runs in this process into a temporary folder (or `--out DIR/NAME`); the page is
+written through a temporary file and moved into place.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import difflib
+import json
+import math
+import os
+import platform
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class Check:
+    """One metric of a run against its reference. kind "error": the metric is a distance from
+    the reference (the reference is 0 for a relative error, the test bounds |value - reference|
+    by `tolerance`); "ratio": a ratio whose reference is 1 (or another value), the test bounds
+    |value - reference| by `tolerance`. `metric` may be "a/b", the ratio of two metrics."""
+    metric: str
+    reference: float
+    reference_text: str
+    figure: float          # as measured for the README's page (what the rule is judged on)
+    tolerance: float
+    kind: str = "error"
+
+    def value(self, metrics: dict) -> float:
+        if "/" in self.metric:
+            a, b = self.metric.split("/")
+            return float(metrics[a]) / float(metrics[b])
+        return float(metrics[self.metric])
+
+    def passes(self, value: float) -> bool:
+        return math.isfinite(value) and abs(value - self.reference) < self.tolerance
+
+    def rule_problem(self) -> str | None:
+        """Why this tolerance does not guard its figure (issue 16 item 5), or None."""
+        dist = abs(self.figure - self.reference)
+        if not self.passes(self.figure):
+            return (f"{self.metric}: the figure {self.figure:g} is {dist:.3g} from its reference "
+                    f"{self.reference:g}, outside its own tolerance {self.tolerance:g}")
+        limit = 2.0 * dist
+        if self.kind == "ratio":
+            limit = max(limit, 0.2 * abs(self.figure))
+        if self.tolerance > limit * (1 + 1e-12):
+            why = "twice its distance" + (" or 20% of the figure" if self.kind == "ratio" else "")
+            return (f"{self.metric}: tolerance {self.tolerance:g} is above {why} "
+                    f"({limit:.3g}; the figure {self.figure:g}, reference {self.reference:g})")
+        return None
+
+
+@dataclass(frozen=True)
+class Entry:
+    name: str
+    table: str             # the README section whose figures these are
+    scene: str
+    sets: tuple[str, ...]
+    checks: tuple[Check, ...]
+    test: str              # the node id of the guarding test
+    tier: str              # "fast" or "verification"
+    quick: bool = False    # in `sandbox verify --quick`
+    note: str = ""
+
+    @property
+    def command(self) -> str:
+        return " ".join(["sandbox run", self.scene] + [f"--set {s}" for s in self.sets])
+
+    def check(self, metric: str) -> Check:
+        for c in self.checks:
+            if c.metric == metric:
+                return c
+        raise KeyError(f"{self.name} has no check of {metric!r} "
+                       f"({', '.join(c.metric for c in self.checks)})")
+
+
+def _c(metric, figure, tolerance, reference=0.0, text="", kind="error") -> Check:
+    return Check(metric, reference, text, figure, tolerance, kind)
+
+
+MEASURED = "Measured results"
+SEEPAGE = "Seepage"
+_S = "tests/test_scenes.py::"
+_P = "tests/test_seepage.py::"
+_BAR = ("vibrating bar: the first axial mode of a bar fixed at one end, "
+        "omega = (pi / 2L) sqrt(E' / rho)")
+_MM = "Martin and Moyce (1952), the surge front's x / a against t sqrt(2 g / a)"
+_TZ = "Terzaghi's series (docs/seepage.md)"
+_NU03 = ("phases.bar.material.bulk_modulus=83.33333333333333",
+         "phases.bar.material.shear_modulus=38.46153846153846", "time.end=12")
+
+ENTRIES: tuple[Entry, ...] = (
+    Entry("free_fall", MEASURED, "free_fall", (),
+          (_c("velocity_error", 5.1e-15, 1e-14, text="g t, the mean velocity of a falling block "
+                                                      "(relative)"),),
+          _S + "test_free_fall_follows_g_t_and_keeps_its_mass", "fast", quick=True,
+          note="round-off: the tolerance is twice the figure"),
+    Entry("colliding_blocks", MEASURED, "colliding_blocks", (),
+          (_c("momentum_drift", 4.9e-14, 9.8e-14, text="the initial total momentum (relative "
+                                                       "drift)"),),
+          _S + "test_colliding_blocks_conserve_momentum", "fast", quick=True,
+          note="round-off: the tolerance is twice the figure"),
+    Entry("hydrostatic_column", MEASURED, "hydrostatic_column", (),
+          (_c("pressure_error", 0.0044, 0.0088, text="rho g depth (RMS of the row-averaged "
+                                                     "error over rho g H)"),),
+          _S + "test_hydrostatic_column_settles_to_rho_g_depth", "fast", quick=True),
+    Entry("vibrating_bar_h1", MEASURED, "vibrating_bar", ("domain.cells=[26,1]",),
+          (_c("frequency_error", 7.1e-4, 1.4e-3, text=_BAR),),
+          _S + "test_vibrating_bar_frequency[[26,1]]", "fast", note="h = 1"),
+    Entry("vibrating_bar", MEASURED, "vibrating_bar", (),
+          (_c("frequency_error", 2.1e-4, 4.2e-4, text=_BAR),),
+          _S + "test_vibrating_bar_frequency[[52,2]]", "fast", quick=True,
+          note="h = 0.5 (the shipped grid, 52 x 2); the test also asks it below h = 1's"),
+    Entry("vibrating_bar_h025", MEASURED, "vibrating_bar", ("domain.cells=[104,4]",),
+          (_c("frequency_error", 5.9e-5, 1.18e-4, text=_BAR),),
+          _S + "test_vibrating_bar_fine_grid_beats_default", "verification",
+          note="h = 0.25; the test also asks it below h = 0.5's"),
+    Entry("vibrating_bar_nu03", MEASURED, "vibrating_bar", _NU03,
+          (_c("frequency_error", 1.4e-3, 2.8e-3, text=_BAR + " with E' = E / (1 - nu^2), "
+                                                         "nu = 0.3 (the bar's top is free)"),),
+          _S + "test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus", "fast",
+          note="against the old reference K + 4G/3 the test asks an error above 0.05"),
+    Entry("dam_break", MEASURED, "dam_break", (),
+          (_c("front_error", 0.0435, 0.05, text=_MM + ", at the frozen gate lag 0.232"),
+           _c("front_error_raw", 0.138, 0.2, text=_MM + ", no lag")),
+          _S + "test_dam_break_front_against_martin_and_moyce", "fast",
+          note="h = a/16; front_shift, the lag this run alone would fit, is a diagnostic"),
+    Entry("dam_break_a32", MEASURED, "dam_break", ("domain.cells=[128,80]",),
+          (_c("front_error", 0.0216, 0.043, text=_MM + ", at the frozen gate lag 0.232"),
+           _c("front_error_raw", 0.175, 0.25, text=_MM + ", no lag")),
+          _S + "test_dam_break_finer_grid", "verification", note="h = a/32"),
+    # --- seepage ------------------------------------------------------------------------------
+    Entry("stone_static", SEEPAGE, "stone_static", (),
+          (_c("pore_pressure_error", 0.031, 0.05, text="the static pore pressure rho_w g depth"),
+           _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
+          _P + "test_stone_static_pore_pressure_is_hydrostatic[svf_node]", "fast", quick=True,
+          note="svf_node, 16 x 32"),
+    Entry("stone_static_bangbang", SEEPAGE, "stone_static", ("interaction.scheme=bangbang_node",),
+          (_c("pore_pressure_error", 0.031, 0.05, text="the static pore pressure rho_w g depth"),
+           _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
+          _P + "test_stone_static_pore_pressure_is_hydrostatic[bangbang_node]", "fast"),
+    Entry("stone_static_n025", SEEPAGE, "stone_static",
+          ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
+           "interaction.hydraulic_conductivity=0.02"),
+          (_c("pore_pressure_error", 0.0489, 0.05, text="the static pore pressure rho_w g depth"),
+           _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
+          _P + "test_stone_static_other_porosity", "fast", note="porosity 0.25, k = 0.02"),
+    Entry("permeameter", SEEPAGE, "permeameter", (),
+          (_c("darcy_ratio", 1.057, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 1.126, 0.2, 1.0, "full pores", kind="ratio")),
+          _P + "test_permeameter_drains_at_darcys_rate[svf_node]", "fast", quick=True,
+          note="svf_node, 16 x 32; the naive model (interaction.pore_pressure=false) drains at "
+               "2.42"),
+    Entry("permeameter_bangbang", SEEPAGE, "permeameter", ("interaction.scheme=bangbang_node",),
+          (_c("darcy_ratio", 1.050, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 1.113, 0.2, 1.0, "full pores", kind="ratio")),
+          _P + "test_permeameter_drains_at_darcys_rate[bangbang_node]", "fast"),
+    Entry("permeameter_fine", SEEPAGE, "permeameter", ("domain.cells=[32,64]",),
+          (_c("darcy_ratio", 1.038, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 1.106, 0.2, 1.0, "full pores", kind="ratio")),
+          _P + "test_permeameter_fine[svf_node]", "verification", note="svf_node, 32 x 64"),
+    Entry("permeameter_fine_bangbang", SEEPAGE, "permeameter",
+          ("domain.cells=[32,64]", "interaction.scheme=bangbang_node"),
+          (_c("darcy_ratio", 1.078, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 1.114, 0.2, 1.0, "full pores", kind="ratio")),
+          _P + "test_permeameter_fine[bangbang_node]", "verification"),
+    Entry("permeameter_n025", SEEPAGE, "permeameter",
+          ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
+           "interaction.hydraulic_conductivity=0.02"),
+          (_c("darcy_ratio", 0.887, 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
+          _P + "test_permeameter_other_porosity_and_naive", "verification",
+          note="porosity 0.25, k = 0.02"),
+    Entry("consolidation", SEEPAGE, "consolidation", (),
+          (_c("consolidation_error.0.05", 0.038, 0.076, text=_TZ + " at T_v = 0.05"),
+           _c("consolidation_error.0.2", 0.037, 0.074, text=_TZ + " at T_v = 0.2"),
+           _c("consolidation_error.0.5", 0.048, 0.096, text=_TZ + " at T_v = 0.5"),
+           _c("settlement_error", 0.021, 0.042, text="the series' settlement")),
+          _P + "test_consolidation_follows_terzaghi", "fast", note="GIMP, 4 x 40 cells"),
+    Entry("undrained_column", SEEPAGE, "undrained_column", ("time.end=0.25",),
+          (_c("undrained_ratio", 1.0054, 0.01, 1.0, "Skempton's B p0, B = 0.984",
+              kind="ratio"),),
+          _P + "test_undrained_column_carries_skempton_b", "fast", quick=True,
+          note="GIMP, 4 x 32 cells, closed top"),
+)
+
+TIERS = ("fast", "verification")
+
+
+def entry(name: str) -> Entry:
+    for e in ENTRIES:
+        if e.name == name:
+            return e
+    raise KeyError(f"no verify entry {name!r}{_did_you_mean(name)}")
+
+
+def tolerance(name: str, metric: str) -> float:
+    """The tolerance a guarding test applies: the registry's, so the page and the test agree."""
+    return entry(name).check(metric).tolerance
+
+
+def within(name: str, metric: str, value: float) -> bool:
+    """Whether a measured value passes the registry's check (|value - reference| < tolerance)."""
+    return entry(name).check(metric).passes(float(value))
+
+
+def _did_you_mean(name: str) -> str:
+    match = difflib.get_close_matches(name, [e.name for e in ENTRIES], n=1, cutoff=0.6)
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def select(only: list[str] | None, quick: bool) -> tuple[list[Entry], str | None]:
+    """The entries to run, or the one line for a name not in the registry (exit 2)."""
+    if only:
+        names = [e.name for e in ENTRIES]
+        bad = [n for n in only if n not in names]
+        if bad:
+            return [], (f"--only: expected the name of a verify entry, found {bad[0]!r}"
+                        f"{_did_you_mean(bad[0])} (`sandbox verify --list` lists them)")
+        return [e for e in ENTRIES if e.name in only], None
+    return [e for e in ENTRIES if e.quick or not quick], None
+
+
+# --- running ----------------------------------------------------------------------------------
+def run_entry(e: Entry, out_dir: Path, arch: str = "cpu") -> dict:
+    """One entry's run, its metrics read back from the summary.json it wrote."""
+    from sandbox.runner import run
+    from sandbox.scenario import load_scenario
+    scn = load_scenario(e.scene, list(e.sets))
+    t0 = time.perf_counter()
+    res = run(scn, out_dir, arch=arch, keep_history=False)
+    wall = time.perf_counter() - t0
+    summary = json.loads((Path(out_dir) / "summary.json").read_text())
+    rec = {"name": e.name, "command": e.command, "status": summary["status"],
+           "message": res.message, "wall_s": wall, "steps": summary["steps"],
+           "precision": summary["scenario"]["numerics"]["precision"], "checks": []}
+    for c in e.checks:
+        try:
+            v = c.value(summary["metrics"])
+        except (KeyError, TypeError, ValueError, ZeroDivisionError):
+            v = math.nan
+        rec["checks"].append({"metric": c.metric, "value": v, "passes": c.passes(v)})
+    return rec
+
+
+def git_commit(root: Path = REPO) -> str:
+    """The commit measured (with "+ uncommitted changes" where the tree differs), or unknown."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                              text=True, timeout=10)
+        if head.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True, timeout=10)
+        return head.stdout.strip() + (" + uncommitted changes" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def run_all(entries: list[Entry], out: Path | None = None, arch: str = "cpu",
+            log=print) -> list[dict]:
+    records = []
+    with tempfile.TemporaryDirectory(prefix="sandbox_verify_") as tmp:
+        for e in entries:
+            folder = (out if out is not None else Path(tmp)) / e.name
+            rec = run_entry(e, folder, arch)
+            records.append(rec)
+            log(f"{e.name}: {rec['status']}, " + ", ".join(
+                f"{c['metric']} {_fmt(c['value'])} ({'ok' if c['passes'] else 'OUTSIDE'})"
+                for c in rec["checks"]) + f" ({rec['wall_s']:.1f} s)")
+    return records
+
+
+def _fmt(x: float) -> str:
+    if not math.isfinite(x):
+        return str(x)
+    return f"{x:.4g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.2e}"
+
+
+def _cores() -> str:
+    threads = os.environ.get("SANDBOX_THREADS")
+    return f"{os.cpu_count()} cores" + (f" (SANDBOX_THREADS={threads})" if threads else "")
+
+
+def page(records: list[dict], quick: bool, only: list[str] | None, wall_s: float) -> str:
+    """The page: what was run, on what, and every figure beside its reference and its test."""
+    by = {e.name: e for e in ENTRIES}
+    precisions = sorted({r["precision"] for r in records})
+    scope = ("`--only " + " ".join(only) + "`" if only else
+             "`--quick`: the small subset" if quick else "every entry, full size")
+    command = ("sandbox verify" + (" --quick" if quick else "")
+               + "".join(f" --only {n}" for n in only or ()) + " --write docs/verification.md")
+    lines = [
+        "# Verification: the measured figures, run again",
+        "",
+        f"Written by `{command}` (sandbox/verify.py, whose ENTRIES are the registry).",
+        "",
+        f"- date: {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
+        f"- commit: {git_commit()}",
+        f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
+        f"{_cores()}, Python {platform.python_version()}",
+        f"- precision: {', '.join(precisions)}",
+        f"- scope: {scope} ({len(records)} runs, {wall_s:.0f} s)",
+        "",
+        "Each row: the command a user types, the metric read from that run's summary.json, the "
+        "value measured here, its reference, and the test that guards it: its tolerance on "
+        "|value - reference|, its node id and tier (fast: `pytest`; verification: "
+        "`pytest -m verification`). The guarding tests read their tolerance from the same "
+        "registry; tests/test_verify.py checks that each tolerance is within twice the "
+        "registered figure's distance from its reference (a ratio: within 20% of the figure).",
+        "",
+    ]
+    for table in dict.fromkeys(by[r["name"]].table for r in records):
+        lines += [f"## {table}", "",
+                  "| entry | command | metric | measured | reference | tolerance | passes | "
+                  "test (tier) |", "|---|---|---|---|---|---|---|---|"]
+        for r in records:
+            e = by[r["name"]]
+            if e.table != table:
+                continue
+            for i, c in enumerate(r["checks"]):
+                ck = e.check(c["metric"])
+                ref = (f"{ck.reference:g}: {ck.reference_text}" if ck.kind == "ratio"
+                       or ck.reference else f"0 (an error against {ck.reference_text})")
+                status = "yes" if c["passes"] else ("NO" if r["status"] == "ok"
+                                                    else f"NO ({r['status']})")
+                first = i == 0
+                lines.append(
+                    f"| {e.name if first else ''} | {('`' + r['command'] + '`') if first else ''}"
+                    f" | {c['metric']} | {_fmt(c['value'])} | {ref} | {ck.tolerance:g} | "
+                    f"{status} | {('`' + e.test + '` (' + e.tier + ')') if first else ''} |")
+        notes = [(by[r["name"]].name, by[r["name"]].note) for r in records
+                 if by[r["name"]].table == table and by[r["name"]].note]
+        lines.append("")
+        lines += [f"- {n}: {t}." for n, t in notes]
+        lines.append("")
+    lines += ["Run seconds of each entry (this machine, the runs one after another): "
+              + ", ".join(f"{r['name']} {r['wall_s']:.0f}" for r in records) + ".", ""]
+    return "\n".join(lines)
+
+
+def verify(quick: bool = False, only: list[str] | None = None, write: Path | None = None,
+           out: Path | None = None, arch: str = "cpu", log=print) -> tuple[list[dict], str]:
+    from sandbox import atomic
+    entries, problem = select(only, quick)
+    if problem:
+        raise ValueError(problem)
+    t0 = time.perf_counter()
+    records = run_all(entries, out, arch, log)
+    text = page(records, quick, only, time.perf_counter() - t0)
+    if write is not None:
+        atomic.write_text(write, text)
+    return records, text

@@ -1,0 +1,130 @@
+"""`sandbox verify` and its registry (sandbox/verify.py): every entry names a test that pytest
+collects at the tier the entry says, every tolerance guards its figure (issue 16 item 5: within
+twice the figure's distance from its reference, for a ratio within 20% of the figure), and the
+command writes its page whole, with what was measured, where and when, or exits 2 for bad input.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from sandbox import verify
+from tests.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, part_files, sandbox
+
+
+def _collected(*marker_args: str) -> set[str]:
+    ids = sorted({e.test for e in verify.ENTRIES})
+    proc = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p",
+                           "no:cacheprovider", *marker_args, *ids], cwd=REPO, env=_env(),
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode in (0, 5), proc.stdout[-2000:] + proc.stderr[-2000:]
+    return {line.strip() for line in proc.stdout.splitlines() if "::" in line}
+
+
+def test_every_entry_names_a_test_collected_at_its_tier():
+    fast = _collected("-m", "not verification")
+    slow = _collected("-m", "verification")
+    for e in verify.ENTRIES:
+        assert e.tier in verify.TIERS, e
+        where = fast if e.tier == "fast" else slow
+        other = slow if e.tier == "fast" else fast
+        assert e.test in where, (e.name, e.test, e.tier)
+        assert e.test not in other, (e.name, e.test)
+
+
+def test_every_tolerance_guards_its_figure():
+    problems = [f"{e.name}: {p}" for e in verify.ENTRIES for c in e.checks
+                if (p := c.rule_problem())]
+    assert not problems, "\n".join(problems)
+
+
+def test_the_registry_is_well_formed():
+    names = [e.name for e in verify.ENTRIES]
+    assert len(set(names)) == len(names)
+    for e in verify.ENTRIES:
+        assert e.checks and e.table and e.command.startswith(f"sandbox run {e.scene}")
+        assert len({c.metric for c in e.checks}) == len(e.checks), e.name
+        for c in e.checks:
+            assert c.kind in ("error", "ratio") and c.tolerance > 0 and c.reference_text
+    assert any(e.quick for e in verify.ENTRIES) and not all(e.quick for e in verify.ENTRIES)
+
+
+def test_the_rule_rejects_a_loose_or_a_failing_tolerance():
+    ok = verify.Check("x_error", 0.0, "r", figure=0.004, tolerance=0.008)
+    assert ok.rule_problem() is None
+    loose = verify.Check("x_error", 0.0, "r", figure=0.004, tolerance=0.009)
+    assert "twice its distance" in loose.rule_problem()
+    failing = verify.Check("x_error", 0.0, "r", figure=0.004, tolerance=0.003)
+    assert "outside its own tolerance" in failing.rule_problem()
+    # a ratio: within 20% of the figure, though the figure sits close to its reference
+    assert verify.Check("r", 1.0, "r", 1.01, 0.2, "ratio").rule_problem() is None
+    assert "20% of the figure" in verify.Check("r", 1.0, "r", 1.01, 0.25, "ratio").rule_problem()
+    # the same tolerance on an error is judged by its distance alone
+    assert verify.Check("e", 0.0, "r", 0.01, 0.2).rule_problem() is not None
+    # a ratio of two metrics
+    c = verify.Check("a/b", 1.0, "r", 1.0, 0.1, "ratio")
+    assert c.value({"a": 3.0, "b": 2.0}) == 1.5 and not c.passes(1.5) and c.passes(1.05)
+
+
+def test_tolerance_and_within_read_the_registry():
+    e = verify.entry("hydrostatic_column")
+    c = e.check("pressure_error")
+    assert verify.tolerance("hydrostatic_column", "pressure_error") == c.tolerance
+    assert verify.within("hydrostatic_column", "pressure_error", 0.99 * c.tolerance)
+    assert not verify.within("hydrostatic_column", "pressure_error", c.tolerance)
+    assert not verify.within("hydrostatic_column", "pressure_error", float("nan"))
+    with pytest.raises(KeyError, match="did you mean 'hydrostatic_column'"):
+        verify.entry("hydrostatic_colum")
+    with pytest.raises(KeyError):
+        e.check("darcy_ratio")
+
+
+def test_selection_quick_and_only():
+    quick, problem = verify.select(None, quick=True)
+    assert problem is None and quick and all(e.quick for e in quick)
+    full, _ = verify.select(None, quick=False)
+    assert len(full) == len(verify.ENTRIES)
+    picked, _ = verify.select(["dam_break", "free_fall"], quick=False)
+    assert [e.name for e in picked] == ["free_fall", "dam_break"]       # registry order
+    _, problem = verify.select(["permeameter", "dam_brake"], quick=False)
+    assert problem.startswith("--only: ") and "did you mean 'dam_break'" in problem
+
+
+def test_page_says_what_failed_and_where_it_ran():
+    recs = [{"name": "dam_break", "command": verify.entry("dam_break").command, "status": "ok",
+             "message": "", "wall_s": 3.0, "steps": 10, "precision": "f64",
+             "checks": [{"metric": "front_error", "value": 0.06, "passes": False},
+                        {"metric": "front_error_raw", "value": 0.1, "passes": True}]}]
+    text = verify.page(recs, quick=False, only=["dam_break"], wall_s=3.0)
+    for head in ("- date: ", "- commit: ", "- machine: ", "- precision: f64", "--only dam_break"):
+        assert head in text, head
+    row = next(line for line in text.splitlines() if line.startswith("| dam_break |"))
+    assert "| 0.06 |" in row and "| NO |" in row and "tests/test_scenes.py::" in row
+    assert "(fast)" in row
+
+
+def test_verify_bad_input_is_one_line_before_taichi(tmp_path):
+    res = sandbox(tmp_path, "verify", "--only", "hydrostatic_colum")
+    line, = assert_bad_input(res)
+    assert "did you mean 'hydrostatic_column'" in line
+    assert_no_taichi(res)
+    (tmp_path / "page.md").mkdir()
+    res = sandbox(tmp_path, "verify", "--only", "free_fall", "--write", "page.md")
+    line, = assert_bad_input(res)
+    assert line.startswith("--write page.md: expected a file path")
+    assert_no_taichi(res)
+
+
+def test_verify_writes_the_page_of_one_entry(tmp_path):
+    res = sandbox(tmp_path, "verify", "--only", "free_fall", "--write", "docs/v.md",
+                  "--out", "runs")
+    assert res.returncode == 0, res.stderr
+    text = (tmp_path / "docs" / "v.md").read_text()
+    assert text.startswith("# Verification")
+    row = next(line for line in text.splitlines() if line.startswith("| free_fall |"))
+    assert "`sandbox run free_fall`" in row and "| velocity_error |" in row
+    assert "| yes |" in row and verify.entry("free_fall").test in row
+    assert (tmp_path / "runs" / "free_fall" / "summary.json").is_file()
+    assert not part_files(tmp_path / "docs")
