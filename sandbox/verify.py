@@ -110,32 +110,32 @@ _NU03 = ("phases.bar.material.bulk_modulus=83.33333333333333",
 
 ENTRIES: tuple[Entry, ...] = (
     Entry("free_fall", MEASURED, "free_fall", (),
-          (_c("velocity_error", 5.1e-15, 1e-14, text="g t, the mean velocity of a falling block "
+          (_c("velocity_error", 4.95e-15, 9.9e-15, text="g t, the mean velocity of a falling block "
                                                       "(relative)"),),
           _S + "test_free_fall_follows_g_t_and_keeps_its_mass", "fast", quick=True,
           note="round-off: the tolerance is twice the figure"),
     Entry("colliding_blocks", MEASURED, "colliding_blocks", (),
-          (_c("momentum_drift", 4.9e-14, 9.8e-14, text="the initial total momentum (relative "
+          (_c("momentum_drift", 3.64e-14, 7.2e-14, text="the initial total momentum (relative "
                                                        "drift)"),),
           _S + "test_colliding_blocks_conserve_momentum", "fast", quick=True,
           note="round-off: the tolerance is twice the figure"),
     Entry("hydrostatic_column", MEASURED, "hydrostatic_column", (),
-          (_c("pressure_error", 0.0044, 0.0088, text="rho g depth (RMS of the row-averaged "
+          (_c("pressure_error", 0.00441, 0.0088, text="rho g depth (RMS of the row-averaged "
                                                      "error over rho g H)"),),
           _S + "test_hydrostatic_column_settles_to_rho_g_depth", "fast", quick=True),
     Entry("vibrating_bar_h1", MEASURED, "vibrating_bar", ("domain.cells=[26,1]",),
-          (_c("frequency_error", 7.1e-4, 1.4e-3, text=_BAR),),
+          (_c("frequency_error", 7.11e-4, 1.4e-3, text=_BAR),),
           _S + "test_vibrating_bar_frequency[[26,1]]", "fast", note="h = 1"),
     Entry("vibrating_bar", MEASURED, "vibrating_bar", (),
-          (_c("frequency_error", 2.1e-4, 4.2e-4, text=_BAR),),
+          (_c("frequency_error", 2.06e-4, 4.1e-4, text=_BAR),),
           _S + "test_vibrating_bar_frequency[[52,2]]", "fast", quick=True,
           note="h = 0.5 (the shipped grid, 52 x 2); the test also asks it below h = 1's"),
     Entry("vibrating_bar_h025", MEASURED, "vibrating_bar", ("domain.cells=[104,4]",),
-          (_c("frequency_error", 5.9e-5, 1.18e-4, text=_BAR),),
+          (_c("frequency_error", 5.94e-5, 1.18e-4, text=_BAR),),
           _S + "test_vibrating_bar_fine_grid_beats_default", "verification",
           note="h = 0.25; the test also asks it below h = 0.5's"),
     Entry("vibrating_bar_nu03", MEASURED, "vibrating_bar", _NU03,
-          (_c("frequency_error", 1.4e-3, 2.8e-3, text=_BAR + " with E' = E / (1 - nu^2), "
+          (_c("frequency_error", 1.38e-3, 2.7e-3, text=_BAR + " with E' = E / (1 - nu^2), "
                                                          "nu = 0.3 (the bar's top is free)"),),
           _S + "test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus", "fast",
           note="against the old reference K + 4G/3 the test asks an error above 0.05"),
@@ -150,18 +150,18 @@ ENTRIES: tuple[Entry, ...] = (
           _S + "test_dam_break_finer_grid", "verification", note="h = a/32"),
     # --- seepage ------------------------------------------------------------------------------
     Entry("stone_static", SEEPAGE, "stone_static", (),
-          (_c("pore_pressure_error", 0.031, 0.05, text="the static pore pressure rho_w g depth"),
+          (_c("pore_pressure_error", 0.0311, 0.05, text="the static pore pressure rho_w g depth"),
            _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
           _P + "test_stone_static_pore_pressure_is_hydrostatic[svf_node]", "fast", quick=True,
           note="svf_node, 16 x 32"),
     Entry("stone_static_bangbang", SEEPAGE, "stone_static", ("interaction.scheme=bangbang_node",),
-          (_c("pore_pressure_error", 0.031, 0.05, text="the static pore pressure rho_w g depth"),
+          (_c("pore_pressure_error", 0.0311, 0.05, text="the static pore pressure rho_w g depth"),
            _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
           _P + "test_stone_static_pore_pressure_is_hydrostatic[bangbang_node]", "fast"),
     Entry("stone_static_n025", SEEPAGE, "stone_static",
           ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
            "interaction.hydraulic_conductivity=0.02"),
-          (_c("pore_pressure_error", 0.0489, 0.05, text="the static pore pressure rho_w g depth"),
+          (_c("pore_pressure_error", 0.0494, 0.05, text="the static pore pressure rho_w g depth"),
            _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
           _P + "test_stone_static_other_porosity", "fast", note="porosity 0.25, k = 0.02"),
     Entry("permeameter", SEEPAGE, "permeameter", (),
@@ -186,14 +186,23 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("permeameter_n025", SEEPAGE, "permeameter",
           ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
            "interaction.hydraulic_conductivity=0.02"),
-          (_c("darcy_ratio", 0.887, 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
+          (_c("darcy_ratio", 0.991, 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
           _P + "test_permeameter_other_porosity_and_naive", "verification",
           note="porosity 0.25, k = 0.02"),
+    Entry("filter_stone", SEEPAGE, "filter_stone", (),
+          (_c("drainage_rate/darcy_rate", 1.062, 0.21, 1.0,
+              "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),),
+          _P + "test_filter_stone_drains_at_darcys_rate", "fast",
+          note="a dry stone wets and drains, svf_node, 32 x 32"),
+    Entry("filter_stone_bangbang", SEEPAGE, "filter_stone", ("interaction.scheme=bangbang_node",),
+          (_c("drainage_rate/darcy_rate", 1.070, 0.21, 1.0,
+              "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),),
+          _P + "test_filter_stone_bang_bang", "verification"),
     Entry("consolidation", SEEPAGE, "consolidation", (),
-          (_c("consolidation_error.0.05", 0.038, 0.076, text=_TZ + " at T_v = 0.05"),
-           _c("consolidation_error.0.2", 0.037, 0.074, text=_TZ + " at T_v = 0.2"),
-           _c("consolidation_error.0.5", 0.048, 0.096, text=_TZ + " at T_v = 0.5"),
-           _c("settlement_error", 0.021, 0.042, text="the series' settlement")),
+          (_c("consolidation_error.0.05", 0.0375, 0.075, text=_TZ + " at T_v = 0.05"),
+           _c("consolidation_error.0.2", 0.0371, 0.074, text=_TZ + " at T_v = 0.2"),
+           _c("consolidation_error.0.5", 0.0477, 0.095, text=_TZ + " at T_v = 0.5"),
+           _c("settlement_error", 0.0209, 0.041, text="the series' settlement")),
           _P + "test_consolidation_follows_terzaghi", "fast", note="GIMP, 4 x 40 cells"),
     Entry("undrained_column", SEEPAGE, "undrained_column", ("time.end=0.25",),
           (_c("undrained_ratio", 1.0054, 0.01, 1.0, "Skempton's B p0, B = 0.984",
@@ -300,7 +309,8 @@ def _cores() -> str:
     return f"{os.cpu_count()} cores" + (f" (SANDBOX_THREADS={threads})" if threads else "")
 
 
-def page(records: list[dict], quick: bool, only: list[str] | None, wall_s: float) -> str:
+def page(records: list[dict], quick: bool, only: list[str] | None, wall_s: float,
+         commit: str | None = None) -> str:
     """The page: what was run, on what, and every figure beside its reference and its test."""
     by = {e.name: e for e in ENTRIES}
     precisions = sorted({r["precision"] for r in records})
@@ -314,23 +324,24 @@ def page(records: list[dict], quick: bool, only: list[str] | None, wall_s: float
         f"Written by `{command}` (sandbox/verify.py, whose ENTRIES are the registry).",
         "",
         f"- date: {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
-        f"- commit: {git_commit()}",
+        f"- commit: {commit or git_commit()}",
         f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
         f"{_cores()}, Python {platform.python_version()}",
         f"- precision: {', '.join(precisions)}",
         f"- scope: {scope} ({len(records)} runs, {wall_s:.0f} s)",
         "",
         "Each row: the command a user types, the metric read from that run's summary.json, the "
-        "value measured here, its reference, and the test that guards it: its tolerance on "
-        "|value - reference|, its node id and tier (fast: `pytest`; verification: "
-        "`pytest -m verification`). The guarding tests read their tolerance from the same "
-        "registry; tests/test_verify.py checks that each tolerance is within twice the "
-        "registered figure's distance from its reference (a ratio: within 20% of the figure).",
+        "value measured here, its reference (an error metric is itself the distance from it), "
+        "the bound the guarding test puts on it, whether this value passes it, and the test's "
+        "node id and tier (fast: `pytest`; verification: `pytest -m verification`). The "
+        "guarding tests read their bound from the same registry, whose figures are these "
+        "values as measured, and tests/test_verify.py checks that each bound is within twice "
+        "its figure's distance from the reference (a ratio: within 20% of the figure).",
         "",
     ]
     for table in dict.fromkeys(by[r["name"]].table for r in records):
         lines += [f"## {table}", "",
-                  "| entry | command | metric | measured | reference | tolerance | passes | "
+                  "| entry | command | metric | measured | reference | test's bound | passes | "
                   "test (tier) |", "|---|---|---|---|---|---|---|---|"]
         for r in records:
             e = by[r["name"]]
@@ -338,15 +349,17 @@ def page(records: list[dict], quick: bool, only: list[str] | None, wall_s: float
                 continue
             for i, c in enumerate(r["checks"]):
                 ck = e.check(c["metric"])
-                ref = (f"{ck.reference:g}: {ck.reference_text}" if ck.kind == "ratio"
-                       or ck.reference else f"0 (an error against {ck.reference_text})")
+                ref = (f"{ck.reference:g} ({ck.reference_text})" if ck.kind == "ratio"
+                       or ck.reference else ck.reference_text)
+                bound = (f"\\|v - {ck.reference:g}\\| < {ck.tolerance:g}" if ck.kind == "ratio"
+                         or ck.reference else f"< {ck.tolerance:g}")
                 status = "yes" if c["passes"] else ("NO" if r["status"] == "ok"
                                                     else f"NO ({r['status']})")
                 first = i == 0
                 lines.append(
                     f"| {e.name if first else ''} | {('`' + r['command'] + '`') if first else ''}"
-                    f" | {c['metric']} | {_fmt(c['value'])} | {ref} | {ck.tolerance:g} | "
-                    f"{status} | {('`' + e.test + '` (' + e.tier + ')') if first else ''} |")
+                    f" | {c['metric']} | {_fmt(c['value'])} | {ref} | {bound} | {status} | "
+                    f"{('`' + e.test + '` (' + e.tier + ')') if first else ''} |")
         notes = [(by[r["name"]].name, by[r["name"]].note) for r in records
                  if by[r["name"]].table == table and by[r["name"]].note]
         lines.append("")
@@ -363,9 +376,10 @@ def verify(quick: bool = False, only: list[str] | None = None, write: Path | Non
     entries, problem = select(only, quick)
     if problem:
         raise ValueError(problem)
+    commit = git_commit()             # the code measured is the code at the start
     t0 = time.perf_counter()
     records = run_all(entries, out, arch, log)
-    text = page(records, quick, only, time.perf_counter() - t0)
+    text = page(records, quick, only, time.perf_counter() - t0, commit)
     if write is not None:
         atomic.write_text(write, text)
     return records, text

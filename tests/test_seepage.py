@@ -102,16 +102,19 @@ def test_permeameter_other_porosity_and_naive():
 
 
 def test_filter_stone_drains_at_darcys_rate():
-    """A dry stone wets and drains: drainage_rate within 25% of Darcy's rate (issue 4, item 4)."""
+    """A dry stone wets and drains at Darcy's rate (issue 4, item 4, asked within 25%; the
+    registry's tolerance is 20% of the measured ratio, 1.06, issue 16)."""
     m = _metrics("filter_stone")
-    assert m["drainage_rate"] == pytest.approx(m["darcy_rate"], rel=0.25)
+    assert within("filter_stone", "drainage_rate/darcy_rate",
+                  m["drainage_rate"] / m["darcy_rate"]), m
     assert m["darcy_after"] > 1.0            # counted from the first outflow, not from t = 0
 
 
 @pytest.mark.verification
 def test_filter_stone_bang_bang():
     m = _metrics("filter_stone", "interaction.scheme=bangbang_node")
-    assert m["drainage_rate"] == pytest.approx(m["darcy_rate"], rel=0.25)
+    assert within("filter_stone_bangbang", "drainage_rate/darcy_rate",
+                  m["drainage_rate"] / m["darcy_rate"]), m
 
 
 def test_the_conductivity_converts_with_the_stones_porosity():

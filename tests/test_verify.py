@@ -101,7 +101,8 @@ def test_page_says_what_failed_and_where_it_ran():
     for head in ("- date: ", "- commit: ", "- machine: ", "- precision: f64", "--only dam_break"):
         assert head in text, head
     row = next(line for line in text.splitlines() if line.startswith("| dam_break |"))
-    assert "| 0.06 |" in row and "| NO |" in row and "tests/test_scenes.py::" in row
+    assert "| 0.06 |" in row and "| < 0.05 |" in row and "| NO |" in row
+    assert "tests/test_scenes.py::" in row
     assert "(fast)" in row
 
 
