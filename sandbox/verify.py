@@ -120,7 +120,7 @@ ENTRIES: tuple[Entry, ...] = (
           _S + "test_colliding_blocks_conserve_momentum", "fast", quick=True,
           note="round-off: the tolerance is twice the figure"),
     Entry("hydrostatic_column", MEASURED, "hydrostatic_column", (),
-          (_c("pressure_error", 0.00441, 0.0088, text="rho g depth (RMS of the row-averaged "
+          (_c("pressure_error", 0.004406, 0.0088, text="rho g depth (RMS of the row-averaged "
                                                      "error over rho g H)"),),
           _S + "test_hydrostatic_column_settles_to_rho_g_depth", "fast", quick=True),
     Entry("vibrating_bar_h1", MEASURED, "vibrating_bar", ("domain.cells=[26,1]",),
@@ -135,7 +135,7 @@ ENTRIES: tuple[Entry, ...] = (
           _S + "test_vibrating_bar_fine_grid_beats_default", "verification",
           note="h = 0.25; the test also asks it below h = 0.5's"),
     Entry("vibrating_bar_nu03", MEASURED, "vibrating_bar", _NU03,
-          (_c("frequency_error", 1.38e-3, 2.7e-3, text=_BAR + " with E' = E / (1 - nu^2), "
+          (_c("frequency_error", 1.379e-3, 2.7e-3, text=_BAR + " with E' = E / (1 - nu^2), "
                                                          "nu = 0.3 (the bar's top is free)"),),
           _S + "test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus", "fast",
           note="against the old reference K + 4G/3 the test asks an error above 0.05"),
@@ -161,15 +161,14 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("stone_static_n025", SEEPAGE, "stone_static",
           ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
            "interaction.hydraulic_conductivity=0.02"),
-          (_c("pore_pressure_error", 0.0494, 0.05, text="the static pore pressure rho_w g depth"),
+          (_c("pore_pressure_error", 0.04938, 0.05, text="the static pore pressure rho_w g depth"),
            _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
           _P + "test_stone_static_other_porosity", "fast", note="porosity 0.25, k = 0.02"),
     Entry("permeameter", SEEPAGE, "permeameter", (),
           (_c("darcy_ratio", 1.057, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
            _c("max_saturation", 1.126, 0.2, 1.0, "full pores", kind="ratio")),
           _P + "test_permeameter_drains_at_darcys_rate[svf_node]", "fast", quick=True,
-          note="svf_node, 16 x 32; the naive model (interaction.pore_pressure=false) drains at "
-               "2.42"),
+          note="svf_node, 16 x 32"),
     Entry("permeameter_bangbang", SEEPAGE, "permeameter", ("interaction.scheme=bangbang_node",),
           (_c("darcy_ratio", 1.050, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
            _c("max_saturation", 1.113, 0.2, 1.0, "full pores", kind="ratio")),
@@ -186,11 +185,11 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("permeameter_n025", SEEPAGE, "permeameter",
           ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
            "interaction.hydraulic_conductivity=0.02"),
-          (_c("darcy_ratio", 0.991, 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
+          (_c("darcy_ratio", 0.9913, 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
           _P + "test_permeameter_other_porosity_and_naive", "verification",
           note="porosity 0.25, k = 0.02"),
     Entry("filter_stone", SEEPAGE, "filter_stone", (),
-          (_c("drainage_rate/darcy_rate", 1.062, 0.21, 1.0,
+          (_c("drainage_rate/darcy_rate", 1.063, 0.21, 1.0,
               "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),),
           _P + "test_filter_stone_drains_at_darcys_rate", "fast",
           note="a dry stone wets and drains, svf_node, 32 x 32"),
@@ -199,13 +198,13 @@ ENTRIES: tuple[Entry, ...] = (
               "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),),
           _P + "test_filter_stone_bang_bang", "verification"),
     Entry("consolidation", SEEPAGE, "consolidation", (),
-          (_c("consolidation_error.0.05", 0.0375, 0.075, text=_TZ + " at T_v = 0.05"),
-           _c("consolidation_error.0.2", 0.0371, 0.074, text=_TZ + " at T_v = 0.2"),
-           _c("consolidation_error.0.5", 0.0477, 0.095, text=_TZ + " at T_v = 0.5"),
-           _c("settlement_error", 0.0209, 0.041, text="the series' settlement")),
+          (_c("consolidation_error.0.05", 0.03755, 0.075, text=_TZ + " at T_v = 0.05"),
+           _c("consolidation_error.0.2", 0.03713, 0.074, text=_TZ + " at T_v = 0.2"),
+           _c("consolidation_error.0.5", 0.04766, 0.095, text=_TZ + " at T_v = 0.5"),
+           _c("settlement_error", 0.02094, 0.041, text="the series' settlement")),
           _P + "test_consolidation_follows_terzaghi", "fast", note="GIMP, 4 x 40 cells"),
     Entry("undrained_column", SEEPAGE, "undrained_column", ("time.end=0.25",),
-          (_c("undrained_ratio", 1.0054, 0.01, 1.0, "Skempton's B p0, B = 0.984",
+          (_c("undrained_ratio", 1.005, 0.01, 1.0, "Skempton's B p0, B = 0.984",
               kind="ratio"),),
           _P + "test_undrained_column_carries_skempton_b", "fast", quick=True,
           note="GIMP, 4 x 32 cells, closed top"),
@@ -301,6 +300,8 @@ def run_all(entries: list[Entry], out: Path | None = None, arch: str = "cpu",
 def _fmt(x: float) -> str:
     if not math.isfinite(x):
         return str(x)
+    if 0 < abs(x - 1) < 1e-3:             # a ratio next to 1: the digits that differ
+        return f"{x:.6g}"
     return f"{x:.4g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.2e}"
 
 
