@@ -98,9 +98,21 @@ def _c(metric, figure, tolerance, reference=0.0, text="", kind="error") -> Check
 
 
 MEASURED = "Measured results"
+DRAG = "Drag between phases"
 SEEPAGE = "Seepage"
 _S = "tests/test_scenes.py::"
 _P = "tests/test_seepage.py::"
+_I = "tests/test_interaction.py::"
+_RIGID = ("the rigid-body solution of physics.md section 7 (E2_rel: alpha's mean square velocity "
+          "error over |w0|^2, the square of the README's E / |w0|)")
+
+
+def _drag(scheme: str, figure: float, tolerance: float, quick: bool = False) -> Entry:
+    return Entry(f"drag_relaxation_{scheme}", DRAG, "drag_relaxation",
+                 ("domain.cells=[32,16]", f"interaction.scheme={scheme}"),
+                 (_c("E2_rel.alpha", figure, tolerance, text=_RIGID),),
+                 _I + f"test_drag_relaxation_against_the_rigid_body_solution[{scheme}]", "fast",
+                 quick=quick, note="h = 1/16, d_p = h/2, mu = 4, t_f = 3 tau")
 _BAR = ("vibrating bar: the first axial mode of a bar fixed at one end, "
         "omega = (pi / 2L) sqrt(E' / rho)")
 _MM = "Martin and Moyce (1952), the surge front's x / a against t sqrt(2 g / a)"
@@ -148,6 +160,18 @@ ENTRIES: tuple[Entry, ...] = (
           (_c("front_error", 0.0216, 0.043, text=_MM + ", at the frozen gate lag 0.232"),
            _c("front_error_raw", 0.175, 0.25, text=_MM + ", no lag")),
           _S + "test_dam_break_finer_grid", "verification", note="h = a/32"),
+    # --- drag ---------------------------------------------------------------------------------
+    _drag("bangbang_node", 2.268e-2, 4.5e-2),
+    _drag("bangbang_particle", 3.567e-3, 7.1e-3),
+    _drag("svf_node", 1.83e-4, 3.6e-4, quick=True),
+    _drag("svf_particle", 1.79e-4, 3.5e-4),
+    _drag("svf_capped", 1.444e-3, 2.8e-3),
+    Entry("drag_fixed_stone", DRAG, "drag_fixed_stone", (),
+          (_c("terminal_velocity_error", 0.002479, 0.0049,
+              text="the terminal velocity m g / (mu V) of a disk in a fixed stone"),),
+          _I + "test_fixed_stone_terminal_velocity_at_every_stiffness[10.0]", "fast",
+          quick=True, note="svf_node, mu = 10 (x = 2e-3); the test's other mu are round-off "
+                           "and keep its bound of 0.01"),
     # --- seepage ------------------------------------------------------------------------------
     Entry("stone_static", SEEPAGE, "stone_static", (),
           (_c("pore_pressure_error", 0.0311, 0.05, text="the static pore pressure rho_w g depth"),

@@ -9,6 +9,7 @@ from sandbox.engine import Simulation
 from sandbox.engine.interaction import SCHEMES, drag_coefficients, node_integrals_1d
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
+from sandbox.verify import within
 
 MOVING = [s for s in SCHEMES if s != "none"]
 
@@ -291,6 +292,9 @@ def test_drag_relaxation_against_the_rigid_body_solution(scheme):
               keep_history=False)
     assert res.status == "ok", res.message
     assert E2_REL_FLOOR.get(scheme, 0.0) < res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
+    # the figure docs/verification.md shows, within twice itself (the verify registry's bound)
+    assert within(f"drag_relaxation_{scheme}", "E2_rel.alpha", res.metrics["E2_rel.alpha"]), \
+        res.metrics
 
 
 def sweep(resolutions):
@@ -357,6 +361,9 @@ def test_fixed_stone_terminal_velocity_at_every_stiffness(mu):
                                                  f"time.end={end}"]), keep_history=False)
     assert res.status == "ok", res.message
     assert res.metrics["terminal_velocity_error"] < 0.01
+    if mu == 10.0:      # the figure docs/verification.md shows (the verify registry's bound)
+        assert within("drag_fixed_stone", "terminal_velocity_error",
+                      res.metrics["terminal_velocity_error"]), res.metrics
 
 
 def _filled_stone(scheme, mu, cells=16, end=0.05, **extra):
