@@ -31,7 +31,7 @@ SAME_COST = 1.5        # SVF's step at most this many times bang-bang's: "about 
 
 
 def _at_time(runs, t) -> float:
-    """A scheme's error at run time t, on the log-log line through its (run_s, E) points
+    """A scheme's error at cost t, on the log-log line through its (cost_s, E) points
     (the nearest two; beyond the ends, the line through the last two)."""
     pts = [(r["cost_s"], r["E_rel"]) for r in runs if r["cost_s"] > 0 and r["E_rel"] > 0]
     if len(pts) < 2 or t <= 0:
