@@ -85,6 +85,7 @@ CURED = {(0.49, "cell"): 0.02, (0.49, "jbar"): 0.13, (0.499, "cell"): 0.02,
          (0.49, "bbar"): 0.02, (0.499, "bbar"): 0.02}     # bbar: 0.008 and 0.010
 
 
+@pytest.mark.verification   # two full beams; the fast tier keeps the cell average's one pressure per cell on it
 def test_cantilever_locks_without_and_bends_with_anti_locking():
     off = _metrics("cantilever")
     assert off["tip_deflection_ratio"] < 0.75                    # measured 0.594
@@ -139,6 +140,7 @@ def test_cantilever_other_poisson_ratios(nu):
         assert on["residual_speed"] < 1e-3, method
 
 
+@pytest.mark.verification   # four seconds of sloshing, twice; the fast tier keeps the resting columns
 def test_pure_pressure_fluid_levels_either_way():
     """Nothing to lock without shear stiffness: the water's tilted surface levels with
     anti-locking off, and on (with the stabilisation) it levels too and settles."""
@@ -157,6 +159,7 @@ def test_pure_pressure_fluid_levels_with_jbar():
     assert on["residual_speed"] < 0.05
 
 
+@pytest.mark.verification   # four seconds of sloshing, twice; the fast tier keeps the resting columns
 def test_stiff_fluid_ci_sized():
     """The CI-sized check of the next test: one sloshing period (T = 4) already shows it."""
     off = _metrics("leveling", "time.end=4")

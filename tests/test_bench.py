@@ -33,6 +33,13 @@ def test_like_for_like_runs_the_same_scene_on_both_sides(tmp_path):
     assert row["ratio"] == pytest.approx(row["mpm88"]["ms_per_step"] / row["ms_per_step"])
 
 
+def test_bench_only_names_an_unknown_group_and_its_near_match(tmp_path):
+    res = sandbox(tmp_path, "bench", "--only", "like_for_lik")
+    assert res.returncode == 2 and "did you mean 'like_for_like'" in res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.verification   # three sizes of both engines; the fast tier runs the row itself
 def test_bench_only_runs_the_groups_asked(tmp_path):
     out = tmp_path / "bench"
     res = sandbox(tmp_path, "bench", "--quick", "--only", "like_for_like", "--out", out,
@@ -44,9 +51,6 @@ def test_bench_only_runs_the_groups_asked(tmp_path):
     names = [t["target"] for t in rec["targets"]]
     assert sum(n.startswith("like for like") for n in names) == len(bench.SIZES["quick"])
     assert "like_for_like" in res.stdout and "against mpm88's" in res.stdout
-    res = sandbox(tmp_path, "bench", "--only", "like_for_lik")
-    assert res.returncode == 2 and "did you mean 'like_for_like'" in res.stderr
-    assert "Traceback" not in res.stderr
 
 
 @pytest.mark.verification
