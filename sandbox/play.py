@@ -148,6 +148,10 @@ class Controller:
         from sandbox import snapshots
         from sandbox.engine import Simulation
         from sandbox.observe import make_observers
+        # the scene before (a reset) let go first: nothing of it alive, the new one starts a
+        # fresh Taichi program whose kernels the cache already holds, and its fields are freed
+        # (runtime.ensure_for)
+        self.sim = self.observers = self._renderer = None
         self.sim = sim = Simulation(self.scenario, arch=self.arch)
         for name, value in self.user.items():
             sim.set_setting(name, value)
