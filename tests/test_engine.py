@@ -386,3 +386,22 @@ def test_single_precision_runs_one_and_two_phase_scenes(make_scenario):
         assert sum(x["px"] for x in d.values()) == pytest.approx(p0, rel=1e-4)
     finally:
         runtime.ensure("cpu", "f64")
+
+
+def test_a_scene_built_again_starts_a_fresh_program_once_the_one_before_is_gone(make_scenario):
+    """runtime.ensure_for: while a Simulation is alive the next one joins its Taichi program
+    (both keep running); once none is alive the next starts a fresh program, where the kernel
+    cache knows its kernels again (the same field ids) and the old fields are freed."""
+    scn = make_scenario()
+    a = Simulation(scn)
+    b = Simulation(scn)                   # a is alive: the same program
+    assert b.generation == a.generation
+    a.advance(steps=2)
+    b.advance(steps=2)
+    assert a.diagnostics()["block"]["vy"] == b.diagnostics()["block"]["vy"]
+    gen = a.generation
+    del a, b
+    c = Simulation(scn)                   # nothing alive: a fresh program
+    assert c.generation == gen + 1
+    c.advance(steps=2)
+    assert c.diagnostics()["block"]["vy"] < 0.0
