@@ -340,7 +340,7 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "saturation": ("max_saturation",),
     "pore_pressure": ("pore_pressure_error",),
     "darcy": ("darcy_ratio", "drainage_rate", "darcy_rate", "darcy_after", "darcy_ratio_spread",
-              "pressure_field_error"),
+              "pressure_field_error", "darcy_flux_ratio", "stone_fill", "stone_expansion"),
     "consolidation": ("consolidation_error", "consolidation_error.0.05",
                       "consolidation_error.0.2", "consolidation_error.0.5", "settlement_error"),
     "undrained": ("undrained_ratio", "undrained_ratio_spread", "skempton_B"),

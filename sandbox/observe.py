@@ -562,7 +562,14 @@ class Darcy(Observer):
     darcy_flux_ratio: the same for the flux through the stone itself, q_s = sum m_p v_p /
     (rho L W) over the fluid's particles in it (the superficial velocity), which needs no
     outflow: where the conductivity is low (the stiff-drag regime) the outflow in a run's time
-    is a few particles, but the flux is a steady field at once."""
+    is a few particles, but the flux is a steady field at once.
+    stone_fill and stone_expansion, over the same window, are about the fluid in the stone's
+    interior (its particles at least a cell from the stone's top and from the outlet):
+    stone_fill its mass over that of full pores, rho n V; stone_expansion the mean of its
+    particles' elastic volumetric strain (expansion positive, p = -K e). In full pores the latter
+    is the water's elastic strain, at most rho g (h0 + L) / K in size; with `tension_cutoff` it
+    is also the pore space the water's measure holds unfilled (docs/seepage.md, "Partly filled
+    pores")."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -581,14 +588,22 @@ class Darcy(Observer):
         if self.after is None:
             self.after = default_transient(sim, self.phase, self.stone_name)
         self.t, self.out, self.depth, self.k, self.flux = [], [], [], [], []
+        self.fill, self.expansion = [], []
+        self.cell = sim.h
         self.field = SeepageField(sim, self.phase, self.stone_name)
 
     def sample(self, sim, diag):
         self.field.sample(sim, diag)
-        d = sim.particles(self.phase, fields=("x", "volume", "v", "mass"))
+        d = sim.particles(self.phase, fields=("x", "volume", "v", "mass", "volumetric_strain"))
         y = d["x"][:, 1]
         above = y >= self.z1
         inside = (y >= self.z0) & (y < self.z1)
+        core = (y >= self.z0 + self.cell) & (y < self.z1 - self.cell)
+        core_volume = self.n * max(self.L - 2.0 * self.cell, 0.0) * self.W
+        self.fill.append(float(d["mass"][core].sum()) / (self.rho * core_volume)
+                         if core_volume > 0 else math.nan)
+        self.expansion.append(float(d["volumetric_strain"][core].mean())
+                              if core.any() else math.nan)
         self.t.append(sim.time)
         self.out.append(diag[self.phase]["outflow_mass"])
         self.depth.append(float(d["volume"][above].sum()) / self.W)
@@ -616,12 +631,15 @@ class Darcy(Observer):
         if not use.any():
             return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
                     "darcy_rate": math.nan, "darcy_ratio_spread": math.nan,
-                    "darcy_flux_ratio": math.nan}
+                    "darcy_flux_ratio": math.nan, "stone_fill": math.nan,
+                    "stone_expansion": math.nan}
         ratio = q[use] / qd[use]
         flux = np.array(self.flux)[1:-1][use]
         return {**out, "darcy_ratio": float(ratio.mean()), "drainage_rate": float(q[use].mean()),
                 "darcy_rate": float(qd[use].mean()), "darcy_ratio_spread": float(ratio.std()),
-                "darcy_flux_ratio": float(np.mean(flux / qd[use]))}
+                "darcy_flux_ratio": float(np.mean(flux / qd[use])),
+                "stone_fill": float(np.nanmean(np.array(self.fill)[1:-1][use])),
+                "stone_expansion": float(np.nanmean(np.array(self.expansion)[1:-1][use]))}
 
 
 def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):

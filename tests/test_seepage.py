@@ -54,11 +54,39 @@ def test_naive_model_overfills_the_stone():
 # -------------------------------------------------------------------------- Darcy's law
 # measured (README): darcy_ratio 1.057 (svf_node) and 1.050 (bangbang_node) at 16 x 32, 1.038
 # and 1.078 at 32 x 64; the open outlet's nodes keep max_saturation at 1.11 to 1.13
+
+
+def elastic_strain(name: str = "permeameter", fluid: str = "water") -> float:
+    """The largest elastic volumetric strain of a fluid in full pores: rho g H / K, H the
+    fluid's initial height above the box's bottom (permeameter: 0.75 / 676 = 1.1e-3)."""
+    scn = load_scenario(name)
+    ph = scn.phase(fluid)
+    top = max(b.max[1] for b in ph.bodies)
+    return ph.material.density * math.hypot(*scn.gravity) * top / ph.material.bulk_modulus
+
+
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_drains_at_darcys_rate(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}")
     assert 0.9 <= m["darcy_ratio"] <= 1.1
     assert m["max_saturation"] < 1.2
+    # full pores: the water's pressure measure stays in its elastic range (measured -1e-4)
+    assert abs(m["stone_expansion"]) < elastic_strain()
+
+
+@pytest.mark.verification
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="the tension cut-off banks expansion in full pores (docs/seepage.md)")
+def test_tension_cutoff_keeps_full_pores_full():
+    """With the cut-off the water's measure in the stone holds a mean expansion of 0.024 (p10
+    0.002, p90 0.059: unfilled pore space, p = 0) while its mass over-fills the pores (stone_fill
+    1.074 against 1.032 without), and bang-bang's drag, which counts no fractions, moves the
+    extra water faster: darcy_ratio 1.109 (docs/seepage.md, "Partly filled pores"). The
+    blocker for turning the cut-off on by default; this flips to a pass when it is cured."""
+    m = _metrics("permeameter", "interaction.scheme=bangbang_node",
+                 "phases.water.material.tension_cutoff=true")
+    assert abs(m["stone_expansion"]) < elastic_strain()
+    assert 0.9 <= m["darcy_ratio"] <= 1.1
 
 
 @pytest.mark.verification

@@ -1887,6 +1887,10 @@ class Simulation:
             "stress": lambda: self.sigma.to_numpy()[a:b],
             "plastic_strain": lambda: self.xi.to_numpy()[a:b],
             "J": lambda: self.J.to_numpy()[a:b], "active": lambda: act,
+            # the elastic volumetric strain eps_v - eps_vp (expansion positive): a fluid's
+            # pressure measure, p = -K e (with tension_cutoff, its expansion is pore space the
+            # fluid holds unfilled); not in PARTICLE_ARRAYS, so snapshots do not carry it
+            "volumetric_strain": lambda: (self.eps_v.to_numpy() - self.eps_vp.to_numpy())[a:b],
         }
         return {k: read[k]()[keep] for k in fields}
 
