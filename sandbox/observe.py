@@ -508,7 +508,14 @@ class SeepageField:
     for its lattice square; the hydrostatic observer's reference is the same); h0 the initial
     pool depth (the fluid's initial top minus the stone's). The figure is the mean over the
     outputs of the steady window: after the start-up (`darcy_after`) and while more than one
-    cell of water stands above the stone."""
+    cell of water stands above the stone.
+    Its parts (`parts`), each over the same particles and scale and the same mean over the
+    window's outputs of its own RMS: `_rows`, the deviation's mean per cell row (from the
+    stone's bottom, the cell's height): the field's own error; `_within`, the deviation about
+    its row's mean: particle noise; at each output their squares add up to the whole's.
+    `_stone`, the share of the particles in the stone (its square and the pool's add up)."""
+
+    PARTS = ("rows", "within", "stone")
 
     def __init__(self, sim, fluid: str, stone: str):
         scn = sim.scenario
@@ -520,20 +527,34 @@ class SeepageField:
         self.scale = self.rho * self.g * (_top(f) - self.z1)
         self.half = 0.5 * sim.h / scn.numerics.particles_per_cell
         self.W, self.cols = scn.domain.size[0], scn.domain.cells[0]
+        self.cell = sim.h
         self.t, self.out, self.depth, self.err = [], [], [], []
+        self.parts = {k: [] for k in self.PARTS}
+        self._last = {k: math.nan for k in self.PARTS}
 
     def error(self, x: np.ndarray, p: np.ndarray) -> tuple[float, float]:
-        """The pressure field error of one state, and the pool depth it assumed."""
+        """The pressure field error of one state, and the pool depth it assumed (its parts
+        are left in self._last)."""
         above = x[:, 1] >= self.z1
         surface = self.z1
         if above.any():
             _, top = surface_profile(x[above, 0], x[above, 1], self.W, self.cols)
             surface = float(np.mean(top)) + self.half
         keep = x[:, 1] >= self.z0
+        self._last = {k: math.nan for k in self.PARTS}
         if not keep.any() or self.scale <= 0:
             return math.nan, surface - self.z1
-        ref = seepage_pressure(x[keep, 1], surface, self.z0, self.z1, self.rho, self.g)
-        return float(np.sqrt(np.mean((p[keep] - ref) ** 2)) / self.scale), surface - self.z1
+        y = x[keep, 1]
+        dev = p[keep] - seepage_pressure(y, surface, self.z0, self.z1, self.rho, self.g)
+        row = np.floor((y - self.z0) / self.cell).astype(np.int64)
+        _, inv, count = np.unique(row, return_inverse=True, return_counts=True)
+        row_mean = np.bincount(inv, weights=dev) / count
+        n = len(dev)
+        self._last = {
+            "rows": float(np.sqrt(np.sum(row_mean[inv] ** 2) / n)) / self.scale,
+            "within": float(np.sqrt(np.sum((dev - row_mean[inv]) ** 2) / n)) / self.scale,
+            "stone": float(np.sqrt(np.sum(dev[y < self.z1] ** 2) / n)) / self.scale}
+        return float(np.sqrt(np.mean(dev ** 2)) / self.scale), surface - self.z1
 
     def sample(self, sim, diag) -> None:
         d = sim.particles(self.phase, fields=("x", "pressure"))
@@ -543,11 +564,22 @@ class SeepageField:
         self.out.append(diag[self.phase]["outflow_mass"])
         self.err.append(err)
         self.depth.append(depth)
+        for k in self.PARTS:
+            self.parts[k].append(self._last[k])
+
+    def _window(self, after: float, h: float) -> np.ndarray:
+        t, e, d = np.array(self.t), np.array(self.err), np.array(self.depth)
+        return (t >= after) & (d > h) & np.isfinite(e) if len(t) else np.array([], bool)
 
     def mean(self, after: float, h: float) -> float:
-        t, e, d = np.array(self.t), np.array(self.err), np.array(self.depth)
-        use = (t >= after) & (d > h) & np.isfinite(e) if len(t) else np.array([], bool)
-        return float(e[use].mean()) if use.any() else math.nan
+        use = self._window(after, h)
+        return float(np.array(self.err)[use].mean()) if use.any() else math.nan
+
+    def mean_parts(self, after: float, h: float) -> dict[str, float]:
+        """pressure_field_error_rows, _within and _stone over the same window."""
+        use = self._window(after, h)
+        return {f"pressure_field_error_{k}": float(np.array(v)[use].mean()) if use.any()
+                else math.nan for k, v in self.parts.items()}
 
 
 class Darcy(Observer):
@@ -627,7 +659,8 @@ class Darcy(Observer):
         after = steady_start(self.t, self.out, self.after, self.given_after is not None)
         use = (t >= after) & (h > sim.h) & (qd > 0) if len(t) else np.array([], bool)
         out = {"darcy_after": float(after),
-               "pressure_field_error": self.field.mean(after, sim.h)}
+               "pressure_field_error": self.field.mean(after, sim.h),
+               **self.field.mean_parts(after, sim.h)}
         if not use.any():
             return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
                     "darcy_rate": math.nan, "darcy_ratio_spread": math.nan,
@@ -915,6 +948,7 @@ class Filter(Observer):
         return {"surface_flatness": self.flat, "penetration_spread": self.spread,
                 "penetration_time": self.when,
                 "pressure_field_error": self.field.mean(after, sim.h),
+                **self.field.mean_parts(after, sim.h),
                 "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()) if len(d["v"])
                 else math.nan}
 

@@ -150,3 +150,20 @@ def test_pressure_field_error_zero_for_seepage_and_the_noise_over_rho_g_h0(name,
     m = ob.finish(sim)
     # the window: the six after the start-up, exact and noisy (the wrong three left out)
     assert m["pressure_field_error"] == pytest.approx(sum(injected) / 6, rel=1e-9)
+    # its parts: at every output the squares of the row means' part and of the within-row part
+    # add up to the whole's, and the stone's share is part of it; the exact states have none
+    for k in range(3, len(states)):
+        rows, within = ob.field.parts["rows"][k], ob.field.parts["within"][k]
+        assert rows ** 2 + within ** 2 == pytest.approx(ob.field.err[k] ** 2, rel=1e-9)
+        assert ob.field.parts["stone"][k] <= ob.field.err[k] * (1 + 1e-12)
+    assert max(ob.field.parts["rows"][3:6]) < 1e-12
+    assert m["pressure_field_error_within"] == pytest.approx(
+        np.mean(ob.field.parts["within"][3:]), rel=1e-9)
+    # cell rows alternating by +-a about the seepage field: all of it in the rows' part
+    xs, ps = seepage_field(scn, dp * round(0.7 / dp), dp)
+    a = 0.05 * RHO * G * h0
+    odd = np.floor(xs[:, 1] / scn.domain.h).astype(np.int64) % 2 == 1
+    err, _ = ob.field.error(xs, ps + np.where(odd, -a, a))
+    assert err == pytest.approx(0.05, rel=1e-9)
+    assert ob.field._last["rows"] == pytest.approx(0.05, rel=1e-9)
+    assert ob.field._last["within"] < 1e-12
