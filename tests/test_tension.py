@@ -69,6 +69,20 @@ def test_without_the_cutoff_the_rain_goes_into_tension():
     _tension_without_the_cutoff(RAIN)
 
 
+def test_smoothed_anti_locking_leaves_the_unfilled_pores_alone():
+    """anti_locking_method: smooth with the cut-off fits and relaxes only a cut-off fluid's
+    compression (docs/seepage.md, "Smoothed anti-locking"). Smoothing the kept expansion with
+    the rest (before) grew it from 0.022 to 0.062 in the stone, over-filled the pores
+    (max_saturation 1.818) and slowed the flow (darcy_ratio 0.857); measured now 1.101 and
+    1.031, as with the cut-off alone (1.146, 1.030)."""
+    res = run(load_scenario("permeameter", [ON.format("water"), "anti_locking=true",
+                                            "anti_locking_method=smooth"]), keep_history=False)
+    assert res.status == "ok", res.message
+    m = res.metrics
+    assert m["max_saturation"] < 1.2
+    assert 0.9 <= m["darcy_ratio"] <= 1.1
+
+
 def test_the_cutoff_is_a_fluids_key():
     with pytest.raises(ScenarioError) as err:
         load_scenario("filter_stone", ["phases.stone.material.tension_cutoff=false"])

@@ -1499,7 +1499,10 @@ class Simulation:
         unchanged (stored, a linear-hat cantilever turned several times too soft in a
         prototype); its stress takes the cells' means carried cell -> node -> cell (a node the
         volume-weighted mean of its cells, a cell the mean of its four nodes, which averages a
-        cell checkerboard away), blended with its own strain by the stabilising share."""
+        cell checkerboard away), blended with its own strain by the stabilising share.
+        A fluid with the tension cut-off has its compression min(e, 0) fitted and relaxed: the
+        expansion it keeps is pore space left unfilled, not strain (smoothed with the rest, it
+        grew to 0.062 in the permeameter's stone and the pores over-filled to 1.82)."""
         ti.loop_config(serialize=self.serial_g)
         for I in ti.grouped(ti.ndrange(*self.al_fit.shape)):
             self.al_fit[I] = 0.0
@@ -1510,6 +1513,9 @@ class Simulation:
                 c, xc = self._cell(self.x[p])
                 V = self.vol0[p]
                 e = self.eps_v[p] - self.eps_vp[p]
+                if ti.static(self.has_cutoff):
+                    if self.mat_cut[ph] == 1:   # the expansion it keeps is unfilled pore space
+                        e = ti.min(e, 0.0)
                 d = (self.x[p] - xc) / self.h
                 sums = ti.Vector([V, V * d[0], V * d[1], V * d[0] * d[0], V * d[0] * d[1],
                                   V * d[1] * d[1], V * e, V * e * d[0], V * e * d[1], 1.0])
@@ -1537,6 +1543,11 @@ class Simulation:
                     lam = SMOOTH_RELAX * ti.min(1.0, self.v[p].norm() / (
                         SMOOTH_MACH * self.c_wave[ph]))
                     de = lam * (self.eps_vp[p] + fit - self.eps_v[p])
+                    if ti.static(self.has_cutoff):
+                        if self.mat_cut[ph] == 1:
+                            # the compression moves toward the fit; a particle that keeps
+                            # unfilled pores fills them first, as when it is pressed
+                            de = lam * (fit - ti.min(self.eps_v[p] - self.eps_vp[p], 0.0))
                     self.eps_v[p] += de
                     self.J[p] *= ti.exp(de)
                     self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p],
