@@ -671,8 +671,14 @@ class Darcy(Observer):
         return {**out, "darcy_ratio": float(ratio.mean()), "drainage_rate": float(q[use].mean()),
                 "darcy_rate": float(qd[use].mean()), "darcy_ratio_spread": float(ratio.std()),
                 "darcy_flux_ratio": float(np.mean(flux / qd[use])),
-                "stone_fill": float(np.nanmean(np.array(self.fill)[1:-1][use])),
-                "stone_expansion": float(np.nanmean(np.array(self.expansion)[1:-1][use]))}
+                "stone_fill": _finite_mean(np.array(self.fill)[1:-1][use]),
+                "stone_expansion": _finite_mean(np.array(self.expansion)[1:-1][use])}
+
+
+def _finite_mean(a: np.ndarray) -> float:
+    """The mean of the finite values (nan where there are none)."""
+    a = a[np.isfinite(a)]
+    return float(a.mean()) if len(a) else math.nan
 
 
 def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):
