@@ -90,6 +90,18 @@ def test_tension_cutoff_keeps_full_pores_full():
 
 
 @pytest.mark.verification
+def test_tension_cutoff_keeps_full_pores_full_with_the_pore_water_resolved():
+    """The same check with 4 x 4 particles a cell (1.6 a cell and direction in the pores, not
+    0.8): measured darcy_ratio 1.002, stone_expansion -1e-4, stone_fill 1.003, max_saturation
+    1.028. The bank and the crowding are the sparse pore water's, not the cut-off's."""
+    m = _metrics("permeameter", "interaction.scheme=bangbang_node",
+                 "phases.water.material.tension_cutoff=true", "numerics.particles_per_cell=4")
+    assert abs(m["stone_expansion"]) < elastic_strain()
+    assert 0.9 <= m["darcy_ratio"] <= 1.1
+    assert m["max_saturation"] < 1.2
+
+
+@pytest.mark.verification
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_fine(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}", "domain.cells=[32,64]")
