@@ -82,7 +82,9 @@ def test_tension_cutoff_keeps_full_pores_full():
     0.002, p90 0.059: unfilled pore space, p = 0) while its mass over-fills the pores (stone_fill
     1.074 against 1.032 without), and bang-bang's drag, which counts no fractions, moves the
     extra water faster: darcy_ratio 1.109 (docs/seepage.md, "Partly filled pores"). The
-    blocker for turning the cut-off on by default; this flips to a pass when it is cured."""
+    blocker for turning the cut-off on by default, at the scenes' 2 x 2 seeding, where the pore
+    water stands 0.8 particles a cell and direction (resolved, the next test passes); this
+    flips to a pass when it is cured."""
     m = _metrics("permeameter", "interaction.scheme=bangbang_node",
                  "phases.water.material.tension_cutoff=true")
     assert abs(m["stone_expansion"]) < elastic_strain()
