@@ -24,10 +24,11 @@ SHAPES = ("linear", "gimp", "quadratic")
 UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
-MODELS = ("fluid", "elastic", "elastoplastic")
+MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
 SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
-ANTI_LOCKING = ("none", "cell_average", "jbar", "smoothed")
-ANTI_LOCKING_METHODS = ("cell", "jbar", "smooth")   # cell is cell_average, smooth is smoothed
+ANTI_LOCKING = ("none", "cell_average", "jbar", "smoothed", "bbar")
+# cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average
+ANTI_LOCKING_METHODS = ("cell", "jbar", "smooth", "bbar")
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")
@@ -235,6 +236,9 @@ class Scenario:
     anti_locking_stabilization: float = 0.3
     initial: Initial = field(default_factory=Initial)   # a geostatic start, or as seeded
     resolved: Mapping[str, Any] = field(default_factory=dict, compare=False)  # plain-data form
+    # what the loader warns about: a combination that runs but is known to go wrong, each line
+    # naming what works (summary.json's warnings and stderr carry them)
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def phase(self, name: str) -> Phase:
         for p in self.phases:

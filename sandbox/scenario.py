@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import copy
+import dataclasses
 import difflib
 import math
 import os
@@ -492,6 +493,8 @@ _MATERIAL_COMMON = {
 _MATERIAL_EXTRA = {
     "fluid": {"tension_cutoff": (_Bool(), False)},
     "elastic": {"shear_modulus": (_NONNEG, REQUIRED)},
+    # hyperelastic (engine/materials.py): lambda = K - 2G/3, a solid, so G > 0
+    "neo_hookean": {"shear_modulus": (_POS, REQUIRED)},
     "elastoplastic": {
         "shear_modulus": (_POS, REQUIRED),
         "friction_angle": (_Number(0, 90, hi_open=True), 0.0),
@@ -571,6 +574,7 @@ class _Validator:
         self.source = source
         self.origins = dict(origins or {})     # canonical key path -> "--set K=V"
         self.errors: list[str] = []
+        self.warnings: list[str] = []     # a scene that runs, with a known limit: said, not refused
         self.phase_names: list[str] | None = None
 
     # -- reporting
@@ -583,6 +587,12 @@ class _Validator:
             path = "" if path == set_path else path
         self.errors.append(f"{prefix}: {path}: {message}" if path else f"{prefix}: {message}")
         return BAD
+
+    def warn(self, path: str, message: str) -> None:
+        """A line like an error's (file, the --set that made it, key path), kept as a warning."""
+        n = len(self.errors)
+        self.error(path, message)
+        self.warnings.append(self.errors.pop(n))
 
     def expected(self, path: str, what: str, found: Any) -> Any:
         return self.error(path, f"expected {what}, found {describe(found)}")
@@ -676,7 +686,22 @@ class _Validator:
         return out
 
     def numerics(self, path: str, value: Any) -> Any:
-        return self.fields(path, value, _NUMERICS)
+        out = self.fields(path, value, _NUMERICS)
+        # APIC's affine matrix is the velocity gradient, its B D^-1 exact only for splines; on
+        # linear hats D_p is singular where a particle sits on a node, and the stress suite's
+        # impact collapsed a particle (J < 0) at step 98 (tests/test_stress.py)
+        if isinstance(out, dict) and out.get("transfer") == "apic" \
+                and out.get("shape") == "linear":
+            shape, transfer = _join(path, "shape"), _join(path, "transfer")
+            if self._origin(shape) is not None and self._origin(transfer) is None:
+                # the --set that made the combination is the one to name
+                self.error(shape, "linear needs transfer flip or pic: apic (numerics."
+                                  "transfer) collapses particles on linear hats; with apic "
+                                  "use quadratic or gimp")
+            else:
+                self.error(transfer, "apic needs shape quadratic or gimp (it collapses "
+                                     "particles on linear hats); with linear use flip")
+        return out
 
     def boundaries(self, path: str, value: Any) -> Any:
         if value is None or isinstance(value, str):
@@ -1084,6 +1109,31 @@ class _Validator:
                                                        f"found [{_fmt(win[0])}, {_fmt(win[1])}]")
         return out
 
+    # -- warnings: combinations that run but are known to go wrong (the stress suite measured
+    # them, tests/test_stress.py), each naming what works; checked on a valid document only
+    def scene_warnings(self, r: Mapping[str, Any]) -> None:
+        ppc = r["numerics"]["particles_per_cell"]
+        for i, ph in enumerate(r["phases"]):
+            mat = ph["material"]
+            if ph["fixed"]:
+                continue
+            if mat["model"] == "fluid" and ppc == 1 and any(g != 0 for g in r["gravity"]):
+                self.warn("numerics.particles_per_cell",
+                          f"one particle per cell lets a fluid (phases[{i}], {ph['name']!r}) "
+                          f"compact under its own weight (a water column 0.5 m tall sank 72 mm "
+                          f"in 0.4 s at 64 x 64 cells, 99 mm in 1 s at 32 x 32, where its "
+                          f"static sink is 8 mm); use 2 (2 x 2 per cell) or more")
+            if mat["model"] == "elastic":
+                c = wave_speed_of(mat)
+                for j, body in enumerate(ph["bodies"]):
+                    speed = _body_speed(body)
+                    if c > 0 and speed > IMPACT_SPEED_SHARE * c:
+                        self.warn(f"phases[{i}].bodies[{j}].velocity",
+                                  f"speed {_fmt(speed)} is {speed / c:.2g} of the P-wave speed "
+                                  f"{_fmt(c)} of {ph['name']!r}: an impact this fast strains "
+                                  f"it by tens of percent, past the small-strain elastic law, "
+                                  f"which then gains energy; use model neo_hookean")
+
     def _param_check(self, key: str, typ: type):
         if key not in _PHASE_PARAMS or self.phase_names is None:
             return _PARAM_CHECKS[typ]
@@ -1102,6 +1152,33 @@ class _Validator:
 
         return _Custom(what, phase_name)
 
+
+
+# an elastic body's initial speed above this share of its P-wave speed gets a warning: at 0.5
+# the stress suite's impact compressed the block by 30 to 70% and gained 2 to 31% of its energy
+IMPACT_SPEED_SHARE = 0.2
+
+
+def wave_speed_of(mat: Mapping[str, Any]) -> float:
+    """sqrt((K + 4G/3) / rho) of a resolved material (engine/materials.py's wave_speed)."""
+    return math.sqrt((mat["bulk_modulus"] + 4.0 * mat.get("shear_modulus", 0.0) / 3.0)
+                     / mat["density"])
+
+
+def _body_speed(body: Mapping[str, Any]) -> float:
+    """A resolved body's largest initial speed (an expression at its validation points)."""
+    x, y = _sample_points(_make_body(body).bbox())
+    comps = []
+    for value in body["velocity"]:
+        if isinstance(value, str):
+            tree = ast.fix_missing_locations(_FloatConstants().visit(
+                ast.parse(value.strip(), mode="eval")))
+            with np.errstate(all="ignore"):
+                value = eval(compile(tree, "<velocity>", "eval"),  # noqa: S307 (checked names)
+                             {"__builtins__": {}}, {**_EXPR_NAMES, "x": x, "y": y})
+        comps.append(np.broadcast_to(np.asarray(value, dtype=float), x.shape))
+    with np.errstate(all="ignore"):      # a speed beyond a float is inf, and warned about
+        return float(np.hypot(*comps).max())
 
 
 # ----------------------------------------------------------------------------- building
@@ -1136,7 +1213,7 @@ def _make_body(d: Mapping[str, Any]) -> Body:
                 velocity=tuple(d.get("velocity", (0.0, 0.0))))
 
 
-_METHOD = {"cell": "cell_average", "jbar": "jbar", "smooth": "smoothed"}
+_METHOD = {"cell": "cell_average", "jbar": "jbar", "smooth": "smoothed", "bbar": "bbar"}
 
 
 def _anti_locking(value, method: str) -> str:
@@ -1198,7 +1275,8 @@ def _validate(data: Any, source: str, origins: Mapping[str, str] | None = None,
     errors = [*earlier, *v.errors]
     if errors:
         raise ScenarioError(errors)
-    return _build(resolved, source)
+    v.scene_warnings(resolved)
+    return dataclasses.replace(_build(resolved, source), warnings=tuple(v.warnings))
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
