@@ -508,7 +508,14 @@ class SeepageField:
     for its lattice square; the hydrostatic observer's reference is the same); h0 the initial
     pool depth (the fluid's initial top minus the stone's). The figure is the mean over the
     outputs of the steady window: after the start-up (`darcy_after`) and while more than one
-    cell of water stands above the stone."""
+    cell of water stands above the stone.
+    Its parts (`parts`), each over the same particles and scale and the same mean over the
+    window's outputs of its own RMS: `_rows`, the deviation's mean per cell row (from the
+    stone's bottom, the cell's height): the field's own error; `_within`, the deviation about
+    its row's mean: particle noise; at each output their squares add up to the whole's.
+    `_stone`, the share of the particles in the stone (its square and the pool's add up)."""
+
+    PARTS = ("rows", "within", "stone")
 
     def __init__(self, sim, fluid: str, stone: str):
         scn = sim.scenario
@@ -520,20 +527,34 @@ class SeepageField:
         self.scale = self.rho * self.g * (_top(f) - self.z1)
         self.half = 0.5 * sim.h / scn.numerics.particles_per_cell
         self.W, self.cols = scn.domain.size[0], scn.domain.cells[0]
+        self.cell = sim.h
         self.t, self.out, self.depth, self.err = [], [], [], []
+        self.parts = {k: [] for k in self.PARTS}
+        self._last = {k: math.nan for k in self.PARTS}
 
     def error(self, x: np.ndarray, p: np.ndarray) -> tuple[float, float]:
-        """The pressure field error of one state, and the pool depth it assumed."""
+        """The pressure field error of one state, and the pool depth it assumed (its parts
+        are left in self._last)."""
         above = x[:, 1] >= self.z1
         surface = self.z1
         if above.any():
             _, top = surface_profile(x[above, 0], x[above, 1], self.W, self.cols)
             surface = float(np.mean(top)) + self.half
         keep = x[:, 1] >= self.z0
+        self._last = {k: math.nan for k in self.PARTS}
         if not keep.any() or self.scale <= 0:
             return math.nan, surface - self.z1
-        ref = seepage_pressure(x[keep, 1], surface, self.z0, self.z1, self.rho, self.g)
-        return float(np.sqrt(np.mean((p[keep] - ref) ** 2)) / self.scale), surface - self.z1
+        y = x[keep, 1]
+        dev = p[keep] - seepage_pressure(y, surface, self.z0, self.z1, self.rho, self.g)
+        row = np.floor((y - self.z0) / self.cell).astype(np.int64)
+        _, inv, count = np.unique(row, return_inverse=True, return_counts=True)
+        row_mean = np.bincount(inv, weights=dev) / count
+        n = len(dev)
+        self._last = {
+            "rows": float(np.sqrt(np.sum(row_mean[inv] ** 2) / n)) / self.scale,
+            "within": float(np.sqrt(np.sum((dev - row_mean[inv]) ** 2) / n)) / self.scale,
+            "stone": float(np.sqrt(np.sum(dev[y < self.z1] ** 2) / n)) / self.scale}
+        return float(np.sqrt(np.mean(dev ** 2)) / self.scale), surface - self.z1
 
     def sample(self, sim, diag) -> None:
         d = sim.particles(self.phase, fields=("x", "pressure"))
@@ -543,11 +564,22 @@ class SeepageField:
         self.out.append(diag[self.phase]["outflow_mass"])
         self.err.append(err)
         self.depth.append(depth)
+        for k in self.PARTS:
+            self.parts[k].append(self._last[k])
+
+    def _window(self, after: float, h: float) -> np.ndarray:
+        t, e, d = np.array(self.t), np.array(self.err), np.array(self.depth)
+        return (t >= after) & (d > h) & np.isfinite(e) if len(t) else np.array([], bool)
 
     def mean(self, after: float, h: float) -> float:
-        t, e, d = np.array(self.t), np.array(self.err), np.array(self.depth)
-        use = (t >= after) & (d > h) & np.isfinite(e) if len(t) else np.array([], bool)
-        return float(e[use].mean()) if use.any() else math.nan
+        use = self._window(after, h)
+        return float(np.array(self.err)[use].mean()) if use.any() else math.nan
+
+    def mean_parts(self, after: float, h: float) -> dict[str, float]:
+        """pressure_field_error_rows, _within and _stone over the same window."""
+        use = self._window(after, h)
+        return {f"pressure_field_error_{k}": float(np.array(v)[use].mean()) if use.any()
+                else math.nan for k, v in self.parts.items()}
 
 
 class Darcy(Observer):
@@ -562,7 +594,14 @@ class Darcy(Observer):
     darcy_flux_ratio: the same for the flux through the stone itself, q_s = sum m_p v_p /
     (rho L W) over the fluid's particles in it (the superficial velocity), which needs no
     outflow: where the conductivity is low (the stiff-drag regime) the outflow in a run's time
-    is a few particles, but the flux is a steady field at once."""
+    is a few particles, but the flux is a steady field at once.
+    stone_fill and stone_expansion, over the same window, are about the fluid in the stone's
+    interior (its particles at least a cell from the stone's top and from the outlet):
+    stone_fill its mass over that of full pores, rho n V; stone_expansion the mean of its
+    particles' elastic volumetric strain (expansion positive, p = -K e). In full pores the latter
+    is the water's elastic strain, at most rho g (h0 + L) / K in size; with `tension_cutoff` it
+    is also the pore space the water's measure holds unfilled (docs/seepage.md, "Partly filled
+    pores")."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -581,14 +620,22 @@ class Darcy(Observer):
         if self.after is None:
             self.after = default_transient(sim, self.phase, self.stone_name)
         self.t, self.out, self.depth, self.k, self.flux = [], [], [], [], []
+        self.fill, self.expansion = [], []
+        self.cell = sim.h
         self.field = SeepageField(sim, self.phase, self.stone_name)
 
     def sample(self, sim, diag):
         self.field.sample(sim, diag)
-        d = sim.particles(self.phase, fields=("x", "volume", "v", "mass"))
+        d = sim.particles(self.phase, fields=("x", "volume", "v", "mass", "volumetric_strain"))
         y = d["x"][:, 1]
         above = y >= self.z1
         inside = (y >= self.z0) & (y < self.z1)
+        core = (y >= self.z0 + self.cell) & (y < self.z1 - self.cell)
+        core_volume = self.n * max(self.L - 2.0 * self.cell, 0.0) * self.W
+        self.fill.append(float(d["mass"][core].sum()) / (self.rho * core_volume)
+                         if core_volume > 0 else math.nan)
+        self.expansion.append(float(d["volumetric_strain"][core].mean())
+                              if core.any() else math.nan)
         self.t.append(sim.time)
         self.out.append(diag[self.phase]["outflow_mass"])
         self.depth.append(float(d["volume"][above].sum()) / self.W)
@@ -612,16 +659,26 @@ class Darcy(Observer):
         after = steady_start(self.t, self.out, self.after, self.given_after is not None)
         use = (t >= after) & (h > sim.h) & (qd > 0) if len(t) else np.array([], bool)
         out = {"darcy_after": float(after),
-               "pressure_field_error": self.field.mean(after, sim.h)}
+               "pressure_field_error": self.field.mean(after, sim.h),
+               **self.field.mean_parts(after, sim.h)}
         if not use.any():
             return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
                     "darcy_rate": math.nan, "darcy_ratio_spread": math.nan,
-                    "darcy_flux_ratio": math.nan}
+                    "darcy_flux_ratio": math.nan, "stone_fill": math.nan,
+                    "stone_expansion": math.nan}
         ratio = q[use] / qd[use]
         flux = np.array(self.flux)[1:-1][use]
         return {**out, "darcy_ratio": float(ratio.mean()), "drainage_rate": float(q[use].mean()),
                 "darcy_rate": float(qd[use].mean()), "darcy_ratio_spread": float(ratio.std()),
-                "darcy_flux_ratio": float(np.mean(flux / qd[use]))}
+                "darcy_flux_ratio": float(np.mean(flux / qd[use])),
+                "stone_fill": _finite_mean(np.array(self.fill)[1:-1][use]),
+                "stone_expansion": _finite_mean(np.array(self.expansion)[1:-1][use])}
+
+
+def _finite_mean(a: np.ndarray) -> float:
+    """The mean of the finite values (nan where there are none)."""
+    a = a[np.isfinite(a)]
+    return float(a.mean()) if len(a) else math.nan
 
 
 def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):
@@ -897,6 +954,7 @@ class Filter(Observer):
         return {"surface_flatness": self.flat, "penetration_spread": self.spread,
                 "penetration_time": self.when,
                 "pressure_field_error": self.field.mean(after, sim.h),
+                **self.field.mean_parts(after, sim.h),
                 "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()) if len(d["v"])
                 else math.nan}
 
