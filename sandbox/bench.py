@@ -506,6 +506,18 @@ def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
     return out
 
 
+# what differs from mpm88 in each group's comparison (printed under the table)
+DIFFERS = {
+    "like_for_like": "mpm88's own scene on both engines: the same particles, grid, fixed dt, "
+                     "quadratic B-splines, APIC, USL, f32; only the walls differ (ours the "
+                     "box's sides, mpm88's a 3-cell band) and our step's stability check",
+    "fluid": "our water column at cfl 0.3 of (c + |v|), 2 x 2 particles per cell, against "
+             "mpm88's scene at its fixed dt (about 0.5 of c) and 3.1 per cell",
+    "mixture": "two phases (sand and water) against mpm88's one",
+    "stiff_drag": "two phases under stiff drag, against no mpm88 row",
+    "dam_break": "the shipped scene (linear hats, MUSL, FLIP, its own grid and dt) against "
+                 "mpm88 (quadratic, USL, APIC) at the same particle count",
+}
 GROUPS = ("like_for_like", "mpm88", "fluid", "mixture", "stiff_drag", "dam_break")
 
 
@@ -584,6 +596,12 @@ def table(record: dict) -> str:
         lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
                      f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
                      f"{ratio:>8} {r['first_step_s']:>7.2f}")
+    groups = {r["group"] for r in record["rows"]}
+    notes = [f"  {g}: {DIFFERS[g]}" for g in DIFFERS if g in groups]
+    if notes:
+        lines.append("what each row's 'vs mpm88' compares (per particle-substep, not per "
+                     "simulated second, unless like for like):")
+        lines += notes
     stiff = [r for r in record["rows"] if r["group"] == "stiff_drag"]
     if stiff:
         best = min(r["ms_per_sim_second"] for r in stiff)
