@@ -297,6 +297,7 @@ def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
     sim = Simulation(scn)
     x0 = sim.x.to_numpy()[:sim.n].astype(np.float32)
     ours = _time_steps(sim.step, ti.sync, sim.n, target_s, repeats)
+    ours.update(_profile())
     ran_ours = {"particles": sim.n, "grid": [sim.nx, sim.ny], "dt": float(sim.last_dt.dt),
                 "shape": sim.shape, "transfer": sim.transfer, "update": sim.update,
                 "precision": "f32" if sim.fp == ti.f32 else "f64"}
@@ -306,6 +307,7 @@ def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
     mod, grid88, dt88 = mpm88_module(n_ours, workdir, grid=grid)
     mod.x.from_numpy(x0)
     ref = _time_steps(mod.substep, ti.sync, n_ours, target_s, repeats)
+    ref.update(_profile())
     src = mpm88_source()
     ran_ref = {"particles": int(mod.x.shape[0]), "grid": [int(mod.n_grid)] * 2,
                "dt": float(mod.dt),
