@@ -528,8 +528,6 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
               only: tuple[str, ...] | None = None) -> dict:
     """The whole bench, or the rows of the groups in `only` (GROUPS; the start-up times are
     then measured only if asked with startup)."""
-    from sandbox import atomic
-    from sandbox.engine import runtime
     unknown = sorted(set(only or ()) - set(GROUPS))
     if unknown:
         import difflib
@@ -537,6 +535,8 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
         raise BenchError(f"--only: unknown group {unknown[0]!r}"
                          + (f" (did you mean {near[0]!r}?)" if near else "")
                          + f"; expected one of {', '.join(GROUPS)}")
+    from sandbox import atomic                     # (Taichi only once the groups are known)
+    from sandbox.engine import runtime
     sizes = SIZES["quick" if quick else "full"]
     target_s, repeats = (0.05, 2) if quick else (1.0, 3)
     out = Path(out_dir)

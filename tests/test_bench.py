@@ -37,6 +37,7 @@ def test_bench_only_names_an_unknown_group_and_its_near_match(tmp_path):
     res = sandbox(tmp_path, "bench", "--only", "like_for_lik")
     assert res.returncode == 2 and "did you mean 'like_for_like'" in res.stderr
     assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert "[Taichi]" not in res.stdout + res.stderr            # refused before Taichi starts
 
 
 @pytest.mark.verification   # three sizes of both engines; the fast tier runs the row itself
