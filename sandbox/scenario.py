@@ -1113,10 +1113,21 @@ class _Validator:
     # them, tests/test_stress.py), each naming what works; checked on a valid document only
     def scene_warnings(self, r: Mapping[str, Any]) -> None:
         ppc = r["numerics"]["particles_per_cell"]
+        method = _anti_locking(r["anti_locking"], r["anti_locking_method"])
         for i, ph in enumerate(r["phases"]):
             mat = ph["material"]
             if ph["fixed"]:
                 continue
+            shear = mat.get("shear_modulus", 0.0)
+            if (method == "cell_average" and mat["model"] == "elastic" and shear > 0
+                    and mat["bulk_modulus"] / shear >= CELL_GAIN_KG
+                    and r["numerics"]["damping"] == 0):
+                self.warn("anti_locking_method",
+                          f"the cell average on an elastic solid this close to incompressible "
+                          f"(phases[{i}], {ph['name']!r}, K/G = "
+                          f"{mat['bulk_modulus'] / shear:.3g}) gains energy without damping "
+                          f"(+52% over 1 s at K/G = 500, x36 at 1e4 on linear hats); use "
+                          f"anti_locking_method bbar (its energy-consistent form) or jbar")
             if mat["model"] == "fluid" and ppc == 1 and any(g != 0 for g in r["gravity"]):
                 self.warn("numerics.particles_per_cell",
                           f"one particle per cell lets a fluid (phases[{i}], {ph['name']!r}) "
@@ -1154,6 +1165,9 @@ class _Validator:
 
 
 
+# from this K/G up an undamped elastic solid gains energy under the cell average (the stress
+# suite's near-incompressible block, tests/test_stress.py CELL_GAINS; K/G <= 100 holds)
+CELL_GAIN_KG = 500.0
 # an elastic body's initial speed above this share of its P-wave speed gets a warning: at 0.5
 # the stress suite's impact compressed the block by 30 to 70% and gained 2 to 31% of its energy
 IMPACT_SPEED_SHARE = 0.2

@@ -238,6 +238,16 @@ def test_warnings_name_what_works():
     assert load_scenario_text(solid, "x.yaml").warnings == ()
     assert load_scenario_text(solid, "x.yaml", ["phases.water.bodies.0.velocity=[19, 0]"]) \
         .warnings == ()
+    # the cell average on an undamped elastic solid with K/G >= 500 gains energy; bbar holds
+    stiff = ["phases.water.material.bulk_modulus=5.0e6", "phases.water.material.shear_modulus=1.0e4",
+             "anti_locking=true"]
+    (w,) = load_scenario_text(solid, "x.yaml", stiff).warnings
+    assert "anti_locking_method: the cell average on an elastic solid" in w and "K/G = 500" in w
+    assert w.endswith("use anti_locking_method bbar (its energy-consistent form) or jbar"), w
+    for fine in (["anti_locking_method=bbar"], ["anti_locking_method=jbar"],
+                 ["numerics.damping=1.0"], ["anti_locking=false"],
+                 ["phases.water.material.shear_modulus=1.0e5"]):          # K/G = 50
+        assert load_scenario_text(solid, "x.yaml", stiff + fine).warnings == (), fine
     (w,) = load_scenario_text(solid, "x.yaml",
                               ["phases.water.bodies.0.velocity=[0, -21]"]).warnings
     assert w == ("x.yaml: --set phases.water.bodies.0.velocity=[0, -21]: speed 21 is 0.21 of "
