@@ -288,7 +288,7 @@ CELL_GAINS = pytest.mark.xfail(
            "+6.5% / +45% quadratic; jbar, and the cell average at K/G <= 100, keep the "
            "criterion): a particle that crosses into a cell changes the cell's mean, and every "
            "pressure there jumps. bbar, the energy-consistent cell average, keeps it (its "
-           "cases below)")
+           "cases below); such a scene loads with a warning naming bbar and jbar")
 
 
 def near_incompressible(material: str, method: str, shape: str):
