@@ -1,8 +1,11 @@
 """The one place where Taichi is initialised (architecture.md: `ti.init` is called in one place).
 
-A Simulation asks for an (arch, precision) pair; Taichi is (re)initialised only when that pair
-changes. Re-initialising invalidates every field made before, so each Simulation remembers the
-generation it was built in and refuses to run after a re-init.
+A Simulation asks for an (arch, precision) pair; Taichi is (re)initialised when that pair
+changes, and for a new Simulation when nothing built in the current program is alive any more
+(`ensure_for`: then the kernel cache knows the scene's kernels again). Re-initialising
+invalidates every field made before, so each Simulation remembers the generation it was built
+in and refuses to run after a re-init; fields made outside a Simulation are kept alive across
+the next Simulation's build only if their owner is registered with `hold`.
 """
 from __future__ import annotations
 
