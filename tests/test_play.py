@@ -409,3 +409,30 @@ def test_time_to_first_frame_under_xvfb(tmp_path, monkeypatch, xvfb):
     monkeypatch.setenv("DISPLAY", xvfb)
     res = play.time_to_first_frame(str(_scene_file(tmp_path)))
     assert res["status"] == "ok" and 0 < res["seconds"] < 120 and res["display"] == "DISPLAY"
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS"):
+                return int(line.split()[1]) / 1024
+    return math.nan
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
+def test_resets_free_the_scene_before(tmp_path):
+    """A reset lets the scene before go, so each new one starts a fresh Taichi program and the
+    old fields are freed: over 10 resets the process does not grow (before, it grew 13 to 20
+    MB a reset on filter_stone, never freed). The clock goes back, the switches stay."""
+    ctrl = Controller(scenario_from_dict(PAIR), out_dir=tmp_path)
+    ctrl.set_scheme("bangbang_node")
+    ctrl.frame()
+    ctrl.reset()                        # the first reset may still load the cached kernels
+    ctrl.frame()
+    gen, start = ctrl.sim.generation, _rss_mb()
+    for _ in range(10):
+        ctrl.reset()
+        ctrl.frame()
+    assert ctrl.sim.generation == gen + 10          # a fresh program each time
+    assert ctrl.sim.scheme == "bangbang_node"
+    assert _rss_mb() - start < 30.0, (start, _rss_mb())
