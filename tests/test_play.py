@@ -411,28 +411,41 @@ def test_time_to_first_frame_under_xvfb(tmp_path, monkeypatch, xvfb):
     assert res["status"] == "ok" and 0 < res["seconds"] < 120 and res["display"] == "DISPLAY"
 
 
-def _rss_mb() -> float:
+
+RESETS = """
+import json, sys
+from sandbox.play import Controller
+from sandbox.scenario import scenario_from_dict
+
+def rss_mb():
     with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS"):
-                return int(line.split()[1]) / 1024
-    return math.nan
+        return next(int(ln.split()[1]) / 1024 for ln in f if ln.startswith("VmRSS"))
+
+ctrl = Controller(scenario_from_dict(json.loads(sys.argv[1])), out_dir=sys.argv[2])
+ctrl.set_scheme("bangbang_node")
+ctrl.frame()
+ctrl.reset()                            # the first reset may still load the cached kernels
+ctrl.frame()
+gen, start = ctrl.sim.generation, rss_mb()
+for _ in range(10):
+    ctrl.reset()
+    ctrl.frame()
+print(json.dumps({"fresh": ctrl.sim.generation - gen, "grew_mb": rss_mb() - start,
+                  "scheme": ctrl.sim.scheme}))
+"""
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
 def test_resets_free_the_scene_before(tmp_path):
     """A reset lets the scene before go, so each new one starts a fresh Taichi program and the
     old fields are freed: over 10 resets the process does not grow (before, it grew 13 to 20
-    MB a reset on filter_stone, never freed). The clock goes back, the switches stay."""
-    ctrl = Controller(scenario_from_dict(PAIR), out_dir=tmp_path)
-    ctrl.set_scheme("bangbang_node")
-    ctrl.frame()
-    ctrl.reset()                        # the first reset may still load the cached kernels
-    ctrl.frame()
-    gen, start = ctrl.sim.generation, _rss_mb()
-    for _ in range(10):
-        ctrl.reset()
-        ctrl.frame()
-    assert ctrl.sim.generation == gen + 10          # a fresh program each time
-    assert ctrl.sim.scheme == "bangbang_node"
-    assert _rss_mb() - start < 30.0, (start, _rss_mb())
+    MB a reset on filter_stone, never freed). The switches stay. In a process of its own, where
+    no other test's scene is alive."""
+    import json
+    res = subprocess.run([sys.executable, "-c", RESETS, json.dumps(PAIR), str(tmp_path)],
+                         env=_env(), capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["fresh"] == 10                       # a fresh program each time
+    assert out["scheme"] == "bangbang_node"
+    assert out["grew_mb"] < 30.0, out
