@@ -15,6 +15,7 @@ import weakref
 
 import taichi as ti
 
+from sandbox.engine import frontend_cache
 from sandbox.model import ARCHES
 # "used": something was built in this program since it was initialised
 _state = {"key": None, "generation": 0, "used": False}
@@ -29,8 +30,10 @@ def ensure(arch: str = "cpu", precision: str = "f64", fresh: bool = False) -> in
     """Initialise Taichi for (arch, precision) if it is not already (or, with fresh, again:
     that frees every field made before); return the generation.
     SANDBOX_THREADS caps the CPU threads; SANDBOX_KERNEL_PROFILER=1 turns Taichi's kernel
-    profiler on (ti.profiler.print_kernel_profiler_info() then says where the time goes)."""
+    profiler on (ti.profiler.print_kernel_profiler_info() then says where the time goes);
+    SANDBOX_OPT_LEVEL sets Taichi's opt_level (the tests use 0: faster compiles, slower steps)."""
     key = (arch, precision)
+    frontend_cache.apply()
     if _state["key"] != key or fresh:
         if arch not in ARCHES:
             raise ValueError(f"unknown arch {arch!r}; expected one of {', '.join(ARCHES)}")
@@ -38,6 +41,14 @@ def ensure(arch: str = "cpu", precision: str = "f64", fresh: bool = False) -> in
         kwargs = {"cpu_max_num_threads": int(threads)} if threads else {}
         if os.environ.get("SANDBOX_KERNEL_PROFILER", "0") == "1":
             kwargs["kernel_profiler"] = True
+        level = os.environ.get("SANDBOX_OPT_LEVEL")
+        if level is not None:
+            # Taichi's opt_level: 0 compiles a scene's step in about half the time and steps
+            # about 20% slower (README, "Tests"); the test suite, compile-bound, runs with 0
+            try:
+                kwargs["opt_level"] = int(level)
+            except ValueError:
+                raise ValueError(f"SANDBOX_OPT_LEVEL: expected an integer, found {level!r}") from None
         cache = os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0"   # Taichi's kernel cache
         # 1 GB rather than Taichi's 100 MB: the test suite's kernels alone fill 100 MB, and the
         # oldest, evicted, were compiled again later in the same run
