@@ -37,6 +37,12 @@ SMOOTH_RELAX = 0.5
 SMOOTH_MACH = 0.01
 ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3, "bbar": 4}
 DIAG = ("mass", "px", "py", "ke", "count")
+# the per-phase arrays Simulation._init_phases writes, in its table's column order
+PHASE_REALS = ("mat_K", "mat_G", "mat_lam", "mat_mu", "mat_alpha", "mat_k", "mat_beta", "phase_n")
+PHASE_INTS = ("mat_model", "mat_cut", "fixed", "pore_fluid")
+# the columns of Simulation._export_particles (what Simulation.particles reads back)
+EXPORT_COLUMNS = ("x0", "x1", "v0", "v1", "mass", "volume", "pressure", "s00", "s01", "s10",
+                  "s11", "plastic_strain", "J", "active", "volumetric_strain")
 
 
 class SimulationUnstable(RuntimeError):
@@ -293,13 +299,12 @@ class Simulation:
                                          DtLimit("viscous", _viscous_limit),
                                          DtLimit("drag", _drag_limit)]
         self.initial = self.diagnostics()
-        self.runaway.fill(1e30)
-        self.c_wave.from_numpy(self.wave_speeds.astype(self.np_fp))
         # a speed no sound run reaches: 100 x (wave speed + initial speeds + a fall across the box)
         self.speed_scale = float(self.max_speeds().max(initial=0.0)) + math.sqrt(
             2.0 * math.hypot(*scn.gravity) * max(self.size))
         self.runaway_speed = 100.0 * (self.wave_speeds + self.speed_scale) + 1e-12
-        self.runaway.from_numpy(self.runaway_speed.astype(self.np_fp))
+        self._set_speeds(self.wave_speeds.astype(self.np_fp),
+                         self.runaway_speed.astype(self.np_fp))
         self._cfl_dt = self._scan_kernel(scn.time.cfl * h)
         self._estimate_drag()
         # a geostatic start (initial.geostatic): the scene is handed out at rest, settled
@@ -359,7 +364,7 @@ class Simulation:
                         f"{str(exc).splitlines()[0]}; try a larger damping or ramp, or a "
                         f"smaller time.cfl") from exc
                 if t >= geo.ramp and (steps % 10 == 0 or t >= geo.duration * (1 - 1e-12)):
-                    speed = float(self.speed.to_numpy()[ids].max(initial=0.0))
+                    speed = float(self._phase_table()[ids, len(DIAG) + 3].max(initial=0.0))
                     if speed <= geo.speed:
                         break
         finally:
@@ -377,7 +382,7 @@ class Simulation:
         self.active.from_numpy(act)
         self._emit_pending = pending
         clamped = self.clamp_counts()
-        out_mass = self.outflow.to_numpy()[:, 0]
+        out_mass = self._phase_table()[:, len(DIAG)]
         self.clamped.fill(0)
         self.outflow.fill(0.0)
         self._cfl_dt = self._scan_kernel(cfl_h)
@@ -406,44 +411,78 @@ class Simulation:
             pid[a:b] = i
             act[a:b] = 1 if s.t_emit is None else (s.t_emit <= 0.0)
         f = self.np_fp
-        self.x.from_numpy(x.astype(f)); self.v.from_numpy(v.astype(f))
-        self.vol0.from_numpy(V0.astype(f)); self.mass.from_numpy(m.astype(f))
-        self.pid.from_numpy(pid); self.active.from_numpy(act)
         self._emit_pending: list[float] = []
+        te = np.full(cap, -1.0)
         if self.has_emit:
-            te = np.full(cap, -1.0)
             for i, s in enumerate(seeds):
                 if s.t_emit is not None:
                     te[self.offsets[i]:self.offsets[i + 1]] = np.where(s.t_emit > 0.0, s.t_emit,
                                                                        -1.0)
-            self.t_emit.from_numpy(te.astype(f))
             self._emit_pending = sorted(set(float(t) for t in te if t > 0.0))
-        self.J.fill(1.0)
-        if self.has_hyper:
-            self.F.from_numpy(np.broadcast_to(np.eye(2), (cap, 2, 2)).astype(f))
-        for f in (self.C, self.eps_v, self.eps_vp, self.xi, self.tau, self.pressure, self.sigma):
-            f.fill(0.0)
+        # every particle array in one kernel (a field written from numpy, or filled, compiles
+        # a kernel of its own; fields start at zero, so the zero ones are not written)
+        self._init_particles(np.ascontiguousarray(np.hstack([x, v, V0[:, None], m[:, None],
+                                                             te[:, None]]).astype(f)),
+                             np.ascontiguousarray(np.stack([pid, act], axis=1)))
+        real = np.zeros((self.nphase, len(PHASE_REALS)))
+        ints = np.zeros((self.nphase, len(PHASE_INTS)), dtype=np.int32)
         for i, ph in enumerate(scn.phases):
             mat = ph.material
             alpha, k, beta = drucker_prager(mat.friction_angle, mat.cohesion, mat.dilatancy_angle)
-            self.mat_K[i] = mat.bulk_modulus
-            self.mat_G[i] = mat.shear_modulus
-            self.mat_lam[i] = lame_lambda(mat)
-            self.mat_mu[i] = mat.viscosity
-            self.mat_alpha[i], self.mat_k[i], self.mat_beta[i] = alpha, k, beta
-            self.mat_model[i] = MODEL_CODES[mat.model]
-            self.mat_cut[i] = int(mat.model == "fluid" and mat.tension_cutoff)
-            self.fixed[i] = int(ph.fixed)
-            self.phase_n[i] = ph.porosity
-            self.pore_fluid[i] = int(i in self.pore_fluid_ids)
+            real[i] = (mat.bulk_modulus, mat.shear_modulus, lame_lambda(mat), mat.viscosity,
+                       alpha, k, beta, ph.porosity)
+            ints[i] = (MODEL_CODES[mat.model], int(mat.model == "fluid" and mat.tension_cutoff),
+                       int(ph.fixed), int(i in self.pore_fluid_ids))
+        g = scn.gravity
+        self._init_phases(real.astype(f), ints, scn.numerics.flip_ratio, scn.numerics.damping,
+                          float(g[0]), float(g[1]))
         if self.has_surcharge:
             self._load_surcharge(seeds)
-        self.flip_ratio[None] = scn.numerics.flip_ratio
         self._set_al_beta(scn.anti_locking_stabilization)
-        self.damping[None] = scn.numerics.damping
-        self.gravity[None] = scn.gravity
-        self.outflow.fill(0.0)
-        self.clamped.fill(0)
+
+    @ti.kernel
+    def _init_particles(self, real: ti.types.ndarray(), ints: ti.types.ndarray()):
+        """real: (cap, 7) x, v, V0, m, t_emit; ints: (cap, 2) phase, active."""
+        for p in range(real.shape[0]):
+            self.x[p] = ti.Vector([real[p, 0], real[p, 1]])
+            self.v[p] = ti.Vector([real[p, 2], real[p, 3]])
+            self.vol0[p] = real[p, 4]
+            self.mass[p] = real[p, 5]
+            self.pid[p] = ints[p, 0]
+            self.active[p] = ints[p, 1]
+            self.J[p] = 1.0
+            if ti.static(self.has_emit):
+                self.t_emit[p] = real[p, 6]
+            if ti.static(self.has_hyper):
+                self.F[p] = ti.Matrix.identity(self.fp, 2)
+
+    @ti.kernel
+    def _set_speeds(self, c: ti.types.ndarray(), runaway: ti.types.ndarray()):
+        """Per phase the wave speed (the CFL step's) and the speed that counts as a blow-up."""
+        for i in range(c.shape[0]):
+            self.c_wave[i] = c[i]
+            self.runaway[i] = runaway[i]
+
+    @ti.kernel
+    def _init_phases(self, real: ti.types.ndarray(), ints: ti.types.ndarray(), flip: ti.f64,
+                     damping: ti.f64, gx: ti.f64, gy: ti.f64):
+        """Per phase the material (PHASE_REALS, PHASE_INTS); the scene's 0-D coefficients."""
+        for i in range(real.shape[0]):
+            self.mat_K[i] = real[i, 0]
+            self.mat_G[i] = real[i, 1]
+            self.mat_lam[i] = real[i, 2]
+            self.mat_mu[i] = real[i, 3]
+            self.mat_alpha[i] = real[i, 4]
+            self.mat_k[i] = real[i, 5]
+            self.mat_beta[i] = real[i, 6]
+            self.phase_n[i] = real[i, 7]
+            self.mat_model[i] = ints[i, 0]
+            self.mat_cut[i] = ints[i, 1]
+            self.fixed[i] = ints[i, 2]
+            self.pore_fluid[i] = ints[i, 3]
+        self.flip_ratio[None] = ti.cast(flip, self.fp)
+        self.damping[None] = ti.cast(damping, self.fp)
+        self.gravity[None] = ti.Vector([gx, gy], self.fp)
 
     def _porosity_at(self, x: np.ndarray) -> np.ndarray:
         """The porosity at points, from the porous phases' bodies (1 outside them)."""
@@ -514,24 +553,52 @@ class Simulation:
         op = self.side_open
         ix = ia.node_integrals_1d(self.shape, self.nx, self.h, lp, PAD, op[0], op[1])
         iy = ia.node_integrals_1d(self.shape, self.ny, self.h, lp, PAD, op[2], op[3])
-        self.node_int.from_numpy(np.outer(ix, iy).astype(self.np_fp))
         table = np.full((self.nphase, self.nphase), -1, dtype=np.int32)
         for k, (a, b) in enumerate(self.pairs):
             table[a, b] = table[b, a] = k
-        self.pair_of.from_numpy(table)
-        self.pair_a.from_numpy(np.array([a for a, _ in self.pairs], dtype=np.int32))
-        self.pair_b.from_numpy(np.array([b for _, b in self.pairs], dtype=np.int32))
-        self._set_mu(ia.drag_coefficients(scn, self.scheme))
-        for i, ph in enumerate(scn.phases):
-            self.m_min[i] = 0.01 * ph.material.density * (1.0 - ph.porosity) * self.h ** 2
+        m_min = [0.01 * ph.material.density * (1.0 - ph.porosity) * self.h ** 2
+                 for ph in scn.phases]
         kc = scn.interaction.constraint_modulus
-        self.kc[None] = kc if kc is not None else max(
+        kc = kc if kc is not None else max(
             [ph.material.bulk_modulus for ph in scn.phases if not ph.fixed] or [1.0])
-        self.drag_rate[None] = 0.0
+        self._init_pairs(np.outer(ix, iy).astype(self.np_fp), table,
+                         np.array(self.pairs, dtype=np.int32).reshape(-1, 2),
+                         np.array(m_min, dtype=self.np_fp), kc)
+        self._set_mu(ia.drag_coefficients(scn, self.scheme))
+
+    @ti.kernel
+    def _init_pairs(self, node_int: ti.types.ndarray(), pair_of: ti.types.ndarray(),
+                    pairs: ti.types.ndarray(), m_min: ti.types.ndarray(), kc: ti.f64):
+        """The interaction's tables in one kernel (_load_interaction)."""
+        for i, j in ti.ndrange(node_int.shape[0], node_int.shape[1]):
+            self.node_int[i, j] = node_int[i, j]
+        for a, b in ti.ndrange(pair_of.shape[0], pair_of.shape[1]):
+            self.pair_of[a, b] = pair_of[a, b]
+        for k in range(pairs.shape[0]):
+            self.pair_a[k] = pairs[k, 0]
+            self.pair_b[k] = pairs[k, 1]
+        for i in range(m_min.shape[0]):
+            self.m_min[i] = m_min[i]
+        self.kc[None] = ti.cast(kc, self.fp)
 
     def _set_mu(self, mus):
         self.mu_values = np.asarray(mus, dtype=float)
-        self.mu.from_numpy(self.mu_values.astype(self.np_fp))
+        self._write_coefficients()
+
+    def _write_coefficients(self):
+        """mu (per pair) and al_beta (per phase) in one kernel: either may change between steps."""
+        mu = getattr(self, "mu_values", None)
+        mu = mu if mu is not None and len(mu) else np.zeros(1)    # (a placeholder: one phase)
+        self._set_coefficients(np.ascontiguousarray(mu, dtype=self.np_fp),
+                               np.ascontiguousarray(self.al_beta_values, dtype=self.np_fp))
+
+    @ti.kernel
+    def _set_coefficients(self, mu: ti.types.ndarray(), beta: ti.types.ndarray()):
+        if ti.static(self.multiphase):
+            for k in range(mu.shape[0]):
+                self.mu[k] = mu[k]
+        for i in range(beta.shape[0]):
+            self.al_beta[i] = beta[i]
 
     # --- the effects this scene compiles (summary.json lists them) ----------------------
     @property
@@ -618,9 +685,10 @@ class Simulation:
         and elastoplastic materials (no tangent shear stiffness at yield). An elastic solid's
         shear stiffness holds them, and any own share there brings the locking back (a
         cantilever at nu = 0.499 with 0.05: 0.75 of the beam-theory deflection)."""
-        self.al_beta.from_numpy(np.array(
+        self.al_beta_values = np.array(
             [beta if ph.material.model in ("fluid", "elastoplastic") else 0.0
-             for ph in self.scenario.phases], dtype=self.np_fp))
+             for ph in self.scenario.phases])
+        self._write_coefficients()
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
@@ -1920,7 +1988,7 @@ class Simulation:
 
     def max_speeds(self) -> np.ndarray:
         self._scan_kernel(1.0)
-        return self.speed.to_numpy()
+        return self._phase_table()[:, len(DIAG) + 3].copy()
 
     def choose_dt(self) -> StepInfo:
         """The step: the scene's fixed dt, or the smallest of the registered limits."""
@@ -1988,8 +2056,8 @@ class Simulation:
         """Per phase: mass, momentum, mass-averaged velocity, kinetic energy, count, outflow."""
         self._check_alive()
         self._diagnose()
-        d = self.diag.to_numpy()
-        out = self.outflow.to_numpy()
+        t = self._phase_table()
+        d, out = t[:, :len(DIAG)], t[:, len(DIAG):len(DIAG) + 3]
         res = {}
         for i, name in enumerate(self.phase_names):
             m = d[i, 0]
@@ -2001,8 +2069,27 @@ class Simulation:
             }
         return res
 
+    def _phase_table(self) -> np.ndarray:
+        """Per phase, in one kernel (a to_numpy per field would compile a kernel per field):
+        diag (DIAG), outflow (mass, px, py), speed, bad, clamped."""
+        t = np.zeros((self.nphase, len(DIAG) + 6), dtype=self.np_fp)
+        self._read_phases(t)
+        return t
+
+    @ti.kernel
+    def _read_phases(self, t: ti.types.ndarray()):
+        nd = ti.static(len(DIAG))
+        for ph in range(t.shape[0]):
+            for k in ti.static(range(nd)):
+                t[ph, k] = self.diag[ph, k]
+            for k in ti.static(range(3)):
+                t[ph, nd + k] = self.outflow[ph, k]
+            t[ph, nd + 3] = self.speed[ph]
+            t[ph, nd + 4] = ti.cast(self.bad[ph], self.fp)
+            t[ph, nd + 5] = ti.cast(self.clamped[ph], self.fp)
+
     def clamp_counts(self) -> dict[str, int]:
-        c = self.clamped.to_numpy()
+        c = self._phase_table()[:, len(DIAG) + 5]
         return {name: int(c[i]) for i, name in enumerate(self.phase_names)}
 
     PARTICLE_ARRAYS = ("x", "v", "mass", "volume", "pressure", "stress", "plastic_strain", "J",
@@ -2015,22 +2102,50 @@ class Simulation:
         self._check_alive()
         i = phase if isinstance(phase, int) else self.phase_names.index(phase)
         a, b = int(self.offsets[i]), int(self.offsets[i + 1])
-        act = self.active.to_numpy()[a:b].astype(bool)
+        # one kernel copies every particle array of the phase (a to_numpy per field would
+        # compile a kernel per field)
+        out = np.zeros((b - a, len(EXPORT_COLUMNS)), dtype=self.np_fp)
+        if b > a:
+            self._export_particles(out, a)
+        col = {name: k for k, name in enumerate(EXPORT_COLUMNS)}
+        act = out[:, col["active"]] == 1
         keep = slice(None) if include_inactive else act
         read = {
-            "x": lambda: self.x.to_numpy()[a:b], "v": lambda: self.v.to_numpy()[a:b],
-            "mass": lambda: self.mass.to_numpy()[a:b],
-            "volume": lambda: (self.vol0.to_numpy() * self.J.to_numpy())[a:b],
-            "pressure": lambda: self.pressure.to_numpy()[a:b],
-            "stress": lambda: self.sigma.to_numpy()[a:b],
-            "plastic_strain": lambda: self.xi.to_numpy()[a:b],
-            "J": lambda: self.J.to_numpy()[a:b], "active": lambda: act,
+            "x": lambda: out[:, 0:2], "v": lambda: out[:, 2:4],
+            "mass": lambda: out[:, col["mass"]],
+            "volume": lambda: out[:, col["volume"]],
+            "pressure": lambda: out[:, col["pressure"]],
+            "stress": lambda: out[:, col["s00"]:col["s11"] + 1].reshape(-1, 2, 2),
+            "plastic_strain": lambda: out[:, col["plastic_strain"]],
+            "J": lambda: out[:, col["J"]], "active": lambda: act,
             # the elastic volumetric strain eps_v - eps_vp (expansion positive): a fluid's
             # pressure measure, p = -K e (with tension_cutoff, its expansion is pore space the
             # fluid holds unfilled); not in PARTICLE_ARRAYS, so snapshots do not carry it
-            "volumetric_strain": lambda: (self.eps_v.to_numpy() - self.eps_vp.to_numpy())[a:b],
+            "volumetric_strain": lambda: out[:, col["volumetric_strain"]],
         }
-        return {k: read[k]()[keep] for k in fields}
+        return {k: np.array(read[k]()[keep]) for k in fields}
+
+    @ti.kernel
+    def _export_particles(self, out: ti.types.ndarray(), a: ti.i32):
+        """Particles a .. a + len(out) into out's EXPORT_COLUMNS."""
+        for r in range(out.shape[0]):
+            p = a + r
+            out[r, 0] = self.x[p][0]
+            out[r, 1] = self.x[p][1]
+            out[r, 2] = self.v[p][0]
+            out[r, 3] = self.v[p][1]
+            out[r, 4] = self.mass[p]
+            out[r, 5] = self.vol0[p] * self.J[p]
+            out[r, 6] = self.pressure[p]
+            s = self.sigma[p]
+            out[r, 7] = s[0, 0]
+            out[r, 8] = s[0, 1]
+            out[r, 9] = s[1, 0]
+            out[r, 10] = s[1, 1]
+            out[r, 11] = self.xi[p]
+            out[r, 12] = self.J[p]
+            out[r, 13] = ti.cast(self.active[p], self.fp)
+            out[r, 14] = self.eps_v[p] - self.eps_vp[p]
 
     def nodal(self, phase: str | int, ghosts: bool = False) -> dict[str, np.ndarray]:
         """One phase's nodal fields of the last step on the (nx+1) x (ny+1) nodes of the box (or
@@ -2039,16 +2154,33 @@ class Simulation:
         i = phase if isinstance(phase, int) else self.phase_names.index(phase)
         sl = (i, slice(None), slice(None)) if ghosts else (
             i, slice(PAD, PAD + self.nx + 1), slice(PAD, PAD + self.ny + 1))
-        out = {"mass": self.gm.to_numpy()[sl], "velocity": self.gv.to_numpy()[sl]}
+        g = np.zeros(self.gm.shape[1:] + (6,), dtype=self.np_fp)
+        self._export_nodal(g, i)
+        out = {"mass": g[..., 0][sl[1:]], "velocity": g[..., 1:3][sl[1:]]}
         if self.multiphase:
-            vint = self.node_int.to_numpy()
-            with np.errstate(divide="ignore", invalid="ignore"):
-                phi = np.where(vint > 0, self.gvol.to_numpy()[i] / vint, 0.0)
-            if i in self.pore_fluid_ids:      # a pore fluid's share of the pore space
-                phi = phi * self.gn.to_numpy()
-            out["phi"] = phi[sl[1:]]
-            out["drag_force"] = self.gdrag.to_numpy()[sl]
-        return out
+            out["phi"] = g[..., 3][sl[1:]]
+            out["drag_force"] = g[..., 4:6][sl[1:]]
+        return {k: np.array(v) for k, v in out.items()}
+
+    @ti.kernel
+    def _export_nodal(self, g: ti.types.ndarray(), ph: ti.i32):
+        """One phase's nodes into g[i, j]: mass, velocity, and with several phases the volume
+        fraction (a pore fluid's share of the pore space) and the interaction force."""
+        for i, j in ti.ndrange(g.shape[0], g.shape[1]):
+            g[i, j, 0] = self.gm[ph, i, j]
+            g[i, j, 1] = self.gv[ph, i, j][0]
+            g[i, j, 2] = self.gv[ph, i, j][1]
+            if ti.static(self.multiphase):
+                vint = self.node_int[i, j]
+                phi = ti.cast(0.0, self.fp)
+                if vint > 0:
+                    phi = self.gvol[ph, i, j] / vint
+                if ti.static(self.pore_mode):
+                    if self.pore_fluid[ph] == 1:
+                        phi *= self.gn[i, j]
+                g[i, j, 3] = phi
+                g[i, j, 4] = self.gdrag[ph, i, j][0]
+                g[i, j, 5] = self.gdrag[ph, i, j][1]
 
     def saturation(self) -> np.ndarray:
         """Nodal saturation s = sum of the phases' volume fractions (box nodes, last step)."""
@@ -2066,7 +2198,7 @@ def _unstable(sim: Simulation, dt: float) -> SimulationUnstable:
     step and time; what went wrong, counted from the particles; the time-step limits of the
     state the step started from that dt broke (none when dt kept to them all); and a step
     that would be stable."""
-    i = int(np.argmax(sim.bad.to_numpy()))
+    i = int(np.argmax(sim._phase_table()[:, len(DIAG) + 4]))
     name = sim.phase_names[i]
     a, b = int(sim.offsets[i]), int(sim.offsets[i + 1])
     act = sim.active.to_numpy()[a:b] == 1
