@@ -564,6 +564,8 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
     record = {
         "quick": quick, "arch": arch, "sizes": list(sizes), "only": list(only or GROUPS),
         "threads": os.environ.get("SANDBOX_THREADS") or os.cpu_count(),
+        # Taichi's opt_level when SANDBOX_OPT_LEVEL sets it (the tests' 0 steps slower)
+        "opt_level": os.environ.get("SANDBOX_OPT_LEVEL", "default"),
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "cpus": os.cpu_count(), "python": platform.python_version(),
                     "taichi": ".".join(map(str, ti.__version__))},

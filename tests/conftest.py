@@ -10,6 +10,12 @@ if os.environ.get("PYTEST_XDIST_WORKER") and "SANDBOX_THREADS" not in os.environ
     _workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
     os.environ["SANDBOX_THREADS"] = str(max(1, (os.cpu_count() or 1) // max(1, _workers)))
 
+# The suite is compile-bound (most tests build a scene variant and take a few steps): Taichi's
+# opt_level 0 compiles a scene's step kernel in half the time or less (filter_stone 3.3 s of
+# CPU against 10.4 s) and steps about 20% slower; the runs a user makes, and the bench, keep
+# Taichi's default. The sandbox commands the tests start inherit it.
+os.environ.setdefault("SANDBOX_OPT_LEVEL", "0")
+
 from sandbox.scenario import scenario_from_dict
 
 BASE = {
