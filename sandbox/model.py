@@ -167,6 +167,10 @@ class Phase:
     porosity: float = 0.0
     surcharge: Surcharge | None = None
     emit: Emit | None = None
+    # the phase's own seeding density (particles per cell and direction); None: numerics'.
+    # Pore water spreads by 1/n as it enters a stone: 2 x 2 leaves it 0.8 a cell and
+    # direction there, too few to resolve its flow (engine/docs/seepage.md)
+    particles_per_cell: int | None = None
 
 
 @dataclass(frozen=True)
@@ -245,6 +249,18 @@ class Scenario:
             if p.name == name:
                 return p
         raise KeyError(name)
+
+    def particles_per_cell(self, phase: "Phase | str | int") -> int:
+        """A phase's seeding density: its own particles_per_cell, else numerics'."""
+        if isinstance(phase, str):
+            phase = self.phase(phase)
+        elif isinstance(phase, int):
+            phase = self.phases[phase]
+        return phase.particles_per_cell or self.numerics.particles_per_cell
+
+    def spacing(self, phase: "Phase | str | int") -> float:
+        """A phase's particle lattice spacing d_p = h / its particles_per_cell."""
+        return self.domain.h / self.particles_per_cell(phase)
 
     def walls(self) -> dict[str, tuple[str, ...]]:
         """side -> the kind each phase meets there, in phase order (see wall_kind)."""

@@ -229,7 +229,7 @@ class SurgeFront(Observer):
         x0, _, x1, _ = ph.bodies[0].bbox()
         self.a = float(params.get("width") or (x1 - x0))
         self.g = float(np.linalg.norm(sim.scenario.gravity))
-        self.half = 0.5 * sim.h / sim.scenario.numerics.particles_per_cell
+        self.half = 0.5 * sim.scenario.spacing(self.phase)
         lag = params.get("gate_lag")
         self.lag = float(self.GATE_LAG if lag is None else lag)
         self.T, self.Z = [], []
@@ -525,7 +525,7 @@ class SeepageField:
         self.g = float(np.linalg.norm(scn.gravity))
         self.z0, self.z1 = _bottom(s), _top(s)
         self.scale = self.rho * self.g * (_top(f) - self.z1)
-        self.half = 0.5 * sim.h / scn.numerics.particles_per_cell
+        self.half = 0.5 * scn.spacing(fluid)
         self.W, self.cols = scn.domain.size[0], scn.domain.cells[0]
         self.cell = sim.h
         self.t, self.out, self.depth, self.err = [], [], [], []
@@ -727,7 +727,7 @@ class Consolidation(Observer):
         self.B = (1.0 / self.E_oed) / S
         self.targets = [tv * self.H ** 2 / self.cv for tv in self.TV]
         x = sim.particles(self.soil, fields=("x",))["x"]
-        dp = sim.h / scn.numerics.particles_per_cell
+        dp = scn.spacing(self.soil)
         self.top_rows = x[:, 1] > x[:, 1].max() - 0.5 * dp
         self.top0 = float(x[self.top_rows, 1].mean())
         self.errors, self.scatter, self.settle = {}, {}, None
@@ -842,7 +842,7 @@ class Cantilever(Observer):
         G = ph.material.shear_modulus
         self.reference = self.euler_bernoulli + q * L ** 2 / (2 * self.KAPPA * G * t)
         x = sim.particles(self.phase, fields=("x",))["x"]
-        dp = sim.h / scn.numerics.particles_per_cell
+        dp = scn.spacing(self.phase)
         self.tip = x[:, 0] > x[:, 0].max() - 0.5 * dp
         self.y_tip0 = float(x[self.tip, 1].mean())
 

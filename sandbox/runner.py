@@ -298,7 +298,7 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     warnings += [f"phase '{name}': {n} particle step(s) held inside a closed side of the box"
                  for name, n in clamped.items() if n > 0]
     warnings += [f"phase '{name}': its bodies hold no lattice site at this resolution (lattice "
-                 f"spacing {scn.domain.h / scn.numerics.particles_per_cell:.4g}); it has no "
+                 f"spacing {scn.spacing(name):.4g}); it has no "
                  f"particles" for name, n in zip(sim.phase_names, sim.counts) if n == 0]
     summary = {
         "name": scn.name,

@@ -652,7 +652,24 @@ class _Validator:
         self.bodies_inside(out.get("domain"), out.get("phases"))
         self.boundary_phases(out.get("boundaries"))
         self.coupling_porosities(out.get("phases"), out.get("interaction"))
+        self.phase_seeding(out.get("numerics"), out.get("phases"))
         return out
+
+    def phase_seeding(self, numerics: Any, phases: Any) -> None:
+        """A phase's own particles_per_cell needs a stencil that does not depend on the
+        particle's size: GIMP's half-width h / (2 ppc) is one for the whole grid."""
+        if not isinstance(numerics, dict) or not isinstance(phases, list):
+            return
+        shape, ppc = numerics.get("shape"), numerics.get("particles_per_cell")
+        if shape != "gimp" or not isinstance(ppc, int):
+            return
+        for i, ph in enumerate(phases):
+            own = ph.get("particles_per_cell") if isinstance(ph, dict) else None
+            if isinstance(own, int) and own != ppc:
+                self.error(f"phases[{i}].particles_per_cell",
+                           f"expected {ppc} (numerics.particles_per_cell) under numerics.shape "
+                           f"gimp, whose particle half-width is one for all phases, found "
+                           f"{own}; use shape linear or quadratic for a phase seeded apart")
 
     def domain(self, path: str, value: Any) -> Any:
         out = self.fields(path, value, _DOMAIN)
@@ -807,6 +824,8 @@ class _Validator:
                                             "(starting with a letter or '_')"), REQUIRED),
             "fixed": (_Bool(), False),
             "porosity": (_Number(0, 1, hi_open=True), 0.0),
+            # its own seeding density; None: numerics.particles_per_cell (model.Phase)
+            "particles_per_cell": (_Maybe(_Integer(1, 8)), None),
             "surcharge": (_Section("a mapping with pressure (and ramp)", "surcharge"), None),
             "emit": (_Section("a mapping with every and end (and start)", "emit"), None),
             "material": (_Section("a mapping with model, density, bulk_modulus, ...",
@@ -1128,8 +1147,11 @@ class _Validator:
                           f"{mat['bulk_modulus'] / shear:.3g}) gains energy without damping "
                           f"(+52% over 1 s at K/G = 500, x36 at 1e4 on linear hats); use "
                           f"anti_locking_method bbar (its energy-consistent form) or jbar")
-            if mat["model"] == "fluid" and ppc == 1 and any(g != 0 for g in r["gravity"]):
-                self.warn("numerics.particles_per_cell",
+            own = ph.get("particles_per_cell")
+            if (mat["model"] == "fluid" and (own or ppc) == 1
+                    and any(g != 0 for g in r["gravity"])):
+                self.warn(f"phases[{i}].particles_per_cell" if own else
+                          "numerics.particles_per_cell",
                           f"one particle per cell lets a fluid (phases[{i}], {ph['name']!r}) "
                           f"compact under its own weight (a water column 0.5 m tall sank 72 mm "
                           f"in 0.4 s at 64 x 64 cells, 99 mm in 1 s at 32 x 32, where its "
@@ -1248,7 +1270,7 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
     phases = tuple(
         Phase(name=p["name"], material=Material(**p["material"]),
               bodies=tuple(_make_body(b) for b in p["bodies"]), fixed=p["fixed"],
-              porosity=p["porosity"],
+              porosity=p["porosity"], particles_per_cell=p["particles_per_cell"],
               surcharge=Surcharge(**p["surcharge"]) if p["surcharge"] else None,
               emit=Emit(**p["emit"]) if p["emit"] else None)
         for p in r["phases"])

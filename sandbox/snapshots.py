@@ -122,7 +122,6 @@ def _settings(sim) -> dict:
 def scene_meta(sim, render: dict | None = None) -> dict:
     """The part of every snapshot's meta that does not change while the scene runs."""
     scn = sim.scenario
-    spacing = scn.domain.h / scn.numerics.particles_per_cell
     models = [ph.material.model for ph in scn.phases]
     colors = phase_colors(models)
     return {
@@ -133,7 +132,7 @@ def scene_meta(sim, render: dict | None = None) -> dict:
         "boundaries": dict(scn.boundaries),
         "phases": [{"name": ph.name, "model": ph.material.model, "fixed": bool(ph.fixed),
                     "porosity": ph.porosity, "density": ph.material.density,
-                    "color": list(c), "spacing": spacing}
+                    "color": list(c), "spacing": scn.spacing(ph)}
                    for ph, c in zip(scn.phases, colors)],
         "ranges": default_ranges(sim),
         "render": dict(render or {}),

@@ -248,6 +248,21 @@ def test_seeded_volume_matches_the_body(make_scenario, body, area):
     assert s.volume.sum() == pytest.approx(area, rel=0.01)
 
 
+def test_a_phase_seeded_at_its_own_density(make_scenario):
+    """phases[].particles_per_cell: that phase's lattice is h / 4 (16 particles a cell, each
+    V0 = d_p^2, the same volume and mass in all), the other phase keeps numerics' 2 x 2."""
+    two = make_scenario(phases=[
+        {"name": "a", "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
+         "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [0.25, 0.25]}]},
+        {"name": "b", "particles_per_cell": 4,
+         "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
+         "bodies": [{"shape": "box", "min": [0.5, 0.5], "max": [0.75, 0.75]}]}])
+    a, b = seed_phase(two, 0), seed_phase(two, 1)
+    assert len(a.x) == 4 * 4 * 4 and len(b.x) == 16 * 4 * 4      # a 4 x 4-cell box each
+    assert a.volume.sum() == pytest.approx(b.volume.sum(), rel=1e-12)
+    assert np.allclose(np.unique(b.x[:, 0]) % (1 / 64), 1 / 128)   # d_p = h / 4, centred
+
+
 def test_drucker_prager_return_lands_on_the_yield_surface():
     runtime.ensure("cpu", "f64")
     rm = make_return_mapping(ti.f64)

@@ -215,6 +215,26 @@ def test_apic_only_on_splines():
                            "or gimp"), line
 
 
+def test_a_phase_may_seed_its_own_particles_per_cell():
+    """phases[].particles_per_cell overrides numerics' for that phase alone (the seepage
+    scenes' pore water); GIMP's one particle half-width refuses a phase seeded apart."""
+    sc = load_scenario_text(VALID, "x.yaml", ["phases.water.particles_per_cell=4"])
+    assert sc.phase("water").particles_per_cell == 4 and sc.particles_per_cell("water") == 4
+    assert sc.numerics.particles_per_cell == 2 and sc.spacing("water") == pytest.approx(0.025)
+    assert load_scenario_text(VALID, "x.yaml").particles_per_cell(0) == 2
+    with pytest.raises(ScenarioError) as info:
+        load_scenario_text(VALID, "x.yaml", ["numerics.shape=gimp",
+                                             "phases.water.particles_per_cell=4"])
+    (line,) = info.value.errors
+    assert line.startswith("x.yaml: --set phases.water.particles_per_cell=4: expected 2 "
+                           "(numerics.particles_per_cell) under numerics.shape gimp"), line
+    assert load_scenario_text(VALID, "x.yaml", ["numerics.shape=gimp",
+                                                "phases.water.particles_per_cell=2"])
+    # one particle per cell of a fluid is warned about where it is set
+    (w,) = load_scenario_text(VALID, "x.yaml", ["phases.water.particles_per_cell=1"]).warnings
+    assert "phases.water.particles_per_cell=1: one particle per cell lets a fluid" in w, w
+
+
 def test_warnings_name_what_works():
     """Combinations that run but are known to go wrong (tests/test_stress.py) load with a
     warning each, in the errors' form (file, key path), naming what works; the shipped
@@ -788,6 +808,8 @@ BAD_EXPECTED = {
                                   "hydraulic_conductivity and porosity (not both), found drag "
                                   "together with hydraulic_conductivity and porosity",
     "phase_porosity_out_of_range": "phases[0].porosity: expected a number in [0, 1), found 1.0",
+    "phase_particles_per_cell_out_of_range": "phases[0].particles_per_cell: expected an "
+                                             "integer from 1 to 8, found 0",
     "drag_relaxation_same_phase": "metrics.drag_relaxation.beta: expected a phase other than "
                                   "alpha ('water'), found 'water'",
     "geostatic_unknown_phase": "initial.geostatic.phases[0]: expected the name of a phase "

@@ -1,6 +1,7 @@
 """Deterministic particle seeding from bodies, with numpy (architecture.md: no ti.random here).
 
-Particles sit on a lattice of spacing d_p = h / particles_per_cell aligned with the grid; each
+Particles sit on a lattice of spacing d_p = h / particles_per_cell (the phase's own, else
+numerics') aligned with the grid; each
 stands for its d_p x d_p lattice cell (V0 = d_p^2, unit thickness). A phase is the union of its
 bodies; where bodies of one phase overlap, the first one's velocity wins. `seed_jitter` moves each
 particle by up to that fraction of d_p in each direction, from a fixed seed per phase.
@@ -61,7 +62,7 @@ class Seeded:
 def seed_phase(scn: Scenario, phase_index: int) -> Seeded:
     phase = scn.phases[phase_index]
     h = scn.domain.h
-    ppc = scn.numerics.particles_per_cell
+    ppc = scn.particles_per_cell(phase)      # the phase's own, else numerics'
     dp = h / ppc
     nx, ny = scn.domain.cells
     # only the lattice rows and columns that the phase's bounding box touches

@@ -460,10 +460,10 @@ class Simulation:
         """A surcharge presses on the topmost particle of each lattice column of its phase: a
         force pressure x d_p each (unit thickness), ramped in time by load_scale."""
         f = np.zeros((max(self.n, 1), 2))
-        dp = self.h / self.scenario.numerics.particles_per_cell
         for i, (ph, s) in enumerate(zip(self.scenario.phases, seeds)):
             if ph.surcharge is None or ph.fixed or not len(s.x):
                 continue
+            dp = self.scenario.spacing(ph)
             col = np.floor(s.lattice[:, 0] / dp).astype(np.int64)
             top = {}
             for k, (c, y) in enumerate(zip(col, s.lattice[:, 1])):

@@ -1,0 +1,10 @@
+# Mistake: a phase seeded at 0 particles per cell (its own seeding density is 1 to 8).
+name: bad_example
+domain: {size: [2.0, 1.0], cells: [20, 10]}
+time: {end: 0.5}
+phases:
+  - name: water
+    particles_per_cell: 0
+    material: {model: fluid, density: 1000, bulk_modulus: 2.0e6}
+    bodies:
+      - {shape: box, min: [0.0, 0.0], max: [1.0, 0.5]}
