@@ -65,7 +65,8 @@ class Locking(Lesson):
         stiff = ctx.compare("leveling", "leveling", OFF_ON,
                             ctx.pick([], ["time.end=3"]))
         water = ctx.compare("water_pure_average", "leveling_water", OFF_ON,
-                            ["anti_locking_stabilization=0", ctx.pick("time.end=4",
+                            ["anti_locking_method=cell", "anti_locking_stabilization=0",
+                             ctx.pick("time.end=4",
                                                                       "time.end=3")])
         m = {}
         for key, cmp, names in (("cantilever", beam, ("tip_deflection_ratio", "residual_speed")),

@@ -26,9 +26,10 @@ TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
 MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
 SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
-ANTI_LOCKING = ("none", "cell_average", "jbar", "smoothed", "bbar")
-# cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average
-ANTI_LOCKING_METHODS = ("cell", "jbar", "smooth", "bbar")
+ANTI_LOCKING = ("none", "auto", "cell_average", "jbar", "smoothed", "bbar")
+# cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average; auto (the
+# default) per phase: smooth for a fluid (its pressure noise), cell for every other phase
+ANTI_LOCKING_METHODS = ("auto", "cell", "jbar", "smooth", "bbar")
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")
@@ -229,12 +230,13 @@ class Scenario:
     boundaries: Mapping[str, str | Mapping[str, str]]
     phases: tuple[Phase, ...]
     interaction: Interaction
-    anti_locking: str          # the method in use: none, cell_average or jbar
+    anti_locking: str          # the method in use: none, auto, cell_average, jbar, ...
     render: Render
     metrics: Mapping[str, Mapping[str, Any]]
     source: str = "<memory>"             # the file it came from (for messages)
-    # the method anti_locking: true turns on (and a live switch to true): cell_average or jbar
-    anti_locking_method: str = "cell_average"
+    # the method anti_locking: true turns on (and a live switch to true): auto (per phase:
+    # smoothed for fluids, cell_average for the others), cell_average, jbar, smoothed or bbar
+    anti_locking_method: str = "auto"
     # the particle's own share of its volumetric strain under anti-locking, in fluids and
     # elastoplastic phases (0: the pure average of the seed)
     anti_locking_stabilization: float = 0.3

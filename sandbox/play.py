@@ -231,8 +231,8 @@ class Controller:
             self._set("anti_locking", on)
             self.say(f"anti_locking {self.sim.anti_locking}")
         elif k == "m":
-            method = {"cell_average": "jbar", "jbar": "smooth",
-                      "smoothed": "bbar"}.get(self.sim.al_method, "cell")
+            method = {"auto": "cell", "cell_average": "jbar", "jbar": "smooth",
+                      "smoothed": "bbar"}.get(self.sim.al_method, "auto")
             self._set("anti_locking_method", method)
             self.say(f"anti_locking_method {self.sim.al_method}"
                      + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)"))

@@ -554,7 +554,7 @@ _TOP = {
     "initial": (_Section("a mapping with geostatic", "initial"), None),
     "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
                               "anti_locking"), False),
-    "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS), "cell"),
+    "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS), "auto"),
     "anti_locking_stabilization": (_Number(0, 1), 0.3),
     "render": (_Section("a mapping", "render"), None),
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
@@ -1138,7 +1138,7 @@ class _Validator:
             if ph["fixed"]:
                 continue
             shear = mat.get("shear_modulus", 0.0)
-            if (method == "cell_average" and mat["model"] == "elastic" and shear > 0
+            if (method in ("cell_average", "auto") and mat["model"] == "elastic" and shear > 0
                     and mat["bulk_modulus"] / shear >= CELL_GAIN_KG
                     and r["numerics"]["damping"] == 0):
                 self.warn("anti_locking_method",
@@ -1249,7 +1249,8 @@ def _make_body(d: Mapping[str, Any]) -> Body:
                 velocity=tuple(d.get("velocity", (0.0, 0.0))))
 
 
-_METHOD = {"cell": "cell_average", "jbar": "jbar", "smooth": "smoothed", "bbar": "bbar"}
+_METHOD = {"auto": "auto", "cell": "cell_average", "jbar": "jbar", "smooth": "smoothed",
+           "bbar": "bbar"}
 
 
 def _anti_locking(value, method: str) -> str:

@@ -25,8 +25,11 @@ def _on(method):
 # -------------------------------------------------------------------------- keys and switches
 def test_keys_resolve_to_a_method():
     off = load_scenario("hydrostatic_column")
-    assert off.anti_locking == "none" and off.anti_locking_method == "cell_average"
-    assert load_scenario("hydrostatic_column", ["anti_locking=true"]).anti_locking == "cell_average"
+    assert off.anti_locking == "none" and off.anti_locking_method == "auto"
+    assert load_scenario("hydrostatic_column", ["anti_locking=true"]).anti_locking == "auto"
+    cell = load_scenario("hydrostatic_column", ["anti_locking=true", "anti_locking_method=cell"])
+    assert cell.anti_locking == "cell_average"
+    assert load_scenario("hydrostatic_column", ["anti_locking=smoothed"]).anti_locking == "smoothed"
     jb = load_scenario("hydrostatic_column", ["anti_locking=true", "anti_locking_method=jbar"])
     assert jb.anti_locking == "jbar"
     assert load_scenario("hydrostatic_column", ["anti_locking=jbar"]).anti_locking == "jbar"
@@ -41,7 +44,7 @@ def test_switch_between_steps_and_nothing_compiled_when_off():
     assert not any(e.startswith("anti_locking") for e in sim.compiled_effects)
     sim.set_setting("anti_locking", True)
     sim.advance(steps=5)
-    assert "anti_locking:cell_average" in sim.compiled_effects
+    assert sim.anti_locking == "auto" and "anti_locking:auto" in sim.compiled_effects
     sim.set_setting("anti_locking_method", "jbar")
     assert sim.anti_locking == "jbar"
     sim.advance(steps=5)
@@ -74,6 +77,43 @@ def test_cell_average_gives_one_pressure_per_cell_and_keeps_the_deviatoric_part(
         spread_dev = max(spread_dev, np.ptp(d["stress"][m, 0, 1]))
     assert spread_p < 1e-9 * np.abs(d["pressure"]).max()
     assert spread_dev > 1e-6 * np.abs(d["stress"][:, 0, 1]).max()
+
+
+def test_auto_is_smooth_for_a_fluid_and_the_cell_average_for_a_solid(make_scenario):
+    """anti_locking: true resolves to auto: per phase, a fluid's strain smoothed and stored
+    (smooth), every other phase's averaged per cell (cell). An elastic block and a fluid box
+    on the floor, uncoupled (no scheme, no volume constraint, a fixed step): after 20 steps the fluid is what
+    smooth gives it, to round-off, and the block's pressure is its cell's volume-weighted mean strain's
+    (smooth gives a solid the cell -> node -> cell mean, which mixes its neighbours in)."""
+    def sim_of(method):
+        scn = make_scenario(
+            phases=[{"name": "block", "material": {"model": "elastic", "density": 1000.0,
+                                                   "bulk_modulus": 1.0e6, "shear_modulus": 1.0e6},
+                     "bodies": [{"shape": "box", "min": [0.1, 0.0], "max": [0.4, 0.3]}]},
+                    {"name": "water", "material": {"model": "fluid", "density": 1000.0,
+                                                   "bulk_modulus": 1.0e6},
+                     "bodies": [{"shape": "box", "min": [0.55, 0.0], "max": [0.9, 0.35]}]}],
+            interaction={"scheme": "none", "volume_constraint": False},
+            time={"end": 0.05, "dt": 5e-4},        # one step for both (the CFL step is shared)
+            anti_locking=True, **({"anti_locking_method": method} if method else {}))
+        sim = Simulation(scn)
+        sim.advance(steps=20)
+        return sim
+    auto, smooth = sim_of(None), sim_of("smooth")
+    assert auto.anti_locking == "auto" and "anti_locking:auto" in auto.compiled_effects
+    wa, ws = (s.particles("water", fields=("pressure",))["pressure"] for s in (auto, smooth))
+    assert np.abs(wa).max() > 0 and np.allclose(wa, ws, rtol=1e-9, atol=1e-12 * np.abs(ws).max())
+    for sim, cell in ((auto, True), (smooth, False)):
+        # the cell average: p = -K sum_c V e / sum_c V over the particles of the block's cell
+        d = sim.particles("block", fields=("x", "pressure", "volume", "volumetric_strain"))
+        cells = np.floor(d["x"] / sim.h).astype(int)
+        keys = cells[:, 0] * 10000 + cells[:, 1]
+        mean = np.zeros(len(keys))
+        for k in np.unique(keys):
+            m = keys == k
+            mean[m] = (d["volume"][m] * d["volumetric_strain"][m]).sum() / d["volume"][m].sum()
+        off = np.abs(d["pressure"] + 1.0e6 * mean).max() / np.abs(d["pressure"]).max()
+        assert (off < 1e-9) == cell, (sim.anti_locking, off)
 
 
 # -------------------------------------------------------------------------- locking cured

@@ -185,7 +185,7 @@ def _assert_sane(scn: Scenario) -> None:
             x0, y0, x1, y1 = body.bbox()
             assert -1e-9 * lx <= x0 <= x1 <= lx * (1 + 1e-9), (body, lx)
             assert -1e-9 * ly <= y0 <= y1 <= ly * (1 + 1e-9), (body, ly)
-    assert scn.anti_locking in ("none", "cell_average", "jbar")
+    assert scn.anti_locking in ("none", "auto", "cell_average", "jbar")
 
 
 # ----------------------------------------------------------------------------- the fuzz

@@ -105,7 +105,9 @@ def test_anti_locking_toggles_and_its_method_cycles(pair):
     sim = pair.sim
     assert sim.anti_locking == "none"
     pair.handle_key("a")
-    assert sim.anti_locking == "cell_average"
+    assert sim.anti_locking == "auto"
+    pair.handle_key("m")
+    assert sim.al_method == "cell_average" and sim.anti_locking == "cell_average"
     pair.handle_key("m")
     assert sim.al_method == "jbar" and sim.anti_locking == "jbar"
     pair.frame()                                             # it runs with J-bar on
@@ -117,7 +119,7 @@ def test_anti_locking_toggles_and_its_method_cycles(pair):
     pair.handle_key("m")
     assert sim.al_method == "bbar" and sim.anti_locking == "none"
     pair.handle_key("m")
-    assert sim.al_method == "cell_average" and sim.anti_locking == "none"
+    assert sim.al_method == "auto" and sim.anti_locking == "none"
 
 
 def test_volume_constraint_toggles(pair):

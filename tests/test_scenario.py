@@ -110,7 +110,7 @@ def test_full_document_loads():
     assert water.bodies[0].velocity == ("-0.5 * sin(pi * y)", 0.0)
     assert water.bodies[1].vertices == ((0.6, 0.0), (0.9, 0.0), (0.9, 0.1))
     assert sc.interaction.hydraulic_conductivity == 1e-3 and sc.interaction.porosity == 0.4
-    assert sc.anti_locking == "cell_average"
+    assert sc.anti_locking == "auto"             # true: per phase (smooth fluids, cell the rest)
     assert sc.render.color_by == "pressure" and sc.render.size == (640, 320)
     assert sc.metrics == {"momentum": {}, "hydrostatic": {"phase": "water", "settle_time": 1.0}}
 

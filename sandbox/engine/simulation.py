@@ -36,6 +36,10 @@ S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at
 SMOOTH_RELAX = 0.5
 SMOOTH_MACH = 0.01
 ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3, "bbar": 4}
+# auto, per phase: a fluid's strain smoothed (its pressure noise cured), every other phase's
+# averaged per cell (a solid's locking cured); compiled as smoothed where every moving phase
+# is a fluid and as cell_average where none is, so those scenes compile no other variant
+AL_PER_PHASE = 5
 DIAG = ("mass", "px", "py", "ke", "count")
 
 
@@ -347,7 +351,7 @@ class Simulation:
                     self.gravity[None] = (g * min(1.0, (t + 0.5 * dt) / geo.ramp)).tolist()
                 self._cfl_before = self._cfl_dt
                 self._cfl_dt = self._substep(dt, cfl_h, code, bool(self.volume_constraint),
-                                             ANTI_LOCK[self.anti_locking])
+                                             self._al_code())
                 t += dt
                 steps += 1
                 try:
@@ -624,14 +628,14 @@ class Simulation:
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
-        anti_locking_method: cell, jbar, smooth or bbar (takes effect at once if anti-locking is
-        on)."""
-        methods = {"cell": "cell_average", "cell_average": "cell_average", "jbar": "jbar",
-                   "smooth": "smoothed", "smoothed": "smoothed", "bbar": "bbar"}
+        anti_locking_method: auto, cell, jbar, smooth or bbar (takes effect at once if
+        anti-locking is on)."""
+        methods = {"auto": "auto", "cell": "cell_average", "cell_average": "cell_average",
+                   "jbar": "jbar", "smooth": "smoothed", "smoothed": "smoothed", "bbar": "bbar"}
         if name == "anti_locking_method":
             if value not in methods:
-                raise ValueError(f"anti_locking_method: expected cell, jbar, smooth or bbar, "
-                                 f"found {value!r}")
+                raise ValueError(f"anti_locking_method: expected auto, cell, jbar, smooth or "
+                                 f"bbar, found {value!r}")
             self.al_method = methods[value]
             if self.anti_locking != "none":
                 self.anti_locking = methods[value]
@@ -641,8 +645,19 @@ class Simulation:
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
-            raise ValueError(f"anti_locking: expected true, false, cell, jbar, smooth or bbar, "
-                             f"found {value!r}")
+            raise ValueError(f"anti_locking: expected true, false, auto, cell, jbar, smooth or "
+                             f"bbar, found {value!r}")
+
+    def _al_code(self) -> int:
+        """The compile-time code of the method in use; auto by the moving phases' models:
+        smoothed where all are fluids, cell_average where none is, else both, per phase."""
+        if self.anti_locking != "auto":
+            return ANTI_LOCK[self.anti_locking]
+        fluid = {ph.material.model == "fluid" for ph, c in zip(self.scenario.phases, self.counts)
+                 if not ph.fixed and c > 0}
+        if fluid == {True}:
+            return ANTI_LOCK["smoothed"]
+        return AL_PER_PHASE if True in fluid else ANTI_LOCK["cell_average"]
 
     # =====================================================================================
     # kernels
@@ -1502,7 +1517,7 @@ class Simulation:
         projected J-bar of Zhao, Jiang and Choo, on the logarithmic volumetric strain). Only the
         volumetric part of the stress changes; the trial deviatoric stress stays per particle,
         and then the return mapping and the viscous part act as without it."""
-        if ti.static(al == 1):
+        if ti.static(al == 1 or al == AL_PER_PHASE):
             ti.loop_config(serialize=self.serial_g)
             for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
                 self.al_cell[I] = 0.0
@@ -1514,6 +1529,7 @@ class Simulation:
                     V = self.vol0[p] * self.J[p]
                     self.al_cell[ph, c[0], c[1], 0] += V * (self.eps_v[p] - self.eps_vp[p])
                     self.al_cell[ph, c[0], c[1], 1] += V
+        if ti.static(al == 1):
             ti.loop_config(serialize=self.serial_p)
             for p in range(self.n):
                 ph = self.pid[p]
@@ -1536,8 +1552,9 @@ class Simulation:
                 if self.active[p] == 1 and self.fixed[ph] == 0:
                     self._anti_locked_stress(p, ph, self._gather(ph, self.x[p]))
 
-        if ti.static(al == 3):
-            self._smooth_strain()
+        if ti.static(al == 3 or al == AL_PER_PHASE):
+            # auto: the other phases take their cell's mean (al_cell, above)
+            self._smooth_strain(al == AL_PER_PHASE)
         if ti.static(al == 4):
             self._bbar(dt)
 
@@ -1611,7 +1628,7 @@ class Simulation:
                 self.sigma[p] += shift * ti.Matrix.identity(self.fp, 2)
 
     @ti.func
-    def _smooth_strain(self):
+    def _smooth_strain(self, cell_others: ti.template()):
         """smoothed (docs/seepage.md, "Smoothed anti-locking"), per moving phase.
         A fluid stores a smoothed strain: each step a particle's elastic volumetric strain
         relaxes by lam toward the weighted least-squares linear fit of its 2 x 2-cell block
@@ -1629,7 +1646,9 @@ class Simulation:
         cell checkerboard away), blended with its own strain by the stabilising share.
         A fluid with the tension cut-off has its compression min(e, 0) fitted and relaxed: the
         expansion it keeps is pore space left unfilled, not strain (smoothed with the rest, it
-        grew to 0.062 in the permeameter's stone and the pores over-filled to 1.82)."""
+        grew to 0.062 in the permeameter's stone and the pores over-filled to 1.82).
+        `cell_others` (auto): a phase other than a fluid takes its cell's mean instead (al_cell,
+        gathered by _anti_lock), as under cell_average."""
         ti.loop_config(serialize=self.serial_g)
         for I in ti.grouped(ti.ndrange(*self.al_fit.shape)):
             self.al_fit[I] = 0.0
@@ -1681,8 +1700,12 @@ class Simulation:
                                  self.rate[p])
                 else:
                     e_avg = ti.cast(0.0, self.fp)
-                    for a_, b_ in ti.static(ti.ndrange(2, 2)):
-                        e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD, 0]
+                    if ti.static(cell_others):
+                        e_avg = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
+                    else:
+                        for a_, b_ in ti.static(ti.ndrange(2, 2)):
+                            e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD,
+                                                         0]
                     self._anti_locked_stress(p, ph, e_avg)
         ti.loop_config(serialize=True)
         for _ in range(1):
@@ -1954,7 +1977,7 @@ class Simulation:
             self._emit(self.time + 1e-12)
         self._cfl_before = self._cfl_dt      # the CFL limit this step had (for _check_stable)
         self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h, code,
-                                     bool(self.volume_constraint), ANTI_LOCK[self.anti_locking])
+                                     bool(self.volume_constraint), self._al_code())
         self.time += dt
         self.steps += 1
         self.last_dt = info
