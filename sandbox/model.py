@@ -76,8 +76,8 @@ class Material:
     shear_modulus: float = 0.0
     viscosity: float = 0.0
     # a fluid's pressure stops at zero where it would go into tension (unsaturated flow without
-    # suction: engine/docs/seepage.md); off by default until bang-bang's permeameter holds with it
-    tension_cutoff: bool = False    # fluid only
+    # suction: engine/docs/seepage.md); on by default, the seepage scenes' pore water resolved
+    tension_cutoff: bool = True     # fluid only (the engine reads it for fluids alone)
     friction_angle: float = 0.0     # degrees; elastoplastic only
     cohesion: float = 0.0           # elastoplastic only
     dilatancy_angle: float = 0.0    # degrees; elastoplastic only

@@ -18,6 +18,10 @@ phases:
     material: {model: elastic, density: 2.65, bulk_modulus: 1.0e4, shear_modulus: 1.0e4}
     bodies: [{shape: box, min: [0.0, 0.0], max: [1.0, 0.25]}]
   - name: water
+    # 4 x 4 particles a cell (the stone keeps numerics' 2 x 2): water entering the stone spreads
+    # by 1/n, and at 2 x 2 it stood 0.8 a cell and direction there, too few to resolve its flow
+    # (the tension cut-off then banked expansion in full pores; README, "Partly filled pores")
+    particles_per_cell: 4
     material: {model: fluid, density: 1.0, bulk_modulus: 676.0, viscosity: 0.0}
     bodies: [{shape: box, min: [0.0, 0.25], max: [1.0, 0.75]}]
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.05, porosity: 0.4}

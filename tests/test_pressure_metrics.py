@@ -112,7 +112,7 @@ def seepage_field(scn, surface: float, dp: float) -> tuple[np.ndarray, np.ndarra
 @pytest.mark.parametrize("name, observer", [("filter_stone", Filter), ("permeameter", Darcy)])
 def test_pressure_field_error_zero_for_seepage_and_the_noise_over_rho_g_h0(name, observer):
     scn = load_scenario(name)
-    dp = scn.domain.h / scn.numerics.particles_per_cell
+    dp = scn.spacing("water")                             # the water's own seeding (4 x 4)
     h0 = 0.75 - 0.25                                      # both scenes: water to 0.75
     x, p = seepage_field(scn, 0.75, dp)
     sim = FakeSim(scn, {"water": {"x": x, "pressure": p, "volume": np.full(len(x), dp * dp)}})

@@ -60,8 +60,8 @@ def test_naive_model_overfills_the_stone():
 
 
 # -------------------------------------------------------------------------- Darcy's law
-# measured (README): darcy_ratio 1.057 (svf_node) and 1.050 (bangbang_node) at 16 x 32, 1.038
-# and 1.078 at 32 x 64; the open outlet's nodes keep max_saturation at 1.11 to 1.13
+# measured (README; the tension cut-off on, the water at 4 x 4): darcy_ratio 1.017 (svf_node)
+# and 1.002 (bangbang_node) at 16 x 32, max_saturation 1.024 and 1.028
 
 
 def elastic_strain(name: str = "permeameter", fluid: str = "water") -> float:
@@ -77,44 +77,55 @@ def elastic_strain(name: str = "permeameter", fluid: str = "water") -> float:
 def test_permeameter_drains_at_darcys_rate(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}")
     _within("permeameter" + SCHEME_ENTRY[scheme], m, "darcy_ratio", "max_saturation")
-    # full pores: the water's pressure measure stays in its elastic range (measured -1e-4)
+    # full pores: the water's pressure measure stays in its elastic range (measured -1e-4),
+    # and its mass fills them (measured 1.005 svf_node, 1.003 bang-bang; with the cut-off at
+    # the former 2 x 2 pore water 1.094 and 1.074, the measure banked in expansion)
     assert abs(m["stone_expansion"]) < elastic_strain()
+    assert m["stone_fill"] < 1.03
 
 
 @pytest.mark.verification
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="the tension cut-off banks expansion in full pores (docs/seepage.md)")
 def test_tension_cutoff_keeps_full_pores_full():
-    """With the cut-off the water's measure in the stone holds a mean expansion of 0.024 (p10
-    0.002, p90 0.059: unfilled pore space, p = 0) while its mass over-fills the pores (stone_fill
-    1.074 against 1.032 without), and bang-bang's drag, which counts no fractions, moves the
-    extra water faster: darcy_ratio 1.109 (docs/seepage.md, "Partly filled pores"). The
-    blocker for turning the cut-off on by default, at the scenes' 2 x 2 seeding, where the pore
-    water stands 0.8 particles a cell and direction (resolved, the next test passes); this
-    flips to a pass when it is cured."""
-    m = _metrics("permeameter", "interaction.scheme=bangbang_node",
-                 "phases.water.material.tension_cutoff=true")
+    """The cut-off (on by default) with the pore water resolved (the scenes' water at 4 x 4 a
+    cell, 1.6 a cell and direction in the pores), bang-bang at 32 x 64, where the cut-off at
+    the former 2 x 2 water drained at 1.140 of Darcy with max_saturation 1.214 (and at 16 x 32
+    at 1.109, its measure banked in expansion: an expected failure until now). Measured
+    darcy_ratio 0.978, max_saturation 1.054, stone_expansion -0.0001. The 16 x 32 case
+    is the fast test_permeameter_drains_at_darcys_rate[bangbang_node]."""
+    m = _metrics("permeameter", "interaction.scheme=bangbang_node", "domain.cells=[32,64]")
+    _within("permeameter_fine_bangbang", m, "darcy_ratio", "max_saturation")
     assert abs(m["stone_expansion"]) < elastic_strain()
-    assert 0.9 <= m["darcy_ratio"] <= 1.1
 
 
 @pytest.mark.verification
-def test_tension_cutoff_keeps_full_pores_full_with_the_pore_water_resolved():
-    """The same check with 4 x 4 particles a cell (1.6 a cell and direction in the pores, not
-    0.8): measured darcy_ratio 1.002, stone_expansion -1e-4, stone_fill 1.003, max_saturation
-    1.028. The bank and the crowding are the sparse pore water's, not the cut-off's."""
+def test_at_two_particles_a_cell_the_cut_off_banks_expansion_in_full_pores():
+    """Why the seepage scenes seed their water at 4 x 4: at numerics' 2 x 2 the water that
+    enters the stone stands 0.8 a cell and direction, and with the cut-off its measure banks
+    expansion in full pores (measured 0.024, twenty times the elastic strain rho g H / K) while
+    its mass over-fills them; bang-bang then drained at 1.109 of Darcy (docs/seepage.md)."""
     m = _metrics("permeameter", "interaction.scheme=bangbang_node",
-                 "phases.water.material.tension_cutoff=true", "numerics.particles_per_cell=4")
-    assert abs(m["stone_expansion"]) < elastic_strain()
-    assert 0.9 <= m["darcy_ratio"] <= 1.1
-    assert m["max_saturation"] < 1.2
+                 "phases.water.particles_per_cell=2")
+    assert m["stone_expansion"] > 5 * elastic_strain()
+    assert m["stone_fill"] > 1.05
 
 
 @pytest.mark.verification
-@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+@pytest.mark.parametrize("scheme", ["svf_node"])
 def test_permeameter_fine(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}", "domain.cells=[32,64]")
     _within("permeameter_fine" + SCHEME_ENTRY[scheme], m, "darcy_ratio", "max_saturation")
+
+
+@pytest.mark.verification
+def test_anti_locking_gives_the_permeameters_seepage_field_on_the_finer_grid():
+    """anti_locking: true (auto: smooth for the water) at 32 x 64: measured
+    pressure_field_error 0.057 (issue 15 asks below 0.1), darcy_ratio 0.978,
+    max_saturation 1.038. The 16 x 32 case (0.058) is the fast
+    tests/test_tension.py::test_smoothed_anti_locking_leaves_the_unfilled_pores_alone."""
+    m = _metrics("permeameter", "domain.cells=[32,64]", "anti_locking=true")
+    assert m["pressure_field_error"] < 0.1
+    assert 0.9 <= m["darcy_ratio"] <= 1.1
+    assert m["max_saturation"] < 1.2
 
 
 # the stiff regime: k = 5e-5 is x = dt n g / k = 2.9 at the CFL step (16 x 32); the outflow in a
@@ -143,9 +154,11 @@ def test_permeameter_other_porosity_and_naive():
     assert naive["darcy_ratio"] > 1.5          # the drag acts on a water fraction of 1
 
 
+@pytest.mark.verification   # 8,192 water particles to t = 4; the fast tier drains the 16 x 16
+# stone (tests/test_antilocking.py, ..._seepage_field_ci_sized) and wets it (tests/test_tension.py)
 def test_filter_stone_drains_at_darcys_rate():
     """A dry stone wets and drains at Darcy's rate (issue 4, item 4, asked within 25%; the
-    registry's tolerance is 20% of the measured ratio, 1.06, issue 16)."""
+    registry's tolerance is 20% of the measured ratio, 1.008, issue 16)."""
     m = _metrics("filter_stone")
     assert within("filter_stone", "drainage_rate/darcy_rate",
                   m["drainage_rate"] / m["darcy_rate"]), m

@@ -42,7 +42,8 @@ def check_earth_dam(wet: dict, dry: dict, toe_min: float, toe_ratio: float,
 
 
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
-    """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. Measured: wet
+    """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. It passes with
+    the tension cut-off on by default (issue 15); the figures here were measured before. Measured: wet
     toe 0.0088, dry 4.3e-9; crest settlement 0.043 against 2.0e-7; the front across the whole
     base at t = 14 (breakthrough at 14.0). Without the geostatic start, on the same engine:
     wet toe 0.018, dry 7.9e-4, crest 0.054 against 0.0093, breakthrough at 13.3 (the dry
@@ -113,7 +114,9 @@ def check_rain_slope(wet: dict, dry: dict, slide_min: float, slide_ratio: float,
 
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
-    scene is. Measured: the water soaks to half the plateau's depth at t = 4.0 and to 0.9 at
+    scene is. With the tension cut-off (the default since issue 15) the face moved 0.0496
+    (README, "Partly filled pores", measured before the default changed). Without it,
+    measured: the water soaks to half the plateau's depth at t = 4.0 and to 0.9 at
     7.0; the face moves 0.064 with rain and 2.8e-8 without (without the geostatic start, on
     the same engine: 4.1, 6.8, 0.065 and 8.2e-4).
     With the water sliding along the no-slip base (per-phase walls), measured without the
@@ -127,7 +130,9 @@ def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
 
 @pytest.mark.verification
 def test_rain_slope_as_shipped():
-    """Measured: half the plateau's depth at t = 4.0, 0.9 at 6.3; the face moves 0.178 with rain
+    """Measured with the tension cut-off (on by default since issue 15): half the plateau's
+    depth at t = 3.5, 0.9 at 5.5; the face moves 0.148 with rain. Before it was on: half the
+    plateau's depth at t = 4.0, 0.9 at 6.3; the face moves 0.178 with rain
     and 6.0e-8 without (without the geostatic start, on the same engine: 4.1, 6.3, 0.179 and
     9.1e-4).
     With the water sliding along the no-slip base (per-phase walls), measured without the

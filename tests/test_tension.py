@@ -1,5 +1,5 @@
 """Pores that fill without tension (issue 15, item 4): a fluid's pressure stops at zero where its
-measure reads expansion (material key tension_cutoff, off by default for now: README), and the relative
+measure reads expansion (material key tension_cutoff, on by default: README), and the relative
 permeability of partly filled pores (interaction.relative_permeability; engine/docs/seepage.md,
 "Partly filled pores")."""
 import math
@@ -35,14 +35,14 @@ def tension_fraction(name: str, phase: str, height: float, sets=()) -> tuple[flo
 # into the dry plateau (36 x 15 cells to t = 1.5, H = 0.7, the plateau's height).
 FILTER = ("filter_stone", "water", 0.75, ["domain.cells=[16,16]", "time.end=1.0"])
 RAIN = ("rain_slope", "rain", 0.7, ["domain.cells=[36,15]", "time.end=1.5"])
-ON = "phases.{}.material.tension_cutoff=true"
 
 
 @pytest.mark.parametrize("scene", [FILTER, RAIN], ids=["filter_stone", "rain_slope"])
 def test_water_entering_dry_pores_holds_no_tension(scene):
-    """Measured with the cut-off: no particle below -0.05 rho g H, the lowest pressure 0, in both."""
+    """As shipped (the cut-off on by default): measured no particle below -0.05 rho g H, the
+    lowest pressure 0, in both."""
     name, phase, height, sets = scene
-    worst, lowest = tension_fraction(name, phase, height, [*sets, ON.format(phase)])
+    worst, lowest = tension_fraction(name, phase, height, sets)
     assert worst < 0.01, (worst, lowest)
     assert lowest >= 0.0
 
@@ -72,15 +72,18 @@ def test_without_the_cutoff_the_rain_goes_into_tension():
 def test_smoothed_anti_locking_leaves_the_unfilled_pores_alone():
     """anti_locking_method: smooth with the cut-off fits and relaxes only a cut-off fluid's
     compression (docs/seepage.md, "Smoothed anti-locking"). Smoothing the kept expansion with
-    the rest (before) grew it from 0.022 to 0.062 in the stone, over-filled the pores
-    (max_saturation 1.818) and slowed the flow (darcy_ratio 0.857); measured now 1.101 and
-    1.031, as with the cut-off alone (1.146, 1.030)."""
-    res = run(load_scenario("permeameter", [ON.format("water"), "anti_locking=true",
-                                            "anti_locking_method=smooth"]), keep_history=False)
+    the rest (before, at 2 x 2 pore water) grew it from 0.022 to 0.062 in the stone,
+    over-filled the pores (max_saturation 1.818) and slowed the flow (darcy_ratio 0.857).
+    As shipped (cut-off on, the water at 4 x 4, anti_locking: true resolving to smooth for
+    the water) measured max_saturation 1.035, darcy_ratio 1.017, and the seepage field:
+    pressure_field_error 0.058 (issue 15 asks below 0.1; off 0.134). The finer grid is
+    tests/test_seepage.py's verification test."""
+    res = run(load_scenario("permeameter", ["anti_locking=true"]), keep_history=False)
     assert res.status == "ok", res.message
     m = res.metrics
     assert m["max_saturation"] < 1.2
     assert 0.9 <= m["darcy_ratio"] <= 1.1
+    assert m["pressure_field_error"] < 0.1
 
 
 def test_the_cutoff_is_a_fluids_key():
@@ -89,8 +92,9 @@ def test_the_cutoff_is_a_fluids_key():
     assert "phases[0].material.tension_cutoff" in str(err.value) or \
         "tension_cutoff" in str(err.value)
     assert "elastic" in str(err.value)
-    assert load_scenario("filter_stone").phases[1].material.tension_cutoff is False
-    assert load_scenario("filter_stone", [ON.format("water")]).phases[1].material.tension_cutoff
+    assert load_scenario("filter_stone").phases[1].material.tension_cutoff is True   # default
+    off = load_scenario("filter_stone", ["phases.water.material.tension_cutoff=false"])
+    assert off.phases[1].material.tension_cutoff is False
 
 
 def test_cubic_relative_permeability_needs_svf_node():
