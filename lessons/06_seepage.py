@@ -77,7 +77,11 @@ class Seepage(Lesson):
         at the rate they give. The
         seed reported an uneven front and a surface that does not level without anti-locking;
         with the pore-fluid model and the stabilised cell average the sandbox measures what
-        the Observe lines say.
+        the Observe lines say. What anti-locking does cure here is the pressure: off, the
+        water's particle pressures are salt and pepper about the seepage solution (hydrostatic
+        in the pool, falling linearly through the stone to zero at the outlet); on, a fluid's
+        volumetric strain is smoothed and stored (anti_locking_method auto: smooth for a
+        fluid), and the pressure a learner colours by is that solution.
     """
 
     def run(self, ctx):
@@ -111,7 +115,8 @@ class Seepage(Lesson):
             side = "on" if v.values["anti_locking"] == "true" else "off"
             m["filter_stone"][side] = {n: v.metrics.get(n) for n in (
                 "drainage_rate", "darcy_rate", "darcy_ratio", "surface_flatness",
-                "penetration_spread", "penetration_time", "max_saturation")}
+                "penetration_spread", "penetration_time", "max_saturation",
+                "pressure_field_error", "pressure_scatter.water")}
             m["filter_stone"][side]["steps"] = v.summary["steps"]
             m["filter_stone"]["cells"] = v.summary["scenario"]["domain"]["cells"]
             m["filter_stone"]["t_end"] = v.summary["time"]
@@ -153,7 +158,10 @@ class Seepage(Lesson):
             f"{num(pore['darcy_drained'])}",
             f"Filter stone (dry): drains at {num(f_off)} (off) and {num(f_on)} (on) of "
             f"Darcy's rate; surface roughness {num(f['off']['surface_flatness'])} off, "
-            f"{num(f['on']['surface_flatness'])} on"]
+            f"{num(f['on']['surface_flatness'])} on",
+            f"Filter stone's pressure against the 1-D seepage solution: RMS error "
+            f"{num(f['off']['pressure_field_error'])} of rho_w g h0 off, "
+            f"{num(f['on']['pressure_field_error'])} with anti-locking"]
         table = [f"{'permeameter':<30} {'continuity':>11} {'naive':>9}",
                  f"{'drainage / Darcy':<30} {num(pore['darcy_ratio']):>11} "
                  f"{num(naive['darcy_ratio']):>9}",
@@ -165,9 +173,13 @@ class Seepage(Lesson):
                  f"{num(f['on']['surface_flatness']):>9}",
                  f"{'wetting front spread':<30} {num(f['off']['penetration_spread']):>11} "
                  f"{num(f['on']['penetration_spread']):>9}",
+                 f"{'pressure field error':<30} {num(f['off']['pressure_field_error']):>11} "
+                 f"{num(f['on']['pressure_field_error']):>9}",
                  "(drainage / Darcy: the measured outflow rate over k (h + L) / L once the "
                  "start-up is over; roughness: std of the surface height over the mean depth; "
-                 "front spread: std of the front depth over the stone's thickness)"]
+                 "front spread: std of the front depth over the stone's thickness; pressure "
+                 "field error: the RMS of the water's pressure about the seepage solution, "
+                 "hydrostatic in the pool and linear through the stone, over rho_w g h0)"]
         findings = []
         darcy = 0.75 <= pore["darcy_ratio"] <= 1.25
         findings.append(Finding(
@@ -216,6 +228,15 @@ class Seepage(Lesson):
              f"on, of the stone's thickness): no uneven penetration to cure here." if even else
              f"The wetting front is uneven: spread {num(so)} off, {num(sn)} on, of the stone's "
              f"thickness."), even))
+        eo, en = f["off"]["pressure_field_error"], f["on"]["pressure_field_error"]
+        cured = en < 0.1 and en < 0.75 * eo
+        findings.append(Finding(
+            "filter_pressure_field",
+            (f"Anti-locking (smooth for the water) gives the seepage field a learner can look "
+             f"at: the pressure's RMS error against it is {num(en)} of rho_w g h0, against "
+             f"{num(eo)} off (the particle noise it cures)." if cured else
+             f"The pressure is not the seepage field with anti-locking either: RMS error "
+             f"{num(en)} of rho_w g h0 on, {num(eo)} off (below 0.1 was the aim)."), cured))
         answer = "b" if fast else "c" if slow else "a"
         return Observation(headline, table, findings, answer)
 

@@ -261,12 +261,13 @@ def test_smooth_jittered_column_on_quadratic_splines_settles():
 
 
 # ------------------------------------------------------------- smoothed (issue 15, item 2)
-def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
-    """The stored smoothing (anti_locking_method: smooth) against off, t = 0.33 to 0.6:
-    measured 0.047 against 0.546 (README, Pressure metrics; issue 15 asks below 0.1), the
-    raw front error 0.164 against 0.138. The cell average and J-bar give 0.42 here."""
+def test_anti_locking_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
+    """anti_locking: true (auto: the stored smoothing for the water, the only phase) against
+    off, t = 0.33 to 0.6: measured 0.050 against 0.431 (README, Pressure metrics; issue 15
+    asks below 0.1), the raw front error 0.163 against 0.157. The cell average and
+    J-bar gave 0.42 here (before the tension cut-off was on by default)."""
     off = _metrics("dam_break")
-    on = _metrics("dam_break", *_on("smooth"))
+    on = _metrics("dam_break", "anti_locking=true")
     assert on["pressure_scatter.water"] < 0.1
     assert on["pressure_scatter.water"] < 0.2 * off["pressure_scatter.water"]
     assert on["front_error_raw"] < 0.2
@@ -283,15 +284,30 @@ def test_smooth_keeps_a_resting_column_hydrostatic_and_quiets_it():
     assert on["residual_speed"] < 1e-3
 
 
+def test_anti_locking_gives_the_filter_stones_seepage_field_ci_sized():
+    """anti_locking: true (auto: smooth for the water) gives the 1-D seepage solution, not
+    noise: 16 x 16 cells to t = 2.5 (the steady window from 1.64), measured
+    pressure_field_error 0.053 (issue 15 asks below 0.1, goal 0.05; off 0.332), the pool's
+    pressure_scatter.water 0.023 (off 0.305), darcy_ratio 1.045, max_saturation 1.030. With the scenes'
+    former 2 x 2 pore water smooth reached only 0.134 at 32 x 32. The shipped 32 x 32 is the
+    verification test below."""
+    on = _metrics("filter_stone", "domain.cells=[16,16]", "time.end=2.5", "anti_locking=true")
+    assert on["pressure_field_error"] < 0.1
+    assert on["pressure_scatter.water"] < 0.1
+    assert 0.9 <= on["darcy_ratio"] <= 1.1
+    assert on["max_saturation"] < 1.2
+
+
 @pytest.mark.verification
 def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
-    """Measured (32 x 32, t = 2 to 4): pressure_field_error 0.134 (off 1.08, cell 0.90, jbar
-    0.73), pressure_scatter.water 0.078 (off 1.11), drainage 1.15 of Darcy (off 1.06)."""
-    on = _metrics("filter_stone", *_on("smooth"))
-    assert on["pressure_field_error"] < 0.2
+    """As shipped (32 x 32, t = 2 to 4), anti_locking: true: measured pressure_field_error
+    0.0485 (off 0.188), pressure_scatter.water 0.0129 (off 0.160), darcy_ratio 1.009,
+    max_saturation 1.033."""
+    on = _metrics("filter_stone", "anti_locking=true")
+    assert on["pressure_field_error"] < 0.1
     assert on["pressure_scatter.water"] < 0.1
-    assert 0.75 <= on["darcy_ratio"] <= 1.25
-    assert on["max_saturation"] < 1.25
+    assert 0.9 <= on["darcy_ratio"] <= 1.1
+    assert on["max_saturation"] < 1.2
 
 
 @pytest.mark.verification

@@ -259,7 +259,8 @@ def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     assert p["naive"]["max_saturation"] > 1.3
     for side in ("off", "on"):
         assert 0.75 <= f[side]["drainage_rate"] / f[side]["darcy_rate"] <= 1.25
-    agree(res, "darcy", "naive_fast", "overfill", "filter_darcy", "front_even")
+    agree(res, "darcy", "naive_fast", "overfill", "filter_darcy", "front_even",
+          "filter_pressure_field")
     contradicts(6, res.outcome, {
         "darcy": _set("permeameter/pore/darcy_ratio", 0.5),
         "naive_fast": _set("permeameter/naive/darcy_ratio", 1.0),
@@ -268,6 +269,8 @@ def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
         "filter_surface": _set("filter_stone/on/surface_flatness",
                                2 * f["off"]["surface_flatness"]),
         "front_even": _set("filter_stone/off/penetration_spread", 0.2),
+        "filter_pressure_field": _set("filter_stone/on/pressure_field_error",
+                                      f["off"]["pressure_field_error"]),
     })
     # the surface sentence says what was measured, whichever way it came out
     text = res.observation.finding("filter_surface").text
