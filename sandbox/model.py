@@ -30,6 +30,10 @@ ANTI_LOCKING = ("none", "auto", "cell_average", "jbar", "smoothed", "bbar")
 # cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average; auto (the
 # default) per phase: smooth for a fluid (its pressure noise), cell for every other phase
 ANTI_LOCKING_METHODS = ("auto", "cell", "jbar", "smooth", "bbar")
+# anti_locking_method's name -> the method in use (ANTI_LOCKING's name); the loader and the
+# live switch both read it
+METHOD_IN_USE = {"auto": "auto", "cell": "cell_average", "jbar": "jbar", "smooth": "smoothed",
+                 "bbar": "bbar"}
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")

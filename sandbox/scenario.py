@@ -23,8 +23,8 @@ import numpy as np
 import yaml
 
 from .model import (
-    ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METRIC_PARAMS, MODELS,
-    PHI_AT_PARTICLE, PRECISIONS, RELATIVE_PERMEABILITY, WALL_KINDS,
+    ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METHOD_IN_USE, METRIC_PARAMS,
+    MODELS, PHI_AT_PARTICLE, PRECISIONS, RELATIVE_PERMEABILITY, WALL_KINDS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
     Emit, Geostatic, Initial, Pair, Phase, PorosityError, Render, Scenario, Surcharge, Time,
     coupling_porosity,
@@ -1250,8 +1250,7 @@ def _make_body(d: Mapping[str, Any]) -> Body:
                 velocity=tuple(d.get("velocity", (0.0, 0.0))))
 
 
-_METHOD = {"auto": "auto", "cell": "cell_average", "jbar": "jbar", "smooth": "smoothed",
-           "bbar": "bbar"}
+_METHOD = METHOD_IN_USE
 
 
 def _anti_locking(value, method: str) -> str:

@@ -26,7 +26,7 @@ from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOO
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
 from sandbox.engine.shapes import make_stencil
-from sandbox.model import SIDES, Scenario
+from sandbox.model import METHOD_IN_USE, SIDES, Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
@@ -630,8 +630,8 @@ class Simulation:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
         anti_locking_method: auto, cell, jbar, smooth or bbar (takes effect at once if
         anti-locking is on)."""
-        methods = {"auto": "auto", "cell": "cell_average", "cell_average": "cell_average",
-                   "jbar": "jbar", "smooth": "smoothed", "smoothed": "smoothed", "bbar": "bbar"}
+        # a method by its anti_locking_method name or by the name of the method in use
+        methods = {**METHOD_IN_USE, **{m: m for m in METHOD_IN_USE.values()}}
         if name == "anti_locking_method":
             if value not in methods:
                 raise ValueError(f"anti_locking_method: expected auto, cell, jbar, smooth or "
