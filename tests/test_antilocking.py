@@ -343,12 +343,14 @@ def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
 
 
 @pytest.mark.verification
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "the seed's surface claim does not hold here: the water's surface above the stone is "
-    "rougher with the cell average (surface_flatness 0.0776 against 0.0610 off; J-bar 0.0534, "
-    "smooth 0.0778); it moved with the summation order before (0.1535 off, 0.1542 cell), a "
-    "free-surface figure too sensitive to show an anti-locking effect"))
-def test_filter_stone_surface_is_smoother_with_the_cell_average():
+def test_filter_stone_surface_levels_with_and_without_the_cell_average():
+    """The seed's claim: without anti-locking the water's surface above the stone does not
+    level. With the seepage scenes' water at 2 x 2 it was rough either way, rougher with the
+    cell average (surface_flatness 0.0776 against 0.0610 off; an expected failure here, and it
+    had moved with the summation order, 0.1535 against 0.1542). With the water at 4 x 4 (as
+    shipped) it levels either way: measured 3.4e-4 off, 2.2e-4 with the cell average, figures
+    too small to show an effect of anti-locking (0.01 is a sixth of the 2 x 2 roughness)."""
     off = _metrics("filter_stone")
     on = _metrics("filter_stone", *_on("cell"))
-    assert on["surface_flatness"] < off["surface_flatness"]
+    assert off["surface_flatness"] < 0.01
+    assert on["surface_flatness"] < 0.01

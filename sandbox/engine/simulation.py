@@ -1527,7 +1527,7 @@ class Simulation:
                 if self.active[p] == 1 and self.fixed[ph] == 0:
                     c, xc = self._cell(self.x[p])
                     V = self.vol0[p] * self.J[p]
-                    self.al_cell[ph, c[0], c[1], 0] += V * (self.eps_v[p] - self.eps_vp[p])
+                    self.al_cell[ph, c[0], c[1], 0] += V * self._averaged_strain(p, ph)
                     self.al_cell[ph, c[0], c[1], 1] += V
         if ti.static(al == 1):
             ti.loop_config(serialize=self.serial_p)
@@ -1545,7 +1545,7 @@ class Simulation:
             for p in range(self.n):
                 ph = self.pid[p]
                 if self.active[p] == 1 and self.fixed[ph] == 0:
-                    self._scatter(ph, self.x[p], self.eps_v[p] - self.eps_vp[p], self.vol0[p])
+                    self._scatter(ph, self.x[p], self._averaged_strain(p, ph), self.vol0[p])
             ti.loop_config(serialize=self.serial_p)
             for p in range(self.n):
                 ph = self.pid[p]
@@ -1557,6 +1557,19 @@ class Simulation:
             self._smooth_strain(al == AL_PER_PHASE)
         if ti.static(al == 4):
             self._bbar(dt)
+
+    @ti.func
+    def _averaged_strain(self, p, ph):
+        """What the averages and the fit take of a particle's elastic volumetric strain: all of
+        it, or a cut-off fluid's compression min(e, 0) alone: the expansion it keeps is pore
+        space left unfilled, not strain, and averaged into its neighbours it over-filled the
+        pores (smooth: max_saturation 1.82 in the permeameter; the cell average: 1.25 in
+        filter_stone, its pressure_field_error 1.26 against 0.19 off)."""
+        e = self.eps_v[p] - self.eps_vp[p]
+        if ti.static(self.has_cutoff):
+            if self.mat_cut[ph] == 1:
+                e = ti.min(e, 0.0)
+        return e
 
     @ti.func
     def _own_volume(self, ph):
@@ -1658,10 +1671,7 @@ class Simulation:
             if self.active[p] == 1 and self.fixed[ph] == 0:
                 c, xc = self._cell(self.x[p])
                 V = self.vol0[p]
-                e = self.eps_v[p] - self.eps_vp[p]
-                if ti.static(self.has_cutoff):
-                    if self.mat_cut[ph] == 1:   # the expansion it keeps is unfilled pore space
-                        e = ti.min(e, 0.0)
+                e = self._averaged_strain(p, ph)
                 d = (self.x[p] - xc) / self.h
                 sums = ti.Vector([V, V * d[0], V * d[1], V * d[0] * d[0], V * d[0] * d[1],
                                   V * d[1] * d[1], V * e, V * e * d[0], V * e * d[1], 1.0])
