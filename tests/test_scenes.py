@@ -102,8 +102,8 @@ def test_vibrating_bar_fine_grid_beats_default():
 
 # the front against Martin and Moyce at the experiment's gate lag, one constant (observe.py's
 # SurgeFront.GATE_LAG = 0.232, fitted once at h = a/32 and frozen): measured front_error 0.0338
-# at a/16 with the tension cut-off (on by default since issue 15; 0.0435 without it) and 0.0216
-# at a/32 (without it); without the lag (front_error_raw) 0.157 (0.138 without) and 0.175
+# at a/16 and 0.0308 at a/32 with the tension cut-off (on by default since issue 15; 0.0435 and
+# 0.0216 without it); without the lag (front_error_raw) 0.157 and 0.180 (0.138 and 0.175)
 def test_dam_break_front_against_martin_and_moyce():
     m = run_scene("dam_break").metrics
     assert within("dam_break", "front_error", m["front_error"]), m
