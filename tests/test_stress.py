@@ -275,7 +275,11 @@ NEAR_INCOMPRESSIBLE = {
     # nu = 0.499: K / G = 2 (1 + nu) / (3 (1 - 2 nu)) = 499.67
     "solid_nu0.499": mat("elastic", 1000.0, K_NI, K_NI / 499.67),
     "solid_KG1e4": mat("elastic", 1000.0, K_NI, K_NI / 1e4),
-    "fluid": mat("fluid", 1000.0, K_NI),
+    # the tension cut-off (on by default) off: with it free water parts where the slumping
+    # block spreads, at zero pressure, and its volume grows (measured +10% at t = 0.4 without
+    # anti-locking, +7.4% with the cell average), which this volume criterion would count as
+    # compression's failure; what is checked here is the anti-locking of a stiff fluid
+    "fluid": mat("fluid", 1000.0, K_NI, tension_cutoff=False),
     # the unified law's stiff fluid: a small elastic-plastic shear part, K / G = 1e4
     "stiff_fluid_KG1e4": mat("elastoplastic", 1000.0, K_NI, K_NI / 1e4, friction_angle=0.0,
                              cohesion=50.0),
