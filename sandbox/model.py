@@ -26,9 +26,14 @@ TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
 MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
 SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
-ANTI_LOCKING = ("none", "cell_average", "jbar", "smoothed", "bbar")
-# cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average
-ANTI_LOCKING_METHODS = ("cell", "jbar", "smooth", "bbar")
+ANTI_LOCKING = ("none", "auto", "cell_average", "jbar", "smoothed", "bbar")
+# cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average; auto (the
+# default) per phase: smooth for a fluid (its pressure noise), cell for every other phase
+ANTI_LOCKING_METHODS = ("auto", "cell", "jbar", "smooth", "bbar")
+# anti_locking_method's name -> the method in use (ANTI_LOCKING's name); the loader and the
+# live switch both read it
+METHOD_IN_USE = {"auto": "auto", "cell": "cell_average", "jbar": "jbar", "smooth": "smoothed",
+                 "bbar": "bbar"}
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")
@@ -75,8 +80,8 @@ class Material:
     shear_modulus: float = 0.0
     viscosity: float = 0.0
     # a fluid's pressure stops at zero where it would go into tension (unsaturated flow without
-    # suction: engine/docs/seepage.md); off by default until bang-bang's permeameter holds with it
-    tension_cutoff: bool = False    # fluid only
+    # suction: engine/docs/seepage.md); on by default, the seepage scenes' pore water resolved
+    tension_cutoff: bool = True     # fluid only (the engine reads it for fluids alone)
     friction_angle: float = 0.0     # degrees; elastoplastic only
     cohesion: float = 0.0           # elastoplastic only
     dilatancy_angle: float = 0.0    # degrees; elastoplastic only
@@ -167,6 +172,10 @@ class Phase:
     porosity: float = 0.0
     surcharge: Surcharge | None = None
     emit: Emit | None = None
+    # the phase's own seeding density (particles per cell and direction); None: numerics'.
+    # Pore water spreads by 1/n as it enters a stone: 2 x 2 leaves it 0.8 a cell and
+    # direction there, too few to resolve its flow (engine/docs/seepage.md)
+    particles_per_cell: int | None = None
 
 
 @dataclass(frozen=True)
@@ -225,12 +234,13 @@ class Scenario:
     boundaries: Mapping[str, str | Mapping[str, str]]
     phases: tuple[Phase, ...]
     interaction: Interaction
-    anti_locking: str          # the method in use: none, cell_average or jbar
+    anti_locking: str          # the method in use: none, auto, cell_average, jbar, ...
     render: Render
     metrics: Mapping[str, Mapping[str, Any]]
     source: str = "<memory>"             # the file it came from (for messages)
-    # the method anti_locking: true turns on (and a live switch to true): cell_average or jbar
-    anti_locking_method: str = "cell_average"
+    # the method anti_locking: true turns on (and a live switch to true): auto (per phase:
+    # smoothed for fluids, cell_average for the others), cell_average, jbar, smoothed or bbar
+    anti_locking_method: str = "auto"
     # the particle's own share of its volumetric strain under anti-locking, in fluids and
     # elastoplastic phases (0: the pure average of the seed)
     anti_locking_stabilization: float = 0.3
@@ -245,6 +255,18 @@ class Scenario:
             if p.name == name:
                 return p
         raise KeyError(name)
+
+    def particles_per_cell(self, phase: "Phase | str | int") -> int:
+        """A phase's seeding density: its own particles_per_cell, else numerics'."""
+        if isinstance(phase, str):
+            phase = self.phase(phase)
+        elif isinstance(phase, int):
+            phase = self.phases[phase]
+        return phase.particles_per_cell or self.numerics.particles_per_cell
+
+    def spacing(self, phase: "Phase | str | int") -> float:
+        """A phase's particle lattice spacing d_p = h / its particles_per_cell."""
+        return self.domain.h / self.particles_per_cell(phase)
 
     def walls(self) -> dict[str, tuple[str, ...]]:
         """side -> the kind each phase meets there, in phase order (see wall_kind)."""

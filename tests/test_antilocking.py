@@ -25,8 +25,11 @@ def _on(method):
 # -------------------------------------------------------------------------- keys and switches
 def test_keys_resolve_to_a_method():
     off = load_scenario("hydrostatic_column")
-    assert off.anti_locking == "none" and off.anti_locking_method == "cell_average"
-    assert load_scenario("hydrostatic_column", ["anti_locking=true"]).anti_locking == "cell_average"
+    assert off.anti_locking == "none" and off.anti_locking_method == "auto"
+    assert load_scenario("hydrostatic_column", ["anti_locking=true"]).anti_locking == "auto"
+    cell = load_scenario("hydrostatic_column", ["anti_locking=true", "anti_locking_method=cell"])
+    assert cell.anti_locking == "cell_average"
+    assert load_scenario("hydrostatic_column", ["anti_locking=smoothed"]).anti_locking == "smoothed"
     jb = load_scenario("hydrostatic_column", ["anti_locking=true", "anti_locking_method=jbar"])
     assert jb.anti_locking == "jbar"
     assert load_scenario("hydrostatic_column", ["anti_locking=jbar"]).anti_locking == "jbar"
@@ -41,7 +44,7 @@ def test_switch_between_steps_and_nothing_compiled_when_off():
     assert not any(e.startswith("anti_locking") for e in sim.compiled_effects)
     sim.set_setting("anti_locking", True)
     sim.advance(steps=5)
-    assert "anti_locking:cell_average" in sim.compiled_effects
+    assert sim.anti_locking == "auto" and "anti_locking:auto" in sim.compiled_effects
     sim.set_setting("anti_locking_method", "jbar")
     assert sim.anti_locking == "jbar"
     sim.advance(steps=5)
@@ -74,6 +77,43 @@ def test_cell_average_gives_one_pressure_per_cell_and_keeps_the_deviatoric_part(
         spread_dev = max(spread_dev, np.ptp(d["stress"][m, 0, 1]))
     assert spread_p < 1e-9 * np.abs(d["pressure"]).max()
     assert spread_dev > 1e-6 * np.abs(d["stress"][:, 0, 1]).max()
+
+
+def test_auto_is_smooth_for_a_fluid_and_the_cell_average_for_a_solid(make_scenario):
+    """anti_locking: true resolves to auto: per phase, a fluid's strain smoothed and stored
+    (smooth), every other phase's averaged per cell (cell). An elastic block and a fluid box
+    on the floor, uncoupled (no scheme, no volume constraint, a fixed step): after 20 steps the fluid is what
+    smooth gives it, to round-off, and the block's pressure is its cell's volume-weighted mean strain's
+    (smooth gives a solid the cell -> node -> cell mean, which mixes its neighbours in)."""
+    def sim_of(method):
+        scn = make_scenario(
+            phases=[{"name": "block", "material": {"model": "elastic", "density": 1000.0,
+                                                   "bulk_modulus": 1.0e6, "shear_modulus": 1.0e6},
+                     "bodies": [{"shape": "box", "min": [0.1, 0.0], "max": [0.4, 0.3]}]},
+                    {"name": "water", "material": {"model": "fluid", "density": 1000.0,
+                                                   "bulk_modulus": 1.0e6},
+                     "bodies": [{"shape": "box", "min": [0.55, 0.0], "max": [0.9, 0.35]}]}],
+            interaction={"scheme": "none", "volume_constraint": False},
+            time={"end": 0.05, "dt": 5e-4},        # one step for both (the CFL step is shared)
+            anti_locking=True, **({"anti_locking_method": method} if method else {}))
+        sim = Simulation(scn)
+        sim.advance(steps=20)
+        return sim
+    auto, smooth = sim_of(None), sim_of("smooth")
+    assert auto.anti_locking == "auto" and "anti_locking:auto" in auto.compiled_effects
+    wa, ws = (s.particles("water", fields=("pressure",))["pressure"] for s in (auto, smooth))
+    assert np.abs(wa).max() > 0 and np.allclose(wa, ws, rtol=1e-9, atol=1e-12 * np.abs(ws).max())
+    for sim, cell in ((auto, True), (smooth, False)):
+        # the cell average: p = -K sum_c V e / sum_c V over the particles of the block's cell
+        d = sim.particles("block", fields=("x", "pressure", "volume", "volumetric_strain"))
+        cells = np.floor(d["x"] / sim.h).astype(int)
+        keys = cells[:, 0] * 10000 + cells[:, 1]
+        mean = np.zeros(len(keys))
+        for k in np.unique(keys):
+            m = keys == k
+            mean[m] = (d["volume"][m] * d["volumetric_strain"][m]).sum() / d["volume"][m].sum()
+        off = np.abs(d["pressure"] + 1.0e6 * mean).max() / np.abs(d["pressure"]).max()
+        assert (off < 1e-9) == cell, (sim.anti_locking, off)
 
 
 # -------------------------------------------------------------------------- locking cured
@@ -221,12 +261,13 @@ def test_smooth_jittered_column_on_quadratic_splines_settles():
 
 
 # ------------------------------------------------------------- smoothed (issue 15, item 2)
-def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
-    """The stored smoothing (anti_locking_method: smooth) against off, t = 0.33 to 0.6:
-    measured 0.047 against 0.546 (README, Pressure metrics; issue 15 asks below 0.1), the
-    raw front error 0.164 against 0.138. The cell average and J-bar give 0.42 here."""
+def test_anti_locking_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
+    """anti_locking: true (auto: the stored smoothing for the water, the only phase) against
+    off, t = 0.33 to 0.6: measured 0.050 against 0.431 (README, Pressure metrics; issue 15
+    asks below 0.1), the raw front error 0.163 against 0.157. The cell average and
+    J-bar gave 0.42 here (before the tension cut-off was on by default)."""
     off = _metrics("dam_break")
-    on = _metrics("dam_break", *_on("smooth"))
+    on = _metrics("dam_break", "anti_locking=true")
     assert on["pressure_scatter.water"] < 0.1
     assert on["pressure_scatter.water"] < 0.2 * off["pressure_scatter.water"]
     assert on["front_error_raw"] < 0.2
@@ -243,15 +284,30 @@ def test_smooth_keeps_a_resting_column_hydrostatic_and_quiets_it():
     assert on["residual_speed"] < 1e-3
 
 
+def test_anti_locking_gives_the_filter_stones_seepage_field_ci_sized():
+    """anti_locking: true (auto: smooth for the water) gives the 1-D seepage solution, not
+    noise: 16 x 16 cells to t = 2.5 (the steady window from 1.64), measured
+    pressure_field_error 0.053 (issue 15 asks below 0.1, goal 0.05; off 0.332), the pool's
+    pressure_scatter.water 0.023 (off 0.305), darcy_ratio 1.045, max_saturation 1.030. With the scenes'
+    former 2 x 2 pore water smooth reached only 0.134 at 32 x 32. The shipped 32 x 32 is the
+    verification test below."""
+    on = _metrics("filter_stone", "domain.cells=[16,16]", "time.end=2.5", "anti_locking=true")
+    assert on["pressure_field_error"] < 0.1
+    assert on["pressure_scatter.water"] < 0.1
+    assert 0.9 <= on["darcy_ratio"] <= 1.1
+    assert on["max_saturation"] < 1.2
+
+
 @pytest.mark.verification
 def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
-    """Measured (32 x 32, t = 2 to 4): pressure_field_error 0.134 (off 1.08, cell 0.90, jbar
-    0.73), pressure_scatter.water 0.078 (off 1.11), drainage 1.15 of Darcy (off 1.06)."""
-    on = _metrics("filter_stone", *_on("smooth"))
-    assert on["pressure_field_error"] < 0.2
+    """As shipped (32 x 32, t = 2 to 4), anti_locking: true: measured pressure_field_error
+    0.0485 (off 0.188), pressure_scatter.water 0.0129 (off 0.160), darcy_ratio 1.009,
+    max_saturation 1.033."""
+    on = _metrics("filter_stone", "anti_locking=true")
+    assert on["pressure_field_error"] < 0.1
     assert on["pressure_scatter.water"] < 0.1
-    assert 0.75 <= on["darcy_ratio"] <= 1.25
-    assert on["max_saturation"] < 1.25
+    assert 0.9 <= on["darcy_ratio"] <= 1.1
+    assert on["max_saturation"] < 1.2
 
 
 @pytest.mark.verification
@@ -287,12 +343,14 @@ def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
 
 
 @pytest.mark.verification
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "the seed's surface claim does not hold here: the water's surface above the stone is "
-    "rougher with the cell average (surface_flatness 0.0776 against 0.0610 off; J-bar 0.0534, "
-    "smooth 0.0778); it moved with the summation order before (0.1535 off, 0.1542 cell), a "
-    "free-surface figure too sensitive to show an anti-locking effect"))
-def test_filter_stone_surface_is_smoother_with_the_cell_average():
+def test_filter_stone_surface_levels_with_and_without_the_cell_average():
+    """The seed's claim: without anti-locking the water's surface above the stone does not
+    level. With the seepage scenes' water at 2 x 2 it was rough either way, rougher with the
+    cell average (surface_flatness 0.0776 against 0.0610 off; an expected failure here, and it
+    had moved with the summation order, 0.1535 against 0.1542). With the water at 4 x 4 (as
+    shipped) it levels either way: measured 3.4e-4 off, 2.2e-4 with the cell average, figures
+    too small to show an effect of anti-locking (0.01 is a sixth of the 2 x 2 roughness)."""
     off = _metrics("filter_stone")
     on = _metrics("filter_stone", *_on("cell"))
-    assert on["surface_flatness"] < off["surface_flatness"]
+    assert off["surface_flatness"] < 0.01
+    assert on["surface_flatness"] < 0.01
