@@ -282,6 +282,8 @@ class Simulation:
         self._reach = reach(num.shape, 0.5 / num.particles_per_cell)   # support radius / h
         self._return_mapping = make_return_mapping(fp)
 
+        self._phase_fields = (tuple(getattr(self, name) for name in PHASE_REALS),
+                              tuple(getattr(self, name) for name in PHASE_INTS))
         self._load(seeds)
         inter = scn.interaction
         self.scheme = inter.scheme if self.multiphase else "none"
@@ -472,18 +474,12 @@ class Simulation:
                      damping: ti.f64, gx: ti.f64, gy: ti.f64):
         """Per phase the material (PHASE_REALS, PHASE_INTS); the scene's 0-D coefficients."""
         for i in range(real.shape[0]):
-            self.mat_K[i] = real[i, 0]
-            self.mat_G[i] = real[i, 1]
-            self.mat_lam[i] = real[i, 2]
-            self.mat_mu[i] = real[i, 3]
-            self.mat_alpha[i] = real[i, 4]
-            self.mat_k[i] = real[i, 5]
-            self.mat_beta[i] = real[i, 6]
-            self.phase_n[i] = real[i, 7]
-            self.mat_model[i] = ints[i, 0]
-            self.mat_cut[i] = ints[i, 1]
-            self.fixed[i] = ints[i, 2]
-            self.pore_fluid[i] = ints[i, 3]
+            for k in ti.static(range(len(PHASE_REALS))):
+                field = ti.static(self._phase_fields[0][k])
+                field[i] = real[i, k]
+            for k in ti.static(range(len(PHASE_INTS))):
+                field = ti.static(self._phase_fields[1][k])
+                field[i] = ints[i, k]
         self.flip_ratio[None] = ti.cast(flip, self.fp)
         self.damping[None] = ti.cast(damping, self.fp)
         self.gravity[None] = ti.Vector([gx, gy], self.fp)
