@@ -65,7 +65,11 @@ class Locking(Lesson):
         stiff = ctx.compare("leveling", "leveling", OFF_ON,
                             ctx.pick([], ["time.end=3"]))
         water = ctx.compare("water_pure_average", "leveling_water", OFF_ON,
+                            # the cut-off off: with it (the default) the water parts at zero
+                            # pressure and keeps a motion of its own (0.021 m/s at t = 4, off),
+                            # and the lesson compares the average's price alone
                             ["anti_locking_method=cell", "anti_locking_stabilization=0",
+                             "phases.water.material.tension_cutoff=false",
                              ctx.pick("time.end=4",
                                                                       "time.end=3")])
         m = {}
