@@ -243,6 +243,15 @@ def _lesson_number(text: str) -> int:
     return int(text)
 
 
+def _arch_refused(arch: str) -> bool:
+    """An --arch this machine cannot run: the one-line reason on stderr, and True."""
+    from sandbox.model import arch_problem
+    problem = arch_problem(arch)
+    if problem:
+        print(problem, file=sys.stderr)
+    return bool(problem)
+
+
 def _load(source, overrides):
     from sandbox.scenario import ScenarioError, load_scenario
     try:
@@ -260,9 +269,7 @@ def cmd_run(args) -> int:
     if err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.model import arch_problem
-    if arch_problem(args.arch):
-        print(arch_problem(args.arch), file=sys.stderr)
+    if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     from sandbox.progress import Progress
     from sandbox.runner import Outputs, render_options_for, run
@@ -373,9 +380,7 @@ def cmd_compare(args) -> int:
         if _phases_problem(v.scenario, args.phases):
             print(_phases_problem(v.scenario, args.phases), file=sys.stderr)
             return EXIT_BAD_INPUT
-    from sandbox.model import arch_problem
-    if arch_problem(args.arch):
-        print(arch_problem(args.arch), file=sys.stderr)
+    if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     from sandbox.compare import run_compare, table
     signal.signal(signal.SIGTERM, _interrupt)
@@ -446,9 +451,7 @@ def cmd_study(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from sandbox.model import arch_problem
-    if arch_problem(args.arch):
-        print(arch_problem(args.arch), file=sys.stderr)
+    if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     if args.threads is not None and not 1 <= args.threads <= 1024:
         print(f"--threads: expected 1 to 1024, found {args.threads}", file=sys.stderr)
@@ -482,9 +485,7 @@ def cmd_play(args) -> int:
     if err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.model import arch_problem
-    if arch_problem(args.arch):
-        print(arch_problem(args.arch), file=sys.stderr)
+    if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     from sandbox.play import size_problem
     problem = size_problem(scn, args.size)
@@ -537,9 +538,7 @@ def cmd_verify(args) -> int:
     if problem:
         print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
-    from sandbox.model import arch_problem
-    if arch_problem(args.arch):
-        print(arch_problem(args.arch), file=sys.stderr)
+    if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     write = Path(args.write) if args.write else None
     if write is not None:

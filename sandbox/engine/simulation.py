@@ -40,6 +40,8 @@ ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3, "bbar": 4}
 # averaged per cell (a solid's locking cured); compiled as smoothed where every moving phase
 # is a fluid and as cell_average where none is, so those scenes compile no other variant
 AL_PER_PHASE = 5
+# what Simulation._cell_sums sums per cell (compile-time)
+SUM_STRAIN, SUM_RATE, SUM_PRESSURE = 0, 1, 2
 DIAG = ("mass", "px", "py", "ke", "count")
 # the per-phase arrays Simulation._init_phases writes, in its table's column order
 PHASE_REALS = ("mat_K", "mat_G", "mat_lam", "mat_mu", "mat_alpha", "mat_k", "mat_beta", "phase_n")
@@ -1582,17 +1584,7 @@ class Simulation:
         volumetric part of the stress changes; the trial deviatoric stress stays per particle,
         and then the return mapping and the viscous part act as without it."""
         if ti.static(al == 1 or al == AL_PER_PHASE):
-            ti.loop_config(serialize=self.serial_g)
-            for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
-                self.al_cell[I] = 0.0
-            ti.loop_config(serialize=self.serial_scatter)
-            for p in range(self.n):
-                ph = self.pid[p]
-                if self.active[p] == 1 and self.fixed[ph] == 0:
-                    c, xc = self._cell(self.x[p])
-                    V = self.vol0[p] * self.J[p]
-                    self.al_cell[ph, c[0], c[1], 0] += V * self._averaged_strain(p, ph)
-                    self.al_cell[ph, c[0], c[1], 1] += V
+            self._cell_sums(SUM_STRAIN)
         if ti.static(al == 1):
             ti.loop_config(serialize=self.serial_p)
             for p in range(self.n):
@@ -1621,6 +1613,30 @@ class Simulation:
             self._smooth_strain(al == AL_PER_PHASE)
         if ti.static(al == 4):
             self._bbar(dt)
+
+    @ti.func
+    def _cell_sums(self, what: ti.template()):
+        """al_cell[ph, c] = (sum V q, sum V) over the moving particles of each phase in cell c:
+        q the elastic volumetric strain (SUM_STRAIN, _averaged_strain; by the current cell),
+        bbar's rate at the cell it had when the rate was taken (SUM_RATE) or the pressure
+        (SUM_PRESSURE; by the current cell)."""
+        ti.loop_config(serialize=self.serial_g)
+        for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
+            self.al_cell[I] = 0.0
+        ti.loop_config(serialize=self.serial_scatter)
+        for p in range(self.n):
+            ph = self.pid[p]
+            if self.active[p] == 1 and self.fixed[ph] == 0:
+                c, xc = self._cell(self.x[p])
+                q = self.pressure[p]
+                if ti.static(what == SUM_RATE):
+                    c = self.al_c0[p]
+                    q = self.al_trv[p]
+                elif ti.static(what == SUM_STRAIN):
+                    q = self._averaged_strain(p, ph)
+                V = self.vol0[p] * self.J[p]
+                self.al_cell[ph, c[0], c[1], 0] += V * q
+                self.al_cell[ph, c[0], c[1], 1] += V
 
     @ti.func
     def _averaged_strain(self, p, ph):
@@ -1661,17 +1677,7 @@ class Simulation:
         the rate of the particles' stored energy, sum_p V_p p_p Dbar_c, also when particles
         change cells. Fluids and elastoplastic phases blend in their own share b (rate and
         pressure alike, which keeps the identity)."""
-        ti.loop_config(serialize=self.serial_g)
-        for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
-            self.al_cell[I] = 0.0
-        ti.loop_config(serialize=self.serial_scatter)
-        for p in range(self.n):
-            ph = self.pid[p]
-            if self.active[p] == 1 and self.fixed[ph] == 0:
-                c = self.al_c0[p]
-                V = self.vol0[p] * self.J[p]
-                self.al_cell[ph, c[0], c[1], 0] += V * self.al_trv[p]
-                self.al_cell[ph, c[0], c[1], 1] += V
+        self._cell_sums(SUM_RATE)
         ti.loop_config(serialize=self.serial_p)
         for p in range(self.n):
             ph = self.pid[p]
@@ -1684,17 +1690,7 @@ class Simulation:
                     self.J[p] *= ti.exp(dt * rate)
                 self.eps_v[p] += dt * rate
                 self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p], self.rate[p])
-        ti.loop_config(serialize=self.serial_g)
-        for I in ti.grouped(ti.ndrange(*self.al_cell.shape)):
-            self.al_cell[I] = 0.0
-        ti.loop_config(serialize=self.serial_scatter)
-        for p in range(self.n):
-            ph = self.pid[p]
-            if self.active[p] == 1 and self.fixed[ph] == 0:
-                c, xc = self._cell(self.x[p])
-                V = self.vol0[p] * self.J[p]
-                self.al_cell[ph, c[0], c[1], 0] += V * self.pressure[p]
-                self.al_cell[ph, c[0], c[1], 1] += V
+        self._cell_sums(SUM_PRESSURE)
         ti.loop_config(serialize=self.serial_p)
         for p in range(self.n):
             ph = self.pid[p]
