@@ -22,6 +22,7 @@ import json
 import math
 import os
 import platform
+import shlex
 import subprocess
 import tempfile
 import time
@@ -36,7 +37,9 @@ class Check:
     """One metric of a run against its reference. kind "error": the metric is a distance from
     the reference (the reference is 0 for a relative error, the test bounds |value - reference|
     by `tolerance`); "ratio": a ratio whose reference is 1 (or another value), the test bounds
-    |value - reference| by `tolerance`. `metric` may be "a/b", the ratio of two metrics."""
+    |value - reference| by `tolerance`; "measured": a figure with no analytic or experimental
+    reference (when a seepage front arrives, how far a wet slope slides), which the test holds
+    to the figure itself, within 20% of it. `metric` may be "a/b", the ratio of two metrics."""
     metric: str
     reference: float
     reference_text: str
@@ -50,20 +53,32 @@ class Check:
             return float(metrics[a]) / float(metrics[b])
         return float(metrics[self.metric])
 
+    def read(self, metrics: dict) -> float:
+        """The value, or nan where the run did not report it."""
+        try:
+            return self.value(metrics)
+        except (KeyError, TypeError, ValueError, ZeroDivisionError):
+            return math.nan
+
     def passes(self, value: float) -> bool:
         return math.isfinite(value) and abs(value - self.reference) < self.tolerance
 
     def rule_problem(self) -> str | None:
         """Why this tolerance does not guard its figure (issue 16 item 5), or None."""
         dist = abs(self.figure - self.reference)
+        if self.kind == "measured" and self.reference != self.figure:
+            return f"{self.metric}: a measured figure is its own reference"
         if not self.passes(self.figure):
             return (f"{self.metric}: the figure {self.figure:g} is {dist:.3g} from its reference "
                     f"{self.reference:g}, outside its own tolerance {self.tolerance:g}")
         limit = 2.0 * dist
         if self.kind == "ratio":
             limit = max(limit, 0.2 * abs(self.figure))
+        if self.kind == "measured":
+            limit = 0.2 * abs(self.figure)
         if self.tolerance > limit * (1 + 1e-12):
-            why = "twice its distance" + (" or 20% of the figure" if self.kind == "ratio" else "")
+            why = {"ratio": "twice its distance or 20% of the figure",
+                   "measured": "20% of the figure"}.get(self.kind, "twice its distance")
             return (f"{self.metric}: tolerance {self.tolerance:g} is above {why} "
                     f"({limit:.3g}; the figure {self.figure:g}, reference {self.reference:g})")
         return None
@@ -83,7 +98,8 @@ class Entry:
 
     @property
     def command(self) -> str:
-        return " ".join(["sandbox run", self.scene] + [f"--set {s}" for s in self.sets])
+        return " ".join(["sandbox run", self.scene] + [f"--set {shlex.quote(s)}"
+                                                        for s in self.sets])
 
     def check(self, metric: str) -> Check:
         for c in self.checks:
@@ -95,6 +111,16 @@ class Entry:
 
 def _c(metric, figure, tolerance, reference=0.0, text="", kind="error") -> Check:
     return Check(metric, reference, text, figure, tolerance, kind)
+
+
+def _r(metric, figure, tolerance, text, reference=1.0) -> Check:
+    """A ratio against its reference (1 unless said)."""
+    return Check(metric, reference, text, figure, tolerance, "ratio")
+
+
+def _m(metric, figure, tolerance, text) -> Check:
+    """A figure with no reference, held within 20% of itself."""
+    return Check(metric, figure, text, figure, tolerance, "measured")
 
 
 MEASURED = "Measured results"
@@ -271,24 +297,43 @@ def select(only: list[str] | None, quick: bool) -> tuple[list[Entry], str | None
     return [e for e in ENTRIES if e.quick or not quick], None
 
 
-# --- running ----------------------------------------------------------------------------------
-def run_entry(e: Entry, out_dir: Path, arch: str = "cpu") -> dict:
-    """One entry's run, its metrics read back from the summary.json it wrote."""
+# --- running ---------------------------------------------------------------------------------
+def measure(name: str, out_dir: Path | None = None, arch: str = "cpu"):
+    """Run an entry's scene with its `--set`s: the RunResult (status, message, metrics). The
+    guarding tests call this, so that a test runs the very command its page row names."""
     from sandbox.runner import run
     from sandbox.scenario import load_scenario
-    scn = load_scenario(e.scene, list(e.sets))
+    e = entry(name)
+    return run(load_scenario(e.scene, list(e.sets)), out_dir, arch=arch, keep_history=False)
+
+
+def failures(name: str, metrics: dict) -> list[str]:
+    """Each check of the entry that `metrics` does not pass, as a line (empty: all pass)."""
+    out = []
+    for c in entry(name).checks:
+        v = c.read(metrics)
+        if not c.passes(v):
+            out.append(f"{name}: {c.metric} = {v!r}, outside |v - {c.reference:g}| < "
+                       f"{c.tolerance:g} (figure {c.figure:g})")
+    return out
+
+
+def run_entry(e: Entry, out_dir: Path, arch: str = "cpu") -> dict:
+    """One entry's run, its metrics read back from the summary.json it wrote."""
     t0 = time.perf_counter()
-    res = run(scn, out_dir, arch=arch, keep_history=False)
+    res = measure(e.name, out_dir, arch)
     wall = time.perf_counter() - t0
-    summary = json.loads((Path(out_dir) / "summary.json").read_text())
+    return record(e, json.loads((Path(out_dir) / "summary.json").read_text()), res.message, wall)
+
+
+def record(e: Entry, summary: dict, message: str = "", wall_s: float = math.nan) -> dict:
+    """What the page and its store keep of a run: status, steps, precision and each check's
+    value (its pass is judged again against the registry whenever the page is written)."""
     rec = {"name": e.name, "command": e.command, "status": summary["status"],
-           "message": res.message, "wall_s": wall, "steps": summary["steps"],
+           "message": message, "wall_s": wall_s, "steps": summary["steps"],
            "precision": summary["scenario"]["numerics"]["precision"], "checks": []}
     for c in e.checks:
-        try:
-            v = c.value(summary["metrics"])
-        except (KeyError, TypeError, ValueError, ZeroDivisionError):
-            v = math.nan
+        v = c.read(summary["metrics"])
         rec["checks"].append({"metric": c.metric, "value": v, "passes": c.passes(v)})
     return rec
 
@@ -334,29 +379,75 @@ def _cores() -> str:
     return f"{os.cpu_count()} cores" + (f" (SANDBOX_THREADS={threads})" if threads else "")
 
 
-def page(records: list[dict], quick: bool, only: list[str] | None, wall_s: float,
-         commit: str | None = None) -> str:
-    """The page: what was run, on what, and every figure beside its reference and its test."""
+def session(quick: bool, only: list[str] | None, runs: int, wall_s: float,
+            commit: str | None = None) -> dict:
+    """Where, when and on what one `sandbox verify` measured (each record names its session)."""
+    scope = ("--only " + " ".join(only) if only else "--quick" if quick else
+             "every entry, full size")
+    return {"date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "commit": commit or git_commit(),
+            "machine": f"{platform.platform()}, {platform.processor() or platform.machine()}, "
+                       f"{_cores()}, Python {platform.python_version()}",
+            "scope": scope, "runs": runs, "wall_s": wall_s}
+
+
+def merge(stored: dict | None, records: list[dict], run: dict) -> dict:
+    """The page's store with this run's records in place of the same entries' older ones. A
+    stored record whose entry is gone from the registry, or whose command has changed since
+    (other `--set`s: another run), is dropped; sessions no record names any more go too."""
+    stored = stored or {"sessions": {}, "records": {}}
+    sessions = dict(stored.get("sessions", {}))
+    sid = str(1 + max((int(k) for k in sessions), default=0))
+    sessions[sid] = run
     by = {e.name: e for e in ENTRIES}
-    precisions = sorted({r["precision"] for r in records})
-    scope = ("`--only " + " ".join(only) + "`" if only else
-             "`--quick`: the small subset" if quick else "every entry, full size")
-    command = ("sandbox verify" + (" --quick" if quick else "")
-               + "".join(f" --only {n}" for n in only or ()) + " --write docs/verification.md")
+    kept = {n: r for n, r in stored.get("records", {}).items()
+            if n in by and r.get("command") == by[n].command}
+    for r in records:
+        kept[r["name"]] = dict(r, session=sid)
+    used = {r["session"] for r in kept.values()}
+    return {"sessions": {k: v for k, v in sessions.items() if k in used},
+            "records": {e.name: kept[e.name] for e in ENTRIES if e.name in kept}}
+
+
+def store_path(page_path: Path) -> Path:
+    """The records behind a page: beside it, the same name with .json."""
+    return Path(page_path).with_suffix(".json")
+
+
+def load_store(page_path: Path) -> dict | None:
+    try:
+        return json.loads(store_path(page_path).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def page(store: dict, command: str = "sandbox verify --write docs/verification.md") -> str:
+    """The page: what was run, on what, and every figure beside its reference and its test,
+    judged against the registry as it stands. Every registry entry has its rows; one that no
+    run has measured yet says so."""
+    records, sessions = store["records"], store["sessions"]
+    precisions = sorted({r["precision"] for r in records.values()})
     lines = [
         "# Verification: the measured figures, run again",
         "",
-        f"Written by `{command}` (sandbox/verify.py, whose ENTRIES are the registry).",
+        f"Written by `{command}` (sandbox/verify.py, whose ENTRIES are the registry). A run "
+        "with `--only` or `--quick` replaces those entries' rows and keeps the others as last "
+        "measured (the records: the .json of the same name beside this page); each row names "
+        "the run that measured it.",
         "",
-        f"- date: {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
-        f"- commit: {commit or git_commit()}",
-        f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
-        f"{_cores()}, Python {platform.python_version()}",
-        f"- precision: {', '.join(precisions)}",
-        f"- scope: {scope} ({len(records)} runs, {wall_s:.0f} s)",
+        f"- precision: {', '.join(precisions) or 'none measured'}",
+        f"- entries: {len(ENTRIES)}, measured {len(records)}",
+        "",
+        "The runs behind this page:",
+        "",
+    ]
+    for sid, ss in sessions.items():
+        lines.append(f"- run {sid}: {ss['date']}, commit {ss['commit']}, {ss['machine']}; "
+                     f"scope: {ss['scope']} ({ss['runs']} runs, {ss['wall_s']:.0f} s)")
+    lines += [
         "",
         "Each row: the command a user types, the metric read from that run's summary.json, the "
-        "value measured here, its reference (an error metric is itself the distance from it), "
+        "value measured, its reference (an error metric is itself the distance from it), "
         "the bound the guarding test puts on it, whether this value passes it, and the test's "
         "node id and tier (fast: `pytest`; verification: `pytest -m verification`). The "
         "guarding tests read their bound from the same registry, whose figures are these "
@@ -364,39 +455,46 @@ def page(records: list[dict], quick: bool, only: list[str] | None, wall_s: float
         "its figure's distance from the reference (a ratio: within 20% of the figure).",
         "",
     ]
-    for table in dict.fromkeys(by[r["name"]].table for r in records):
+    for table in dict.fromkeys(e.table for e in ENTRIES):
+        entries = [e for e in ENTRIES if e.table == table]
         lines += [f"## {table}", "",
                   "| entry | command | metric | measured | reference | test's bound | passes | "
-                  "test (tier) |", "|---|---|---|---|---|---|---|---|"]
-        for r in records:
-            e = by[r["name"]]
-            if e.table != table:
-                continue
-            for i, c in enumerate(r["checks"]):
-                ck = e.check(c["metric"])
-                ref = (f"{ck.reference:g} ({ck.reference_text})" if ck.kind == "ratio"
+                  "test (tier) | run |", "|---|---|---|---|---|---|---|---|---|"]
+        for e in entries:
+            r = records.get(e.name)
+            values = {c["metric"]: c["value"] for c in (r or {}).get("checks", ())}
+            for i, ck in enumerate(e.checks):
+                first = i == 0
+                ref = (f"none: {ck.reference_text}" if ck.kind == "measured" else
+                       f"{ck.reference:g} ({ck.reference_text})" if ck.kind == "ratio"
                        or ck.reference else ck.reference_text)
                 bound = (f"\\|v - {ck.reference:g}\\| < {ck.tolerance:g}" if ck.kind == "ratio"
                          or ck.reference else f"< {ck.tolerance:g}")
-                status = "yes" if c["passes"] else ("NO" if r["status"] == "ok"
-                                                    else f"NO ({r['status']})")
-                first = i == 0
+                v = values.get(ck.metric)
+                if r is None or v is None:
+                    shown, status = "not measured", ""
+                else:
+                    shown = _fmt(v)
+                    status = "yes" if ck.passes(v) else ("NO" if r["status"] == "ok"
+                                                         else f"NO ({r['status']})")
                 lines.append(
-                    f"| {e.name if first else ''} | {('`' + r['command'] + '`') if first else ''}"
-                    f" | {c['metric']} | {_fmt(c['value'])} | {ref} | {bound} | {status} | "
-                    f"{('`' + e.test + '` (' + e.tier + ')') if first else ''} |")
-        notes = [(by[r["name"]].name, by[r["name"]].note) for r in records
-                 if by[r["name"]].table == table and by[r["name"]].note]
+                    f"| {e.name if first else ''} | {('`' + e.command + '`') if first else ''}"
+                    f" | {ck.metric} | {shown} | {ref} | {bound} | {status} | "
+                    f"{('`' + e.test + '` (' + e.tier + ')') if first else ''} | "
+                    f"{r['session'] if first and r else ''} |")
         lines.append("")
-        lines += [f"- {n}: {t}." for n, t in notes]
+        lines += [f"- {e.name}: {e.note}." for e in entries if e.note]
         lines.append("")
-    lines += ["Run seconds of each entry (this machine, the runs one after another): "
-              + ", ".join(f"{r['name']} {r['wall_s']:.0f}" for r in records) + ".", ""]
+    timed = [(n, r) for n, r in records.items() if math.isfinite(r.get("wall_s", math.nan))]
+    lines += ["Run seconds of each entry (the machine of its run, the runs one after another): "
+              + ", ".join(f"{n} {r['wall_s']:.0f}" for n, r in timed) + ".", ""]
     return "\n".join(lines)
 
 
 def verify(quick: bool = False, only: list[str] | None = None, write: Path | None = None,
            out: Path | None = None, arch: str = "cpu", log=print) -> tuple[list[dict], str]:
+    """Run the selected entries; with `write`, merge them into the page's store (a partial run
+    keeps the other entries' rows) and write the store and the page, each whole."""
     from sandbox import atomic
     entries, problem = select(only, quick)
     if problem:
@@ -404,7 +502,11 @@ def verify(quick: bool = False, only: list[str] | None = None, write: Path | Non
     commit = git_commit()             # the code measured is the code at the start
     t0 = time.perf_counter()
     records = run_all(entries, out, arch, log)
-    text = page(records, quick, only, time.perf_counter() - t0, commit)
+    run = session(quick, only, len(records), time.perf_counter() - t0, commit)
+    store = merge(load_store(write) if write is not None else None, records, run)
+    command = "sandbox verify" + (f" --write {write}" if write is not None else "")
+    text = page(store, command)
     if write is not None:
+        atomic.write_text(store_path(write), json.dumps(store, indent=1) + "\n")
         atomic.write_text(write, text)
     return records, text

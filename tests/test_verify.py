@@ -5,6 +5,7 @@ command writes its page whole, with what was measured, where and when, or exits 
 """
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -47,7 +48,8 @@ def test_the_registry_is_well_formed():
         assert e.checks and e.table and e.command.startswith(f"sandbox run {e.scene}")
         assert len({c.metric for c in e.checks}) == len(e.checks), e.name
         for c in e.checks:
-            assert c.kind in ("error", "ratio") and c.tolerance > 0 and c.reference_text
+            assert c.kind in ("error", "ratio", "measured") and c.tolerance > 0
+            assert c.reference_text
     assert any(e.quick for e in verify.ENTRIES) and not all(e.quick for e in verify.ENTRIES)
 
 
@@ -92,18 +94,62 @@ def test_selection_quick_and_only():
     assert problem.startswith("--only: ") and "did you mean 'dam_break'" in problem
 
 
+def _rec(name, values, status="ok"):
+    e = verify.entry(name)
+    return {"name": name, "command": e.command, "status": status, "message": "", "wall_s": 3.0,
+            "steps": 10, "precision": "f64",
+            "checks": [{"metric": m, "value": v, "passes": e.check(m).passes(v)}
+                       for m, v in values.items()]}
+
+
+def _run(scope):
+    return {"date": "2026-12-20 18:00 UTC", "commit": "abc", "machine": "here", "scope": scope,
+            "runs": 1, "wall_s": 3.0}
+
+
 def test_page_says_what_failed_and_where_it_ran():
-    recs = [{"name": "dam_break", "command": verify.entry("dam_break").command, "status": "ok",
-             "message": "", "wall_s": 3.0, "steps": 10, "precision": "f64",
-             "checks": [{"metric": "front_error", "value": 0.06, "passes": False},
-                        {"metric": "front_error_raw", "value": 0.1, "passes": True}]}]
-    text = verify.page(recs, quick=False, only=["dam_break"], wall_s=3.0)
-    for head in ("- date: ", "- commit: ", "- machine: ", "- precision: f64", "--only dam_break"):
+    recs = [_rec("dam_break", {"front_error": 0.06})]
+    store = verify.merge(None, recs, verify.session(False, ["dam_break"], 1, 3.0))
+    text = verify.page(store)
+    for head in ("- precision: f64", "--only dam_break", "commit ", "Python "):
         assert head in text, head
     row = next(line for line in text.splitlines() if line.startswith("| dam_break |"))
     assert "| 0.06 |" in row and "| < 0.05 |" in row and "| NO |" in row
-    assert "tests/test_scenes.py::" in row
-    assert "(fast)" in row
+    assert "tests/test_scenes.py::" in row and "(fast)" in row
+    # a check this run did not report, and an entry no run measured, say so
+    raw = next(line for line in text.splitlines() if "| front_error_raw |" in line)
+    assert "not measured" in raw
+    assert "| free_fall |" in text and "entries: " in text
+
+
+def test_a_partial_write_keeps_the_other_entries_rows():
+    first = verify.merge(None, [_rec("free_fall", {"velocity_error": 1e-15}),
+                                _rec("dam_break", {"front_error": 0.04})], _run("every entry"))
+    second = verify.merge(first, [_rec("dam_break", {"front_error": 0.03})],
+                          _run("--only dam_break"))
+    assert list(second["records"]) == ["free_fall", "dam_break"]          # registry order
+    assert second["records"]["free_fall"]["session"] == "1"
+    assert second["records"]["dam_break"]["session"] == "2"
+    assert second["records"]["dam_break"]["checks"][0]["value"] == 0.03
+    text = verify.page(second)
+    assert "- run 1: " in text and "- run 2: " in text and "--only dam_break" in text
+    # the sessions no record names go; so do records of a changed command or a gone entry
+    third = verify.merge(second, [_rec("free_fall", {"velocity_error": 2e-15})], _run("again"))
+    assert set(third["sessions"]) == {"2", "3"}
+    stale = dict(third["records"]["dam_break"], command="sandbox run dam_break --set x=1")
+    gone = dict(stale, name="no_such_entry")
+    fourth = verify.merge({"sessions": third["sessions"],
+                           "records": {"dam_break": stale, "no_such_entry": gone,
+                                       "free_fall": third["records"]["free_fall"]}}, [],
+                          _run("nothing"))
+    assert list(fourth["records"]) == ["free_fall"] and set(fourth["sessions"]) == {"3"}
+
+
+def test_a_measured_figure_is_held_within_20_percent_of_itself():
+    ok = verify.Check("t", 2.0, "r", figure=2.0, tolerance=0.4, kind="measured")
+    assert ok.rule_problem() is None and ok.passes(2.3) and not ok.passes(2.5)
+    assert "20% of the figure" in verify.Check("t", 2.0, "r", 2.0, 0.5, "measured").rule_problem()
+    assert "its own reference" in verify.Check("t", 0.0, "r", 2.0, 0.4, "measured").rule_problem()
 
 
 def test_verify_bad_input_is_one_line_before_taichi(tmp_path):
@@ -128,4 +174,6 @@ def test_verify_writes_the_page_of_one_entry(tmp_path):
     assert "`sandbox run free_fall`" in row and "| velocity_error |" in row
     assert "| yes |" in row and verify.entry("free_fall").test in row
     assert (tmp_path / "runs" / "free_fall" / "summary.json").is_file()
+    store = json.loads((tmp_path / "docs" / "v.json").read_text())       # what a merge reads
+    assert list(store["records"]) == ["free_fall"] and "| run |" in text
     assert not part_files(tmp_path / "docs")
