@@ -217,7 +217,8 @@ def _parser() -> argparse.ArgumentParser:
                                        "tables and write them as a page")
     vf.add_argument("--write", metavar="PATH",
                     help="write the page there (such as docs/verification.md; default: print "
-                         "it)")
+                         "it), and its records beside it (.json): the entries not run keep "
+                         "their rows")
     vf.add_argument("--quick", action="store_true",
                     help="the small subset (a few fast runs; sandbox verify --list marks them)")
     vf.add_argument("--only", action="append", default=[], metavar="NAME",

@@ -5,14 +5,19 @@ ENTRIES is the one registry of them. Each entry is a scene and the `--set`s a us
 metrics read from that run's summary.json, and for each metric its reference (analytic or
 experimental), the figure last measured (the one the README's page shows), the tolerance of the
 test that guards it and that test's node id and tier. The guarding tests read their tolerance
-from here (`tolerance()`, `within()`), so a tolerance cannot drift from what the page says, and
+from here (`tolerance()`, `within()`, `failures()`; most run the entry's own command through
+`measure()`), so neither a tolerance nor a command can drift from what the page says, and
 tests/test_verify.py checks every entry: its node id is collected by pytest at the tier the
 entry names, its figure passes its own tolerance, and the tolerance is within a factor of 2 of
-the figure's distance from its reference (for a ratio: within 20% of the figure), issue 16's
-rule: a test far looser than the figure it guards guards nothing.
+the figure's distance from its reference (for a ratio: within 20% of the figure; for a figure
+with no reference, within 20% of itself), issue 16's rule: a test far looser than the figure it
+guards guards nothing.
 
-Each entry runs in this process into a temporary folder (or `--out DIR/NAME`); the page is
-written through a temporary file and moved into place.
+Each entry runs in this process into a temporary folder (or `--out DIR/NAME`). With `--write
+PAGE` the runs' records are merged into PAGE's store (PAGE with .json): a partial run (`--only`,
+`--quick`) replaces its entries' records and keeps the others, so the page, rendered from the
+whole store against the registry as it stands, always has every entry's rows and names the run
+that measured each. Both files are written through a temporary file and moved into place.
 """
 from __future__ import annotations
 
@@ -98,8 +103,8 @@ class Entry:
 
     @property
     def command(self) -> str:
-        return " ".join(["sandbox run", self.scene] + [f"--set {shlex.quote(s)}"
-                                                        for s in self.sets])
+        return " ".join(["sandbox run", self.scene] + [
+            f"--set {shlex.quote(s) if any(c.isspace() for c in s) else s}" for s in self.sets])
 
     def check(self, metric: str) -> Check:
         for c in self.checks:
@@ -143,6 +148,91 @@ _BAR = ("vibrating bar: the first axial mode of a bar fixed at one end, "
         "omega = (pi / 2L) sqrt(E' / rho)")
 _MM = "Martin and Moyce (1952), the surge front's x / a against t sqrt(2 g / a)"
 _TZ = "Terzaghi's series (docs/seepage.md)"
+STIFF = "Stiff drag"
+ANTI = "Anti-locking"
+PRESSURE = "Pressure metrics"
+SHOWCASE = "Showcase scenes"
+_A = "tests/test_antilocking.py::"
+_SH = "tests/test_showcase.py::"
+_LEVEL = "0, a level surface"
+_YIELD = " (the fluid's yield stress holds a slope of 0.077)"
+_NOISE = ("0: the particles' pressure about the hydrostatic field, RMS over rho g H")
+_SCATTER = ("0: the water's particle pressures about the plane of their 2 x 2-cell block, "
+            "RMS over rho g H")
+_FIELD = ("0: the water's pressure against the 1-D seepage solution, RMS over rho_w g h0")
+_FS_DARCY = "Darcy's rate through the stone (drainage_rate over darcy_rate)"
+_SPREAD = "0: an even front (its spread across the width over the stone's thickness)"
+_FLAT = "0: a flat surface above the stone"
+_EXPANSION = "0: full pores (the mean volumetric strain of the stone's water)"
+
+
+_BEAM = {"": (), "_nu0499": ("phases.beam.material.bulk_modulus=1666666.67",
+                             "phases.beam.material.shear_modulus=3335.557"),
+         "_nu03": ("phases.beam.material.bulk_modulus=8333.333",
+                   "phases.beam.material.shear_modulus=3846.154")}
+_NU = {"": "nu = 0.49", "_nu0499": "nu = 0.499", "_nu03": "nu = 0.3"}
+_TIMO = "Timoshenko's plane-strain tip deflection (shear correction 5/6)"
+_EB = "Euler-Bernoulli's tip deflection"
+
+
+def _on(method: str | None) -> tuple[str, ...]:
+    return ("anti_locking=true", f"anti_locking_method={method}") if method else ()
+
+
+def _named(base: str, method: str | None) -> str:
+    return base + (f"_{method}" if method else "")
+
+
+def _stone(mu: str, x: str, figure: float, tolerance: float) -> Entry:
+    """drag_fixed_stone at a stiff mu: round-off, so the tolerance is twice the figure."""
+    return Entry(f"drag_fixed_stone_mu{mu}", STIFF, "drag_fixed_stone",
+                 (f"interaction.drag={mu}", "time.end=0.05"),
+                 (_c("terminal_velocity_error", figure, tolerance,
+                     text="the terminal velocity m g / (mu V) of a disk in a fixed stone"),),
+                 _I + f"test_fixed_stone_terminal_velocity_at_every_stiffness[{float(mu)}]",
+                 "fast", note=f"svf_node, mu = {mu} (x = {x}); 0.05 s is 50 tau or more")
+
+
+def _beam(nu, method, test, ratio, ratio_tol, eb, eb_tol, note="", locked=False) -> Entry:
+    """The cantilever at a Poisson ratio (_BEAM's key), off or with an anti-locking method. A
+    locked beam's deflection is far from the beam theories' by design: its figure is held within
+    20% of itself, not within twice that distance."""
+    check = (lambda m, f, t, text: _m(m, f, t, text + ", which the locked beam misses")) \
+        if locked else _r
+    return Entry(_named("cantilever" + nu, method), ANTI, "cantilever", _BEAM[nu] + _on(method),
+                 (check("tip_deflection_ratio", ratio, ratio_tol, _TIMO),
+                  check("tip_deflection_ratio_eb", eb, eb_tol, _EB)),
+                 _A + test, "verification", note=_NU[nu] + note)
+
+
+def _level(base, scene, sets, method, test, note, slope, slope_tol, speed=None,
+           speed_tol=None) -> Entry:
+    """A tilted surface left to level (leveling: a stiff yield-stress fluid; leveling_water)."""
+    text = _LEVEL + (_YIELD if scene == "leveling" else "")
+    checks = (_c("surface_slope", slope, slope_tol, text=text),)
+    if speed is not None:
+        checks += (_c("residual_speed", speed, speed_tol, text="at rest"),)
+    return Entry(_named(base, method), ANTI, scene, sets + _on(method), checks, _A + test,
+                 "verification", note=note)
+
+
+def _column(name, sets, method, test, tier, metric, figure, tol, note="") -> Entry:
+    """The hydrostatic column: its particle pressure noise, or a jittered column's motion."""
+    text = _NOISE if metric == "pressure_noise" else "at rest"
+    return Entry(name, ANTI, "hydrostatic_column", sets + _on(method),
+                 (_c(metric, figure, tol, text=text),), _A + test, tier, note=note)
+
+
+def _field_parts(whole, whole_tol, rows, rows_tol, within, within_tol, stone, stone_tol):
+    """pressure_field_error and its parts (sandbox/engine/docs/seepage.md)."""
+    return (_c("pressure_field_error", whole, whole_tol, text=_FIELD),
+            _c("pressure_field_error_rows", rows, rows_tol, text=_FIELD + ": its row means"),
+            _c("pressure_field_error_within", within, within_tol,
+               text=_FIELD + ": about its row's mean"),
+            _c("pressure_field_error_stone", stone, stone_tol,
+               text=_FIELD + ": the stone's particles"))
+
+
 _NU03 = ("phases.bar.material.bulk_modulus=83.33333333333333",
          "phases.bar.material.shear_modulus=38.46153846153846", "time.end=12")
 
@@ -159,7 +249,8 @@ ENTRIES: tuple[Entry, ...] = (
           note="round-off: the tolerance is twice the figure"),
     Entry("hydrostatic_column", MEASURED, "hydrostatic_column", (),
           (_c("pressure_error", 0.004406, 0.0088, text="rho g depth (RMS of the row-averaged "
-                                                     "error over rho g H)"),),
+                                                     "error over rho g H)"),
+           _c("pressure_noise", 0.01623, 0.032, text=_NOISE)),
           _S + "test_hydrostatic_column_settles_to_rho_g_depth", "fast", quick=True),
     Entry("vibrating_bar_h1", MEASURED, "vibrating_bar", ("domain.cells=[26,1]",),
           (_c("frequency_error", 7.11e-4, 1.4e-3, text=_BAR),),
@@ -179,7 +270,8 @@ ENTRIES: tuple[Entry, ...] = (
           note="against the old reference K + 4G/3 the test asks an error above 0.05"),
     Entry("dam_break", MEASURED, "dam_break", (),
           (_c("front_error", 0.0435, 0.05, text=_MM + ", at the frozen gate lag 0.232"),
-           _c("front_error_raw", 0.138, 0.2, text=_MM + ", no lag")),
+           _c("front_error_raw", 0.138, 0.2, text=_MM + ", no lag"),
+           _c("pressure_scatter.water", 0.5456, 1.0, text=_SCATTER)),
           _S + "test_dam_break_front_against_martin_and_moyce", "fast",
           note="h = a/16; front_shift, the lag this run alone would fit, is a diagnostic"),
     Entry("dam_break_a32", MEASURED, "dam_break", ("domain.cells=[128,80]",),
@@ -216,16 +308,22 @@ ENTRIES: tuple[Entry, ...] = (
           _P + "test_stone_static_other_porosity", "fast", note="porosity 0.25, k = 0.02"),
     Entry("permeameter", SEEPAGE, "permeameter", (),
           (_c("darcy_ratio", 1.057, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-           _c("max_saturation", 1.126, 0.2, 1.0, "full pores", kind="ratio")),
+           _c("max_saturation", 1.126, 0.2, 1.0, "full pores", kind="ratio"),
+           *_field_parts(1.165, 2.3, 0.3773, 0.75, 1.093, 2.1, 0.9983, 1.9),
+           _c("stone_expansion", -0.0001126, 0.00022, text=_EXPANSION),
+           _r("stone_fill", 1.062, 0.12, "full pores: the stone's water mass over rho n V")),
           _P + "test_permeameter_drains_at_darcys_rate[svf_node]", "fast", quick=True,
           note="svf_node, 16 x 32"),
     Entry("permeameter_bangbang", SEEPAGE, "permeameter", ("interaction.scheme=bangbang_node",),
           (_c("darcy_ratio", 1.050, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-           _c("max_saturation", 1.113, 0.2, 1.0, "full pores", kind="ratio")),
+           _c("max_saturation", 1.113, 0.2, 1.0, "full pores", kind="ratio"),
+           _c("stone_expansion", -6.408e-05, 0.00012, text=_EXPANSION),
+           _r("stone_fill", 1.032, 0.064, "full pores: the stone's water mass over rho n V")),
           _P + "test_permeameter_drains_at_darcys_rate[bangbang_node]", "fast"),
     Entry("permeameter_fine", SEEPAGE, "permeameter", ("domain.cells=[32,64]",),
           (_c("darcy_ratio", 1.038, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-           _c("max_saturation", 1.106, 0.2, 1.0, "full pores", kind="ratio")),
+           _c("max_saturation", 1.106, 0.2, 1.0, "full pores", kind="ratio"),
+           *_field_parts(0.848, 1.6, 0.2191, 0.43, 0.8145, 1.6, 0.6335, 1.2)),
           _P + "test_permeameter_fine[svf_node]", "verification", note="svf_node, 32 x 64"),
     Entry("permeameter_fine_bangbang", SEEPAGE, "permeameter",
           ("domain.cells=[32,64]", "interaction.scheme=bangbang_node"),
@@ -240,7 +338,11 @@ ENTRIES: tuple[Entry, ...] = (
           note="porosity 0.25, k = 0.02"),
     Entry("filter_stone", SEEPAGE, "filter_stone", (),
           (_c("drainage_rate/darcy_rate", 1.063, 0.21, 1.0,
-              "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),),
+              "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),
+           _c("penetration_spread", 0.00819, 0.016, text=_SPREAD),
+           _c("surface_flatness", 0.06101, 0.12, text=_FLAT),
+           _c("pressure_scatter.water", 1.111, 2.2, text=_SCATTER),
+           *_field_parts(1.076, 2.1, 0.1848, 0.36, 1.059, 2.1, 0.7791, 1.5)),
           _P + "test_filter_stone_drains_at_darcys_rate", "fast",
           note="a dry stone wets and drains, svf_node, 32 x 32"),
     Entry("filter_stone_bangbang", SEEPAGE, "filter_stone", ("interaction.scheme=bangbang_node",),
@@ -258,6 +360,300 @@ ENTRIES: tuple[Entry, ...] = (
               kind="ratio"),),
           _P + "test_undrained_column_carries_skempton_b", "fast", quick=True,
           note="GIMP, 4 x 32 cells, closed top"),
+    # --- seepage ---------------------------------------------------------------------------------
+    Entry("permeameter_cutoff", SEEPAGE, "permeameter",
+          ("phases.water.material.tension_cutoff=true",),
+          (_r("darcy_ratio", 1.03, 0.059, "Darcy's rate k (h + L) / L"),
+           _c("stone_expansion", 0.02158, 0.043, text=_EXPANSION),
+           _r("stone_fill", 1.094, 0.18, "full pores: the stone's water mass over rho n V"),
+           _r("max_saturation", 1.146, 0.29, "full pores")),
+          _P + "test_the_cutoff_banks_expansion_in_full_pores[svf_node]", "verification",
+          note="svf_node, with the tension cut-off (off by default: the bank, README)"),
+    Entry("permeameter_cutoff_bangbang", SEEPAGE, "permeameter",
+          ("phases.water.material.tension_cutoff=true", "interaction.scheme=bangbang_node"),
+          (_r("darcy_ratio", 1.109, 0.21, "Darcy's rate k (h + L) / L"),
+           _c("stone_expansion", 0.02407, 0.048, text=_EXPANSION),
+           _r("stone_fill", 1.074, 0.14, "full pores: the stone's water mass over rho n V"),
+           _r("max_saturation", 1.119, 0.23, "full pores")),
+          _P + "test_the_cutoff_banks_expansion_in_full_pores[bangbang_node]", "verification",
+          note="bangbang_node, with the tension cut-off (off by default: the bank, README)"),
+    # --- drag between phases ---------------------------------------------------------------------
+    Entry("drag_inside_bangbang_node", DRAG, "drag_relaxation_inside",
+          ("domain.cells=[32,16]", "interaction.scheme=bangbang_node"),
+          (_c("E2_rel.alpha", 0.01815, 0.036, text=_RIGID + ", alpha wholly inside beta"),),
+          _I + "test_svf_beats_bang_bang_by_far_inside[16]", "fast", note="h = 1/16"),
+    Entry("drag_inside_svf_node", DRAG, "drag_relaxation_inside",
+          ("domain.cells=[32,16]", "interaction.scheme=svf_node"),
+          (_c("E2_rel.alpha", 3.206e-09, 6.4e-09, text=_RIGID + ", alpha wholly inside beta"),),
+          _I + "test_svf_beats_bang_bang_by_far_inside[16]", "fast", note="h = 1/16"),
+    Entry("drag_relaxation_bangbang_node_h32", DRAG, "drag_relaxation",
+          ("domain.cells=[64,32]", "interaction.scheme=bangbang_node"),
+          (_c("E2_rel.alpha", 0.00524, 0.01, text=_RIGID),),
+          _I + "test_the_strip_sweeps_figures_are_the_pages[ci]", "fast", note="h = 1/32"),
+    Entry("drag_relaxation_svf_node_h32", DRAG, "drag_relaxation",
+          ("domain.cells=[64,32]", "interaction.scheme=svf_node"),
+          (_c("E2_rel.alpha", 1.229e-05, 2.4e-05, text=_RIGID),),
+          _I + "test_the_strip_sweeps_figures_are_the_pages[ci]", "fast", note="h = 1/32"),
+    Entry("drag_relaxation_svf_particle_h32", DRAG, "drag_relaxation",
+          ("domain.cells=[64,32]", "interaction.scheme=svf_particle"),
+          (_c("E2_rel.alpha", 1.172e-05, 2.3e-05, text=_RIGID),),
+          _I + "test_particle_svf_converges_at_second_order_on_the_strip", "verification",
+          note="h = 1/32"),
+    # --- stiff drag ------------------------------------------------------------------------------
+    _stone("1e3", "0.2", 8.674e-16, 1.7e-15),
+    _stone("1e5", "20", 1.863e-15, 3.7e-15),
+    _stone("1e7", "2e3", 1.059e-15, 2.1e-15),
+    Entry("permeameter_stiff", STIFF, "permeameter",
+          ("interaction.hydraulic_conductivity=5e-5", "time.end=0.6"),
+          (_r("darcy_flux_ratio", 1.011, 0.021, "Darcy's flux k (h + L) / L through the stone"),),
+          _P + "test_permeameter_stiff_drag_keeps_darcys_flux[svf_node]", "fast",
+          note="svf_node, k = 5e-5: x = dt n g / k = 2.9"),
+    Entry("permeameter_stiff_bangbang", STIFF, "permeameter",
+          ("interaction.hydraulic_conductivity=5e-5",
+           "time.end=0.6",
+           "interaction.scheme=bangbang_node"),
+          (_r("darcy_flux_ratio", 0.9834, 0.033, "Darcy's flux k (h + L) / L through the stone"),),
+          _P + "test_permeameter_stiff_drag_keeps_darcys_flux[bangbang_node]", "fast",
+          note="bangbang_node, k = 5e-5: x = dt n g / k = 2.9"),
+    # --- anti-locking ----------------------------------------------------------------------------
+    _beam("", None, "test_cantilever_locks_without_and_bends_with_anti_locking", 0.5937, 0.11,
+          0.6083, 0.12, ", locked: the test also asks the ratio below 0.75", locked=True),
+    _beam("", "cell", "test_cantilever_locks_without_and_bends_with_anti_locking", 0.9921, 0.019,
+          1.016, 0.032),
+    _beam("", "jbar", "test_cantilever_jbar", 0.9353, 0.12, 0.9583, 0.083),
+    _beam("", "bbar", "test_cantilever_bbar[0.49]", 0.9921, 0.019, 1.016, 0.032),
+    _beam("_nu0499", None, "test_cantilever_other_poisson_ratios[0.499]", 0.1458, 0.029, 0.1495,
+          0.029, ", locked: the test also asks the ratio below 0.3", locked=True),
+    _beam("_nu0499", "cell", "test_cantilever_other_poisson_ratios[0.499]", 0.9903, 0.019, 1.015,
+          0.03),
+    _beam("_nu0499", "jbar", "test_cantilever_other_poisson_ratios[0.499]", 0.9164, 0.16, 0.9393,
+          0.12),
+    _beam("_nu0499", "bbar", "test_cantilever_bbar[0.499]", 0.9903, 0.019, 1.015, 0.03),
+    _beam("_nu03", None, "test_cantilever_other_poisson_ratios[0.3]", 0.9708, 0.058, 0.9881,
+          0.023),
+    _beam("_nu03", "cell", "test_cantilever_other_poisson_ratios[0.3]", 1.007, 0.015, 1.025, 0.049),
+    _beam("_nu03", "jbar", "test_cantilever_other_poisson_ratios[0.3]", 1.012, 0.023, 1.03, 0.059),
+    _level("leveling", "leveling", (), None,
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]",
+          "t = 12; the test also asks the slope above the yield slope", 0.1744, 0.34),
+    _level("leveling", "leveling", (), "cell",
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.0183,
+          0.036, 0.0004978, 0.00099),
+    _level("leveling", "leveling", (), "jbar",
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.01932,
+          0.038, 0.0001899, 0.00037),
+    _level("leveling_jitter", "leveling", ("numerics.seed_jitter=0.2",), None,
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]", "seed jitter 0.2",
+          0.1605, 0.32),
+    _level("leveling_jitter", "leveling", ("numerics.seed_jitter=0.2",), "cell",
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]", "seed jitter 0.2",
+          0.01223, 0.024, 2.013e-06, 4e-06),
+    _level("leveling_jitter", "leveling", ("numerics.seed_jitter=0.2",), "jbar",
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]", "seed jitter 0.2",
+          0.01091, 0.021, 2.008e-06, 4e-06),
+    _level("leveling_water", "leveling_water", ("time.end=4",), None,
+          "test_pure_pressure_fluid_levels_either_way", "plain water, t = 4", 0.02182, 0.043,
+          0.004953, 0.0099),
+    _level("leveling_water", "leveling_water", ("time.end=4",), "cell",
+          "test_pure_pressure_fluid_levels_either_way", "plain water, t = 4", 0.001996, 0.0039,
+          0.005725, 0.011),
+    _column("hydrostatic_column_cell", (), "cell",
+          "test_cell_average_leaves_a_regular_columns_noise", "verification", "pressure_noise",
+          0.01623, 0.032, "one pressure per cell against one that varies within it"),
+    _column("hydrostatic_column_jbar", (), "jbar",
+          "test_jbar_halves_the_pressure_noise_of_a_regular_column", "fast", "pressure_noise",
+          0.006858, 0.013),
+    _column("hydrostatic_quadratic", ("numerics.shape=quadratic",), None,
+          "test_cell_average_cuts_the_pressure_noise_on_quadratic_splines", "fast",
+          "pressure_noise", 0.2166, 0.43, "quadratic B-splines"),
+    _column("hydrostatic_quadratic_cell", ("numerics.shape=quadratic",), "cell",
+          "test_cell_average_cuts_the_pressure_noise_on_quadratic_splines", "fast",
+          "pressure_noise", 0.1412, 0.28, "the test also asks it below 0.75 of off"),
+    _column("hydrostatic_quadratic_jbar", ("numerics.shape=quadratic",), "jbar",
+          "test_jbar_cuts_the_pressure_noise_on_quadratic_splines", "verification",
+          "pressure_noise", 0.1368, 0.27),
+    _column("hydrostatic_quadratic_smooth", ("numerics.shape=quadratic",), "smooth",
+          "test_smooth_halves_the_pressure_noise_on_quadratic_splines", "fast", "pressure_noise",
+          0.07028, 0.14, "the test also asks it below half of off"),
+    _column("hydrostatic_jitter_cell", ("numerics.seed_jitter=0.2", "time.end=6"), "cell",
+          "test_jittered_column_stays_finite_and_nearly_still[cell]", "verification",
+          "residual_speed", 0.07179, 0.14, "seed jitter 0.2, t = 6"),
+    _column("hydrostatic_jitter_jbar", ("numerics.seed_jitter=0.2", "time.end=6"), "jbar",
+          "test_jittered_column_stays_finite_and_nearly_still[jbar]", "verification",
+          "residual_speed", 0.006914, 0.013, "seed jitter 0.2, t = 6"),
+    _column("hydrostatic_jitter_smooth", ("numerics.seed_jitter=0.2", "time.end=6"), "smooth",
+          "test_jittered_column_stays_finite_and_nearly_still[smooth]", "verification",
+          "residual_speed", 0.02388, 0.047, "seed jitter 0.2, t = 6"),
+    Entry("filter_stone_cell", ANTI, "filter_stone",
+          ("anti_locking=true", "anti_locking_method=cell"),
+          (_r("drainage_rate/darcy_rate", 1.09, 0.18, _FS_DARCY),
+           _c("penetration_spread", 0.01192, 0.023, text=_SPREAD),
+           _c("surface_flatness", 0.07757, 0.15, text=_FLAT),
+           _c("pressure_scatter.water", 0.7954, 1.5, text=_SCATTER),
+           _c("pressure_field_error", 0.9003, 1.8, text=_FIELD)),
+          _A + "test_filter_stone_drains_at_darcys_rate_with_an_even_front[cell]", "verification",
+          note="32 x 32"),
+    Entry("filter_stone_jbar", ANTI, "filter_stone",
+          ("anti_locking=true", "anti_locking_method=jbar"),
+          (_r("drainage_rate/darcy_rate", 1.081, 0.16, _FS_DARCY),
+           _c("penetration_spread", 0.01381, 0.027, text=_SPREAD),
+           _c("surface_flatness", 0.05339, 0.1, text=_FLAT),
+           _c("pressure_scatter.water", 0.7015, 1.4, text=_SCATTER),
+           _c("pressure_field_error", 0.7291, 1.4, text=_FIELD)),
+          _A + "test_filter_stone_drains_at_darcys_rate_with_an_even_front[jbar]", "verification",
+          note="32 x 32"),
+    # --- pressure metrics ------------------------------------------------------------------------
+    Entry("dam_break_cell", PRESSURE, "dam_break",
+          ("anti_locking=true", "anti_locking_method=cell"),
+          (_c("pressure_scatter.water", 0.4243, 0.84, text=_SCATTER),),
+          _A + "test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little[cell]",
+          "verification", note="64 x 40, t = 0.33 to 0.6"),
+    Entry("dam_break_jbar", PRESSURE, "dam_break",
+          ("anti_locking=true", "anti_locking_method=jbar"),
+          (_c("pressure_scatter.water", 0.4173, 0.83, text=_SCATTER),),
+          _A + "test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little[jbar]",
+          "verification", note="64 x 40, t = 0.33 to 0.6"),
+    Entry("dam_break_smooth", PRESSURE, "dam_break",
+          ("anti_locking=true", "anti_locking_method=smooth"),
+          (_c("pressure_scatter.water", 0.04709, 0.094, text=_SCATTER),
+           _c("front_error_raw", 0.1639, 0.2, text=_MM + ", no lag")),
+          _A + "test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front", "fast",
+          note="64 x 40, t = 0.33 to 0.6"),
+    Entry("filter_stone_smooth", PRESSURE, "filter_stone",
+          ("anti_locking=true", "anti_locking_method=smooth"),
+          (*_field_parts(0.1342, 0.26, 0.07675, 0.15, 0.1095, 0.21, 0.114, 0.22),
+           _c("pressure_scatter.water", 0.07777, 0.15, text=_SCATTER),
+           _r("drainage_rate/darcy_rate", 1.152, 0.25, _FS_DARCY),
+           _r("max_saturation", 1.138, 0.25, "full pores")),
+          _A + "test_smooth_filter_stone_pressure_follows_the_seepage_solution", "verification",
+          note="32 x 32, t = 2 to 4"),
+    Entry("permeameter_cell", PRESSURE, "permeameter",
+          ("anti_locking=true", "anti_locking_method=cell"),
+          (*_field_parts(0.9411, 1.8, 0.3812, 0.76, 0.8495, 1.6, 0.7812, 1.5),
+           _r("darcy_ratio", 1.068, 0.13, "Darcy's rate k (h + L) / L"),
+           _r("max_saturation", 1.131, 0.26, "full pores")),
+          _P + "test_permeameter_pressure_field_with_anti_locking[coarse-cell]", "verification",
+          note="16 x 32"),
+    Entry("permeameter_smooth", PRESSURE, "permeameter",
+          ("anti_locking=true", "anti_locking_method=smooth"),
+          (*_field_parts(0.2732, 0.54, 0.206, 0.41, 0.1721, 0.34, 0.2284, 0.45),
+           _r("darcy_ratio", 1.076, 0.15, "Darcy's rate k (h + L) / L"),
+           _r("max_saturation", 1.127, 0.25, "full pores")),
+          _P + "test_permeameter_pressure_field_with_anti_locking[coarse-smooth]", "verification",
+          note="16 x 32"),
+    Entry("permeameter_fine_cell", PRESSURE, "permeameter",
+          ("domain.cells=[32,64]", "anti_locking=true", "anti_locking_method=cell"),
+          (*_field_parts(0.7905, 1.5, 0.2172, 0.43, 0.7568, 1.5, 0.6177, 1.2),
+           _r("darcy_ratio", 1.051, 0.1, "Darcy's rate k (h + L) / L"),
+           _r("max_saturation", 1.138, 0.27, "full pores")),
+          _P + "test_permeameter_pressure_field_with_anti_locking[fine-cell]", "verification",
+          note="32 x 64"),
+    Entry("permeameter_fine_smooth", PRESSURE, "permeameter",
+          ("domain.cells=[32,64]", "anti_locking=true", "anti_locking_method=smooth"),
+          (*_field_parts(0.2043, 0.4, 0.1267, 0.25, 0.1584, 0.31, 0.1654, 0.33),
+           _r("darcy_ratio", 1.076, 0.15, "Darcy's rate k (h + L) / L"),
+           _r("max_saturation", 1.217, 0.43, "full pores")),
+          _P + "test_permeameter_pressure_field_with_anti_locking[fine-smooth]", "verification",
+          note="32 x 64"),
+    # --- anti-locking ----------------------------------------------------------------------------
+    Entry("filter_stone_jitter", ANTI, "filter_stone",
+          ("numerics.seed_jitter=0.3",),
+          (_r("drainage_rate/darcy_rate", 0.9239, 0.15, _FS_DARCY),
+           _c("penetration_spread", 0.03422, 0.068, text=_SPREAD),
+           _c("surface_flatness", 0.1094, 0.21, text=_FLAT)),
+          _A + "test_filter_stone_with_jittered_particles[off]", "verification",
+          note="32 x 32, seed jitter 0.3"),
+    Entry("filter_stone_jitter_cell", ANTI, "filter_stone",
+          ("numerics.seed_jitter=0.3", "anti_locking=true", "anti_locking_method=cell"),
+          (_r("drainage_rate/darcy_rate", 0.9374, 0.12, _FS_DARCY),
+           _c("penetration_spread", 0.03221, 0.064, text=_SPREAD),
+           _c("surface_flatness", 0.0913, 0.18, text=_FLAT)),
+          _A + "test_filter_stone_with_jittered_particles[cell]", "verification",
+          note="32 x 32, seed jitter 0.3"),
+    Entry("filter_stone_jitter_jbar", ANTI, "filter_stone",
+          ("numerics.seed_jitter=0.3", "anti_locking=true", "anti_locking_method=jbar"),
+          (_r("drainage_rate/darcy_rate", 0.9438, 0.11, _FS_DARCY),
+           _c("penetration_spread", 0.03393, 0.067, text=_SPREAD),
+           _c("surface_flatness", 0.0925, 0.18, text=_FLAT)),
+          _A + "test_filter_stone_with_jittered_particles[jbar]", "verification",
+          note="32 x 32, seed jitter 0.3"),
+    # --- pressure metrics ------------------------------------------------------------------------
+    Entry("earth_dam_cell", PRESSURE, "earth_dam",
+          ("anti_locking=true", "anti_locking_method=cell"),
+          (_c("pressure_scatter.water", 0.7844, 1.5, text=_SCATTER),),
+          _A + "test_anti_locking_lowers_the_earth_dams_scatter[cell]", "verification",
+          note="72 x 24, t = 7 to 14"),
+    Entry("earth_dam_smooth", PRESSURE, "earth_dam",
+          ("anti_locking=true", "anti_locking_method=smooth"),
+          (_c("pressure_scatter.water", 0.1787, 0.35, text=_SCATTER),),
+          _A + "test_anti_locking_lowers_the_earth_dams_scatter[smooth]", "verification",
+          note="72 x 24, t = 7 to 14"),
+    Entry("filter_stone_fine", PRESSURE, "filter_stone",
+          ("domain.cells=[64,64]",),
+          (*_field_parts(0.7723, 1.5, 0.1047, 0.2, 0.765, 1.5, 0.5372, 1.0),
+           _c("pressure_scatter.water", 0.7612, 1.5, text=_SCATTER),
+           _r("max_saturation", 1.118, 0.23, "full pores")),
+          _A + "test_filter_stone_pressure_on_a_finer_grid[off]", "verification", note="64 x 64"),
+    Entry("filter_stone_fine_cell", PRESSURE, "filter_stone",
+          ("domain.cells=[64,64]", "anti_locking=true", "anti_locking_method=cell"),
+          (*_field_parts(0.6591, 1.3, 0.1117, 0.22, 0.6493, 1.2, 0.4904, 0.98),
+           _c("pressure_scatter.water", 0.5426, 1.0, text=_SCATTER),
+           _r("max_saturation", 1.196, 0.39, "full pores")),
+          _A + "test_filter_stone_pressure_on_a_finer_grid[cell]", "verification", note="64 x 64"),
+    Entry("filter_stone_fine_smooth", PRESSURE, "filter_stone",
+          ("domain.cells=[64,64]", "anti_locking=true", "anti_locking_method=smooth"),
+          (*_field_parts(0.1247, 0.24, 0.05969, 0.11, 0.1087, 0.21, 0.1001, 0.2),
+           _c("pressure_scatter.water", 0.0673, 0.13, text=_SCATTER),
+           _r("max_saturation", 1.654, 1.3, "full pores")),
+          _A + "test_filter_stone_pressure_on_a_finer_grid[smooth]", "verification",
+          note="64 x 64"),
+    Entry("permeameter_ppc4_smooth", PRESSURE, "permeameter",
+          ("numerics.particles_per_cell=4", "anti_locking=true", "anti_locking_method=smooth"),
+          (*_field_parts(0.07358, 0.14, 0.066, 0.13, 0.03127, 0.062, 0.06792, 0.13),
+           _r("darcy_ratio", 1.108, 0.21, "Darcy's rate k (h + L) / L"),
+           _r("stone_fill", 1.0, 0.02, "full pores: the stone's water mass over rho n V"),
+           _r("max_saturation", 1.034, 0.068, "full pores")),
+          _A + "test_smooth_with_the_pore_water_resolved[permeameter]", "verification",
+          note="16 x 32, 4 x 4 particles a cell (1.6 a cell and direction in the pores)"),
+    Entry("filter_stone_ppc4_smooth", PRESSURE, "filter_stone",
+          ("numerics.particles_per_cell=4", "anti_locking=true", "anti_locking_method=smooth"),
+          (*_field_parts(0.06321, 0.12, 0.05446, 0.1, 0.03188, 0.063, 0.05957, 0.11),
+           _r("drainage_rate/darcy_rate", 1.107, 0.21, _FS_DARCY),
+           _r("stone_fill", 1.001, 0.02, "full pores: the stone's water mass over rho n V"),
+           _r("max_saturation", 1.037, 0.073, "full pores")),
+          _A + "test_smooth_with_the_pore_water_resolved[filter_stone]", "verification",
+          note="32 x 32, 4 x 4 particles a cell (1.6 a cell and direction in the pores)"),
+    # --- showcase scenes -------------------------------------------------------------------------
+    Entry("earth_dam", SHOWCASE, "earth_dam",
+          (),
+          (_m("front_time.25", 0.4, 0.08, "when the seepage front reaches 25% of the base"),
+           _m("front_time.50", 1.1, 0.22, "50% of the base"),
+           _m("front_time.75", 1.7, 0.34, "75% of the base"),
+           _m("breakthrough_time", 2.8, 0.56, "when it reaches the downstream toe"),
+           _m("toe_displacement", 0.09503, 0.019, "how far the wetted face's toe moves out"),
+           _m("crest_settlement", 0.07797, 0.015, "how far the crest settles"),
+           _c("pressure_scatter.water", 0.9901, 1.9, text=_SCATTER)),
+          _SH + "test_earth_dam_as_shipped", "verification",
+          note="72 x 24 cells, t = 14, settled before the water arrives (initial.geostatic)"),
+    Entry("earth_dam_dry", SHOWCASE, "earth_dam",
+          ("phases.water.bodies=[{shape: box, min: [0.0, 0.0], max: [0.05, 0.05]}]",),
+          (_c("toe_displacement", 7.961e-05, 0.00015, text="0: a dry embankment stands"),
+           _c("crest_settlement", 0.0009333, 0.0018, text="0: a dry embankment stands")),
+          _SH + "test_earth_dam_as_shipped", "verification",
+          note="the same embankment dry: cohesion 0.02 alone holds it"),
+    Entry("rain_slope", SHOWCASE, "rain_slope",
+          (),
+          (_m("infiltration_time.50", 4.0, 0.8,
+              "when the rain has soaked half the plateau's depth"),
+           _m("infiltration_time.90", 6.5, 1.3, "0.9 of its depth"),
+           _m("slide_displacement", 0.176, 0.035, "how far the face slides out")),
+          _SH + "test_rain_slope_as_shipped", "verification",
+          note="72 x 30 cells, t = 16, a rain of 0.02 per second"),
+    Entry("rain_slope_dry", SHOWCASE, "rain_slope",
+          ("phases.rain.emit.end=0",
+           "phases.rain.bodies=[{shape: box, min: [2.9, 1.0], max: [2.92, 1.02]}]"),
+          (_c("slide_displacement", 6.033e-08, 1.2e-07, text="0: a dry slope stands"),),
+          _SH + "test_rain_slope_as_shipped", "verification", note="no rain"),
 )
 
 TIERS = ("fast", "verification")
@@ -465,9 +861,10 @@ def page(store: dict, command: str = "sandbox verify --write docs/verification.m
             values = {c["metric"]: c["value"] for c in (r or {}).get("checks", ())}
             for i, ck in enumerate(e.checks):
                 first = i == 0
-                ref = (f"none: {ck.reference_text}" if ck.kind == "measured" else
-                       f"{ck.reference:g} ({ck.reference_text})" if ck.kind == "ratio"
-                       or ck.reference else ck.reference_text)
+                text = ck.reference_text.replace("|", "\\|")        # a table cell's bar
+                ref = (f"none: {text}" if ck.kind == "measured" else
+                       f"{ck.reference:g} ({text})" if ck.kind == "ratio"
+                       or ck.reference else text)
                 bound = (f"\\|v - {ck.reference:g}\\| < {ck.tolerance:g}" if ck.kind == "ratio"
                          or ck.reference else f"< {ck.tolerance:g}")
                 v = values.get(ck.metric)

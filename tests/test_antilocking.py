@@ -8,6 +8,8 @@ import pytest
 from sandbox.engine.simulation import Simulation
 from sandbox.runner import run
 from sandbox.scenario import ScenarioError, load_scenario
+from sandbox.verify import entry
+from tests.verified import checked
 
 METHODS = ("cell", "jbar")
 
@@ -77,21 +79,15 @@ def test_cell_average_gives_one_pressure_per_cell_and_keeps_the_deviatoric_part(
 
 
 # -------------------------------------------------------------------------- locking cured
-# |tip_deflection_ratio - 1| allowed, against Timoshenko's deflection (kappa = 5/6), twice the
-# measured distance rounded up (README, "Anti-locking"): nu = 0.49 cell 0.008, jbar 0.065;
-# nu = 0.499 cell 0.010, jbar 0.084; nu = 0.3 off 0.029, cell 0.007, jbar 0.012
-CURED = {(0.49, "cell"): 0.02, (0.49, "jbar"): 0.13, (0.499, "cell"): 0.02,
-         (0.499, "jbar"): 0.17, (0.3, None): 0.06, (0.3, "cell"): 0.015, (0.3, "jbar"): 0.025,
-         (0.49, "bbar"): 0.02, (0.499, "bbar"): 0.02}     # bbar: 0.008 and 0.010
-
-
+# The cantilever's figures (tip_deflection_ratio against Timoshenko's deflection, kappa = 5/6,
+# and _eb against Euler-Bernoulli's) and their tolerances are the verify registry's entries
+# cantilever[_nu0499|_nu03][_cell|_jbar|_bbar] (sandbox/verify.py, docs/verification.md).
 @pytest.mark.verification   # two full beams; the fast tier keeps the cell average's one pressure per cell on it
 def test_cantilever_locks_without_and_bends_with_anti_locking():
-    off = _metrics("cantilever")
-    assert off["tip_deflection_ratio"] < 0.75                    # measured 0.594
+    off = checked("cantilever")
+    assert off["tip_deflection_ratio"] < 0.75                    # locked
     assert off["residual_speed"] < 1e-3
-    on = _metrics("cantilever", *_on("cell"))
-    assert abs(on["tip_deflection_ratio"] - 1) < CURED[0.49, "cell"]
+    on = checked("cantilever_cell")
     # the shear term of Timoshenko's beam adds 0.0125 (L/t = 8) / (1 - nu) to Euler-Bernoulli
     assert on["tip_deflection_ratio_eb"] == pytest.approx(
         on["tip_deflection_ratio"] * (1 + 0.0125 / 0.51), rel=1e-6)
@@ -101,55 +97,35 @@ def test_cantilever_locks_without_and_bends_with_anti_locking():
 @pytest.mark.verification
 @pytest.mark.parametrize("nu", [0.49, 0.499])
 def test_cantilever_bbar(nu):
-    """The energy-consistent cell average (bbar) cures the locking as the cell average does:
-    measured 0.9921 at nu = 0.49 and 0.9903 at nu = 0.499 (the cell average's figures; a
+    """The energy-consistent cell average (bbar) cures the locking as the cell average does (a
     beam at rest has no particle crossing cells, where the two differ)."""
-    mat = []
-    if nu == 0.499:
-        K, G = NU[nu]
-        mat = [f"phases.beam.material.bulk_modulus={K}", f"phases.beam.material.shear_modulus={G}"]
-    on = _metrics("cantilever", *mat, *_on("bbar"))
-    assert abs(on["tip_deflection_ratio"] - 1) < CURED[nu, "bbar"]
+    on = checked("cantilever" + ("_nu0499" if nu == 0.499 else "") + "_bbar")
     assert on["residual_speed"] < 1e-3
 
 
 @pytest.mark.verification
 def test_cantilever_jbar():
-    on = _metrics("cantilever", *_on("jbar"))
-    assert abs(on["tip_deflection_ratio"] - 1) < CURED[0.49, "jbar"]
-    assert on["residual_speed"] < 1e-3
-
-
-# nu = 0.499 and nu = 0.3, K = E / (3 (1 - 2 nu)), G = E / (2 (1 + nu)), E = 1e4
-NU = {0.499: ("1666666.67", "3335.557"), 0.3: ("8333.333", "3846.154")}
+    assert checked("cantilever_jbar")["residual_speed"] < 1e-3
 
 
 @pytest.mark.verification
 @pytest.mark.parametrize("nu", [0.499, 0.3])
 def test_cantilever_other_poisson_ratios(nu):
-    K, G = NU[nu]
-    mat = [f"phases.beam.material.bulk_modulus={K}", f"phases.beam.material.shear_modulus={G}"]
-    off = _metrics("cantilever", *mat)
+    name = {0.499: "cantilever_nu0499", 0.3: "cantilever_nu03"}[nu]
+    off = checked(name)
     if nu == 0.499:
-        assert off["tip_deflection_ratio"] < 0.3                 # measured 0.146
-    else:
-        assert abs(off["tip_deflection_ratio"] - 1) < CURED[nu, None]
+        assert off["tip_deflection_ratio"] < 0.3                 # locked
     for method in METHODS:
-        on = _metrics("cantilever", *mat, *_on(method))
-        assert abs(on["tip_deflection_ratio"] - 1) < CURED[nu, method], method
-        assert on["residual_speed"] < 1e-3, method
+        assert checked(f"{name}_{method}")["residual_speed"] < 1e-3, method
 
 
 @pytest.mark.verification   # four seconds of sloshing, twice; the fast tier keeps the resting columns
 def test_pure_pressure_fluid_levels_either_way():
     """Nothing to lock without shear stiffness: the water's tilted surface levels with
     anti-locking off, and on (with the stabilisation) it levels too and settles."""
-    end = "time.end=4"
-    off = _metrics("leveling_water", end)
-    assert abs(off["surface_slope"]) < 0.1               # an overshoot is no levelling either
-    on = _metrics("leveling_water", end, *_on("cell"))
-    assert abs(on["surface_slope"]) < 0.1
-    assert on["residual_speed"] < 0.05
+    off = checked("leveling_water")          # |slope| bounded: an overshoot is no levelling
+    on = checked("leveling_water_cell")
+    assert abs(off["surface_slope"]) < 0.1 and abs(on["surface_slope"]) < 0.1
 
 
 @pytest.mark.verification
@@ -172,38 +148,50 @@ def test_stiff_fluid_ci_sized():
 @pytest.mark.verification
 @pytest.mark.parametrize("jitter", [0.0, 0.2])
 def test_stiff_fluid_freezes_without_and_levels_with_anti_locking(jitter):
-    seed = f"numerics.seed_jitter={jitter}"
-    off = _metrics("leveling", seed)
+    name = "leveling" + ("_jitter" if jitter else "")
+    off = checked(name)
     assert off["surface_slope"] > off["yield_slope"]
     for method in METHODS:
-        on = _metrics("leveling", seed, *_on(method))
+        on = checked(f"{name}_{method}")
         assert abs(on["surface_slope"]) < 0.35 * off["surface_slope"], method
         assert on["residual_speed"] < 0.05, method
 
 
 # -------------------------------------------------------------------------- pressure noise
 def test_jbar_halves_the_pressure_noise_of_a_regular_column():
-    off = _metrics("hydrostatic_column")
-    on = _metrics("hydrostatic_column", *_on("jbar"))
+    off = checked("hydrostatic_column")
+    on = checked("hydrostatic_column_jbar")
     assert on["pressure_noise"] <= 0.5 * off["pressure_noise"]
+
+
+@pytest.mark.verification
+def test_cell_average_leaves_a_regular_columns_noise():
+    """One pressure per cell cannot follow one that varies within it (about rho g h / 4): the
+    cell average leaves a regular linear column's particle noise as off (README)."""
+    on = checked("hydrostatic_column_cell")["pressure_noise"]
+    assert on > 0.75 * entry("hydrostatic_column").check("pressure_noise").figure
 
 
 def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
     """The issue asks for half; with the stabilisation the fluid needs (its own share 0.3) the
     cut is to 0.65 of off here (README: the price of settling), so this checks a clear cut."""
-    quad = "numerics.shape=quadratic"
-    off = _metrics("hydrostatic_column", quad)
-    on = _metrics("hydrostatic_column", quad, *_on("cell"))
+    off = checked("hydrostatic_quadratic")
+    on = checked("hydrostatic_quadratic_cell")
     assert on["pressure_noise"] <= 0.75 * off["pressure_noise"]
+
+
+@pytest.mark.verification
+def test_jbar_cuts_the_pressure_noise_on_quadratic_splines():
+    on = checked("hydrostatic_quadratic_jbar")["pressure_noise"]
+    assert on <= 0.75 * entry("hydrostatic_quadratic").check("pressure_noise").figure
 
 
 def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
     """What the cell average does not reach there (above, 0.65 of off), the stored smoothing
     does: measured 0.0703 against 0.2166 off (0.32; cell 0.1412), the pressure error 0.0420
     against 0.0443 (README, "Anti-locking"; issue 18, item 5)."""
-    quad = "numerics.shape=quadratic"
-    off = _metrics("hydrostatic_column", quad)
-    on = _metrics("hydrostatic_column", quad, *_on("smooth"))
+    off = checked("hydrostatic_quadratic")
+    on = checked("hydrostatic_quadratic_smooth")
     assert on["pressure_noise"] <= 0.5 * off["pressure_noise"]
     assert on["pressure_error"] < 1.5 * off["pressure_error"]
 
@@ -225,11 +213,19 @@ def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
     """The stored smoothing (anti_locking_method: smooth) against off, t = 0.33 to 0.6:
     measured 0.047 against 0.546 (README, Pressure metrics; issue 15 asks below 0.1), the
     raw front error 0.164 against 0.138. The cell average and J-bar give 0.42 here."""
-    off = _metrics("dam_break")
-    on = _metrics("dam_break", *_on("smooth"))
+    off = checked("dam_break")
+    on = checked("dam_break_smooth")
     assert on["pressure_scatter.water"] < 0.1
     assert on["pressure_scatter.water"] < 0.2 * off["pressure_scatter.water"]
-    assert on["front_error_raw"] < 0.2
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("method", METHODS)
+def test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little(method):
+    """They lower the scatter and cure none of it (README, Pressure metrics)."""
+    off = entry("dam_break").check("pressure_scatter.water").figure   # its test: test_scenes
+    on = checked(f"dam_break_{method}")["pressure_scatter.water"]
+    assert 0.5 * off < on < off
 
 
 def test_smooth_keeps_a_resting_column_hydrostatic_and_quiets_it():
@@ -247,11 +243,9 @@ def test_smooth_keeps_a_resting_column_hydrostatic_and_quiets_it():
 def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
     """Measured (32 x 32, t = 2 to 4): pressure_field_error 0.134 (off 1.08, cell 0.90, jbar
     0.73), pressure_scatter.water 0.078 (off 1.11), drainage 1.15 of Darcy (off 1.06)."""
-    on = _metrics("filter_stone", *_on("smooth"))
+    on = checked("filter_stone_smooth")
     assert on["pressure_field_error"] < 0.2
     assert on["pressure_scatter.water"] < 0.1
-    assert 0.75 <= on["darcy_ratio"] <= 1.25
-    assert on["max_saturation"] < 1.25
 
 
 @pytest.mark.verification
@@ -271,19 +265,59 @@ def test_smooth_jittered_column_sinks_a_little_the_price_of_the_smoothing():
 @pytest.mark.verification
 @pytest.mark.parametrize("method", METHODS + ("smooth",))
 def test_jittered_column_stays_finite_and_nearly_still(method):
-    m = _metrics("hydrostatic_column", "numerics.seed_jitter=0.2", "time.end=6", *_on(method))
+    m = checked(f"hydrostatic_jitter_{method}")
     assert np.isfinite(m["pressure_noise"])
     assert m["residual_speed"] < 0.1
 
 
 @pytest.mark.verification
-@pytest.mark.parametrize("method", (None,) + METHODS)
+@pytest.mark.parametrize("method", METHODS)
 def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
-    """With anti-locking off, cell and jbar alike (measured darcy_ratio 1.06, 1.09, 1.08;
-    penetration_spread 0.008, 0.012, 0.014 of the stone's thickness)."""
-    m = _metrics("filter_stone", *(_on(method) if method else ()))
-    assert m["drainage_rate"] == pytest.approx(m["darcy_rate"], rel=0.25)
+    """With anti-locking on, as off (tests/test_seepage.py, fast): Darcy's rate and an even
+    front, each figure within the registry's tolerance (entries filter_stone_cell, _jbar)."""
+    m = checked(f"filter_stone_{method}")
     assert m["penetration_spread"] < 0.05
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("method", ("off",) + METHODS)
+def test_filter_stone_with_jittered_particles(method):
+    """Jitter 0.3 slows the drainage below the regular stone's, with anti-locking or without,
+    and the front stays even (README, Anti-locking; entries filter_stone_jitter*)."""
+    m = checked("filter_stone_jitter" + ("" if method == "off" else f"_{method}"))
+    regular = entry("filter_stone").check("drainage_rate/darcy_rate").figure
+    assert m["drainage_rate"] / m["darcy_rate"] < regular
+    assert m["penetration_spread"] < 0.05
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("method", ("cell", "smooth"))
+def test_anti_locking_lowers_the_earth_dams_scatter(method):
+    """The reservoir barely moves: the cell average lowers its scatter and cures none of it,
+    the stored smoothing cuts it to a fraction (entries earth_dam_cell, _smooth, against the
+    shipped earth_dam's figure, tests/test_showcase.py)."""
+    off = entry("earth_dam").check("pressure_scatter.water").figure
+    on = checked(f"earth_dam_{method}")["pressure_scatter.water"]
+    assert on < (0.5 if method == "smooth" else 1.0) * off
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("method", ("off", "cell", "smooth"))
+def test_filter_stone_pressure_on_a_finer_grid(method):
+    """64 x 64: the scatter and the field error fall with the grid off and with the cell
+    average; smooth's field error is about its 32 x 32 one's (the stone's water particles
+    stand 0.8 a cell, README, Pressure metrics). Entries filter_stone_fine*."""
+    m = checked("filter_stone_fine" + ("" if method == "off" else f"_{method}"))
+    coarse = entry("filter_stone" + ("" if method == "off" else f"_{method}"))
+    assert m["pressure_field_error"] < 1.1 * coarse.check("pressure_field_error").figure
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("scene", ["permeameter", "filter_stone"])
+def test_smooth_with_the_pore_water_resolved(scene):
+    """With 4 x 4 particles a cell the stone's water is resolved, and smooth gives the seepage
+    field below 0.1 (issue 15; README, Pressure metrics); entries <scene>_ppc4_smooth."""
+    assert checked(f"{scene}_ppc4_smooth")["pressure_field_error"] < 0.1
 
 
 @pytest.mark.verification

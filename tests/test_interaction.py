@@ -10,6 +10,7 @@ from sandbox.engine.interaction import SCHEMES, drag_coefficients, node_integral
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
 from sandbox.verify import within
+from tests.verified import assert_passes
 
 MOVING = [s for s in SCHEMES if s != "none"]
 
@@ -213,6 +214,8 @@ def test_particle_svf_converges_at_second_order_on_the_strip():
                   keep_history=False)
         assert res.status == "ok", res.message
         e.append(math.sqrt(res.metrics["E2_rel.alpha"]))
+        if n == 32:           # the registry's figure (docs/verification.md)
+            assert_passes("drag_relaxation_svf_particle_h32", res.metrics)
     slope = np.polyfit(np.log([1 / n for n in ns]), np.log(e), 1)[0]
     assert slope >= 2.0
     assert e[-1] < 1.0e-3
@@ -298,7 +301,8 @@ def test_drag_relaxation_against_the_rigid_body_solution(scheme):
 
 
 def sweep(resolutions):
-    out = {}
+    """E = sqrt(E2.alpha) per scheme and n, and each run's metrics."""
+    out, metrics = {}, {}
     for n in resolutions:
         for scheme in ("bangbang_node", "svf_node"):
             res = run(load_scenario("drag_relaxation", [f"domain.cells=[{2 * n},{n}]",
@@ -306,7 +310,8 @@ def sweep(resolutions):
                       keep_history=False)
             assert res.status == "ok", res.message
             out[scheme, n] = math.sqrt(res.metrics["E2.alpha"])
-    return out
+            metrics[scheme, n] = res.metrics
+    return out, metrics
 
 
 # CI-sized: h = 1/16, 1/24, 1/32; the verification tier sweeps h = 1/16, 1/32, 1/64
@@ -315,18 +320,27 @@ SWEEPS = [(16, 24, 32), pytest.param((16, 32, 64), marks=pytest.mark.verificatio
 
 @pytest.fixture(scope="module", params=SWEEPS, ids=["ci", "fine"])
 def strip_sweep(request):
-    return request.param, sweep(request.param)
+    e, metrics = sweep(request.param)
+    return request.param, e, metrics
+
+
+def test_the_strip_sweeps_figures_are_the_pages(strip_sweep):
+    """The sweep's h = 1/32 runs are the registry's drag_relaxation_<scheme>_h32 entries (the
+    same command); their figures within the registry's tolerance."""
+    ns, _, metrics = strip_sweep
+    for scheme in ("bangbang_node", "svf_node"):
+        assert_passes(f"drag_relaxation_{scheme}_h32", metrics[scheme, 32])
 
 
 def test_bang_bang_converges_linearly(strip_sweep):
-    ns, e = strip_sweep
+    ns, e, _ = strip_sweep
     slope = np.polyfit(np.log([1 / n for n in ns]),
                        np.log([e["bangbang_node", n] for n in ns]), 1)[0]
     assert 0.6 <= slope <= 1.6
 
 
 def test_svf_beats_bang_bang_on_the_strip(strip_sweep):
-    ns, e = strip_sweep
+    ns, e, _ = strip_sweep
     ratio = [e["bangbang_node", n] / e["svf_node", n] for n in ns]
     assert ratio[0] >= 5
     assert min(ratio[1:]) >= 10
@@ -341,6 +355,8 @@ def test_svf_beats_bang_bang_by_far_inside(n):
                                                            f"interaction.scheme={scheme}"]),
                   keep_history=False)
         e[scheme] = math.sqrt(res.metrics["E2.alpha"])
+        if n == 16:        # the registry's drag_inside_<scheme> (docs/verification.md)
+            assert_passes(f"drag_inside_{scheme}", res.metrics)
     assert e["bangbang_node"] >= 100 * e["svf_node"]
 
 
@@ -361,9 +377,9 @@ def test_fixed_stone_terminal_velocity_at_every_stiffness(mu):
                                                  f"time.end={end}"]), keep_history=False)
     assert res.status == "ok", res.message
     assert res.metrics["terminal_velocity_error"] < 0.01
-    if mu == 10.0:      # the figure docs/verification.md shows (the verify registry's bound)
-        assert within("drag_fixed_stone", "terminal_velocity_error",
-                      res.metrics["terminal_velocity_error"]), res.metrics
+    # the figures docs/verification.md shows, within the verify registry's bounds
+    assert_passes("drag_fixed_stone" + ("" if mu == 10.0 else f"_mu{mu:.0e}".replace("+0", "")),
+                  res.metrics)
 
 
 def _filled_stone(scheme, mu, cells=16, end=0.05, **extra):

@@ -8,6 +8,7 @@ import pytest
 from sandbox.runner import run
 from sandbox.scenario import load_scenario
 from sandbox.verify import tolerance, within
+from tests.verified import assert_passes
 
 # The tolerances are the verify registry's (sandbox/verify.py): the figures docs/verification.md
 # shows are the ones these tests guard, each within twice its distance from its reference.
@@ -47,8 +48,7 @@ def test_colliding_blocks_conserve_momentum():
 
 def test_hydrostatic_column_settles_to_rho_g_depth():
     res = run_scene("hydrostatic_column")
-    assert within("hydrostatic_column", "pressure_error", res.metrics["pressure_error"]), \
-        res.metrics
+    assert_passes("hydrostatic_column", res.metrics)        # pressure_error, pressure_noise
     ke = column(res, "water.ke")
     assert ke[-1] < 1e-3 * ke.max()           # it has settled
 
@@ -105,8 +105,7 @@ def test_vibrating_bar_fine_grid_beats_default():
 # at a/16 and 0.0216 at a/32; without the lag (front_error_raw) 0.138 and 0.175
 def test_dam_break_front_against_martin_and_moyce():
     m = run_scene("dam_break").metrics
-    assert within("dam_break", "front_error", m["front_error"]), m
-    assert within("dam_break", "front_error_raw", m["front_error_raw"]), m
+    assert_passes("dam_break", m)          # front_error, front_error_raw, pressure_scatter
     assert m["front_error"] < m["front_error_raw"]
     # a different lag is a different comparison: the error at the frozen one is what is tested
     other = run_scene("dam_break", "metrics.surge_front.gate_lag=0.0").metrics

@@ -12,16 +12,12 @@ from sandbox.engine.simulation import Simulation
 from sandbox.observe import terzaghi
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
-from sandbox.verify import within
+from sandbox.verify import entry
+from tests.verified import assert_passes, checked
 
 # the tolerances of the figures docs/verification.md shows are the verify registry's
 # (sandbox/verify.py), each within twice its distance from its reference (a ratio: 20%)
 SCHEME_ENTRY = {"svf_node": "", "bangbang_node": "_bangbang"}
-
-
-def _within(name, m, *metrics):
-    for k in metrics:
-        assert within(name, k, m[k]), (name, k, m[k])
 
 
 def _metrics(name, *sets):
@@ -34,14 +30,14 @@ def _metrics(name, *sets):
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_stone_static_pore_pressure_is_hydrostatic(scheme):
     m = _metrics("stone_static", f"interaction.scheme={scheme}")
-    _within("stone_static" + SCHEME_ENTRY[scheme], m, "pore_pressure_error", "max_saturation")
+    assert_passes("stone_static" + SCHEME_ENTRY[scheme], m)
 
 
 def test_stone_static_other_porosity():
     """No constant tuned to the shipped stone: porosity 0.25 and another k pass the same test."""
     m = _metrics("stone_static", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
                  "interaction.hydraulic_conductivity=0.02")
-    _within("stone_static_n025", m, "pore_pressure_error", "max_saturation")
+    assert_passes("stone_static_n025", m)
 
 
 def test_naive_model_overfills_the_stone():
@@ -76,7 +72,7 @@ def elastic_strain(name: str = "permeameter", fluid: str = "water") -> float:
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_drains_at_darcys_rate(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}")
-    _within("permeameter" + SCHEME_ENTRY[scheme], m, "darcy_ratio", "max_saturation")
+    assert_passes("permeameter" + SCHEME_ENTRY[scheme], m)
     # full pores: the water's pressure measure stays in its elastic range (measured -1e-4)
     assert abs(m["stone_expansion"]) < elastic_strain()
 
@@ -99,6 +95,18 @@ def test_tension_cutoff_keeps_full_pores_full():
 
 
 @pytest.mark.verification
+@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+def test_the_cutoff_banks_expansion_in_full_pores(scheme):
+    """What the expected failure above is about, as measured: with the cut-off the stone's
+    water holds a mean expansion far above its elastic strain while its mass over-fills the
+    pores (the registry's permeameter_cutoff[_bangbang], docs/verification.md), against the
+    same figures without it (permeameter[_bangbang], whose tests guard them)."""
+    m = checked("permeameter_cutoff" + SCHEME_ENTRY[scheme])
+    assert m["stone_expansion"] > 10 * elastic_strain()
+    assert m["stone_fill"] > entry("permeameter" + SCHEME_ENTRY[scheme]).check("stone_fill").figure
+
+
+@pytest.mark.verification
 def test_tension_cutoff_keeps_full_pores_full_with_the_pore_water_resolved():
     """The same check with 4 x 4 particles a cell (1.6 a cell and direction in the pores, not
     0.8): measured darcy_ratio 1.002, stone_expansion -1e-4, stone_fill 1.003, max_saturation
@@ -114,7 +122,7 @@ def test_tension_cutoff_keeps_full_pores_full_with_the_pore_water_resolved():
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_permeameter_fine(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}", "domain.cells=[32,64]")
-    _within("permeameter_fine" + SCHEME_ENTRY[scheme], m, "darcy_ratio", "max_saturation")
+    assert_passes("permeameter_fine" + SCHEME_ENTRY[scheme], m)
 
 
 # the stiff regime: k = 5e-5 is x = dt n g / k = 2.9 at the CFL step (16 x 32); the outflow in a
@@ -129,15 +137,28 @@ def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
     sim.step()
     x = sim.last_dt.dt * 0.4 * 1.0 / 5e-5            # dt n g / k
     assert x > 1.0
-    m = _metrics("permeameter", *STIFF, f"interaction.scheme={scheme}")
-    assert 0.9 <= m["darcy_flux_ratio"] <= 1.1
+    checked("permeameter_stiff" + SCHEME_ENTRY[scheme])       # darcy_flux_ratio
+
+
+@pytest.mark.verification
+@pytest.mark.parametrize("grid,method", [("coarse", "cell"), ("coarse", "smooth"),
+                                         ("fine", "cell"), ("fine", "smooth")])
+def test_permeameter_pressure_field_with_anti_locking(grid, method):
+    """The cell average lowers the seepage field's pressure error a little and cures none of
+    it; the stored smoothing cuts it to a fraction (README, Pressure metrics): each figure the
+    registry's (permeameter[_fine]_cell, _smooth), against the figure without anti-locking
+    (permeameter[_fine], whose own tests guard it)."""
+    fine = "_fine" if grid == "fine" else ""
+    on = checked(f"permeameter{fine}_{method}")
+    off = entry(f"permeameter{fine}").check("pressure_field_error").figure
+    assert on["pressure_field_error"] < (0.5 if method == "smooth" else 1.0) * off
 
 
 @pytest.mark.verification
 def test_permeameter_other_porosity_and_naive():
     m = _metrics("permeameter", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
                  "interaction.hydraulic_conductivity=0.02")
-    _within("permeameter_n025", m, "darcy_ratio")
+    assert_passes("permeameter_n025", m)
     naive = _metrics("permeameter", "interaction.pore_pressure=false",
                      "interaction.volume_constraint=false")
     assert naive["darcy_ratio"] > 1.5          # the drag acts on a water fraction of 1
@@ -147,16 +168,13 @@ def test_filter_stone_drains_at_darcys_rate():
     """A dry stone wets and drains at Darcy's rate (issue 4, item 4, asked within 25%; the
     registry's tolerance is 20% of the measured ratio, 1.06, issue 16)."""
     m = _metrics("filter_stone")
-    assert within("filter_stone", "drainage_rate/darcy_rate",
-                  m["drainage_rate"] / m["darcy_rate"]), m
+    assert_passes("filter_stone", m)      # the rate, the front, the surface, the pressures
     assert m["darcy_after"] > 1.0            # counted from the first outflow, not from t = 0
 
 
 @pytest.mark.verification
 def test_filter_stone_bang_bang():
-    m = _metrics("filter_stone", "interaction.scheme=bangbang_node")
-    assert within("filter_stone_bangbang", "drainage_rate/darcy_rate",
-                  m["drainage_rate"] / m["darcy_rate"]), m
+    checked("filter_stone_bangbang")
 
 
 def test_the_conductivity_converts_with_the_stones_porosity():
@@ -303,8 +321,7 @@ def test_terzaghi_series():
 def test_consolidation_follows_terzaghi():
     m = _metrics("consolidation")
     assert m["consolidation_error"] < 0.1
-    _within("consolidation", m, "consolidation_error.0.05", "consolidation_error.0.2",
-            "consolidation_error.0.5", "settlement_error")
+    assert_passes("consolidation", m)
 
 
 def test_undrained_column_carries_skempton_b():
@@ -314,7 +331,7 @@ def test_undrained_column_carries_skempton_b():
     the water and took its share n p); the tolerance 0.01 is below twice that distance."""
     m = _metrics("undrained_column", "time.end=0.25")
     assert m["skempton_B"] == pytest.approx(6250.0 / 6350.0, rel=1e-12)
-    _within("undrained_column", m, "undrained_ratio")
+    assert_passes("undrained_column", m)
     assert m["undrained_ratio_spread"] < 0.01        # settled: the ringing has gone
     # the tie compiles only into a closed top under a surcharge: Terzaghi's open top keeps none
     assert Simulation(load_scenario("consolidation")).tie_ids == ()

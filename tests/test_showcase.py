@@ -9,8 +9,10 @@ import pytest
 from sandbox.engine import Simulation
 from sandbox.observe import make_observers
 from sandbox.scenario import load_scenario
+from sandbox.verify import entry
+from tests.verified import checked
 
-DRY = 'phases.water.bodies=[{shape: box, min: [0.0, 0.0], max: [0.05, 0.05]}]'
+DRY, = entry("earth_dam_dry").sets
 
 
 def run_metrics(name: str, overrides=()) -> dict:
@@ -59,15 +61,17 @@ def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
 
 @pytest.mark.verification
 def test_earth_dam_as_shipped():
-    """The shipped size. Measured: breakthrough at t = 8.3; wet toe 0.065, dry 8.0e-5; crest
-    settlement 0.069 against 9.3e-4 (without the geostatic start, on the same engine: 8.1;
-    0.057 against 0.0014; 0.080 against 0.019).
-    With the water sliding along the no-slip base (per-phase walls), measured without the
+    """The shipped size: every figure of the page's earth_dam and earth_dam_dry rows within
+    the registry's bounds (docs/verification.md: breakthrough at t = 2.8, wet toe 0.095, dry
+    8.0e-5, crest settlement 0.078 against 9.3e-4 when measured). Earlier engines: before the
+    water slid along the no-slip base, with the geostatic start: breakthrough at t = 8.3; wet
+    toe 0.065; crest settlement 0.069 (without it: 8.1; 0.057 against 0.0014; 0.080 against
+    0.019). With the water sliding along the no-slip base (per-phase walls), measured without the
     geostatic start: breakthrough at t = 3.3; wet toe 0.091, dry 0.0014; crest settlement
     0.093 against 0.019 (before the water slid along the no-slip base: breakthrough at t =
     7.8, wet toe 0.056, crest 0.080)."""
-    wet = run_metrics("earth_dam")
-    dry = run_metrics("earth_dam", [DRY])
+    wet = checked("earth_dam")             # every figure of the page's rows, the registry's bounds
+    dry = checked("earth_dam_dry")
     check_earth_dam(wet, dry, toe_min=0.033, toe_ratio=326.0, crest_ratio=37.0, dry_toe=1.6e-4)
     assert math.isfinite(wet["breakthrough_time"]) and wet["breakthrough_time"] < 12.0, wet
 
@@ -97,8 +101,7 @@ def test_a_source_emits_its_batches_on_time_with_the_bodies_area(make_scenario):
     assert d["count"] == 3 * batch and d["mass"] == pytest.approx(0.06, rel=1e-9)
 
 
-NO_RAIN = ["phases.rain.emit.end=0",
-           "phases.rain.bodies=[{shape: box, min: [2.9, 1.0], max: [2.92, 1.02]}]"]
+NO_RAIN = list(entry("rain_slope_dry").sets)
 
 
 def check_rain_slope(wet: dict, dry: dict, slide_min: float, slide_ratio: float,
@@ -127,14 +130,15 @@ def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
 
 @pytest.mark.verification
 def test_rain_slope_as_shipped():
-    """Measured: half the plateau's depth at t = 4.0, 0.9 at 6.3; the face moves 0.178 with rain
-    and 6.0e-8 without (without the geostatic start, on the same engine: 4.1, 6.3, 0.179 and
-    9.1e-4).
+    """The shipped size: every figure of the page's rain_slope and rain_slope_dry rows within
+    the registry's bounds (docs/verification.md: half the plateau's depth at t = 4.0, 0.9 at
+    6.5; the face moves 0.176 with rain and 6.0e-8 without, when measured). Earlier: 4.0, 6.3,
+    0.178 (without the geostatic start, on that engine: 4.1, 6.3, 0.179 and 9.1e-4).
     With the water sliding along the no-slip base (per-phase walls), measured without the
     geostatic start: half the plateau's depth at t = 4.0, 0.9 at 6.2; the face moves 0.193
     with rain and 0.0009 without."""
-    wet = run_metrics("rain_slope")
-    dry = run_metrics("rain_slope", NO_RAIN)
+    wet = checked("rain_slope")
+    dry = checked("rain_slope_dry")
     check_rain_slope(wet, dry, slide_min=0.089, slide_ratio=892.0, dry_slide=1.2e-7)
 
 
