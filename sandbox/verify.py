@@ -161,6 +161,7 @@ _SCATTER = ("0: the water's particle pressures about the plane of their 2 x 2-ce
             "RMS over rho g H")
 _FIELD = ("0: the water's pressure against the 1-D seepage solution, RMS over rho_w g h0")
 _FS_DARCY = "Darcy's rate through the stone (drainage_rate over darcy_rate)"
+_DARCY = "Darcy's rate k (h + L) / L"
 _SPREAD = "0: an even front (its spread across the width over the stone's thickness)"
 _FLAT = "0: a flat surface above the stone"
 _EXPANSION = "0: full pores (the mean volumetric strain of the stone's water)"
@@ -191,6 +192,40 @@ def _stone(mu: str, x: str, figure: float, tolerance: float) -> Entry:
                      text="the terminal velocity m g / (mu V) of a disk in a fixed stone"),),
                  _I + f"test_fixed_stone_terminal_velocity_at_every_stiffness[{float(mu)}]",
                  "fast", note=f"svf_node, mu = {mu} (x = {x}); 0.05 s is 50 tau or more")
+
+
+def _field(fine: str, method: str, parts: tuple, darcy: float, darcy_tol: float, sat: float,
+           sat_tol: float) -> Entry:
+    """The permeameter's pressure field under an anti-locking method (fine: 32 x 64)."""
+    return Entry(f"permeameter{fine}_{method}", PRESSURE, "permeameter",
+                 (("domain.cells=[32,64]",) if fine else ()) + _on(method),
+                 (*_field_parts(*parts), _r("darcy_ratio", darcy, darcy_tol, _DARCY),
+                  _r("max_saturation", sat, sat_tol, "full pores")),
+                 _P + "test_permeameter_pressure_field_with_anti_locking"
+                 f"[{'fine' if fine else 'coarse'}-{method}]", "verification",
+                 note="32 x 64" if fine else "16 x 32")
+
+
+def _jittered(method, ratio, ratio_tol, spread, spread_tol, flat, flat_tol) -> Entry:
+    """filter_stone with its particles jittered by 0.3, off or with an anti-locking method."""
+    return Entry(_named("filter_stone_jitter", method), ANTI, "filter_stone",
+                 ("numerics.seed_jitter=0.3",) + _on(method),
+                 (_r("drainage_rate/darcy_rate", ratio, ratio_tol, _FS_DARCY),
+                  _c("penetration_spread", spread, spread_tol, text=_SPREAD),
+                  _c("surface_flatness", flat, flat_tol, text=_FLAT)),
+                 _A + f"test_filter_stone_with_jittered_particles[{method or 'off'}]",
+                 "verification", note="32 x 32, seed jitter 0.3")
+
+
+def _stone_fine(method, parts, scatter, scatter_tol, sat, sat_tol) -> Entry:
+    """filter_stone's pressures at 64 x 64, off or with an anti-locking method."""
+    return Entry(_named("filter_stone_fine", method), PRESSURE, "filter_stone",
+                 ("domain.cells=[64,64]",) + _on(method),
+                 (*_field_parts(*parts), _c("pressure_scatter.water", scatter, scatter_tol,
+                                            text=_SCATTER),
+                  _r("max_saturation", sat, sat_tol, "full pores")),
+                 _A + f"test_filter_stone_pressure_on_a_finer_grid[{method or 'off'}]",
+                 "verification", note="64 x 64")
 
 
 def _beam(nu, method, test, ratio, ratio_tol, eb, eb_tol, note="", locked=False) -> Entry:
@@ -431,7 +466,8 @@ ENTRIES: tuple[Entry, ...] = (
     _beam("_nu0499", "bbar", "test_cantilever_bbar[0.499]", 0.9903, 0.019, 1.015, 0.03),
     _beam("_nu03", None, "test_cantilever_other_poisson_ratios[0.3]", 0.9708, 0.058, 0.9881,
           0.023),
-    _beam("_nu03", "cell", "test_cantilever_other_poisson_ratios[0.3]", 1.007, 0.015, 1.025, 0.049),
+    _beam("_nu03", "cell", "test_cantilever_other_poisson_ratios[0.3]", 1.007, 0.015, 1.025,
+          0.049),
     _beam("_nu03", "jbar", "test_cantilever_other_poisson_ratios[0.3]", 1.012, 0.023, 1.03, 0.059),
     _level("leveling", "leveling", (), None,
           "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]",
@@ -527,56 +563,18 @@ ENTRIES: tuple[Entry, ...] = (
            _r("max_saturation", 1.138, 0.25, "full pores")),
           _A + "test_smooth_filter_stone_pressure_follows_the_seepage_solution", "verification",
           note="32 x 32, t = 2 to 4"),
-    Entry("permeameter_cell", PRESSURE, "permeameter",
-          ("anti_locking=true", "anti_locking_method=cell"),
-          (*_field_parts(0.9411, 1.8, 0.3812, 0.76, 0.8495, 1.6, 0.7812, 1.5),
-           _r("darcy_ratio", 1.068, 0.13, "Darcy's rate k (h + L) / L"),
-           _r("max_saturation", 1.131, 0.26, "full pores")),
-          _P + "test_permeameter_pressure_field_with_anti_locking[coarse-cell]", "verification",
-          note="16 x 32"),
-    Entry("permeameter_smooth", PRESSURE, "permeameter",
-          ("anti_locking=true", "anti_locking_method=smooth"),
-          (*_field_parts(0.2732, 0.54, 0.206, 0.41, 0.1721, 0.34, 0.2284, 0.45),
-           _r("darcy_ratio", 1.076, 0.15, "Darcy's rate k (h + L) / L"),
-           _r("max_saturation", 1.127, 0.25, "full pores")),
-          _P + "test_permeameter_pressure_field_with_anti_locking[coarse-smooth]", "verification",
-          note="16 x 32"),
-    Entry("permeameter_fine_cell", PRESSURE, "permeameter",
-          ("domain.cells=[32,64]", "anti_locking=true", "anti_locking_method=cell"),
-          (*_field_parts(0.7905, 1.5, 0.2172, 0.43, 0.7568, 1.5, 0.6177, 1.2),
-           _r("darcy_ratio", 1.051, 0.1, "Darcy's rate k (h + L) / L"),
-           _r("max_saturation", 1.138, 0.27, "full pores")),
-          _P + "test_permeameter_pressure_field_with_anti_locking[fine-cell]", "verification",
-          note="32 x 64"),
-    Entry("permeameter_fine_smooth", PRESSURE, "permeameter",
-          ("domain.cells=[32,64]", "anti_locking=true", "anti_locking_method=smooth"),
-          (*_field_parts(0.2043, 0.4, 0.1267, 0.25, 0.1584, 0.31, 0.1654, 0.33),
-           _r("darcy_ratio", 1.076, 0.15, "Darcy's rate k (h + L) / L"),
-           _r("max_saturation", 1.217, 0.43, "full pores")),
-          _P + "test_permeameter_pressure_field_with_anti_locking[fine-smooth]", "verification",
-          note="32 x 64"),
+    _field("", "cell", (0.9411, 1.8, 0.3812, 0.76, 0.8495, 1.6, 0.7812, 1.5), 1.068, 0.13,
+           1.131, 0.26),
+    _field("", "smooth", (0.2732, 0.54, 0.206, 0.41, 0.1721, 0.34, 0.2284, 0.45), 1.076, 0.15,
+           1.127, 0.25),
+    _field("_fine", "cell", (0.7905, 1.5, 0.2172, 0.43, 0.7568, 1.5, 0.6177, 1.2), 1.051, 0.1,
+           1.138, 0.27),
+    _field("_fine", "smooth", (0.2043, 0.4, 0.1267, 0.25, 0.1584, 0.31, 0.1654, 0.33), 1.076,
+           0.15, 1.217, 0.43),
     # --- anti-locking ----------------------------------------------------------------------------
-    Entry("filter_stone_jitter", ANTI, "filter_stone",
-          ("numerics.seed_jitter=0.3",),
-          (_r("drainage_rate/darcy_rate", 0.9239, 0.15, _FS_DARCY),
-           _c("penetration_spread", 0.03422, 0.068, text=_SPREAD),
-           _c("surface_flatness", 0.1094, 0.21, text=_FLAT)),
-          _A + "test_filter_stone_with_jittered_particles[off]", "verification",
-          note="32 x 32, seed jitter 0.3"),
-    Entry("filter_stone_jitter_cell", ANTI, "filter_stone",
-          ("numerics.seed_jitter=0.3", "anti_locking=true", "anti_locking_method=cell"),
-          (_r("drainage_rate/darcy_rate", 0.9374, 0.12, _FS_DARCY),
-           _c("penetration_spread", 0.03221, 0.064, text=_SPREAD),
-           _c("surface_flatness", 0.0913, 0.18, text=_FLAT)),
-          _A + "test_filter_stone_with_jittered_particles[cell]", "verification",
-          note="32 x 32, seed jitter 0.3"),
-    Entry("filter_stone_jitter_jbar", ANTI, "filter_stone",
-          ("numerics.seed_jitter=0.3", "anti_locking=true", "anti_locking_method=jbar"),
-          (_r("drainage_rate/darcy_rate", 0.9438, 0.11, _FS_DARCY),
-           _c("penetration_spread", 0.03393, 0.067, text=_SPREAD),
-           _c("surface_flatness", 0.0925, 0.18, text=_FLAT)),
-          _A + "test_filter_stone_with_jittered_particles[jbar]", "verification",
-          note="32 x 32, seed jitter 0.3"),
+    _jittered(None, 0.9239, 0.15, 0.03422, 0.068, 0.1094, 0.21),
+    _jittered("cell", 0.9374, 0.12, 0.03221, 0.064, 0.0913, 0.18),
+    _jittered("jbar", 0.9438, 0.11, 0.03393, 0.067, 0.0925, 0.18),
     # --- pressure metrics ------------------------------------------------------------------------
     Entry("earth_dam_cell", PRESSURE, "earth_dam",
           ("anti_locking=true", "anti_locking_method=cell"),
@@ -588,25 +586,12 @@ ENTRIES: tuple[Entry, ...] = (
           (_c("pressure_scatter.water", 0.1787, 0.35, text=_SCATTER),),
           _A + "test_anti_locking_lowers_the_earth_dams_scatter[smooth]", "verification",
           note="72 x 24, t = 7 to 14"),
-    Entry("filter_stone_fine", PRESSURE, "filter_stone",
-          ("domain.cells=[64,64]",),
-          (*_field_parts(0.7723, 1.5, 0.1047, 0.2, 0.765, 1.5, 0.5372, 1.0),
-           _c("pressure_scatter.water", 0.7612, 1.5, text=_SCATTER),
-           _r("max_saturation", 1.118, 0.23, "full pores")),
-          _A + "test_filter_stone_pressure_on_a_finer_grid[off]", "verification", note="64 x 64"),
-    Entry("filter_stone_fine_cell", PRESSURE, "filter_stone",
-          ("domain.cells=[64,64]", "anti_locking=true", "anti_locking_method=cell"),
-          (*_field_parts(0.6591, 1.3, 0.1117, 0.22, 0.6493, 1.2, 0.4904, 0.98),
-           _c("pressure_scatter.water", 0.5426, 1.0, text=_SCATTER),
-           _r("max_saturation", 1.196, 0.39, "full pores")),
-          _A + "test_filter_stone_pressure_on_a_finer_grid[cell]", "verification", note="64 x 64"),
-    Entry("filter_stone_fine_smooth", PRESSURE, "filter_stone",
-          ("domain.cells=[64,64]", "anti_locking=true", "anti_locking_method=smooth"),
-          (*_field_parts(0.1247, 0.24, 0.05969, 0.11, 0.1087, 0.21, 0.1001, 0.2),
-           _c("pressure_scatter.water", 0.0673, 0.13, text=_SCATTER),
-           _r("max_saturation", 1.654, 1.3, "full pores")),
-          _A + "test_filter_stone_pressure_on_a_finer_grid[smooth]", "verification",
-          note="64 x 64"),
+    _stone_fine(None, (0.7723, 1.5, 0.1047, 0.2, 0.765, 1.5, 0.5372, 1.0), 0.7612, 1.5, 1.118,
+                0.23),
+    _stone_fine("cell", (0.6591, 1.3, 0.1117, 0.22, 0.6493, 1.2, 0.4904, 0.98), 0.5426, 1.0,
+                1.196, 0.39),
+    _stone_fine("smooth", (0.1247, 0.24, 0.05969, 0.11, 0.1087, 0.21, 0.1001, 0.2), 0.0673,
+                0.13, 1.654, 1.3),
     Entry("permeameter_ppc4_smooth", PRESSURE, "permeameter",
           ("numerics.particles_per_cell=4", "anti_locking=true", "anti_locking_method=smooth"),
           (*_field_parts(0.07358, 0.14, 0.066, 0.13, 0.03127, 0.062, 0.06792, 0.13),
