@@ -3,8 +3,10 @@ as one page (`sandbox verify --write docs/verification.md`).
 
 ENTRIES is the one registry of them. Each entry is a scene and the `--set`s a user types, the
 metrics read from that run's summary.json, and for each metric its reference (analytic or
-experimental), the figure last measured (the one the README's page shows), the tolerance of the
-test that guards it and that test's node id and tier. The guarding tests read their tolerance
+experimental), the tolerance of the test that guards it and that test's node id and tier. The
+figure each tolerance is judged against is not written here: it is the value last measured, read
+from the page's store (docs/verification.json, which `--write` updates), so a figure is written
+once, by the command, and the page, the registry and the rule cannot disagree about it. The guarding tests read their tolerance
 from here (`tolerance()`, `within()`, `failures()`; most run the entry's own command through
 `measure()`), so neither a tolerance nor a command can drift from what the page says, and
 tests/test_verify.py checks every entry: its node id is collected by pytest at the tier the
@@ -31,7 +33,7 @@ import shlex
 import subprocess
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -48,7 +50,7 @@ class Check:
     metric: str
     reference: float
     reference_text: str
-    figure: float          # as measured for the README's page (what the rule is judged on)
+    figure: float          # as last measured: the page's store (FIGURES), not written here
     tolerance: float
     kind: str = "error"
 
@@ -70,6 +72,9 @@ class Check:
 
     def rule_problem(self) -> str | None:
         """Why this tolerance does not guard its figure (issue 16 item 5), or None."""
+        if not math.isfinite(self.figure):
+            return (f"{self.metric}: no figure measured (docs/verification.json has none: "
+                    "`sandbox verify --only ENTRY --write docs/verification.md`)")
         dist = abs(self.figure - self.reference)
         if self.kind == "measured" and self.reference != self.figure:
             return f"{self.metric}: a measured figure is its own reference"
@@ -81,7 +86,7 @@ class Check:
             limit = max(limit, 0.2 * abs(self.figure))
         if self.kind == "measured":
             limit = 0.2 * abs(self.figure)
-        if self.tolerance > limit * (1 + 1e-12):
+        if self.tolerance > limit * 1.01:      # a tolerance is written to two digits
             why = {"ratio": "twice its distance or 20% of the figure",
                    "measured": "20% of the figure"}.get(self.kind, "twice its distance")
             return (f"{self.metric}: tolerance {self.tolerance:g} is above {why} "
@@ -114,18 +119,18 @@ class Entry:
                        f"({', '.join(c.metric for c in self.checks)})")
 
 
-def _c(metric, figure, tolerance, reference=0.0, text="", kind="error") -> Check:
-    return Check(metric, reference, text, figure, tolerance, kind)
+def _c(metric, tolerance, reference=0.0, text="", kind="error") -> Check:
+    return Check(metric, reference, text, math.nan, tolerance, kind)
 
 
-def _r(metric, figure, tolerance, text, reference=1.0) -> Check:
+def _r(metric, tolerance, text, reference=1.0) -> Check:
     """A ratio against its reference (1 unless said)."""
-    return Check(metric, reference, text, figure, tolerance, "ratio")
+    return Check(metric, reference, text, math.nan, tolerance, "ratio")
 
 
-def _m(metric, figure, tolerance, text) -> Check:
-    """A figure with no reference, held within 20% of itself."""
-    return Check(metric, figure, text, figure, tolerance, "measured")
+def _m(metric, tolerance, text) -> Check:
+    """A figure with no reference, held within 20% of itself (the reference is the figure)."""
+    return Check(metric, math.nan, text, math.nan, tolerance, "measured")
 
 
 MEASURED = "Measured results"
@@ -138,10 +143,10 @@ _RIGID = ("the rigid-body solution of physics.md section 7 (E2_rel: alpha's mean
           "error over |w0|^2, the square of the README's E / |w0|)")
 
 
-def _drag(scheme: str, figure: float, tolerance: float, quick: bool = False) -> Entry:
+def _drag(scheme: str, tolerance: float, quick: bool = False) -> Entry:
     return Entry(f"drag_relaxation_{scheme}", DRAG, "drag_relaxation",
                  ("domain.cells=[32,16]", f"interaction.scheme={scheme}"),
-                 (_c("E2_rel.alpha", figure, tolerance, text=_RIGID),),
+                 (_c("E2_rel.alpha", tolerance, text=_RIGID),),
                  _I + f"test_drag_relaxation_against_the_rigid_body_solution[{scheme}]", "fast",
                  quick=quick, note="h = 1/16, d_p = h/2, mu = 4, t_f = 3 tau")
 _BAR = ("vibrating bar: the first axial mode of a bar fixed at one end, "
@@ -184,87 +189,85 @@ def _named(base: str, method: str | None) -> str:
     return base + (f"_{method}" if method else "")
 
 
-def _stone(mu: str, x: str, figure: float, tolerance: float) -> Entry:
+def _stone(mu: str, x: str, tolerance: float) -> Entry:
     """drag_fixed_stone at a stiff mu: round-off, so the tolerance is twice the figure."""
     return Entry(f"drag_fixed_stone_mu{mu}", STIFF, "drag_fixed_stone",
                  (f"interaction.drag={mu}", "time.end=0.05"),
-                 (_c("terminal_velocity_error", figure, tolerance,
+                 (_c("terminal_velocity_error", tolerance,
                      text="the terminal velocity m g / (mu V) of a disk in a fixed stone"),),
                  _I + f"test_fixed_stone_terminal_velocity_at_every_stiffness[{float(mu)}]",
                  "fast", note=f"svf_node, mu = {mu} (x = {x}); 0.05 s is 50 tau or more")
 
 
-def _field(fine: str, method: str, parts: tuple, darcy: float, darcy_tol: float, sat: float,
-           sat_tol: float) -> Entry:
+def _field(fine: str, method: str, parts: tuple, darcy_tol: float, sat_tol: float) -> Entry:
     """The permeameter's pressure field under an anti-locking method (fine: 32 x 64)."""
     return Entry(f"permeameter{fine}_{method}", PRESSURE, "permeameter",
                  (("domain.cells=[32,64]",) if fine else ()) + _on(method),
-                 (*_field_parts(*parts), _r("darcy_ratio", darcy, darcy_tol, _DARCY),
-                  _r("max_saturation", sat, sat_tol, "full pores")),
+                 (*_field_parts(*parts), _r("darcy_ratio", darcy_tol, _DARCY),
+                  _r("max_saturation", sat_tol, "full pores")),
                  _P + "test_permeameter_pressure_field_with_anti_locking"
                  f"[{'fine' if fine else 'coarse'}-{method}]", "verification",
                  note="32 x 64" if fine else "16 x 32")
 
 
-def _jittered(method, ratio, ratio_tol, spread, spread_tol, flat, flat_tol) -> Entry:
+def _jittered(method, ratio_tol, spread_tol, flat_tol) -> Entry:
     """filter_stone with its particles jittered by 0.3, off or with an anti-locking method."""
     return Entry(_named("filter_stone_jitter", method), ANTI, "filter_stone",
                  ("numerics.seed_jitter=0.3",) + _on(method),
-                 (_r("drainage_rate/darcy_rate", ratio, ratio_tol, _FS_DARCY),
-                  _c("penetration_spread", spread, spread_tol, text=_SPREAD),
-                  _c("surface_flatness", flat, flat_tol, text=_FLAT)),
+                 (_r("drainage_rate/darcy_rate", ratio_tol, _FS_DARCY),
+                  _c("penetration_spread", spread_tol, text=_SPREAD),
+                  _c("surface_flatness", flat_tol, text=_FLAT)),
                  _A + f"test_filter_stone_with_jittered_particles[{method or 'off'}]",
                  "verification", note="32 x 32, seed jitter 0.3")
 
 
-def _stone_fine(method, parts, scatter, scatter_tol, sat, sat_tol) -> Entry:
+def _stone_fine(method, parts, scatter_tol, sat_tol) -> Entry:
     """filter_stone's pressures at 64 x 64, off or with an anti-locking method."""
     return Entry(_named("filter_stone_fine", method), PRESSURE, "filter_stone",
                  ("domain.cells=[64,64]",) + _on(method),
-                 (*_field_parts(*parts), _c("pressure_scatter.water", scatter, scatter_tol,
+                 (*_field_parts(*parts), _c("pressure_scatter.water", scatter_tol,
                                             text=_SCATTER),
-                  _r("max_saturation", sat, sat_tol, "full pores")),
+                  _r("max_saturation", sat_tol, "full pores")),
                  _A + f"test_filter_stone_pressure_on_a_finer_grid[{method or 'off'}]",
                  "verification", note="64 x 64")
 
 
-def _beam(nu, method, test, ratio, ratio_tol, eb, eb_tol, note="", locked=False) -> Entry:
+def _beam(nu, method, test, ratio_tol, eb_tol, note="", locked=False) -> Entry:
     """The cantilever at a Poisson ratio (_BEAM's key), off or with an anti-locking method. A
     locked beam's deflection is far from the beam theories' by design: its figure is held within
     20% of itself, not within twice that distance."""
-    check = (lambda m, f, t, text: _m(m, f, t, text + ", which the locked beam misses")) \
+    check = (lambda m, t, text: _m(m, t, text + ", which the locked beam misses")) \
         if locked else _r
     return Entry(_named("cantilever" + nu, method), ANTI, "cantilever", _BEAM[nu] + _on(method),
-                 (check("tip_deflection_ratio", ratio, ratio_tol, _TIMO),
-                  check("tip_deflection_ratio_eb", eb, eb_tol, _EB)),
+                 (check("tip_deflection_ratio", ratio_tol, _TIMO),
+                  check("tip_deflection_ratio_eb", eb_tol, _EB)),
                  _A + test, "verification", note=_NU[nu] + note)
 
 
-def _level(base, scene, sets, method, test, note, slope, slope_tol, speed=None,
-           speed_tol=None) -> Entry:
+def _level(base, scene, sets, method, test, note, slope_tol, speed_tol=None) -> Entry:
     """A tilted surface left to level (leveling: a stiff yield-stress fluid; leveling_water)."""
     text = _LEVEL + (_YIELD if scene == "leveling" else "")
-    checks = (_c("surface_slope", slope, slope_tol, text=text),)
-    if speed is not None:
-        checks += (_c("residual_speed", speed, speed_tol, text="at rest"),)
+    checks = (_c("surface_slope", slope_tol, text=text),)
+    if speed_tol is not None:
+        checks += (_c("residual_speed", speed_tol, text="at rest"),)
     return Entry(_named(base, method), ANTI, scene, sets + _on(method), checks, _A + test,
                  "verification", note=note)
 
 
-def _column(name, sets, method, test, tier, metric, figure, tol, note="") -> Entry:
+def _column(name, sets, method, test, tier, metric, tol, note="") -> Entry:
     """The hydrostatic column: its particle pressure noise, or a jittered column's motion."""
     text = _NOISE if metric == "pressure_noise" else "at rest"
     return Entry(name, ANTI, "hydrostatic_column", sets + _on(method),
-                 (_c(metric, figure, tol, text=text),), _A + test, tier, note=note)
+                 (_c(metric, tol, text=text),), _A + test, tier, note=note)
 
 
-def _field_parts(whole, whole_tol, rows, rows_tol, within, within_tol, stone, stone_tol):
+def _field_parts(whole_tol, rows_tol, within_tol, stone_tol):
     """pressure_field_error and its parts (sandbox/engine/docs/seepage.md)."""
-    return (_c("pressure_field_error", whole, whole_tol, text=_FIELD),
-            _c("pressure_field_error_rows", rows, rows_tol, text=_FIELD + ": its row means"),
-            _c("pressure_field_error_within", within, within_tol,
+    return (_c("pressure_field_error", whole_tol, text=_FIELD),
+            _c("pressure_field_error_rows", rows_tol, text=_FIELD + ": its row means"),
+            _c("pressure_field_error_within", within_tol,
                text=_FIELD + ": about its row's mean"),
-            _c("pressure_field_error_stone", stone, stone_tol,
+            _c("pressure_field_error_stone", stone_tol,
                text=_FIELD + ": the stone's particles"))
 
 
@@ -273,373 +276,381 @@ _NU03 = ("phases.bar.material.bulk_modulus=83.33333333333333",
 
 ENTRIES: tuple[Entry, ...] = (
     Entry("free_fall", MEASURED, "free_fall", (),
-          (_c("velocity_error", 4.95e-15, 9.9e-15, text="g t, the mean velocity of a falling block "
+          (_c("velocity_error", 9.9e-15, text="g t, the mean velocity of a falling block "
                                                       "(relative)"),),
           _S + "test_free_fall_follows_g_t_and_keeps_its_mass", "fast", quick=True,
           note="round-off: the tolerance is twice the figure"),
     Entry("colliding_blocks", MEASURED, "colliding_blocks", (),
-          (_c("momentum_drift", 3.64e-14, 7.2e-14, text="the initial total momentum (relative "
+          (_c("momentum_drift", 7.2e-14, text="the initial total momentum (relative "
                                                        "drift)"),),
           _S + "test_colliding_blocks_conserve_momentum", "fast", quick=True,
           note="round-off: the tolerance is twice the figure"),
     Entry("hydrostatic_column", MEASURED, "hydrostatic_column", (),
-          (_c("pressure_error", 0.004406, 0.0088, text="rho g depth (RMS of the row-averaged "
+          (_c("pressure_error", 0.0088, text="rho g depth (RMS of the row-averaged "
                                                      "error over rho g H)"),
-           _c("pressure_noise", 0.01623, 0.032, text=_NOISE)),
+           _c("pressure_noise", 0.032, text=_NOISE)),
           _S + "test_hydrostatic_column_settles_to_rho_g_depth", "fast", quick=True),
     Entry("vibrating_bar_h1", MEASURED, "vibrating_bar", ("domain.cells=[26,1]",),
-          (_c("frequency_error", 7.11e-4, 1.4e-3, text=_BAR),),
+          (_c("frequency_error", 1.4e-3, text=_BAR),),
           _S + "test_vibrating_bar_frequency[[26,1]]", "fast", note="h = 1"),
     Entry("vibrating_bar", MEASURED, "vibrating_bar", (),
-          (_c("frequency_error", 2.06e-4, 4.1e-4, text=_BAR),),
+          (_c("frequency_error", 4.1e-4, text=_BAR),),
           _S + "test_vibrating_bar_frequency[[52,2]]", "fast", quick=True,
           note="h = 0.5 (the shipped grid, 52 x 2); the test also asks it below h = 1's"),
     Entry("vibrating_bar_h025", MEASURED, "vibrating_bar", ("domain.cells=[104,4]",),
-          (_c("frequency_error", 5.94e-5, 1.18e-4, text=_BAR),),
+          (_c("frequency_error", 1.18e-4, text=_BAR),),
           _S + "test_vibrating_bar_fine_grid_beats_default", "verification",
           note="h = 0.25; the test also asks it below h = 0.5's"),
     Entry("vibrating_bar_nu03", MEASURED, "vibrating_bar", _NU03,
-          (_c("frequency_error", 1.379e-3, 2.7e-3, text=_BAR + " with E' = E / (1 - nu^2), "
+          (_c("frequency_error", 2.7e-3, text=_BAR + " with E' = E / (1 - nu^2), "
                                                          "nu = 0.3 (the bar's top is free)"),),
           _S + "test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus", "fast",
           note="against the old reference K + 4G/3 the test asks an error above 0.05"),
     Entry("dam_break", MEASURED, "dam_break", (),
-          (_c("front_error", 0.0435, 0.05, text=_MM + ", at the frozen gate lag 0.232"),
-           _c("front_error_raw", 0.138, 0.2, text=_MM + ", no lag"),
-           _c("pressure_scatter.water", 0.5456, 1.0, text=_SCATTER)),
+          (_c("front_error", 0.05, text=_MM + ", at the frozen gate lag 0.232"),
+           _c("front_error_raw", 0.2, text=_MM + ", no lag"),
+           _c("pressure_scatter.water", 1.0, text=_SCATTER)),
           _S + "test_dam_break_front_against_martin_and_moyce", "fast",
           note="h = a/16; front_shift, the lag this run alone would fit, is a diagnostic"),
     Entry("dam_break_a32", MEASURED, "dam_break", ("domain.cells=[128,80]",),
-          (_c("front_error", 0.0308, 0.043, text=_MM + ", at the frozen gate lag 0.232"),
-           _c("front_error_raw", 0.180, 0.25, text=_MM + ", no lag")),
+          (_c("front_error", 0.043, text=_MM + ", at the frozen gate lag 0.232"),
+           _c("front_error_raw", 0.25, text=_MM + ", no lag")),
           _S + "test_dam_break_finer_grid", "verification", note="h = a/32"),
     # --- drag ---------------------------------------------------------------------------------
-    _drag("bangbang_node", 2.268e-2, 4.5e-2),
-    _drag("bangbang_particle", 3.567e-3, 7.1e-3),
-    _drag("svf_node", 1.83e-4, 3.6e-4, quick=True),
-    _drag("svf_particle", 1.79e-4, 3.5e-4),
-    _drag("svf_capped", 1.444e-3, 2.8e-3),
+    _drag("bangbang_node", 4.5e-2),
+    _drag("bangbang_particle", 7.1e-3),
+    _drag("svf_node", 3.6e-4, quick=True),
+    _drag("svf_particle", 3.5e-4),
+    _drag("svf_capped", 2.8e-3),
     Entry("drag_fixed_stone", DRAG, "drag_fixed_stone", (),
-          (_c("terminal_velocity_error", 0.002479, 0.0049,
+          (_c("terminal_velocity_error", 0.0049,
               text="the terminal velocity m g / (mu V) of a disk in a fixed stone"),),
           _I + "test_fixed_stone_terminal_velocity_at_every_stiffness[10.0]", "fast",
           quick=True, note="svf_node, mu = 10 (x = 2e-3); the test's other mu are round-off "
                            "and keep its bound of 0.01"),
     # --- seepage ------------------------------------------------------------------------------
     Entry("stone_static", SEEPAGE, "stone_static", (),
-          (_c("pore_pressure_error", 0.03096, 0.05, text="the static pore pressure rho_w g depth"),
-           _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
+          (_c("pore_pressure_error", 0.05, text="the static pore pressure rho_w g depth"),
+           _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio")),
           _P + "test_stone_static_pore_pressure_is_hydrostatic[svf_node]", "fast", quick=True,
           note="svf_node, 16 x 32"),
     Entry("stone_static_bangbang", SEEPAGE, "stone_static", ("interaction.scheme=bangbang_node",),
-          (_c("pore_pressure_error", 0.03096, 0.05, text="the static pore pressure rho_w g depth"),
-           _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
+          (_c("pore_pressure_error", 0.05, text="the static pore pressure rho_w g depth"),
+           _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio")),
           _P + "test_stone_static_pore_pressure_is_hydrostatic[bangbang_node]", "fast"),
     Entry("stone_static_n025", SEEPAGE, "stone_static",
           ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
            "interaction.hydraulic_conductivity=0.02"),
-          (_c("pore_pressure_error", 0.04938, 0.05, text="the static pore pressure rho_w g depth"),
-           _c("max_saturation", 1.00001, 0.05, 1.0, "full pores", kind="ratio")),
+          (_c("pore_pressure_error", 0.05, text="the static pore pressure rho_w g depth"),
+           _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio")),
           _P + "test_stone_static_other_porosity", "fast", note="porosity 0.25, k = 0.02"),
     Entry("permeameter", SEEPAGE, "permeameter", (),
-          (_c("darcy_ratio", 1.057, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-           _c("max_saturation", 1.126, 0.2, 1.0, "full pores", kind="ratio"),
-           *_field_parts(1.165, 2.3, 0.3773, 0.75, 1.093, 2.1, 0.9983, 1.9),
-           _c("stone_expansion", -0.0001126, 0.00022, text=_EXPANSION),
-           _r("stone_fill", 1.062, 0.12, "full pores: the stone's water mass over rho n V")),
+          (_c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio"),
+           *_field_parts(2.3, 0.75, 2.1, 1.9),
+           _c("stone_expansion", 0.00022, text=_EXPANSION),
+           _r("stone_fill", 0.12, "full pores: the stone's water mass over rho n V")),
           _P + "test_permeameter_drains_at_darcys_rate[svf_node]", "fast", quick=True,
           note="svf_node, 16 x 32"),
     Entry("permeameter_bangbang", SEEPAGE, "permeameter", ("interaction.scheme=bangbang_node",),
-          (_c("darcy_ratio", 1.050, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-           _c("max_saturation", 1.113, 0.2, 1.0, "full pores", kind="ratio"),
-           _c("stone_expansion", -6.408e-05, 0.00012, text=_EXPANSION),
-           _r("stone_fill", 1.032, 0.064, "full pores: the stone's water mass over rho n V")),
+          (_c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio"),
+           _c("stone_expansion", 0.00012, text=_EXPANSION),
+           _r("stone_fill", 0.064, "full pores: the stone's water mass over rho n V")),
           _P + "test_permeameter_drains_at_darcys_rate[bangbang_node]", "fast"),
     Entry("permeameter_fine", SEEPAGE, "permeameter", ("domain.cells=[32,64]",),
-          (_c("darcy_ratio", 1.038, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-           _c("max_saturation", 1.106, 0.2, 1.0, "full pores", kind="ratio"),
-           *_field_parts(0.848, 1.6, 0.2191, 0.43, 0.8145, 1.6, 0.6335, 1.2)),
+          (_c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio"),
+           *_field_parts(1.6, 0.43, 1.6, 1.2)),
           _P + "test_permeameter_fine[svf_node]", "verification", note="svf_node, 32 x 64"),
     Entry("permeameter_fine_bangbang", SEEPAGE, "permeameter",
           ("domain.cells=[32,64]", "interaction.scheme=bangbang_node"),
-          (_c("darcy_ratio", 0.978, 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-           _c("max_saturation", 1.054, 0.2, 1.0, "full pores", kind="ratio")),
+          (_c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
+           _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio")),
           _P + "test_tension_cutoff_keeps_full_pores_full", "verification"),
     Entry("permeameter_n025", SEEPAGE, "permeameter",
           ("phases.stone.porosity=0.25", "interaction.porosity=0.25",
            "interaction.hydraulic_conductivity=0.02"),
-          (_c("darcy_ratio", 0.9955, 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
+          (_c("darcy_ratio", 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
           _P + "test_permeameter_other_porosity_and_naive", "verification",
           note="porosity 0.25, k = 0.02"),
     Entry("filter_stone", SEEPAGE, "filter_stone", (),
-          (_c("drainage_rate/darcy_rate", 1.063, 0.21, 1.0,
+          (_c("drainage_rate/darcy_rate", 0.21, 1.0,
               "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),
-           _c("penetration_spread", 0.00819, 0.016, text=_SPREAD),
-           _c("surface_flatness", 0.06101, 0.12, text=_FLAT),
-           _c("pressure_scatter.water", 1.111, 2.2, text=_SCATTER),
-           *_field_parts(1.076, 2.1, 0.1848, 0.36, 1.059, 2.1, 0.7791, 1.5)),
-          _P + "test_filter_stone_drains_at_darcys_rate", "fast",
+           _c("penetration_spread", 0.016, text=_SPREAD),
+           _c("surface_flatness", 0.12, text=_FLAT),
+           _c("pressure_scatter.water", 2.2, text=_SCATTER),
+           *_field_parts(2.1, 0.36, 2.1, 1.5)),
+          _P + "test_filter_stone_drains_at_darcys_rate", "verification",
           note="a dry stone wets and drains, svf_node, 32 x 32"),
     Entry("filter_stone_bangbang", SEEPAGE, "filter_stone", ("interaction.scheme=bangbang_node",),
-          (_c("drainage_rate/darcy_rate", 1.003, 0.2, 1.0,
+          (_c("drainage_rate/darcy_rate", 0.2, 1.0,
               "Darcy's rate through the stone (drainage_rate over darcy_rate)", kind="ratio"),),
           _P + "test_filter_stone_bang_bang", "verification"),
     Entry("consolidation", SEEPAGE, "consolidation", (),
-          (_c("consolidation_error.0.05", 0.04053, 0.075, text=_TZ + " at T_v = 0.05"),
-           _c("consolidation_error.0.2", 0.03752, 0.074, text=_TZ + " at T_v = 0.2"),
-           _c("consolidation_error.0.5", 0.04810, 0.095, text=_TZ + " at T_v = 0.5"),
-           _c("settlement_error", 0.02145, 0.041, text="the series' settlement")),
+          (_c("consolidation_error.0.05", 0.075, text=_TZ + " at T_v = 0.05"),
+           _c("consolidation_error.0.2", 0.074, text=_TZ + " at T_v = 0.2"),
+           _c("consolidation_error.0.5", 0.095, text=_TZ + " at T_v = 0.5"),
+           _c("settlement_error", 0.041, text="the series' settlement")),
           _P + "test_consolidation_follows_terzaghi", "fast", note="GIMP, 4 x 40 cells"),
     Entry("undrained_column", SEEPAGE, "undrained_column", ("time.end=0.25",),
-          (_c("undrained_ratio", 1.005, 0.01, 1.0, "Skempton's B p0, B = 0.984",
+          (_c("undrained_ratio", 0.01, 1.0, "Skempton's B p0, B = 0.984",
               kind="ratio"),),
           _P + "test_undrained_column_carries_skempton_b", "fast", quick=True,
           note="GIMP, 4 x 32 cells, closed top"),
     # --- seepage ---------------------------------------------------------------------------------
-    Entry("permeameter_cutoff", SEEPAGE, "permeameter",
-          ("phases.water.material.tension_cutoff=true",),
-          (_r("darcy_ratio", 1.03, 0.059, "Darcy's rate k (h + L) / L"),
-           _c("stone_expansion", 0.02158, 0.043, text=_EXPANSION),
-           _r("stone_fill", 1.094, 0.18, "full pores: the stone's water mass over rho n V"),
-           _r("max_saturation", 1.146, 0.29, "full pores")),
-          _P + "test_the_cutoff_banks_expansion_in_full_pores[svf_node]", "verification",
-          note="svf_node, with the tension cut-off (off by default: the bank, README)"),
-    Entry("permeameter_cutoff_bangbang", SEEPAGE, "permeameter",
-          ("phases.water.material.tension_cutoff=true", "interaction.scheme=bangbang_node"),
-          (_r("darcy_ratio", 1.109, 0.21, "Darcy's rate k (h + L) / L"),
-           _c("stone_expansion", 0.02407, 0.048, text=_EXPANSION),
-           _r("stone_fill", 1.074, 0.14, "full pores: the stone's water mass over rho n V"),
-           _r("max_saturation", 1.119, 0.23, "full pores")),
-          _P + "test_the_cutoff_banks_expansion_in_full_pores[bangbang_node]", "verification",
-          note="bangbang_node, with the tension cut-off (off by default: the bank, README)"),
+    Entry("permeameter_ppc2", SEEPAGE, "permeameter",
+          ("phases.water.particles_per_cell=2",),
+          (_r("darcy_ratio", 0.059, "Darcy's rate k (h + L) / L"),
+           _c("stone_expansion", 0.043, text=_EXPANSION),
+           _r("stone_fill", 0.18, "full pores: the stone's water mass over rho n V"),
+           _r("max_saturation", 0.29, "full pores")),
+          _P + "test_at_two_particles_a_cell_the_cut_off_banks_expansion_in_full_pores[svf_node]",
+          "verification", note="svf_node, the water at 2 x 2 a cell: the bank (docs/seepage.md)"),
+    Entry("permeameter_ppc2_bangbang", SEEPAGE, "permeameter",
+          ("phases.water.particles_per_cell=2", "interaction.scheme=bangbang_node"),
+          (_r("darcy_ratio", 0.21, "Darcy's rate k (h + L) / L"),
+           _c("stone_expansion", 0.048, text=_EXPANSION),
+           _r("stone_fill", 0.14, "full pores: the stone's water mass over rho n V"),
+           _r("max_saturation", 0.23, "full pores")),
+          _P + "test_at_two_particles_a_cell_the_cut_off_banks_expansion_in_full_pores"
+          "[bangbang_node]", "verification",
+          note="bangbang_node, the water at 2 x 2 a cell: the bank (docs/seepage.md)"),
     # --- drag between phases ---------------------------------------------------------------------
     Entry("drag_inside_bangbang_node", DRAG, "drag_relaxation_inside",
           ("domain.cells=[32,16]", "interaction.scheme=bangbang_node"),
-          (_c("E2_rel.alpha", 0.01815, 0.036, text=_RIGID + ", alpha wholly inside beta"),),
+          (_c("E2_rel.alpha", 0.036, text=_RIGID + ", alpha wholly inside beta"),),
           _I + "test_svf_beats_bang_bang_by_far_inside[16]", "fast", note="h = 1/16"),
     Entry("drag_inside_svf_node", DRAG, "drag_relaxation_inside",
           ("domain.cells=[32,16]", "interaction.scheme=svf_node"),
-          (_c("E2_rel.alpha", 3.206e-09, 6.4e-09, text=_RIGID + ", alpha wholly inside beta"),),
+          (_c("E2_rel.alpha", 6.4e-09, text=_RIGID + ", alpha wholly inside beta"),),
           _I + "test_svf_beats_bang_bang_by_far_inside[16]", "fast", note="h = 1/16"),
     Entry("drag_relaxation_bangbang_node_h32", DRAG, "drag_relaxation",
           ("domain.cells=[64,32]", "interaction.scheme=bangbang_node"),
-          (_c("E2_rel.alpha", 0.00524, 0.01, text=_RIGID),),
+          (_c("E2_rel.alpha", 0.01, text=_RIGID),),
           _I + "test_the_strip_sweeps_figures_are_the_pages[ci]", "fast", note="h = 1/32"),
     Entry("drag_relaxation_svf_node_h32", DRAG, "drag_relaxation",
           ("domain.cells=[64,32]", "interaction.scheme=svf_node"),
-          (_c("E2_rel.alpha", 1.229e-05, 2.4e-05, text=_RIGID),),
+          (_c("E2_rel.alpha", 2.4e-05, text=_RIGID),),
           _I + "test_the_strip_sweeps_figures_are_the_pages[ci]", "fast", note="h = 1/32"),
     Entry("drag_relaxation_svf_particle_h32", DRAG, "drag_relaxation",
           ("domain.cells=[64,32]", "interaction.scheme=svf_particle"),
-          (_c("E2_rel.alpha", 1.172e-05, 2.3e-05, text=_RIGID),),
+          (_c("E2_rel.alpha", 2.3e-05, text=_RIGID),),
           _I + "test_particle_svf_converges_at_second_order_on_the_strip", "verification",
           note="h = 1/32"),
     # --- stiff drag ------------------------------------------------------------------------------
-    _stone("1e3", "0.2", 8.674e-16, 1.7e-15),
-    _stone("1e5", "20", 1.863e-15, 3.7e-15),
-    _stone("1e7", "2e3", 1.059e-15, 2.1e-15),
+    _stone("1e3", "0.2", 1.7e-15),
+    _stone("1e5", "20", 3.7e-15),
+    _stone("1e7", "2e3", 2.1e-15),
     Entry("permeameter_stiff", STIFF, "permeameter",
           ("interaction.hydraulic_conductivity=5e-5", "time.end=0.6"),
-          (_r("darcy_flux_ratio", 1.011, 0.021, "Darcy's flux k (h + L) / L through the stone"),),
+          (_r("darcy_flux_ratio", 0.021, "Darcy's flux k (h + L) / L through the stone"),),
           _P + "test_permeameter_stiff_drag_keeps_darcys_flux[svf_node]", "fast",
           note="svf_node, k = 5e-5: x = dt n g / k = 2.9"),
     Entry("permeameter_stiff_bangbang", STIFF, "permeameter",
           ("interaction.hydraulic_conductivity=5e-5",
            "time.end=0.6",
            "interaction.scheme=bangbang_node"),
-          (_r("darcy_flux_ratio", 0.9834, 0.033, "Darcy's flux k (h + L) / L through the stone"),),
+          (_r("darcy_flux_ratio", 0.033, "Darcy's flux k (h + L) / L through the stone"),),
           _P + "test_permeameter_stiff_drag_keeps_darcys_flux[bangbang_node]", "fast",
           note="bangbang_node, k = 5e-5: x = dt n g / k = 2.9"),
     # --- anti-locking ----------------------------------------------------------------------------
-    _beam("", None, "test_cantilever_locks_without_and_bends_with_anti_locking", 0.5937, 0.11,
-          0.6083, 0.12, ", locked: the test also asks the ratio below 0.75", locked=True),
-    _beam("", "cell", "test_cantilever_locks_without_and_bends_with_anti_locking", 0.9921, 0.019,
-          1.016, 0.032),
-    _beam("", "jbar", "test_cantilever_jbar", 0.9353, 0.12, 0.9583, 0.083),
-    _beam("", "bbar", "test_cantilever_bbar[0.49]", 0.9921, 0.019, 1.016, 0.032),
-    _beam("_nu0499", None, "test_cantilever_other_poisson_ratios[0.499]", 0.1458, 0.029, 0.1495,
-          0.029, ", locked: the test also asks the ratio below 0.3", locked=True),
-    _beam("_nu0499", "cell", "test_cantilever_other_poisson_ratios[0.499]", 0.9903, 0.019, 1.015,
-          0.03),
-    _beam("_nu0499", "jbar", "test_cantilever_other_poisson_ratios[0.499]", 0.9164, 0.16, 0.9393,
-          0.12),
-    _beam("_nu0499", "bbar", "test_cantilever_bbar[0.499]", 0.9903, 0.019, 1.015, 0.03),
-    _beam("_nu03", None, "test_cantilever_other_poisson_ratios[0.3]", 0.9708, 0.058, 0.9881,
-          0.023),
-    _beam("_nu03", "cell", "test_cantilever_other_poisson_ratios[0.3]", 1.007, 0.015, 1.025,
-          0.049),
-    _beam("_nu03", "jbar", "test_cantilever_other_poisson_ratios[0.3]", 1.012, 0.023, 1.03, 0.059),
+    _beam("", None, "test_cantilever_locks_without_and_bends_with_anti_locking", 0.11,
+          0.12, ", locked: the test also asks the ratio below 0.75", locked=True),
+    _beam("", "cell", "test_cantilever_locks_without_and_bends_with_anti_locking", 0.019,
+          0.032),
+    _beam("", "jbar", "test_cantilever_jbar", 0.12, 0.083),
+    _beam("", "bbar", "test_cantilever_bbar[0.49]", 0.019, 0.032),
+    _beam("_nu0499", None, "test_cantilever_other_poisson_ratios[0.499]", 0.029, 0.029, ", locked: the test also asks the ratio below 0.3", locked=True),
+    _beam("_nu0499", "cell", "test_cantilever_other_poisson_ratios[0.499]", 0.019, 0.03),
+    _beam("_nu0499", "jbar", "test_cantilever_other_poisson_ratios[0.499]", 0.16, 0.12),
+    _beam("_nu0499", "bbar", "test_cantilever_bbar[0.499]", 0.019, 0.03),
+    _beam("_nu03", None, "test_cantilever_other_poisson_ratios[0.3]", 0.058, 0.023),
+    _beam("_nu03", "cell", "test_cantilever_other_poisson_ratios[0.3]", 0.015, 0.049),
+    _beam("_nu03", "jbar", "test_cantilever_other_poisson_ratios[0.3]", 0.023, 0.059),
     _level("leveling", "leveling", (), None,
           "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]",
-          "t = 12; the test also asks the slope above the yield slope", 0.1744, 0.34),
+          "t = 12; the test also asks the slope above the yield slope", 0.34),
     _level("leveling", "leveling", (), "cell",
-          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.0183,
-          0.036, 0.0004978, 0.00099),
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.036, 0.00099),
     _level("leveling", "leveling", (), "jbar",
-          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.01932,
-          0.038, 0.0001899, 0.00037),
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.038, 0.00037),
     _level("leveling_jitter", "leveling", ("numerics.seed_jitter=0.2",), None,
           "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]", "seed jitter 0.2",
-          0.1605, 0.32),
+          0.32),
     _level("leveling_jitter", "leveling", ("numerics.seed_jitter=0.2",), "cell",
           "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]", "seed jitter 0.2",
-          0.01223, 0.024, 2.013e-06, 4e-06),
+          0.024, 4e-06),
     _level("leveling_jitter", "leveling", ("numerics.seed_jitter=0.2",), "jbar",
           "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]", "seed jitter 0.2",
-          0.01091, 0.021, 2.008e-06, 4e-06),
+          0.021, 4e-06),
     _level("leveling_water", "leveling_water", ("time.end=4",), None,
-          "test_pure_pressure_fluid_levels_either_way", "plain water, t = 4", 0.02182, 0.043,
-          0.004953, 0.0099),
+          "test_pure_pressure_fluid_levels_either_way", "plain water, t = 4", 0.043,
+          0.0099),
     _level("leveling_water", "leveling_water", ("time.end=4",), "cell",
-          "test_pure_pressure_fluid_levels_either_way", "plain water, t = 4", 0.001996, 0.0039,
-          0.005725, 0.011),
+          "test_pure_pressure_fluid_levels_either_way", "plain water, t = 4", 0.0039,
+          0.011),
     _column("hydrostatic_column_cell", (), "cell",
           "test_cell_average_leaves_a_regular_columns_noise", "verification", "pressure_noise",
-          0.01623, 0.032, "one pressure per cell against one that varies within it"),
+          0.032, "one pressure per cell against one that varies within it"),
     _column("hydrostatic_column_jbar", (), "jbar",
           "test_jbar_halves_the_pressure_noise_of_a_regular_column", "fast", "pressure_noise",
-          0.006858, 0.013),
+          0.013),
     _column("hydrostatic_quadratic", ("numerics.shape=quadratic",), None,
           "test_cell_average_cuts_the_pressure_noise_on_quadratic_splines", "fast",
-          "pressure_noise", 0.2166, 0.43, "quadratic B-splines"),
+          "pressure_noise", 0.43, "quadratic B-splines"),
     _column("hydrostatic_quadratic_cell", ("numerics.shape=quadratic",), "cell",
           "test_cell_average_cuts_the_pressure_noise_on_quadratic_splines", "fast",
-          "pressure_noise", 0.1412, 0.28, "the test also asks it below 0.75 of off"),
+          "pressure_noise", 0.28, "the test also asks it below 0.75 of off"),
     _column("hydrostatic_quadratic_jbar", ("numerics.shape=quadratic",), "jbar",
           "test_jbar_cuts_the_pressure_noise_on_quadratic_splines", "verification",
-          "pressure_noise", 0.1368, 0.27),
+          "pressure_noise", 0.27),
     _column("hydrostatic_quadratic_smooth", ("numerics.shape=quadratic",), "smooth",
           "test_smooth_halves_the_pressure_noise_on_quadratic_splines", "fast", "pressure_noise",
-          0.07028, 0.14, "the test also asks it below half of off"),
+          0.14, "the test also asks it below half of off"),
     _column("hydrostatic_jitter_cell", ("numerics.seed_jitter=0.2", "time.end=6"), "cell",
           "test_jittered_column_stays_finite_and_nearly_still[cell]", "verification",
-          "residual_speed", 0.07179, 0.14, "seed jitter 0.2, t = 6"),
+          "residual_speed", 0.14, "seed jitter 0.2, t = 6"),
     _column("hydrostatic_jitter_jbar", ("numerics.seed_jitter=0.2", "time.end=6"), "jbar",
           "test_jittered_column_stays_finite_and_nearly_still[jbar]", "verification",
-          "residual_speed", 0.006914, 0.013, "seed jitter 0.2, t = 6"),
+          "residual_speed", 0.013, "seed jitter 0.2, t = 6"),
     _column("hydrostatic_jitter_smooth", ("numerics.seed_jitter=0.2", "time.end=6"), "smooth",
           "test_jittered_column_stays_finite_and_nearly_still[smooth]", "verification",
-          "residual_speed", 0.02388, 0.047, "seed jitter 0.2, t = 6"),
+          "residual_speed", 0.047, "seed jitter 0.2, t = 6"),
     Entry("filter_stone_cell", ANTI, "filter_stone",
           ("anti_locking=true", "anti_locking_method=cell"),
-          (_r("drainage_rate/darcy_rate", 1.09, 0.18, _FS_DARCY),
-           _c("penetration_spread", 0.01192, 0.023, text=_SPREAD),
-           _c("surface_flatness", 0.07757, 0.15, text=_FLAT),
-           _c("pressure_scatter.water", 0.7954, 1.5, text=_SCATTER),
-           _c("pressure_field_error", 0.9003, 1.8, text=_FIELD)),
+          (_r("drainage_rate/darcy_rate", 0.18, _FS_DARCY),
+           _c("penetration_spread", 0.023, text=_SPREAD),
+           _c("surface_flatness", 0.15, text=_FLAT),
+           _c("pressure_scatter.water", 1.5, text=_SCATTER),
+           _c("pressure_field_error", 1.8, text=_FIELD)),
           _A + "test_filter_stone_drains_at_darcys_rate_with_an_even_front[cell]", "verification",
           note="32 x 32"),
     Entry("filter_stone_jbar", ANTI, "filter_stone",
           ("anti_locking=true", "anti_locking_method=jbar"),
-          (_r("drainage_rate/darcy_rate", 1.081, 0.16, _FS_DARCY),
-           _c("penetration_spread", 0.01381, 0.027, text=_SPREAD),
-           _c("surface_flatness", 0.05339, 0.1, text=_FLAT),
-           _c("pressure_scatter.water", 0.7015, 1.4, text=_SCATTER),
-           _c("pressure_field_error", 0.7291, 1.4, text=_FIELD)),
+          (_r("drainage_rate/darcy_rate", 0.16, _FS_DARCY),
+           _c("penetration_spread", 0.027, text=_SPREAD),
+           _c("surface_flatness", 0.1, text=_FLAT),
+           _c("pressure_scatter.water", 1.4, text=_SCATTER),
+           _c("pressure_field_error", 1.4, text=_FIELD)),
           _A + "test_filter_stone_drains_at_darcys_rate_with_an_even_front[jbar]", "verification",
           note="32 x 32"),
     # --- pressure metrics ------------------------------------------------------------------------
     Entry("dam_break_cell", PRESSURE, "dam_break",
           ("anti_locking=true", "anti_locking_method=cell"),
-          (_c("pressure_scatter.water", 0.4243, 0.84, text=_SCATTER),),
+          (_c("pressure_scatter.water", 0.84, text=_SCATTER),),
           _A + "test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little[cell]",
           "verification", note="64 x 40, t = 0.33 to 0.6"),
     Entry("dam_break_jbar", PRESSURE, "dam_break",
           ("anti_locking=true", "anti_locking_method=jbar"),
-          (_c("pressure_scatter.water", 0.4173, 0.83, text=_SCATTER),),
+          (_c("pressure_scatter.water", 0.83, text=_SCATTER),),
           _A + "test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little[jbar]",
           "verification", note="64 x 40, t = 0.33 to 0.6"),
     Entry("dam_break_smooth", PRESSURE, "dam_break",
           ("anti_locking=true", "anti_locking_method=smooth"),
-          (_c("pressure_scatter.water", 0.04709, 0.094, text=_SCATTER),
-           _c("front_error_raw", 0.1639, 0.2, text=_MM + ", no lag")),
+          (_c("pressure_scatter.water", 0.094, text=_SCATTER),
+           _c("front_error_raw", 0.2, text=_MM + ", no lag")),
           _A + "test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front", "fast",
           note="64 x 40, t = 0.33 to 0.6"),
     Entry("filter_stone_smooth", PRESSURE, "filter_stone",
           ("anti_locking=true", "anti_locking_method=smooth"),
-          (*_field_parts(0.1342, 0.26, 0.07675, 0.15, 0.1095, 0.21, 0.114, 0.22),
-           _c("pressure_scatter.water", 0.07777, 0.15, text=_SCATTER),
-           _r("drainage_rate/darcy_rate", 1.152, 0.25, _FS_DARCY),
-           _r("max_saturation", 1.138, 0.25, "full pores")),
+          (*_field_parts(0.26, 0.15, 0.21, 0.22),
+           _c("pressure_scatter.water", 0.15, text=_SCATTER),
+           _r("drainage_rate/darcy_rate", 0.25, _FS_DARCY),
+           _r("max_saturation", 0.25, "full pores")),
           _A + "test_smooth_filter_stone_pressure_follows_the_seepage_solution", "verification",
           note="32 x 32, t = 2 to 4"),
-    _field("", "cell", (0.9411, 1.8, 0.3812, 0.76, 0.8495, 1.6, 0.7812, 1.5), 1.068, 0.13,
-           1.131, 0.26),
-    _field("", "smooth", (0.2732, 0.54, 0.206, 0.41, 0.1721, 0.34, 0.2284, 0.45), 1.076, 0.15,
-           1.127, 0.25),
-    _field("_fine", "cell", (0.7905, 1.5, 0.2172, 0.43, 0.7568, 1.5, 0.6177, 1.2), 1.051, 0.1,
-           1.138, 0.27),
-    _field("_fine", "smooth", (0.2043, 0.4, 0.1267, 0.25, 0.1584, 0.31, 0.1654, 0.33), 1.076,
-           0.15, 1.217, 0.43),
+    _field("", "cell", (1.8, 0.76, 1.6, 1.5), 0.13,
+           0.26),
+    _field("", "smooth", (0.54, 0.41, 0.34, 0.45), 0.15,
+           0.25),
+    _field("_fine", "cell", (1.5, 0.43, 1.5, 1.2), 0.1,
+           0.27),
+    _field("_fine", "smooth", (0.4, 0.25, 0.31, 0.33), 0.15, 0.43),
     # --- anti-locking ----------------------------------------------------------------------------
-    _jittered(None, 0.9239, 0.15, 0.03422, 0.068, 0.1094, 0.21),
-    _jittered("cell", 0.9374, 0.12, 0.03221, 0.064, 0.0913, 0.18),
-    _jittered("jbar", 0.9438, 0.11, 0.03393, 0.067, 0.0925, 0.18),
+    _jittered(None, 0.15, 0.068, 0.21),
+    _jittered("cell", 0.12, 0.064, 0.18),
+    _jittered("jbar", 0.11, 0.067, 0.18),
     # --- pressure metrics ------------------------------------------------------------------------
     Entry("earth_dam_cell", PRESSURE, "earth_dam",
           ("anti_locking=true", "anti_locking_method=cell"),
-          (_c("pressure_scatter.water", 0.7844, 1.5, text=_SCATTER),),
+          (_c("pressure_scatter.water", 1.5, text=_SCATTER),),
           _A + "test_anti_locking_lowers_the_earth_dams_scatter[cell]", "verification",
           note="72 x 24, t = 7 to 14"),
     Entry("earth_dam_smooth", PRESSURE, "earth_dam",
           ("anti_locking=true", "anti_locking_method=smooth"),
-          (_c("pressure_scatter.water", 0.1787, 0.35, text=_SCATTER),),
+          (_c("pressure_scatter.water", 0.35, text=_SCATTER),),
           _A + "test_anti_locking_lowers_the_earth_dams_scatter[smooth]", "verification",
           note="72 x 24, t = 7 to 14"),
-    _stone_fine(None, (0.7723, 1.5, 0.1047, 0.2, 0.765, 1.5, 0.5372, 1.0), 0.7612, 1.5, 1.118,
-                0.23),
-    _stone_fine("cell", (0.6591, 1.3, 0.1117, 0.22, 0.6493, 1.2, 0.4904, 0.98), 0.5426, 1.0,
-                1.196, 0.39),
-    _stone_fine("smooth", (0.1247, 0.24, 0.05969, 0.11, 0.1087, 0.21, 0.1001, 0.2), 0.0673,
-                0.13, 1.654, 1.3),
-    Entry("permeameter_ppc4_smooth", PRESSURE, "permeameter",
-          ("numerics.particles_per_cell=4", "anti_locking=true", "anti_locking_method=smooth"),
-          (*_field_parts(0.07358, 0.14, 0.066, 0.13, 0.03127, 0.062, 0.06792, 0.13),
-           _r("darcy_ratio", 1.108, 0.21, "Darcy's rate k (h + L) / L"),
-           _r("stone_fill", 1.0, 0.02, "full pores: the stone's water mass over rho n V"),
-           _r("max_saturation", 1.034, 0.068, "full pores")),
-          _A + "test_smooth_with_the_pore_water_resolved[permeameter]", "verification",
-          note="16 x 32, 4 x 4 particles a cell (1.6 a cell and direction in the pores)"),
-    Entry("filter_stone_ppc4_smooth", PRESSURE, "filter_stone",
-          ("numerics.particles_per_cell=4", "anti_locking=true", "anti_locking_method=smooth"),
-          (*_field_parts(0.06321, 0.12, 0.05446, 0.1, 0.03188, 0.063, 0.05957, 0.11),
-           _r("drainage_rate/darcy_rate", 1.107, 0.21, _FS_DARCY),
-           _r("stone_fill", 1.001, 0.02, "full pores: the stone's water mass over rho n V"),
-           _r("max_saturation", 1.037, 0.073, "full pores")),
-          _A + "test_smooth_with_the_pore_water_resolved[filter_stone]", "verification",
-          note="32 x 32, 4 x 4 particles a cell (1.6 a cell and direction in the pores)"),
+    _stone_fine(None, (1.5, 0.2, 1.5, 1.0), 1.5, 0.23),
+    _stone_fine("cell", (1.3, 0.22, 1.2, 0.98), 1.0,
+                0.39),
+    _stone_fine("smooth", (0.24, 0.11, 0.21, 0.2), 0.13, 1.3),
     # --- showcase scenes -------------------------------------------------------------------------
     Entry("earth_dam", SHOWCASE, "earth_dam",
           (),
-          (_m("front_time.25", 0.4, 0.08, "when the seepage front reaches 25% of the base"),
-           _m("front_time.50", 1.1, 0.22, "50% of the base"),
-           _m("front_time.75", 1.7, 0.34, "75% of the base"),
-           _m("breakthrough_time", 2.8, 0.56, "when it reaches the downstream toe"),
-           _m("toe_displacement", 0.09503, 0.019, "how far the wetted face's toe moves out"),
-           _m("crest_settlement", 0.07797, 0.015, "how far the crest settles"),
-           _c("pressure_scatter.water", 0.9901, 1.9, text=_SCATTER)),
+          (_m("front_time.25", 0.08, "when the seepage front reaches 25% of the base"),
+           _m("front_time.50", 0.22, "50% of the base"),
+           _m("front_time.75", 0.34, "75% of the base"),
+           _m("breakthrough_time", 0.56, "when it reaches the downstream toe"),
+           _m("toe_displacement", 0.019, "how far the wetted face's toe moves out"),
+           _m("crest_settlement", 0.015, "how far the crest settles"),
+           _c("pressure_scatter.water", 1.9, text=_SCATTER)),
           _SH + "test_earth_dam_as_shipped", "verification",
           note="72 x 24 cells, t = 14, settled before the water arrives (initial.geostatic)"),
     Entry("earth_dam_dry", SHOWCASE, "earth_dam",
           ("phases.water.bodies=[{shape: box, min: [0.0, 0.0], max: [0.05, 0.05]}]",),
-          (_c("toe_displacement", 7.961e-05, 0.00015, text="0: a dry embankment stands"),
-           _c("crest_settlement", 0.0009333, 0.0018, text="0: a dry embankment stands")),
+          (_c("toe_displacement", 0.00015, text="0: a dry embankment stands"),
+           _c("crest_settlement", 0.0018, text="0: a dry embankment stands")),
           _SH + "test_earth_dam_as_shipped", "verification",
           note="the same embankment dry: cohesion 0.02 alone holds it"),
     Entry("rain_slope", SHOWCASE, "rain_slope",
           (),
-          (_m("infiltration_time.50", 4.0, 0.8,
+          (_m("infiltration_time.50", 0.8,
               "when the rain has soaked half the plateau's depth"),
-           _m("infiltration_time.90", 6.5, 1.3, "0.9 of its depth"),
-           _m("slide_displacement", 0.176, 0.035, "how far the face slides out")),
+           _m("infiltration_time.90", 1.3, "0.9 of its depth"),
+           _m("slide_displacement", 0.035, "how far the face slides out")),
           _SH + "test_rain_slope_as_shipped", "verification",
           note="72 x 30 cells, t = 16, a rain of 0.02 per second"),
     Entry("rain_slope_dry", SHOWCASE, "rain_slope",
           ("phases.rain.emit.end=0",
            "phases.rain.bodies=[{shape: box, min: [2.9, 1.0], max: [2.92, 1.02]}]"),
-          (_c("slide_displacement", 6.033e-08, 1.2e-07, text="0: a dry slope stands"),),
+          (_c("slide_displacement", 1.2e-07, text="0: a dry slope stands"),),
           _SH + "test_rain_slope_as_shipped", "verification", note="no rain"),
 )
+
+FIGURES = REPO / "docs" / "verification.json"
+
+
+def _with_figures(entries: tuple[Entry, ...], store: dict | None) -> tuple[Entry, ...]:
+    """The registry with each check's figure as the page's store last recorded it (nan where
+    it has none, or where the record is of another command), so that a figure is written once,
+    by `sandbox verify --write`, and a tolerance is judged against what was measured. A
+    measured figure with no reference is its own reference."""
+    records = (store or {}).get("records", {})
+    out = []
+    for e in entries:
+        r = records.get(e.name)
+        values = ({c["metric"]: c["value"] for c in r.get("checks", ())}
+                  if r and r.get("command") == e.command else {})
+        checks = []
+        for c in e.checks:
+            v = values.get(c.metric)
+            fig = float(v) if isinstance(v, (int, float)) else math.nan
+            checks.append(replace(c, figure=fig,
+                                  reference=fig if c.kind == "measured" else c.reference))
+        out.append(replace(e, checks=tuple(checks)))
+    return tuple(out)
+
+
+def _stored(path: Path) -> dict | None:
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+ENTRIES = _with_figures(ENTRIES, _stored(FIGURES))
 
 TIERS = ("fast", "verification")
 
@@ -796,10 +807,7 @@ def store_path(page_path: Path) -> Path:
 
 
 def load_store(page_path: Path) -> dict | None:
-    try:
-        return json.loads(store_path(page_path).read_text())
-    except (OSError, ValueError):
-        return None
+    return _stored(store_path(page_path))
 
 
 def page(store: dict, command: str = "sandbox verify --write docs/verification.md") -> str:

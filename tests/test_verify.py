@@ -177,3 +177,22 @@ def test_verify_writes_the_page_of_one_entry(tmp_path):
     store = json.loads((tmp_path / "docs" / "v.json").read_text())       # what a merge reads
     assert list(store["records"]) == ["free_fall"] and "| run |" in text
     assert not part_files(tmp_path / "docs")
+
+
+def test_figures_are_the_stores_last_measurement():
+    """A check's figure is the store's value for the entry's own command (nan for none, or for a
+    record of another command), and a measured figure is its own reference."""
+    e = verify.Entry("x", "t", "free_fall", ("time.end=1",),
+                     (verify._c("velocity_error", 1e-3, text="r"),
+                      verify._m("front_time.25", 0.1, "when")), "t::x", "fast")
+    rec = {"name": "x", "command": e.command, "checks": [
+        {"metric": "velocity_error", "value": 6e-4}, {"metric": "front_time.25", "value": 0.5}]}
+    (got,) = verify._with_figures((e,), {"records": {"x": rec}})
+    err, when = got.checks
+    assert err.figure == 6e-4 and err.reference == 0.0 and err.rule_problem() is None
+    assert when.figure == when.reference == 0.5 and when.rule_problem() is None
+    assert when.passes(0.55) and not when.passes(0.65)
+    (other,) = verify._with_figures((e,), {"records": {"x": dict(rec, command="sandbox run y")}})
+    assert all(c.figure != c.figure for c in other.checks)            # nan: not measured
+    assert "no figure measured" in other.checks[0].rule_problem()
+    assert not other.checks[1].passes(0.5)
