@@ -248,6 +248,9 @@ def _arch_refused(arch: str) -> bool:
     """An --arch this machine cannot run: the one-line reason on stderr, and True."""
     from sandbox.model import arch_problem
     problem = arch_problem(arch)
+    if problem is None and arch != "cpu":
+        from sandbox.engine.runtime import arch_unavailable
+        problem = arch_unavailable(arch)
     if problem:
         print(problem, file=sys.stderr)
     return bool(problem)

@@ -400,3 +400,19 @@ def test_engine_scene_the_engine_cannot_build_is_bad_input(tmp_path):
                   "--set", "interaction.porosity=0.4", "--out", out)
     (line,) = assert_bad_input(res)
     assert "porous_settling.yaml: interaction.hydraulic_conductivity: expected gravity" in line
+
+
+@pytest.mark.parametrize("arch", ["vulkan", "cuda"])
+def test_an_arch_this_machine_lacks_is_refused_not_run_on_the_cpu(tmp_path, arch):
+    """Taichi falls back to the CPU for a backend it cannot start, with only a warning, and
+    the run's summary.json then named the arch asked for. Now: exit 2, one line, nothing
+    written; where the machine has the backend, the run goes on it."""
+    from sandbox.engine import runtime
+    if runtime.arch_unavailable(arch) is None:
+        pytest.skip(f"this machine starts {arch}")
+    out = tmp_path / "o"
+    res = sandbox(tmp_path, "run", "free_fall", "--arch", arch, "--out", out)
+    (line,) = stderr_lines(res)
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert line.startswith(f"--arch {arch}:") and "--arch cpu" in line, line
+    assert not out.exists()

@@ -22,6 +22,21 @@ _state = {"key": None, "generation": 0, "used": False}
 _live: "weakref.WeakSet" = weakref.WeakSet()     # what holds fields of the current program
 
 
+class ArchUnavailable(ValueError):
+    """The --arch asked for cannot start here: Taichi would fall back to the CPU (and say so
+    only in a warning, while the run's record named the arch asked for)."""
+
+
+def arch_unavailable(arch: str) -> str | None:
+    """The one line saying that `arch` does not start on this machine, or None (it does, or
+    it is the CPU). Starts Taichi on `arch` to find out, as a run on it would."""
+    try:
+        ensure(arch)
+    except ArchUnavailable as err:
+        return str(err)
+    return None
+
+
 def fp_type(precision: str):
     return ti.f64 if precision == "f64" else ti.f32
 
@@ -52,8 +67,18 @@ def ensure(arch: str = "cpu", precision: str = "f64", fresh: bool = False) -> in
         cache = os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0"   # Taichi's kernel cache
         # 1 GB rather than Taichi's 100 MB: the test suite's kernels alone fill 100 MB, and the
         # oldest, evicted, were compiled again later in the same run
+        # another arch than the CPU starts quiet: Taichi's fall-back warning is replaced by
+        # ArchUnavailable's one line
         ti.init(arch=getattr(ti, arch), default_fp=fp_type(precision), offline_cache=cache,
-                offline_cache_max_size_of_files=2 ** 30, log_level=ti.WARN, **kwargs)
+                offline_cache_max_size_of_files=2 ** 30,
+                log_level=ti.WARN if arch == "cpu" else ti.ERROR, **kwargs)
+        ti.set_logging_level(ti.WARN)
+        started = ti.lang.impl.current_cfg().arch
+        if arch != "cpu" and started in (ti.x64, ti.arm64):
+            _state["key"] = None                # a later ensure starts Taichi again
+            raise ArchUnavailable(
+                f"--arch {arch}: Taichi cannot start {arch} on this machine (it falls back to "
+                f"the CPU); use --arch cpu")
         _state["key"] = key
         _state["generation"] += 1
         _state["used"] = False
