@@ -3,7 +3,8 @@
 One `snap_NNNNN.npz` per output interval (time.output_every) in OUT/snapshots/, each written
 atomically and each self-contained: per phase (keys `<phase>.<field>`) the arrays of FIELDS,
 float32 except `active`, every particle of the phase (the inactive ones, which left through an
-open side, flagged) - and `meta`, a JSON string:
+open side, flagged; `volume` is its current volume V0 J, what render.py sizes its disc by, and
+is absent from snapshots written before it) - and `meta`, a JSON string:
 
     format, scene, index, time, step, end, output_every,
     settings  {scheme, anti_locking, mu (one per pair of phases), volume_constraint}
@@ -42,7 +43,10 @@ from sandbox.atomic import deferred_interrupts, part_path, write_text
 
 FORMAT = 1
 FIELDS = ("x", "v", "pressure", "plastic_strain", "volume_fraction", "saturation", "mass",
-          "active")
+          "volume", "active")
+# fields a snapshot written before them lacks: read() leaves them out, and what uses them falls
+# back (render.py draws a particle at its seeded size without `volume`)
+OPTIONAL = ("volume",)
 SNAP_DIR = "snapshots"
 VTK_DIR = "vtk"
 
@@ -253,7 +257,8 @@ def capture(sim, static: dict, index: int) -> Snapshot:
             "pressure": p["pressure"].astype(f32),
             "plastic_strain": p["plastic_strain"].astype(f32),
             "volume_fraction": own.astype(f32), "saturation": sat.astype(f32),
-            "mass": p["mass"].astype(f32), "active": a.astype(np.uint8),
+            "mass": p["mass"].astype(f32), "volume": p["volume"].astype(f32),
+            "active": a.astype(np.uint8),
         }
     return snap
 
@@ -286,7 +291,8 @@ def read(path: Path) -> Snapshot:
         meta = json.loads(str(z["meta"]))
         snap = Snapshot(meta=meta)
         for ph in meta["phases"]:
-            snap.phases[ph["name"]] = {k: z[f"{ph['name']}.{k}"] for k in FIELDS}
+            snap.phases[ph["name"]] = {k: z[f"{ph['name']}.{k}"] for k in FIELDS
+                                       if k not in OPTIONAL or f"{ph['name']}.{k}" in z}
     return snap
 
 
@@ -359,8 +365,8 @@ def vtu_text(snap: Snapshot) -> str:
     """An UnstructuredGrid of the snapshot's active particles (all phases; `phase` numbers them
     in the scene's order)."""
     pts, vel, pid = [], [], []
-    scalars = {k: [] for k in ("pressure", "plastic_strain", "volume_fraction", "saturation",
-                               "mass")}
+    keys = ("pressure", "plastic_strain", "volume_fraction", "saturation", "mass", "volume")
+    scalars = {k: [] for k in keys if all(k in a for a in snap.phases.values())}
     for i, ph in enumerate(snap.meta["phases"]):
         arrs = snap.phases[ph["name"]]
         a = arrs["active"].astype(bool)
