@@ -1,9 +1,11 @@
 """Offscreen frames: a Snapshot (particle arrays + meta) in, an RGB uint8 array out.
 
-No display, no Vulkan, no Taichi: particles are stamped into a numpy image as small discs, text
-and legends come from Pillow (DejaVu Sans, shipped with matplotlib). Drawing is kept apart from
-output: video.py encodes the arrays, and an interactive window can show the same frames (with
-ti.GUI: `gui.set_image(np.ascontiguousarray(np.flipud(frame).transpose(1, 0, 2)))`).
+No display, no Vulkan, no Taichi: particles are stamped into a numpy image as small discs (a
+moving particle's grows with its current volume, so that pore water that spread in a stone
+fills it without gaps; see size_bins), text and legends come from Pillow (DejaVu Sans, shipped
+with matplotlib). Drawing is kept apart from output: video.py encodes the arrays, and an
+interactive window can show the same frames (with ti.GUI:
+`gui.set_image(np.ascontiguousarray(np.flipud(frame).transpose(1, 0, 2)))`).
 
 Every frame carries the scene's name, the time stamp, the active settings (scheme,
 anti_locking, mu), and a colour bar with units (or, coloured by phase, a legend). Fixed phases
@@ -191,6 +193,36 @@ def time_text(t: float, output_every: float, step: int | None = None) -> str:
     return s if step is None else f"{s}   step {step}"
 
 
+def disc(r: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pixel offsets (dx, dy) of a disc of radius r pixels (one pixel below 0.75)."""
+    if r < 0.75:
+        return np.zeros(1, int), np.zeros(1, int)
+    k = int(math.ceil(r))
+    dy, dx = np.mgrid[-k:k + 1, -k:k + 1]
+    keep = dx ** 2 + dy ** 2 <= r * r + 0.25
+    return dx[keep].ravel(), dy[keep].ravel()
+
+
+# A moving particle's disc grows with its volume: by sqrt((1 + J^2) / 2), J = V / V_seed (its
+# current volume over its seeded one, 1 at the least), the half diagonal of a d x Jd rectangle
+# over that of the d x d square: a particle stretched by J along one direction (pore water
+# entering a stone of porosity n: J = 1/n along the flow, its rows 1/n apart) is still covered,
+# and one that grew alike in both directions (sqrt(J) each) is too, with room to spare. The
+# factor is 1 at the seeded volume (and below it: a compressed body is drawn as at rest), at
+# most SIZE_MAX (J = 2.65), and rounded to the nearest of SIZE_BINS, one precomputed stamp each.
+SIZE_MAX = 2.0
+SIZE_BINS = tuple(1.0 + k / 16.0 for k in range(int(round((SIZE_MAX - 1.0) * 16)) + 1))
+
+
+def size_bins(volume: np.ndarray, seeded: float) -> np.ndarray:
+    """Per particle the index into SIZE_BINS of its disc, from its current volume and the
+    phase's seeded one (particles of unknown volume, NaN, at the seeded size)."""
+    J = np.asarray(volume, np.float64) / seeded
+    J = np.clip(np.where(np.isfinite(J), J, 1.0), 1.0, 2.0 * SIZE_MAX)
+    f = np.minimum(np.sqrt(0.5 * (1.0 + J * J)), SIZE_MAX)
+    return np.rint((f - 1.0) * 16.0).astype(np.intp)
+
+
 def draw_order(phases: list[dict], names) -> list[int]:
     """The indices of the phases to draw, in order: `names` (phases by name, the last drawn on
     top), or every phase, the fixed ones behind the moving ones. Where phases share space the
@@ -293,22 +325,19 @@ class Renderer:
             self.legend_rect = (ox + vw + 2 * pad, top + pad, W - pad, bottom)
 
     def _stamps(self):
-        """Disc offsets per phase. Radius: half the diagonal of a particle's square, plus half a
-        pixel for rounding, so that a body at rest is drawn solid (no gaps between discs)."""
+        """Disc offsets per phase and size bin (SIZE_BINS, a moving phase's; a fixed phase has
+        the seeded one). Radius: half the diagonal of a particle's square (of its d x d lattice
+        cell, times the bin's factor), plus half a pixel for rounding, so that a body at rest is
+        drawn solid (no gaps between discs)."""
         self.stamps = []
         for ph in self.phases:
             r = 0.5 * math.sqrt(2.0) * float(ph["spacing"]) * self.scale + 0.5
             if ph["fixed"]:
                 k = max(0, int(math.floor(r)))
                 dy, dx = np.mgrid[-k:k + 1, -k:k + 1]      # squares: no gaps in the hatching
-            elif r < 0.75:
-                dy, dx = np.zeros((1, 1), int), np.zeros((1, 1), int)
+                self.stamps.append([(dx.ravel(), dy.ravel())])
             else:
-                k = int(math.ceil(r))
-                dy, dx = np.mgrid[-k:k + 1, -k:k + 1]
-                keep = dx ** 2 + dy ** 2 <= r * r + 0.25
-                dy, dx = dy[keep], dx[keep]
-            self.stamps.append((dx.ravel(), dy.ravel()))
+                self.stamps.append([disc((r - 0.5) * f + 0.5) for f in SIZE_BINS])
 
     # -- static parts
     def _draw_base(self) -> np.ndarray:
@@ -415,6 +444,20 @@ class Renderer:
         else:
             img[Y[keep], X[keep]] = np.broadcast_to(colors[:, None, :], X.shape + (3,))[keep]
 
+    def _splat_sized(self, img, px, py, i, volume, act, colors):
+        """A moving phase's particles, each with the disc of its size bin (size_bins): the
+        largest first, the seeded size last, each bin's particles in their order; so a phase at
+        its seeded volume (or a snapshot without volumes) is drawn as with one stamp."""
+        ph = self.phases[i]
+        if volume is None:
+            return self._splat(img, px, py, self.stamps[i][0], colors)
+        seeded = float(ph["spacing"]) ** 2 * (1.0 - float(ph.get("porosity", 0.0)))
+        bins = size_bins(volume[act], seeded)
+        for k in np.unique(bins)[::-1]:
+            sel = bins == k
+            self._splat(img, px[sel], py[sel], self.stamps[i][k],
+                        colors if colors.ndim == 1 else colors[sel])
+
     def draw(self, snap) -> np.ndarray:
         """The frame of one snapshot, (H, W, 3) uint8."""
         from sandbox.snapshots import quantity_values
@@ -428,16 +471,14 @@ class Renderer:
             px, py = self._pixels(arrs["x"][act])
             if ph["fixed"]:
                 mask = np.zeros((self.H, self.W), bool)
-                self._splat(img, px, py, self.stamps[i], None, mask=mask)
+                self._splat(img, px, py, self.stamps[i][0], None, mask=mask)
                 light, dark = fixed_tones(ph["color"], self.field)
                 img[mask] = light
                 img[mask & self.hatch] = dark
-            elif self.field:
-                cols = map_colors(quantity_values(arrs, self.options.color_by), self.lo, self.hi,
-                                  self.lut)
-                self._splat(img, px, py, self.stamps[i], cols)
             else:
-                self._splat(img, px, py, self.stamps[i], np.array(ph["color"], np.uint8))
+                cols = map_colors(quantity_values(arrs, self.options.color_by), self.lo, self.hi,
+                                  self.lut) if self.field else np.array(ph["color"], np.uint8)
+                self._splat_sized(img, px, py, i, arrs.get("volume"), act, cols)
         meta = snap.meta
         fs, pad = self.fs, self.pad
         if self.options.show_time:

@@ -8,7 +8,7 @@ import pytest
 
 from sandbox import snapshots as snp
 from sandbox.cli import main
-from sandbox.render import RenderOptions, Renderer
+from sandbox.render import VIEW_BG, RenderOptions, Renderer
 from sandbox.scenario import load_scenario
 
 
@@ -58,6 +58,18 @@ def test_filter_stone_picture_shows_what_max_saturation_says(tmp_path):
     # the largest nodes sit on the open bottom, where the water leaves and no particle sits on
     # the node: measured 1.3092 against 1.3733 (4.7% below; 0.2% to 4% at other times)
     assert engine * 0.93 <= shown <= engine + 1e-5, (shown, engine)
+    # the stone's water holds 1/n = 2.5 times its seeded volume, its rows 2.5 spacings apart:
+    # drawn at its volume it is one field, no background between the rows (at its seeded size
+    # 42% of this region was background)
+    w = last.phases["water"]
+    a = w["active"].astype(bool)
+    low = w["x"][a, 1] < 0.15
+    assert 2.2 < np.median(w["volume"][a][low]) / scn.spacing("water") ** 2 < 2.8  # 2.45
+    r = Renderer(last.meta, RenderOptions(color_by="pressure", size=(512, 512),
+                                          phases=("water",)))
+    px, py = r._pixels(np.array([[0.02, 0.2], [0.98, 0.02]]))
+    stone = r.draw(last)[py[0]:py[1], px[0]:px[1]]
+    assert stone.size and not (stone == VIEW_BG).all(axis=2).any()
     # inside the full stone the water fills its pores: saturation about 1 (measured: median
     # 1.044, largest 1.089 at t = 1, as the front reaches the outlet; 1.004 and 1.06 at t = 2;
     # a water particle counted at its own volume showed 1.5 to 2 there)

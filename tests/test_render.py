@@ -18,8 +18,8 @@ imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 from sandbox import snapshots as snp                                   # noqa: E402
 from sandbox.atomic import deferred_interrupts                         # noqa: E402
 from sandbox.progress import Progress                                  # noqa: E402
-from sandbox.render import (GRID, RenderOptions, Renderer, colormap,   # noqa: E402
-                            fixed_tones, frame_size)
+from sandbox.render import (GRID, VIEW_BG, RenderOptions, Renderer,   # noqa: E402
+                            colormap, fixed_tones, frame_size)
 from sandbox.video import VideoWriter, probe, read_frames              # noqa: E402
 
 WATER, SOLID = (52, 120, 219), (230, 126, 34)
@@ -127,6 +127,72 @@ def test_every_frame_says_the_time_and_settings():
     assert rows_settings.size and rows_settings.min() > 384 - 30   # the footer's settings
 
 
+def spread_water(sx, sy, volume=None):
+    """made_up_snapshot with its water on a lattice sx d by sy d (d its seeded spacing) in the
+    same box, each particle of `volume` (None: a snapshot without volumes, as written before
+    them); and the points midway between four neighbours, where a gap would show."""
+    snap = made_up_snapshot()
+    d = snap.meta["phases"][1]["spacing"]
+    xs, ys = np.meshgrid(np.arange(0.25 + sx * d / 2, 1.0, sx * d),
+                         np.arange(0.5 + sy * d / 2, 0.875, sy * d))
+    x = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)
+    n = len(x)
+    w = {k: np.ones(n, np.float32) for k in ("volume_fraction", "saturation", "mass")}
+    w.update(x=x, v=np.zeros((n, 2), np.float32), pressure=np.zeros(n, np.float32),
+             plastic_strain=np.zeros(n, np.float32), active=np.ones(n, np.uint8))
+    if volume is not None:
+        w["volume"] = np.full(n, volume, np.float32)
+    snap.phases["water"] = w
+    mid = (xs[:-1, :-1] + sx * d / 2).ravel(), (ys[:-1, :-1] + sy * d / 2).ravel()
+    return snap, np.stack(mid, axis=1), d
+
+
+def test_a_spread_fluid_is_drawn_at_its_volume_without_gaps():
+    """Pore water in a stone of porosity 0.4 holds 2.5 times its seeded volume: its particles
+    stand sqrt(2.5) d apart (spread alike both ways) or, as in filter_stone, 2.5 d apart along
+    the flow. Drawn at its seeded size (no volumes: an older snapshot) it shows the background
+    between them; drawn at its volume, water everywhere."""
+    r = Renderer(made_up_snapshot().meta, RenderOptions(size=(768, 384)))
+    for sx, sy in ((2.5 ** 0.5, 2.5 ** 0.5), (1.0, 2.5)):
+        old, mid, d = spread_water(sx, sy)
+        new, _, _ = spread_water(sx, sy, volume=2.5 * d * d)
+        gaps = r.draw(old)[pixels_of(r, mid)]
+        assert (gaps == VIEW_BG).all(axis=1).mean() > 0.9, (sx, sy)
+        img = r.draw(new)
+        assert (img[pixels_of(r, mid)] == WATER).all(), (sx, sy)
+        x0, x1, y0, y1 = 0.25 + d, 1.0 - d, 0.5 + d, 0.875 - d    # the block's inside
+        (py0, py1), (px0, px1) = pixels_of(r, [[x0, y1], [x1, y0]])
+        inside = img[py0:py1, px0:px1]
+        assert (inside == WATER).all(axis=2).all(), (sx, sy)
+        # and no larger than it needs: the drawn water ends within a seeded spacing of the
+        # block's particles (a disc of twice the seeded size reaches 1.41 d past them)
+        rows = np.nonzero((img[:, px0:px1] == WATER).all(axis=2).any(axis=1))[0]
+        top_py = pixels_of(r, new.phases["water"]["x"])[0].min()
+        assert top_py - rows.min() <= 1.42 * d * r.scale + 1, (sx, sy)
+
+
+def test_a_body_at_its_seeded_volume_is_drawn_as_before():
+    """At (or below: compressed) its seeded volume, or with a volume that is not a number, a
+    phase is drawn exactly as from a snapshot without volumes (one stamp, the seeded size); a
+    fixed phase keeps its seeded squares whatever its volume; and a porous phase's seeded
+    volume is its grains' share, (1 - n) d^2."""
+    snap = made_up_snapshot(pressure=True)
+    d = snap.meta["phases"][1]["spacing"]
+    for color_by in ("phase", "pressure"):
+        r = Renderer(snap.meta, RenderOptions(color_by=color_by))
+        before = r.draw(snap)
+        for v in (1.0, 0.8, 1.0e-6, np.nan):
+            for name, arrs in snap.phases.items():
+                arrs["volume"] = np.full(len(arrs["x"]), v * d * d, np.float32)
+            snap.phases["stone"]["volume"][:] = 5.0 * d * d
+            assert np.array_equal(r.draw(snap), before), (color_by, v)
+    from sandbox.render import SIZE_BINS, size_bins
+    seeded = 0.6 * d * d
+    assert list(size_bins(np.array([0.6, 0.59, 0.5, 1.0, 1.5, 100.0]) * d * d, seeded)) == \
+        [0, 0, 0, 6, 14, len(SIZE_BINS) - 1]        # J = 1, 1, 1, 1.67, 2.5, clamped
+    assert SIZE_BINS[0] == 1.0 and SIZE_BINS[-1] == 2.0
+
+
 # ----------------------------------------------------------------------------- files
 def test_video_mp4_and_gif_frame_count_size_and_no_part_file(tmp_path):
     frames = [np.full((64, 96, 3), 40 * i, np.uint8) for i in range(5)]
@@ -190,6 +256,23 @@ def test_snapshot_and_vtu_round_trip(tmp_path):
     pvd.add(0.25, vtu)
     assert 'timestep="0.25"' in pvd.path.read_text() and 'file="snap_00000.vtu"' in \
         pvd.path.read_text()
+
+
+def test_snapshots_carry_volumes_and_older_ones_still_read(tmp_path):
+    old = made_up_snapshot()                       # as written before volumes were kept
+    back = snp.read(snp.write(old, tmp_path))
+    assert "volume" not in back.phases["water"] and "x" in back.phases["water"]
+    assert "volume" not in snp.read_vtu(snp.write_vtu(back, tmp_path / "old.vtu"))
+    Renderer(back.meta, RenderOptions()).draw(back)
+    new, _, d = spread_water(1.0, 2.5, volume=2.5 * (1.0 / 32) ** 2)
+    new.phases["stone"]["volume"] = np.full(len(new.phases["stone"]["x"]), 0.6 * d * d,
+                                            np.float32)
+    new.meta["index"] = 1
+    back = snp.read(snp.write(new, tmp_path))
+    for name in ("stone", "water"):
+        assert np.array_equal(back.phases[name]["volume"], new.phases[name]["volume"])
+    data = snp.read_vtu(snp.write_vtu(back, tmp_path / "new.vtu"))
+    assert np.allclose(data["volume"][data["phase"] == 1], 2.5 * d * d)
 
 
 def test_volume_fractions_fill_the_box_and_add_up():
