@@ -8,9 +8,14 @@ Every figure is measured in the run that prints it:
   same particle counts (its grid scaled so that its particles per cell stay its own, and its dt
   with the grid so that it stays as stable as shipped);
 - the time from a fresh process to the first step, with an empty and with a warm kernel cache;
-- the targets of the bench (README, "Performance"), each with its measured ratio.
+- the time the Renderer takes to draw a frame of dam_break's snapshots, as shipped and at
+  12,800 particles (the frames `sandbox run --video` and `sandbox render` draw);
+- the targets of the bench (docs/bench.md), each with its measured ratio.
 
-It prints a table and writes bench.json (atomically: a finished file is never half-written).
+It prints a table and writes bench.json (atomically: a finished file is never half-written),
+with the date, commit and machine of the run; `--write PAGE` also writes that record as a
+markdown page (`page()`), and `--page-from BENCH_JSON --write PAGE` writes the page of an
+existing bench.json without running anything.
 """
 from __future__ import annotations
 
@@ -390,6 +395,52 @@ def play_first_frame() -> dict:
     return {**res, "seconds": float(seconds)}
 
 
+# --- drawing a frame ---------------------------------------------------------------------------
+# dam_break's frames as shipped, and at 12,800 particles in a 768 x 384 frame (README,
+# "Rendering"): the extra --sets, the frame size (None: the scene's) and the end time (full,
+# quick); a snapshot at every output interval, as `sandbox run --video` draws one
+RENDER_ROWS = (("dam_break as shipped", "shipped", (), None, (0.6, 0.1)),
+               ("dam_break at 12,800 particles", 12_800, ("domain.cells=[160,100]",),
+                (768, 384), (0.3, 0.1)))
+
+
+def bench_render(sets, size, end: float, arch: str) -> dict:
+    """The Renderer's time to draw one frame (Renderer.draw: a snapshot to an RGB array, no
+    encoding) over dam_break's snapshots up to `end`, each taken at an output interval; the
+    run is done first and the frames drawn after it, so that neither the simulation nor the
+    encoder shares their time; the median over the frames."""
+    from sandbox import snapshots
+    from sandbox.engine import Simulation, runtime
+    from sandbox.render import Renderer
+    from sandbox.runner import render_options_for
+    from sandbox.scenario import load_scenario
+    scn = load_scenario("dam_break", [*sets, f"time.end={end!r}"])
+    runtime.ensure(arch, scn.numerics.precision, fresh=True)
+    sim = Simulation(scn)
+    opts = render_options_for(scn, size=size)
+    static = snapshots.scene_meta(sim, render={"color_by": opts.color_by,
+                                               "size": list(opts.size)})
+    snaps = [snapshots.capture(sim, static, 0)]
+    every = scn.time.output_every
+    while sim.time < end - 1e-9:
+        sim.advance(until=min(len(snaps) * every, end))
+        snaps.append(snapshots.capture(sim, static, len(snaps)))
+    rend = Renderer(static, opts)
+    per = []
+    for snap in snaps:
+        t0 = time.perf_counter()
+        rend.draw(snap)
+        per.append(time.perf_counter() - t0)
+    med = statistics.median(per)
+    n = sim.n
+    del sim
+    runtime.ensure(arch, "f64", fresh=True)
+    return {"particles": n, "frames": len(snaps), "frame": [rend.W, rend.H],
+            "color_by": opts.color_by, "precision_run": scn.numerics.precision,
+            "ms_per_frame": med * 1e3, "ms_per_frame_blocks": [p * 1e3 for p in per],
+            "spread": (max(per) - min(per)) / med}
+
+
 # --- the whole bench --------------------------------------------------------------------------
 def plan(quick: bool) -> list[dict]:
     """Every row, in the order it runs. The full bench runs every configuration at every size;
@@ -423,12 +474,17 @@ def plan(quick: bool) -> list[dict]:
     rows.append({"group": "dam_break", "config": "shipped", "precision": "f32", "size": None})
     rows.append({"group": "mpm88", "config": "mpm88 at dam_break's count", "precision": "f32",
                  "size": "dam_break"})
+    for config, size, sets, frame, ends in RENDER_ROWS:
+        rows.append({"group": "render", "config": config, "precision": "shipped", "size": size,
+                     "sets": list(sets), "frame_asked": frame, "end": ends[1 if quick else 0]})
     return rows
 
 
 def run_row(row: dict, arch: str, target_s: float, repeats: int, workdir: Path,
             counts: dict) -> dict:
     g = row["group"]
+    if g == "render":
+        return bench_render(row["sets"], row["frame_asked"], row["end"], arch)
     if g == "like_for_like":
         return bench_like_for_like(row["size"], arch, target_s, repeats, workdir)
     if g == "mpm88":
@@ -446,6 +502,15 @@ def run_row(row: dict, arch: str, target_s: float, repeats: int, workdir: Path,
     if g == "dam_break":
         counts["dam_break"] = res["particles"]
     return res
+
+
+def measured_row(row: dict, res: dict) -> dict:
+    """A planned row with what was measured: dam_break's size is its particle count, that of
+    the mpm88 row beside it "dam_break"."""
+    rec = {**row, **res}
+    if rec.get("size") == "dam_break" or rec.get("size") is None:
+        rec["size"] = rec["particles"] if rec["group"] == "dam_break" else "dam_break"
+    return rec
 
 
 def _find(rows, **match):
@@ -520,14 +585,15 @@ DIFFERS = {
     "dam_break": "the shipped scene (linear hats, MUSL, FLIP, its own grid and dt) against "
                  "mpm88 (quadratic, USL, APIC) at the same particle count",
 }
-GROUPS = ("like_for_like", "mpm88", "fluid", "mixture", "stiff_drag", "dam_break")
+GROUPS = ("like_for_like", "mpm88", "fluid", "mixture", "stiff_drag", "dam_break", "render")
 
 
 def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
               arch: str = "cpu", log=print, startup: bool = True,
-              only: tuple[str, ...] | None = None) -> dict:
+              only: tuple[str, ...] | None = None, command: str = "sandbox bench") -> dict:
     """The whole bench, or the rows of the groups in `only` (GROUPS; the start-up times are
-    then measured only if asked with startup)."""
+    then measured only if asked with startup). `command` is what was typed, kept in bench.json
+    with the date, commit and machine of the run (verify.session) for the page."""
     unknown = sorted(set(only or ()) - set(GROUPS))
     if unknown:
         import difflib
@@ -537,6 +603,8 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
                          + f"; expected one of {', '.join(GROUPS)}")
     from sandbox import atomic                     # (Taichi only once the groups are known)
     from sandbox.engine import runtime
+    from sandbox.verify import git_commit, session
+    commit = git_commit()                          # the code measured is the code at the start
     sizes = SIZES["quick" if quick else "full"]
     target_s, repeats = (0.05, 2) if quick else (1.0, 3)
     out = Path(out_dir)
@@ -548,14 +616,14 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
         for row in plan(quick):
             if only and row["group"] not in only:
                 continue
-            res = run_row(row, arch, target_s, repeats, Path(tmp), counts)
-            rec = {**row, **res}
-            if rec.get("size") == "dam_break" or rec.get("size") is None:
-                rec["size"] = rec["particles"] if rec["group"] == "dam_break" else "dam_break"
+            rec = measured_row(row, run_row(row, arch, target_s, repeats, Path(tmp), counts))
             rows.append(rec)
             log(f"{rec['group']:>9} {rec['config']:<28} {rec['precision']} "
-                f"{rec['particles']:>8} particles: {rec['mps']:7.2f} M particle-substeps/s "
-                f"(first step {rec['first_step_s']:.2f} s)")
+                f"{rec['particles']:>8} particles: " + (
+                    f"{rec['ms_per_frame']:7.2f} ms to draw a frame ({rec['frames']} frames)"
+                    if rec["group"] == "render" else
+                    f"{rec['mps']:7.2f} M particle-substeps/s "
+                    f"(first step {rec['first_step_s']:.2f} s)"))
     start_times = first_step_times(arch) if startup else None
     if start_times:
         log(f"first step of dam_break in a fresh process: cold cache "
@@ -575,17 +643,30 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
         "wall_s": time.perf_counter() - started,
     }
     record["targets"] = targets(rows, sizes, start_times)
+    scope = ("--only " + ",".join(only) if only else "") + (" --quick" if quick else "")
+    record["session"] = session(quick, None, len(rows), record["wall_s"], commit,
+                                scope=scope.strip() or "every row, full size")
+    record["command"] = command
     atomic.write_text(out / "bench.json", json.dumps(record, indent=1))
     runtime.ensure(arch, "f64", fresh=True)
     record["out"] = str(out / "bench.json")
     return record
 
 
+def vs_mpm88(rows: list[dict], r: dict) -> float | None:
+    """A row's throughput over mpm88's at the same precision and particle count (None: no
+    mpm88 row to compare with, or an mpm88 row itself)."""
+    if r["group"] in ("mpm88", "like_for_like", "render") or "mps" not in r:
+        return None
+    ref = _find(rows, group="mpm88", precision=r["precision"],
+                size=r["size"] if r["group"] != "dam_break" else "dam_break")
+    return r["mps"] / ref["mps"] if ref else None
+
+
 def table(record: dict) -> str:
     lines = [f"{'group':<9} {'config':<28} {'prec':<4} {'particles':>9} {'M p-s/s':>8} "
              f"{'ns/p-s':>7} {'vs mpm88':>8} {'first s':>7}"]
     for r in record["rows"]:
-        ref = None
         if r["group"] == "like_for_like":
             lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
                          f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
@@ -593,10 +674,10 @@ def table(record: dict) -> str:
                          f"({r['ms_per_step']:.3g} ms against mpm88's "
                          f"{r['mpm88']['ms_per_step']:.3g} ms per step)")
             continue
-        if r["group"] != "mpm88":
-            ref = _find(record["rows"], group="mpm88", precision=r["precision"],
-                        size=r["size"] if r["group"] != "dam_break" else "dam_break")
-        ratio = f"{r['mps'] / ref['mps']:.2f}" if ref else ""
+        if r["group"] == "render":
+            continue
+        ref = vs_mpm88(record["rows"], r)
+        ratio = f"{ref:.2f}" if ref is not None else ""
         lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
                      f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
                      f"{ratio:>8} {r['first_step_s']:>7.2f}")
@@ -615,6 +696,10 @@ def table(record: dict) -> str:
             lines.append(f"  {r['config']:<36} dt {r['dt']:.3g} ({r['dt_limit']}), "
                          f"{r['ms_per_sim_second'] / 1e3:.3g} s per simulated s, "
                          f"x{r['ms_per_sim_second'] / best:.1f}")
+    for r in (r for r in record["rows"] if r["group"] == "render"):
+        lines.append(f"draw a frame, {r['config']} ({r['particles']} particles, "
+                     f"{r['frame'][0]}x{r['frame'][1]}, {r['frames']} frames): "
+                     f"{r['ms_per_frame']:.2f} ms (median)")
     fs = record.get("first_step")
     if fs:
         lines.append(f"first step in a fresh process (dam_break): cold cache "
@@ -627,3 +712,173 @@ def table(record: dict) -> str:
         lines.append(f"  [{'met' if t['met'] else 'MISSED':>6}] {t['target']}: {t['measured']} "
                      f"(goal {t['goal']})")
     return "\n".join(lines)
+
+
+# --- the page ---------------------------------------------------------------------------------
+# the throughput by size (docs/bench.md): a column per configuration, M particle-substeps/s
+PIVOT = (("fluid f32", {"group": "fluid", "config": "anti_locking=off", "precision": "f32"}),
+         ("mpm88 f32", {"group": "mpm88", "config": "mpm88", "precision": "f32"}),
+         ("fluid f64", {"group": "fluid", "config": "anti_locking=off", "precision": "f64"}),
+         ("cell f64", {"group": "fluid", "config": "anti_locking=cell", "precision": "f64"}),
+         ("jbar f64", {"group": "fluid", "config": "anti_locking=jbar", "precision": "f64"}),
+         ("mixture svf_node f64", {"group": "mixture", "config": "scheme=svf_node",
+                                   "precision": "f64"}),
+         ("svf_node f32", {"group": "mixture", "config": "scheme=svf_node", "precision": "f32"}),
+         ("bangbang_particle f64", {"group": "mixture", "config": "scheme=bangbang_particle",
+                                    "precision": "f64"}))
+
+
+def _cell(text) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _md_table(head: list[str], rows: list[list]) -> list[str]:
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + [
+        "| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
+
+
+def page(record: dict, source: str | None = None) -> str:
+    """The markdown page of one bench run, from exactly what its bench.json holds: the run
+    (date, commit, machine, command), the like-for-like rows, the throughput by size and every
+    row, stiff drag, the targets with their measured values, start-up, `sandbox play`'s first
+    frame and the time to draw a frame. `source` names the bench.json it was read from."""
+    ss = record.get("session") or {}
+    m = record.get("machine", {})
+    rows = record["rows"]
+    cmd = record.get("command", "sandbox bench")
+    lines = ["# Performance: `sandbox bench`, measured", "",
+             f"Written by `{cmd}` from the bench.json that run wrote"
+             + (f" (here {source}; `sandbox bench --page-from BENCH_JSON --write PAGE` writes "
+                "the page again without running)" if source else "")
+             + ". Every figure below is that run's; none is copied by hand. What the rows "
+             "mean, and why the figures are what they are: README, \"Performance\".", "",
+             f"- date: {ss.get('date', 'not recorded')}",
+             f"- commit: {ss.get('commit', 'not recorded')}",
+             f"- machine: {ss.get('machine') or m.get('platform', 'not recorded')}; "
+             f"Taichi {m.get('taichi', '?')}, arch {record.get('arch', '?')}, threads "
+             f"{record.get('threads', '?')}, opt_level {record.get('opt_level', '?')}",
+             f"- scope: {ss.get('scope', '--quick' if record.get('quick') else 'full size')}; "
+             f"{len(rows)} rows in {record.get('wall_s', math.nan):.0f} s, peak memory "
+             f"{record.get('peak_rss_mb', math.nan) / 1e3:.2f} GB", ""]
+    like = [r for r in rows if r["group"] == "like_for_like"]
+    if like:
+        lines += ["## Like for like: mpm88's own scene on both engines", "",
+                  f"{DIFFERS['like_for_like']}. The ratio is mpm88's time per step over ours "
+                  "(above 1: ours is faster).", ""]
+        lines += _md_table(["particles (grid)", "ours ms", "mpm88 ms", "ratio"], [
+            [f"{r['particles']:,} ({r['cells'][0]} x {r['cells'][1]})",
+             f"{r['ms_per_step']:.3g}", f"{r['mpm88']['ms_per_step']:.3g}", f"{r['ratio']:.2f}"]
+            for r in like]) + [""]
+    sizes = record.get("sizes", [])
+    cols = [(label, match) for label, match in PIVOT
+            if any(_find(rows, size=n, **match) for n in sizes)]
+    if cols:
+        lines += ["## Throughput by size", "",
+                  "M particle-substeps per second (the median of the blocks, the compile "
+                  "apart); ratio: fluid f32 over mpm88 f32.", ""]
+        body = []
+        for n in sizes:
+            got = {label: _find(rows, size=n, **match) for label, match in cols}
+            cells = [f"{n:,}"]
+            for label, _ in cols:
+                cells.append(f"{got[label]['mps']:.2f}" if got[label] else "")
+                if label == "mpm88 f32":
+                    a, b = got.get("fluid f32"), got[label]
+                    cells.append(f"{a['mps'] / b['mps']:.2f}" if a and b else "")
+            body.append(cells)
+        head = ["particles"]
+        for label, _ in cols:
+            head += [label] + (["ratio"] if label == "mpm88 f32" else [])
+        lines += _md_table(head, body) + [""]
+    timed = [r for r in rows if r["group"] not in ("render",)]
+    if timed:
+        lines += ["## Every row", "",
+                  "vs mpm88: throughput over mpm88's at the same precision and particle count "
+                  "(like for like: mpm88's time per step over ours).", ""]
+        body = []
+        for r in timed:
+            ratio = r["ratio"] if r["group"] == "like_for_like" else vs_mpm88(rows, r)
+            body.append([r["group"], r["config"], r["precision"], f"{r['particles']:,}",
+                         f"{r['mps']:.2f}", f"{r['ns_per_particle_step']:.0f}",
+                         f"{r['ms_per_step']:.3g}", "" if ratio is None else f"{ratio:.2f}",
+                         f"{r['first_step_s']:.2f}", f"{r.get('spread', math.nan):.0%}"])
+        lines += _md_table(["group", "config", "precision", "particles", "M p-s/s", "ns/p-s",
+                            "ms a step", "vs mpm88", "first step s", "blocks' spread"], body)
+        groups = {r["group"] for r in rows}
+        lines += [""] + [f"- {g}: {DIFFERS[g]}." for g in DIFFERS if g in groups] + [""]
+    stiff = [r for r in rows if r["group"] == "stiff_drag"]
+    if stiff:
+        best = min(r["ms_per_sim_second"] for r in stiff)
+        lines += [f"## Stiff drag, mu = {STIFF_MU:g}", "",
+                  "The step each scheme takes and what sets it, and the cost of a simulated "
+                  "second against the cheapest.", ""]
+        lines += _md_table(["config", "particles", "dt", "set by", "s per simulated s",
+                            "against the cheapest"], [
+            [r["config"], f"{r['particles']:,}", f"{r['dt']:.3g}", r["dt_limit"],
+             f"{r['ms_per_sim_second'] / 1e3:.3g}", f"x{r['ms_per_sim_second'] / best:.1f}"]
+            for r in stiff]) + [""]
+    lines += ["## Targets", ""]
+    lines += _md_table(["target", "measured", "goal", "met"], [
+        [t["target"], t["measured"], t["goal"], "met" if t["met"] else "**missed**"]
+        for t in record["targets"]]) if record["targets"] else [
+        "None: this run measured none of the rows a target compares."]
+    lines.append("")
+    fs, pf = record.get("first_step"), record.get("play_first_frame") or {}
+    lines += ["## Start-up", ""]
+    if fs:
+        lines += [f"- first step of dam_break in a fresh process: cold kernel cache "
+                  f"{fs['cold']['wall_s']:.2f} s (import {fs['cold']['import_s']:.2f} s), warm "
+                  f"{fs['warm']['wall_s']:.2f} s (import {fs['warm']['import_s']:.2f} s)"]
+    else:
+        lines += ["- first step in a fresh process: not measured (bench --only)"]
+    lines += ["- first frame of `sandbox play`: " + (
+        f"{pf['seconds']:.2f} s" if pf.get("status") == "ok"
+        else f"not measured ({pf.get('why', 'not recorded')})"), ""]
+    drawn = [r for r in rows if r["group"] == "render"]
+    if drawn:
+        lines += ["## Drawing a frame", "",
+                  "The Renderer's time to draw one frame (Renderer.draw: a snapshot to an RGB "
+                  "array; no simulation and no encoder at the same time), the median over the "
+                  "frames of a dam_break run, a snapshot at each output interval.", ""]
+        lines += _md_table(["scene", "--set", "particles", "frame", "colour by", "frames",
+                            "ms a frame", "fastest to slowest"], [
+            [r["config"], " ".join(r.get("sets", [])) or "(none)", f"{r['particles']:,}",
+             f"{r['frame'][0]}x{r['frame'][1]}", r["color_by"], r["frames"],
+             f"{r['ms_per_frame']:.2f}",
+             f"{min(r['ms_per_frame_blocks']):.2f} to {max(r['ms_per_frame_blocks']):.2f}"]
+            for r in drawn]) + [""]
+    return "\n".join(lines)
+
+
+def load_record(path) -> dict:
+    """A bench.json as run_bench writes it, and its page; a BenchError of one line naming the
+    file and what was expected for anything else."""
+    path = Path(path)
+    try:
+        record = json.loads(path.read_text())
+    except OSError as err:
+        raise BenchError(f"--page-from {path}: expected a bench.json that can be read, found: "
+                         f"{err.strerror}") from None
+    except ValueError as err:
+        raise BenchError(f"--page-from {path}: expected a bench.json, found text that is not "
+                         f"JSON ({err})") from None
+    if not isinstance(record, dict) or not isinstance(record.get("rows"), list):
+        raise BenchError(f"--page-from {path}: expected a bench.json (an object whose 'rows' "
+                         f"is a list), found {type(record).__name__}"
+                         + ("" if not isinstance(record, dict) else " without a list 'rows'"))
+    try:
+        page(record)
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
+        what = f"lacks the key {err}" if isinstance(err, KeyError) else f"is not as " \
+            f"`sandbox bench` writes it ({err})"
+        raise BenchError(f"--page-from {path}: expected a bench.json as `sandbox bench` writes "
+                         f"it; a row or figure {what}") from None
+    return record
+
+
+def write_page(record: dict, path, source: str | None = None) -> str:
+    """The page of `record` written to `path` whole (sandbox.atomic); its text."""
+    from sandbox import atomic
+    text = page(record, source)
+    atomic.write_text(Path(path), text)
+    return text

@@ -170,7 +170,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="Taichi's kernel profiler: each row's time per loop into bench.json")
     b.add_argument("--only", metavar="GROUP[,GROUP]",
                    help="only these groups' rows (like_for_like, mpm88, fluid, mixture, "
-                        "stiff_drag, dam_break); no start-up times")
+                        "stiff_drag, dam_break, render); no start-up times")
+    b.add_argument("--write", metavar="PAGE",
+                   help="also write the run's results as a markdown page (such as "
+                        "docs/bench.md), from exactly what it wrote to bench.json")
+    b.add_argument("--page-from", metavar="BENCH_JSON",
+                   help="run nothing: the page of this bench.json (to --write PAGE, else "
+                        "printed)")
 
     pl = sub.add_parser("play", help="the scene in a window: switch the scheme, anti-locking, "
                                      "the volume constraint and mu while it runs")
@@ -451,7 +457,49 @@ def cmd_study(args) -> int:
     return EXIT_OK
 
 
+def _write_problem(write: Path | None) -> str | None:
+    """The one line for a --write path that cannot be a page (a folder, or in a folder that
+    cannot be made), or None."""
+    if write is None:
+        return None
+    from sandbox.atomic import make_out_dir
+    problem = make_out_dir(write.parent)
+    if problem or write.is_dir():
+        return (f"--write {write}: expected a file path in a folder that can be written"
+                + (f" ({problem})" if problem else ", found a folder"))
+    return None
+
+
+def _bench_command(args) -> str:
+    """The `sandbox bench` command line these flags make (for the page)."""
+    parts = ["sandbox", "bench"]
+    parts += ["--quick"] if args.quick else []
+    parts += ["--only", args.only] if args.only else []
+    parts += ["--threads", str(args.threads)] if args.threads else []
+    parts += ["--arch", args.arch] if args.arch != "cpu" else []
+    parts += ["--profile"] if args.profile else []
+    parts += ["--write", args.write] if args.write else []
+    return " ".join(parts)
+
+
 def cmd_bench(args) -> int:
+    write = Path(args.write) if args.write else None
+    if _write_problem(write):
+        print(_write_problem(write), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.page_from:
+        from sandbox import bench
+        try:
+            rec = bench.load_record(args.page_from)
+        except bench.BenchError as err:
+            print(err, file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if write is None:
+            print(bench.page(rec, args.page_from))
+            return EXIT_OK
+        bench.write_page(rec, write, args.page_from)
+        print(f"-> {write}")
+        return EXIT_OK
     if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     if args.threads is not None and not 1 <= args.threads <= 1024:
@@ -467,12 +515,15 @@ def cmd_bench(args) -> int:
         only = tuple(g.strip() for g in args.only.split(",")) if args.only else None
         rec = bench.run_bench(quick=args.quick, out_dir=args.out, arch=args.arch,
                               log=lambda m: print(m, file=sys.stderr, flush=True),
-                              only=only, startup=only is None)
+                              only=only, startup=only is None, command=_bench_command(args))
     except bench.BenchError as err:
         print(f"bench: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(bench.table(rec))
     print(f"-> {rec['out']}")
+    if write is not None:
+        bench.write_page(rec, write, rec["out"])
+        print(f"-> {write}")
     return EXIT_OK
 
 
@@ -542,13 +593,9 @@ def cmd_verify(args) -> int:
     if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     write = Path(args.write) if args.write else None
-    if write is not None:
-        from sandbox.atomic import make_out_dir
-        problem = make_out_dir(write.parent)
-        if problem or write.is_dir():
-            print(f"--write {write}: expected a file path in a folder that can be written"
-                  + (f" ({problem})" if problem else ", found a folder"), file=sys.stderr)
-            return EXIT_BAD_INPUT
+    if _write_problem(write):
+        print(_write_problem(write), file=sys.stderr)
+        return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)
     records, text = verify.verify(quick=args.quick, only=args.only or None, write=write,
                                   out=Path(args.out) if args.out else None, arch=args.arch,

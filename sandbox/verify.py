@@ -761,10 +761,11 @@ def _cores() -> str:
 
 
 def session(quick: bool, only: list[str] | None, runs: int, wall_s: float,
-            commit: str | None = None) -> dict:
-    """Where, when and on what one `sandbox verify` measured (each record names its session)."""
-    scope = ("--only " + " ".join(only) if only else "--quick" if quick else
-             "every entry, full size")
+            commit: str | None = None, scope: str | None = None) -> dict:
+    """Where, when and on what one `sandbox verify` measured (each record names its session);
+    `scope` says what ran where another command (bench, lesson) words it its own way."""
+    scope = scope or ("--only " + " ".join(only) if only else "--quick" if quick else
+                      "every entry, full size")
     return {"date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "commit": commit or git_commit(),
             "machine": f"{platform.platform()}, {platform.processor() or platform.machine()}, "
@@ -776,18 +777,36 @@ def merge(stored: dict | None, records: list[dict], run: dict) -> dict:
     """The page's store with this run's records in place of the same entries' older ones. A
     stored record whose entry is gone from the registry, or whose command has changed since
     (other `--set`s: another run), is dropped; sessions no record names any more go too."""
+    by = {e.name: e for e in ENTRIES}
+    return merge_store(stored, records, run, list(by),
+                       lambda name, r: r.get("command") == by[name].command)
+
+
+def merge_store(stored: dict | None, records: list[dict], run: dict, names: list[str],
+                stands=lambda name, record: True) -> dict:
+    """A page's store ({"sessions", "records"}) with `records` (each with its "name") in place
+    of the older records of the same names, under a new session `run`. `names` are every name
+    a page has, in its order: a stored record of another name is dropped, and so is one for
+    which stands(name, record) is false; sessions no record names any more go too. Used by
+    `sandbox verify --write` and `sandbox lesson all --write`."""
     stored = stored or {"sessions": {}, "records": {}}
     sessions = dict(stored.get("sessions", {}))
     sid = str(1 + max((int(k) for k in sessions), default=0))
     sessions[sid] = run
-    by = {e.name: e for e in ENTRIES}
-    kept = {n: r for n, r in stored.get("records", {}).items()
-            if n in by and r.get("command") == by[n].command}
+    known = set(names)
+    kept = {n: r for n, r in stored.get("records", {}).items() if n in known and stands(n, r)}
     for r in records:
         kept[r["name"]] = dict(r, session=sid)
     used = {r["session"] for r in kept.values()}
     return {"sessions": {k: v for k, v in sessions.items() if k in used},
-            "records": {e.name: kept[e.name] for e in ENTRIES if e.name in kept}}
+            "records": {n: kept[n] for n in names if n in kept}}
+
+
+def session_lines(sessions: dict) -> list[str]:
+    """A page's list of the runs behind it: date, commit, machine and scope of each."""
+    return [f"- run {sid}: {ss['date']}, commit {ss['commit']}, {ss['machine']}; "
+            f"scope: {ss['scope']} ({ss['runs']} runs, {ss['wall_s']:.0f} s)"
+            for sid, ss in sessions.items()]
 
 
 def store_path(page_path: Path) -> Path:
@@ -822,9 +841,7 @@ def page(store: dict, command: str = "sandbox verify --write docs/verification.m
         "The runs behind this page:",
         "",
     ]
-    for sid, ss in sessions.items():
-        lines.append(f"- run {sid}: {ss['date']}, commit {ss['commit']}, {ss['machine']}; "
-                     f"scope: {ss['scope']} ({ss['runs']} runs, {ss['wall_s']:.0f} s)")
+    lines += session_lines(sessions)
     lines += [
         "",
         "Each row: the command a user types, the metric read from that run's summary.json, the "

@@ -63,7 +63,12 @@ def test_engine_quick_bench_writes_every_row(tmp_path):
     planned = [(r["group"], r["config"], r["precision"]) for r in bench.plan(quick=True)]
     got = [(r["group"], r["config"], r["precision"]) for r in rec["rows"]]
     assert got == planned
+    drawn = [r for r in rec["rows"] if r["group"] == "render"]
+    assert [r["particles"] for r in drawn] == [2048, 12800]
+    assert all(r["frames"] >= 3 and r["ms_per_frame"] > 0 for r in drawn)
     for r in rec["rows"]:
+        if r["group"] == "render":
+            continue
         assert r["particles"] > 0 and r["steps_per_block"] >= 3
         assert math.isfinite(r["mps"]) and r["mps"] > 0 and r["first_step_s"] > 0
         assert r["ns_per_particle_step"] == pytest.approx(1e3 / r["mps"], rel=1e-9)
@@ -150,3 +155,96 @@ def test_a_scene_compiles_only_the_effects_it_uses(make_scenario):
         "bodies": [{"shape": "box", "min": [0.375, 0.0], "max": [0.625, 0.25]}]}])
     eff = Simulation(soil).compiled_effects
     assert "gravity" in eff and "return_mapping" in eff
+
+
+# --- the page: docs/bench.md from a bench.json ------------------------------------------------
+def _synthetic_record(quick: bool = False) -> dict:
+    """A bench.json as run_bench writes it, every planned row given made-up figures."""
+    sizes = bench.SIZES["quick" if quick else "full"]
+    rows = []
+    for i, row in enumerate(bench.plan(quick)):
+        n = row["size"] if isinstance(row["size"], int) else 2048
+        if row["group"] == "render":
+            res = {"particles": n, "frames": 31, "frame": [768, 384], "color_by": "speed",
+                   "ms_per_frame": 4.8765 + i, "ms_per_frame_blocks": [4.1234, 4.8765, 9.9],
+                   "spread": 1.2}
+        else:
+            mps = 10.0 + i + 0.123456
+            res = {"particles": n, "cells": [125, 125], "mps": mps,
+                   "ns_per_particle_step": 1e3 / mps, "ms_per_step": n / mps / 1e3,
+                   "first_step_s": 0.456789, "spread": 0.0712, "dt": 1.23456e-4,
+                   "dt_limit": "cfl", "ms_per_sim_second": n / mps / 1e3 / 1.23456e-4}
+            if row["group"] == "like_for_like":
+                res.update(mpm88={"ms_per_step": res["ms_per_step"] * 0.8123}, ratio=0.8123)
+        rows.append(bench.measured_row(row, res))
+    startup = {"cold": {"wall_s": 2.7412, "import_s": 0.5, "in_process_s": 2.0},
+               "warm": {"wall_s": 1.0312, "import_s": 0.5, "in_process_s": 0.6}}
+    return {"quick": quick, "arch": "cpu", "sizes": list(sizes), "only": list(bench.GROUPS),
+            "threads": 2, "opt_level": "default",
+            "machine": {"platform": "Linux-test", "processor": "x86_64", "cpus": 2,
+                        "python": "3.12", "taichi": "1.7.0"},
+            "rows": rows, "first_step": startup,
+            "play_first_frame": {"status": "ok", "seconds": 2.9712},
+            "peak_rss_mb": 960.0, "wall_s": 271.4, "targets": bench.targets(rows, sizes, startup),
+            "session": {"date": "2026-12-20 20:00 UTC", "commit": "abc123 + uncommitted changes",
+                        "machine": "Linux-test, x86_64, 2 cores, Python 3.12",
+                        "scope": "every row, full size", "runs": len(rows), "wall_s": 271.4},
+            "command": "sandbox bench --write docs/bench.md"}
+
+
+def test_the_page_holds_every_row_and_target_formatted():
+    rec = _synthetic_record()
+    text = bench.page(rec, "output/bench/bench.json")
+    for key in ("2026-12-20 20:00 UTC", "abc123 + uncommitted changes", "Linux-test",
+                "`sandbox bench --write docs/bench.md`", "Taichi 1.7.0"):
+        assert key in text, key
+    for r in rec["rows"]:
+        assert f"| {r['group']} | {r['config']} |" in text or \
+            (r["group"] == "render" and f"| {r['config']} |" in text), r["config"]
+    for t in rec["targets"]:
+        line = next(ln for ln in text.splitlines() if ln.startswith(f"| {t['target']} |"))
+        assert f"| {t['measured']} | {t['goal']} | {'met' if t['met'] else '**missed**'} |" \
+            in line
+    assert any(not t["met"] for t in rec["targets"]) and any(t["met"] for t in rec["targets"])
+    # the like-for-like rows: ours and mpm88's ms and the ratio, as the bench measured them
+    like = [r for r in rec["rows"] if r["group"] == "like_for_like"]
+    assert len(like) == 3
+    for r in like:
+        assert (f"| {r['particles']:,} (125 x 125) | {r['ms_per_step']:.3g} | "
+                f"{r['mpm88']['ms_per_step']:.3g} | 0.81 |") in text
+    # numbers rounded, not raw floats; the start-up, play's first frame and drawing a frame
+    assert "10.123456" not in text and "| 10.12 |" in text
+    assert "cold kernel cache 2.74 s" in text and "warm 1.03 s" in text
+    assert "first frame of `sandbox play`: 2.97 s" in text
+    assert "| dam_break at 12,800 particles | domain.cells=[160,100] | 12,800 | 768x384 |" \
+        in text
+    assert "## Throughput by size" in text and "| 1,000,000 |" in text
+    assert "## Stiff drag" in text and "## Targets" in text
+
+
+def test_page_from_renders_a_bench_json_again(tmp_path):
+    src = tmp_path / "bench.json"
+    src.write_text(json.dumps(_synthetic_record(quick=True)))
+    out = tmp_path / "docs" / "bench.md"
+    res = sandbox(tmp_path, "bench", "--page-from", src, "--write", out)
+    assert res.returncode == 0, res.stderr
+    text = out.read_text()
+    assert text == bench.page(json.loads(src.read_text()), str(src))
+    assert "| like_for_like |" in text and "[Taichi]" not in res.stdout + res.stderr
+
+
+@pytest.mark.parametrize("content, expected", [
+    (None, "expected a bench.json that can be read"),
+    ("{not json", "not JSON"),
+    ("[1, 2]", "'rows' is a list"),
+    ('{"rows": [{"group": "fluid", "config": "x", "precision": "f32"}]}', "lacks the key"),
+])
+def test_a_bad_page_from_is_one_line_naming_the_file(tmp_path, content, expected):
+    src = tmp_path / "mine.json"
+    if content is not None:
+        src.write_text(content)
+    res = sandbox(tmp_path, "bench", "--page-from", src, "--write", tmp_path / "p.md")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(src) in lines[0] and expected in lines[0], res.stderr
+    assert not (tmp_path / "p.md").exists()
