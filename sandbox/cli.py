@@ -239,14 +239,24 @@ def _parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("lesson", help="a guided lesson: goal, predict, run, observe, explain, "
                                        "extend (without N: the list)")
     ls.add_argument("number", nargs="?", type=_lesson_number, metavar="N",
-                    help="the lesson's number (sandbox lesson lists them)")
+                    help="the lesson's number (sandbox lesson lists them), or all: every "
+                         "lesson with no input, one after another")
     add_flags(ls)
+    ls.add_argument("--write", metavar="PAGE",
+                    help="with all: write what each lesson measured as a page (such as "
+                         "docs/lessons.md), its records beside it (.json); a --quick or --only "
+                         "run keeps the other records")
+    ls.add_argument("--only", action="append", type=_lesson_number, default=[], metavar="N",
+                    help="with all: this lesson alone (again for more)")
     return p
 
 
-def _lesson_number(text: str) -> int:
+def _lesson_number(text: str) -> int | str:
+    if text.strip() == "all":
+        return "all"
     if not text.strip().isdigit():
-        raise argparse.ArgumentTypeError(f"expected a lesson number such as 1, found {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a lesson number such as 1, or all, found "
+                                         f"{text!r}")
     return int(text)
 
 
@@ -612,12 +622,35 @@ def cmd_lesson(args) -> int:
     if args.number is None:
         print(lesson.listing())
         return EXIT_OK
-    if args.number not in files:
-        have = ", ".join(map(str, files)) or "none"
-        print(f"lesson {args.number}: expected the number of a lesson ({have}; `sandbox lesson` "
-              f"lists them), found none numbered {args.number}", file=sys.stderr)
+    if args.number != "all" and (args.write or args.only):
+        print(f"--{'write' if args.write else 'only'}: expected `sandbox lesson all`, found "
+              f"lesson {args.number}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    return lesson.start(lesson.load_lesson(args.number), args)
+    have = ", ".join(map(str, files)) or "none"
+    for n in args.only if args.number == "all" else [args.number]:
+        if n not in files:
+            print(f"lesson {n}: expected the number of a lesson ({have}; `sandbox lesson` "
+                  f"lists them), found none numbered {n}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    if args.number != "all":
+        return lesson.start(lesson.load_lesson(args.number), args)
+    write = Path(args.write) if args.write else None
+    from sandbox.atomic import make_out_dir
+    problem = _write_problem(write) or (make_out_dir(Path(args.out)) if args.out else None)
+    if problem:
+        print(problem, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if _arch_refused(args.arch):
+        return EXIT_BAD_INPUT
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        text, code = lesson.write_all(args.only or None, args.quick, write, arch=args.arch,
+                                      out=Path(args.out) if args.out else None,
+                                      progress=not args.quiet)
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+    print(f"-> {write}" if write is not None else text)
+    return code
 
 
 def main(argv=None) -> int:

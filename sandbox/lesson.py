@@ -700,3 +700,153 @@ def main(lesson: Lesson, argv=None) -> int:
                 description=f"Lesson {lesson.number}: {lesson.title}. {lesson.goal}")
     add_flags(p)
     return start(lesson, p.parse_args(argv))
+
+
+# ----------------------------------------------------------------------------- the lessons' page
+# `sandbox lesson all --write docs/lessons.md [--quick] [--only N]`: every lesson run with no
+# input, and a page of what each measured (its headline, every number of its outcome, each
+# finding's verdict) at full size and at --quick. The records are merged into a store beside
+# the page, as `sandbox verify --write` does (verify.merge_store): a quick write replaces the
+# quick records and keeps the full ones, an --only write the other lessons'.
+PAGE_SIZES = ("full", "quick")
+
+
+def flatten(value, prefix: str = "") -> dict:
+    """The figures of a measured outcome by their dotted path (list items by index): numbers,
+    text and booleans, in the outcome's order."""
+    if isinstance(value, dict):
+        out = {}
+        for k, v in value.items():
+            out.update(flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    if isinstance(value, (list, tuple)):
+        out = {}
+        for i, v in enumerate(value):
+            out.update(flatten(v, f"{prefix}[{i}]"))
+        return out
+    return {prefix or "value": value}
+
+
+def page_record(rec: dict) -> dict:
+    """What the page keeps of one lesson.json: its status, headline, findings and figures."""
+    size = "quick" if rec["quick"] else "full"
+    return {"name": f"{rec['lesson']}:{size}", "lesson": rec["lesson"],
+            "number": rec["number"], "title": rec["title"], "size": size,
+            "status": rec["status"], "headline": list(rec.get("headline") or []),
+            "answer": rec.get("answer"), "findings": list(rec.get("findings") or []),
+            "figures": flatten(rec.get("outcome") or {}), "wall_s": rec.get("wall_s")}
+
+
+def page_names(lessons: list[Lesson]) -> list[str]:
+    return [f"{les.slug}:{size}" for les in lessons for size in PAGE_SIZES]
+
+
+def _cell(x) -> str:
+    text = num(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else str(x)
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def lessons_page(store: dict, lessons: list[Lesson],
+                 command: str = "sandbox lesson all --write docs/lessons.md") -> str:
+    """The page: per lesson (every lesson there is, measured or not) its headline at each size,
+    each finding's verdict beside the other size's, and every figure of its outcome."""
+    from sandbox.verify import session_lines
+    records, sessions = store["records"], store["sessions"]
+    lines = ["# Lessons: what each one measured", "",
+             f"Written by `{command}` (full size) and the same with `--quick` (the quick "
+             "column): every lesson run with no input, its figures read from the lesson.json it "
+             "wrote (sandbox/lesson.py). A run with `--quick` or `--only N` replaces those "
+             "records and keeps the others as last measured (the records: the .json of the "
+             "same name beside this page); each column names the run that measured it. A "
+             "finding agrees where the measurement agrees with what the lesson teaches; where "
+             "it does not, its sentence says what was measured.", "",
+             "The runs behind this page:", ""]
+    lines += session_lines(sessions) + [""]
+    lines += ["| lesson | full size | `--quick` |", "|---|---|---|"]
+
+    def brief(r):
+        if r is None:
+            return "not measured"
+        agree = sum(bool(f["agrees"]) for f in r["findings"])
+        wall = r.get("wall_s")
+        return (f"{r['status']}, {agree} of {len(r['findings'])} findings agree"
+                + (f", {wall:.0f} s" if isinstance(wall, (int, float)) else "")
+                + f" (run {r['session']})")
+
+    for les in lessons:
+        full, quick = (records.get(f"{les.slug}:{s}") for s in PAGE_SIZES)
+        lines.append(f"| {les.number}: {_cell(les.title)} | {brief(full)} | {brief(quick)} |")
+    lines.append("")
+    for les in lessons:
+        recs = {s: records.get(f"{les.slug}:{s}") for s in PAGE_SIZES}
+        lines += [f"## Lesson {les.number}: {les.title}", "",
+                  f"`sandbox lesson {les.number} --no-input` (full size), `sandbox lesson "
+                  f"{les.number} --quick --no-input`.", ""]
+        for size, r in recs.items():
+            label = "Full size" if size == "full" else "`--quick`"
+            if r is None:
+                lines += [f"**{label}:** not measured.", ""]
+                continue
+            lines += [f"**{label}** (run {r['session']}, {r['status']}):", ""]
+            lines += [f"- {h}" for h in r["headline"]] or ["- (no headline: the lesson "
+                                                           "stopped)"]
+            if r.get("answer"):
+                lines.append(f"- the measurement supports {r['answer']}) "
+                             f"{les.choices.get(r['answer'], '')}")
+            lines.append("")
+        keys = list(dict.fromkeys(f["key"] for r in recs.values() if r for f in r["findings"]))
+        if keys:
+            lines += ["| finding | full size | `--quick` |", "|---|---|---|"]
+            for k in keys:
+                cells = []
+                for r in recs.values():
+                    f = next((f for f in (r or {}).get("findings", ()) if f["key"] == k), None)
+                    cells.append("" if f is None else
+                                 ("agrees: " if f["agrees"] else "**disagrees**: ")
+                                 + _cell(f["text"]))
+                lines.append(f"| {k} | {cells[0]} | {cells[1]} |")
+            lines.append("")
+        names = list(dict.fromkeys(k for r in recs.values() if r for k in r["figures"]))
+        if names:
+            lines += ["<details><summary>Every figure of the measured outcome "
+                      "(lesson.json)</summary>", "",
+                      "| figure | full size | `--quick` |", "|---|---|---|"]
+            for k in names:
+                vals = [_cell(r["figures"][k]) if r and k in r["figures"] else ""
+                        for r in recs.values()]
+                lines.append(f"| {_cell(k)} | {vals[0]} | {vals[1]} |")
+            lines += ["", "</details>", ""]
+    return "\n".join(lines)
+
+
+def write_all(numbers: list[int] | None, quick: bool, write: Path | None, arch: str = "cpu",
+              out: Path | None = None, progress: bool = True, stdout=None) -> tuple[str, int]:
+    """Run the lessons (`numbers`, else every one) with no input, each into OUT/NN_name
+    (default output/lessons/NN_name), and with `write` merge their records into the page's
+    store and write the store and the page, each whole. The page's text and the exit code
+    (the worst lesson's: 0 when every lesson ran to its end)."""
+    from sandbox.verify import git_commit, load_store, merge_store, session, store_path
+    lessons = catalogue()
+    chosen = [les for les in lessons if numbers is None or les.number in numbers]
+    commit = git_commit()
+    t0 = time.perf_counter()
+    records, code = [], EXIT_OK
+    for les in chosen:
+        folder = (Path(out) / les.slug) if out is not None else default_out(les)
+        res = execute(les, quick=quick, no_input=True, out=folder, arch=arch, stdout=stdout,
+                      progress=progress)
+        code = max(code, res.exit_code)
+        if res.status == "interrupted":
+            break
+        records.append(page_record(json.loads((res.out / "lesson.json").read_text())))
+    scope = ("--only " + " ".join(map(str, numbers)) if numbers else "every lesson") + (
+        ", --quick" if quick else ", full size")
+    run = session(quick, None, len(records), time.perf_counter() - t0, commit, scope=scope)
+    store = merge_store(load_store(write) if write is not None else None, records, run,
+                        page_names(lessons))
+    command = "sandbox lesson all" + (f" --write {write}" if write is not None else "")
+    text = lessons_page(store, lessons, command)
+    if write is not None and records:
+        write_text(store_path(write), json.dumps(jsonable(store), indent=1) + "\n")
+        write_text(write, text)
+    return text, code
