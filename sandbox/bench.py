@@ -521,7 +521,8 @@ def _find(rows, **match):
 
 
 def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
-    """The bench's targets, each with its measured figure (README, "Performance")."""
+    """The bench's targets, each with its measured figure (docs/bench.md; what each means:
+    README, "Performance")."""
     out = []
 
     def add(name, measured, target, ok, detail=""):
@@ -880,5 +881,6 @@ def write_page(record: dict, path, source: str | None = None) -> str:
     """The page of `record` written to `path` whole (sandbox.atomic); its text."""
     from sandbox import atomic
     text = page(record, source)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     atomic.write_text(Path(path), text)
     return text

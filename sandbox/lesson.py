@@ -847,6 +847,7 @@ def write_all(numbers: list[int] | None, quick: bool, write: Path | None, arch: 
     command = "sandbox lesson all" + (f" --write {write}" if write is not None else "")
     text = lessons_page(store, lessons, command)
     if write is not None and records:
+        Path(write).parent.mkdir(parents=True, exist_ok=True)
         write_text(store_path(write), json.dumps(jsonable(store), indent=1) + "\n")
         write_text(write, text)
     return text, code

@@ -15,6 +15,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -384,3 +385,77 @@ def test_lesson_file_runs_as_a_script(tmp_path):
                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     assert "--quick" in res.stdout and "--no-input" in res.stdout
+
+
+# ----------------------------------------------------------------------------- the lessons' page
+def _fake_execute(outcomes: dict):
+    """L.execute as far as write_all sees it: lesson.json written from a made-up outcome."""
+    def execute(les, quick=False, no_input=False, out=None, **_):
+        size = "quick" if quick else "full"
+        m = outcomes[(les.number, size)]
+        rec = {"lesson": les.slug, "number": les.number, "title": les.title, "quick": quick,
+               "status": "ok", "prediction": None, "answer": "a",
+               "findings": [{"key": "k1", "text": f"{size}: tau {m['tau']} | fits",
+                             "agrees": True},
+                            {"key": "k2", "text": f"{size}: drift", "agrees": size == "full"}],
+               "headline": [f"{size} headline of lesson {les.number}"], "outcome": m,
+               "files": [], "wall_s": 12.3}
+        Path(out).mkdir(parents=True, exist_ok=True)
+        (Path(out) / "lesson.json").write_text(json.dumps(rec))
+        return L.LessonResult(les.slug, "ok", m, None, None, [], Path(out), "", 12.3)
+    return execute
+
+
+def test_the_lessons_page_keeps_full_size_when_a_quick_run_is_written(tmp_path, monkeypatch):
+    outcomes = {(1, "full"): {"tau": 1.0612345, "runs": [{"E": 0.0724}, {"E": 3.51e-6}]},
+                (1, "quick"): {"tau": 1.07, "runs": [{"E": 0.151}]},
+                (2, "quick"): {"tau": 0.2, "runs": []}}
+    monkeypatch.setattr(L, "execute", _fake_execute(outcomes))
+    page = tmp_path / "docs" / "lessons.md"
+    L.write_all([1], False, page, out=tmp_path / "out")
+    first = json.loads(page.with_suffix(".json").read_text())
+    assert list(first["records"]) == ["01_two_phases:full"]
+    text, code = L.write_all([1, 2], True, page, out=tmp_path / "out")
+    assert code == 0 and page.read_text() == text
+    store = json.loads(page.with_suffix(".json").read_text())
+    assert list(store["records"]) == ["01_two_phases:full", "01_two_phases:quick",
+                                      "02_drag:quick"]
+    assert store["records"]["01_two_phases:full"]["session"] == "1"     # kept, and its run
+    assert set(store["sessions"]) == {"1", "2"} and "--quick" in store["sessions"]["2"]["scope"]
+    one = text.split("## Lesson 1:")[1].split("## Lesson 2:")[0]
+    assert "full headline of lesson 1" in one and "quick headline of lesson 1" in one
+    # each finding's verdict at both sizes, a bar in its text escaped; figures rounded
+    assert "| k1 | agrees: full: tau 1.0612345 \\| fits | agrees: quick: tau 1.07 \\| fits |" \
+        in one
+    assert "| k2 | agrees: full: drift | **disagrees**: quick: drift |" in one
+    assert "| tau | 1.06 | 1.07 |" in one and "| runs[1].E | 3.51e-6 |  |" in one
+    assert "| runs[0].E | 0.0724 | 0.151 |" in one
+    # every lesson has its section; those never run say so
+    assert all(f"## Lesson {n}:" in text for n in LESSONS)
+    three = text.split("## Lesson 3:")[1].split("## Lesson 4:")[0]
+    assert three.count("not measured") == 2
+    assert "| 2: Drag pulls the phases together | not measured | ok, 1 of 2 findings agree" \
+        in text
+
+
+def test_lesson_all_writes_the_page_of_one_quick_lesson(tmp_path):
+    page = tmp_path / "lessons.md"
+    res = sandbox(tmp_path, "lesson", "all", "--quick", "--only", "1", "--write", page,
+                  "--out", tmp_path / "runs", "--quiet", timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    text = page.read_text()
+    assert "| 1: Two phases, one space | not measured | ok, 3 of 3 findings agree" in text
+    rec = json.loads((tmp_path / "runs" / "01_two_phases" / "lesson.json").read_text())
+    for f in rec["findings"]:
+        assert f"| {f['key']} |  | agrees: " in text
+    assert f"| none.speed_left |  | {L.num(rec['outcome']['none']['speed_left'])} |" in text
+
+
+def test_lesson_write_and_only_are_refused_without_all(tmp_path):
+    for args in (("lesson", "1", "--write", str(tmp_path / "p.md")),
+                 ("lesson", "all", "--only", "99"),
+                 ("lesson", "all", "--write", str(tmp_path))):
+        res = sandbox(tmp_path, *args)
+        assert_bad_input(res)
+        assert_no_taichi(res)
+    assert not (tmp_path / "p.md").exists()
