@@ -738,6 +738,10 @@ def _md_table(head: list[str], rows: list[list]) -> list[str]:
         "| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
 
 
+def _section(title: str, intro: str | None = None) -> list[str]:
+    return [f"## {title}", ""] + ([intro, ""] if intro else [])
+
+
 def page(record: dict, source: str | None = None) -> str:
     """The markdown page of one bench run, from exactly what its bench.json holds: the run
     (date, commit, machine, command), the like-for-like rows, the throughput by size and every
@@ -763,9 +767,9 @@ def page(record: dict, source: str | None = None) -> str:
              f"{record.get('peak_rss_mb', math.nan) / 1e3:.2f} GB", ""]
     like = [r for r in rows if r["group"] == "like_for_like"]
     if like:
-        lines += ["## Like for like: mpm88's own scene on both engines", "",
-                  f"{DIFFERS['like_for_like']}. The ratio is mpm88's time per step over ours "
-                  "(above 1: ours is faster).", ""]
+        lines += _section("Like for like: mpm88's own scene on both engines",
+                          f"{DIFFERS['like_for_like']}. The ratio is mpm88's time per step "
+                          "over ours (above 1: ours is faster).")
         lines += _md_table(["particles (grid)", "ours ms", "mpm88 ms", "ratio"], [
             [f"{r['particles']:,} ({r['cells'][0]} x {r['cells'][1]})",
              f"{r['ms_per_step']:.3g}", f"{r['mpm88']['ms_per_step']:.3g}", f"{r['ratio']:.2f}"]
@@ -774,9 +778,8 @@ def page(record: dict, source: str | None = None) -> str:
     cols = [(label, match) for label, match in PIVOT
             if any(_find(rows, size=n, **match) for n in sizes)]
     if cols:
-        lines += ["## Throughput by size", "",
-                  "M particle-substeps per second (the median of the blocks, the compile "
-                  "apart); ratio: fluid f32 over mpm88 f32.", ""]
+        lines += _section("Throughput by size", "M particle-substeps per second (the median "
+                          "of the blocks, the compile apart); ratio: fluid f32 over mpm88 f32.")
         body = []
         for n in sizes:
             got = {label: _find(rows, size=n, **match) for label, match in cols}
@@ -793,9 +796,9 @@ def page(record: dict, source: str | None = None) -> str:
         lines += _md_table(head, body) + [""]
     timed = [r for r in rows if r["group"] not in ("render",)]
     if timed:
-        lines += ["## Every row", "",
-                  "vs mpm88: throughput over mpm88's at the same precision and particle count "
-                  "(like for like: mpm88's time per step over ours).", ""]
+        lines += _section("Every row", "vs mpm88: throughput over mpm88's at the same "
+                          "precision and particle count (like for like: mpm88's time per step "
+                          "over ours).")
         body = []
         for r in timed:
             ratio = r["ratio"] if r["group"] == "like_for_like" else vs_mpm88(rows, r)
@@ -810,22 +813,22 @@ def page(record: dict, source: str | None = None) -> str:
     stiff = [r for r in rows if r["group"] == "stiff_drag"]
     if stiff:
         best = min(r["ms_per_sim_second"] for r in stiff)
-        lines += [f"## Stiff drag, mu = {STIFF_MU:g}", "",
-                  "The step each scheme takes and what sets it, and the cost of a simulated "
-                  "second against the cheapest.", ""]
+        lines += _section(f"Stiff drag, mu = {STIFF_MU:g}", "The step each scheme takes and "
+                          "what sets it, and the cost of a simulated second against the "
+                          "cheapest.")
         lines += _md_table(["config", "particles", "dt", "set by", "s per simulated s",
                             "against the cheapest"], [
             [r["config"], f"{r['particles']:,}", f"{r['dt']:.3g}", r["dt_limit"],
              f"{r['ms_per_sim_second'] / 1e3:.3g}", f"x{r['ms_per_sim_second'] / best:.1f}"]
             for r in stiff]) + [""]
-    lines += ["## Targets", ""]
+    lines += _section("Targets")
     lines += _md_table(["target", "measured", "goal", "met"], [
         [t["target"], t["measured"], t["goal"], "met" if t["met"] else "**missed**"]
         for t in record["targets"]]) if record["targets"] else [
         "None: this run measured none of the rows a target compares."]
     lines.append("")
     fs, pf = record.get("first_step"), record.get("play_first_frame") or {}
-    lines += ["## Start-up", ""]
+    lines += _section("Start-up")
     if fs:
         lines += [f"- first step of dam_break in a fresh process: cold kernel cache "
                   f"{fs['cold']['wall_s']:.2f} s (import {fs['cold']['import_s']:.2f} s), warm "
@@ -837,10 +840,10 @@ def page(record: dict, source: str | None = None) -> str:
         else f"not measured ({pf.get('why', 'not recorded')})"), ""]
     drawn = [r for r in rows if r["group"] == "render"]
     if drawn:
-        lines += ["## Drawing a frame", "",
-                  "The Renderer's time to draw one frame (Renderer.draw: a snapshot to an RGB "
-                  "array; no simulation and no encoder at the same time), the median over the "
-                  "frames of a dam_break run, a snapshot at each output interval.", ""]
+        lines += _section("Drawing a frame", "The Renderer's time to draw one frame "
+                          "(Renderer.draw: a snapshot to an RGB array; no simulation and no "
+                          "encoder at the same time), the median over the frames of a "
+                          "dam_break run, a snapshot at each output interval.")
         lines += _md_table(["scene", "--set", "particles", "frame", "colour by", "frames",
                             "ms a frame", "fastest to slowest"], [
             [r["config"], " ".join(r.get("sets", [])) or "(none)", f"{r['particles']:,}",
