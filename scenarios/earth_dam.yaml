@@ -13,6 +13,10 @@
 # under gravity ramped from 0 over 0.5 with velocity damping 5 for 2 time units (the water held
 # back), its velocities are then zeroed with its stresses kept, and the water arrives at t = 0.
 # Without it the first second was the dry soil's drop under gravity switched on at once.
+# The water is seeded 4 x 4 a cell (the soil 2 x 2): water that enters pores of porosity 0.35
+# spreads by 1/n, and at 2 x 2 it stood 0.7 particles a cell and direction there, too few to
+# resolve its flow (the filter stone's finding, docs/seepage.md); the reservoir's pressure
+# scatter with anti-locking on was then 0.18, at 4 x 4 it is below 0.1 (issue 15).
 name: earth_dam
 description: A reservoir seeps through a weak earth embankment; its downstream face wets and sloughs.
 domain: {size: [3.0, 1.0], cells: [72, 24]}
@@ -27,6 +31,7 @@ phases:
                friction_angle: 30.0, cohesion: 0.02}
     bodies: [{shape: polygon, vertices: [[0.8, 0.0], [2.4, 0.0], [1.8, 0.6], [1.4, 0.6]]}]
   - name: water
+    particles_per_cell: 4
     material: {model: fluid, density: 1.0, bulk_modulus: 400.0, viscosity: 0.0}
     bodies: [{shape: polygon, vertices: [[0.0, 0.0], [0.8, 0.0], [1.3, 0.5], [0.0, 0.5]]}]
 interaction: {scheme: svf_node, hydraulic_conductivity: 0.3, porosity: 0.35}

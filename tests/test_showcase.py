@@ -63,8 +63,11 @@ def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
 @pytest.mark.verification
 def test_earth_dam_as_shipped():
     """The shipped size: every figure of the page's earth_dam and earth_dam_dry rows within
-    the registry's bounds (docs/verification.md: breakthrough at t = 2.8, wet toe 0.095, dry
-    8.0e-5, crest settlement 0.078 against 9.3e-4 when measured). Earlier engines: before the
+    the registry's bounds (docs/verification.md), and the wet dam's motion against the dry
+    one's, each bound half of what was measured with the water at 4 x 4 (breakthrough at t =
+    2.0, wet toe 0.047 against dry 8.0e-5, crest settlement 0.036 against 9.3e-4). With the
+    water at 2 x 2, before the tension cut-off was on: breakthrough at t = 2.8, wet toe 0.095,
+    crest settlement 0.078. Earlier engines: before the
     water slid along the no-slip base, with the geostatic start: breakthrough at t = 8.3; wet
     toe 0.065; crest settlement 0.069 (without it: 8.1; 0.057 against 0.0014; 0.080 against
     0.019). With the water sliding along the no-slip base (per-phase walls), measured without the
@@ -73,7 +76,7 @@ def test_earth_dam_as_shipped():
     7.8, wet toe 0.056, crest 0.080)."""
     wet = checked("earth_dam")             # every figure of the page's rows, the registry's bounds
     dry = checked("earth_dam_dry")
-    check_earth_dam(wet, dry, toe_min=0.033, toe_ratio=326.0, crest_ratio=37.0, dry_toe=1.6e-4)
+    check_earth_dam(wet, dry, toe_min=0.023, toe_ratio=235.0, crest_ratio=19.0, dry_toe=1.6e-4)
     assert math.isfinite(wet["breakthrough_time"]) and wet["breakthrough_time"] < 12.0, wet
 
 
