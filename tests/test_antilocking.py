@@ -239,13 +239,71 @@ def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
 @pytest.mark.verification
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "on quadratic B-splines the smoothed jittered column does not settle: residual_speed "
-    "0.159 at T = 6 (off 0.026; on linear hats smooth gives 0.024), its kinetic energy flat at "
-    "about 0.2 J from t = 1 to 6 under the scene's damping; so the smoothing that halves the "
-    "regular quadratic column's noise is not yet the anti-locking issue 18 asks for there"))
+    "0.159 at T = 6 (off 0.026; on linear hats smooth gives 0.024). It rolls: up the slip walls, "
+    "down the middle (mean displacement 0.83 cells from t = 2 to 6 against 0.24 off, the "
+    "regular column 0.91 against 0.24; on linear hats off under 2e-5). The cause is the quadratic "
+    "support cut off at a closed side: a hydrostatic pressure pulls the nodes one cell in "
+    "toward the wall (8.5 m/s^2) and the floor row down (19.2), and only a particle-scale "
+    "pressure pattern in the wall layer holds them; it is most of off's noise, and on all free "
+    "nodes just 0.040 of off's 0.2105 is force-free (test below). The fit takes the pattern "
+    "from every moving particle: the unbalanced wall nodes drive the roll (+0.63 m/s^2 upward "
+    "at the wall nodes against +0.07 off) and the speed gate, lam ~ |v|, destroys the pattern "
+    "as fast as the motion rebuilds it. A slower gate trades the noise for speed without "
+    "settling (README, Anti-locking); issue 18, item 5"))
 def test_smooth_jittered_column_on_quadratic_splines_settles():
     m = _metrics("hydrostatic_column", "numerics.shape=quadratic", "numerics.seed_jitter=0.2",
                  "time.end=6", *_on("smooth"))
     assert m["residual_speed"] < 0.1
+
+
+def _quadratic_force_operator(sim, x, vol):
+    """The nodal force of particle pressures on quadratic B-splines, f_I = sum_p V_p p_p grad
+    N_I(x_p), as a matrix over the free dofs of hydrostatic_column's walls (slip sides hold a
+    node's normal component on and beyond them, the no-slip floor both; the top is open)."""
+    cols = {}
+    g = x / sim.h
+    base = np.floor(g - 0.5).astype(int)
+    r = g - base
+    w = np.stack([0.5 * (1.5 - r) ** 2, 0.75 - (r - 1.0) ** 2, 0.5 * (r - 0.5) ** 2], -1)
+    dw = np.stack([-(1.5 - r), -2.0 * (r - 1.0), r - 0.5], -1) / sim.h
+    for q in range(len(x)):
+        for a in range(3):
+            for b in range(3):
+                i, j = base[q, 0] + a, base[q, 1] + b
+                grad = (dw[q, 0, a] * w[q, 1, b], w[q, 0, a] * dw[q, 1, b])
+                for c in range(2):
+                    if j > 0 and (c == 1 or 0 < i < sim.nx):
+                        cols.setdefault((i, j, c), {})[q] = vol[q] * grad[c]
+    M = np.zeros((len(cols), len(x)))
+    for row, entries in enumerate(cols.values()):
+        for q, v in entries.items():
+            M[row, q] = v
+    return M
+
+
+@pytest.mark.verification
+def test_quadratic_columns_pressure_noise_is_held_by_the_nodes_balance():
+    """Why no averaging halves the quadratic column's noise at rest: of the regular column's
+    particle pressure deviation from rho g (H - z0) (RMS 0.2105 of rho g H at T = 1.5, off),
+    only the part in the null space of the nodal force operator, 0.040, could go without
+    changing a node's force; the rest (0.207) holds the nodes, above all those at the sides,
+    where the support cut off by the side makes a hydrostatic field push them (issue 18, item
+    5; README, Anti-locking). On linear hats there is no such pattern to hold: the smoothed
+    regular column's noise, 0.0044, is the least that balances its nodes (counted the same way,
+    over the nodes with a tenth of a full node's mass or more)."""
+    scn = load_scenario("hydrostatic_column", ["numerics.shape=quadratic"])
+    sim = Simulation(scn)
+    z0 = sim.particles("water", fields=("x",))["x"][:, 1].copy()
+    sim.advance(until=1.5)
+    d = sim.particles("water", fields=("x", "volume", "pressure"))
+    rho_g = scn.phases[0].material.density * float(np.linalg.norm(scn.gravity))
+    dev = d["pressure"] - rho_g * (1.0 - z0)
+    M = _quadratic_force_operator(sim, d["x"], d["volume"])
+    bearing = M.T @ np.linalg.lstsq(M.T, dev, rcond=1e-12)[0]
+    rms = lambda a: float(np.sqrt(np.mean(np.square(a)))) / rho_g   # noqa: E731 (H = 1)
+    assert rms(dev) > 0.18                                   # measured 0.2105
+    assert rms(dev - bearing) < 0.25 * rms(dev)              # force-free: 0.040
+    assert rms(bearing) > 0.5 * rms(dev)                     # force-bearing: 0.207
 
 
 # ------------------------------------------------------------- smoothed (issue 15, item 2)
