@@ -143,7 +143,9 @@ def num(x, digits: int = 3) -> str:
     if x == 0:
         return "0"
     if 1e-3 <= abs(x) < 1e5:
-        return f"{x:.{digits}g}"
+        # a number with more integer digits than `digits` is rounded, not put in exponent
+        # form (100 at 2 digits read "1e+02")
+        return f"{x:.0f}" if abs(x) >= 10 ** digits else f"{x:.{digits}g}"
     return f"{x:.{max(digits - 1, 0)}e}".replace("e-0", "e-").replace("e+0", "e+")
 
 

@@ -337,7 +337,10 @@ class Renderer:
                 dy, dx = np.mgrid[-k:k + 1, -k:k + 1]      # squares: no gaps in the hatching
                 self.stamps.append([(dx.ravel(), dy.ravel())])
             else:
-                self.stamps.append([disc((r - 0.5) * f + 0.5) for f in SIZE_BINS])
+                # a disc takes a whole pixel for rounding: with half of one, a body of 4 x 4
+                # particles a cell (2 to 3 pixels apart) showed single-pixel holes where it
+                # had spread a little (earth_dam's reservoir)
+                self.stamps.append([disc((r - 0.5) * f + 1.0) for f in SIZE_BINS])
 
     # -- static parts
     def _draw_base(self) -> np.ndarray:

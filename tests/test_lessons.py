@@ -351,6 +351,8 @@ def test_words_follow_the_numbers():
     assert L.compared(3.0, 1.0, larger="rougher") == "3 times rougher"
     assert L.compared(1.02, 1.0).startswith("about the same")
     assert L.pct(0.153) == "15%" and L.pct(1.2) == "120%" and L.num(3.4e-5) == "3.40e-5"
+    # more integer digits than asked for: rounded, not "1e+02"
+    assert L.num(100.0, 2) == "100" and L.num(99.4, 2) == "99" and L.num(1234.5) == "1234"
     assert L.fit_decay([0, 1, 2, 3], [1, math.exp(-2), math.exp(-4), math.exp(-6)],
                        lo=1e-3, hi=1.0) == pytest.approx(0.5)
 
