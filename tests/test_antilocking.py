@@ -406,14 +406,18 @@ def test_filter_stone_with_jittered_particles(method):
 
 
 @pytest.mark.verification
-@pytest.mark.parametrize("method", ("cell", "smooth"))
+@pytest.mark.parametrize("method", ("cell", "on"))
 def test_anti_locking_lowers_the_earth_dams_scatter(method):
-    """The reservoir barely moves: the cell average lowers its scatter and cures none of it,
-    the stored smoothing cuts it to a fraction (entries earth_dam_cell, _smooth, against the
-    shipped earth_dam's figure, tests/test_showcase.py)."""
+    """The reservoir: the cell average lowers its scatter and cures none of it; anti_locking:
+    true (auto: the stored smoothing for the water) takes it below issue 15's 0.1 with the
+    water at 4 x 4 (entries earth_dam_cell, earth_dam_on, against the shipped earth_dam's
+    figure, tests/test_showcase.py; at 2 x 2 it stayed at 0.18)."""
     off = entry("earth_dam").check("pressure_scatter.water").figure
     on = checked(f"earth_dam_{method}")["pressure_scatter.water"]
-    assert on < (0.5 if method == "smooth" else 1.0) * off
+    if method == "on":
+        assert on < 0.1 and on < 0.5 * off
+    else:
+        assert on < off
 
 
 @pytest.mark.verification
