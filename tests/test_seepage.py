@@ -144,14 +144,19 @@ def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
 @pytest.mark.parametrize("grid,method", [("coarse", "cell"), ("coarse", "smooth"),
                                          ("fine", "cell"), ("fine", "smooth")])
 def test_permeameter_pressure_field_with_anti_locking(grid, method):
-    """The cell average lowers the seepage field's pressure error a little and cures none of
-    it; the stored smoothing cuts it to a fraction (README, Pressure metrics): each figure the
-    registry's (permeameter[_fine]_cell, _smooth), against the figure without anti-locking
-    (permeameter[_fine], whose own tests guard it)."""
+    """The cell average lowers the seepage field's pressure error a little; the stored
+    smoothing takes it below issue 15's 0.1 at both grids (README, Pressure metrics): each
+    figure the registry's (permeameter[_fine]_cell, _smooth), against the figure without
+    anti-locking (permeameter[_fine], whose own tests guard it). With the pore water at 4 x 4
+    off is already near the field (0.134 and 0.113), so smooth's share of it is about half
+    (0.43 and 0.50); at the former 2 x 2 water off was 1.165 and 0.848."""
     fine = "_fine" if grid == "fine" else ""
     on = checked(f"permeameter{fine}_{method}")
     off = entry(f"permeameter{fine}").check("pressure_field_error").figure
-    assert on["pressure_field_error"] < (0.5 if method == "smooth" else 1.0) * off
+    if method == "smooth":
+        assert on["pressure_field_error"] < 0.1 and on["pressure_field_error"] < 0.75 * off
+    else:
+        assert on["pressure_field_error"] < off
 
 
 @pytest.mark.verification
