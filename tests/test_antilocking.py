@@ -388,10 +388,12 @@ def test_jittered_column_stays_finite_and_nearly_still(method):
 @pytest.mark.verification
 @pytest.mark.parametrize("method", METHODS)
 def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
-    """With anti-locking on, as off (tests/test_seepage.py, fast): Darcy's rate and an even
-    front, each figure within the registry's tolerance (entries filter_stone_cell, _jbar)."""
+    """With anti-locking on, as off (tests/test_seepage.py): Darcy's rate, a level surface and
+    the pressures, each figure within the registry's tolerance (entries filter_stone_cell,
+    _jbar). The regular stone is uniform across its width, so its front is even by symmetry
+    (spread 1e-15); the jittered stone's test holds the front."""
     m = checked(f"filter_stone_{method}")
-    assert m["penetration_spread"] < 0.05
+    assert m["pressure_field_error"] < entry("filter_stone").check("pressure_field_error").figure
 
 
 @pytest.mark.verification
