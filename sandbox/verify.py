@@ -221,6 +221,17 @@ def _jittered(method, ratio_tol, spread_tol, flat_tol) -> Entry:
                  "verification", note="32 x 32, seed jitter 0.3")
 
 
+def _stone_on(method, ratio_tol, flat_tol, scatter_tol, field_tol) -> Entry:
+    """filter_stone (32 x 32) with an anti-locking method: drainage, surface and pressures."""
+    return Entry(_named("filter_stone", method), ANTI, "filter_stone", _on(method),
+                 (_r("drainage_rate/darcy_rate", ratio_tol, _FS_DARCY),
+                  _c("surface_flatness", flat_tol, text=_FLAT),
+                  _c("pressure_scatter.water", scatter_tol, text=_SCATTER),
+                  _c("pressure_field_error", field_tol, text=_FIELD)),
+                 _A + f"test_filter_stone_drains_at_darcys_rate_with_an_even_front[{method}]",
+                 "verification", note="32 x 32")
+
+
 def _stone_fine(method, parts, scatter_tol, sat_tol) -> Entry:
     """filter_stone's pressures at 64 x 64, off or with an anti-locking method."""
     return Entry(_named("filter_stone_fine", method), PRESSURE, "filter_stone",
@@ -516,22 +527,8 @@ ENTRIES: tuple[Entry, ...] = (
     _column("hydrostatic_jitter_smooth", ("numerics.seed_jitter=0.2", "time.end=6"), "smooth",
           "test_jittered_column_stays_finite_and_nearly_still[smooth]", "verification",
           "residual_speed", 0.041, "seed jitter 0.2, t = 6"),
-    Entry("filter_stone_cell", ANTI, "filter_stone",
-          ("anti_locking=true", "anti_locking_method=cell"),
-          (_r("drainage_rate/darcy_rate", 0.18, _FS_DARCY),
-           _c("surface_flatness", 0.00043, text=_FLAT),
-           _c("pressure_scatter.water", 0.25, text=_SCATTER),
-           _c("pressure_field_error", 0.3, text=_FIELD)),
-          _A + "test_filter_stone_drains_at_darcys_rate_with_an_even_front[cell]", "verification",
-          note="32 x 32"),
-    Entry("filter_stone_jbar", ANTI, "filter_stone",
-          ("anti_locking=true", "anti_locking_method=jbar"),
-          (_r("drainage_rate/darcy_rate", 0.16, _FS_DARCY),
-           _c("surface_flatness", 0.00083, text=_FLAT),
-           _c("pressure_scatter.water", 0.21, text=_SCATTER),
-           _c("pressure_field_error", 0.31, text=_FIELD)),
-          _A + "test_filter_stone_drains_at_darcys_rate_with_an_even_front[jbar]", "verification",
-          note="32 x 32"),
+    _stone_on("cell", 0.18, 0.00043, 0.25, 0.3),
+    _stone_on("jbar", 0.16, 0.00083, 0.21, 0.31),
     # --- pressure metrics ------------------------------------------------------------------------
     Entry("dam_break_cell", PRESSURE, "dam_break",
           ("anti_locking=true", "anti_locking_method=cell"),
