@@ -440,6 +440,8 @@ def test_the_lessons_page_keeps_full_size_when_a_quick_run_is_written(tmp_path, 
         in text
 
 
+@pytest.mark.verification   # a real lesson in a fresh process; the fast tier writes the page from
+# synthetic outcomes (test_the_lessons_page_keeps_full_size_when_a_quick_run_is_written)
 def test_lesson_all_writes_the_page_of_one_quick_lesson(tmp_path):
     page = tmp_path / "lessons.md"
     res = sandbox(tmp_path, "lesson", "all", "--quick", "--only", "1", "--write", page,
