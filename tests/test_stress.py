@@ -526,10 +526,16 @@ def test_one_particle_empty_phase_inside_and_a_density_ratio_of_1000(scheme):
 
 def column(cells: int, ppc: int, shape="linear"):
     """A fluid column filling the lower half of a closed unit box, released from zero stress:
-    it sinks by about rho g H^2 / (2 K) = 1.2 mm and rings (4 H / c = 0.2 s)."""
+    it sinks by about rho g H^2 / (2 K) = 1.2 mm and rings (4 H / c = 0.2 s). Its fluid keeps
+    its tension (tension_cutoff: false), the law p = -K e of either sign whose limits these
+    cases measured (ONE_PPC_FINE's figures). With the cut-off on, as a fluid is by default
+    since issue 15, the ringing's tension is cut, and at one particle per cell the 64 x 64
+    GIMP and quadratic columns held to t = 1 and the linear one's top row came down 3% by 0.4 s
+    (0.477 against 0.492; `.ci/run`'s verification tier, where those cases then passed)."""
     return scene(domain={"size": [1.0, 1.0], "cells": [cells, cells]}, gravity=[0.0, -G],
                  numerics={"particles_per_cell": ppc, "shape": shape},
-                 phases=[{"name": "water", "material": mat("fluid", 1000.0, 1e5),
+                 phases=[{"name": "water",
+                          "material": mat("fluid", 1000.0, 1e5, tension_cutoff=False),
                           "bodies": [box(0.0, 0.0, 1.0, 0.5)]}])
 
 
