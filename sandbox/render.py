@@ -327,8 +327,8 @@ class Renderer:
     def _stamps(self):
         """Disc offsets per phase and size bin (SIZE_BINS, a moving phase's; a fixed phase has
         the seeded one). Radius: half the diagonal of a particle's square (of its d x d lattice
-        cell, times the bin's factor), plus half a pixel for rounding, so that a body at rest is
-        drawn solid (no gaps between discs)."""
+        cell, times the bin's factor), plus a pixel for rounding (a fixed phase's square, half
+        of one), so that a body at rest is drawn solid (no gaps between discs)."""
         self.stamps = []
         for ph in self.phases:
             r = 0.5 * math.sqrt(2.0) * float(ph["spacing"]) * self.scale + 0.5
