@@ -19,8 +19,18 @@ if __name__ == "__main__":      # run as a script from a checkout: use the sandb
 
 import numpy as np  # noqa: E402
 
-from sandbox.lesson import (Extension, Finding, Lesson, Observation, main, momentum,  # noqa: E402
-                            num, pct, relative_speed, velocity)
+from sandbox.lesson import (  # noqa: E402
+    Extension,
+    Finding,
+    Lesson,
+    Observation,
+    main,
+    momentum,
+    num,
+    pct,
+    relative_speed,
+    velocity,
+)
 
 TOL = 1e-9          # relative: below this a change is round-off
 

@@ -18,8 +18,19 @@ if __name__ == "__main__":      # run as a script from a checkout: use the sandb
 
 import numpy as np  # noqa: E402
 
-from sandbox.lesson import (Extension, Finding, Lesson, Observation, fit_decay, main,  # noqa: E402
-                            num, pct, ratio, relative_speed, velocity)
+from sandbox.lesson import (  # noqa: E402
+    Extension,
+    Finding,
+    Lesson,
+    Observation,
+    fit_decay,
+    main,
+    num,
+    pct,
+    ratio,
+    relative_speed,
+    velocity,
+)
 
 MUS = (1, 5)
 
@@ -127,7 +138,7 @@ class Drag(Lesson):
         findings.append(Finding(
             "speedup", f"Five times the drag coefficient relaxed {num(speedup)} times faster"
             + (": tau is proportional to 1 / mu." if agree else
-               f", not the 5 times that tau ~ 1 / mu says."), agree))
+               ", not the 5 times that tau ~ 1 / mu says."), agree))
         # the common velocity each run heads for is its centre-of-mass velocity at the end
         # (drag is internal: it cannot change it); the same in both, and mu = 5 nearer to it
         gap = abs(r1["vc_end"] - r5["vc_end"]) / abs(r1["w0"])

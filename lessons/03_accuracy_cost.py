@@ -23,8 +23,18 @@ if __name__ == "__main__":      # run as a script from a checkout: use the sandb
     if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
         sys.path.insert(0, str(_root))
 
-from sandbox.lesson import (Extension, Finding, Lesson, Observation, compared,  # noqa: E402
-                            duration, main, num, ratio, times)
+from sandbox.lesson import (  # noqa: E402
+    Extension,
+    Finding,
+    Lesson,
+    Observation,
+    compared,
+    duration,
+    main,
+    num,
+    ratio,
+    times,
+)
 
 SCHEMES = ("bangbang_node", "svf_node")
 SAME_COST = 1.5        # SVF's step at most this many times bang-bang's: "about the same time"

@@ -20,8 +20,17 @@ if __name__ == "__main__":      # run as a script from a checkout: use the sandb
 
 import numpy as np  # noqa: E402
 
-from sandbox.lesson import (Extension, Finding, Lesson, Observation, compared, main,  # noqa: E402
-                            momentum, num, pct)
+from sandbox.lesson import (  # noqa: E402
+    Extension,
+    Finding,
+    Lesson,
+    Observation,
+    compared,
+    main,
+    momentum,
+    num,
+    pct,
+)
 
 SCHEMES = ("bangbang_node", "bangbang_particle", "svf_node", "svf_particle")
 PARTICLE = ("bangbang_particle", "svf_particle")

@@ -17,8 +17,7 @@ if __name__ == "__main__":      # run as a script from a checkout: use the sandb
     if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
         sys.path.insert(0, str(_root))
 
-from sandbox.lesson import (Extension, Finding, Lesson, Observation, main, num,  # noqa: E402
-                            pct, ratio, times)
+from sandbox.lesson import Extension, Finding, Lesson, Observation, main, num, pct, ratio, times  # noqa: E402
 
 OFF_ON = [("anti_locking", ["false", "true"])]
 

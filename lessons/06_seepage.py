@@ -20,8 +20,18 @@ if __name__ == "__main__":      # run as a script from a checkout: use the sandb
 
 import numpy as np  # noqa: E402
 
-from sandbox.lesson import (Extension, Finding, Lesson, Observation, compared, main,  # noqa: E402
-                            num, pct, ratio, times)
+from sandbox.lesson import (  # noqa: E402
+    Extension,
+    Finding,
+    Lesson,
+    Observation,
+    compared,
+    main,
+    num,
+    pct,
+    ratio,
+    times,
+)
 
 
 def _box(phase: dict) -> tuple[float, float]:

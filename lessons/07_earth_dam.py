@@ -7,8 +7,8 @@ leaves the downstream face the effective stress there drops and the face sloughs
 Dam's did on first filling in 1976. Two cohesions side by side, 0.02 (the scene) and 0.04:
 both seep alike; only the weaker face fails (0.03 was the stronger one while the no-slip base
 also pinned the pore water; with the water sliding along it, as it should, the front comes
-sooner and a 0.03 face sloughs too, 0.63 of the weaker one's toe displacement). Measured: the front's progress along the base, the
-downstream toe's displacement and the crest's settlement.
+sooner and a 0.03 face sloughs too, 0.63 of the weaker one's toe displacement). Measured:
+the front's progress along the base, the downstream toe's displacement and the crest's settlement.
 """
 from __future__ import annotations
 
@@ -44,7 +44,8 @@ class EarthDam(Lesson):
         The embankment starts dry and at rest: before the water arrives it settles under its
         own weight (the scene's initial.geostatic: gravity ramped up under damping, then the
         velocities zeroed), so its skeleton already carries that weight by friction and a
-        little cohesion when the clock starts. Water enters through the upstream face and flows through the pores by Darcy's
+        little cohesion when the clock starts. Water enters through the upstream face and flows
+        through the pores by Darcy's
         law (lesson 6): drag between water and skeleton (mu = n^2 gamma_w / k) and the pore
         pressure, shared between the phases in proportion to their volume fractions. The flow
         pushes the skeleton along with it (the seepage force, i gamma_w per unit volume) and the

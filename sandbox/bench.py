@@ -143,6 +143,7 @@ def _profile() -> dict:
         return {}
     import contextlib
     import io
+
     import taichi as ti
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
@@ -154,6 +155,7 @@ def _profile() -> dict:
 def bench_scene(scene, arch: str, target_s: float, repeats: int) -> dict:
     """One scene (a Scenario, or a dict of one), timed on a freshly set up Taichi."""
     import taichi as ti
+
     from sandbox.engine import Simulation, runtime
     from sandbox.scenario import scenario_from_dict
     scn = scenario_from_dict(scene, source=scene["name"]) if isinstance(scene, dict) else scene
@@ -175,6 +177,7 @@ def time_alternating(scenes, arch: str, target_s: float, repeats: int) -> list[d
     apart, then `repeats` blocks of about target_s each; the median block's time per step, and
     the spread of the blocks, (max - min) / median, which says how noisy the figure is."""
     import taichi as ti
+
     from sandbox.engine import Simulation, runtime
     from sandbox.scenario import scenario_from_dict
     scns = [scenario_from_dict(s, source=s["name"]) if isinstance(s, dict) else s for s in scenes]
@@ -294,6 +297,7 @@ def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
     then by mpm88 given our particles; `ran` records what each side actually ran."""
     import numpy as np
     import taichi as ti
+
     from sandbox.engine import Simulation, runtime
     from sandbox.scenario import scenario_from_dict
     data = like_for_like_scene(n)
@@ -330,6 +334,7 @@ def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
 def bench_mpm88(n: int, precision: str, arch: str, target_s: float, repeats: int,
                 workdir: Path) -> dict:
     import taichi as ti
+
     from sandbox.engine import runtime
     runtime.ensure(arch, precision, fresh=True)
     mod, grid, dt = mpm88_module(n, workdir)
@@ -602,7 +607,7 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
         raise BenchError(f"--only: unknown group {unknown[0]!r}"
                          + (f" (did you mean {near[0]!r}?)" if near else "")
                          + f"; expected one of {', '.join(GROUPS)}")
-    from sandbox import atomic                     # (Taichi only once the groups are known)
+    from sandbox import atomic  # (Taichi only once the groups are known)
     from sandbox.engine import runtime
     from sandbox.verify import git_commit, session
     commit = git_commit()                          # the code measured is the code at the start
@@ -638,7 +643,8 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "cpus": os.cpu_count(), "python": platform.python_version(),
                     "taichi": ".".join(map(str, ti.__version__))},
-        "rows": rows, "first_step": start_times, "play_first_frame": play_first_frame() if startup else
+        "rows": rows, "first_step": start_times,
+        "play_first_frame": play_first_frame() if startup else
         {"status": "not measured", "why": "not asked (bench --only)"},
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "wall_s": time.perf_counter() - started,

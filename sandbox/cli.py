@@ -447,8 +447,8 @@ def cmd_list(args) -> int:
 
 
 def cmd_study(args) -> int:
-    from sandbox.scenario import ScenarioError
     from sandbox import study
+    from sandbox.scenario import ScenarioError
     try:
         schemes = study.parse_schemes(args.schemes)
         cells = study.parse_int_list("--cells", args.cells)

@@ -356,8 +356,16 @@ def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
     (`phases`: the phases drawn, in order, as render.RenderOptions; by default the run's)."""
     from sandbox import snapshots as snp
     from sandbox.observe import read_csv_table
-    from sandbox.render import (BG, TEXT, RenderOptions, Renderer, frame_size, put_text,
-                                round16, time_text)
+    from sandbox.render import (
+        BG,
+        TEXT,
+        Renderer,
+        RenderOptions,
+        frame_size,
+        put_text,
+        round16,
+        time_text,
+    )
     from sandbox.video import VideoWriter
     out = Path(out_dir)
     record = load_record(out)
@@ -384,7 +392,7 @@ def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
     # one pass over every snapshot: the shared colour scale and the snapshot-made series
     series_snap, times = [], []
     lo, hi = math.inf, -math.inf
-    for r, plist in zip(rows, paths):
+    for _row, plist in zip(rows, paths):
         acc = {"t": [], "max_saturation": []}
         ts = []
         for p in plist:

@@ -60,8 +60,12 @@ import textwrap
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sandbox.atomic import write_bytes, write_text
+
+if TYPE_CHECKING:       # numpy is imported where it is used (a lesson's list starts fast)
+    import numpy as np
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 0, 2, 3, 130
 WIDTH = 92          # wrap width of the printed text
@@ -646,7 +650,7 @@ def catalogue() -> list[Lesson]:
 def listing() -> str:
     rows = catalogue()
     lines = ["Lessons, in teaching order (sandbox lesson N [--quick] [--no-input] [--out DIR]):"]
-    width = max((len(l.slug) for l in rows), default=0)
+    width = max((len(les.slug) for les in rows), default=0)
     for les in rows:
         lines.append(f"  {les.number:>2}  {les.slug:<{width}}  {les.title}")
     return "\n".join(lines)

@@ -114,7 +114,8 @@ class Momentum(Observer):
                          sum(d["py"] + d["outflow_py"] for d in diag.values())])
 
     def sample(self, sim, diag):
-        self.worst = max(self.worst, float(np.linalg.norm(self._total(diag) - self.p0) / self.scale))
+        self.worst = max(self.worst,
+                         float(np.linalg.norm(self._total(diag) - self.p0) / self.scale))
 
     def finish(self, sim):
         return {"momentum_drift": self.worst}
@@ -455,7 +456,8 @@ def darcy_coefficient(sim, fluid: str, stone: str) -> float:
     scn = sim.scenario
     a, b = sorted((sim.phase_names.index(fluid), sim.phase_names.index(stone)))
     entry = {frozenset(p.phases): p for p in scn.interaction.pairs}.get(frozenset((fluid, stone)))
-    k = entry.hydraulic_conductivity if entry is not None else scn.interaction.hydraulic_conductivity
+    k = (entry.hydraulic_conductivity if entry is not None
+         else scn.interaction.hydraulic_conductivity)
     if k is not None and (entry is None or entry.drag is None):
         return float(k) / (scn.phase(fluid).material.density * float(np.linalg.norm(scn.gravity)))
     n = scn.phase(stone).porosity
@@ -683,8 +685,8 @@ def _finite_mean(a: np.ndarray) -> float:
 
 def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):
     """Terzaghi's excess pore pressure (physics.md section 8): z is the distance from the drained
-    boundary (the series' sin(M z / H) vanishes there; H is the drainage path), the load applied at once (ramp 0) or ramped linearly over `ramp` (the
-    step solution averaged over the ramp)."""
+    boundary (the series' sin(M z / H) vanishes there; H is the drainage path), the load applied
+    at once (ramp 0) or ramped linearly over `ramp` (the step solution averaged over the ramp)."""
     z = np.asarray(z, dtype=float)
     M = (2 * np.arange(terms) + 1) * np.pi / 2
     rate = M ** 2 * cv / H ** 2
@@ -791,7 +793,7 @@ class Undrained(Observer):
         self.B = (Kf / n) / (Kf / n + E_oed)
         self.p0 = soil.surcharge.pressure
         self.z1 = _top(soil)
-        from sandbox.engine.materials import biot_fast_wave_speed   # (imports Taichi)
+        from sandbox.engine.materials import biot_fast_wave_speed  # (imports Taichi)
         c = biot_fast_wave_speed(E_oed, mat.density, n, Kf, fluid.material.density)
         period = 4.0 * (self.z1 - _bottom(soil)) / c
         self.after = params.get("settle_time", soil.surcharge.ramp + 2.0 * period)

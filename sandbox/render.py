@@ -489,7 +489,7 @@ class Renderer:
                      self.W - pad, pad // 2 + 1, fs, anchor="right",
                      max_w=int(self.W * 0.42))
         settings = meta.get("settings", {})
-        fx0, fy0 = self.footer[0], self.footer[1]
+        fy0 = self.footer[1]
         text = settings_text(settings)
         if text_width(text, fs) > self.W - 2 * pad:
             text = settings_text(settings, compact=True)

@@ -216,7 +216,7 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     snapshots, .vtu files and video frames `outputs` asks for). `progress(sim)` is called at
     every output; if it has `step(sim)` that is called after every step, and `close()` at the
     end (progress.Progress has both)."""
-    from sandbox.engine import Simulation, SimulationUnstable   # Taichi only once a run starts
+    from sandbox.engine import Simulation, SimulationUnstable  # Taichi only once a run starts
 
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:

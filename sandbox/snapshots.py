@@ -146,8 +146,8 @@ def scene_meta(sim, render: dict | None = None) -> dict:
 def _weights(x: np.ndarray, shape: str, h: float, lp: float):
     """The engine's shape functions (engine/shapes.py) in numpy: per point the index of its first
     node on the grid with its PAD ghost nodes, and the per-axis weights (n, support, 2)."""
-    from sandbox.engine.interaction import shape_1d
     from sandbox.engine.grid import PAD, support
+    from sandbox.engine.interaction import shape_1d
     ns = support(shape)
     g = np.asarray(x, dtype=np.float64) / h
     base = np.floor(g - (0.0 if shape == "linear" else 0.5)).astype(np.int64)
@@ -249,7 +249,8 @@ def capture(sim, static: dict, index: int) -> Snapshot:
                           "step": int(sim.steps), "settings": _settings(sim)})
     for i, (name, p, a) in enumerate(zip(sim.phase_names, parts, act)):
         n = len(a)
-        own = np.zeros(n); sat = np.zeros(n)
+        own = np.zeros(n)
+        sat = np.zeros(n)
         own[a], sat[a] = at_particles((nodal[i], sat_nodes), xs[i], sim.shape, scn.domain.h, lp)
         f32 = np.float32
         snap.phases[name] = {
@@ -370,14 +371,17 @@ def vtu_text(snap: Snapshot) -> str:
     for i, ph in enumerate(snap.meta["phases"]):
         arrs = snap.phases[ph["name"]]
         a = arrs["active"].astype(bool)
-        pts.append(arrs["x"][a]); vel.append(arrs["v"][a])
+        pts.append(arrs["x"][a])
+        vel.append(arrs["v"][a])
         pid.append(np.full(int(a.sum()), i, dtype=np.int32))
         for k in scalars:
             scalars[k].append(arrs[k][a])
     x = np.concatenate(pts) if pts else np.zeros((0, 2), np.float32)
     n = len(x)
-    p3 = np.zeros((n, 3), np.float32); p3[:, :2] = x
-    v3 = np.zeros((n, 3), np.float32); v3[:, :2] = np.concatenate(vel) if vel else 0.0
+    p3 = np.zeros((n, 3), np.float32)
+    p3[:, :2] = x
+    v3 = np.zeros((n, 3), np.float32)
+    v3[:, :2] = np.concatenate(vel) if vel else 0.0
     point_data = [_data_array("velocity", v3.ravel(), 3),
                   _data_array("speed", np.hypot(v3[:, 0], v3[:, 1]).astype(np.float32)),
                   _data_array("phase", np.concatenate(pid) if pid else np.zeros(0, np.int32))]
@@ -390,7 +394,7 @@ def vtu_text(snap: Snapshot) -> str:
         '<UnstructuredGrid>',
         f'<FieldData>{_data_array("TIME", np.array([snap.time], np.float64))}</FieldData>',
         f'<Piece NumberOfPoints="{n}" NumberOfCells="{n}">',
-        f'<PointData Scalars="pressure" Vectors="velocity">',
+        '<PointData Scalars="pressure" Vectors="velocity">',
         *point_data,
         '</PointData>',
         f'<Points>{_data_array("Points", p3.ravel(), 3)}</Points>',

@@ -3,17 +3,17 @@ as one page (`sandbox verify --write docs/verification.md`).
 
 ENTRIES is the one registry of them. Each entry is a scene and the `--set`s a user types, the
 metrics read from that run's summary.json, and for each metric its reference (analytic or
-experimental), the tolerance of the test that guards it and that test's node id and tier. The
-figure each tolerance is judged against is not written here: it is the value last measured, read
-from the page's store (docs/verification.json, which `--write` updates), so a figure is written
-once, by the command, and the page, the registry and the rule cannot disagree about it. The guarding tests read their tolerance
-from here (`tolerance()`, `within()`, `failures()`; most run the entry's own command through
-`measure()`), so neither a tolerance nor a command can drift from what the page says, and
-tests/test_verify.py checks every entry: its node id is collected by pytest at the tier the
-entry names, its figure passes its own tolerance, and the tolerance is within a factor of 2 of
-the figure's distance from its reference (for a ratio: within 20% of the figure; for a figure
-with no reference, within 20% of itself), issue 16's rule: a test far looser than the figure it
-guards guards nothing.
+experimental), the tolerance of the test that guards it and that test's node id and tier. The figure
+each tolerance is judged against is not written here: it is the value last measured, read from the
+page's store (docs/verification.json, which `--write` updates), so a figure is written once, by the
+command, and the page, the registry and the rule cannot disagree about it. The guarding tests read
+their tolerance from here (`tolerance()`, `within()`, `failures()`; most run the entry's own command
+through `measure()`), so neither a tolerance nor a command can drift from what the page says, and
+tests/test_verify.py checks every entry: its node id is collected by pytest at the tier the entry
+names, its figure passes its own tolerance, and the tolerance is within a factor of 2 of the
+figure's distance from its reference (for a ratio: within 20% of the figure; for a figure with no
+reference, within 20% of itself), issue 16's rule: a test far looser than the figure it guards
+guards nothing.
 
 Each entry runs in this process into a temporary folder (or `--out DIR/NAME`). With `--write
 PAGE` the runs' records are merged into PAGE's store (PAGE with .json): a partial run (`--only`,
@@ -471,7 +471,8 @@ ENTRIES: tuple[Entry, ...] = (
           0.032),
     _beam("", "jbar", "test_cantilever_jbar", 0.12, 0.083),
     _beam("", "bbar", "test_cantilever_bbar[0.49]", 0.019, 0.032),
-    _beam("_nu0499", None, "test_cantilever_other_poisson_ratios[0.499]", 0.029, 0.029, ", locked: the test also asks the ratio below 0.3", locked=True),
+    _beam("_nu0499", None, "test_cantilever_other_poisson_ratios[0.499]", 0.029, 0.029,
+          ", locked: the test also asks the ratio below 0.3", locked=True),
     _beam("_nu0499", "cell", "test_cantilever_other_poisson_ratios[0.499]", 0.019, 0.03),
     _beam("_nu0499", "jbar", "test_cantilever_other_poisson_ratios[0.499]", 0.16, 0.12),
     _beam("_nu0499", "bbar", "test_cantilever_bbar[0.499]", 0.019, 0.03),
@@ -482,9 +483,11 @@ ENTRIES: tuple[Entry, ...] = (
           "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]",
           "t = 12; the test also asks the slope above the yield slope", 0.34),
     _level("leveling", "leveling", (), "cell",
-          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.036, 0.00099),
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.036,
+          0.00099),
     _level("leveling", "leveling", (), "jbar",
-          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.038, 0.00037),
+          "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]", "t = 12", 0.038,
+          0.00037),
     _level("leveling_jitter", "leveling", ("numerics.seed_jitter=0.2",), None,
           "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]", "seed jitter 0.2",
           0.32),

@@ -84,9 +84,10 @@ def test_cell_average_gives_one_pressure_per_cell_and_keeps_the_deviatoric_part(
 def test_auto_is_smooth_for_a_fluid_and_the_cell_average_for_a_solid(make_scenario):
     """anti_locking: true resolves to auto: per phase, a fluid's strain smoothed and stored
     (smooth), every other phase's averaged per cell (cell). An elastic block and a fluid box
-    on the floor, uncoupled (no scheme, no volume constraint, a fixed step): after 20 steps the fluid is what
-    smooth gives it, to round-off, and the block's pressure is its cell's volume-weighted mean strain's
-    (smooth gives a solid the cell -> node -> cell mean, which mixes its neighbours in)."""
+    on the floor, uncoupled (no scheme, no volume constraint, a fixed step): after 20 steps the
+    fluid is what smooth gives it, to round-off, and the block's pressure is its cell's
+    volume-weighted mean strain's (smooth gives a solid the cell -> node -> cell mean, which
+    mixes its neighbours in)."""
     def sim_of(method):
         scn = make_scenario(
             phases=[{"name": "block", "material": {"model": "elastic", "density": 1000.0,
@@ -122,7 +123,8 @@ def test_auto_is_smooth_for_a_fluid_and_the_cell_average_for_a_solid(make_scenar
 # The cantilever's figures (tip_deflection_ratio against Timoshenko's deflection, kappa = 5/6,
 # and _eb against Euler-Bernoulli's) and their tolerances are the verify registry's entries
 # cantilever[_nu0499|_nu03][_cell|_jbar|_bbar] (sandbox/verify.py, docs/verification.md).
-@pytest.mark.verification   # two full beams; the fast tier keeps the cell average's one pressure per cell on it
+# two full beams; the fast tier keeps the cell average's one pressure per cell on it
+@pytest.mark.verification
 def test_cantilever_locks_without_and_bends_with_anti_locking():
     off = checked("cantilever")
     assert off["tip_deflection_ratio"] < 0.75                    # locked
@@ -159,7 +161,8 @@ def test_cantilever_other_poisson_ratios(nu):
         assert checked(f"{name}_{method}")["residual_speed"] < 1e-3, method
 
 
-@pytest.mark.verification   # four seconds of sloshing, twice; the fast tier keeps the resting columns
+# four seconds of sloshing, twice; the fast tier keeps the resting columns
+@pytest.mark.verification
 def test_pure_pressure_fluid_levels_either_way():
     """Nothing to lock without shear stiffness: the water's tilted surface levels with
     anti-locking off, and on (with the stabilisation) it levels too and settles."""
@@ -175,7 +178,8 @@ def test_pure_pressure_fluid_levels_with_jbar():
     assert on["residual_speed"] < 0.05
 
 
-@pytest.mark.verification   # four seconds of sloshing, twice; the fast tier keeps the resting columns
+# four seconds of sloshing, twice; the fast tier keeps the resting columns
+@pytest.mark.verification
 def test_stiff_fluid_ci_sized():
     """The CI-sized check of the next test: one sloshing period (T = 4) already shows it."""
     off = _metrics("leveling", "time.end=4")
@@ -343,8 +347,8 @@ def test_anti_locking_gives_the_filter_stones_seepage_field_ci_sized():
     """anti_locking: true (auto: smooth for the water) gives the 1-D seepage solution, not
     noise: 16 x 16 cells to t = 2.5 (the steady window from 1.64), measured
     pressure_field_error 0.053 (issue 15 asks below 0.1, goal 0.05; off 0.332), the pool's
-    pressure_scatter.water 0.023 (off 0.305), darcy_ratio 1.045, max_saturation 1.030. With the scenes'
-    former 2 x 2 pore water smooth reached only 0.134 at 32 x 32. The shipped 32 x 32 is the
+    pressure_scatter.water 0.023 (off 0.305), darcy_ratio 1.045, max_saturation 1.030. With the
+    scenes' former 2 x 2 pore water smooth reached only 0.134 at 32 x 32. The shipped 32 x 32 is the
     verification test below."""
     on = _metrics("filter_stone", "domain.cells=[16,16]", "time.end=2.5", "anti_locking=true")
     assert on["pressure_field_error"] < 0.1

@@ -93,6 +93,7 @@ def test_mpm88_from_the_installed_package_is_resized(tmp_path):
     its dt with the cell; it runs headless and stays finite."""
     import numpy as np
     import taichi as ti
+
     from sandbox.engine import runtime
     runtime.ensure("cpu", "f32", fresh=True)
     try:

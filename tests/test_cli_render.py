@@ -9,8 +9,15 @@ import signal
 import numpy as np
 import pytest
 
-from tests.test_cli import (EXIT_INTERRUPTED, assert_bad_input, assert_no_taichi,
-                            interrupt_when, part_files, sandbox, sandbox_many)
+from tests.test_cli import (
+    EXIT_INTERRUPTED,
+    assert_bad_input,
+    assert_no_taichi,
+    interrupt_when,
+    part_files,
+    sandbox,
+    sandbox_many,
+)
 
 imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 

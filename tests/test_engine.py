@@ -1,4 +1,5 @@
-"""The engine core: shape functions, transfers, materials, walls, seeding, time step, live settings."""
+"""The engine core: shape functions, transfers, materials, walls, seeding, time step, live
+settings."""
 import math
 
 import numpy as np
@@ -16,7 +17,8 @@ G = 9.81
 
 @pytest.mark.parametrize("shape", SHAPES)
 def test_shape_functions_partition_of_unity_and_gradients(shape):
-    """sum N = 1, sum grad N = 0, sum N x_I = x (linear reproduction), grad N = dN/dx numerically."""
+    """sum N = 1, sum grad N = 0, sum N x_I = x (linear reproduction), grad N = dN/dx
+    numerically."""
     runtime.ensure("cpu", "f64")
     h = 0.1
     stencil = make_stencil(shape, ti.f64, 1.0 / h, 0.25)
@@ -62,7 +64,8 @@ def test_shape_functions_partition_of_unity_and_gradients(shape):
     ("quadratic", "musl", "apic"), ("gimp", "musl", "flip"), ("gimp", "usl", "apic"),
     ("quadratic", "musl", "flip"), ("quadratic", "usl", "pic"),
 ])
-def test_free_fall_is_exact_for_every_shape_update_and_transfer(make_scenario, shape, update, transfer):
+def test_free_fall_is_exact_for_every_shape_update_and_transfer(make_scenario, shape, update,
+                                                                transfer):
     scn = make_scenario(numerics={"shape": shape, "update": update, "transfer": transfer})
     sim = Simulation(scn)
     m0 = sim.initial["block"]["mass"]
@@ -114,10 +117,12 @@ def test_neo_hookean_stress_is_the_derivative_of_its_energy(make_scenario):
 def test_fixed_phase_never_moves(make_scenario):
     scn = make_scenario(phases=[
         {"name": "stone", "fixed": True,
-         "material": {"model": "elastic", "density": 2000.0, "bulk_modulus": 1e6, "shear_modulus": 1e6},
+         "material": {"model": "elastic", "density": 2000.0, "bulk_modulus": 1e6,
+                      "shear_modulus": 1e6},
          "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 0.25]}]},
         {"name": "block",
-         "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1e6, "shear_modulus": 1e6},
+         "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1e6,
+                      "shear_modulus": 1e6},
          "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}]},
     ])
     sim = Simulation(scn)
@@ -134,7 +139,8 @@ def test_open_side_lets_particles_go_and_counts_outflow(make_scenario):
     scn = make_scenario(gravity=[0.0, 0.0], boundaries={"right": "open"},
                         time={"end": 0.1, "output_every": 0.01},
                         phases=[{"name": "block",
-                                 "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e5},
+                                 "material": {"model": "fluid", "density": 1000.0,
+                                              "bulk_modulus": 1e5},
                                  "bodies": [{"shape": "box", "min": [0.6, 0.4], "max": [0.95, 0.6],
                                              "velocity": [2.0, 0.5]}]}])
     sim = Simulation(scn)
@@ -158,7 +164,8 @@ def test_closed_sides_hold_particles_inside_and_count_them(make_scenario):
     never gets there by itself: place the particles there, as the step would."""
     scn = make_scenario(gravity=[0.0, 0.0], numerics={"shape": "quadratic"},
                         phases=[{"name": "block",
-                                 "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e4},
+                                 "material": {"model": "fluid", "density": 1000.0,
+                                              "bulk_modulus": 1e4},
                                  "bodies": [{"shape": "box", "min": [0.8, 0.8], "max": [1.0, 1.0],
                                              "velocity": [1.0, 1.0]}]}])
     sim = Simulation(scn)
@@ -303,7 +310,8 @@ def test_soil_column_yields_and_only_plastic_scenes_compile_the_return(make_scen
             "friction_angle": 30.0, "cohesion": 0.0}
     scn = make_scenario(time={"end": 0.25, "output_every": 0.05},
                         phases=[{"name": "soil", "material": soil,
-                                 "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [0.25, 0.5]}]}])
+                                 "bodies": [{"shape": "box", "min": [0.0, 0.0],
+                                             "max": [0.25, 0.5]}]}])
     sim = Simulation(scn)
     sim.advance(until=0.25)
     parts = sim.particles("soil")
@@ -317,7 +325,6 @@ def test_soil_column_yields_and_only_plastic_scenes_compile_the_return(make_scen
 def test_live_settings_change_between_steps(make_scenario):
     sim = Simulation(make_scenario())
     sim.advance(until=0.02)
-    v1 = sim.diagnostics()["block"]["vy"]
     sim.set_setting("damping", 200.0)
     sim.advance(until=0.04)
     v2 = sim.diagnostics()["block"]["vy"]
@@ -340,7 +347,8 @@ def test_time_step_reports_its_limit(make_scenario):
     visc = make_scenario(phases=[{"name": "honey",
                                   "material": {"model": "fluid", "density": 1000.0,
                                                "bulk_modulus": 1e4, "viscosity": 1e4},
-                                  "bodies": [{"shape": "box", "min": [0.2, 0.2], "max": [0.8, 0.6]}]}])
+                                  "bodies": [{"shape": "box", "min": [0.2, 0.2],
+                                              "max": [0.8, 0.6]}]}])
     assert Simulation(visc).choose_dt().limit == "viscous"
     assert Simulation(make_scenario(time={"dt": 1e-5})).choose_dt().limit == "fixed"
 

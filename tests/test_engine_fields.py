@@ -8,7 +8,7 @@ import pytest
 
 from sandbox import snapshots as snp
 from sandbox.cli import main
-from sandbox.render import VIEW_BG, RenderOptions, Renderer
+from sandbox.render import VIEW_BG, Renderer, RenderOptions
 from sandbox.scenario import load_scenario
 
 

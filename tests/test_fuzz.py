@@ -193,8 +193,8 @@ def _assert_sane(scn: Scenario) -> None:
 
 def test_the_valid_documents_are_valid():
     for doc in VALID_DOCS:
-        assert check(lambda: scenario_from_dict(doc, SOURCE)) is not None
-        assert check(lambda: load_scenario_text(yaml.safe_dump(doc), SOURCE)) is not None
+        assert check(lambda doc=doc: scenario_from_dict(doc, SOURCE)) is not None
+        assert check(lambda doc=doc: load_scenario_text(yaml.safe_dump(doc), SOURCE)) is not None
 
 
 def _mutations(doc):

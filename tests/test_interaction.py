@@ -16,7 +16,8 @@ MOVING = [s for s in SCHEMES if s != "none"]
 
 
 def two_bodies(scheme, mu=4.0, cells=16, **extra):
-    """A disk of alpha across a strip of beta, moving apart along it, no gravity, no walls in reach."""
+    """A disk of alpha across a strip of beta, moving apart along it, no gravity, no walls in
+    reach."""
     doc = {
         "name": "pair", "domain": {"size": [2.0, 1.0], "cells": [2 * cells, cells]},
         "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0.0, 0.0],
@@ -103,7 +104,8 @@ def test_particle_schemes_limit_the_step_by_their_drag():
               keep_history=False)
     assert res.status == "ok"
     assert res.summary["dt_limit"] == "drag"
-    assert res.summary["dt"] < 0.5 * res.sim.scenario.time.cfl * res.sim.h / res.sim.wave_speeds.max()
+    sim = res.sim
+    assert res.summary["dt"] < 0.5 * sim.scenario.time.cfl * sim.h / sim.wave_speeds.max()
 
 
 def test_only_multiphase_scenes_compile_interaction():

@@ -141,7 +141,8 @@ def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(
     check_outputs(res, ["drag.mp4"], ["relaxation.png"])
 
 
-@pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+# a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+@pytest.mark.verification
 def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
     res = run_quick(3, tmp_path)
     runs = res.outcome["runs"]
@@ -179,7 +180,8 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
     check_outputs(res, ["accuracy_cost.mp4"], ["accuracy_cost.png"])
 
 
-@pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+# a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+@pytest.mark.verification
 def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(tmp_path):
     res = run_quick(4, tmp_path)
     sc = res.outcome["schemes"]
@@ -205,7 +207,8 @@ def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(
     check_outputs(res, ["node_particle.mp4"], ["node_particle.png"])
 
 
-@pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+# a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+@pytest.mark.verification
 def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_free(tmp_path):
     res = run_quick(5, tmp_path)
     c, lv, wa = (res.outcome[k] for k in ("cantilever", "leveling", "water"))
@@ -231,7 +234,8 @@ def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_fr
                   ["locking.png"])
 
 
-@pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+# a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+@pytest.mark.verification
 def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path):
     res = run_quick(7, tmp_path)
     weak, strong = res.outcome["runs"]["0.02"], res.outcome["runs"]["0.04"]
@@ -250,7 +254,8 @@ def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path)
     check_outputs(res, ["dam.mp4"], ["seepage_and_failure.png"])
 
 
-@pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+# a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
+@pytest.mark.verification
 def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     res = run_quick(6, tmp_path)
     p, f = res.outcome["permeameter"], res.outcome["filter_stone"]

@@ -8,19 +8,17 @@ import io
 import json
 import os
 import signal
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 
-from sandbox import snapshots as snp                                   # noqa: E402
-from sandbox.atomic import deferred_interrupts                         # noqa: E402
-from sandbox.progress import Progress                                  # noqa: E402
-from sandbox.render import (GRID, VIEW_BG, RenderOptions, Renderer,   # noqa: E402
-                            colormap, fixed_tones, frame_size)
-from sandbox.video import VideoWriter, probe, read_frames              # noqa: E402
+from sandbox import snapshots as snp  # noqa: E402
+from sandbox.atomic import deferred_interrupts  # noqa: E402
+from sandbox.progress import Progress  # noqa: E402
+from sandbox.render import GRID, VIEW_BG, Renderer, RenderOptions, colormap, fixed_tones, frame_size  # noqa: E402
+from sandbox.video import VideoWriter, probe, read_frames  # noqa: E402
 
 WATER, SOLID = (52, 120, 219), (230, 126, 34)
 
@@ -182,7 +180,7 @@ def test_a_body_at_its_seeded_volume_is_drawn_as_before():
         r = Renderer(snap.meta, RenderOptions(color_by=color_by))
         before = r.draw(snap)
         for v in (1.0, 0.8, 1.0e-6, np.nan):
-            for name, arrs in snap.phases.items():
+            for arrs in snap.phases.values():
                 arrs["volume"] = np.full(len(arrs["x"]), v * d * d, np.float32)
             snap.phases["stone"]["volume"][:] = 5.0 * d * d
             assert np.array_equal(r.draw(snap), before), (color_by, v)
@@ -400,7 +398,8 @@ def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
                        ).sum() > 500                                     # particles in colour
     assert not np.array_equal(last[:, : W // 2][24:], last[:, W // 2:][24:])   # they differ
     # the plot under the panels moves its cursor with the time
-    strip0, strip1 = frames[0][0][info["panels"][0]["rect"][3]:], last[info["panels"][0]["rect"][3]:]
+    top = info["panels"][0]["rect"][3]
+    strip0, strip1 = frames[0][0][top:], last[top:]
     assert not np.array_equal(strip0, strip1)
     table = (tmp_path / "cmp" / "compare.csv").read_text().splitlines()
     assert table[0].startswith("variant,interaction.scheme,") and "E2_rel.alpha" in table[0]

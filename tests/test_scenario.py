@@ -11,8 +11,13 @@ import pytest
 
 from sandbox.model import METRIC_FIGURES, METRIC_PARAMS, PHI_AT_PARTICLE, Pair, Scenario
 from sandbox.scenario import (
-    ScenarioError, apply_overrides, list_scenarios, load_scenario, load_scenario_text,
-    scenario_dirs, scenario_from_dict,
+    ScenarioError,
+    apply_overrides,
+    list_scenarios,
+    load_scenario,
+    load_scenario_text,
+    scenario_dirs,
+    scenario_from_dict,
 )
 
 BAD_DIR = Path(__file__).parent / "bad_scenarios"
@@ -259,8 +264,8 @@ def test_warnings_name_what_works():
     assert load_scenario_text(solid, "x.yaml", ["phases.water.bodies.0.velocity=[19, 0]"]) \
         .warnings == ()
     # the cell average on an undamped elastic solid with K/G >= 500 gains energy; bbar holds
-    stiff = ["phases.water.material.bulk_modulus=5.0e6", "phases.water.material.shear_modulus=1.0e4",
-             "anti_locking=true"]
+    stiff = ["phases.water.material.bulk_modulus=5.0e6",
+             "phases.water.material.shear_modulus=1.0e4", "anti_locking=true"]
     (w,) = load_scenario_text(solid, "x.yaml", stiff).warnings
     assert "anti_locking_method: the cell average on an elastic solid" in w and "K/G = 500" in w
     assert w.endswith("use anti_locking_method bbar (its energy-consistent form) or jbar"), w

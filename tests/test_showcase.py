@@ -45,11 +45,11 @@ def check_earth_dam(wet: dict, dry: dict, toe_min: float, toe_ratio: float,
 
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
     """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. It passes with
-    the tension cut-off on by default (issue 15); the figures here were measured before. Measured: wet
-    toe 0.0088, dry 4.3e-9; crest settlement 0.043 against 2.0e-7; the front across the whole
-    base at t = 14 (breakthrough at 14.0). Without the geostatic start, on the same engine:
-    wet toe 0.018, dry 7.9e-4, crest 0.054 against 0.0093, breakthrough at 13.3 (the dry
-    figures were the drop, and the drop's plastic strain had loosened the face).
+    the tension cut-off on by default (issue 15); the figures here were measured before.
+    Measured: wet toe 0.0088, dry 4.3e-9; crest settlement 0.043 against 2.0e-7; the front
+    across the whole base at t = 14 (breakthrough at 14.0). Without the geostatic start, on the
+    same engine: wet toe 0.018, dry 7.9e-4, crest 0.054 against 0.0093, breakthrough at 13.3 (the
+    dry figures were the drop, and the drop's plastic strain had loosened the face).
     With the water sliding along the no-slip base (per-phase walls), measured without the
     geostatic start: wet toe 0.041, dry 0.0008; crest settlement 0.056 against 0.009; the
     front at the downstream toe at t = 3.4 (before the water slid along the no-slip base:

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 
 from sandbox.engine import Simulation, SimulationUnstable
-from sandbox.engine.interaction import NODE_BASED, PARTICLE_BASED, SCHEMES, CODE
+from sandbox.engine.interaction import CODE, NODE_BASED, PARTICLE_BASED, SCHEMES
 from sandbox.engine.materials import lame_lambda, neo_hookean_energy
 from sandbox.model import SHAPES
 from sandbox.runner import run
