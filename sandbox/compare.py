@@ -138,10 +138,6 @@ def make_variants(source, vary: list[tuple[str, list[str]]], overrides=()) -> li
 
 
 # ----------------------------------------------------------------------------- metric series
-def _hist(history: dict, col: str):
-    return history.get(col)
-
-
 def series_for(metrics: dict, phases: list[dict], history: dict, snaps: dict) -> tuple:
     """(t, y, label) of the time series that stands for a scene's metric (its first metric
     that has one). `history` is history.csv as columns; `snaps` holds per-snapshot series

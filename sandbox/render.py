@@ -497,10 +497,6 @@ class Renderer:
         return img
 
 
-def options_with(options: RenderOptions, **changes) -> RenderOptions:
-    return replace(options, **changes)
-
-
 # ----------------------------------------------------------------------------- again, later
 def options_from_meta(meta: dict, color_by=None, size=None, grid=None, color_range=None,
                       phases=None) -> RenderOptions:

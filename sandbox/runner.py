@@ -12,7 +12,6 @@ import json
 import math
 import os
 import statistics
-import sys
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -331,8 +330,3 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
         atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return RunResult(status, summary["message"], summary, out, history, sim)
 
-
-def quiet_progress(stream=sys.stderr):
-    """The progress report of a command-line run (kept for callers of the former name)."""
-    from sandbox.progress import Progress
-    return Progress(stream=stream)
