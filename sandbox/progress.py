@@ -1,9 +1,10 @@
 """Progress of a run: a bar on a terminal, one quiet line in a log.
 
 On a terminal (stderr is a TTY) a run that has gone on for more than DELAY seconds gets a bar,
-redrawn at most REFRESH times a second and cleared when the run ends:
+rich's (rich comes with Taichi), redrawn at most once every REFRESH seconds and cleared when
+the run ends:
 
-    dam_break [##########..........]  t 0.31 / 0.6 s   842 steps/s   about 4 s left
+    dam_break ━━━━━━━━━━╺━━━━━━━━━  t 0.31 / 0.6 s   842 steps/s   about 4 s left
 
 When stderr is not a terminal (a log file, CI, a pipe), the same run gets one line instead,
 printed once when it has gone on for DELAY seconds (short runs print nothing; the command's own
@@ -18,6 +19,10 @@ from __future__ import annotations
 
 import sys
 import time
+
+from rich.console import Console
+from rich.progress import BarColumn, TextColumn
+from rich.progress import Progress as RichProgress
 
 DELAY = 3.0        # seconds before anything is shown
 MEASURE = 1.0      # seconds of stepping (after the first, compiling step) before rates are shown
@@ -47,6 +52,8 @@ class Progress:
         self.last_draw = 0.0
         self.shown = False
         self.line_printed = False
+        self._rich = None            # the terminal's bar, made when first drawn
+        self._task = None
 
     # runner.run calls progress(sim) at every output, step(sim) after every step
     def __call__(self, sim) -> None:
@@ -65,7 +72,7 @@ class Progress:
             self._bar(sim, now)
         elif not self.line_printed:
             self.line_printed = True
-            print(self._text(sim, now, line=True), file=self.stream, flush=True)
+            print(self._text(sim, now), file=self.stream, flush=True)
 
     def _rates(self, sim, now):
         w0, t0, n0 = self.first
@@ -76,26 +83,38 @@ class Progress:
         left = (end - sim.time) / sim_rate if sim_rate > 0 else float("inf")
         return steps_s, left, end
 
-    def _text(self, sim, now, line=False) -> str:
+    def _eta(self, left: float) -> str:
+        return ("time left unknown" if left == float("inf") else
+                f"{_duration(left)} left" if left < 1 else f"about {_duration(left)} left")
+
+    def _text(self, sim, now) -> str:
+        """The quiet line of a log."""
         steps_s, left, end = self._rates(sim, now)
         name = self.label or sim.scenario.name
-        eta = ("time left unknown" if left == float("inf") else
-               f"{_duration(left)} left" if left < 1 else f"about {_duration(left)} left")
-        if line:
-            return (f"{name}: t = {sim.time:.4g} / {end:g} s after {now - self.t0:.1f} s, "
-                    f"{steps_s:.0f} steps/s, {eta}")
-        frac = min(max(sim.time / end, 0.0), 1.0) if end > 0 else 1.0
-        filled = int(round(frac * WIDTH))
-        return (f"{name} [{'#' * filled}{'.' * (WIDTH - filled)}]  t {sim.time:.4g} / {end:g} s"
-                f"   {steps_s:.0f} steps/s   {eta}")
+        return (f"{name}: t = {sim.time:.4g} / {end:g} s after {now - self.t0:.1f} s, "
+                f"{steps_s:.0f} steps/s, {self._eta(left)}")
 
     def _bar(self, sim, now):
+        steps_s, left, end = self._rates(sim, now)
+        if self._rich is None:
+            # no auto-refresh thread: the bar is drawn here, at most every `refresh` seconds;
+            # transient: it is cleared when the run ends
+            console = Console(file=self.stream, force_terminal=True)
+            self._rich = RichProgress(
+                TextColumn("{task.description}"), BarColumn(bar_width=WIDTH),
+                TextColumn("t {task.fields[t]}   {task.fields[rate]}   {task.fields[eta]}"),
+                console=console, auto_refresh=False, transient=True,
+                redirect_stdout=False, redirect_stderr=False)
+            self._rich.start()
+            self._task = self._rich.add_task(self.label or sim.scenario.name,
+                                             total=end if end > 0 else 1.0, t="", rate="", eta="")
+        done = min(max(sim.time, 0.0), end) if end > 0 else 1.0
+        self._rich.update(self._task, completed=done, t=f"{sim.time:.4g} / {end:g} s",
+                          rate=f"{steps_s:.0f} steps/s", eta=self._eta(left), refresh=True)
         self.shown = True
-        self.stream.write("\r\x1b[K" + self._text(sim, now))
-        self.stream.flush()
 
     def close(self, sim=None, status: str = "ok") -> None:
-        if self.tty and self.shown:
-            self.stream.write("\r\x1b[K")
-            self.stream.flush()
-            self.shown = False
+        if self._rich is not None:
+            self._rich.stop()
+            self._rich = None
+        self.shown = False

@@ -314,9 +314,9 @@ def test_progress_bar_on_a_terminal_one_line_off_it(monkeypatch):
             p.step(Sim)
         p.close()
         text = out.getvalue()
-        if tty:
-            assert text.count("\r") > 5 and "demo [" in text and "steps/s" in text
-            assert "left" in text and text.endswith("\r\x1b[K")
+        if tty:          # rich's bar, redrawn in place, and erased at the end
+            assert text.count("\r") > 5 and "demo " in text and "\u2501" in text
+            assert "steps/s" in text and "left" in text and text.endswith("\x1b[2K")
         else:
             assert text.count("\n") == 1 and text.startswith("demo: t = ")
             assert "100 steps/s" in text and "about" in text
