@@ -401,7 +401,7 @@ def play_first_frame() -> dict:
 
 
 # --- drawing a frame ---------------------------------------------------------------------------
-# dam_break's frames as shipped, and at 12,800 particles in a 768 x 384 frame (README,
+# dam_break's frames as shipped, and at 12,800 particles in a 768 x 384 frame (docs/rendering.md,
 # "Rendering"): the extra --sets, the frame size (None: the scene's) and the end time (full,
 # quick); a snapshot at every output interval, as `sandbox run --video` draws one
 RENDER_ROWS = (("dam_break as shipped", "shipped", (), None, (0.6, 0.1)),
@@ -527,7 +527,7 @@ def _find(rows, **match):
 
 def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
     """The bench's targets, each with its measured figure (docs/bench.md; what each means:
-    README, "Performance")."""
+    docs/bench-guide.md)."""
     out = []
 
     def add(name, measured, target, ok, detail=""):
@@ -762,7 +762,7 @@ def page(record: dict, source: str | None = None) -> str:
              + (f" (here {source}; `sandbox bench --page-from BENCH_JSON --write PAGE` writes "
                 "the page again without running)" if source else "")
              + ". Every figure below is that run's; none is copied by hand. What the rows "
-             "mean, and why the figures are what they are: README, \"Performance\".", "",
+             "mean, and why the figures are what they are: docs/bench-guide.md.", "",
              f"- date: {ss.get('date', 'not recorded')}",
              f"- commit: {ss.get('commit', 'not recorded')}",
              f"- machine: {ss.get('machine') or m.get('platform', 'not recorded')}; "

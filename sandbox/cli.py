@@ -219,8 +219,8 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="an override added to every run (such as time.end=0.2)")
 
-    vf = sub.add_parser("verify", help="run the measurements behind the README's measured "
-                                       "tables and write them as a page")
+    vf = sub.add_parser("verify", help="run the measurements behind the measured tables of "
+                                       "docs/ and write them as a page")
     vf.add_argument("--write", metavar="PATH",
                     help="write the page there (such as docs/verification.md; default: print "
                          "it), and its records beside it (.json): the entries not run keep "
@@ -234,6 +234,9 @@ def _parser() -> argparse.ArgumentParser:
     vf.add_argument("--out", metavar="DIR",
                     help="keep each run's outputs in DIR/NAME (default: a temporary folder)")
     vf.add_argument("--arch", default="cpu", help="Taichi backend (default: cpu)")
+    vf.add_argument("--page-only", action="store_true",
+                    help="with --write PAGE: write PAGE again from its records (PAGE's .json), "
+                         "running nothing")
 
     from sandbox.lesson import add_flags
     ls = sub.add_parser("lesson", help="a guided lesson: goal, predict, run, observe, explain, "
@@ -598,6 +601,18 @@ def cmd_verify(args) -> int:
         for e in verify.ENTRIES:
             print(f"{e.name:<26} {'quick ' if e.quick else '      '}{e.command}\n"
                   f"{'':<33}{', '.join(c.metric for c in e.checks)}; {e.test} ({e.tier})")
+        return EXIT_OK
+    if args.page_only:
+        if not args.write:
+            print("--page-only: expected --write PAGE (the page to write again from its "
+                  "records), found none", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        try:
+            verify.rewrite_page(Path(args.write))
+        except ValueError as err:
+            print(err, file=sys.stderr)
+            return EXIT_BAD_INPUT
+        print(f"-> {args.write}")
         return EXIT_OK
     _, problem = verify.select(args.only, args.quick)
     if problem:

@@ -1,4 +1,4 @@
-"""`sandbox verify`: the measurements behind the README's measured tables, run again and written
+"""`sandbox verify`: the measurements behind the measured tables of docs/, run again and written
 as one page (`sandbox verify --write docs/verification.md`).
 
 ENTRIES is the one registry of them. Each entry is a scene and the `--set`s a user types, the
@@ -97,7 +97,7 @@ class Check:
 @dataclass(frozen=True)
 class Entry:
     name: str
-    table: str             # the README section whose figures these are
+    table: str             # the docs/ section whose figures these are
     scene: str
     sets: tuple[str, ...]
     checks: tuple[Check, ...]
@@ -140,7 +140,7 @@ _S = "tests/test_scenes.py::"
 _P = "tests/test_seepage.py::"
 _I = "tests/test_interaction.py::"
 _RIGID = ("the rigid-body solution of physics.md section 7 (E2_rel: alpha's mean square velocity "
-          "error over |w0|^2, the square of the README's E / |w0|)")
+          "error over |w0|^2, the square of docs/schemes.md's E / |w0|)")
 
 
 def _drag(scheme: str, tolerance: float, quick: bool = False) -> Entry:
@@ -913,3 +913,17 @@ def verify(quick: bool = False, only: list[str] | None = None, write: Path | Non
         atomic.write_text(store_path(write), json.dumps(store, indent=1) + "\n")
         atomic.write_text(write, text)
     return records, text
+
+
+def rewrite_page(write: Path) -> str:
+    """The page again from the records beside it (PAGE with .json), nothing run: after a change
+    of the registry's texts, the figures stay as measured. ValueError (one line) when there are
+    no records to read."""
+    from sandbox import atomic
+    store = load_store(write)
+    if not isinstance(store, dict) or not {"records", "sessions"} <= set(store):
+        raise ValueError(f"{store_path(write)}: expected the records of a `sandbox verify "
+                         f"--write {write}` run, found none that can be read")
+    text = page(store, f"sandbox verify --write {write}")
+    atomic.write_text(write, text)
+    return text

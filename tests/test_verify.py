@@ -179,6 +179,25 @@ def test_verify_writes_the_page_of_one_entry(tmp_path):
     assert not part_files(tmp_path / "docs")
 
 
+def test_page_only_writes_the_page_again_from_its_records(tmp_path):
+    """`--page-only`: the page from the records beside it, nothing run (the shipped records give
+    the shipped page's rows); without records, one line and exit 2."""
+    page = tmp_path / "v.md"
+    (tmp_path / "v.json").write_text((REPO / "docs" / "verification.json").read_text())
+    page.write_text("stale\n")
+    text = verify.rewrite_page(page)
+    assert page.read_text() == text and text.startswith("# Verification")
+    assert f"sandbox verify --write {page}" in text
+    store = json.loads((tmp_path / "v.json").read_text())
+    shipped = (REPO / "docs" / "verification.md").read_text().splitlines()
+    rows = [line for line in text.splitlines() if line.startswith("| free_fall |")]
+    assert rows and rows[0] in shipped and "free_fall" in store["records"]
+    res = sandbox(tmp_path, "verify", "--page-only", "--write", "none.md")
+    line, = assert_bad_input(res)
+    assert line.startswith(str(tmp_path / "none.json")) or line.startswith("none.json")
+    assert_no_taichi(res)
+
+
 def test_figures_are_the_stores_last_measurement():
     """A check's figure is the store's value for the entry's own command (nan for none, or for a
     record of another command), and a measured figure is its own reference."""
