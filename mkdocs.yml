@@ -27,7 +27,7 @@ nav:
   - Guide:
       - Running scenes and the scenario file: scenarios.md
       - "Drag between phases: the schemes": schemes.md
-      - Seepage: seepage.md
+      - Seepage: seepage-guide.md
       - Pressure metrics: pressure-metrics.md
       - Anti-locking: anti-locking.md
       - Rendering, snapshots and comparing: rendering.md

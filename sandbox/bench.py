@@ -402,7 +402,7 @@ def play_first_frame() -> dict:
 
 # --- drawing a frame ---------------------------------------------------------------------------
 # dam_break's frames as shipped, and at 12,800 particles in a 768 x 384 frame (docs/rendering.md,
-# "Rendering"): the extra --sets, the frame size (None: the scene's) and the end time (full,
+# its frame times): the extra --sets, the frame size (None: the scene's) and the end time (full,
 # quick); a snapshot at every output interval, as `sandbox run --video` draws one
 RENDER_ROWS = (("dam_break as shipped", "shipped", (), None, (0.6, 0.1)),
                ("dam_break at 12,800 particles", 12_800, ("domain.cells=[160,100]",),
