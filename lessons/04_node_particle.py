@@ -112,7 +112,7 @@ class NodeParticle(Lesson):
         goes only to the nodes where both phases are present, particle-based SVF is as
         accurate as the node-based one and converges at second order too. Spread over all of
         a particle's nodes instead, the shares at nodes the other phase does not reach were
-        lost, an O(h) layer (README, Drag between phases).
+        lost, an O(h) layer (docs/schemes.md).
     """
 
     def run(self, ctx):

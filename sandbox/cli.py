@@ -80,7 +80,7 @@ def _render_flags(p, auto_range: bool, what: str) -> None:
                    metavar="LO,HI", dest="color_range",
                    help="colour scale of --color-by" + (" (or auto: over the snapshots)"
                                                         if auto_range else "")
-                        + " (default: fixed from the scene, see README)")
+                        + " (default: fixed from the scene, see docs/rendering.md)")
     _phases_flag(p)
 
 

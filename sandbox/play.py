@@ -217,7 +217,7 @@ class Controller:
         """One key press, named as ti.GUI names it: 1 ... 6 the scheme (SCHEMES in order),
         a anti-locking on / off, m its method, k the volume constraint, Up / Down mu by a
         quarter decade, c the colour mode, space pause, n one step, r reset, s screenshot,
-        v video start / stop, Escape or q quit (Ctrl-C in the window too). The README's table
+        v video start / stop, Escape or q quit (Ctrl-C in the window too). docs/window.md's table
         says the same."""
         if key in ("Control_L", "Control_R", "Shift_L", "Shift_R", "Alt_L", "Alt_R"):
             return

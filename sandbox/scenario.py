@@ -518,7 +518,7 @@ _MATERIAL_COMMON = {
     "viscosity": (_NONNEG, 0.0),
 }
 _MATERIAL_EXTRA = {
-    # on by default: a fluid holds no tension (README, "Partly filled pores")
+    # on by default: a fluid holds no tension (docs/seepage-guide.md, "Partly filled pores")
     "fluid": {"tension_cutoff": (_Bool(), True)},
     "elastic": {"shear_modulus": (_NONNEG, REQUIRED)},
     # hyperelastic (engine/materials.py): lambda = K - 2G/3, a solid, so G > 0

@@ -7,8 +7,8 @@
 # slow enough that the pore water's inertia (drag relaxation time rho_w (k / gamma_w) / n = 0.005)
 # does not show: with k / gamma_w = 0.01 it did, and the drainage lagged the series by 30%.
 # No gravity: the pore pressure is the excess pressure. Two choices this scene needs (measured,
-# see the README): GIMP shape functions, because with linear hats the skeleton's top rows cross
-# a cell near T_v = 0.5 and the pore pressure jumps there (error 0.33 at T_v = 0.5 against 0.025
+# see docs/seepage-guide.md): GIMP shape functions, because with linear hats the skeleton's top
+# rows cross a cell near T_v = 0.5 and the pore pressure jumps there (error 0.33 at T_v = 0.5 against 0.025
 # with p0 = 0.5, which settles less than a cell); and pore_pressure_smoothing, without which
 # rows of water crossing cells scatter the pressure and the run goes unstable late.
 name: consolidation

@@ -3,7 +3,7 @@
 # sections 4 to 6). Metrics: drainage_rate beside darcy_rate, k (h + L) / L, once the water
 # runs out of the stone (observer darcy), and the largest saturation; pressure_field_error
 # (observers darcy and filter): the water's pressure against the 1-D seepage solution, and
-# pressure_scatter.water its noise about 2 x 2-cell blocks (issue 15; README, Pressure metrics).
+# pressure_scatter.water its noise about 2 x 2-cell blocks (issue 15; docs/pressure-metrics.md).
 name: filter_stone
 description: Water seeps into a dry porous stone and drains through it at Darcy's rate.
 domain: {size: [1.0, 1.0], cells: [32, 32]}
@@ -20,7 +20,7 @@ phases:
   - name: water
     # 4 x 4 particles a cell (the stone keeps numerics' 2 x 2): water entering the stone spreads
     # by 1/n, and at 2 x 2 it stood 0.8 a cell and direction there, too few to resolve its flow
-    # (the tension cut-off then banked expansion in full pores; README, "Partly filled pores")
+    # (the tension cut-off then banked expansion in full pores; docs/seepage-guide.md, "Partly filled pores")
     particles_per_cell: 4
     material: {model: fluid, density: 1.0, bulk_modulus: 676.0, viscosity: 0.0}
     bodies: [{shape: box, min: [0.0, 0.25], max: [1.0, 0.75]}]

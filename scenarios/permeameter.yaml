@@ -20,7 +20,7 @@ phases:
   - name: water
     # 4 x 4 particles a cell (the stone keeps numerics' 2 x 2): water entering the stone spreads
     # by 1/n, and at 2 x 2 it stood 0.8 a cell and direction there, too few to resolve its flow
-    # (the tension cut-off then banked expansion in full pores; README, "Partly filled pores")
+    # (the tension cut-off then banked expansion in full pores; docs/seepage-guide.md, "Partly filled pores")
     particles_per_cell: 4
     material: {model: fluid, density: 1.0, bulk_modulus: 676.0, viscosity: 0.0}
     bodies: [{shape: box, min: [0.0, 0.0], max: [0.5, 0.75]}]

@@ -211,14 +211,15 @@ def test_jbar_halves_the_pressure_noise_of_a_regular_column():
 @pytest.mark.verification
 def test_cell_average_leaves_a_regular_columns_noise():
     """One pressure per cell cannot follow one that varies within it (about rho g h / 4): the
-    cell average leaves a regular linear column's particle noise as off (README)."""
+    cell average leaves a regular linear column's particle noise as off (docs/anti-locking.md)."""
     on = checked("hydrostatic_column_cell")["pressure_noise"]
     assert on > 0.75 * entry("hydrostatic_column").check("pressure_noise").figure
 
 
 def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
     """The issue asks for half; with the stabilisation the fluid needs (its own share 0.3) the
-    cut is to 0.65 of off here (README: the price of settling), so this checks a clear cut."""
+    cut is to 0.65 of off here (docs/anti-locking.md: the price of settling), so this checks a
+    clear cut."""
     off = checked("hydrostatic_quadratic")
     on = checked("hydrostatic_quadratic_cell")
     assert on["pressure_noise"] <= 0.75 * off["pressure_noise"]
@@ -233,7 +234,7 @@ def test_jbar_cuts_the_pressure_noise_on_quadratic_splines():
 def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
     """What the cell average does not reach there (above, 0.65 of off), the stored smoothing
     does: measured 0.0703 against 0.2166 off (0.32; cell 0.1412), the pressure error 0.0420
-    against 0.0443 (README, "Anti-locking"; issue 18, item 5)."""
+    against 0.0443 (docs/anti-locking.md; issue 18, item 5)."""
     off = checked("hydrostatic_quadratic")
     on = checked("hydrostatic_quadratic_smooth")
     assert on["pressure_noise"] <= 0.5 * off["pressure_noise"]
@@ -253,7 +254,7 @@ def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
     "from every moving particle: the unbalanced wall nodes drive the roll (+0.63 m/s^2 upward "
     "at the wall nodes against +0.07 off) and the speed gate, lam ~ |v|, destroys the pattern "
     "as fast as the motion rebuilds it. A slower gate trades the noise for speed without "
-    "settling (README, Anti-locking); issue 18, item 5"))
+    "settling (docs/anti-locking.md); issue 18, item 5"))
 def test_smooth_jittered_column_on_quadratic_splines_settles():
     m = _metrics("hydrostatic_column", "numerics.shape=quadratic", "numerics.seed_jitter=0.2",
                  "time.end=6", *_on("smooth"))
@@ -292,7 +293,7 @@ def test_quadratic_columns_pressure_noise_is_held_by_the_nodes_balance():
     only the part in the null space of the nodal force operator, 0.040, could go without
     changing a node's force; the rest (0.207) holds the nodes, above all those at the sides,
     where the support cut off by the side makes a hydrostatic field push them (issue 18, item
-    5; README, Anti-locking). On linear hats there is no such pattern to hold: the smoothed
+    5; docs/anti-locking.md). On linear hats there is no such pattern to hold: the smoothed
     regular column's noise, 0.0044, is the least that balances its nodes (counted the same way,
     over the nodes with a tenth of a full node's mass or more)."""
     scn = load_scenario("hydrostatic_column", ["numerics.shape=quadratic"])
@@ -326,7 +327,7 @@ def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
 @pytest.mark.verification
 @pytest.mark.parametrize("method", METHODS)
 def test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little(method):
-    """They lower the scatter and cure none of it (README, Pressure metrics)."""
+    """They lower the scatter and cure none of it (docs/pressure-metrics.md)."""
     off = entry("dam_break").check("pressure_scatter.water").figure   # its test: test_scenes
     on = checked(f"dam_break_{method}")["pressure_scatter.water"]
     assert 0.5 * off < on < off
@@ -371,7 +372,8 @@ def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
 def test_smooth_jittered_column_sinks_a_little_the_price_of_the_smoothing():
     """The stored smoothing changes a particle's volume without moving it: under gravity a
     jittered column creeps. Measured at t = 6: top 0.962 of the domain's unit height against
-    0.986 off (README); a regular column keeps its top exactly (0.9795 either way)."""
+    0.986 off (docs/pressure-metrics.md); a regular column keeps its top exactly (0.9795 either
+    way)."""
     def top(*sets):
         sim = Simulation(load_scenario("hydrostatic_column", ["numerics.seed_jitter=0.2",
                                                               "time.end=6", *sets]))
@@ -404,7 +406,7 @@ def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
 @pytest.mark.parametrize("method", ("off",) + METHODS)
 def test_filter_stone_with_jittered_particles(method):
     """Jitter 0.3 slows the drainage below the regular stone's, with anti-locking or without,
-    and the front stays even (README, Anti-locking; entries filter_stone_jitter*)."""
+    and the front stays even (docs/anti-locking.md; entries filter_stone_jitter*)."""
     m = checked("filter_stone_jitter" + ("" if method == "off" else f"_{method}"))
     regular = entry("filter_stone").check("drainage_rate/darcy_rate").figure
     assert m["drainage_rate"] / m["darcy_rate"] < regular
@@ -431,7 +433,7 @@ def test_anti_locking_lowers_the_earth_dams_scatter(method):
 def test_filter_stone_pressure_on_a_finer_grid(method):
     """64 x 64: the scatter and the field error fall with the grid off and with the cell
     average; smooth's field error is about its 32 x 32 one's (the stone's water particles
-    stand 0.8 a cell, README, Pressure metrics). Entries filter_stone_fine*."""
+    stand 0.8 a cell, docs/pressure-metrics.md). Entries filter_stone_fine*."""
     m = checked("filter_stone_fine" + ("" if method == "off" else f"_{method}"))
     coarse = entry("filter_stone" + ("" if method == "off" else f"_{method}"))
     assert m["pressure_field_error"] < 1.1 * coarse.check("pressure_field_error").figure

@@ -281,12 +281,12 @@ def test_volume_constraint_is_an_exchange_that_keeps_the_momentum():
 # Bounds on E2_rel of alpha (E2 over |w0|^2) at h = 1/16, d_p = h/2 (the CI-sized resolution);
 # measured with `sandbox run drag_relaxation --set domain.cells=[32,16] --set
 # interaction.scheme=S`: bangbang_node 2.3e-2, bangbang_particle 3.6e-3, svf_node 1.8e-4,
-# svf_particle 1.8e-4, svf_capped 1.4e-3 (README).
+# svf_particle 1.8e-4, svf_capped 1.4e-3 (docs/schemes.md).
 E2_REL_BOUND = {"bangbang_node": 5e-2, "bangbang_particle": 2e-2, "svf_node": 1e-3,
                 "svf_particle": 4e-4, "svf_capped": 3e-3}
 # svf_capped clamps the cell-wise linear reconstruction, which overshoots wherever the two
 # lattices have slid apart, inside the bodies too: its error is 8 times particle SVF's (E2)
-# and does not fall with h (README); the floor is half its measured E2_rel
+# and does not fall with h (docs/schemes.md); the floor is half its measured E2_rel
 E2_REL_FLOOR = {"svf_capped": 7e-4}
 
 

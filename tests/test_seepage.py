@@ -56,8 +56,8 @@ def test_naive_model_overfills_the_stone():
 
 
 # -------------------------------------------------------------------------- Darcy's law
-# measured (README; the tension cut-off on, the water at 4 x 4): darcy_ratio 1.017 (svf_node)
-# and 1.002 (bangbang_node) at 16 x 32, max_saturation 1.024 and 1.028
+# measured (docs/seepage-guide.md; the tension cut-off on, the water at 4 x 4): darcy_ratio 1.017
+# (svf_node) and 1.002 (bangbang_node) at 16 x 32, max_saturation 1.024 and 1.028
 
 
 def elastic_strain(name: str = "permeameter", fluid: str = "water") -> float:
@@ -145,7 +145,7 @@ def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
                                          ("fine", "cell"), ("fine", "smooth")])
 def test_permeameter_pressure_field_with_anti_locking(grid, method):
     """The cell average lowers the seepage field's pressure error a little; the stored
-    smoothing takes it below issue 15's 0.1 at both grids (README, Pressure metrics): each
+    smoothing takes it below issue 15's 0.1 at both grids (docs/pressure-metrics.md): each
     figure the registry's (permeameter[_fine]_cell, _smooth), against the figure without
     anti-locking (permeameter[_fine], whose own tests guard it). With the pore water at 4 x 4
     off is already near the field (0.134 and 0.113), so smooth's share of it is about half
@@ -355,9 +355,9 @@ def test_consolidation_other_porosity_and_permeability():
 
 @pytest.mark.verification      # 27 s; the fast tier keeps test_consolidation_follows_terzaghi
 def test_consolidation_without_smoothing_is_worse():
-    """What the pressure smoothing buys (measured, README): stop the run at T_v = 0.2, where the
-    run without it is still stable, and compare the pressure's scatter within the cell rows
-    (what the smoothing cures) with the scene as shipped: 0.0146 against 0.0065 of p0. (The rows'
+    """What the pressure smoothing buys (measured, docs/seepage-guide.md): stop the run at T_v =
+    0.2, where the run without it is still stable, and compare the pressure's scatter within the
+    cell rows (what the smoothing cures) with the scene as shipped: 0.0146 against 0.0065 of p0. (The rows'
     mean error is no measure of it: both runs drain a little faster than the series now that
     the wall nodes' drag is right, 0.025 without and 0.037 with, so the row means say little
     about the noise.)"""

@@ -121,7 +121,7 @@ def check_rain_slope(wet: dict, dry: dict, slide_min: float, slide_ratio: float,
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
     scene is. With the tension cut-off (the default since issue 15) the face moved 0.0496
-    (README, "Partly filled pores", measured before the default changed). Without it,
+    (docs/seepage-guide.md, "Partly filled pores", measured before the default changed). Without it,
     measured: the water soaks to half the plateau's depth at t = 4.0 and to 0.9 at
     7.0; the face moves 0.064 with rain and 2.8e-8 without (without the geostatic start, on
     the same engine: 4.1, 6.8, 0.065 and 8.2e-4).

@@ -1,7 +1,7 @@
 """Pores that fill without tension (issue 15, item 4): a fluid's pressure stops at zero where its
-measure reads expansion (material key tension_cutoff, on by default: README), and the relative
-permeability of partly filled pores (interaction.relative_permeability; engine/docs/seepage.md,
-"Partly filled pores")."""
+measure reads expansion (material key tension_cutoff, on by default: docs/seepage-guide.md), and
+the relative permeability of partly filled pores (interaction.relative_permeability;
+engine/docs/seepage.md, "Partly filled pores")."""
 import math
 
 import numpy as np
