@@ -357,10 +357,10 @@ def test_consolidation_other_porosity_and_permeability():
 def test_consolidation_without_smoothing_is_worse():
     """What the pressure smoothing buys (measured, docs/seepage-guide.md): stop the run at T_v =
     0.2, where the run without it is still stable, and compare the pressure's scatter within the
-    cell rows (what the smoothing cures) with the scene as shipped: 0.0146 against 0.0065 of p0. (The rows'
-    mean error is no measure of it: both runs drain a little faster than the series now that
-    the wall nodes' drag is right, 0.025 without and 0.037 with, so the row means say little
-    about the noise.)"""
+    cell rows (what the smoothing cures) with the scene as shipped: 0.0146 against 0.0065 of p0.
+    (The rows' mean error is no measure of it: both runs drain a little faster than the series
+    now that the wall nodes' drag is right, 0.025 without and 0.037 with, so the row means say
+    little about the noise.)"""
     end = ["time.end=1.05"]
     shipped = _metrics("consolidation", *end)
     rough = _metrics("consolidation", *end, "interaction.pore_pressure_smoothing=false")
