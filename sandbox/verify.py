@@ -20,6 +20,8 @@ PAGE` the runs' records are merged into PAGE's store (PAGE with .json): a partia
 `--quick`) replaces its entries' records and keeps the others, so the page, rendered from the
 whole store against the registry as it stands, always has every entry's rows and names the run
 that measured each. Both files are written through a temporary file and moved into place.
+`--page-only --write PAGE` (`rewrite_page`) writes the page again from its store, running
+nothing.
 """
 from __future__ import annotations
 
