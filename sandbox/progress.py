@@ -101,8 +101,9 @@ class Progress:
             # transient: it is cleared when the run ends
             console = Console(file=self.stream, force_terminal=True)
             self._rich = RichProgress(
-                TextColumn("{task.description}"), BarColumn(bar_width=WIDTH),
-                TextColumn("t {task.fields[t]}   {task.fields[rate]}   {task.fields[eta]}"),
+                TextColumn("{task.description}", markup=False), BarColumn(bar_width=WIDTH),
+                TextColumn("t {task.fields[t]}   {task.fields[rate]}   {task.fields[eta]}",
+                           markup=False),
                 console=console, auto_refresh=False, transient=True,
                 redirect_stdout=False, redirect_stderr=False)
             self._rich.start()

@@ -307,7 +307,8 @@ def test_progress_bar_on_a_terminal_one_line_off_it(monkeypatch):
     for tty in (True, False):
         out = io.StringIO()
         clock[0] = 0.0
-        p = Progress(stream=out, tty=tty, delay=3.0)
+        # a compare variant's label has brackets: shown as they are, not read as markup
+        p = Progress(stream=out, tty=tty, delay=3.0, label="demo [v=1]" if tty else None)
         for k in range(100):
             clock[0] = 0.1 * k
             Sim.time, Sim.steps = 0.02 * k, 10 * k
@@ -315,7 +316,7 @@ def test_progress_bar_on_a_terminal_one_line_off_it(monkeypatch):
         p.close()
         text = out.getvalue()
         if tty:          # rich's bar, redrawn in place, and erased at the end
-            assert text.count("\r") > 5 and "demo " in text and "\u2501" in text
+            assert text.count("\r") > 5 and "demo [v=1] " in text and "\u2501" in text
             assert "steps/s" in text and "left" in text and text.endswith("\x1b[2K")
         else:
             assert text.count("\n") == 1 and text.startswith("demo: t = ")
