@@ -43,6 +43,7 @@ def check_earth_dam(wet: dict, dry: dict, toe_min: float, toe_ratio: float,
     assert dry["front_position"] == 0.0 and dry["toe_displacement"] < dry_toe, dry
 
 
+@pytest.mark.verification     # 40 s of CPU; the fast tier keeps the start of it, below
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
     """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. It passes with
     the tension cut-off on by default (issue 15); the figures here were measured before.
@@ -58,6 +59,19 @@ def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
     wet = run_metrics("earth_dam", [cells])
     dry = run_metrics("earth_dam", [cells, DRY])
     check_earth_dam(wet, dry, toe_min=0.0044, toe_ratio=44.0, crest_ratio=215.0, dry_toe=8.6e-9)
+
+
+def test_earth_dam_starts_to_seep_along_its_base():
+    """The fast tier's guard of the ci-sized run above (which goes to t = 14, wet and dry):
+    the same 48 x 16 cells to t = 2, where the front has crossed a quarter, half and three
+    quarters of the base in order (measured at t = 0.3, 1.0 and 1.5; at 0.958 of the base by
+    t = 2). The dry embankment at rest is test_a_geostatic_start_leaves_the_dry_embankment_at_
+    rest's."""
+    wet = run_metrics("earth_dam", ["domain.cells=[48,16]", "time.end=2.0"])
+    times = [wet["front_time.25"], wet["front_time.50"], wet["front_time.75"]]
+    assert all(math.isfinite(t) for t in times), wet
+    assert times == sorted(times) and times[0] > 0.0, wet
+    assert wet["front_position"] > 0.75, wet
 
 
 @pytest.mark.verification
@@ -118,6 +132,7 @@ def check_rain_slope(wet: dict, dry: dict, slide_min: float, slide_ratio: float,
     assert dry["infiltration_depth"] == 0.0 and dry["slide_displacement"] < dry_slide, dry
 
 
+@pytest.mark.verification     # 36 s of CPU; the fast tier keeps the start of it, below
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
     scene is. With the tension cut-off (the default since issue 15) the face moved 0.0496
@@ -132,6 +147,16 @@ def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     wet = run_metrics("rain_slope", cells)
     dry = run_metrics("rain_slope", [*cells, *NO_RAIN])
     check_rain_slope(wet, dry, slide_min=0.032, slide_ratio=318.0, dry_slide=5.7e-8)
+
+
+def test_rain_starts_to_soak_into_the_slope():
+    """The fast tier's guard of the ci-sized run above (to t = 10, with rain and without): the
+    same 48 x 20 cells to t = 2.5, where the rain has wetted 0.258 of the plateau's depth
+    (measured; half of it at t = 3.7 and 0.77 at t = 5): it soaks in, neither not at all nor
+    at once. The bounds are half and twice the measured fraction."""
+    wet = run_metrics("rain_slope", ["domain.cells=[48,20]", "time.end=2.5"])
+    assert 0.129 < wet["infiltration_fraction"] < 0.517, wet
+    assert not math.isfinite(wet["infiltration_time.50"]), wet    # not yet half-way
 
 
 @pytest.mark.verification
