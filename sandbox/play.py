@@ -7,7 +7,7 @@ is paused) and returns the RGB frame: a heads-up band (state, frames per second,
 constraint, the colour mode, the scene's metric live, the last message or the keys) above the
 Renderer's picture of the particles (which carries the scene's name, the time and step, scheme,
 anti_locking and mu). A switch never restarts the scene; only reset does, at t = 0 with the
-switches as they stand.
+switches as they stand, in place (Simulation.reset: the same fields, nothing compiled again).
 
 The window is Taichi's ti.GUI (X11; GGUI would need Vulkan): `run_window` shows the frames,
 hands the key presses to the Controller and the slider's value to `set_slider("mu", ...)`.
@@ -144,21 +144,19 @@ class Controller:
         self._build()
 
     # ---------------------------------------------------------------------------- the scene
-    def _build(self) -> None:
+    def _build(self, sim=None) -> None:
+        """The play state at t = 0 around `sim` (a Simulation just reset), or a new one."""
         from sandbox import snapshots
         from sandbox.engine import Simulation
         from sandbox.observe import make_observers
-        # the scene before (a reset) let go first: nothing of it alive, the new one starts a
-        # fresh Taichi program whose kernels the cache already holds, and its fields are freed
-        # (runtime.ensure_for)
-        self.sim = self.observers = self._renderer = None
-        self.sim = sim = Simulation(self.scenario, arch=self.arch)
+        if sim is None:
+            self.sim = sim = Simulation(self.scenario, arch=self.arch)
+            self.static = snapshots.scene_meta(sim, render={"color_by": self.color_by,
+                                                            "size": list(self.size)})
+            self._renderer = None
         for name, value in self.user.items():
             sim.set_setting(name, value)
         self.multiphase = sim.multiphase
-        self.static = snapshots.scene_meta(sim, render={"color_by": self.color_by,
-                                                        "size": list(self.size)})
-        self._renderer = None
         self.observers = make_observers(sim)
         self._observe()
         self.paused = False
@@ -315,7 +313,10 @@ class Controller:
                  f"({self.sim.last_dt.limit})")
 
     def reset(self) -> None:
-        self._build()
+        """Back to t = 0 with the switches as they stand, in place: the same Simulation's
+        fields written again (Simulation.reset), nothing compiled, nothing allocated."""
+        self.sim.reset()
+        self._build(self.sim)
         self.say("reset: t = 0" + (", switches kept" if self.user else ""))
 
     # ---------------------------------------------------------------------------- files

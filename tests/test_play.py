@@ -229,7 +229,7 @@ def test_reset_returns_to_t0_keeping_the_switches(pair):
     old = pair.sim
     pair.handle_key("r")
     sim = pair.sim
-    assert sim is not old and sim.time == 0.0 and sim.steps == 0
+    assert sim is old and sim.time == 0.0 and sim.steps == 0      # reset in place
     assert sim.scheme == "bangbang_node"
     assert not pair.paused
     pair.frame()
@@ -414,40 +414,54 @@ def test_time_to_first_frame_under_xvfb(tmp_path, monkeypatch, xvfb):
 
 
 
-RESETS = """
-import json, sys
-from sandbox.play import Controller
-from sandbox.scenario import scenario_from_dict
-
-def rss_mb():
+def _rss_mb() -> float:
     with open("/proc/self/status") as f:
         return next(int(ln.split()[1]) / 1024 for ln in f if ln.startswith("VmRSS"))
 
-ctrl = Controller(scenario_from_dict(json.loads(sys.argv[1])), out_dir=sys.argv[2])
-ctrl.set_scheme("bangbang_node")
-ctrl.frame()
-ctrl.reset()                            # the first reset may still load the cached kernels
-ctrl.frame()
-gen, start = ctrl.sim.generation, rss_mb()
-for _ in range(10):
-    ctrl.reset()
-    ctrl.frame()
-print(json.dumps({"fresh": ctrl.sim.generation - gen, "grew_mb": rss_mb() - start,
-                  "scheme": ctrl.sim.scheme}))
-"""
-
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
-def test_resets_free_the_scene_before(tmp_path):
-    """A reset lets the scene before go, so each new one starts a fresh Taichi program and the
-    old fields are freed: over 10 resets the process does not grow (before, it grew 13 to 20
-    MB a reset on filter_stone, never freed). The switches stay. In a process of its own, where
-    no other test's scene is alive."""
-    import json
-    res = subprocess.run([sys.executable, "-c", RESETS, json.dumps(PAIR), str(tmp_path)],
-                         env=_env(), capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0, res.stderr[-2000:]
-    out = json.loads(res.stdout.strip().splitlines()[-1])
-    assert out["fresh"] == 10                       # a fresh program each time
-    assert out["scheme"] == "bangbang_node"
-    assert out["grew_mb"] < 30.0, out
+def test_fifty_resets_in_place_compile_nothing_and_keep_memory_flat(pair, monkeypatch):
+    """A reset puts the scene back in place (Simulation.reset): the same Simulation in the same
+    Taichi program, no kernel materialised (compiled or loaded from the cache) after the first
+    reset's zeroing kernel, the next frame as quick as any other, and the process does not
+    grow over 50 resets (before: a new Simulation each time, 1 s to reset and 1.6 to 1.8 s
+    more to the next frame on filter_stone, growing 13 to 20 MB a reset). After a reset the
+    scene runs as it ran the first time."""
+    from taichi.lang import kernel_impl
+    running(pair)
+    pair.set_scheme("bangbang_node")
+    sim, gen = pair.sim, pair.sim.generation
+    pair.reset()                         # the first reset compiles its zeroing kernel
+    first = [pair.frame() is not None and sim.particles("alpha", fields=("x", "v"))
+             for _ in range(3)]
+    made = []
+    materialize = kernel_impl.Kernel.materialize
+
+    def counting(self, key=None, args=None, arg_features=None):
+        if key is None or key not in self.compiled_kernels:
+            made.append(self.func.__name__)
+        return materialize(self, key, args, arg_features)
+
+    monkeypatch.setattr(kernel_impl.Kernel, "materialize", counting)
+    plain = []
+    for _ in range(5):
+        t = time.perf_counter()
+        pair.frame()
+        plain.append(time.perf_counter() - t)
+    start, waits = _rss_mb(), []
+    for _ in range(50):
+        t = time.perf_counter()
+        pair.reset()
+        pair.frame()
+        waits.append(time.perf_counter() - t)
+    grew = _rss_mb() - start
+    assert pair.sim is sim and sim.generation == gen and sim.scheme == "bangbang_node"
+    assert made == []
+    assert sorted(waits)[25] < 5 * sorted(plain)[2] + 0.05, (waits, plain)
+    assert grew < 8.0, grew
+    pair.reset()
+    again = [pair.frame() is not None and sim.particles("alpha", fields=("x", "v"))
+             for _ in range(3)]
+    for a, b in zip(first, again):
+        for k in ("x", "v"):
+            np.testing.assert_allclose(b[k], a[k], rtol=1e-9, atol=1e-12)

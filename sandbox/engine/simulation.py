@@ -286,6 +286,12 @@ class Simulation:
 
         self._phase_fields = (tuple(getattr(self, name) for name in PHASE_REALS),
                               tuple(getattr(self, name) for name in PHASE_INTS))
+        self._seeds = seeds             # kept for reset(): the scene's particles as seeded
+        self._start()
+
+    def _start(self) -> None:
+        """The state at t = 0 written into the fields (at build, and again by reset())."""
+        scn, h, seeds = self.scenario, self.h, self._seeds
         self._load(seeds)
         inter = scn.interaction
         self.scheme = inter.scheme if self.multiphase else "none"
@@ -319,6 +325,45 @@ class Simulation:
         self.settled: dict | None = None
         if scn.initial.geostatic is not None:
             self.settled = self.settle(scn.initial.geostatic)
+
+    def reset(self) -> None:
+        """Back to t = 0 as built, in place: the same fields, every one zeroed (one kernel,
+        compiled on the first reset) and written again as at build, and the settings back to
+        the scenario's; no field is allocated and no step kernel compiled again, so a reset
+        costs what loading the scene costs and the process does not grow. A geostatic start
+        settles again. The kernels compiled so far stay listed (compiled_effects) and the
+        time-step limits registered stay registered."""
+        self._check_alive()
+        if not hasattr(self, "_reset_fields"):
+            # every field of the scene, grouped by shape: one loop per shape zeroes them all
+            from taichi.lang.field import Field
+            found, groups = [], {}
+            for value in vars(self).values():
+                for f in (value if isinstance(value, list) else [value]):
+                    if isinstance(f, Field) and all(f is not g for g in found):
+                        found.append(f)
+                        groups.setdefault(tuple(f.shape), []).append(f)
+            self._reset_fields = tuple((shape, tuple(fs)) for shape, fs in groups.items())
+        self._zero_fields()
+        compiled = self.schemes_compiled, self.anti_locking_compiled
+        limits = self.dt_limits
+        for name in ("_load_full", "_cfl_before"):
+            self.__dict__.pop(name, None)
+        self._start()
+        self.schemes_compiled |= compiled[0]
+        self.anti_locking_compiled |= compiled[1]
+        self.dt_limits = limits
+
+    @ti.kernel
+    def _zero_fields(self):
+        for shape, fields in ti.static(self._reset_fields):
+            if ti.static(len(shape) == 0):
+                for f in ti.static(fields):
+                    f[None] = ti.zero(f[None])
+            else:
+                for I in ti.grouped(ti.ndrange(*shape)):
+                    for f in ti.static(fields):
+                        f[I] = ti.zero(f[I])
 
     # ------------------------------------------------------------------------------------
     def settle(self, geo) -> dict:
