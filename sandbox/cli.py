@@ -637,6 +637,14 @@ def cmd_lesson(args) -> int:
             return EXIT_BAD_INPUT
     if args.number != "all":
         return lesson.start(lesson.load_lesson(args.number), args)
+    if args.notebook:
+        if args.write:
+            print("--notebook: writes notebooks and runs nothing, so no --write",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+        from sandbox.lesson_notebook import write_notebooks
+        chosen = [lesson.load_lesson(n) for n in (args.only or files)]
+        return write_notebooks(chosen, Path(args.notebook), args.quick, args.arch, args.out)
     write = Path(args.write) if args.write else None
     from sandbox.atomic import make_out_dir
     problem = _write_problem(write) or (make_out_dir(Path(args.out)) if args.out else None)

@@ -285,11 +285,13 @@ class Context:
     scenes, save frames and draw plots, each output recorded in `files`."""
 
     def __init__(self, lesson: Lesson, out: Path, quick: bool, arch: str = "cpu",
-                 say=print, progress: bool = True):
+                 say=print, progress: bool = True, bar=None):
         self.lesson, self.out, self.quick, self.arch = lesson, out, quick, arch
         self.say = say
-        # a bar where a person watches; in a log the lesson's own lines say what ran
-        self.show_progress = bool(progress and sys.stderr.isatty())
+        # a bar where a person watches; in a log the lesson's own lines say what ran.
+        # `bar(label)`, if given, makes each run's bar (a notebook's: sandbox.notebook)
+        self.bar = bar
+        self.show_progress = bool(progress and (bar is not None or sys.stderr.isatty()))
         self.files: list[Path] = []
         self.videos: list[Path] = []
         self.plots: list[Path] = []
@@ -302,6 +304,8 @@ class Context:
         """A progress bar (or one line in a log) on stderr for a long run, or None."""
         if not self.show_progress:
             return None
+        if self.bar is not None:
+            return self.bar(label)
         from sandbox.progress import Progress
         return Progress(label=label)
 
@@ -327,9 +331,10 @@ class Context:
             kept["last"] = img
 
         progress_for = None
-        if probe is not None:
+        if probe is not None or self.bar is not None:
             def progress_for(v):
-                return _Probed(probe(v), self.progress(f"{scene} [{v.label}]"))
+                bar = self.progress(f"{scene} [{v.label}]")
+                return _Probed(probe(v), bar) if probe is not None else bar
         rec = run_compare(scene, vary, list(overrides), folder, video=path, size=size, fps=fps,
                           color_by=color_by, quiet=not self.show_progress, log=self._log_run,
                           on_frame=on_frame if video else None, progress_for=progress_for,
@@ -479,6 +484,8 @@ class LessonResult:
     out: Path
     report: str
     wall_s: float
+    videos: list[Path] = field(default_factory=list)
+    plots: list[Path] = field(default_factory=list)
 
     @property
     def exit_code(self) -> int:
@@ -514,8 +521,11 @@ def default_out(lesson: Lesson) -> Path:
 
 
 def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=None,
-            arch: str = "cpu", stdin=None, stdout=None, progress: bool = True) -> LessonResult:
-    """Goal, predict, run, observe, explain, extend; the outcome also in OUT/lesson.json."""
+            arch: str = "cpu", stdin=None, stdout=None, progress: bool = True,
+            prediction: str | None = None, bar=None) -> LessonResult:
+    """Goal, predict, run, observe, explain, extend; the outcome also in OUT/lesson.json.
+    `prediction`: the learner's choice made elsewhere (a notebook's widget), not asked for;
+    `bar(label)`: each run's progress bar (Context)."""
     t0 = time.perf_counter()
     stdin = sys.stdin if stdin is None else stdin
     say = _Report(sys.stdout if stdout is None else stdout)
@@ -528,14 +538,18 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
     say.para(f"Predict: {lesson.question}", indent="")
     for k, text in lesson.choices.items():
         say.item(text, indent=f"  {k}) ")
-    prediction = None
-    if wants_input(no_input, stdin):
+    if prediction is not None:
+        if prediction not in lesson.choices:
+            raise ValueError(f"prediction: expected one of {', '.join(lesson.choices)}, "
+                             f"found {prediction!r}")
+        say(f"  (predicted: {prediction}) {lesson.choices[prediction]})")
+    elif wants_input(no_input, stdin):
         prediction = ask(lesson.choices, stdin, say)
     else:
         say("  (not asked: " + ("--no-input" if no_input else "stdin is not a terminal")
             + "; think of your answer now)")
     say(f"Run ({'--quick, a small size' if quick else 'full size'}), outputs in {out}:")
-    ctx = Context(lesson, out, quick, arch=arch, say=say, progress=progress)
+    ctx = Context(lesson, out, quick, arch=arch, say=say, progress=progress, bar=bar)
     status, m, obs = "ok", {}, None
     try:
         m = lesson.run(ctx)
@@ -595,7 +609,7 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
     write_text(out / "lesson.json", json.dumps(jsonable(record), indent=2) + "\n")
     write_text(out / "report.txt", say.buf.getvalue())
     return LessonResult(lesson.slug, status, m, obs, prediction, list(ctx.files), out,
-                        say.buf.getvalue(), wall)
+                        say.buf.getvalue(), wall, list(ctx.videos), list(ctx.plots))
 
 
 def _inside(p: Path, folder: Path) -> bool:
@@ -664,6 +678,9 @@ def add_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda, "
                                                  "vulkan")
     p.add_argument("--quiet", action="store_true", help="no progress bars on stderr")
+    p.add_argument("--notebook", metavar="DIR",
+                   help="run nothing: write the lesson as a Jupyter notebook DIR/NN_name.ipynb "
+                        "(at the small size with --quick; docs/jupyter.md)")
 
 
 def _interrupt(signum, frame):
@@ -671,7 +688,11 @@ def _interrupt(signum, frame):
 
 
 def start(lesson: Lesson, args) -> int:
-    """Run a lesson from parsed flags (sandbox lesson N, python lessons/NN_name.py)."""
+    """Run a lesson from parsed flags (sandbox lesson N, python lessons/NN_name.py), or with
+    --notebook write it as a notebook."""
+    if getattr(args, "notebook", None):
+        from sandbox.lesson_notebook import write_notebooks
+        return write_notebooks([lesson], Path(args.notebook), args.quick, args.arch, args.out)
     from sandbox.model import arch_problem
     if arch_problem(args.arch):
         print(arch_problem(args.arch), file=sys.stderr)

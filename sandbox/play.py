@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import write_bytes
-from sandbox.model import COLOR_BY, METRIC_FIGURES, SCHEMES, Scenario
+from sandbox.model import COLOR_BY, METHOD_IN_USE, METRIC_FIGURES, SCHEMES, Scenario
 from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
 
 MU_STEP = 0.25               # decades per Up / Down
@@ -57,6 +57,12 @@ LIVE = {"surge_front": lambda ob: ("front Z", ob.Z[-1] if ob.Z else math.nan)}
 NO_DISPLAY_HINT = ("`sandbox run SCENARIO --video out.mp4` draws the same frames into a video, "
                    "`sandbox compare SCENARIO --vary KEY=A,B --video out.mp4` shows variants "
                    "side by side")
+
+
+# anti_locking_method's names, in the order m steps through them, and the name of the method
+# in use that each one sets (Simulation.al_method)
+METHODS = tuple(METHOD_IN_USE)
+NEXT_METHOD = {"auto": "cell", "cell_average": "jbar", "jbar": "smooth", "smoothed": "bbar"}
 
 
 class WindowError(RuntimeError):
@@ -225,20 +231,11 @@ class Controller:
         if k in ("1", "2", "3", "4", "5", "6"):
             self.set_scheme(SCHEMES[int(k) - 1])
         elif k == "a":
-            on = self.sim.anti_locking == "none"
-            self._set("anti_locking", on)
-            self.say(f"anti_locking {self.sim.anti_locking}")
+            self.set_anti_locking(self.sim.anti_locking == "none")
         elif k == "m":
-            method = {"auto": "cell", "cell_average": "jbar", "jbar": "smooth",
-                      "smoothed": "bbar"}.get(self.sim.al_method, "auto")
-            self._set("anti_locking_method", method)
-            self.say(f"anti_locking_method {self.sim.al_method}"
-                     + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)"))
+            self.set_method(NEXT_METHOD.get(self.sim.al_method, "auto"))
         elif k == "k":
-            if self._one_phase("the volume constraint"):
-                return
-            self._set("volume_constraint", not self.sim.volume_constraint)
-            self.say(f"volume_constraint {'on' if self.sim.volume_constraint else 'off'}")
+            self.set_volume_constraint(not self.sim.volume_constraint)
         elif k in ("Up", "Down"):
             if self._one_phase("mu"):
                 return
@@ -264,6 +261,22 @@ class Controller:
         self.say(f"one phase: no interaction, so {what} does not apply here")
         return True
 
+    def set_anti_locking(self, on: bool) -> None:
+        self._set("anti_locking", bool(on))
+        self.say(f"anti_locking {self.sim.anti_locking}")
+
+    def set_method(self, method: str) -> None:
+        """anti_locking_method by its name (auto, cell, jbar, smooth, bbar: METHODS)."""
+        self._set("anti_locking_method", method)
+        self.say(f"anti_locking_method {self.sim.al_method}"
+                 + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)"))
+
+    def set_volume_constraint(self, on: bool) -> None:
+        if self._one_phase("the volume constraint"):
+            return
+        self._set("volume_constraint", bool(on))
+        self.say(f"volume_constraint {'on' if self.sim.volume_constraint else 'off'}")
+
     def set_scheme(self, scheme: str) -> None:
         if self._one_phase(f"the scheme ({scheme})"):
             return
@@ -282,7 +295,12 @@ class Controller:
         self.say(f"mu {fmt_number(10.0 ** v)}")
 
     def cycle_color(self) -> None:
-        self.color_by = COLOR_BY[(COLOR_BY.index(self.color_by) + 1) % len(COLOR_BY)]
+        self.set_color(COLOR_BY[(COLOR_BY.index(self.color_by) + 1) % len(COLOR_BY)])
+
+    def set_color(self, mode: str) -> None:
+        if mode not in COLOR_BY:
+            raise ValueError(f"colour: expected one of {', '.join(COLOR_BY)}, found {mode!r}")
+        self.color_by = mode
         self._renderer = None
         self._cached = None
         self.say(f"colour by {self.color_by}")
