@@ -69,6 +69,7 @@ class ProgressBar:
     def __init__(self, label: str, refresh: float = 0.25):
         self.label, self.refresh = label, refresh
         self.last = -math.inf
+        self.frac = 0.0
         self.t0 = time.perf_counter()
         self.handle = display(HTML(self._html(0.0, "starting")), display_id=True)
 
@@ -87,14 +88,16 @@ class ProgressBar:
             return
         self.last = now
         end = sim.scenario.time.end
-        frac = min(max(sim.time / end, 0.0), 1.0) if end > 0 else 1.0
+        frac = self.frac = min(max(sim.time / end, 0.0), 1.0) if end > 0 else 1.0
         self.handle.update(HTML(self._html(frac, f"t {sim.time:.4g} / {end:g} s, "
                                                  f"{now - self.t0:.0f} s")))
 
     def close(self, sim=None, status: str = "ok") -> None:
         wall = time.perf_counter() - self.t0
-        self.handle.update(HTML(self._html(1.0 if status == "ok" else 0.0,
-                                           f"{status}, {wall:.1f} s", failed=status != "ok")))
+        sim_end = f"t {sim.time:.4g} s, " if sim is not None else ""
+        self.handle.update(HTML(self._html(1.0 if status == "ok" else self.frac,
+                                           f"ended: {sim_end}{wall:.1f} s",
+                                           failed=status != "ok")))
 
 
 class _Lines(io.StringIO):

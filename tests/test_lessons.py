@@ -4,15 +4,21 @@ A test per lesson runs it in this process (Taichi starts once; a quick lesson is
 a few seconds each), checks the measured outcome against the physics it teaches, checks that
 the findings it printed agree with those numbers, and that its video and plots are there.
 Lesson 1 runs through the command line instead, with stdin an open pipe that never sends a
-line: it must not wait for a prediction. The framework's own behaviour (asking, not asking,
+line: it must not wait for a prediction. Lessons 2 to 7 run as their notebooks (written by
+`sandbox lesson N --notebook DIR --quick`, executed headless by nbclient: run_notebook), which
+run the lesson's own file as the script does, so one run serves both checks; lesson 1's
+notebook runs in the verification tier. The framework's own behaviour (asking, not asking,
 the listing, bad numbers) is tested with a lesson that runs nothing.
 """
 from __future__ import annotations
 
+import base64
 import copy
 import io
 import json
 import math
+import pickle
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -30,6 +36,94 @@ def run_quick(number: int, tmp_path) -> L.LessonResult:
     res = L.execute(les, quick=True, no_input=True, out=tmp_path / les.slug,
                     stdout=io.StringIO(), progress=False)
     assert res.status == "ok", res.report
+    return res
+
+
+def _notebook_extra() -> str | None:
+    """None where a notebook can be executed here, else why not."""
+    import importlib.util
+    for name in ("nbclient", "nbformat", "ipykernel", "IPython"):
+        if importlib.util.find_spec(name) is None:
+            return f"{name} is not installed (the notebook extra: pip install -e '.[notebook]')"
+    return None
+
+
+NO_NOTEBOOK = _notebook_extra()
+
+
+def _unescape(text: str) -> str:
+    return " ".join(re.sub(r"\\(.)", r"\1", text).split())
+
+
+def execute_notebook(nb, folder: Path, timeout: int = 900) -> None:
+    """Run `nb` top to bottom in `folder` on a fresh kernel of this Python (a kernel spec of
+    its own: a `python3` spec of the user's could name another interpreter)."""
+    from unittest import mock
+    from nbclient import NotebookClient
+    spec = folder / "jupyter" / "kernels" / "sandbox-test"
+    spec.mkdir(parents=True, exist_ok=True)
+    (spec / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+        "display_name": "sandbox test", "language": "python"}))
+    with mock.patch.dict("os.environ", {"JUPYTER_PATH": str(folder / "jupyter")}):
+        NotebookClient(nb, timeout=timeout, kernel_name="sandbox-test",
+                       resources={"metadata": {"path": str(folder)}}).execute()
+
+
+def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.LessonResult:
+    """The lesson as its notebook: written by `sandbox lesson N --notebook DIR --quick`, run
+    top to bottom on a fresh kernel by nbclient (headless), with `prediction` chosen on its
+    widget first. Checked: it ran without an error, the runs showed their progress bars, the
+    comparison video is inline (embedded, the very file the lesson wrote), one plot inline per
+    plot, and the findings cell shows every finding of lesson.json; returns the LessonResult
+    the kernel made (pickled by a cell added here), for the same checks as a script's run.
+    Where the notebook extra is not installed, the lesson runs here instead (run_quick)."""
+    if NO_NOTEBOOK:
+        return run_quick(number, tmp_path)
+    import nbformat
+    from sandbox import cli
+    les = L.load_lesson(number)
+    out = tmp_path / les.slug
+    assert cli.main(["lesson", str(number), "--quick", "--notebook", str(tmp_path),
+                     "--out", str(out)]) == 0
+    path = tmp_path / f"{les.slug}.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert [c.source for c in code[1:]] == [
+        "book.predict()", "book.run()", "book.show_videos()", "book.show_plots()",
+        "book.show_findings()", "book.explain()", "book.next_step()"]
+    at = nb.cells.index(code[1]) + 1
+    if prediction is not None:        # as a learner clicks the choice
+        nb.cells.insert(at, nbformat.v4.new_code_cell(f"book.choice.value = {prediction!r}"))
+    kept = tmp_path / "result.pickle"
+    nb.cells.append(nbformat.v4.new_code_cell(
+        f"import pickle; pickle.dump(book.result, open({str(kept)!r}, 'wb'))"))
+    execute_notebook(nb, tmp_path)
+    res = pickle.loads(kept.read_bytes())
+    assert res.status == "ok", res.report
+
+    def shown(source, kind):
+        cell = next(c for c in nb.cells if c.cell_type == "code" and c.source == source)
+        return [o["data"][kind] for o in cell.outputs if kind in o.get("data", {})]
+    assert shown("book.predict()", "application/vnd.jupyter.widget-view+json")
+    bars = shown("book.run()", "text/html")
+    assert len(bars) >= 2 and all("<progress" in b and "</progress> ended: " in b for b in bars), bars
+    videos = shown("book.show_videos()", "text/html")
+    assert len(videos) == len(res.videos) >= 1
+    for html, video in zip(videos, res.videos):
+        data = re.search(r'src="data:video/mp4;base64,([^"]+)"', html)
+        assert "<video" in html and data, html[:200]
+        assert base64.b64decode(data.group(1)) == video.read_bytes()
+    assert len(shown("book.show_plots()", "image/png")) == len(res.plots) >= 1
+    page = _unescape(" ".join(shown("book.show_findings()", "text/markdown")))
+    rec = json.loads((out / "lesson.json").read_text())
+    assert rec["findings"] and rec["prediction"] == prediction
+    for f in rec["findings"]:
+        assert " ".join(f["text"].split()) in page, f["text"]
+        assert ("agrees: " if f["agrees"] else "disagrees with the lesson") in page
+    assert _unescape(shown("book.explain()", "text/markdown")[0])
+    assert les.extend(res.outcome).command in shown("book.next_step()", "text/markdown")[0]
     return res
 
 
@@ -119,8 +213,17 @@ def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
     assert (tmp_path / "l1" / "momentum.png").stat().st_size > 0
 
 
+@pytest.mark.verification   # lesson 1's runs again (the fast tier runs it from the command line)
+def test_lesson_1_as_a_notebook_shows_its_video_and_findings(tmp_path):
+    if NO_NOTEBOOK:
+        pytest.skip(NO_NOTEBOOK)
+    res = run_notebook(1, tmp_path)
+    agree(res, "separate_momentum", "parallel_analyses", "drag_exchanges")
+    assert res.observation.answer == "c"
+
+
 def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(tmp_path):
-    res = run_quick(2, tmp_path)
+    res = run_notebook(2, tmp_path, prediction="c")     # the notebook, from its widget
     r1, r5 = res.outcome["runs"]["1"], res.outcome["runs"]["5"]
     assert r1["E_rel"] < 0.05 and r5["E_rel"] < 0.05
     speedup = r1["tau_fitted"] / r5["tau_fitted"]
@@ -143,7 +246,7 @@ def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(
 
 @pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
 def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
-    res = run_quick(3, tmp_path)
+    res = run_notebook(3, tmp_path)
     runs = res.outcome["runs"]
     by = {(r["scheme"], r["N"]): r for r in runs}
     for N in {r["N"] for r in runs}:
@@ -181,7 +284,7 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
 
 @pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
 def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(tmp_path):
-    res = run_quick(4, tmp_path)
+    res = run_notebook(4, tmp_path)
     sc = res.outcome["schemes"]
     assert all(sc[s]["drift"] < 1e-9 for s in sc)
     bb, svf = sc["bangbang_particle"], sc["svf_particle"]
@@ -207,7 +310,7 @@ def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(
 
 @pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
 def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_free(tmp_path):
-    res = run_quick(5, tmp_path)
+    res = run_notebook(5, tmp_path)
     c, lv, wa = (res.outcome[k] for k in ("cantilever", "leveling", "water"))
     off, on = c["off"]["tip_deflection_ratio"], c["on"]["tip_deflection_ratio"]
     assert off < 0.75 and abs(on - 1) < abs(off - 1)            # toward 1
@@ -233,7 +336,7 @@ def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_fr
 
 @pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
 def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path):
-    res = run_quick(7, tmp_path)
+    res = run_notebook(7, tmp_path)
     weak, strong = res.outcome["runs"]["0.02"], res.outcome["runs"]["0.04"]
     for r in (weak, strong):
         assert r["front_position"] > 0.9 and r["front_time.25"] < r["front_time.75"]
@@ -252,7 +355,7 @@ def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path)
 
 @pytest.mark.verification   # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
 def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
-    res = run_quick(6, tmp_path)
+    res = run_notebook(6, tmp_path)
     p, f = res.outcome["permeameter"], res.outcome["filter_stone"]
     assert 0.75 <= p["pore"]["darcy_ratio"] <= 1.25
     assert p["naive"]["darcy_ratio"] > 1.5
