@@ -242,6 +242,7 @@ class LiveView:
         self.max_fps = float(max_fps)
         self.pending: deque = deque()
         self.frames = 0
+        self._png_s = 0.0
         self.task = None
         self.stopped = False
         self._syncing = False
@@ -328,7 +329,9 @@ class LiveView:
         while self.pending:
             self.pending.popleft()()
         frame = self.ctrl.frame()
+        t = time.perf_counter()
         self.image.value = frame_png(frame)
+        self._png_s = time.perf_counter() - t
         self.frames += 1
         self.sync()
 
@@ -345,6 +348,23 @@ class LiveView:
             self.status.value = (f'<span style="color:#b41e1e">live view stopped: '
                                  f'{html.escape(str(exc))}</span>')
             raise
+
+    def frame_rate(self, seconds: float = 10.0) -> dict:
+        """Frames shown per second of wall time, each tick as the loop makes it (the
+        Controller's frame, its PNG for the image widget, the widgets brought in step), over
+        `seconds` or until the scene pauses; and the PNG's share, milliseconds a frame. The
+        browser's drawing is not in it."""
+        frames, png_s = 0, 0.0
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < seconds and not self.ctrl.paused:
+            t = time.perf_counter()
+            self.tick()
+            frames += 1
+            png_s += self._png_s
+        wall = time.perf_counter() - t0
+        return {"frames": frames, "seconds": wall,
+                "fps": frames / wall if wall > 0 else math.nan,
+                "png_ms": 1000.0 * png_s / max(frames, 1), "sim_time": self.ctrl.sim.time}
 
     def start(self):
         """Make frames on the kernel's event loop until `stop()`."""
@@ -384,3 +404,19 @@ def play(scenario, size=None, out_dir=None, arch: str = "cpu", set_values=(),
         view.start()
     return view
 
+
+
+
+def frame_rate(scenario="dam_break", seconds: float = 10.0, size=None, arch: str = "cpu") -> dict:
+    """The live view's frame rate on SCENARIO (LiveView.frame_rate), in a view of its own."""
+    import tempfile
+    from sandbox.play import Controller
+    from sandbox.scenario import load_scenario
+    scn = scenario if not isinstance(scenario, (str, Path)) else load_scenario(scenario)
+    with tempfile.TemporaryDirectory(prefix="sandbox_fps_") as tmp:
+        view = LiveView(Controller(scn, size=size, out_dir=tmp, arch=arch))
+        view.tick()                       # the first frame: the kernels compiled
+        try:
+            return {"scenario": scn.name, **view.frame_rate(seconds)}
+        finally:
+            view.stop()

@@ -1,0 +1,217 @@
+"""sandbox.notebook: the live view's widgets driven by their values (no browser), each change
+checked against the Controller's state; its frames the Controller's; the asyncio loop that
+keeps the widgets live; without the extra, one line saying what to install. The lessons'
+notebooks are executed in tests/test_lessons.py (run_notebook); a real browser opening one,
+where Playwright and chromium are installed, at the end.
+
+One tiny two-phase scene (tests/test_play.py's PAIR) and the unstable block serve every test:
+each Controller compiles its scene's kernels once."""
+from __future__ import annotations
+
+import asyncio
+import html
+import importlib
+import io
+import math
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("IPython", reason="the notebook extra is not installed: "
+                                      "pip install -e '.[notebook]'")
+ipywidgets = pytest.importorskip("ipywidgets", reason="the notebook extra is not installed: "
+                                                      "pip install -e '.[notebook]'")
+
+from sandbox import notebook as nb  # noqa: E402
+from sandbox.play import Controller  # noqa: E402
+from sandbox.scenario import scenario_from_dict  # noqa: E402
+from tests.test_play import BLOCK, PAIR  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def view(tmp_path_factory):
+    ctrl = Controller(scenario_from_dict(PAIR), out_dir=tmp_path_factory.mktemp("live"),
+                      frame_budget_s=math.inf)
+    v = nb.LiveView(ctrl)
+    v.tick()
+    yield v
+    v.stop()
+
+
+def shown(view) -> np.ndarray:
+    from PIL import Image
+    return np.asarray(Image.open(io.BytesIO(view.image.value)).convert("RGB"))
+
+
+def test_the_image_is_the_controllers_frame(view):
+    view.tick()
+    assert view.image.format == "png"
+    np.testing.assert_array_equal(shown(view), view.ctrl._cached[1])
+    assert shown(view).shape == (view.ctrl.size[1], view.ctrl.size[0], 3)
+
+
+def test_each_switch_reaches_the_controller_without_a_restart(view):
+    """Paused, so that no switch's step variant is compiled here (test_play steps them)."""
+    ctrl = view.ctrl
+    sim = ctrl.sim
+    view.pause.value = True
+    view.tick()
+    t = sim.time
+    view.scheme.value = "bangbang_node"
+    assert sim.scheme != "bangbang_node"            # queued: made before the next frame
+    view.tick()
+    assert sim.scheme == "bangbang_node"
+    view.method.value = "jbar"
+    view.tick()
+    assert sim.al_method == "jbar" and sim.anti_locking == "none"
+    view.anti_locking.value = True
+    view.tick()
+    assert sim.anti_locking == "jbar"
+    view.method.value = "cell"
+    view.tick()
+    assert sim.anti_locking == "cell_average" and view.method.value == "cell"
+    view.anti_locking.value = False
+    view.volume_constraint.value = False
+    view.tick()
+    assert sim.anti_locking == "none" and not sim.volume_constraint
+    view.mu.value = 10 ** 1.5
+    view.tick()
+    assert ctrl.mu and all(m == pytest.approx(10 ** 1.5) for m in ctrl.mu)
+    assert "mu 31.6" in ctrl.message
+    view.colour.value = "speed"
+    view.tick()
+    assert ctrl.color_by == "speed" and "colour speed" in "\n".join(
+        text for text, _ in ctrl.hud_lines())
+    assert ctrl.sim is sim and sim.time == t and sim.steps > 0      # never restarted
+    view.scheme.value, view.volume_constraint.value = "svf_node", True
+    view.pause.value = False
+    view.tick()
+    assert sim.time > t and sim.scheme == "svf_node" and sim.volume_constraint
+
+
+def test_a_key_in_the_controller_moves_the_widgets(view):
+    ctrl = view.ctrl
+    ctrl.handle_key(" ")
+    ctrl.handle_key("2")           # scheme 2, as the window's key would
+    ctrl.handle_key("Up")
+    view.tick()
+    assert view.scheme.value == ctrl.sim.scheme == "bangbang_node" and view.pause.value
+    assert math.log10(view.mu.value) == pytest.approx(ctrl.mu_log, abs=1e-6)
+    ctrl.handle_key("4")           # svf_node again
+    ctrl.handle_key(" ")
+    view.tick()
+    assert view.scheme.value == "svf_node" and not view.pause.value
+
+
+def test_pause_one_step_and_reset(view):
+    ctrl = view.ctrl
+    sim = ctrl.sim
+    view.pause.value = True
+    view.tick()
+    t, steps = sim.time, sim.steps
+    view.tick()
+    assert ctrl.paused and sim.time == t and view.pause.description == "run"
+    view.one_step.click()
+    view.tick()
+    assert sim.steps == steps + 1 and ctrl.paused
+    scheme = sim.scheme
+    view.reset.click()
+    view.tick()
+    assert ctrl.sim is sim and sim.time > 0 and sim.scheme == scheme   # reset in place, runs
+    assert "reset: t = 0" in ctrl.message and not view.pause.value
+
+
+def test_screenshot_and_record(view):
+    from sandbox.video import probe
+    ctrl = view.ctrl
+    view.screenshot.click()
+    view.tick()
+    png = ctrl.files[-1]
+    assert png.suffix == ".png" and png.stat().st_size > 1000
+    view.record.value = True
+    for _ in range(4):
+        view.tick()
+    assert ctrl.recorder is not None and view.record.description.startswith("stop")
+    view.record.value = False
+    view.tick()
+    video = ctrl.files[-1]
+    frames, _, size = probe(video)
+    assert video.suffix == ".mp4" and frames >= 4 and tuple(size) == tuple(ctrl.size)
+    assert str(video) in view.status.value
+
+
+def test_an_unstable_run_pauses_with_the_engines_message(tmp_path):
+    v = nb.LiveView(Controller(scenario_from_dict(BLOCK), out_dir=tmp_path,
+                               frame_budget_s=math.inf))
+    for _ in range(6):
+        v.tick()
+        if v.ctrl.unstable:
+            break
+    assert v.ctrl.unstable and v.ctrl.paused and v.pause.value
+    assert "phase 'block'" in html.unescape(v.status.value) and "time.dt" in v.status.value
+    v.pause.value = False                      # running on is refused until reset
+    v.tick()
+    assert v.ctrl.paused and v.pause.value
+    v.reset.click()
+    v.tick()
+    assert v.ctrl.unstable is None and "UNSTABLE" not in v.status.value
+    v.stop()
+
+
+def test_the_loop_makes_frames_and_takes_changes_on_the_event_loop(view):
+    ctrl = view.ctrl
+    view.pause.value = False
+
+    async def main():
+        view.start()
+        await asyncio.sleep(0.3)
+        view.colour.value = "phase"           # as the browser's widget sends it
+        await asyncio.sleep(0.3)
+        view.stopped = True
+        await view.task
+
+    before = view.frames
+    asyncio.run(main())
+    assert view.frames - before >= 3 and ctrl.color_by == "phase"
+    view.stopped = False
+
+
+def test_frame_rate_is_measured_over_the_frames_shown(view):
+    view.pause.value = False
+    view.tick()
+    rate = view.frame_rate(seconds=0.5)
+    assert rate["frames"] >= 2 and rate["fps"] == pytest.approx(
+        rate["frames"] / rate["seconds"], rel=1e-9)
+    assert 0 < rate["png_ms"] < 1000 * rate["seconds"] / rate["frames"]
+
+
+def test_without_the_extra_one_line_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ipywidgets", None)
+    with pytest.raises(ImportError) as err:
+        nb.play("dam_break")
+    assert "\n" not in str(err.value) and "pip install -e '.[notebook]'" in str(err.value)
+    monkeypatch.setitem(sys.modules, "IPython", None)
+    monkeypatch.setitem(sys.modules, "IPython.display", None)
+    monkeypatch.delitem(sys.modules, "sandbox.notebook")
+    with pytest.raises(ImportError) as err:
+        importlib.import_module("sandbox.notebook")
+    assert "\n" not in str(err.value) and "pip install -e '.[notebook]'" in str(err.value)
+    monkeypatch.undo()
+    importlib.import_module("sandbox.notebook")
+
+
+def test_a_lesson_notebook_without_widgets_lists_the_choices(monkeypatch, tmp_path):
+    book = nb.LessonBook(1, quick=True, out=tmp_path)
+    monkeypatch.setitem(sys.modules, "ipywidgets", None)
+    shown_ = []
+    monkeypatch.setattr(nb, "display", shown_.append)
+    assert book.predict() is None and book.prediction is None
+    text = shown_[0].data
+    for k, choice in book.lesson.choices.items():
+        assert f"- **{k})** {choice}" in text
+    monkeypatch.undo()
+    widget = book.predict()
+    assert isinstance(widget, ipywidgets.RadioButtons) and book.prediction is None
+    widget.value = "c"
+    assert book.prediction == "c"
