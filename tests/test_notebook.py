@@ -14,6 +14,7 @@ import importlib
 import io
 import math
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -215,3 +216,97 @@ def test_a_lesson_notebook_without_widgets_lists_the_choices(monkeypatch, tmp_pa
     assert isinstance(widget, ipywidgets.RadioButtons) and book.prediction is None
     widget.value = "c"
     assert book.prediction == "c"
+
+
+# --------------------------------------------------------------------------- a real browser
+def _browser_problem() -> str | None:
+    """None where JupyterLab, Playwright and chromium are all here, else which is missing."""
+    import importlib.util
+    import shutil
+    if importlib.util.find_spec("playwright") is None:
+        return "Playwright is not installed (pip install playwright; .ci/run installs it)"
+    if importlib.util.find_spec("jupyterlab") is None:
+        return "JupyterLab is not installed (pip install jupyterlab; .ci/run installs it)"
+    if not (shutil.which("chromium") or shutil.which("chromium-browser")):
+        return "chromium is not installed (apt-get install chromium; .ci/run installs it)"
+    return None
+
+
+def _free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.verification   # a whole lesson's runs in JupyterLab (about a minute)
+def test_a_lesson_notebook_in_a_real_browser(tmp_path):
+    """JupyterLab serves lesson 1's notebook (written by `sandbox lesson 1 --notebook DIR
+    --quick`); chromium, driven by Playwright, opens it, runs every cell as a learner would
+    (Run All), and sees the video element of the comparison and a finding of lesson.json."""
+    problem = _browser_problem()
+    if problem:
+        pytest.skip(problem)
+    import json
+    import shutil
+    import subprocess
+    import urllib.request
+    from playwright.sync_api import sync_playwright
+    from sandbox import cli
+    out = tmp_path / "l1"
+    assert cli.main(["lesson", "1", "--quick", "--notebook", str(tmp_path), "--out",
+                     str(out)]) == 0
+    spec = tmp_path / "jupyter" / "kernels" / "python3"     # this Python, whatever else is
+    spec.mkdir(parents=True)
+    (spec / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+        "display_name": "Python 3", "language": "python"}))
+    port, token = _free_port(), "sandbox-test"
+    env = dict(__import__("os").environ, JUPYTER_PATH=str(tmp_path / "jupyter"),
+               JUPYTER_CONFIG_DIR=str(tmp_path / "config"),
+               JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"))
+    server = subprocess.Popen(
+        [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
+         "--ServerApp.ip=127.0.0.1", f"--IdentityProvider.token={token}",
+         f"--ServerApp.root_dir={tmp_path}", "--LabApp.expose_app_in_browser=True",
+         "--allow-root"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.time() + 90
+        while True:
+            try:
+                urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2)
+                break
+            except OSError:
+                assert server.poll() is None and time.time() < deadline, \
+                    server.stderr.read().decode()[-2000:] if server.poll() is not None else \
+                    "JupyterLab did not answer in 90 s"
+                time.sleep(0.5)
+        exe = shutil.which("chromium") or shutil.which("chromium-browser")
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=exe,
+                                         args=["--no-sandbox", "--disable-gpu"])
+            page = browser.new_page()
+            page.goto(f"{base}/lab/tree/01_two_phases.ipynb?token={token}")
+            page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=120_000)
+            page.wait_for_function(
+                "() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;"
+                " return w && w.sessionContext && w.sessionContext.session &&"
+                " w.sessionContext.session.kernel &&"
+                " w.sessionContext.session.kernel.status === 'idle'; }", timeout=120_000)
+            page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+            video = page.wait_for_selector(".jp-OutputArea video", timeout=600_000)
+            assert video.get_attribute("src").startswith("data:video/mp4;base64,")
+            page.wait_for_selector("text=The measurement supports", timeout=120_000)
+            rec = json.loads((out / "lesson.json").read_text())
+            text = " ".join(page.inner_text(".jp-Notebook").split())
+            first = " ".join(rec["findings"][0]["text"].split()[:8])
+            assert first in text, (first, text[-3000:])
+            browser.close()
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
