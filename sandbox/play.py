@@ -630,12 +630,17 @@ def virtual_display(size: str = "1280x1024x24"):
         yield f":{number}"
     finally:
         os.close(r)
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        end_process(proc)
+
+
+def end_process(proc: subprocess.Popen, timeout: float = 10.0) -> None:
+    """Ask a child process to end (SIGTERM), and kill it if it has not within `timeout` s."""
+    proc.terminate()
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
 
 
 # -------------------------------------------------------------------------------- the window

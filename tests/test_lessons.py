@@ -566,3 +566,31 @@ def test_lesson_write_and_only_are_refused_without_all(tmp_path):
         assert_bad_input(res)
         assert_no_taichi(res)
     assert not (tmp_path / "p.md").exists()
+
+
+def test_notebook_flag_writes_notebooks_and_runs_nothing(tmp_path):
+    """`--notebook DIR` writes valid notebooks (nbformat 4, with the lesson's goal and question
+    from its own text) and starts no Taichi; a folder that cannot be made is one line, exit 2;
+    `python lessons/NN_name.py --notebook DIR` writes the same notebook."""
+    res = sandbox(tmp_path, "lesson", "all", "--notebook", str(tmp_path / "nb"), "--quick")
+    assert res.returncode == 0, res.stderr
+    assert_no_taichi(res)
+    for les in L.catalogue():
+        nb = json.loads((tmp_path / "nb" / f"{les.slug}.ipynb").read_text())
+        assert nb["nbformat"] == 4 and nb["metadata"]["sandbox"] == {"lesson": les.slug,
+                                                                    "quick": True}
+        text = "".join("".join(c["source"]) for c in nb["cells"])
+        assert " ".join(les.goal.split()) in text and " ".join(les.question.split()) in text
+        assert f"LessonBook({les.number}, quick=True)" in text
+        assert len({c["id"] for c in nb["cells"]}) == len(nb["cells"])
+    script = subprocess.run([sys.executable, str(REPO / "lessons" / "02_drag.py"), "--quick",
+                             "--notebook", str(tmp_path / "again")], cwd=tmp_path, env=_env(),
+                            capture_output=True, text=True, timeout=120)
+    assert script.returncode == 0, script.stderr
+    assert (tmp_path / "again" / "02_drag.ipynb").read_text() == \
+        (tmp_path / "nb" / "02_drag.ipynb").read_text()
+    bad = sandbox(tmp_path, "lesson", "1", "--notebook", str(REPO / "pyproject.toml" / "x"))
+    assert "--notebook" in assert_bad_input(bad)[0]
+    if not NO_NOTEBOOK:
+        import nbformat
+        nbformat.validate(nbformat.read(tmp_path / "nb" / "01_two_phases.ipynb", as_version=4))

@@ -25,7 +25,7 @@ ipywidgets = pytest.importorskip("ipywidgets", reason="the notebook extra is not
                                                       "pip install -e '.[notebook]'")
 
 from sandbox import notebook as nb  # noqa: E402
-from sandbox.play import Controller  # noqa: E402
+from sandbox.play import Controller, end_process  # noqa: E402
 from sandbox.scenario import scenario_from_dict  # noqa: E402
 from tests.test_play import BLOCK, PAIR  # noqa: E402
 
@@ -295,8 +295,12 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
                 " w.sessionContext.session.kernel &&"
                 " w.sessionContext.session.kernel.status === 'idle'; }", timeout=120_000)
             page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
-            video = page.wait_for_selector(".jp-OutputArea video", timeout=600_000)
-            assert video.get_attribute("src").startswith("data:video/mp4;base64,")
+            page.wait_for_selector(".jp-OutputArea video", timeout=600_000)
+            src = page.eval_on_selector(".jp-OutputArea video source", "s => s.src")
+            assert src.startswith("data:video/mp4;base64,"), src[:100]
+            # the browser reads it as a video: its length is known once its data is loaded
+            page.wait_for_function("() => document.querySelector('.jp-OutputArea video')"
+                                   ".readyState >= 1", timeout=60_000)
             page.wait_for_selector("text=The measurement supports", timeout=120_000)
             rec = json.loads((out / "lesson.json").read_text())
             text = " ".join(page.inner_text(".jp-Notebook").split())
@@ -304,9 +308,4 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
             assert first in text, (first, text[-3000:])
             browser.close()
     finally:
-        server.terminate()
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+        end_process(server, timeout=20)
