@@ -568,9 +568,9 @@ def test_lesson_write_and_only_are_refused_without_all(tmp_path):
     assert not (tmp_path / "p.md").exists()
 
 
-def test_notebook_flag_writes_notebooks_and_runs_nothing(tmp_path):
-    """`--notebook DIR` writes valid notebooks (nbformat 4, with the lesson's goal and question
-    from its own text) and starts no Taichi; a folder that cannot be made is one line, exit 2;
+def test_notebook_flag_writes_notebooks_and_runs_nothing(tmp_path, capsys):
+    """`--notebook DIR` writes notebooks (nbformat 4, with the lesson's goal and question from
+    its own text; run_notebook validates one against nbformat's schema) and starts no Taichi; a folder that cannot be made is one line, exit 2;
     `python lessons/NN_name.py --notebook DIR` writes the same notebook."""
     res = sandbox(tmp_path, "lesson", "all", "--notebook", str(tmp_path / "nb"), "--quick")
     assert res.returncode == 0, res.stderr
@@ -589,8 +589,8 @@ def test_notebook_flag_writes_notebooks_and_runs_nothing(tmp_path):
     assert script.returncode == 0, script.stderr
     assert (tmp_path / "again" / "02_drag.ipynb").read_text() == \
         (tmp_path / "nb" / "02_drag.ipynb").read_text()
-    bad = sandbox(tmp_path, "lesson", "1", "--notebook", str(REPO / "pyproject.toml" / "x"))
-    assert "--notebook" in assert_bad_input(bad)[0]
-    if not NO_NOTEBOOK:
-        import nbformat
-        nbformat.validate(nbformat.read(tmp_path / "nb" / "01_two_phases.ipynb", as_version=4))
+    from sandbox import cli
+    capsys.readouterr()
+    assert cli.main(["lesson", "1", "--notebook", str(REPO / "pyproject.toml" / "x")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("--notebook ") and "folder" in err[0], err
