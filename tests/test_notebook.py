@@ -309,3 +309,37 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
             browser.close()
     finally:
         end_process(server, timeout=20)
+
+
+@pytest.mark.verification   # a kernel of its own and the scene compiled there (about 10 s)
+def test_the_live_view_runs_in_a_real_kernel_between_cells(tmp_path):
+    """In a Jupyter kernel (nbclient, headless): play() shows the view and its task makes
+    frames while another cell awaits; a widget's change and a reset are taken there."""
+    import json
+    import nbformat
+    from tests.test_lessons import NO_NOTEBOOK, execute_notebook
+    if NO_NOTEBOOK:
+        pytest.skip(NO_NOTEBOOK)
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(c) for c in [
+        "import asyncio, json\nfrom sandbox.notebook import play\n"
+        "from sandbox.scenario import scenario_from_dict\n"
+        f"view = play(scenario_from_dict(json.loads({json.dumps(json.dumps(PAIR))})), "
+        f"out_dir={str(tmp_path / 'out')!r})",
+        "n0 = view.frames\nawait asyncio.sleep(2)\nview.colour.value = 'speed'\n"
+        "await asyncio.sleep(0.5)\n"
+        "print(json.dumps({'frames': view.frames - n0, 'colour': view.ctrl.color_by}))",
+        "sim = view.ctrl.sim\nview.reset.click()\nawait asyncio.sleep(0.5)\n"
+        "print(json.dumps({'same': view.ctrl.sim is sim, 'message': view.ctrl.message, "
+        "'t': sim.time}))\nview.stop()"]]
+    execute_notebook(nb, tmp_path, timeout=300)
+
+    def printed(cell) -> dict:
+        text = "".join(o.get("text", "") for o in cell.outputs if o["output_type"] == "stream")
+        return json.loads(next(ln for ln in text.splitlines() if ln.startswith("{")))
+    assert any("application/vnd.jupyter.widget-view+json" in o.get("data", {})
+               for o in nb.cells[0].outputs)
+    ran = printed(nb.cells[1])
+    assert ran["frames"] >= 5 and ran["colour"] == "speed", ran
+    reset = printed(nb.cells[2])
+    assert reset["same"] and reset["message"].startswith("reset: t = 0") and reset["t"] > 0
