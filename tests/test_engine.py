@@ -152,6 +152,39 @@ def test_open_side_lets_particles_go_and_counts_outflow(make_scenario):
     assert "open_boundary" in sim.compiled_effects
 
 
+def test_reset_puts_the_scene_back_in_place(make_scenario):
+    """Simulation.reset(): the same fields back at t = 0 exactly as built (particles that
+    left through the open side back, the outflow counters zero, a live setting back to the
+    scenario's), in the same Taichi program; the run after it is the run before it."""
+    scn = make_scenario(gravity=[0.0, 0.0], boundaries={"right": "open"},
+                        time={"end": 0.1, "output_every": 0.01},
+                        phases=[{"name": "block",
+                                 "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e5},
+                                 "bodies": [{"shape": "box", "min": [0.6, 0.4], "max": [0.95, 0.6],
+                                             "velocity": [2.0, 0.5]}]}])
+    sim = Simulation(scn)
+    built, d0, gen = sim.particles("block", include_inactive=True), sim.initial, sim.generation
+    runs = []
+    for _ in range(2):
+        sim.set_setting("damping", 5.0)
+        sim.advance(until=0.1)
+        runs.append((sim.particles("block", include_inactive=True), sim.diagnostics(),
+                     sim.steps))
+        assert runs[-1][1]["block"]["outflow_mass"] > 0
+        sim.reset()
+        assert sim.time == 0.0 and sim.steps == 0 and sim.generation == gen
+        assert float(sim.damping[None]) == scn.numerics.damping
+        again = sim.particles("block", include_inactive=True)
+        for k in built:
+            np.testing.assert_array_equal(again[k], built[k], err_msg=k)
+        assert sim.diagnostics() == d0 == sim.initial
+    (p1, dg1, n1), (p2, dg2, n2) = runs
+    assert n1 == n2
+    for k in p1:
+        np.testing.assert_allclose(p2[k], p1[k], rtol=1e-9, atol=1e-12, err_msg=k)
+    assert dg2["block"]["outflow_mass"] == pytest.approx(dg1["block"]["outflow_mass"], rel=1e-9)
+
+
 def test_closed_sides_hold_particles_inside_and_count_them(make_scenario):
     """A particle past a closed side (as an overshooting step leaves it) is put back on the side
     and counted; nothing indexes outside the grid. Walls stop normal motion, so a stable step

@@ -59,6 +59,7 @@ def execute_notebook(nb, folder: Path, timeout: int = 900) -> None:
     """Run `nb` top to bottom in `folder` on a fresh kernel of this Python (a kernel spec of
     its own: a `python3` spec of the user's could name another interpreter)."""
     from unittest import mock
+    from jupyter_client import KernelManager
     from nbclient import NotebookClient
     spec = folder / "jupyter" / "kernels" / "sandbox-test"
     spec.mkdir(parents=True, exist_ok=True)
@@ -66,7 +67,10 @@ def execute_notebook(nb, folder: Path, timeout: int = 900) -> None:
         "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
         "display_name": "sandbox test", "language": "python"}))
     with mock.patch.dict("os.environ", {"JUPYTER_PATH": str(folder / "jupyter")}):
-        NotebookClient(nb, timeout=timeout, kernel_name="sandbox-test",
+        # the kernel is given time to end by itself: Taichi writes its kernel cache at exit
+        # under a lock file, and a kernel killed then leaves the lock, and the cache unused
+        km = KernelManager(kernel_name="sandbox-test", shutdown_wait_time=60.0)
+        NotebookClient(nb, km=km, timeout=timeout, kernel_name="sandbox-test",
                        resources={"metadata": {"path": str(folder)}}).execute()
 
 

@@ -269,7 +269,7 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
         [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
          "--ServerApp.ip=127.0.0.1", f"--IdentityProvider.token={token}",
          f"--ServerApp.root_dir={tmp_path}", "--LabApp.expose_app_in_browser=True",
-         "--allow-root"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+         "--KernelManager.shutdown_wait_time=60", "--allow-root"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     base = f"http://127.0.0.1:{port}"
     try:
         deadline = time.time() + 90
@@ -308,7 +308,17 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
             assert first in text, (first, text[-3000:])
             browser.close()
     finally:
-        end_process(server, timeout=20)
+        # the kernel shut down first, and given time to end by itself (Taichi writes its kernel
+        # cache at exit under a lock file: a kernel killed then leaves the lock behind)
+        try:
+            for ses in json.loads(urllib.request.urlopen(
+                    f"{base}/api/sessions?token={token}", timeout=10).read()):
+                urllib.request.urlopen(urllib.request.Request(
+                    f"{base}/api/sessions/{ses['id']}?token={token}", method="DELETE"),
+                    timeout=90)
+        except OSError:
+            pass
+        end_process(server, timeout=60)
 
 
 @pytest.mark.verification   # a kernel of its own and the scene compiled there (about 10 s)
