@@ -130,13 +130,19 @@ def test_fixed_phase_never_moves(make_scenario):
     assert "material:elastic" in sim.compiled_effects
 
 
+def leaving_block(make_scenario):
+    """A fluid block moving out through an open right side."""
+    return make_scenario(gravity=[0.0, 0.0], boundaries={"right": "open"},
+                         time={"end": 0.1, "output_every": 0.01},
+                         phases=[{"name": "block",
+                                  "material": {"model": "fluid", "density": 1000.0,
+                                               "bulk_modulus": 1e5},
+                                  "bodies": [{"shape": "box", "min": [0.6, 0.4],
+                                              "max": [0.95, 0.6], "velocity": [2.0, 0.5]}]}])
+
+
 def test_open_side_lets_particles_go_and_counts_outflow(make_scenario):
-    scn = make_scenario(gravity=[0.0, 0.0], boundaries={"right": "open"},
-                        time={"end": 0.1, "output_every": 0.01},
-                        phases=[{"name": "block",
-                                 "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e5},
-                                 "bodies": [{"shape": "box", "min": [0.6, 0.4], "max": [0.95, 0.6],
-                                             "velocity": [2.0, 0.5]}]}])
+    scn = leaving_block(make_scenario)
     sim = Simulation(scn)
     d0 = sim.initial["block"]
     sim.advance(until=0.1)
@@ -156,12 +162,7 @@ def test_reset_puts_the_scene_back_in_place(make_scenario):
     """Simulation.reset(): the same fields back at t = 0 exactly as built (particles that
     left through the open side back, the outflow counters zero, a live setting back to the
     scenario's), in the same Taichi program; the run after it is the run before it."""
-    scn = make_scenario(gravity=[0.0, 0.0], boundaries={"right": "open"},
-                        time={"end": 0.1, "output_every": 0.01},
-                        phases=[{"name": "block",
-                                 "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e5},
-                                 "bodies": [{"shape": "box", "min": [0.6, 0.4], "max": [0.95, 0.6],
-                                             "velocity": [2.0, 0.5]}]}])
+    scn = leaving_block(make_scenario)
     sim = Simulation(scn)
     built, d0, gen = sim.particles("block", include_inactive=True), sim.initial, sim.generation
     runs = []
