@@ -357,7 +357,6 @@ class LiveView:
         frames, png_s = 0, 0.0
         t0 = time.perf_counter()
         while time.perf_counter() - t0 < seconds and not self.ctrl.paused:
-            t = time.perf_counter()
             self.tick()
             frames += 1
             png_s += self._png_s
@@ -410,6 +409,7 @@ def play(scenario, size=None, out_dir=None, arch: str = "cpu", set_values=(),
 def frame_rate(scenario="dam_break", seconds: float = 10.0, size=None, arch: str = "cpu") -> dict:
     """The live view's frame rate on SCENARIO (LiveView.frame_rate), in a view of its own."""
     import tempfile
+
     from sandbox.play import Controller
     from sandbox.scenario import load_scenario
     scn = scenario if not isinstance(scenario, (str, Path)) else load_scenario(scenario)

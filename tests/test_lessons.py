@@ -59,6 +59,7 @@ def execute_notebook(nb, folder: Path, timeout: int = 900) -> None:
     """Run `nb` top to bottom in `folder` on a fresh kernel of this Python (a kernel spec of
     its own: a `python3` spec of the user's could name another interpreter)."""
     from unittest import mock
+
     from jupyter_client import KernelManager
     from nbclient import NotebookClient
     spec = folder / "jupyter" / "kernels" / "sandbox-test"
@@ -85,6 +86,7 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     if NO_NOTEBOOK:
         return run_quick(number, tmp_path)
     import nbformat
+
     from sandbox import cli
     les = L.load_lesson(number)
     out = tmp_path / les.slug
@@ -112,7 +114,8 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
         return [o["data"][kind] for o in cell.outputs if kind in o.get("data", {})]
     assert shown("book.predict()", "application/vnd.jupyter.widget-view+json")
     bars = shown("book.run()", "text/html")
-    assert len(bars) >= 2 and all("<progress" in b and "</progress> ended: " in b for b in bars), bars
+    assert len(bars) >= 2, bars
+    assert all("<progress" in b and "</progress> ended: " in b for b in bars), bars
     videos = shown("book.show_videos()", "text/html")
     assert len(videos) == len(res.videos) >= 1
     for html, video in zip(videos, res.videos):

@@ -251,7 +251,9 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
     import shutil
     import subprocess
     import urllib.request
+
     from playwright.sync_api import sync_playwright
+
     from sandbox import cli
     out = tmp_path / "l1"
     assert cli.main(["lesson", "1", "--quick", "--notebook", str(tmp_path), "--out",
@@ -269,7 +271,8 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
         [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
          "--ServerApp.ip=127.0.0.1", f"--IdentityProvider.token={token}",
          f"--ServerApp.root_dir={tmp_path}", "--LabApp.expose_app_in_browser=True",
-         "--KernelManager.shutdown_wait_time=60", "--allow-root"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+         "--KernelManager.shutdown_wait_time=60", "--allow-root"],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     base = f"http://127.0.0.1:{port}"
     try:
         deadline = time.time() + 90
@@ -326,7 +329,9 @@ def test_the_live_view_runs_in_a_real_kernel_between_cells(tmp_path):
     """In a Jupyter kernel (nbclient, headless): play() shows the view and its task makes
     frames while another cell awaits; a widget's change and a reset are taken there."""
     import json
+
     import nbformat
+
     from tests.test_lessons import NO_NOTEBOOK, execute_notebook
     if NO_NOTEBOOK:
         pytest.skip(NO_NOTEBOOK)
