@@ -37,7 +37,7 @@ nav:
       - "Performance: sandbox bench": bench-guide.md
       - Measured results: verification-guide.md
       - Tests and their times: testing.md
-      # room for the pages of other branches: jupyter.md, write-a-scheme.md
+      - "Jupyter: lessons as notebooks, the live view": jupyter.md
   - Measured:
       - Verification figures: verification.md
       - Bench figures: bench.md
