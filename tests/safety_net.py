@@ -30,10 +30,15 @@ REFERENCE = Path(__file__).with_name("safety_net.json")
 STEPS = 40
 DT = 1.0e-3
 ORDERS = (1, 2, 3)           # the moments E[q^k] of each coordinate of x and v
-# |a - b| <= RTOL * |ref| + ATOL, x in units of the box and v of sqrt(g L): set from the
-# scatter measured over SANDBOX_THREADS = 1, 2, 4, 8 (docs in safety_net.json's "scatter")
-RTOL = 1e-9
-ATOL = 1e-11
+# |a - b| <= RTOL * |ref| + ATOL, x in units of the box and v of sqrt(g L). Measured on the
+# engine the reference was recorded on (2 cores): SANDBOX_THREADS = 1, 2 and 4 give the same
+# moments to the bit (on the CPU the particle scatters run serialised, docs/model.md
+# "Performance"); dt (1 + 1e-15), a round-off sized change, moves them by at most 1.4e-16
+# (3.6e-14 relative) in 40 steps (`--scatter 1e-15`, every fourth case). The tolerance sits
+# four orders above that, for reordered sums (a GPU's atomics, a refactored expression), and
+# far below any change of behaviour.
+RTOL = 1e-10
+ATOL = 1e-12
 
 FACTORS: dict[str, tuple[str, ...]] = {
     "scheme": ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle",
