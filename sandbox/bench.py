@@ -32,9 +32,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from sandbox.engine.drag import SHIPPED as SCHEMES  # the drag registry's shipped schemes
+
 SIZES = {"full": (10_000, 100_000, 1_000_000), "quick": (500, 2_000, 8_000)}
-SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle",
-           "svf_capped")
 MPM88 = ("examples", "simulation", "mpm88.py")
 PLAY_MODULE = "sandbox.play"        # `sandbox play` (its first-frame time once it exists)
 

@@ -432,9 +432,19 @@ def cmd_validate(args) -> int:
         else:
             n = len(scn.phases)
             print(f"{f}: ok ({scn.name}, {n} phase{'s' if n != 1 else ''})")
+            source = _scheme_source(scn)
+            if source:
+                print(f"{f}: runs {source} (interaction.scheme {scn.interaction.scheme}: "
+                      f"a scheme's code, as a lesson script is)")
             for w in scn.warnings:
                 print(f"warning: {w}", file=sys.stderr)
     return code
+
+
+def _scheme_source(scn) -> str | None:
+    """The file of a learner's drag scheme the scene runs (engine/drag/user.py), or None."""
+    from sandbox.engine import drag
+    return drag.get(scn.interaction.scheme).source
 
 
 def cmd_list(args) -> int:

@@ -25,15 +25,19 @@ UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
 MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
-SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
-ANTI_LOCKING = ("none", "auto", "cell_average", "jbar", "smoothed", "bbar")
-# cell is cell_average, smooth is smoothed; bbar the energy-consistent cell average; auto (the
-# default) per phase: smooth for a fluid (its pressure noise), cell for every other phase
-ANTI_LOCKING_METHODS = ("auto", "cell", "jbar", "smooth", "bbar")
-# anti_locking_method's name -> the method in use (ANTI_LOCKING's name); the loader and the
-# live switch both read it
-METHOD_IN_USE = {"auto": "auto", "cell": "cell_average", "jbar": "jbar", "smooth": "smoothed",
-                 "bbar": "bbar"}
+# the shipped drag schemes: the registry in engine/drag/ (Taichi-free), one file each; a scene
+# may also name its own, FILE.py:FUNCTION beside it (engine/drag/user.py)
+from sandbox.engine.drag import SHIPPED as SCHEMES  # noqa: E402
+# the anti-locking methods, one name each (the registry the loader, the live switch and play's
+# m key read): bbar the energy-consistent cell average; auto (the default) per phase: smoothed
+# for a fluid (its pressure noise), cell_average for every other phase
+ANTI_LOCKING_METHODS = ("auto", "cell_average", "jbar", "smoothed", "bbar")
+# the older names, still accepted wherever a method is named (anti_locking_method was cell and
+# smooth, anti_locking cell_average and smoothed: two names for one method)
+ANTI_LOCKING_ALIASES = {"cell": "cell_average", "smooth": "smoothed"}
+ANTI_LOCKING = ("none",) + ANTI_LOCKING_METHODS       # anti_locking: the method in use
+# any accepted name -> the method's one name; the loader and the live switch both read it
+METHOD_IN_USE = {**{m: m for m in ANTI_LOCKING_METHODS}, **ANTI_LOCKING_ALIASES}
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")

@@ -37,9 +37,11 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import write_bytes
-from sandbox.model import COLOR_BY, METRIC_FIGURES, SCHEMES, Scenario
+from sandbox.engine import drag
+from sandbox.model import ANTI_LOCKING_METHODS, COLOR_BY, METRIC_FIGURES, Scenario
 from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
 
+SCHEME_KEYS = ("1", "2", "3", "4", "5", "6", "7", "8", "9")   # the drag registry's schemes
 MU_STEP = 0.25               # decades per Up / Down
 MU_DECADES = 3               # the slider spans the scene's mu times 10^-3 ... 10^3
 SLIDER_W, SLIDER_H = 208, 39  # the room ti.GUI's slider takes at the window's top right
@@ -214,7 +216,8 @@ class Controller:
             self.handle_key(event.key, event.modifiers)
 
     def handle_key(self, key: str, modifiers=()) -> None:
-        """One key press, named as ti.GUI names it: 1 ... 6 the scheme (SCHEMES in order),
+        """One key press, named as ti.GUI names it: 1 ... 6 the scheme (the drag registry's
+        order; a scheme the scene loaded from its own file is 7),
         a anti-locking on / off, m its method, k the volume constraint, Up / Down mu by a
         quarter decade, c the colour mode, space pause, n one step, r reset, s screenshot,
         v video start / stop, Escape or q quit (Ctrl-C in the window too). The README's table
@@ -224,15 +227,15 @@ class Controller:
         if "Control" in modifiers and key == "c":
             key = "Escape"                     # Ctrl-C in the window quits as in a terminal
         k = key.lower() if len(key) == 1 else key
-        if k in ("1", "2", "3", "4", "5", "6"):
-            self.set_scheme(SCHEMES[int(k) - 1])
+        if k in SCHEME_KEYS[:len(drag.names())]:
+            self.set_scheme(drag.names()[SCHEME_KEYS.index(k)])
         elif k == "a":
             on = self.sim.anti_locking == "none"
             self._set("anti_locking", on)
             self.say(f"anti_locking {self.sim.anti_locking}")
         elif k == "m":
-            method = {"auto": "cell", "cell_average": "jbar", "jbar": "smooth",
-                      "smoothed": "bbar"}.get(self.sim.al_method, "auto")
+            order = ANTI_LOCKING_METHODS         # the next method, round
+            method = order[(order.index(self.sim.al_method) + 1) % len(order)]
             self._set("anti_locking_method", method)
             self.say(f"anti_locking_method {self.sim.al_method}"
                      + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)"))
@@ -492,7 +495,7 @@ class Controller:
         return f"running  {self.fps:.1f} fps" if self.fps else "running"
 
     def _hint(self) -> str:
-        keys = ["1-6 scheme"] if self.multiphase else []
+        keys = [f"1-{min(len(drag.names()), len(SCHEME_KEYS))} scheme"] if self.multiphase else []
         keys += ["a anti-locking", "m method"]
         keys += ["k constraint", "Up/Down mu"] if self.multiphase else []
         keys += ["c colour", "space pause", "n step", "r reset", "s screenshot", "v video",

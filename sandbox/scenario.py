@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from .model import (
-    ANTI_LOCKING, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METHOD_IN_USE, METRIC_PARAMS,
+    ANTI_LOCKING, ANTI_LOCKING_ALIASES, ANTI_LOCKING_METHODS, BOUNDARY_KINDS, COLOR_BY, METHOD_IN_USE, METRIC_PARAMS,
     MODELS, PHI_AT_PARTICLE, PRECISIONS, RELATIVE_PERMEABILITY, WALL_KINDS,
     SCHEMES, SHAPES, SIDES, TRANSFERS, UPDATES, Body, Domain, Interaction, Material, Numerics,
     Emit, Geostatic, Initial, Pair, Phase, PorosityError, Render, Scenario, Surcharge, Time,
@@ -335,6 +335,29 @@ class _Choice:
         return v.expected(path, self.what, value)
 
 
+class _SchemeName:
+    """A drag scheme of the registry (engine/drag/), or a learner's FILE.py:FUNCTION beside the
+    scene, which is loaded (run) and registered here (engine/drag/user.py)."""
+    what = "one of " + ", ".join(SCHEMES) + ", or FILE.py:FUNCTION"
+
+    def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
+        from sandbox.engine import drag
+        from sandbox.engine.drag import user
+        if not isinstance(value, str):
+            return v.expected(path, self.what, value)
+        if value in drag.names() and not user.is_spec(value):
+            return value
+        if not user.is_spec(value):
+            return v.error(path, f"expected {self.what}, found {describe(value)}"
+                                 f"{_did_you_mean(value, SCHEMES)}")
+        src = Path(v.source)
+        try:
+            user.load(value, src.resolve().parent if src.is_file() else None)
+        except user.SchemeFileError as exc:
+            return v.error(path, str(exc))
+        return value
+
+
 class _Maybe:
     """`check`, or null meaning 'not given'."""
 
@@ -515,7 +538,7 @@ _PAIRS_WHAT = ("a list of pairs {phases: [a, b], drag: ...} or "
                "{phases: [a, b], hydraulic_conductivity: ..., porosity: ...}")
 _COUPLING_WHAT = "drag, or hydraulic_conductivity and porosity"
 _INTERACTION = {
-    "scheme": (_Choice(SCHEMES), "none"),
+    "scheme": (_SchemeName(), "none"),
     "drag": (_NONNEG, 0.0),
     "hydraulic_conductivity": (_Maybe(_POS), None),
     "porosity": (_Maybe(_OPEN_FRACTION), None),
@@ -555,7 +578,7 @@ _TOP = {
     "initial": (_Section("a mapping with geostatic", "initial"), None),
     "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
                               "anti_locking"), False),
-    "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS), "auto"),
+    "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS, ANTI_LOCKING_ALIASES), "auto"),
     "anti_locking_stabilization": (_Number(0, 1), 0.3),
     "render": (_Section("a mapping", "render"), None),
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
@@ -1071,11 +1094,14 @@ class _Validator:
 
     def anti_locking(self, path: str, value: Any) -> Any:
         """true / false (the method from anti_locking_method, resolved in _build), or a method
-        named directly (the older form: none, cell_average, jbar)."""
+        named directly (the older form: none, cell_average, jbar, ...; an older name of one,
+        ANTI_LOCKING_ALIASES, becomes its one name)."""
         if isinstance(value, bool):
             return value
         if isinstance(value, str) and value in ANTI_LOCKING:
             return value
+        if isinstance(value, str) and value in ANTI_LOCKING_ALIASES:
+            return ANTI_LOCKING_ALIASES[value]
         hint = _did_you_mean(value, ANTI_LOCKING) if isinstance(value, str) else ""
         return self.error(path, f"expected true, false or one of {', '.join(ANTI_LOCKING)}, "
                                 f"found {describe(value)}{hint}")

@@ -37,6 +37,7 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from sandbox.engine.drag import user
 from sandbox.model import SCHEMES
 
 STUDY_SCHEMES = tuple(s for s in SCHEMES if s != "none")
@@ -216,9 +217,9 @@ def _check_schemes(schemes: Sequence[str]) -> list[str]:
     if not schemes:
         raise StudyError("--schemes: expected at least one scheme, found none")
     for s in schemes:
-        if s not in STUDY_SCHEMES:
-            raise StudyError(f"--schemes: expected schemes from {', '.join(STUDY_SCHEMES)}, "
-                             f"found {s!r}")
+        if s not in STUDY_SCHEMES and not user.is_spec(s):
+            raise StudyError(f"--schemes: expected schemes from {', '.join(STUDY_SCHEMES)} "
+                             f"or FILE.py:FUNCTION beside the scene, found {s!r}")
     return list(dict.fromkeys(schemes))
 
 

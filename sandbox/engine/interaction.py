@@ -1,6 +1,7 @@
-"""Interaction between phases (physics.md sections 3, 4, 6): volume fractions, the six drag
-schemes, and the volume constraint. Python-side set-up here; the Taichi functions are methods
-of Simulation (simulation.py), compiled only for scenes with more than one phase.
+"""Interaction between phases (physics.md sections 3, 4, 6): volume fractions, the drag
+schemes (each its own file under drag/, the registry in drag/__init__.py), and the volume
+constraint. Python-side set-up here; the Taichi functions are methods of Simulation
+(simulation.py), compiled only for scenes with more than one phase.
 """
 from __future__ import annotations
 
@@ -10,22 +11,15 @@ import numpy as np
 
 from sandbox.model import coupling_porosity
 
-SCHEMES = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
-CODE = {name: i for i, name in enumerate(SCHEMES)}
-NODE_BASED = (CODE["bangbang_node"], CODE["svf_node"])
-PARTICLE_BASED = (CODE["bangbang_particle"], CODE["svf_particle"], CODE["svf_capped"])
-SVF = (CODE["svf_node"], CODE["svf_particle"], CODE["svf_capped"])
-# phi^b at a particle (physics.md section 4) when interaction.phi_at_particle is not given: the
-# capped scheme clamps the cell-wise linear reconstruction of section 3, which overshoots [0, 1]
-# in partly filled cells (with the nodal field the clamp never acts); the others take the nodal
-# field
-PHI_AT_PARTICLE_DEFAULT = {"svf_capped": "cell_linear"}
+from sandbox.engine import drag
+
+SCHEMES = drag.SHIPPED      # the shipped schemes (drag.names(): with those registered since)
 
 
 def phi_at_particle(scheme: str, setting: str | None) -> str:
-    """How a particle-based SVF scheme evaluates phi^b(x_p): the scene's setting, else the
-    scheme's own default."""
-    return setting if setting is not None else PHI_AT_PARTICLE_DEFAULT.get(scheme, "nodal")
+    """How a particle-based SVF scheme evaluates phi^b(x_p) (physics.md section 4): the scene's
+    setting (interaction.phi_at_particle), else the scheme's own default (drag/svf_capped.py)."""
+    return setting if setting is not None else drag.get(scheme).phi_at_particle
 
 
 def pairs_of(nphase: int) -> list[tuple[int, int]]:
@@ -106,5 +100,5 @@ def drag_coefficients(scn, scheme: str) -> np.ndarray:
         n = coupling_porosity(tuple((names[j], j, scn.phases[j].porosity) for j in (a, b)),
                               given, f"{where}.porosity", where)
         gw = fluid_unit_weight(scn, a, b)
-        mus.append(n * gw / ((1 - n) * k) if CODE[scheme] in SVF else n * n * gw / k)
+        mus.append(n * gw / ((1 - n) * k) if drag.get(scheme).svf else n * n * gw / k)
     return np.array(mus, dtype=float)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
+from sandbox.engine import drag
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
 from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOOKEAN,
@@ -26,9 +27,12 @@ from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOO
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
 from sandbox.engine.shapes import make_stencil
-from sandbox.model import METHOD_IN_USE, SIDES, Scenario
+from sandbox.model import ANTI_LOCKING_METHODS, METHOD_IN_USE, SIDES, Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
+# a node-based scheme's factor (a plain function) -> its ti.func: one per function a process,
+# so that every Simulation shares the compiled variant
+_TI_FACTORS: dict = {}
 S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
 # anti-locking (physics.md section 5): a compile-time code per method
 # smoothed (docs/seepage.md): per step a moving fluid particle's strain relaxes this share
@@ -202,12 +206,6 @@ class Simulation:
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
         self.phi_mode = scn.interaction.phi_at_particle     # None: each scheme's default
-        # per scheme code: whether its step variant gathers the cell-wise reconstruction (only
-        # the particle SVF schemes that read it, svf_capped by default; compile-time, like the
-        # scheme itself)
-        self._cell_phi_of = {
-            ia.CODE[s]: ia.CODE[s] in ia.SVF and ia.CODE[s] in ia.PARTICLE_BASED
-            and self.phi_at_particle(s) == "cell_linear" for s in ia.SCHEMES}
         if self.multiphase:
             npair = len(self.pairs)
             self.gvol = ti.field(fp, shape=gshape)                        # sum N V_p
@@ -289,6 +287,8 @@ class Simulation:
         self._load(seeds)
         inter = scn.interaction
         self.scheme = inter.scheme if self.multiphase else "none"
+        if drag.get(self.scheme).source is not None:
+            self._check_factor(drag.code(self.scheme))
         self.volume_constraint = bool(inter.volume_constraint) and self.multiphase
         self.schemes_compiled: set[str] = set()
         self.anti_locking = scn.anti_locking             # the method in use, or none
@@ -347,7 +347,7 @@ class Simulation:
             self.load_scale.fill(0.0)
         g = np.array(scn.gravity, dtype=float)
         self.damping[None] = geo.damping
-        code = ia.CODE[self.scheme]
+        code = drag.code(self.scheme)
         self.schemes_compiled.add(self.scheme)
         self.anti_locking_compiled.add(self.anti_locking)
         cfl_h = scn.time.cfl * self.h
@@ -628,7 +628,8 @@ class Simulation:
             eff.append("volume_fractions")
             eff += [f"interaction:{s}" for s in sorted(self.schemes_compiled) if s != "none"]
             eff += [f"phi_at_particle:{s}={self.phi_at_particle(s)}"
-                    for s in sorted(self.schemes_compiled) if s in ("svf_particle", "svf_capped")]
+                    for s in sorted(self.schemes_compiled)
+                    if drag.get(s).particle and drag.get(s).svf]
             if self.volume_constraint:
                 eff.append("volume_constraint")
             if self.pore_mode:
@@ -662,8 +663,9 @@ class Simulation:
             if not self.multiphase:
                 raise ValueError(f"{name}: this scene has one phase, so no interaction")
             if name == "scheme":
-                if value not in ia.SCHEMES:
-                    raise ValueError(f"scheme: expected one of {', '.join(ia.SCHEMES)}, found {value!r}")
+                if value not in drag.names():
+                    raise ValueError(f"scheme: expected one of {', '.join(drag.names())}, "
+                                     f"found {value!r}")
                 self.scheme = value
                 inter = self.scenario.interaction
                 if inter.hydraulic_conductivity is not None or inter.pairs:
@@ -694,14 +696,13 @@ class Simulation:
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
-        anti_locking_method: auto, cell, jbar, smooth or bbar (takes effect at once if
+        anti_locking_method: one of ANTI_LOCKING_METHODS (takes effect at once if
         anti-locking is on)."""
-        # a method by its anti_locking_method name or by the name of the method in use
-        methods = {**METHOD_IN_USE, **{m: m for m in METHOD_IN_USE.values()}}
+        methods = METHOD_IN_USE        # a method by its one name or an older one
         if name == "anti_locking_method":
             if value not in methods:
-                raise ValueError(f"anti_locking_method: expected auto, cell, jbar, smooth or "
-                                 f"bbar, found {value!r}")
+                raise ValueError(f"anti_locking_method: expected one of "
+                                 f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}")
             self.al_method = methods[value]
             if self.anti_locking != "none":
                 self.anti_locking = methods[value]
@@ -711,8 +712,8 @@ class Simulation:
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
-            raise ValueError(f"anti_locking: expected true, false, auto, cell, jbar, smooth or "
-                             f"bbar, found {value!r}")
+            raise ValueError(f"anti_locking: expected true, false or one of "
+                             f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}")
 
     def _al_code(self) -> int:
         """The compile-time code of the method in use; auto by the moving phases' models:
@@ -753,7 +754,7 @@ class Simulation:
             if ti.static(self.pore_mode):
                 for I in ti.grouped(ti.ndrange(*self.gfs.shape)):
                     self.gfs[I] = ti.Vector.zero(self.fp, 2)
-            if ti.static(self._cell_phi_of[scheme]):
+            if ti.static(self._cell_phi(scheme)):
                 for I in ti.grouped(ti.ndrange(*self.cvol.shape)):
                     self.cvol[I] = 0.0
                     self.cmom[I] = ti.Vector.zero(self.fp, 2)
@@ -800,7 +801,7 @@ class Simulation:
                         self.gf[ph, node[0], node[1]] += force
                     if ti.static(self.multiphase):
                         self.gvol[ph, node[0], node[1]] += N * pvol
-                if ti.static(self.multiphase and self._cell_phi_of[scheme]):
+                if ti.static(self.multiphase and self._cell_phi(scheme)):
                     c, xc = self._cell(xp)
                     self.cvol[ph, c[0], c[1]] += pvol
                     self.cmom[ph, c[0], c[1]] += (xp - xc) * pvol
@@ -994,7 +995,7 @@ class Simulation:
             ms = ti.Vector.zero(self.fp, P)
             vo = ti.Matrix.zero(self.fp, P, 2)
             vs = ti.Matrix.zero(self.fp, P, 2)
-            if ti.static(scheme in ia.PARTICLE_BASED):
+            if ti.static(drag.of(scheme).particle):
                 for k in ti.static(range(len(self.pairs))):
                     a, b = ti.static(self.pairs[k])
                     # equilibrium correction: the pair's forces then sum to zero. A node where one
@@ -1017,7 +1018,7 @@ class Simulation:
                     for d in ti.static(range(2)):
                         vo[ph, d] = v_old[d]
                         vs[ph, d] = v_st[d]
-            if ti.static(scheme in ia.NODE_BASED):
+            if ti.static(drag.of(scheme).node):
                 if ti.static(P == 2):
                     vs = self._exchange_pair(i, j, dt, scheme, ms, vo, vs)
                 else:
@@ -1059,9 +1060,10 @@ class Simulation:
         there, the nodal shape-function integral (h^d inside, less at a wall, as the volume
         fractions use: physics.md section 3), times phi_a phi_b for SVF."""
         a, b = ti.static(self.pairs[k])
-        D = self.mu[k] * self.node_int[i, j]
-        if ti.static(scheme in ia.SVF):
-            D *= self._phi(a, i, j) * self._phi(b, i, j)
+        D = ti.static(self._factor(scheme))(
+            self._phi(a, i, j), self._phi(b, i, j), self.gm[a, i, j], self.gm[b, i, j],
+            self.mu[k], self.node_int[i, j])
+        if ti.static(drag.of(scheme).svf):
             if ti.static(self.kr_cubic):
                 # relative permeability k_r = S^3 (docs/seepage.md): the phi factors give
                 # k_r = S, so 1/S^2 more, S = the pore fluid's share of the pore space at the
@@ -1183,6 +1185,41 @@ class Simulation:
                    ti.Vector([self.nx - 1, self.ny - 1]))
         return c, (ti.cast(c, self.fp) + 0.5) * self.h
 
+    def _cell_phi(self, code: int) -> bool:
+        """Whether a scheme's step variant gathers the cell-wise reconstruction: only the
+        particle SVF schemes that read it (svf_capped by default; compile-time, like the
+        scheme itself)."""
+        s = drag.of(code)
+        return s.particle and s.svf and self.phi_at_particle(s.name) == "cell_linear"
+
+    def _factor(self, code: int):
+        """A node-based scheme's drag factor as a Taichi function, compiled once a process."""
+        s = drag.of(code)
+        f = _TI_FACTORS.get(s.factor)
+        if f is None:
+            f = _TI_FACTORS[s.factor] = ti.func(s.factor)
+        return f
+
+    def _check_factor(self, code: int) -> None:
+        """A learner's scheme (drag/user.py, which has called it in Python already), compiled
+        once at a half-filled node before the step is: a body Taichi cannot compile is a
+        ValueError of one line (the command line's exit 2), not a traceback mid-run."""
+        s = drag.of(code)
+        f = self._factor(code)
+        out = ti.field(self.fp, shape=())
+
+        @ti.kernel
+        def trial():
+            out[None] = f(0.5, 0.5, 1.0, 1.0, 1.0, 1.0)
+
+        try:
+            trial()
+        except Exception as exc:    # noqa: BLE001: Taichi's compile errors have no common base
+            first = str(exc).strip().splitlines()
+            raise ValueError(f"interaction.scheme: {s.name}: expected a function Taichi "
+                             f"compiles, found {type(exc).__name__}: "
+                             f"{first[-1] if first else ''}") from None
+
     def phi_at_particle(self, scheme: str) -> str:
         """How `scheme` evaluates phi^b(x_p): interaction.phi_at_particle, else the scheme's
         default (cell_linear for svf_capped, nodal otherwise)."""
@@ -1239,10 +1276,10 @@ class Simulation:
                     # integrates over the particles' mixture volumes, the SVF form over the
                     # volume each phase fills (docs/seepage.md)
                     if self.pore_fluid[a] == 1:
-                        if ti.static(scheme in ia.SVF):
+                        if ti.static(drag.of(scheme).svf):
                             vol *= self._n_at(base, w)
                     elif self.phase_n[a] > 0:
-                        if ti.static(scheme in ia.SVF):
+                        if ti.static(drag.of(scheme).svf):
                             vol = self.vol0[p]
                         else:
                             vol = vol / (1.0 - self.phase_n[a])
@@ -1263,17 +1300,17 @@ class Simulation:
                             if m > 0:
                                 wsum += N
                                 vb += N * self.gp[b, node[0], node[1]] / m
-                            if ti.static(scheme in ia.SVF):
+                            if ti.static(drag.of(scheme).svf):
                                 if self._pair_acts(a, b, node):
                                     ssum += N
                             else:
                                 ssum = 1.0
                         if wsum > 0 and ssum > 0:
                             frac = ti.cast(1.0, self.fp)
-                            if ti.static(scheme in ia.SVF):
+                            if ti.static(drag.of(scheme).svf):
                                 frac = self._phi_at(b, xp, base, w,
-                                                    ti.static(self._cell_phi_of[scheme]))
-                                if ti.static(scheme == ia.CODE["svf_capped"]):
+                                                    ti.static(self._cell_phi(scheme)))
+                                if ti.static(drag.of(scheme).capped):
                                     frac = ti.min(ti.max(frac, 0.0), 1.0)
                             factor = mu * vol * frac
                             force = factor * (vb / wsum - vp)
@@ -1281,7 +1318,7 @@ class Simulation:
                             for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
                                 node = self._node(base, a_, b_)
                                 N = w[a_, 0] * w[b_, 1]
-                                if ti.static(scheme in ia.SVF):
+                                if ti.static(drag.of(scheme).svf):
                                     N = N / ssum if self._pair_acts(a, b, node) else 0.0
                                 self.gpf[k, side, node[0], node[1]] += N * force
                                 self.gdfac[k, node[0], node[1]] += N * factor
@@ -1945,7 +1982,7 @@ class Simulation:
             self._pore_forces()
         if ti.static(constraint):
             self._constraint()
-        if ti.static(scheme in ia.PARTICLE_BASED):
+        if ti.static(drag.of(scheme).particle):
             self._particle_drag(scheme)
         self._grid_update(dt, scheme)
         self._g2p_velocity(dt, al)
@@ -1957,7 +1994,7 @@ class Simulation:
             self._anti_lock(al, dt)
         if ti.static(self.pore_smoothing):
             self._pore_smooth()
-        if ti.static(scheme in ia.PARTICLE_BASED):
+        if ti.static(drag.of(scheme).particle):
             self._drag_rate()
         return self._scan(cfl_h)
 
@@ -1972,8 +2009,8 @@ class Simulation:
         self._drag_rate()
 
     def _estimate_drag(self):
-        if self.multiphase and ia.CODE[self.scheme] in ia.PARTICLE_BASED:
-            self._estimate_drag_kernel(ia.CODE[self.scheme])
+        if self.multiphase and drag.get(self.scheme).particle:
+            self._estimate_drag_kernel(drag.code(self.scheme))
 
     @ti.kernel
     def _emit(self, t: ti.f64):
@@ -2036,7 +2073,7 @@ class Simulation:
     def _step(self, info: StepInfo) -> StepInfo:
         self._check_alive()
         dt = info.dt
-        code = ia.CODE[self.scheme]
+        code = drag.code(self.scheme)
         self.schemes_compiled.add(self.scheme)
         if self.has_surcharge:
             self._set_load_scale(self.time, dt)
@@ -2273,7 +2310,7 @@ def _cfl_limit(sim: Simulation) -> float:
 def _drag_limit(sim: Simulation) -> float:
     """Explicit (particle-based) drag: dt <= cfl / (D (1/m_a + 1/m_b)); node-based schemes are
     integrated exactly and set no limit."""
-    if not sim.multiphase or ia.CODE[sim.scheme] not in ia.PARTICLE_BASED:
+    if not sim.multiphase or not drag.get(sim.scheme).particle:
         return math.inf
     rate = float(sim.drag_rate[None])
     return sim.scenario.time.cfl / rate if rate > 0 else math.inf

@@ -1,0 +1,163 @@
+"""A learner's own drag scheme (engine/drag/user.py, docs/write-a-scheme.md): loaded from a
+file beside the scene, run like the shipped ones, and every bad file or function one line and
+exit 2. The registry (engine/drag/) that the validator, the live switch and play read."""
+import io
+import json
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from sandbox.engine import drag
+from sandbox.scenario import ScenarioError, load_scenario
+from tests import safety_net as net
+
+SVF_AGAIN = '''
+def svf_again(phi_a, phi_b, m_a, m_b, mu, vol):
+    """svf_node's factor, written by a learner."""
+    return mu * vol * (phi_a * phi_b)
+'''
+# the safety net's case with svf_node on the plainest numerics
+CASE = "svf_node-bbar-linear-musl-flip-solid-neo_hookean"
+
+
+def _scene(tmp_path, scheme, name="scene.yaml", case=CASE):
+    entry = next(e for e in net.load()["cases"] if net.case_id(e["case"]) == case)
+    doc = net.scene(entry["case"])
+    doc["interaction"]["scheme"] = scheme
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(doc))
+    return path, entry
+
+
+def test_registry_lists_each_shipped_scheme_once_with_its_file():
+    assert drag.names()[:len(drag.SHIPPED)] == drag.SHIPPED
+    for name in drag.SHIPPED:
+        s = drag.get(name)
+        assert s.name == name and drag.of(drag.code(name)) is s
+        assert (s.factor is not None) == s.node and s.source is None
+    with pytest.raises(ValueError):
+        drag.register(drag.Scheme("svf_node", "node", svf=True, summary="x"))
+
+
+def test_a_learners_scheme_equal_to_svf_node_gives_its_moments(tmp_path):
+    """The file's function is compiled into the step as svf_node's is: written the same, the
+    safety net's svf_node case comes out the same."""
+    from sandbox.engine import Simulation
+    (tmp_path / "mine.py").write_text(SVF_AGAIN)
+    path, entry = _scene(tmp_path, "mine.py:svf_again")
+    scn = load_scenario(str(path))
+    assert scn.interaction.scheme == "mine.py:svf_again"
+    assert drag.get("mine.py:svf_again").node
+    sim = Simulation(scn)
+    for _ in range(net.STEPS):
+        sim.step(net.DT)
+    got = {}
+    for name in sim.phase_names:
+        import numpy as np
+        p = sim.particles(name, fields=("x", "v"))
+        q = np.hstack([p["x"] / net.SIZE, p["v"] / np.sqrt(net.G * net.SIZE)])
+        got[name] = [float(v) for k in net.ORDERS for v in np.mean(q ** k, axis=0)]
+    assert net.deviation(got, entry["moments"]) <= 1
+    assert "interaction:mine.py:svf_again" in sim.compiled_effects
+    sim.set_setting("scheme", "bangbang_node")      # switchable like the shipped ones
+    sim.set_setting("scheme", "mine.py:svf_again")
+
+
+BAD = {
+    "missing.py:f": "expected missing.py beside the scene",
+    "../mine.py:f": "no folders, no URLs",
+    "https://x.py:f": "no folders, no URLs",
+    "bad.py:f": "bad.py:1: expected a file that runs, found SyntaxError",
+    "raises.py:f": "raises.py:1: expected a file that runs, found ZeroDivisionError",
+    "mine.py:nothere": "expected a function nothere in mine.py, found nothing of that name",
+    "mine.py:NOT_A_FUNCTION": "expected a function NOT_A_FUNCTION in mine.py, found a int",
+    "mine.py:two": "expected two(phi_a, phi_b, m_a, m_b, mu, vol), found two(phi, mu)",
+    "mine.py:listy": "expected listy to give a number",
+    "mine.py:negative": "expected negative to give a drag factor >= 0",
+}
+FILES = {
+    "mine.py": SVF_AGAIN + '''
+NOT_A_FUNCTION = 3
+
+
+def two(phi, mu):
+    return mu
+
+
+def listy(phi_a, phi_b, m_a, m_b, mu, vol):
+    return [mu]
+
+
+def negative(phi_a, phi_b, m_a, m_b, mu, vol):
+    return -mu * vol
+''',
+    "bad.py": "def f(:\n    return 1\n",
+    "raises.py": "1 / 0\n",
+}
+
+
+def test_bad_scheme_files_are_one_line_and_exit_2(tmp_path):
+    """`sandbox validate` of one scene per bad name: exit 2, one line each naming the scene,
+    the key path and what was expected; a good one is named as code the scene runs."""
+    for name, text in FILES.items():
+        (tmp_path / name).write_text(text)
+    scenes = [str(_scene(tmp_path, spec, f"s{i}.yaml")[0]) for i, spec in enumerate(BAD)]
+    proc = subprocess.run([sys.executable, "-m", "sandbox", "validate", *scenes],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == len(BAD), proc.stderr
+    for line, scene, want in zip(lines, scenes, BAD.values()):
+        assert line.startswith(f"{scene}: interaction.scheme: ") and want in line, line
+    good = str(_scene(tmp_path, "mine.py:svf_again", "good.yaml")[0])
+    proc = subprocess.run([sys.executable, "-m", "sandbox", "validate", good],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert f"runs {tmp_path / 'mine.py'}" in proc.stdout
+
+
+def test_a_body_taichi_cannot_compile_is_one_line_at_build(tmp_path):
+    """Python accepts it (a number at the trial node), Taichi does not (a list inside): the
+    build says so in one ValueError line, the command line's exit 2, before any step."""
+    from sandbox.engine import Simulation
+    (tmp_path / "py.py").write_text(
+        "def pythonic(phi_a, phi_b, m_a, m_b, mu, vol):\n"
+        "    return float(max([mu * vol, 0.0]))\n")
+    path, _ = _scene(tmp_path, "py.py:pythonic")
+    with pytest.raises(ValueError) as err:
+        Simulation(load_scenario(str(path)))
+    msg = str(err.value)
+    assert msg.startswith("interaction.scheme: py.py:pythonic: expected a function Taichi "
+                          "compiles") and "\n" not in msg
+
+
+def test_a_scene_in_memory_cannot_name_a_file():
+    from sandbox.scenario import scenario_from_dict
+    doc = net.scene(net.load()["cases"][0]["case"])
+    doc["interaction"]["scheme"] = "mine.py:f"
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_dict(doc)
+    assert "interaction.scheme: expected a scene read from a file" in str(err.value)
+
+
+@pytest.mark.verification   # six drag_relaxation runs at two grids (about a minute of CPU)
+def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
+    """The lesson at --quick with a scheme the test writes (the harmonic mean of the fractions,
+    which is SVF-like at the strip's edge): its rate is fitted, the shipped ones keep theirs."""
+    from sandbox import lesson as L
+    les = L.load_lesson(8)
+    out = tmp_path / les.slug
+    out.mkdir()
+    (out / "my_scheme.py").write_text(
+        "def mine(phi_a, phi_b, m_a, m_b, mu, vol):\n"
+        "    return mu * vol * 2.0 * phi_a * phi_b / (phi_a + phi_b + 1e-12)\n")
+    res = L.execute(les, quick=True, no_input=True, out=out, stdout=io.StringIO(),
+                    progress=False)
+    assert res.status == "ok", res.report
+    assert "Using your" in res.report
+    for f in res.observation.findings:
+        assert f.agrees, f.text
+    rec = json.loads((out / "lesson.json").read_text())
+    assert rec["status"] == "ok" and rec["findings"]
