@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from sandbox.engine.simulation import Simulation
+from sandbox.model import ANTI_LOCKING_ALIASES
 from sandbox.runner import run
 from sandbox.scenario import ScenarioError, load_scenario
 from sandbox.verify import entry
@@ -38,6 +39,15 @@ def test_keys_resolve_to_a_method():
     with pytest.raises(ScenarioError) as err:
         load_scenario("hydrostatic_column", ["anti_locking_method=jbr"])
     assert "anti_locking_method" in str(err.value) and "jbar" in str(err.value)
+    # one name per method in both keys, the older names still accepted (issue 19)
+    for old, name in ANTI_LOCKING_ALIASES.items():
+        for key in ("anti_locking_method", "anti_locking"):
+            for given in (old, name):
+                scn = load_scenario("hydrostatic_column", ["anti_locking=true", f"{key}={given}"]
+                                    if key == "anti_locking_method" else [f"{key}={given}"])
+                assert scn.anti_locking == name, (key, given)
+                if key == "anti_locking_method":
+                    assert scn.anti_locking_method == name
 
 
 def test_switch_between_steps_and_nothing_compiled_when_off():
