@@ -733,6 +733,17 @@ class Simulation:
         return base + ti.Vector([a, b]) + PAD
 
     @ti.func
+    def _grad_N(self, w, dw, a: ti.template(), b: ti.template()):
+        """grad N of the stencil's node (a, b): the product rule on the 1-D weights."""
+        return ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+
+    @ti.func
+    def _weight(self, base, w, dw, a: ti.template(), b: ti.template()):
+        """The stencil's node (a, b) of a point: its grid index, N and grad N (shapes.py's
+        weights w and their derivatives dw), the one place they are written."""
+        return self._node(base, a, b), w[a, 0] * w[b, 1], self._grad_N(w, dw, a, b)
+
+    @ti.func
     def _clear_grid(self, scheme: ti.template()):
         ti.loop_config(serialize=self.serial_g)
         for I in ti.grouped(ti.ndrange(*self.gm.shape)):
@@ -779,9 +790,7 @@ class Simulation:
                 vp = self.v[p]
                 stress = self.sigma[p]
                 for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a, b)
-                    N = w[a, 0] * w[b, 1]
-                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    node, N, gradN = self._weight(base, w, dw, a, b)
                     mom = vp
                     if ti.static(self.transfer == "apic"):
                         dpos = (ti.cast(node - PAD, self.fp)) * self.h - xp
@@ -969,9 +978,7 @@ class Simulation:
         flux = ti.cast(0.0, self.fp)
         n_p = ti.cast(0.0, self.fp)
         for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
-            node = self._node(base, a_, b_)
-            N = w[a_, 0] * w[b_, 1]
-            gradN = ti.Vector([dw[a_, 0] * w[b_, 1], w[a_, 0] * dw[b_, 1]])
+            node, N, gradN = self._weight(base, w, dw, a_, b_)
             n = self.gn[node[0], node[1]]
             q = n * vel[ph, node[0], node[1]]
             for s in ti.static(self.porous_ids):
@@ -1363,7 +1370,7 @@ class Simulation:
                             sat += self._phi(q, node[0], node[1])
                     if sat > 1.0:
                         acts = True
-                        gradN = ti.Vector([dw[a_, 0] * w[b_, 1], w[a_, 0] * dw[b_, 1]])
+                        gradN = self._grad_N(w, dw, a_, b_)
                         share = self.kc[None] * (sat - 1.0) / sat
                         for q in ti.static(range(P)):
                             if ti.static(q not in self.pore_fluid_ids):
@@ -1422,9 +1429,7 @@ class Simulation:
                 dv = ti.Vector.zero(self.fp, 2)
                 L = ti.Matrix.zero(self.fp, 2, 2)
                 for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a, b)
-                    N = w[a, 0] * w[b, 1]
-                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    node, N, gradN = self._weight(base, w, dw, a, b)
                     vi = self.gv[ph, node[0], node[1]]
                     v_pic += N * vi
                     dv += N * (vi - self.gw[ph, node[0], node[1]])
@@ -1497,9 +1502,7 @@ class Simulation:
                 L = ti.Matrix.zero(self.fp, 2, 2)
                 vx = ti.Vector.zero(self.fp, 2)
                 for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a, b)
-                    N = w[a, 0] * w[b, 1]
-                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    node, N, gradN = self._weight(base, w, dw, a, b)
                     L += self.gw[ph, node[0], node[1]].outer_product(gradN)
                     vx += N * self.gv[ph, node[0], node[1]]
                 trv = L[0, 0] + L[1, 1]
