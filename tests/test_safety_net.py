@@ -1,7 +1,7 @@
 """The engine's safety net (tests/safety_net.py): moments of x and v per phase after 40 steps,
 over a covering design of scheme x anti-locking x shape x update x transfer x pore model x
 material, against the moments recorded in tests/safety_net.json before the engine's code
-moved. Every case in the verification tier; two in the fast tier."""
+moved. Every case in the verification tier; one in the fast tier."""
 import itertools
 
 import pytest
@@ -10,11 +10,11 @@ from tests import safety_net as net
 
 REF = net.load()
 CASES = {net.case_id(e["case"]): e for e in REF["cases"]}
-# a node-based SVF scheme with the pore pressure and jbar, a particle-based bang-bang with the
-# naive porous model, the cell average and a hyperelastic skeleton: between them every stage
-# of the multiphase step
-FAST = ("svf_node-jbar-gimp-usl-pic-pore-elastoplastic",
-        "bangbang_particle-cell_average-linear-usl-flip-naive-neo_hookean")
+# one case, on linear hats (cheap to compile), with every multiphase stage (a particle-based
+# scheme, the pore pressure, anti-locking per phase); test_user_scheme.py runs the net's
+# svf_node case through a learner's file, the node-based exchange. Each case is a compile of
+# several seconds: the rest wait for the verification tier
+FAST = ("bangbang_particle-auto-linear-usl-pic-pore-elastic",)
 
 
 def test_reference_is_the_covering_design_of_the_factors():
