@@ -32,7 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from sandbox.engine.drag import SHIPPED as SCHEMES  # the drag registry's shipped schemes
+from sandbox.methods.drag import SHIPPED as SCHEMES  # the drag registry's shipped schemes
 
 SIZES = {"full": (10_000, 100_000, 1_000_000), "quick": (500, 2_000, 8_000)}
 MPM88 = ("examples", "simulation", "mpm88.py")

@@ -442,8 +442,8 @@ def cmd_validate(args) -> int:
 
 
 def _scheme_source(scn) -> str | None:
-    """The file of a learner's drag scheme the scene runs (engine/drag/user.py), or None."""
-    from sandbox.engine import drag
+    """The file of a learner's drag scheme the scene runs (methods/drag/user.py), or None."""
+    from sandbox.methods import drag
     return drag.get(scn.interaction.scheme).source
 
 

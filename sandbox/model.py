@@ -25,9 +25,9 @@ UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
 MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
-# the shipped drag schemes: the registry in engine/drag/ (Taichi-free), one file each; a scene
-# may also name its own, FILE.py:FUNCTION beside it (engine/drag/user.py)
-from sandbox.engine.drag import SHIPPED as SCHEMES  # noqa: E402
+# the shipped drag schemes: the registry in methods/drag/ (Taichi-free), one file each; a scene
+# may also name its own, FILE.py:FUNCTION beside it (methods/drag/user.py)
+from sandbox.methods.drag import SHIPPED as SCHEMES  # noqa: E402
 # the anti-locking methods, one name each (the registry the loader, the live switch and play's
 # m key read): bbar the energy-consistent cell average; auto (the default) per phase: smoothed
 # for a fluid (its pressure noise), cell_average for every other phase

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import write_bytes
-from sandbox.engine import drag
+from sandbox.methods import drag
 from sandbox.model import ANTI_LOCKING_METHODS, COLOR_BY, METRIC_FIGURES, Scenario
 from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
 

@@ -336,13 +336,13 @@ class _Choice:
 
 
 class _SchemeName:
-    """A drag scheme of the registry (engine/drag/), or a learner's FILE.py:FUNCTION beside the
-    scene, which is loaded (run) and registered here (engine/drag/user.py)."""
+    """A drag scheme of the registry (methods/drag/), or a learner's FILE.py:FUNCTION beside the
+    scene, which is loaded (run) and registered here (methods/drag/user.py)."""
     what = "one of " + ", ".join(SCHEMES) + ", or FILE.py:FUNCTION"
 
     def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
-        from sandbox.engine import drag
-        from sandbox.engine.drag import user
+        from sandbox.methods import drag
+        from sandbox.methods.drag import user
         if not isinstance(value, str):
             return v.expected(path, self.what, value)
         if value in drag.names() and not user.is_spec(value):

@@ -37,7 +37,7 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from sandbox.engine.drag import user
+from sandbox.methods.drag import user
 from sandbox.model import SCHEMES
 
 STUDY_SCHEMES = tuple(s for s in SCHEMES if s != "none")

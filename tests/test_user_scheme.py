@@ -1,6 +1,6 @@
-"""A learner's own drag scheme (engine/drag/user.py, docs/write-a-scheme.md): loaded from a
+"""A learner's own drag scheme (methods/drag/user.py, docs/write-a-scheme.md): loaded from a
 file beside the scene, run like the shipped ones, and every bad file or function one line and
-exit 2. The registry (engine/drag/) that the validator, the live switch and play read."""
+exit 2. The registry (methods/drag/) that the validator, the live switch and play read."""
 import io
 import json
 import subprocess
@@ -9,7 +9,7 @@ import sys
 import pytest
 import yaml
 
-from sandbox.engine import drag
+from sandbox.methods import drag
 from sandbox.scenario import ScenarioError, load_scenario
 from tests import safety_net as net
 

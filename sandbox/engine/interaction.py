@@ -1,7 +1,7 @@
 """Interaction between phases (physics.md sections 3, 4, 6): volume fractions, the drag
-schemes (each its own file under drag/, the registry in drag/__init__.py), and the volume
-constraint. Python-side set-up here; the Taichi functions are methods of Simulation
-(simulation.py), compiled only for scenes with more than one phase.
+schemes (each its own file under sandbox/methods/drag/, the registry in its __init__.py),
+and the volume constraint. Python-side set-up here; the Taichi functions are methods of
+Simulation (simulation.py), compiled only for scenes with more than one phase.
 """
 from __future__ import annotations
 
@@ -11,14 +11,15 @@ import numpy as np
 
 from sandbox.model import coupling_porosity
 
-from sandbox.engine import drag
+from sandbox.methods import drag
 
 SCHEMES = drag.SHIPPED      # the shipped schemes (drag.names(): with those registered since)
 
 
 def phi_at_particle(scheme: str, setting: str | None) -> str:
     """How a particle-based SVF scheme evaluates phi^b(x_p) (physics.md section 4): the scene's
-    setting (interaction.phi_at_particle), else the scheme's own default (drag/svf_capped.py)."""
+    setting (interaction.phi_at_particle), else the scheme's own default
+    (methods/drag/svf_capped.py)."""
     return setting if setting is not None else drag.get(scheme).phi_at_particle
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
-from sandbox.engine import drag
+from sandbox.methods import drag
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
 from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOOKEAN,
@@ -1208,7 +1208,7 @@ class Simulation:
         return f
 
     def _check_factor(self, code: int) -> None:
-        """A learner's scheme (drag/user.py, which has called it in Python already), compiled
+        """A learner's scheme (methods/drag/user.py, which has called it in Python already), compiled
         once at a half-filled node before the step is: a body Taichi cannot compile is a
         ValueError of one line (the command line's exit 2), not a traceback mid-run."""
         s = drag.of(code)

@@ -1,6 +1,6 @@
 """SVF at the nodes (physics.md section 4): the drag scaled by the two phases' nodal volume
 fractions, so it fades where one of them thins out."""
-from sandbox.engine.drag import Scheme
+from sandbox.methods.drag import Scheme
 
 
 def factor(phi_a, phi_b, m_a, m_b, mu, vol):

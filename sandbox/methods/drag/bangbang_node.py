@@ -1,6 +1,6 @@
 """Bang-bang at the nodes (physics.md section 4): the pair's drag wherever both phases have
 mass, over the node's whole volume, whatever share of it each phase fills."""
-from sandbox.engine.drag import Scheme
+from sandbox.methods.drag import Scheme
 
 
 def factor(phi_a, phi_b, m_a, m_b, mu, vol):

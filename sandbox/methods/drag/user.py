@@ -29,7 +29,7 @@ import re
 import sys
 from pathlib import Path
 
-from sandbox.engine import drag
+from sandbox.methods import drag
 
 PARAMETERS = ("phi_a", "phi_b", "m_a", "m_b", "mu", "vol")
 SPEC = re.compile(r"^(?P<file>[A-Za-z_][A-Za-z0-9_]*\.py):(?P<func>[A-Za-z_][A-Za-z0-9_]*)$")
