@@ -38,6 +38,7 @@ nav:
       - Measured results: verification-guide.md
       - Tests and their times: testing.md
       - "Jupyter: lessons as notebooks, the live view": jupyter.md
+      - "Write your own drag scheme": write-a-scheme.md
   - Measured:
       - Verification figures: verification.md
       - Bench figures: bench.md

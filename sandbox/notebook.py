@@ -236,7 +236,8 @@ class LiveView:
         w = widgets_module()
         if w is None:
             raise _missing("ipywidgets")
-        from sandbox.model import COLOR_BY, SCHEMES
+        from sandbox.methods import drag
+        from sandbox.model import COLOR_BY
         from sandbox.play import METHODS
         self.ctrl, self.w = ctrl, w
         self.max_fps = float(max_fps)
@@ -249,7 +250,8 @@ class LiveView:
         multi = ctrl.multiphase
         W, H = ctrl.size
         self.image = w.Image(format="png", width=W, height=H)
-        self.scheme = w.Dropdown(options=list(SCHEMES), description="scheme",
+        # the drag registry's schemes, a scheme the scene loaded from its own file among them
+        self.scheme = w.Dropdown(options=list(drag.names()), description="scheme",
                                  disabled=not multi)
         self.anti_locking = w.Checkbox(description="anti-locking", indent=False)
         self.method = w.Dropdown(options=list(METHODS), description="method")

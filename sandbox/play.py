@@ -37,9 +37,11 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import write_bytes
-from sandbox.model import COLOR_BY, METHOD_IN_USE, METRIC_FIGURES, SCHEMES, Scenario
+from sandbox.methods import drag
+from sandbox.model import ANTI_LOCKING_METHODS, COLOR_BY, METRIC_FIGURES, Scenario
 from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
 
+SCHEME_KEYS = ("1", "2", "3", "4", "5", "6", "7", "8", "9")   # the drag registry's schemes
 MU_STEP = 0.25               # decades per Up / Down
 MU_DECADES = 3               # the slider spans the scene's mu times 10^-3 ... 10^3
 SLIDER_W, SLIDER_H = 208, 39  # the room ti.GUI's slider takes at the window's top right
@@ -61,8 +63,7 @@ NO_DISPLAY_HINT = ("`sandbox run SCENARIO --video out.mp4` draws the same frames
 
 # anti_locking_method's names, in the order m steps through them, and the name of the method
 # in use that each one sets (Simulation.al_method)
-METHODS = tuple(METHOD_IN_USE)
-NEXT_METHOD = {"auto": "cell", "cell_average": "jbar", "jbar": "smooth", "smoothed": "bbar"}
+METHODS = ANTI_LOCKING_METHODS      # anti_locking_method's names, in the order m cycles them
 
 
 class WindowError(RuntimeError):
@@ -218,7 +219,8 @@ class Controller:
             self.handle_key(event.key, event.modifiers)
 
     def handle_key(self, key: str, modifiers=()) -> None:
-        """One key press, named as ti.GUI names it: 1 ... 6 the scheme (SCHEMES in order),
+        """One key press, named as ti.GUI names it: 1 ... 6 the scheme (the drag registry's
+        order; a scheme the scene loaded from its own file is 7),
         a anti-locking on / off, m its method, k the volume constraint, Up / Down mu by a
         quarter decade, c the colour mode, space pause, n one step, r reset, s screenshot,
         v video start / stop, Escape or q quit (Ctrl-C in the window too). docs/window.md's table
@@ -228,12 +230,13 @@ class Controller:
         if "Control" in modifiers and key == "c":
             key = "Escape"                     # Ctrl-C in the window quits as in a terminal
         k = key.lower() if len(key) == 1 else key
-        if k in ("1", "2", "3", "4", "5", "6"):
-            self.set_scheme(SCHEMES[int(k) - 1])
+        if k in SCHEME_KEYS[:len(drag.names())]:
+            self.set_scheme(drag.names()[SCHEME_KEYS.index(k)])
         elif k == "a":
             self.set_anti_locking(self.sim.anti_locking == "none")
         elif k == "m":
-            self.set_method(NEXT_METHOD.get(self.sim.al_method, "auto"))
+            order = METHODS                      # the next method, round
+            self.set_method(order[(order.index(self.sim.al_method) + 1) % len(order)])
         elif k == "k":
             self.set_volume_constraint(not self.sim.volume_constraint)
         elif k in ("Up", "Down"):
@@ -266,7 +269,7 @@ class Controller:
         self.say(f"anti_locking {self.sim.anti_locking}")
 
     def set_method(self, method: str) -> None:
-        """anti_locking_method by its name (auto, cell, jbar, smooth, bbar: METHODS)."""
+        """anti_locking_method by its name (METHODS; the older cell and smooth are taken too)."""
         self._set("anti_locking_method", method)
         self.say(f"anti_locking_method {self.sim.al_method}"
                  + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)"))
@@ -511,7 +514,7 @@ class Controller:
         return f"running  {self.fps:.1f} fps" if self.fps else "running"
 
     def _hint(self) -> str:
-        keys = ["1-6 scheme"] if self.multiphase else []
+        keys = [f"1-{min(len(drag.names()), len(SCHEME_KEYS))} scheme"] if self.multiphase else []
         keys += ["a anti-locking", "m method"]
         keys += ["k constraint", "Up/Down mu"] if self.multiphase else []
         keys += ["c colour", "space pause", "n step", "r reset", "s screenshot", "v video",

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
+from sandbox.methods import drag
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
 from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOOKEAN,
@@ -26,9 +27,12 @@ from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOO
 from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
 from sandbox.engine.shapes import make_stencil
-from sandbox.model import METHOD_IN_USE, SIDES, Scenario
+from sandbox.model import ANTI_LOCKING_METHODS, METHOD_IN_USE, SIDES, Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
+# a node-based scheme's factor (a plain function) -> its ti.func: one per function a process,
+# so that every Simulation shares the compiled variant
+_TI_FACTORS: dict = {}
 S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
 # anti-locking (physics.md section 5): a compile-time code per method
 # smoothed (docs/seepage.md): per step a moving fluid particle's strain relaxes this share
@@ -202,12 +206,6 @@ class Simulation:
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
         self.phi_mode = scn.interaction.phi_at_particle     # None: each scheme's default
-        # per scheme code: whether its step variant gathers the cell-wise reconstruction (only
-        # the particle SVF schemes that read it, svf_capped by default; compile-time, like the
-        # scheme itself)
-        self._cell_phi_of = {
-            ia.CODE[s]: ia.CODE[s] in ia.SVF and ia.CODE[s] in ia.PARTICLE_BASED
-            and self.phi_at_particle(s) == "cell_linear" for s in ia.SCHEMES}
         if self.multiphase:
             npair = len(self.pairs)
             self.gvol = ti.field(fp, shape=gshape)                        # sum N V_p
@@ -295,6 +293,8 @@ class Simulation:
         self._load(seeds)
         inter = scn.interaction
         self.scheme = inter.scheme if self.multiphase else "none"
+        if drag.get(self.scheme).source is not None:
+            self._check_factor(drag.code(self.scheme))
         self.volume_constraint = bool(inter.volume_constraint) and self.multiphase
         self.schemes_compiled: set[str] = set()
         self.anti_locking = scn.anti_locking             # the method in use, or none
@@ -392,7 +392,7 @@ class Simulation:
             self.load_scale.fill(0.0)
         g = np.array(scn.gravity, dtype=float)
         self.damping[None] = geo.damping
-        code = ia.CODE[self.scheme]
+        code = drag.code(self.scheme)
         self.schemes_compiled.add(self.scheme)
         self.anti_locking_compiled.add(self.anti_locking)
         cfl_h = scn.time.cfl * self.h
@@ -673,7 +673,8 @@ class Simulation:
             eff.append("volume_fractions")
             eff += [f"interaction:{s}" for s in sorted(self.schemes_compiled) if s != "none"]
             eff += [f"phi_at_particle:{s}={self.phi_at_particle(s)}"
-                    for s in sorted(self.schemes_compiled) if s in ("svf_particle", "svf_capped")]
+                    for s in sorted(self.schemes_compiled)
+                    if drag.get(s).particle and drag.get(s).svf]
             if self.volume_constraint:
                 eff.append("volume_constraint")
             if self.pore_mode:
@@ -707,8 +708,9 @@ class Simulation:
             if not self.multiphase:
                 raise ValueError(f"{name}: this scene has one phase, so no interaction")
             if name == "scheme":
-                if value not in ia.SCHEMES:
-                    raise ValueError(f"scheme: expected one of {', '.join(ia.SCHEMES)}, found {value!r}")
+                if value not in drag.names():
+                    raise ValueError(f"scheme: expected one of {', '.join(drag.names())}, "
+                                     f"found {value!r}")
                 self.scheme = value
                 inter = self.scenario.interaction
                 if inter.hydraulic_conductivity is not None or inter.pairs:
@@ -739,14 +741,13 @@ class Simulation:
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
-        anti_locking_method: auto, cell, jbar, smooth or bbar (takes effect at once if
+        anti_locking_method: one of ANTI_LOCKING_METHODS (takes effect at once if
         anti-locking is on)."""
-        # a method by its anti_locking_method name or by the name of the method in use
-        methods = {**METHOD_IN_USE, **{m: m for m in METHOD_IN_USE.values()}}
+        methods = METHOD_IN_USE        # a method by its one name or an older one
         if name == "anti_locking_method":
             if value not in methods:
-                raise ValueError(f"anti_locking_method: expected auto, cell, jbar, smooth or "
-                                 f"bbar, found {value!r}")
+                raise ValueError(f"anti_locking_method: expected one of "
+                                 f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}")
             self.al_method = methods[value]
             if self.anti_locking != "none":
                 self.anti_locking = methods[value]
@@ -756,8 +757,8 @@ class Simulation:
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
-            raise ValueError(f"anti_locking: expected true, false, auto, cell, jbar, smooth or "
-                             f"bbar, found {value!r}")
+            raise ValueError(f"anti_locking: expected true, false or one of "
+                             f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}")
 
     def _al_code(self) -> int:
         """The compile-time code of the method in use; auto by the moving phases' models:
@@ -775,6 +776,17 @@ class Simulation:
     @ti.func
     def _node(self, base, a, b):
         return base + ti.Vector([a, b]) + PAD
+
+    @ti.func
+    def _grad_N(self, w, dw, a: ti.template(), b: ti.template()):
+        """grad N of the stencil's node (a, b): the product rule on the 1-D weights."""
+        return ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+
+    @ti.func
+    def _weight(self, base, w, dw, a: ti.template(), b: ti.template()):
+        """The stencil's node (a, b) of a point: its grid index, N and grad N (shapes.py's
+        weights w and their derivatives dw), the one place they are written."""
+        return self._node(base, a, b), w[a, 0] * w[b, 1], self._grad_N(w, dw, a, b)
 
     @ti.func
     def _clear_grid(self, scheme: ti.template()):
@@ -798,7 +810,7 @@ class Simulation:
             if ti.static(self.pore_mode):
                 for I in ti.grouped(ti.ndrange(*self.gfs.shape)):
                     self.gfs[I] = ti.Vector.zero(self.fp, 2)
-            if ti.static(self._cell_phi_of[scheme]):
+            if ti.static(self._cell_phi(scheme)):
                 for I in ti.grouped(ti.ndrange(*self.cvol.shape)):
                     self.cvol[I] = 0.0
                     self.cmom[I] = ti.Vector.zero(self.fp, 2)
@@ -823,9 +835,7 @@ class Simulation:
                 vp = self.v[p]
                 stress = self.sigma[p]
                 for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a, b)
-                    N = w[a, 0] * w[b, 1]
-                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    node, N, gradN = self._weight(base, w, dw, a, b)
                     mom = vp
                     if ti.static(self.transfer == "apic"):
                         dpos = (ti.cast(node - PAD, self.fp)) * self.h - xp
@@ -845,7 +855,7 @@ class Simulation:
                         self.gf[ph, node[0], node[1]] += force
                     if ti.static(self.multiphase):
                         self.gvol[ph, node[0], node[1]] += N * pvol
-                if ti.static(self.multiphase and self._cell_phi_of[scheme]):
+                if ti.static(self.multiphase and self._cell_phi(scheme)):
                     c, xc = self._cell(xp)
                     self.cvol[ph, c[0], c[1]] += pvol
                     self.cmom[ph, c[0], c[1]] += (xp - xc) * pvol
@@ -1013,9 +1023,7 @@ class Simulation:
         flux = ti.cast(0.0, self.fp)
         n_p = ti.cast(0.0, self.fp)
         for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
-            node = self._node(base, a_, b_)
-            N = w[a_, 0] * w[b_, 1]
-            gradN = ti.Vector([dw[a_, 0] * w[b_, 1], w[a_, 0] * dw[b_, 1]])
+            node, N, gradN = self._weight(base, w, dw, a_, b_)
             n = self.gn[node[0], node[1]]
             q = n * vel[ph, node[0], node[1]]
             for s in ti.static(self.porous_ids):
@@ -1039,7 +1047,7 @@ class Simulation:
             ms = ti.Vector.zero(self.fp, P)
             vo = ti.Matrix.zero(self.fp, P, 2)
             vs = ti.Matrix.zero(self.fp, P, 2)
-            if ti.static(scheme in ia.PARTICLE_BASED):
+            if ti.static(drag.of(scheme).particle):
                 for k in ti.static(range(len(self.pairs))):
                     a, b = ti.static(self.pairs[k])
                     # equilibrium correction: the pair's forces then sum to zero. A node where one
@@ -1062,7 +1070,7 @@ class Simulation:
                     for d in ti.static(range(2)):
                         vo[ph, d] = v_old[d]
                         vs[ph, d] = v_st[d]
-            if ti.static(scheme in ia.NODE_BASED):
+            if ti.static(drag.of(scheme).node):
                 if ti.static(P == 2):
                     vs = self._exchange_pair(i, j, dt, scheme, ms, vo, vs)
                 else:
@@ -1104,9 +1112,10 @@ class Simulation:
         there, the nodal shape-function integral (h^d inside, less at a wall, as the volume
         fractions use: physics.md section 3), times phi_a phi_b for SVF."""
         a, b = ti.static(self.pairs[k])
-        D = self.mu[k] * self.node_int[i, j]
-        if ti.static(scheme in ia.SVF):
-            D *= self._phi(a, i, j) * self._phi(b, i, j)
+        D = ti.static(self._factor(scheme))(
+            self._phi(a, i, j), self._phi(b, i, j), self.gm[a, i, j], self.gm[b, i, j],
+            self.mu[k], self.node_int[i, j])
+        if ti.static(drag.of(scheme).svf):
             if ti.static(self.kr_cubic):
                 # relative permeability k_r = S^3 (docs/seepage.md): the phi factors give
                 # k_r = S, so 1/S^2 more, S = the pore fluid's share of the pore space at the
@@ -1228,6 +1237,41 @@ class Simulation:
                    ti.Vector([self.nx - 1, self.ny - 1]))
         return c, (ti.cast(c, self.fp) + 0.5) * self.h
 
+    def _cell_phi(self, code: int) -> bool:
+        """Whether a scheme's step variant gathers the cell-wise reconstruction: only the
+        particle SVF schemes that read it (svf_capped by default; compile-time, like the
+        scheme itself)."""
+        s = drag.of(code)
+        return s.particle and s.svf and self.phi_at_particle(s.name) == "cell_linear"
+
+    def _factor(self, code: int):
+        """A node-based scheme's drag factor as a Taichi function, compiled once a process."""
+        s = drag.of(code)
+        f = _TI_FACTORS.get(s.factor)
+        if f is None:
+            f = _TI_FACTORS[s.factor] = ti.func(s.factor)
+        return f
+
+    def _check_factor(self, code: int) -> None:
+        """A learner's scheme (methods/drag/user.py, which has called it in Python already), compiled
+        once at a half-filled node before the step is: a body Taichi cannot compile is a
+        ValueError of one line (the command line's exit 2), not a traceback mid-run."""
+        s = drag.of(code)
+        f = self._factor(code)
+        out = ti.field(self.fp, shape=())
+
+        @ti.kernel
+        def trial():
+            out[None] = f(0.5, 0.5, 1.0, 1.0, 1.0, 1.0)
+
+        try:
+            trial()
+        except Exception as exc:    # noqa: BLE001: Taichi's compile errors have no common base
+            first = str(exc).strip().splitlines()
+            raise ValueError(f"interaction.scheme: {s.name}: expected a function Taichi "
+                             f"compiles, found {type(exc).__name__}: "
+                             f"{first[-1] if first else ''}") from None
+
     def phi_at_particle(self, scheme: str) -> str:
         """How `scheme` evaluates phi^b(x_p): interaction.phi_at_particle, else the scheme's
         default (cell_linear for svf_capped, nodal otherwise)."""
@@ -1284,10 +1328,10 @@ class Simulation:
                     # integrates over the particles' mixture volumes, the SVF form over the
                     # volume each phase fills (docs/seepage.md)
                     if self.pore_fluid[a] == 1:
-                        if ti.static(scheme in ia.SVF):
+                        if ti.static(drag.of(scheme).svf):
                             vol *= self._n_at(base, w)
                     elif self.phase_n[a] > 0:
-                        if ti.static(scheme in ia.SVF):
+                        if ti.static(drag.of(scheme).svf):
                             vol = self.vol0[p]
                         else:
                             vol = vol / (1.0 - self.phase_n[a])
@@ -1308,17 +1352,17 @@ class Simulation:
                             if m > 0:
                                 wsum += N
                                 vb += N * self.gp[b, node[0], node[1]] / m
-                            if ti.static(scheme in ia.SVF):
+                            if ti.static(drag.of(scheme).svf):
                                 if self._pair_acts(a, b, node):
                                     ssum += N
                             else:
                                 ssum = 1.0
                         if wsum > 0 and ssum > 0:
                             frac = ti.cast(1.0, self.fp)
-                            if ti.static(scheme in ia.SVF):
+                            if ti.static(drag.of(scheme).svf):
                                 frac = self._phi_at(b, xp, base, w,
-                                                    ti.static(self._cell_phi_of[scheme]))
-                                if ti.static(scheme == ia.CODE["svf_capped"]):
+                                                    ti.static(self._cell_phi(scheme)))
+                                if ti.static(drag.of(scheme).capped):
                                     frac = ti.min(ti.max(frac, 0.0), 1.0)
                             factor = mu * vol * frac
                             force = factor * (vb / wsum - vp)
@@ -1326,7 +1370,7 @@ class Simulation:
                             for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
                                 node = self._node(base, a_, b_)
                                 N = w[a_, 0] * w[b_, 1]
-                                if ti.static(scheme in ia.SVF):
+                                if ti.static(drag.of(scheme).svf):
                                     N = N / ssum if self._pair_acts(a, b, node) else 0.0
                                 self.gpf[k, side, node[0], node[1]] += N * force
                                 self.gdfac[k, node[0], node[1]] += N * factor
@@ -1371,7 +1415,7 @@ class Simulation:
                             sat += self._phi(q, node[0], node[1])
                     if sat > 1.0:
                         acts = True
-                        gradN = ti.Vector([dw[a_, 0] * w[b_, 1], w[a_, 0] * dw[b_, 1]])
+                        gradN = self._grad_N(w, dw, a_, b_)
                         share = self.kc[None] * (sat - 1.0) / sat
                         for q in ti.static(range(P)):
                             if ti.static(q not in self.pore_fluid_ids):
@@ -1430,9 +1474,7 @@ class Simulation:
                 dv = ti.Vector.zero(self.fp, 2)
                 L = ti.Matrix.zero(self.fp, 2, 2)
                 for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a, b)
-                    N = w[a, 0] * w[b, 1]
-                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    node, N, gradN = self._weight(base, w, dw, a, b)
                     vi = self.gv[ph, node[0], node[1]]
                     v_pic += N * vi
                     dv += N * (vi - self.gw[ph, node[0], node[1]])
@@ -1505,9 +1547,7 @@ class Simulation:
                 L = ti.Matrix.zero(self.fp, 2, 2)
                 vx = ti.Vector.zero(self.fp, 2)
                 for a, b in ti.static(ti.ndrange(self.ns, self.ns)):
-                    node = self._node(base, a, b)
-                    N = w[a, 0] * w[b, 1]
-                    gradN = ti.Vector([dw[a, 0] * w[b, 1], w[a, 0] * dw[b, 1]])
+                    node, N, gradN = self._weight(base, w, dw, a, b)
                     L += self.gw[ph, node[0], node[1]].outer_product(gradN)
                     vx += N * self.gv[ph, node[0], node[1]]
                 trv = L[0, 0] + L[1, 1]
@@ -1990,7 +2030,7 @@ class Simulation:
             self._pore_forces()
         if ti.static(constraint):
             self._constraint()
-        if ti.static(scheme in ia.PARTICLE_BASED):
+        if ti.static(drag.of(scheme).particle):
             self._particle_drag(scheme)
         self._grid_update(dt, scheme)
         self._g2p_velocity(dt, al)
@@ -2002,7 +2042,7 @@ class Simulation:
             self._anti_lock(al, dt)
         if ti.static(self.pore_smoothing):
             self._pore_smooth()
-        if ti.static(scheme in ia.PARTICLE_BASED):
+        if ti.static(drag.of(scheme).particle):
             self._drag_rate()
         return self._scan(cfl_h)
 
@@ -2017,8 +2057,8 @@ class Simulation:
         self._drag_rate()
 
     def _estimate_drag(self):
-        if self.multiphase and ia.CODE[self.scheme] in ia.PARTICLE_BASED:
-            self._estimate_drag_kernel(ia.CODE[self.scheme])
+        if self.multiphase and drag.get(self.scheme).particle:
+            self._estimate_drag_kernel(drag.code(self.scheme))
 
     @ti.kernel
     def _emit(self, t: ti.f64):
@@ -2081,7 +2121,7 @@ class Simulation:
     def _step(self, info: StepInfo) -> StepInfo:
         self._check_alive()
         dt = info.dt
-        code = ia.CODE[self.scheme]
+        code = drag.code(self.scheme)
         self.schemes_compiled.add(self.scheme)
         if self.has_surcharge:
             self._set_load_scale(self.time, dt)
@@ -2318,7 +2358,7 @@ def _cfl_limit(sim: Simulation) -> float:
 def _drag_limit(sim: Simulation) -> float:
     """Explicit (particle-based) drag: dt <= cfl / (D (1/m_a + 1/m_b)); node-based schemes are
     integrated exactly and set no limit."""
-    if not sim.multiphase or ia.CODE[sim.scheme] not in ia.PARTICLE_BASED:
+    if not sim.multiphase or not drag.get(sim.scheme).particle:
         return math.inf
     rate = float(sim.drag_rate[None])
     return sim.scenario.time.cfl / rate if rate > 0 else math.inf
