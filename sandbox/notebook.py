@@ -310,7 +310,7 @@ class LiveView:
                 if m > 0 and abs(math.log10(m) - math.log10(self.mu.value or 1e-300)) > 1e-4:
                     self.mu.value = min(max(m, 10 ** ctrl.mu_lo), 10 ** ctrl.mu_hi)
             self.anti_locking.value = sim.anti_locking != "none"
-            self.method.value = _method_name(sim.al_method)
+            self.method.value = sim.al_method          # one name per method (METHODS)
             self.colour.value = ctrl.color_by
             self.pause.value = bool(ctrl.paused)
             self.pause.description = "run" if ctrl.paused else "pause"
@@ -380,11 +380,6 @@ class LiveView:
         files = self.ctrl.close()
         self.sync()
         return files
-
-
-def _method_name(al_method: str) -> str:
-    from sandbox.model import METHOD_IN_USE
-    return next((k for k, v in METHOD_IN_USE.items() if v == al_method), "auto")
 
 
 def play(scenario, size=None, out_dir=None, arch: str = "cpu", set_values=(),

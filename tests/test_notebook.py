@@ -69,9 +69,9 @@ def test_each_switch_reaches_the_controller_without_a_restart(view):
     view.anti_locking.value = True
     view.tick()
     assert sim.anti_locking == "jbar"
-    view.method.value = "cell"
+    view.method.value = "cell_average"
     view.tick()
-    assert sim.anti_locking == "cell_average" and view.method.value == "cell"
+    assert sim.anti_locking == "cell_average" and view.method.value == "cell_average"
     view.anti_locking.value = False
     view.volume_constraint.value = False
     view.tick()
