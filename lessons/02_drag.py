@@ -5,13 +5,14 @@ side: their relative velocity decays as exp(-t / tau), tau = m_a m_b / (mu V (m_
 (physics.md section 7). Measured: the fitted tau of each run against the analytic one, the RMS
 error against the rigid-body solution, and how much faster mu = 5 relaxes.
 """
+
 from __future__ import annotations
 
 import math
 import sys
 from pathlib import Path
 
-if __name__ == "__main__":      # run as a script from a checkout: use the sandbox beside lessons/
+if __name__ == "__main__":  # run as a script from a checkout: use the sandbox beside lessons/
     _root = Path(__file__).resolve().parents[1]
     if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
         sys.path.insert(0, str(_root))
@@ -39,14 +40,20 @@ class Drag(Lesson):
     number = 2
     name = "drag"
     title = "Drag pulls the phases together"
-    goal = ("See drag relax the relative velocity of two phases as exp(-t / tau), the simulation "
-            "beside the analytic solution, and how tau depends on the drag coefficient mu.")
-    question = ("The disk moves right through the strip, which moves left; drag (mu) brings them "
-                "to one velocity. Raise mu from 1 to 5: how much sooner do they get there?")
-    choices = {"a": "no sooner: the total momentum sets the final velocity, not mu",
-               "b": "about sqrt(5) = 2.2 times sooner",
-               "c": "5 times sooner: tau is proportional to 1 / mu",
-               "d": "25 times sooner"}
+    goal = (
+        "See drag relax the relative velocity of two phases as exp(-t / tau), the simulation "
+        "beside the analytic solution, and how tau depends on the drag coefficient mu."
+    )
+    question = (
+        "The disk moves right through the strip, which moves left; drag (mu) brings them "
+        "to one velocity. Raise mu from 1 to 5: how much sooner do they get there?"
+    )
+    choices = {
+        "a": "no sooner: the total momentum sets the final velocity, not mu",
+        "b": "about sqrt(5) = 2.2 times sooner",
+        "c": "5 times sooner: tau is proportional to 1 / mu",
+        "d": "25 times sooner",
+    }
     explanation = """
         Drag is a force per unit of shared volume, mu (v_beta - v_alpha). On the two bodies it
         acts equal and opposite, so the centre-of-mass velocity stays (here zero, plus g t with
@@ -64,8 +71,10 @@ class Drag(Lesson):
     """
 
     def run(self, ctx):
-        over = ctx.pick(["time.output_every=0.02"],
-                        ["domain.cells=[32,16]", "time.end=2.0", "time.output_every=0.04"])
+        over = ctx.pick(
+            ["time.output_every=0.02"],
+            ["domain.cells=[32,16]", "time.end=2.0", "time.output_every=0.04"],
+        )
         cmp = ctx.compare("drag", "drag_relaxation_mu1", [("interaction.drag", MUS)], over)
         m = {"cells": cmp.variants[0].summary["scenario"]["domain"]["cells"], "runs": {}}
         curves = []
@@ -80,15 +89,22 @@ class Drag(Lesson):
             vc = (ma * va0[0] + mb * vb0[0]) / (ma + mb)
             w_ref = w[0] * np.exp(-t / tau)
             m["runs"][str(mu)] = {
-                "mu": mu, "tau_analytic": tau, "tau_fitted": fit_decay(t, w),
+                "mu": mu,
+                "tau_analytic": tau,
+                "tau_fitted": fit_decay(t, w),
                 "E_rel": math.sqrt(max(v.metrics["E2_rel.alpha"], 0.0)),
-                "left_simulated": float(w[-1] / w[0]), "left_analytic": float(w_ref[-1] / w[0]),
-                "t_end": float(t[-1]), "steps": v.summary["steps"],
-                "final_velocity": float(velocity(h, "alpha")[-1][0]), "vc": float(vc),
-                "vc_end": float((ma * velocity(h, "alpha")[-1][0] + mb * velocity(h, "beta")[-1][0])
-                                / (ma + mb)),
+                "left_simulated": float(w[-1] / w[0]),
+                "left_analytic": float(w_ref[-1] / w[0]),
+                "t_end": float(t[-1]),
+                "steps": v.summary["steps"],
+                "final_velocity": float(velocity(h, "alpha")[-1][0]),
+                "vc": float(vc),
+                "vc_end": float(
+                    (ma * velocity(h, "alpha")[-1][0] + mb * velocity(h, "beta")[-1][0]) / (ma + mb)
+                ),
                 "w0": float(w[0]),
-                "wall_s": v.summary["wall_s"]["total"]}
+                "wall_s": v.summary["wall_s"]["total"],
+            }
             curves.append((mu, t, w / w[0], w_ref / w[0], h, vc, ma, mb, tau))
         with ctx.figure("relaxation", ncols=2, size=(10, 4)) as (fig, (ax1, ax2)):
             for (mu, t, wr, wref, h, vc, ma, mb, tau), color in zip(curves, ("C0", "C3")):
@@ -99,10 +115,16 @@ class Drag(Lesson):
                 ax2.plot(t, h["beta.vx"], color=color, lw=2)
                 ax2.plot(t, vc + mb / (ma + mb) * wa, "k--", lw=1)
                 ax2.plot(t, vc - ma / (ma + mb) * wa, "k--", lw=1)
-            ax1.set(xlabel="t [s]", ylabel="|v_alpha - v_beta| / |w0|",
-                    title="relative velocity (dashed: exp(-t / tau))")
-            ax2.set(xlabel="t [s]", ylabel="vx [m/s]",
-                    title="each phase's mean velocity (dashed: analytic)")
+            ax1.set(
+                xlabel="t [s]",
+                ylabel="|v_alpha - v_beta| / |w0|",
+                title="relative velocity (dashed: exp(-t / tau))",
+            )
+            ax2.set(
+                xlabel="t [s]",
+                ylabel="vx [m/s]",
+                title="each phase's mean velocity (dashed: analytic)",
+            )
             ax1.legend()
             ax2.legend()
             ax1.grid(True, which="both", alpha=0.3)
@@ -112,50 +134,82 @@ class Drag(Lesson):
     def observe(self, m):
         r1, r5 = m["runs"]["1"], m["runs"]["5"]
         speedup = ratio(r1["tau_fitted"], r5["tau_fitted"])
-        headline = [f"mu = {r['mu']}: the relative velocity fell to {pct(r['left_simulated'])} "
-                    f"of its start by t = {num(r['t_end'])} (analytic {pct(r['left_analytic'])});"
-                    f" fitted tau {num(r['tau_fitted'])} s against the analytic "
-                    f"{num(r['tau_analytic'])} s" for r in (r1, r5)]
-        headline.append(f"mu = 5 relaxes {num(speedup)} times faster than mu = 1 "
-                        f"(analytic: {num(ratio(r1['tau_analytic'], r5['tau_analytic']))})")
-        table = [f"{'mu':>4} {'tau analytic':>13} {'tau fitted':>11} {'RMS error E/|w0|':>17} "
-                 f"{'steps':>7}"]
-        table += [f"{r['mu']:>4} {num(r['tau_analytic']):>13} {num(r['tau_fitted']):>11} "
-                  f"{num(r['E_rel']):>17} {r['steps']:>7}" for r in (r1, r5)]
+        headline = [
+            f"mu = {r['mu']}: the relative velocity fell to {pct(r['left_simulated'])} "
+            f"of its start by t = {num(r['t_end'])} (analytic {pct(r['left_analytic'])});"
+            f" fitted tau {num(r['tau_fitted'])} s against the analytic "
+            f"{num(r['tau_analytic'])} s"
+            for r in (r1, r5)
+        ]
+        headline.append(
+            f"mu = 5 relaxes {num(speedup)} times faster than mu = 1 "
+            f"(analytic: {num(ratio(r1['tau_analytic'], r5['tau_analytic']))})"
+        )
+        table = [
+            f"{'mu':>4} {'tau analytic':>13} {'tau fitted':>11} {'RMS error E/|w0|':>17} "
+            f"{'steps':>7}"
+        ]
+        table += [
+            f"{r['mu']:>4} {num(r['tau_analytic']):>13} {num(r['tau_fitted']):>11} "
+            f"{num(r['E_rel']):>17} {r['steps']:>7}"
+            for r in (r1, r5)
+        ]
         findings = []
         for r in (r1, r5):
             off = ratio(r["tau_fitted"], r["tau_analytic"]) - 1
             close = r["E_rel"] < 0.05 and abs(off) < 0.1
-            findings.append(Finding(
-                f"analytic_mu{r['mu']}",
-                (f"mu = {r['mu']}: the simulation follows the analytic solution: RMS velocity "
-                 f"error {pct(r['E_rel'])} of the initial relative velocity" if close else
-                 f"mu = {r['mu']}: the simulation misses the analytic solution: RMS velocity "
-                 f"error {pct(r['E_rel'])} of the initial relative velocity")
-                + f"; its fitted tau is {pct(abs(off))} "
-                  f"{'longer' if off > 0 else 'shorter'} than the analytic one.", close))
+            findings.append(
+                Finding(
+                    f"analytic_mu{r['mu']}",
+                    (
+                        f"mu = {r['mu']}: the simulation follows the analytic solution: RMS velocity "
+                        f"error {pct(r['E_rel'])} of the initial relative velocity"
+                        if close
+                        else f"mu = {r['mu']}: the simulation misses the analytic solution: RMS velocity "
+                        f"error {pct(r['E_rel'])} of the initial relative velocity"
+                    )
+                    + f"; its fitted tau is {pct(abs(off))} "
+                    f"{'longer' if off > 0 else 'shorter'} than the analytic one.",
+                    close,
+                )
+            )
         agree = math.isfinite(speedup) and abs(speedup / 5 - 1) < 0.1
-        findings.append(Finding(
-            "speedup", f"Five times the drag coefficient relaxed {num(speedup)} times faster"
-            + (": tau is proportional to 1 / mu." if agree else
-               ", not the 5 times that tau ~ 1 / mu says."), agree))
+        findings.append(
+            Finding(
+                "speedup",
+                f"Five times the drag coefficient relaxed {num(speedup)} times faster"
+                + (
+                    ": tau is proportional to 1 / mu."
+                    if agree
+                    else ", not the 5 times that tau ~ 1 / mu says."
+                ),
+                agree,
+            )
+        )
         # the common velocity each run heads for is its centre-of-mass velocity at the end
         # (drag is internal: it cannot change it); the same in both, and mu = 5 nearer to it
         gap = abs(r1["vc_end"] - r5["vc_end"]) / abs(r1["w0"])
         kept = max(abs(r["vc_end"] - r["vc"]) / abs(r["w0"]) for r in (r1, r5))
         nearer = abs(r5["final_velocity"] - r5["vc_end"]) < abs(r1["final_velocity"] - r1["vc_end"])
         same_end = gap < 1e-3 and kept < 1e-3 and nearer
-        findings.append(Finding(
-            "same_final",
-            (f"Both runs head for the same common velocity, their centre-of-mass velocity at the "
-             f"end ({num(r1['vc_end'])} and {num(r5['vc_end'])} m/s, as at the start: drag is "
-             f"internal): mu = 5 ends at {num(r5['final_velocity'])} m/s, mu = 1 at "
-             f"{num(r1['final_velocity'])} m/s (still {pct(r1['left_simulated'])} of its "
-             f"relative velocity to lose)." if same_end else
-             f"The runs do not head for one common velocity as drag alone would have them: "
-             f"centre-of-mass velocity at the end {num(r1['vc_end'])} (mu = 1) and "
-             f"{num(r5['vc_end'])} m/s (mu = 5), at the start {num(r1['vc'])}; the disk ends "
-             f"at {num(r1['final_velocity'])} and {num(r5['final_velocity'])} m/s."), same_end))
+        findings.append(
+            Finding(
+                "same_final",
+                (
+                    f"Both runs head for the same common velocity, their centre-of-mass velocity at the "
+                    f"end ({num(r1['vc_end'])} and {num(r5['vc_end'])} m/s, as at the start: drag is "
+                    f"internal): mu = 5 ends at {num(r5['final_velocity'])} m/s, mu = 1 at "
+                    f"{num(r1['final_velocity'])} m/s (still {pct(r1['left_simulated'])} of its "
+                    f"relative velocity to lose)."
+                    if same_end
+                    else f"The runs do not head for one common velocity as drag alone would have them: "
+                    f"centre-of-mass velocity at the end {num(r1['vc_end'])} (mu = 1) and "
+                    f"{num(r5['vc_end'])} m/s (mu = 5), at the start {num(r1['vc'])}; the disk ends "
+                    f"at {num(r1['final_velocity'])} and {num(r5['final_velocity'])} m/s."
+                ),
+                same_end,
+            )
+        )
         answer = None
         if math.isfinite(speedup) and speedup > 0:
             options = {"a": 1.0, "b": math.sqrt(5), "c": 5.0, "d": 25.0}
@@ -168,7 +222,8 @@ class Drag(Lesson):
             "as shared wherever both phases have mass: does it relax faster or slower than the "
             "analytic solution, and by how much (lesson 3 measures it)?",
             "sandbox compare drag_relaxation_mu1 --vary interaction.scheme=svf_node,bangbang_node"
-            " --video drag_schemes.mp4")
+            " --video drag_schemes.mp4",
+        )
 
 
 LESSON = Drag()

@@ -7,13 +7,14 @@ one-sided sums that do not cancel, and the engine adds the equilibrium correctio
 -1/2 (f_ab + f_ba) to both. Measured: each scheme's error and momentum drift, and, every step
 of the particle-based runs, the net force of the one-sided sums before the correction.
 """
+
 from __future__ import annotations
 
 import math
 import sys
 from pathlib import Path
 
-if __name__ == "__main__":      # run as a script from a checkout: use the sandbox beside lessons/
+if __name__ == "__main__":  # run as a script from a checkout: use the sandbox beside lessons/
     _root = Path(__file__).resolve().parents[1]
     if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
         sys.path.insert(0, str(_root))
@@ -47,10 +48,10 @@ class OneSidedSums:
     EVERY = 4
 
     def __init__(self):
-        self.impulse = np.zeros(2)       # time integral of the net force
-        self.drag = 0.0                  # time integral of |force on alpha|
-        self.peak = 0.0                  # the largest |net| / |force on one phase|
-        self.local = []                  # per sample: sum_I |f_ab + f_ba| / sum_I |f_ab|
+        self.impulse = np.zeros(2)  # time integral of the net force
+        self.drag = 0.0  # time integral of |force on alpha|
+        self.peak = 0.0  # the largest |net| / |force on one phase|
+        self.local = []  # per sample: sum_I |f_ab + f_ba| / sum_I |f_ab|
         self.samples = 0
         self.count = 0
         self.t_last = 0.0
@@ -64,7 +65,7 @@ class OneSidedSums:
         if f is None:
             self.available = False
             return
-        a = f.to_numpy()[0]                          # the one pair: (side, nx, ny, 2)
+        a = f.to_numpy()[0]  # the one pair: (side, nx, ny, 2)
         net_I = a[0] + a[1]
         net, one = net_I.sum(axis=(0, 1)), a[0].sum(axis=(0, 1))
         span = sim.time - self.t_last
@@ -84,15 +85,21 @@ class NodeParticle(Lesson):
     number = 4
     name = "node_particle"
     title = "Node-based against particle-based drag, and the equilibrium correction"
-    goal = ("Compare drag computed at the nodes with drag computed at the particles, and see "
-            "why the particle-based schemes need the equilibrium correction: momentum.")
-    question = ("The particle-based schemes sum the drag on alpha's particles (from beta's grid "
-                "velocity) and on beta's particles (from alpha's) separately, each onto the "
-                "nodes. Do the two nodal sums cancel, as action and reaction must?")
-    choices = {"a": "yes, exactly: drag is action and reaction",
-               "b": "no: left alone the pair would create momentum, so a correction has to "
-                    "split the difference",
-               "c": "no, but only by round-off: harmless"}
+    goal = (
+        "Compare drag computed at the nodes with drag computed at the particles, and see "
+        "why the particle-based schemes need the equilibrium correction: momentum."
+    )
+    question = (
+        "The particle-based schemes sum the drag on alpha's particles (from beta's grid "
+        "velocity) and on beta's particles (from alpha's) separately, each onto the "
+        "nodes. Do the two nodal sums cancel, as action and reaction must?"
+    )
+    choices = {
+        "a": "yes, exactly: drag is action and reaction",
+        "b": "no: left alone the pair would create momentum, so a correction has to "
+        "split the difference",
+        "c": "no, but only by round-off: harmless",
+    }
     explanation = """
         A node-based scheme computes one force per node from the two phases' nodal velocities,
         mu h^2 (v_beta - v_alpha) for bang-bang (times phi_alpha phi_beta for SVF), and gives
@@ -116,15 +123,18 @@ class NodeParticle(Lesson):
     """
 
     def run(self, ctx):
-        over = ctx.pick(["time.output_every=0.01"],
-                        ["domain.cells=[32,16]", "time.output_every=0.02"])
+        over = ctx.pick(
+            ["time.output_every=0.01"], ["domain.cells=[32,16]", "time.output_every=0.02"]
+        )
         probes = {}
 
         def probe(v):
             p = probes[v.values["interaction.scheme"]] = OneSidedSums()
             return p
-        cmp = ctx.compare("node_particle", "drag_relaxation",
-                          [("interaction.scheme", SCHEMES)], over, probe=probe)
+
+        cmp = ctx.compare(
+            "node_particle", "drag_relaxation", [("interaction.scheme", SCHEMES)], over, probe=probe
+        )
         m = {"cells": cmp.variants[0].summary["scenario"]["domain"]["cells"], "schemes": {}}
         series = {}
         for s in SCHEMES:
@@ -134,36 +144,48 @@ class NodeParticle(Lesson):
             P = momentum(h, ["alpha", "beta"])
             drift = np.linalg.norm(P - P[0], axis=1) / pa0
             series[s] = (h["time"], drift)
-            row = {"E_rel": math.sqrt(max(v.metrics["E2_rel.alpha"], 0.0)),
-                   "drift": float(drift.max()), "steps": v.summary["steps"],
-                   "run_s": v.summary["wall_s"]["run"]}
+            row = {
+                "E_rel": math.sqrt(max(v.metrics["E2_rel.alpha"], 0.0)),
+                "drift": float(drift.max()),
+                "steps": v.summary["steps"],
+                "run_s": v.summary["wall_s"]["run"],
+            }
             p = probes[s]
             if s in PARTICLE:
-                row.update(measured=p.available and p.samples > 0,
-                           net_impulse=float(np.linalg.norm(p.impulse) / pa0),
-                           drag_impulse=float(p.drag / pa0), peak_imbalance=p.peak,
-                           local_mismatch=float(np.mean(p.local)) if p.local else math.nan,
-                           samples=p.samples)
+                row.update(
+                    measured=p.available and p.samples > 0,
+                    net_impulse=float(np.linalg.norm(p.impulse) / pa0),
+                    drag_impulse=float(p.drag / pa0),
+                    peak_imbalance=p.peak,
+                    local_mismatch=float(np.mean(p.local)) if p.local else math.nan,
+                    samples=p.samples,
+                )
             m["schemes"][s] = row
         with ctx.figure("node_particle", ncols=2, size=(10, 4.2)) as (fig, (ax1, ax2)):
             colors = dict(zip(SCHEMES, ("C3", "C1", "C0", "C2")))
             xs = np.arange(len(SCHEMES))
-            ax1.bar(xs, [m["schemes"][s]["E_rel"] for s in SCHEMES],
-                    color=[colors[s] for s in SCHEMES])
+            ax1.bar(
+                xs, [m["schemes"][s]["E_rel"] for s in SCHEMES], color=[colors[s] for s in SCHEMES]
+            )
             ax1.set_yscale("log")
             ax1.set_xticks(xs, [s.replace("_", "\n") for s in SCHEMES])
             ax1.set(ylabel="RMS velocity error E / |w0|", title="accuracy")
             for s in SCHEMES:
                 t, d = series[s]
-                ax2.semilogy(t, np.maximum(d, 1e-18), color=colors[s], lw=1.5,
-                             label=f"{s}: drift, corrected")
+                ax2.semilogy(
+                    t, np.maximum(d, 1e-18), color=colors[s], lw=1.5, label=f"{s}: drift, corrected"
+                )
             for s in PARTICLE:
                 r = m["schemes"][s]
                 if r.get("measured"):
-                    ax2.axhline(r["net_impulse"], color=colors[s], ls="--", lw=1.5,
-                                label=f"{s}: uncorrected net impulse")
-            ax2.set(xlabel="t [s]", ylabel="|P(t) - P(0)| / |p_alpha(0)|",
-                    title="total momentum")
+                    ax2.axhline(
+                        r["net_impulse"],
+                        color=colors[s],
+                        ls="--",
+                        lw=1.5,
+                        label=f"{s}: uncorrected net impulse",
+                    )
+            ax2.set(xlabel="t [s]", ylabel="|P(t) - P(0)| / |p_alpha(0)|", title="total momentum")
             ax2.legend(fontsize=7)
             for ax in (ax1, ax2):
                 ax.grid(True, which="both", alpha=0.3)
@@ -179,77 +201,129 @@ class NodeParticle(Lesson):
                     f"{s}: before the correction the two one-sided sums miss each other node "
                     f"by node by {pct(r['local_mismatch'])} of the drag (on average); summed "
                     f"over the grid, left in, they would have made {pct(r['net_impulse'])} of "
-                    f"the disk's initial momentum out of nothing")
-        headline.append("With the correction, every scheme keeps the total momentum: drift "
-                        + ", ".join(f"{num(sc[s]['drift'])} ({s})" for s in SCHEMES))
+                    f"the disk's initial momentum out of nothing"
+                )
+        headline.append(
+            "With the correction, every scheme keeps the total momentum: drift "
+            + ", ".join(f"{num(sc[s]['drift'])} ({s})" for s in SCHEMES)
+        )
         best = min(SCHEMES, key=lambda s: sc[s]["E_rel"])
         headline.append(f"Most accurate: {best} (E = {num(sc[best]['E_rel'])})")
-        table = [f"{'scheme':<18} {'E / |w0|':>9} {'drift':>9} {'node mismatch':>14} "
-                 f"{'net impulse':>12} {'steps':>6}"]
+        table = [
+            f"{'scheme':<18} {'E / |w0|':>9} {'drift':>9} {'node mismatch':>14} "
+            f"{'net impulse':>12} {'steps':>6}"
+        ]
         for s in SCHEMES:
             r = sc[s]
             loc = pct(r["local_mismatch"]) if r.get("measured") else "-"
             imp = pct(r["net_impulse"]) if r.get("measured") else "-"
-            table.append(f"{s:<18} {num(r['E_rel']):>9} {num(r['drift']):>9} {loc:>14} "
-                         f"{imp:>12} {r['steps']:>6}")
-        table.append("(drift, net impulse: over the disk's initial momentum; node mismatch and "
-                     "net impulse: the one-sided sums before the correction)")
+            table.append(
+                f"{s:<18} {num(r['E_rel']):>9} {num(r['drift']):>9} {loc:>14} "
+                f"{imp:>12} {r['steps']:>6}"
+            )
+        table.append(
+            "(drift, net impulse: over the disk's initial momentum; node mismatch and "
+            "net impulse: the one-sided sums before the correction)"
+        )
         findings = []
         kept = all(sc[s]["drift"] < TOL for s in SCHEMES)
-        findings.append(Finding(
-            "momentum_kept",
-            ("Every scheme keeps the total momentum to round-off (largest drift "
-             f"{num(max(sc[s]['drift'] for s in SCHEMES))} of the disk's momentum)." if kept
-             else "Not every scheme keeps the total momentum: drift "
-                  + ", ".join(f"{s} {num(sc[s]['drift'])}" for s in SCHEMES) + "."), kept))
+        findings.append(
+            Finding(
+                "momentum_kept",
+                (
+                    "Every scheme keeps the total momentum to round-off (largest drift "
+                    f"{num(max(sc[s]['drift'] for s in SCHEMES))} of the disk's momentum)."
+                    if kept
+                    else "Not every scheme keeps the total momentum: drift "
+                    + ", ".join(f"{s} {num(sc[s]['drift'])}" for s in SCHEMES)
+                    + "."
+                ),
+                kept,
+            )
+        )
         for s in PARTICLE:
             r = sc[s]
             if not r.get("measured"):
-                findings.append(Finding(f"imbalance_{s}", f"{s}: this engine does not expose "
-                                        "the one-sided sums (Simulation.gpf), so their "
-                                        "imbalance was not measured.", False))
+                findings.append(
+                    Finding(
+                        f"imbalance_{s}",
+                        f"{s}: this engine does not expose "
+                        "the one-sided sums (Simulation.gpf), so their "
+                        "imbalance was not measured.",
+                        False,
+                    )
+                )
                 continue
             local = r["local_mismatch"] > 0.01
             big = r["net_impulse"] > 1e-3
-            findings.append(Finding(
-                f"imbalance_{s}",
-                f"{s}: the one-sided sums do not cancel at the nodes: they miss each other by "
-                f"{pct(r['local_mismatch'])} of the drag, node by node; "
-                + (f"summed over the grid, their net force would have added "
-                   f"{pct(r['net_impulse'])} of the disk's initial momentum. The correction is "
-                   f"what keeps the momentum." if big else
-                   f"over the whole grid the misses nearly cancel (net impulse "
-                   f"{pct(r['net_impulse'])} of the disk's momentum), but each node would "
-                   f"still push the mixture: the correction makes every node's pair of forces "
-                   f"equal and opposite.") if local else
-                f"{s}: the one-sided sums nearly cancel here, node by node "
-                f"({pct(r['local_mismatch'])} of the drag) and in total "
-                f"({pct(r['net_impulse'])} of the disk's momentum).", local))
+            findings.append(
+                Finding(
+                    f"imbalance_{s}",
+                    f"{s}: the one-sided sums do not cancel at the nodes: they miss each other by "
+                    f"{pct(r['local_mismatch'])} of the drag, node by node; "
+                    + (
+                        f"summed over the grid, their net force would have added "
+                        f"{pct(r['net_impulse'])} of the disk's initial momentum. The correction is "
+                        f"what keeps the momentum."
+                        if big
+                        else f"over the whole grid the misses nearly cancel (net impulse "
+                        f"{pct(r['net_impulse'])} of the disk's momentum), but each node would "
+                        f"still push the mixture: the correction makes every node's pair of forces "
+                        f"equal and opposite."
+                    )
+                    if local
+                    else f"{s}: the one-sided sums nearly cancel here, node by node "
+                    f"({pct(r['local_mismatch'])} of the drag) and in total "
+                    f"({pct(r['net_impulse'])} of the disk's momentum).",
+                    local,
+                )
+            )
         # what the explanation teaches: the particle sums help bang-bang (a smaller error than
         # its node-based form), and leave SVF as accurate as node-based SVF (within 5%)
         for node, part in (("bangbang_node", "bangbang_particle"), ("svf_node", "svf_particle")):
             family = node.split("_")[0]
             en, ep = sc[node]["E_rel"], sc[part]["E_rel"]
-            ok = (ep < en if family == "bangbang" else abs(ep / en - 1.0) <= 0.05) \
-                if math.isfinite(en) and math.isfinite(ep) and en > 0 else False
-            findings.append(Finding(
-                f"accuracy_{family}",
-                f"{family}: the particle-based error is {compared(ep, en)} "
-                f"{'as' if compared(ep, en).startswith('about') else 'than'} the node-based "
-                f"({num(ep)} against {num(en)})"
-                + ((": the particle sums see where the particles are in a cell." if ok else
-                    ": the particle sums did not help here.") if family == "bangbang" else
-                   (": the same shared volume either way." if ok else
-                    ": more than 5% apart, although the shared volume is the same.")), ok))
+            ok = (
+                (ep < en if family == "bangbang" else abs(ep / en - 1.0) <= 0.05)
+                if math.isfinite(en) and math.isfinite(ep) and en > 0
+                else False
+            )
+            findings.append(
+                Finding(
+                    f"accuracy_{family}",
+                    f"{family}: the particle-based error is {compared(ep, en)} "
+                    f"{'as' if compared(ep, en).startswith('about') else 'than'} the node-based "
+                    f"({num(ep)} against {num(en)})"
+                    + (
+                        (
+                            ": the particle sums see where the particles are in a cell."
+                            if ok
+                            else ": the particle sums did not help here."
+                        )
+                        if family == "bangbang"
+                        else (
+                            ": the same shared volume either way."
+                            if ok
+                            else ": more than 5% apart, although the shared volume is the same."
+                        )
+                    ),
+                    ok,
+                )
+            )
         svf = ("svf_node", "svf_particle")
         gap = abs(sc["svf_particle"]["E_rel"] / sc["svf_node"]["E_rel"] - 1.0)
-        findings.append(Finding(
-            "best", f"SVF is the most accurate, node-based and particle-based alike (E = "
-                    f"{num(sc['svf_node']['E_rel'])} and {num(sc['svf_particle']['E_rel'])}, "
-                    f"{pct(gap)} apart)." if best in svf and gap < 0.05 else
-                    f"Here {best} is the most accurate (E = {num(sc[best]['E_rel'])}), and the "
-                    f"two SVF schemes are {pct(gap)} apart.",
-            best in svf and gap < 0.05))
+        findings.append(
+            Finding(
+                "best",
+                f"SVF is the most accurate, node-based and particle-based alike (E = "
+                f"{num(sc['svf_node']['E_rel'])} and {num(sc['svf_particle']['E_rel'])}, "
+                f"{pct(gap)} apart)."
+                if best in svf and gap < 0.05
+                else f"Here {best} is the most accurate (E = {num(sc[best]['E_rel'])}), and the "
+                f"two SVF schemes are {pct(gap)} apart.",
+                best in svf and gap < 0.05,
+            )
+        )
         imp = [sc[s]["net_impulse"] for s in PARTICLE if sc[s].get("measured")]
         answer = None
         if imp:
@@ -262,7 +336,8 @@ class NodeParticle(Lesson):
             "Put the disk wholly inside the other phase, where node-based SVF sums the shared "
             "volume exactly; compare the node-based and particle-based SVF there:",
             "sandbox compare drag_relaxation_inside --vary interaction.scheme=svf_node,"
-            "svf_particle --video inside.mp4")
+            "svf_particle --video inside.mp4",
+        )
 
 
 LESSON = NodeParticle()

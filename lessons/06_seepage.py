@@ -8,12 +8,13 @@ both); and the filter stone, a dry stone that the water wets and drains through,
 off and on. Measured: the drainage rate against Darcy's, the saturation, the wetting front and
 the surface.
 """
+
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
-if __name__ == "__main__":      # run as a script from a checkout: use the sandbox beside lessons/
+if __name__ == "__main__":  # run as a script from a checkout: use the sandbox beside lessons/
     _root = Path(__file__).resolve().parents[1]
     if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
         sys.path.insert(0, str(_root))
@@ -46,7 +47,7 @@ def falling_head(scn: dict, t):
     phases = {p["name"]: p for p in scn["phases"]}
     z0, z1 = _box(phases["stone"])
     L, h0 = z1 - z0, _box(phases["water"])[1] - z1
-    k = scn["interaction"]["hydraulic_conductivity"] or float("nan")   # [m/s]
+    k = scn["interaction"]["hydraulic_conductivity"] or float("nan")  # [m/s]
     out = (h0 + L) * (1 - np.exp(-k * np.asarray(t) / L))
     return np.minimum(out, h0), k, L, h0
 
@@ -55,15 +56,21 @@ class Seepage(Lesson):
     number = 6
     name = "seepage"
     title = "Seepage: Darcy's law out of drag"
-    goal = ("See water drain through a porous stone at Darcy's rate when its volume fraction "
-            "follows the pore space, measure what a model without that continuity gets wrong, "
-            "and watch a dry stone wet, anti-locking off and on.")
-    question = ("Switch the pore-space continuity off: each water particle keeps its own "
-                "volume, so in the stone the water claims all the space, not the pores "
-                "(interaction.pore_pressure=false). How fast does it drain through the stone?")
-    choices = {"a": "at Darcy's rate still: the drag coefficient is Darcy's",
-               "b": "faster than Darcy",
-               "c": "slower than Darcy"}
+    goal = (
+        "See water drain through a porous stone at Darcy's rate when its volume fraction "
+        "follows the pore space, measure what a model without that continuity gets wrong, "
+        "and watch a dry stone wet, anti-locking off and on."
+    )
+    question = (
+        "Switch the pore-space continuity off: each water particle keeps its own "
+        "volume, so in the stone the water claims all the space, not the pores "
+        "(interaction.pore_pressure=false). How fast does it drain through the stone?"
+    )
+    choices = {
+        "a": "at Darcy's rate still: the drag coefficient is Darcy's",
+        "b": "faster than Darcy",
+        "c": "slower than Darcy",
+    }
     explanation = """
         Darcy's law is drag in equilibrium: in steady seepage the pore water's weight and its
         pressure gradient, n (rho_w g - grad p) per unit of mixture volume, are balanced by
@@ -95,59 +102,99 @@ class Seepage(Lesson):
     """
 
     def run(self, ctx):
-        perm = ctx.compare("permeameter", "permeameter",
-                           [("interaction.pore_pressure", ["true", "false"])],
-                           ["interaction.volume_constraint=false",
-                            ctx.pick("time.end=4", "time.end=2")])
-        filt = ctx.compare("filter_stone", "filter_stone", [("anti_locking", ["false", "true"])],
-                           ctx.pick([], ["domain.cells=[24,24]", "time.end=2.5"]))
+        perm = ctx.compare(
+            "permeameter",
+            "permeameter",
+            [("interaction.pore_pressure", ["true", "false"])],
+            ["interaction.volume_constraint=false", ctx.pick("time.end=4", "time.end=2")],
+        )
+        filt = ctx.compare(
+            "filter_stone",
+            "filter_stone",
+            [("anti_locking", ["false", "true"])],
+            ctx.pick([], ["domain.cells=[24,24]", "time.end=2.5"]),
+        )
         m = {"permeameter": {}, "filter_stone": {}}
         curves = {}
         for v in perm.variants:
             side = "pore" if v.values["interaction.pore_pressure"] == "true" else "naive"
             scn = v.summary["scenario"]
-            rho = next(ph for ph in scn["phases"] if ph["name"] == "water")["material"][
-                "density"]
+            rho = next(ph for ph in scn["phases"] if ph["name"] == "water")["material"]["density"]
             W = scn["domain"]["size"][0]
             t = v.history["time"]
             out = v.history["water.outflow_mass"] / (rho * W)
             darcy, k, L, h0 = falling_head(scn, t)
             curves[side] = (t, out, darcy)
             m["permeameter"][side] = {
-                **{n: v.metrics.get(n) for n in ("darcy_ratio", "drainage_rate", "darcy_rate",
-                                                 "max_saturation", "darcy_ratio_spread")},
-                "drained": float(out[-1]), "darcy_drained": float(darcy[-1]),
-                "t_end": float(t[-1]), "steps": v.summary["steps"]}
-            m["permeameter"].update(k=k, L=L, h0=h0, cells=scn["domain"]["cells"],
-                                    porosity=scn["interaction"]["porosity"],
-                                    scheme=scn["interaction"]["scheme"])
+                **{
+                    n: v.metrics.get(n)
+                    for n in (
+                        "darcy_ratio",
+                        "drainage_rate",
+                        "darcy_rate",
+                        "max_saturation",
+                        "darcy_ratio_spread",
+                    )
+                },
+                "drained": float(out[-1]),
+                "darcy_drained": float(darcy[-1]),
+                "t_end": float(t[-1]),
+                "steps": v.summary["steps"],
+            }
+            m["permeameter"].update(
+                k=k,
+                L=L,
+                h0=h0,
+                cells=scn["domain"]["cells"],
+                porosity=scn["interaction"]["porosity"],
+                scheme=scn["interaction"]["scheme"],
+            )
         for v in filt.variants:
             side = "on" if v.values["anti_locking"] == "true" else "off"
-            m["filter_stone"][side] = {n: v.metrics.get(n) for n in (
-                "drainage_rate", "darcy_rate", "darcy_ratio", "surface_flatness",
-                "penetration_spread", "penetration_time", "max_saturation",
-                "pressure_field_error", "pressure_scatter.water")}
+            m["filter_stone"][side] = {
+                n: v.metrics.get(n)
+                for n in (
+                    "drainage_rate",
+                    "darcy_rate",
+                    "darcy_ratio",
+                    "surface_flatness",
+                    "penetration_spread",
+                    "penetration_time",
+                    "max_saturation",
+                    "pressure_field_error",
+                    "pressure_scatter.water",
+                )
+            }
             m["filter_stone"][side]["steps"] = v.summary["steps"]
             m["filter_stone"]["cells"] = v.summary["scenario"]["domain"]["cells"]
             m["filter_stone"]["t_end"] = v.summary["time"]
             scn = v.summary["scenario"]
-            rho = next(ph for ph in scn["phases"] if ph["name"] == "water")["material"][
-                "density"]
-            curves["filter_" + side] = (v.history["time"], v.history["water.outflow_mass"]
-                                        / (rho * scn["domain"]["size"][0]))
+            rho = next(ph for ph in scn["phases"] if ph["name"] == "water")["material"]["density"]
+            curves["filter_" + side] = (
+                v.history["time"],
+                v.history["water.outflow_mass"] / (rho * scn["domain"]["size"][0]),
+            )
         with ctx.figure("seepage", ncols=2, size=(10, 4.2)) as (fig, (ax1, ax2)):
-            for side, color, label in (("pore", "C0", "pore-space continuity"),
-                                       ("naive", "C3", "naive (each phase its own volume)")):
+            for side, color, label in (
+                ("pore", "C0", "pore-space continuity"),
+                ("naive", "C3", "naive (each phase its own volume)"),
+            ):
                 t, out, darcy = curves[side]
                 ax1.plot(t, out, color=color, lw=2, label=label)
             ax1.plot(*curves["pore"][::2], "k--", lw=1.2, label="Darcy, falling head")
-            ax1.set(xlabel="t [s]", ylabel="water out per unit width [m^2]",
-                    title="permeameter: outflow")
+            ax1.set(
+                xlabel="t [s]",
+                ylabel="water out per unit width [m^2]",
+                title="permeameter: outflow",
+            )
             for side, color in (("off", "C3"), ("on", "C0")):
                 t, out = curves["filter_" + side]
                 ax2.plot(t, out, color=color, lw=2, label=f"anti_locking={side == 'on'}")
-            ax2.set(xlabel="t [s]", ylabel="water out per unit width [m^2]",
-                    title="filter stone (dry at the start): outflow")
+            ax2.set(
+                xlabel="t [s]",
+                ylabel="water out per unit width [m^2]",
+                title="filter stone (dry at the start): outflow",
+            )
             for ax in (ax1, ax2):
                 ax.grid(True, alpha=0.3)
                 ax.legend(fontsize=8)
@@ -171,82 +218,126 @@ class Seepage(Lesson):
             f"{num(f['on']['surface_flatness'])} on",
             f"Filter stone's pressure against the 1-D seepage solution: RMS error "
             f"{num(f['off']['pressure_field_error'])} of rho_w g h0 off, "
-            f"{num(f['on']['pressure_field_error'])} with anti-locking"]
-        table = [f"{'permeameter':<30} {'continuity':>11} {'naive':>9}",
-                 f"{'drainage / Darcy':<30} {num(pore['darcy_ratio']):>11} "
-                 f"{num(naive['darcy_ratio']):>9}",
-                 f"{'largest saturation':<30} {num(pore['max_saturation']):>11} "
-                 f"{num(naive['max_saturation']):>9}",
-                 f"{'filter stone':<30} {'off':>11} {'on':>9}",
-                 f"{'drainage / Darcy':<30} {num(f_off):>11} {num(f_on):>9}",
-                 f"{'surface roughness':<30} {num(f['off']['surface_flatness']):>11} "
-                 f"{num(f['on']['surface_flatness']):>9}",
-                 f"{'wetting front spread':<30} {num(f['off']['penetration_spread']):>11} "
-                 f"{num(f['on']['penetration_spread']):>9}",
-                 f"{'pressure field error':<30} {num(f['off']['pressure_field_error']):>11} "
-                 f"{num(f['on']['pressure_field_error']):>9}",
-                 "(drainage / Darcy: the measured outflow rate over k (h + L) / L once the "
-                 "start-up is over; roughness: std of the surface height over the mean depth; "
-                 "front spread: std of the front depth over the stone's thickness; pressure "
-                 "field error: the RMS of the water's pressure about the seepage solution, "
-                 "hydrostatic in the pool and linear through the stone, over rho_w g h0)"]
+            f"{num(f['on']['pressure_field_error'])} with anti-locking",
+        ]
+        table = [
+            f"{'permeameter':<30} {'continuity':>11} {'naive':>9}",
+            f"{'drainage / Darcy':<30} {num(pore['darcy_ratio']):>11} "
+            f"{num(naive['darcy_ratio']):>9}",
+            f"{'largest saturation':<30} {num(pore['max_saturation']):>11} "
+            f"{num(naive['max_saturation']):>9}",
+            f"{'filter stone':<30} {'off':>11} {'on':>9}",
+            f"{'drainage / Darcy':<30} {num(f_off):>11} {num(f_on):>9}",
+            f"{'surface roughness':<30} {num(f['off']['surface_flatness']):>11} "
+            f"{num(f['on']['surface_flatness']):>9}",
+            f"{'wetting front spread':<30} {num(f['off']['penetration_spread']):>11} "
+            f"{num(f['on']['penetration_spread']):>9}",
+            f"{'pressure field error':<30} {num(f['off']['pressure_field_error']):>11} "
+            f"{num(f['on']['pressure_field_error']):>9}",
+            "(drainage / Darcy: the measured outflow rate over k (h + L) / L once the "
+            "start-up is over; roughness: std of the surface height over the mean depth; "
+            "front spread: std of the front depth over the stone's thickness; pressure "
+            "field error: the RMS of the water's pressure about the seepage solution, "
+            "hydrostatic in the pool and linear through the stone, over rho_w g h0)",
+        ]
         findings = []
         darcy = 0.75 <= pore["darcy_ratio"] <= 1.25
-        findings.append(Finding(
-            "darcy",
-            (f"With the pore-space continuity the water drains at {pct(pore['darcy_ratio'])} of "
-             f"Darcy's rate k (h + L) / L: Darcy's law comes out of the drag." if darcy else
-             f"With the pore-space continuity the water drains at {pct(pore['darcy_ratio'])} of "
-             f"Darcy's rate: more than 25% off."), darcy))
+        findings.append(
+            Finding(
+                "darcy",
+                (
+                    f"With the pore-space continuity the water drains at {pct(pore['darcy_ratio'])} of "
+                    f"Darcy's rate k (h + L) / L: Darcy's law comes out of the drag."
+                    if darcy
+                    else f"With the pore-space continuity the water drains at {pct(pore['darcy_ratio'])} of "
+                    f"Darcy's rate: more than 25% off."
+                ),
+                darcy,
+            )
+        )
         fast = naive["darcy_ratio"] > 1.25
         slow = naive["darcy_ratio"] < 0.75
-        findings.append(Finding(
-            "naive_fast",
-            (f"The naive model drains {times(naive['darcy_ratio'])} as fast as Darcy (k i / n "
-             f"with SVF would be {num(1 / n, 2)} times): "
-             + (f"its water over-fills the stone (largest saturation "
-                f"{num(naive['max_saturation'])}) and the drag lets it through too easily."
-                if naive["max_saturation"] > 1.05 else
-                f"the drag, computed with the water's own volume, lets it through too easily "
-                f"(largest saturation {num(naive['max_saturation'])} in the measured window).")
-             if fast else
-             f"The naive model drains at {pct(naive['darcy_ratio'])} of Darcy's rate here"
-             + (": slower, not faster." if slow else ": about Darcy's.")), fast))
+        findings.append(
+            Finding(
+                "naive_fast",
+                (
+                    f"The naive model drains {times(naive['darcy_ratio'])} as fast as Darcy (k i / n "
+                    f"with SVF would be {num(1 / n, 2)} times): "
+                    + (
+                        f"its water over-fills the stone (largest saturation "
+                        f"{num(naive['max_saturation'])}) and the drag lets it through too easily."
+                        if naive["max_saturation"] > 1.05
+                        else f"the drag, computed with the water's own volume, lets it through too easily "
+                        f"(largest saturation {num(naive['max_saturation'])} in the measured window)."
+                    )
+                    if fast
+                    else f"The naive model drains at {pct(naive['darcy_ratio'])} of Darcy's rate here"
+                    + (": slower, not faster." if slow else ": about Darcy's.")
+                ),
+                fast,
+            )
+        )
         overfill = naive["max_saturation"] > pore["max_saturation"] + 0.2
-        findings.append(Finding(
-            "overfill",
-            f"Largest saturation: {num(naive['max_saturation'])} naive against "
-            f"{num(pore['max_saturation'])} with the continuity (where the last particles bunch "
-            f"at the outlet)" + (": the naive pores over-fill." if overfill else "."), overfill))
+        findings.append(
+            Finding(
+                "overfill",
+                f"Largest saturation: {num(naive['max_saturation'])} naive against "
+                f"{num(pore['max_saturation'])} with the continuity (where the last particles bunch "
+                f"at the outlet)" + (": the naive pores over-fill." if overfill else "."),
+                overfill,
+            )
+        )
         ok = [0.75 <= r <= 1.25 for r in (f_off, f_on)]
-        findings.append(Finding(
-            "filter_darcy",
-            f"The filter stone, once wet, drains at {pct(f_off)} (off) and {pct(f_on)} (on) of "
-            f"Darcy's rate" + (": Darcy either way." if all(ok) else ": not within 25% of Darcy."),
-            all(ok)))
+        findings.append(
+            Finding(
+                "filter_darcy",
+                f"The filter stone, once wet, drains at {pct(f_off)} (off) and {pct(f_on)} (on) of "
+                f"Darcy's rate"
+                + (": Darcy either way." if all(ok) else ": not within 25% of Darcy."),
+                all(ok),
+            )
+        )
         fo, fn = f["off"]["surface_flatness"], f["on"]["surface_flatness"]
         word = compared(fn, fo, smaller="smoother", larger="rougher", same=0.1)
-        findings.append(Finding(
-            "filter_surface",
-            f"The water's surface above the stone is {word} with anti-locking "
-            f"({num(fn)} against {num(fo)} off).", fn <= fo * 1.1))
+        findings.append(
+            Finding(
+                "filter_surface",
+                f"The water's surface above the stone is {word} with anti-locking "
+                f"({num(fn)} against {num(fo)} off).",
+                fn <= fo * 1.1,
+            )
+        )
         so, sn = f["off"]["penetration_spread"], f["on"]["penetration_spread"]
         even = max(so, sn) < 0.05
-        findings.append(Finding(
-            "front_even",
-            (f"The wetting front moves down evenly either way (spread {num(so)} off, {num(sn)} "
-             f"on, of the stone's thickness): no uneven penetration to cure here." if even else
-             f"The wetting front is uneven: spread {num(so)} off, {num(sn)} on, of the stone's "
-             f"thickness."), even))
+        findings.append(
+            Finding(
+                "front_even",
+                (
+                    f"The wetting front moves down evenly either way (spread {num(so)} off, {num(sn)} "
+                    f"on, of the stone's thickness): no uneven penetration to cure here."
+                    if even
+                    else f"The wetting front is uneven: spread {num(so)} off, {num(sn)} on, of the stone's "
+                    f"thickness."
+                ),
+                even,
+            )
+        )
         eo, en = f["off"]["pressure_field_error"], f["on"]["pressure_field_error"]
         cured = en < 0.1 and en < 0.75 * eo
-        findings.append(Finding(
-            "filter_pressure_field",
-            (f"Anti-locking (smooth for the water) gives the seepage field a learner can look "
-             f"at: the pressure's RMS error against it is {num(en)} of rho_w g h0, against "
-             f"{num(eo)} off (the particle noise it cures)." if cured else
-             f"The pressure is not the seepage field with anti-locking either: RMS error "
-             f"{num(en)} of rho_w g h0 on, {num(eo)} off (below 0.1 was the aim)."), cured))
+        findings.append(
+            Finding(
+                "filter_pressure_field",
+                (
+                    f"Anti-locking (smooth for the water) gives the seepage field a learner can look "
+                    f"at: the pressure's RMS error against it is {num(en)} of rho_w g h0, against "
+                    f"{num(eo)} off (the particle noise it cures)."
+                    if cured
+                    else f"The pressure is not the seepage field with anti-locking either: RMS error "
+                    f"{num(en)} of rho_w g h0 on, {num(eo)} off (below 0.1 was the aim)."
+                ),
+                cured,
+            )
+        )
         answer = "b" if fast else "c" if slow else "a"
         return Observation(headline, table, findings, answer)
 
@@ -256,7 +347,8 @@ class Seepage(Lesson):
             "penalty keeps the pores from over-filling. Does the water then drain at Darcy's "
             "rate, or at all (darcy_ratio)?",
             "sandbox compare permeameter --vary interaction.pore_pressure=true,false "
-            "--video perm_constraint.mp4")
+            "--video perm_constraint.mp4",
+        )
 
 
 LESSON = Seepage()

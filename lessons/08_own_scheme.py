@@ -10,13 +10,14 @@ section 7), and the power law fitted through them.
 
 The lesson runs the code in my_scheme.py, as any scene naming it does.
 """
+
 from __future__ import annotations
 
 import math
 import sys
 from pathlib import Path
 
-if __name__ == "__main__":      # run as a script from a checkout: use the sandbox beside lessons/
+if __name__ == "__main__":  # run as a script from a checkout: use the sandbox beside lessons/
     _root = Path(__file__).resolve().parents[1]
     if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
         sys.path.insert(0, str(_root))
@@ -57,16 +58,22 @@ class OwnScheme(Lesson):
     number = 8
     name = "own_scheme"
     title = "Write your own scheme"
-    goal = ("Write a node-based drag scheme as one small function, run it as the shipped "
-            "schemes run, and measure its convergence rate against bang-bang and SVF.")
-    question = ("Your scheme (my_scheme.py) weighs the drag with some function of the two "
-                "phases' volume fractions at the node. Bang-bang converges like h, SVF like "
-                "h^2. Where will yours land?")
-    choices = {"a": "like bang-bang (slope about 1), unless it is exact in a uniform mixture "
-                    "and at the edges",
-               "b": "like SVF (slope about 2) whatever it is: the grid sets the rate",
-               "c": "faster than SVF: any scheme with the fractions in it is second order",
-               "d": "it depends on how it treats the partly shared nodes at the strip's edge"}
+    goal = (
+        "Write a node-based drag scheme as one small function, run it as the shipped "
+        "schemes run, and measure its convergence rate against bang-bang and SVF."
+    )
+    question = (
+        "Your scheme (my_scheme.py) weighs the drag with some function of the two "
+        "phases' volume fractions at the node. Bang-bang converges like h, SVF like "
+        "h^2. Where will yours land?"
+    )
+    choices = {
+        "a": "like bang-bang (slope about 1), unless it is exact in a uniform mixture "
+        "and at the edges",
+        "b": "like SVF (slope about 2) whatever it is: the grid sets the rate",
+        "c": "faster than SVF: any scheme with the fractions in it is second order",
+        "d": "it depends on how it treats the partly shared nodes at the strip's edge",
+    }
     explanation = """
         The error of this scene sits at the edge of the strip, at the nodes the two phases
         only partly share. Bang-bang counts the node's whole volume there: an O(h) layer of
@@ -86,20 +93,34 @@ class OwnScheme(Lesson):
         if wrote:
             mine.write_text(STARTER, encoding="utf-8")
         from sandbox.scenario import find_scenario
+
         scene = here / f"{SCENE}.yaml"
         scene.write_text(find_scenario(SCENE).read_text(encoding="utf-8"), encoding="utf-8")
-        ctx.say(f"{'Wrote the starter' if wrote else 'Using your'} {mine} (the scene beside it: "
-                f"{scene}); this lesson runs its code.")
+        ctx.say(
+            f"{'Wrote the starter' if wrote else 'Using your'} {mine} (the scene beside it: "
+            f"{scene}); this lesson runs its code."
+        )
         grids = ctx.pick(["[32,16]", "[64,32]", "[128,64]"], ["[32,16]", "[64,32]"])
         over = ctx.pick(["time.output_every=0.01"], ["time.output_every=0.02"])
         schemes = (*SHIPPED, MINE)
-        cmp = ctx.compare("convergence", str(scene),
-                          [("interaction.scheme", schemes), ("domain.cells", grids)], over,
-                          video=False)
+        cmp = ctx.compare(
+            "convergence",
+            str(scene),
+            [("interaction.scheme", schemes), ("domain.cells", grids)],
+            over,
+            video=False,
+        )
         from sandbox.study import fit_slope
-        runs = [{"scheme": v.values["interaction.scheme"],
-                 "N": int(v.values["domain.cells"].strip("[]").split(",")[1]),
-                 "E_rel": _rms(v), "steps": v.summary["steps"]} for v in cmp.variants]
+
+        runs = [
+            {
+                "scheme": v.values["interaction.scheme"],
+                "N": int(v.values["domain.cells"].strip("[]").split(",")[1]),
+                "E_rel": _rms(v),
+                "steps": v.summary["steps"],
+            }
+            for v in cmp.variants
+        ]
         fits = {}
         for s in schemes:
             rs = [r for r in runs if r["scheme"] == s]
@@ -107,14 +128,28 @@ class OwnScheme(Lesson):
         with ctx.figure("convergence") as (fig, ax):
             for s, color in zip(schemes, ("C3", "C0", "C2")):
                 rs = sorted((r for r in runs if r["scheme"] == s), key=lambda r: r["N"])
-                ax.loglog([1.0 / r["N"] for r in rs], [r["E_rel"] for r in rs], "o-",
-                          color=color, lw=2, label=f"{s} (slope {num(fits[s], 2)})")
-            ax.set(xlabel="h [m]", ylabel="RMS velocity error E / |w0|",
-                   title="error against grid size")
+                ax.loglog(
+                    [1.0 / r["N"] for r in rs],
+                    [r["E_rel"] for r in rs],
+                    "o-",
+                    color=color,
+                    lw=2,
+                    label=f"{s} (slope {num(fits[s], 2)})",
+                )
+            ax.set(
+                xlabel="h [m]",
+                ylabel="RMS velocity error E / |w0|",
+                title="error against grid size",
+            )
             ax.grid(True, which="both", alpha=0.3)
             ax.legend()
-        return {"runs": runs, "fits": fits, "file": str(mine), "scene": str(scene),
-                "starter": wrote}
+        return {
+            "runs": runs,
+            "fits": fits,
+            "file": str(mine),
+            "scene": str(scene),
+            "starter": wrote,
+        }
 
     def observe(self, m):
         runs, fits = m["runs"], m["fits"]
@@ -122,26 +157,46 @@ class OwnScheme(Lesson):
         by = {(r["scheme"], r["N"]): r for r in runs}
         table = [f"{'h':>6} " + " ".join(f"{s:>18}" for s in fits)]
         for N in Ns:
-            table.append(f"{'1/' + str(N):>6} "
-                         + " ".join(f"{num(by[(s, N)]['E_rel']):>18}" for s in fits))
+            table.append(
+                f"{'1/' + str(N):>6} " + " ".join(f"{num(by[(s, N)]['E_rel']):>18}" for s in fits)
+            )
         table.append("(E: RMS velocity error of the disk over its initial relative velocity)")
         g_bb, g_sv, g_me = fits["bangbang_node"], fits["svf_node"], fits[MINE]
-        headline = [f"Fitted convergence rates: bang-bang {num(g_bb, 2)}, SVF {num(g_sv, 2)}, "
-                    f"yours ({MINE}) {num(g_me, 2)}"]
+        headline = [
+            f"Fitted convergence rates: bang-bang {num(g_bb, 2)}, SVF {num(g_sv, 2)}, "
+            f"yours ({MINE}) {num(g_me, 2)}"
+        ]
         ok = all(math.isfinite(g) for g in (g_bb, g_sv, g_me))
-        findings = [Finding("rates", (
-            f"Your scheme's error falls as h^{num(g_me, 2)}: "
-            + ("like SVF's or faster" if ok and g_me >= g_sv - 0.25 else
-               "between bang-bang's and SVF's" if ok and g_me > g_bb + 0.25 else
-               "like bang-bang's or slower") + f" (bang-bang h^{num(g_bb, 2)}, SVF "
-            f"h^{num(g_sv, 2)})." if ok else
-            "A rate could not be fitted: some run gave no positive error."), ok)]
+        findings = [
+            Finding(
+                "rates",
+                (
+                    f"Your scheme's error falls as h^{num(g_me, 2)}: "
+                    + (
+                        "like SVF's or faster"
+                        if ok and g_me >= g_sv - 0.25
+                        else "between bang-bang's and SVF's"
+                        if ok and g_me > g_bb + 0.25
+                        else "like bang-bang's or slower"
+                    )
+                    + f" (bang-bang h^{num(g_bb, 2)}, SVF "
+                    f"h^{num(g_sv, 2)})."
+                    if ok
+                    else "A rate could not be fitted: some run gave no positive error."
+                ),
+                ok,
+            )
+        ]
         Nf = Ns[-1]
         e_me, e_sv = by[(MINE, Nf)]["E_rel"], by[("svf_node", Nf)]["E_rel"]
-        findings.append(Finding(
-            "finest", f"On the finest grid (h = 1/{Nf}) your error is {num(e_me)}, SVF's "
-                      f"{num(e_sv)}, bang-bang's {num(by[('bangbang_node', Nf)]['E_rel'])}.",
-            math.isfinite(e_me)))
+        findings.append(
+            Finding(
+                "finest",
+                f"On the finest grid (h = 1/{Nf}) your error is {num(e_me)}, SVF's "
+                f"{num(e_sv)}, bang-bang's {num(by[('bangbang_node', Nf)]['E_rel'])}.",
+                math.isfinite(e_me),
+            )
+        )
         return Observation(headline, table, findings, answer="d")
 
     def explain(self, m, obs):
@@ -153,7 +208,8 @@ class OwnScheme(Lesson):
             f"exact in a uniform mixture but not at an edge) and run the lesson again with the "
             f"same --out. Your scheme runs wherever its file sits beside a scene: compare it, "
             f"or study its convergence with the particle spacing as well:",
-            f"sandbox compare {m['scene']} --vary interaction.scheme=svf_node,{MINE}")
+            f"sandbox compare {m['scene']} --vary interaction.scheme=svf_node,{MINE}",
+        )
 
 
 LESSON = OwnScheme()

@@ -6,6 +6,7 @@ where a tool needs to see the extension) and is moved into place with os.replace
 is held back until the write and the move are done, then raised: the run stops cleanly and no
 `.part` file is left behind.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -36,7 +37,7 @@ def deferred_interrupts():
         for s in _HELD:
             previous[s] = signal.getsignal(s)
             signal.signal(s, hold)
-    except ValueError:            # not the main interpreter (embedded): nothing to hold
+    except ValueError:  # not the main interpreter (embedded): nothing to hold
         for s, h in previous.items():
             signal.signal(s, h)
         yield

@@ -17,6 +17,7 @@ with the date, commit and machine of the run; `--write PAGE` also writes that re
 markdown page (`page()`), and `--page-from BENCH_JSON --write PAGE` writes the page of an
 existing bench.json without running anything.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -36,7 +37,7 @@ from sandbox.methods.drag import SHIPPED as SCHEMES  # the drag registry's shipp
 
 SIZES = {"full": (10_000, 100_000, 1_000_000), "quick": (500, 2_000, 8_000)}
 MPM88 = ("examples", "simulation", "mpm88.py")
-PLAY_MODULE = "sandbox.play"        # `sandbox play` (its first-frame time once it exists)
+PLAY_MODULE = "sandbox.play"  # `sandbox play` (its first-frame time once it exists)
 
 
 class BenchError(RuntimeError):
@@ -46,7 +47,7 @@ class BenchError(RuntimeError):
 # --- the scenes, sized by their particle count ----------------------------------------------
 def _box_cells(n: int, ppc: int, phases: int) -> int:
     """Cells per side of a square body that holds n particles over `phases` overlapping phases."""
-    return max(2, round(math.sqrt(n / phases / ppc ** 2)))
+    return max(2, round(math.sqrt(n / phases / ppc**2)))
 
 
 def fluid_scene(n: int, precision: str, anti_locking: str = "off") -> dict:
@@ -54,19 +55,33 @@ def fluid_scene(n: int, precision: str, anti_locking: str = "off") -> dict:
     body fills 0.4 x 0.4 of the box, as mpm88's particles do."""
     side = _box_cells(n, 2, 1)
     cells = max(8, round(side / 0.4))
-    al = {"off": {"anti_locking": False},
-          "cell": {"anti_locking": True, "anti_locking_method": "cell"},
-          "jbar": {"anti_locking": True, "anti_locking_method": "jbar"}}[anti_locking]
+    al = {
+        "off": {"anti_locking": False},
+        "cell": {"anti_locking": True, "anti_locking_method": "cell"},
+        "jbar": {"anti_locking": True, "anti_locking_method": "jbar"},
+    }[anti_locking]
     lo = 0.2
     return {
-        "name": "bench_fluid", "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
-        "time": {"end": 1.0, "output_every": 0.1, "cfl": 0.3}, "gravity": [0.0, -9.81],
-        "numerics": {"shape": "quadratic", "particles_per_cell": 2, "precision": precision,
-                     "update": "usl", "transfer": "apic"},
-        "phases": [{"name": "water",
-                    "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 4.0e5},
-                    "bodies": [{"shape": "box", "min": [lo, lo],
-                                "max": [lo + side / cells, lo + side / cells]}]}],
+        "name": "bench_fluid",
+        "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
+        "time": {"end": 1.0, "output_every": 0.1, "cfl": 0.3},
+        "gravity": [0.0, -9.81],
+        "numerics": {
+            "shape": "quadratic",
+            "particles_per_cell": 2,
+            "precision": precision,
+            "update": "usl",
+            "transfer": "apic",
+        },
+        "phases": [
+            {
+                "name": "water",
+                "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 4.0e5},
+                "bodies": [
+                    {"shape": "box", "min": [lo, lo], "max": [lo + side / cells, lo + side / cells]}
+                ],
+            }
+        ],
         **al,
     }
 
@@ -81,19 +96,37 @@ def mixture_scene(n: int, precision: str, scheme: str, drag: float = 1.0e3) -> d
     between them under `scheme`: a debris-flow mixture slumping in a closed box."""
     side = _box_cells(n, 2, 2)
     cells = max(8, round(side / 0.4))
-    body = [{"shape": "box", "min": [0.2, 0.2],
-             "max": [0.2 + side / cells, 0.2 + side / cells]}]
+    body = [{"shape": "box", "min": [0.2, 0.2], "max": [0.2 + side / cells, 0.2 + side / cells]}]
     return {
-        "name": "bench_mixture", "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
-        "time": {"end": 1.0, "output_every": 0.1, "cfl": 0.3}, "gravity": [0.0, -9.81],
-        "numerics": {"shape": "quadratic", "particles_per_cell": 2, "precision": precision,
-                     "update": "usl", "transfer": "apic"},
+        "name": "bench_mixture",
+        "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
+        "time": {"end": 1.0, "output_every": 0.1, "cfl": 0.3},
+        "gravity": [0.0, -9.81],
+        "numerics": {
+            "shape": "quadratic",
+            "particles_per_cell": 2,
+            "precision": precision,
+            "update": "usl",
+            "transfer": "apic",
+        },
         "phases": [
-            {"name": "sand", "material": {"model": "elastoplastic", "density": 1600.0,
-                                          "bulk_modulus": 2.0e6, "shear_modulus": 1.0e6,
-                                          "friction_angle": 30.0}, "bodies": body},
-            {"name": "water", "material": {"model": "fluid", "density": 1000.0,
-                                           "bulk_modulus": 4.0e5}, "bodies": body}],
+            {
+                "name": "sand",
+                "material": {
+                    "model": "elastoplastic",
+                    "density": 1600.0,
+                    "bulk_modulus": 2.0e6,
+                    "shear_modulus": 1.0e6,
+                    "friction_angle": 30.0,
+                },
+                "bodies": body,
+            },
+            {
+                "name": "water",
+                "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 4.0e5},
+                "bodies": body,
+            },
+        ],
         "interaction": {"scheme": scheme, "drag": drag, "volume_constraint": False},
     }
 
@@ -120,14 +153,21 @@ def _time_steps(step, sync, n_particles: int, target_s: float, repeats: int) -> 
         sync()
         per_step.append((time.perf_counter() - t0) / k)
     med = statistics.median(per_step)
-    return {"first_step_s": first, "steps_per_block": k, "blocks": repeats,
-            "ms_per_step": med * 1e3, "spread": (max(per_step) - min(per_step)) / med,
-            "mps": n_particles / med / 1e6, "ns_per_particle_step": med / n_particles * 1e9}
+    return {
+        "first_step_s": first,
+        "steps_per_block": k,
+        "blocks": repeats,
+        "ms_per_step": med * 1e3,
+        "spread": (max(per_step) - min(per_step)) / med,
+        "mps": n_particles / med / 1e6,
+        "ns_per_particle_step": med / n_particles * 1e9,
+    }
 
 
 def _field_mb(sim) -> float:
     """The Taichi fields of a Simulation, in MB."""
     import taichi as ti
+
     total = 0
     for f in vars(sim).values():
         if isinstance(f, ti.Field):
@@ -145,6 +185,7 @@ def _profile() -> dict:
     import io
 
     import taichi as ti
+
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         ti.profiler.print_kernel_profiler_info("count")
@@ -158,16 +199,24 @@ def bench_scene(scene, arch: str, target_s: float, repeats: int) -> dict:
 
     from sandbox.engine import Simulation, runtime
     from sandbox.scenario import scenario_from_dict
+
     scn = scenario_from_dict(scene, source=scene["name"]) if isinstance(scene, dict) else scene
-    runtime.ensure(arch, scn.numerics.precision, fresh=True)   # the fields before are freed
+    runtime.ensure(arch, scn.numerics.precision, fresh=True)  # the fields before are freed
     sim = Simulation(scn)
     res = _time_steps(sim.step, ti.sync, sim.n, target_s, repeats)
     res.update(_profile())
     # the step the scene takes and what set it: cost per simulated second = ms_per_step / dt
-    res.update(dt=sim.last_dt.dt, dt_limit=sim.last_dt.limit,
-               ms_per_sim_second=res["ms_per_step"] / sim.last_dt.dt)
-    res.update(particles=sim.n, cells=list(sim.scenario.domain.cells),
-               effects=sim.compiled_effects, field_mb=round(_field_mb(sim), 1))
+    res.update(
+        dt=sim.last_dt.dt,
+        dt_limit=sim.last_dt.limit,
+        ms_per_sim_second=res["ms_per_step"] / sim.last_dt.dt,
+    )
+    res.update(
+        particles=sim.n,
+        cells=list(sim.scenario.domain.cells),
+        effects=sim.compiled_effects,
+        field_mb=round(_field_mb(sim), 1),
+    )
     return res
 
 
@@ -180,6 +229,7 @@ def time_alternating(scenes, arch: str, target_s: float, repeats: int) -> list[d
 
     from sandbox.engine import Simulation, runtime
     from sandbox.scenario import scenario_from_dict
+
     scns = [scenario_from_dict(s, source=s["name"]) if isinstance(s, dict) else s for s in scenes]
     precisions = {s.numerics.precision for s in scns}
     if len(precisions) != 1:
@@ -197,9 +247,13 @@ def time_alternating(scenes, arch: str, target_s: float, repeats: int) -> list[d
             sim.step()
         ti.sync()
         est = max((time.perf_counter() - t0) / 2, 1e-6)
-        out.append({"first_step_s": first,
-                    "steps_per_block": int(min(max(math.ceil(target_s / est), 3), 20_000)),
-                    "per_step": []})
+        out.append(
+            {
+                "first_step_s": first,
+                "steps_per_block": int(min(max(math.ceil(target_s / est), 3), 20_000)),
+                "per_step": [],
+            }
+        )
     for _ in range(repeats):
         for sim, rec in zip(sims, out):
             k = rec["steps_per_block"]
@@ -211,17 +265,23 @@ def time_alternating(scenes, arch: str, target_s: float, repeats: int) -> list[d
     for sim, rec in zip(sims, out):
         per = rec.pop("per_step")
         med = statistics.median(per)
-        rec.update(blocks=repeats, ms_per_step=med * 1e3,
-                   ms_per_step_blocks=[p * 1e3 for p in per],
-                   spread=(max(per) - min(per)) / med, particles=sim.n,
-                   dt=sim.last_dt.dt, dt_limit=sim.last_dt.limit)
+        rec.update(
+            blocks=repeats,
+            ms_per_step=med * 1e3,
+            ms_per_step_blocks=[p * 1e3 for p in per],
+            spread=(max(per) - min(per)) / med,
+            particles=sim.n,
+            dt=sim.last_dt.dt,
+            dt_limit=sim.last_dt.limit,
+        )
     del sims
-    runtime.ensure(arch, "f64", fresh=True)        # the timed fields are freed
+    runtime.ensure(arch, "f64", fresh=True)  # the timed fields are freed
     return out
 
 
 def mpm88_source() -> str:
     import taichi
+
     path = Path(taichi.__file__).parent.joinpath(*MPM88)
     if not path.is_file():
         raise BenchError(f"{path}: Taichi's mpm88 example is not in the installed taichi package")
@@ -236,13 +296,18 @@ def mpm88_module(n: int, workdir: Path, grid: int | None = None):
     src = mpm88_source()
     grid = grid or round(128 * math.sqrt(n / 8192))
     dt = mpm88_dt(grid)
-    edits = [("ti.init(arch=ti.gpu)", "# ti.init: the bench initialises Taichi"),
-             ("n_particles = 8192", f"n_particles = {n}"), ("n_grid = 128", f"n_grid = {grid}"),
-             ("dt = 2e-4", f"dt = {dt!r}")]
+    edits = [
+        ("ti.init(arch=ti.gpu)", "# ti.init: the bench initialises Taichi"),
+        ("n_particles = 8192", f"n_particles = {n}"),
+        ("n_grid = 128", f"n_grid = {grid}"),
+        ("dt = 2e-4", f"dt = {dt!r}"),
+    ]
     for old, new in edits:
         if old not in src:
-            raise BenchError(f"mpm88: expected {old!r} in the shipped example; this taichi "
-                             f"version's mpm88 differs")
+            raise BenchError(
+                f"mpm88: expected {old!r} in the shipped example; this taichi "
+                f"version's mpm88 differs"
+            )
         src = src.replace(old, new, 1)
     cut = src.find("\ninit()")
     if cut < 0:
@@ -278,21 +343,31 @@ def like_for_like_scene(n: int) -> dict:
     our seeding is a lattice, which mpm88 is given (the same particles on both sides)."""
     grid = like_for_like_grid(n)
     return {
-        "name": "mpm88_scene", "domain": {"size": [1.0, 1.0], "cells": [grid, grid]},
+        "name": "mpm88_scene",
+        "domain": {"size": [1.0, 1.0], "cells": [grid, grid]},
         "time": {"end": 1.0, "output_every": 0.1, "dt": mpm88_dt(grid)},
         "gravity": [0.0, -9.8],
-        "numerics": {"shape": "quadratic", "particles_per_cell": 2, "precision": "f32",
-                     "update": "usl", "transfer": "apic"},
+        "numerics": {
+            "shape": "quadratic",
+            "particles_per_cell": 2,
+            "precision": "f32",
+            "update": "usl",
+            "transfer": "apic",
+        },
         "boundaries": "slip",
-        "phases": [{"name": "water",
-                    "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 400.0},
-                    "bodies": [{"shape": "box", "min": [0.2, 0.2], "max": [0.6, 0.6],
-                                "velocity": [0.0, -1.0]}]}],
+        "phases": [
+            {
+                "name": "water",
+                "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 400.0},
+                "bodies": [
+                    {"shape": "box", "min": [0.2, 0.2], "max": [0.6, 0.6], "velocity": [0.0, -1.0]}
+                ],
+            }
+        ],
     }
 
 
-def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
-                        workdir: Path) -> dict:
+def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int, workdir: Path) -> dict:
     """mpm88's scene at about n particles, timed per step (compile excluded) by our engine and
     then by mpm88 given our particles; `ran` records what each side actually ran."""
     import numpy as np
@@ -300,16 +375,23 @@ def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
 
     from sandbox.engine import Simulation, runtime
     from sandbox.scenario import scenario_from_dict
+
     data = like_for_like_scene(n)
     scn = scenario_from_dict(data, source=data["name"])
     runtime.ensure(arch, "f32", fresh=True)
     sim = Simulation(scn)
-    x0 = sim.x.to_numpy()[:sim.n].astype(np.float32)
+    x0 = sim.x.to_numpy()[: sim.n].astype(np.float32)
     ours = _time_steps(sim.step, ti.sync, sim.n, target_s, repeats)
     ours.update(_profile())
-    ran_ours = {"particles": sim.n, "grid": [sim.nx, sim.ny], "dt": float(sim.last_dt.dt),
-                "shape": sim.shape, "transfer": sim.transfer, "update": sim.update,
-                "precision": "f32" if sim.fp == ti.f32 else "f64"}
+    ran_ours = {
+        "particles": sim.n,
+        "grid": [sim.nx, sim.ny],
+        "dt": float(sim.last_dt.dt),
+        "shape": sim.shape,
+        "transfer": sim.transfer,
+        "update": sim.update,
+        "precision": "f32" if sim.fp == ti.f32 else "f64",
+    }
     n_ours, grid = sim.n, sim.nx
     del sim
     runtime.ensure(arch, "f32", fresh=True)
@@ -318,24 +400,35 @@ def bench_like_for_like(n: int, arch: str, target_s: float, repeats: int,
     ref = _time_steps(mod.substep, ti.sync, n_ours, target_s, repeats)
     ref.update(_profile())
     src = mpm88_source()
-    ran_ref = {"particles": int(mod.x.shape[0]), "grid": [int(mod.n_grid)] * 2,
-               "dt": float(mod.dt),
-               "shape": "quadratic" if "0.5 * (1.5 - fx) ** 2" in src else "unknown",
-               "transfer": "apic" if "C[p] = new_C" in src else "unknown",
-               # J updated from the new velocity gradient in G2P: the stress updated last
-               "update": "usl" if "J[p] *= 1 + dt * new_C.trace()" in src else "unknown",
-               "precision": "f32" if mod.x.dtype == ti.f32 else "f64"}
-    return {**ours, "particles": n_ours, "cells": [grid, grid], "dt": ran_ours["dt"],
-            "effects": ["like_for_like"], "mpm88": ref,
-            "ratio": ref["ms_per_step"] / ours["ms_per_step"],
-            "ran": {"ours": ran_ours, "mpm88": ran_ref}}
+    ran_ref = {
+        "particles": int(mod.x.shape[0]),
+        "grid": [int(mod.n_grid)] * 2,
+        "dt": float(mod.dt),
+        "shape": "quadratic" if "0.5 * (1.5 - fx) ** 2" in src else "unknown",
+        "transfer": "apic" if "C[p] = new_C" in src else "unknown",
+        # J updated from the new velocity gradient in G2P: the stress updated last
+        "update": "usl" if "J[p] *= 1 + dt * new_C.trace()" in src else "unknown",
+        "precision": "f32" if mod.x.dtype == ti.f32 else "f64",
+    }
+    return {
+        **ours,
+        "particles": n_ours,
+        "cells": [grid, grid],
+        "dt": ran_ours["dt"],
+        "effects": ["like_for_like"],
+        "mpm88": ref,
+        "ratio": ref["ms_per_step"] / ours["ms_per_step"],
+        "ran": {"ours": ran_ours, "mpm88": ran_ref},
+    }
 
 
-def bench_mpm88(n: int, precision: str, arch: str, target_s: float, repeats: int,
-                workdir: Path) -> dict:
+def bench_mpm88(
+    n: int, precision: str, arch: str, target_s: float, repeats: int, workdir: Path
+) -> dict:
     import taichi as ti
 
     from sandbox.engine import runtime
+
     runtime.ensure(arch, precision, fresh=True)
     mod, grid, dt = mpm88_module(n, workdir)
     res = _time_steps(mod.substep, ti.sync, n, target_s, repeats)
@@ -350,6 +443,7 @@ def _probe() -> None:
     t0 = time.perf_counter()
     from sandbox.engine import Simulation
     from sandbox.scenario import load_scenario
+
     t_import = time.perf_counter() - t0
     sim = Simulation(load_scenario("dam_break"))
     sim.step()
@@ -363,19 +457,26 @@ def first_step_times(arch: str) -> dict:
     with tempfile.TemporaryDirectory(prefix="sandbox_bench_cache_") as cache:
         env = dict(os.environ, TI_OFFLINE_CACHE_FILE_PATH=cache, SANDBOX_OFFLINE_CACHE="1")
         env["PYTHONPATH"] = os.pathsep.join(
-            [str(Path(__file__).resolve().parent.parent)] + env.get("PYTHONPATH", "").split(
-                os.pathsep)).rstrip(os.pathsep)
+            [str(Path(__file__).resolve().parent.parent)]
+            + env.get("PYTHONPATH", "").split(os.pathsep)
+        ).rstrip(os.pathsep)
         for label in ("cold", "warm"):
             t0 = time.perf_counter()
-            proc = subprocess.run([sys.executable, "-c",
-                                   "from sandbox.bench import _probe; _probe()"],
-                                  env=env, capture_output=True, text=True)
+            proc = subprocess.run(
+                [sys.executable, "-c", "from sandbox.bench import _probe; _probe()"],
+                env=env,
+                capture_output=True,
+                text=True,
+            )
             wall = time.perf_counter() - t0
             if proc.returncode != 0:
                 raise BenchError(f"first-step probe failed: {proc.stderr.strip()[-300:]}")
             info = json.loads(proc.stdout.strip().splitlines()[-1])
-            out[label] = {"wall_s": wall, "import_s": info["import_s"],
-                          "in_process_s": info["in_process_s"]}
+            out[label] = {
+                "wall_s": wall,
+                "import_s": info["import_s"],
+                "in_process_s": info["in_process_s"],
+            }
     return out
 
 
@@ -385,18 +486,25 @@ def play_first_frame() -> dict:
     if importlib.util.find_spec(PLAY_MODULE) is None:
         return {"status": "not measured", "why": "sandbox play is not built yet"}
     from importlib import import_module
+
     mod = import_module(PLAY_MODULE)
     measure = getattr(mod, "time_to_first_frame", None)
     if measure is None:
         return {"status": "not measured", "why": f"{PLAY_MODULE} has no time_to_first_frame()"}
     res = dict(measure())
-    if res.get("status") == "not measured":      # no display and no Xvfb, say: it says why
+    if res.get("status") == "not measured":  # no display and no Xvfb, say: it says why
         return {**res, "why": str(res.get("why") or "(no reason given)")}
     seconds = res.get("seconds")
-    if res.get("status") != "ok" or not isinstance(seconds, (int, float)) or \
-            not math.isfinite(seconds) or seconds <= 0:
-        return {"status": "not measured",
-                "why": f"time_to_first_frame() returned {res!r}, expected status ok and seconds"}
+    if (
+        res.get("status") != "ok"
+        or not isinstance(seconds, (int, float))
+        or not math.isfinite(seconds)
+        or seconds <= 0
+    ):
+        return {
+            "status": "not measured",
+            "why": f"time_to_first_frame() returned {res!r}, expected status ok and seconds",
+        }
     return {**res, "seconds": float(seconds)}
 
 
@@ -404,9 +512,10 @@ def play_first_frame() -> dict:
 # dam_break's frames as shipped, and at 12,800 particles in a 768 x 384 frame (docs/rendering.md,
 # its frame times): the extra --sets, the frame size (None: the scene's) and the end time (full,
 # quick); a snapshot at every output interval, as `sandbox run --video` draws one
-RENDER_ROWS = (("dam_break as shipped", "shipped", (), None, (0.6, 0.1)),
-               ("dam_break at 12,800 particles", 12_800, ("domain.cells=[160,100]",),
-                (768, 384), (0.3, 0.1)))
+RENDER_ROWS = (
+    ("dam_break as shipped", "shipped", (), None, (0.6, 0.1)),
+    ("dam_break at 12,800 particles", 12_800, ("domain.cells=[160,100]",), (768, 384), (0.3, 0.1)),
+)
 
 
 def bench_render(sets, size, end: float, arch: str) -> dict:
@@ -419,12 +528,12 @@ def bench_render(sets, size, end: float, arch: str) -> dict:
     from sandbox.render import Renderer
     from sandbox.runner import render_options_for
     from sandbox.scenario import load_scenario
+
     scn = load_scenario("dam_break", [*sets, f"time.end={end!r}"])
     runtime.ensure(arch, scn.numerics.precision, fresh=True)
     sim = Simulation(scn)
     opts = render_options_for(scn, size=size)
-    static = snapshots.scene_meta(sim, render={"color_by": opts.color_by,
-                                               "size": list(opts.size)})
+    static = snapshots.scene_meta(sim, render={"color_by": opts.color_by, "size": list(opts.size)})
     snaps = [snapshots.capture(sim, static, 0)]
     every = scn.time.output_every
     while sim.time < end - 1e-9:
@@ -440,10 +549,16 @@ def bench_render(sets, size, end: float, arch: str) -> dict:
     n = sim.n
     del sim
     runtime.ensure(arch, "f64", fresh=True)
-    return {"particles": n, "frames": len(snaps), "frame": [rend.W, rend.H],
-            "color_by": opts.color_by, "precision_run": scn.numerics.precision,
-            "ms_per_frame": med * 1e3, "ms_per_frame_blocks": [p * 1e3 for p in per],
-            "spread": (max(per) - min(per)) / med}
+    return {
+        "particles": n,
+        "frames": len(snaps),
+        "frame": [rend.W, rend.H],
+        "color_by": opts.color_by,
+        "precision_run": scn.numerics.precision,
+        "ms_per_frame": med * 1e3,
+        "ms_per_frame_blocks": [p * 1e3 for p in per],
+        "spread": (max(per) - min(per)) / med,
+    }
 
 
 # --- the whole bench --------------------------------------------------------------------------
@@ -453,40 +568,99 @@ def plan(quick: bool) -> list[dict]:
     (each configuration and size is a compile of its own)."""
     sizes = SIZES["quick" if quick else "full"]
     every = (sizes[1],) if quick else sizes
-    rows = [{"group": "like_for_like", "config": "mpm88's scene, both engines",
-             "precision": "f32", "size": n} for n in sizes]
+    rows = [
+        {
+            "group": "like_for_like",
+            "config": "mpm88's scene, both engines",
+            "precision": "f32",
+            "size": n,
+        }
+        for n in sizes
+    ]
     for n in sizes:
         rows.append({"group": "mpm88", "config": "mpm88", "precision": "f32", "size": n})
-        rows.append({"group": "fluid", "config": "anti_locking=off", "precision": "f32",
-                     "size": n, "anti_locking": "off"})
+        rows.append(
+            {
+                "group": "fluid",
+                "config": "anti_locking=off",
+                "precision": "f32",
+                "size": n,
+                "anti_locking": "off",
+            }
+        )
         if n not in every:
             continue
         rows.append({"group": "mpm88", "config": "mpm88", "precision": "f64", "size": n})
         for al in ("off", "cell", "jbar"):
-            rows.append({"group": "fluid", "config": f"anti_locking={al}", "precision": "f64",
-                         "size": n, "anti_locking": al})
+            rows.append(
+                {
+                    "group": "fluid",
+                    "config": f"anti_locking={al}",
+                    "precision": "f64",
+                    "size": n,
+                    "anti_locking": al,
+                }
+            )
         for scheme in SCHEMES:
-            rows.append({"group": "mixture", "config": f"scheme={scheme}", "precision": "f64",
-                         "size": n, "scheme": scheme})
-        rows.append({"group": "mixture", "config": "scheme=svf_node", "precision": "f32",
-                     "size": n, "scheme": "svf_node"})
+            rows.append(
+                {
+                    "group": "mixture",
+                    "config": f"scheme={scheme}",
+                    "precision": "f64",
+                    "size": n,
+                    "scheme": scheme,
+                }
+            )
+        rows.append(
+            {
+                "group": "mixture",
+                "config": "scheme=svf_node",
+                "precision": "f32",
+                "size": n,
+                "scheme": "svf_node",
+            }
+        )
         # stiff drag (STIFF_MU): the node-based schemes keep the CFL step, the explicit
         # particle-based ones take the drag limit's; what a simulated second costs each
         # (--quick: one of each kind)
         for scheme in ("svf_node", "svf_particle") if quick else SCHEMES[1:]:
-            rows.append({"group": "stiff_drag", "config": f"scheme={scheme}, mu={STIFF_MU:g}",
-                         "precision": "f64", "size": n, "scheme": scheme, "drag": STIFF_MU})
+            rows.append(
+                {
+                    "group": "stiff_drag",
+                    "config": f"scheme={scheme}, mu={STIFF_MU:g}",
+                    "precision": "f64",
+                    "size": n,
+                    "scheme": scheme,
+                    "drag": STIFF_MU,
+                }
+            )
     rows.append({"group": "dam_break", "config": "shipped", "precision": "f32", "size": None})
-    rows.append({"group": "mpm88", "config": "mpm88 at dam_break's count", "precision": "f32",
-                 "size": "dam_break"})
+    rows.append(
+        {
+            "group": "mpm88",
+            "config": "mpm88 at dam_break's count",
+            "precision": "f32",
+            "size": "dam_break",
+        }
+    )
     for config, size, sets, frame, ends in RENDER_ROWS:
-        rows.append({"group": "render", "config": config, "precision": "shipped", "size": size,
-                     "sets": list(sets), "frame_asked": frame, "end": ends[1 if quick else 0]})
+        rows.append(
+            {
+                "group": "render",
+                "config": config,
+                "precision": "shipped",
+                "size": size,
+                "sets": list(sets),
+                "frame_asked": frame,
+                "end": ends[1 if quick else 0],
+            }
+        )
     return rows
 
 
-def run_row(row: dict, arch: str, target_s: float, repeats: int, workdir: Path,
-            counts: dict) -> dict:
+def run_row(
+    row: dict, arch: str, target_s: float, repeats: int, workdir: Path, counts: dict
+) -> dict:
     g = row["group"]
     if g == "render":
         return bench_render(row["sets"], row["frame_asked"], row["end"], arch)
@@ -498,10 +672,10 @@ def run_row(row: dict, arch: str, target_s: float, repeats: int, workdir: Path,
     if g == "fluid":
         data = fluid_scene(row["size"], row["precision"], row["anti_locking"])
     elif g in ("mixture", "stiff_drag"):
-        data = mixture_scene(row["size"], row["precision"], row["scheme"],
-                             row.get("drag", 1.0e3))
+        data = mixture_scene(row["size"], row["precision"], row["scheme"], row.get("drag", 1.0e3))
     else:
         from sandbox.scenario import load_scenario
+
         data = load_scenario("dam_break", [f"numerics.precision={row['precision']}"])
     res = bench_scene(data, arch, target_s, repeats)
     if g == "dam_break":
@@ -531,14 +705,25 @@ def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
     out = []
 
     def add(name, measured, target, ok, detail=""):
-        out.append({"target": name, "measured": measured, "goal": target, "met": bool(ok),
-                    "detail": detail})
+        out.append(
+            {
+                "target": name,
+                "measured": measured,
+                "goal": target,
+                "met": bool(ok),
+                "detail": detail,
+            }
+        )
 
     for r in rows:
         if r.get("group") == "like_for_like" and "ratio" in r:
-            add(f"like for like: mpm88's scene, mpm88's time per step over ours, "
-                f"{r['particles']} particles", round(r["ratio"], 3), ">= 1.5 (goal 2.0)",
-                r["ratio"] >= 1.5)
+            add(
+                f"like for like: mpm88's scene, mpm88's time per step over ours, "
+                f"{r['particles']} particles",
+                round(r["ratio"], 3),
+                ">= 1.5 (goal 2.0)",
+                r["ratio"] >= 1.5,
+            )
     for n in sizes:
         ours = _find(rows, group="fluid", config="anti_locking=off", precision="f32", size=n)
         ref = _find(rows, group="mpm88", precision="f32", size=n)
@@ -549,68 +734,103 @@ def targets(rows: list[dict], sizes, startup: dict | None) -> list[dict]:
     ref = _find(rows, group="mpm88", size="dam_break")
     if dam and ref:
         r = dam["mps"] / ref["mps"]
-        add(f"dam_break f32 / mpm88 f32 at {dam['particles']} particles", round(r, 3),
-            ">= 1.0", r >= 1.0)
+        add(
+            f"dam_break f32 / mpm88 f32 at {dam['particles']} particles",
+            round(r, 3),
+            ">= 1.0",
+            r >= 1.0,
+        )
     for prec in ("f64", "f32"):
         for n in sizes:
             two = _find(rows, group="mixture", config="scheme=svf_node", precision=prec, size=n)
             one = _find(rows, group="fluid", config="anti_locking=off", precision=prec, size=n)
             if two and one:
                 r = two["ns_per_particle_step"] / one["ns_per_particle_step"]
-                add(f"mixture svf_node / fluid, cost per particle-substep, {prec}, {n}",
-                    round(r, 3), "<= 2.5", r <= 2.5)
-    for group, config, prec in (("fluid", "anti_locking=off", "f32"),
-                                ("fluid", "anti_locking=off", "f64"),
-                                ("mixture", "scheme=svf_node", "f64")):
-        cost = {n: r["ns_per_particle_step"] for n in sizes
-                if (r := _find(rows, group=group, config=config, precision=prec, size=n))}
+                add(
+                    f"mixture svf_node / fluid, cost per particle-substep, {prec}, {n}",
+                    round(r, 3),
+                    "<= 2.5",
+                    r <= 2.5,
+                )
+    for group, config, prec in (
+        ("fluid", "anti_locking=off", "f32"),
+        ("fluid", "anti_locking=off", "f64"),
+        ("mixture", "scheme=svf_node", "f64"),
+    ):
+        cost = {
+            n: r["ns_per_particle_step"]
+            for n in sizes
+            if (r := _find(rows, group=group, config=config, precision=prec, size=n))
+        }
         if len(cost) == len(sizes):
             big = sizes[-2:]
             r = max(cost[n] for n in big) / min(cost[n] for n in big)
-            add(f"{group} {prec}: cost per particle-substep, {big[0]} to {big[1]}", round(r, 3),
-                "<= 1.2", r <= 1.2)
+            add(
+                f"{group} {prec}: cost per particle-substep, {big[0]} to {big[1]}",
+                round(r, 3),
+                "<= 1.2",
+                r <= 1.2,
+            )
             r = cost[sizes[0]] / min(cost[n] for n in big)
-            add(f"{group} {prec}: cost at {sizes[0]} over the larger sizes' best", round(r, 3),
-                "<= 1.5", r <= 1.5)
+            add(
+                f"{group} {prec}: cost at {sizes[0]} over the larger sizes' best",
+                round(r, 3),
+                "<= 1.5",
+                r <= 1.5,
+            )
     if startup:
         w = startup["warm"]["wall_s"]
-        add("warm start to the first step (dam_break, fresh process)", round(w, 2), "<= 3 s",
-            w <= 3.0)
+        add(
+            "warm start to the first step (dam_break, fresh process)",
+            round(w, 2),
+            "<= 3 s",
+            w <= 3.0,
+        )
     return out
 
 
 # what differs from mpm88 in each group's comparison (printed under the table)
 DIFFERS = {
     "like_for_like": "mpm88's own scene on both engines: the same particles, grid, fixed dt, "
-                     "quadratic B-splines, APIC, USL, f32; only the walls differ (ours the "
-                     "box's sides, mpm88's a 3-cell band) and our step's stability check",
+    "quadratic B-splines, APIC, USL, f32; only the walls differ (ours the "
+    "box's sides, mpm88's a 3-cell band) and our step's stability check",
     "fluid": "our water column at cfl 0.3 of (c + |v|), 2 x 2 particles per cell, against "
-             "mpm88's scene at its fixed dt (about 0.5 of c) and 3.1 per cell",
+    "mpm88's scene at its fixed dt (about 0.5 of c) and 3.1 per cell",
     "mixture": "two phases (sand and water) against mpm88's one",
     "stiff_drag": "two phases under stiff drag, against no mpm88 row",
     "dam_break": "the shipped scene (linear hats, MUSL, FLIP, its own grid and dt) against "
-                 "mpm88 (quadratic, USL, APIC) at the same particle count",
+    "mpm88 (quadratic, USL, APIC) at the same particle count",
 }
 GROUPS = ("like_for_like", "mpm88", "fluid", "mixture", "stiff_drag", "dam_break", "render")
 
 
-def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
-              arch: str = "cpu", log=print, startup: bool = True,
-              only: tuple[str, ...] | None = None, command: str = "sandbox bench") -> dict:
+def run_bench(
+    quick: bool = False,
+    out_dir: str | os.PathLike = "output/bench",
+    arch: str = "cpu",
+    log=print,
+    startup: bool = True,
+    only: tuple[str, ...] | None = None,
+    command: str = "sandbox bench",
+) -> dict:
     """The whole bench, or the rows of the groups in `only` (GROUPS; the start-up times are
     then measured only if asked with startup). `command` is what was typed, kept in bench.json
     with the date, commit and machine of the run (verify.session) for the page."""
     unknown = sorted(set(only or ()) - set(GROUPS))
     if unknown:
         import difflib
+
         near = difflib.get_close_matches(unknown[0], GROUPS, n=1)
-        raise BenchError(f"--only: unknown group {unknown[0]!r}"
-                         + (f" (did you mean {near[0]!r}?)" if near else "")
-                         + f"; expected one of {', '.join(GROUPS)}")
+        raise BenchError(
+            f"--only: unknown group {unknown[0]!r}"
+            + (f" (did you mean {near[0]!r}?)" if near else "")
+            + f"; expected one of {', '.join(GROUPS)}"
+        )
     from sandbox import atomic  # (Taichi only once the groups are known)
     from sandbox.engine import runtime
     from sandbox.verify import git_commit, session
-    commit = git_commit()                          # the code measured is the code at the start
+
+    commit = git_commit()  # the code measured is the code at the start
     sizes = SIZES["quick" if quick else "full"]
     target_s, repeats = (0.05, 2) if quick else (1.0, 3)
     out = Path(out_dir)
@@ -624,35 +844,57 @@ def run_bench(quick: bool = False, out_dir: str | os.PathLike = "output/bench",
                 continue
             rec = measured_row(row, run_row(row, arch, target_s, repeats, Path(tmp), counts))
             rows.append(rec)
-            log(f"{rec['group']:>9} {rec['config']:<28} {rec['precision']} "
-                f"{rec['particles']:>8} particles: " + (
+            log(
+                f"{rec['group']:>9} {rec['config']:<28} {rec['precision']} "
+                f"{rec['particles']:>8} particles: "
+                + (
                     f"{rec['ms_per_frame']:7.2f} ms to draw a frame ({rec['frames']} frames)"
-                    if rec["group"] == "render" else
-                    f"{rec['mps']:7.2f} M particle-substeps/s "
-                    f"(first step {rec['first_step_s']:.2f} s)"))
+                    if rec["group"] == "render"
+                    else f"{rec['mps']:7.2f} M particle-substeps/s "
+                    f"(first step {rec['first_step_s']:.2f} s)"
+                )
+            )
     start_times = first_step_times(arch) if startup else None
     if start_times:
-        log(f"first step of dam_break in a fresh process: cold cache "
-            f"{start_times['cold']['wall_s']:.2f} s, warm {start_times['warm']['wall_s']:.2f} s")
+        log(
+            f"first step of dam_break in a fresh process: cold cache "
+            f"{start_times['cold']['wall_s']:.2f} s, warm {start_times['warm']['wall_s']:.2f} s"
+        )
     import taichi as ti
+
     record = {
-        "quick": quick, "arch": arch, "sizes": list(sizes), "only": list(only or GROUPS),
+        "quick": quick,
+        "arch": arch,
+        "sizes": list(sizes),
+        "only": list(only or GROUPS),
         "threads": os.environ.get("SANDBOX_THREADS") or os.cpu_count(),
         # Taichi's opt_level when SANDBOX_OPT_LEVEL sets it (the tests' 0 steps slower)
         "opt_level": os.environ.get("SANDBOX_OPT_LEVEL", "default"),
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "cpus": os.cpu_count(), "python": platform.python_version(),
-                    "taichi": ".".join(map(str, ti.__version__))},
-        "rows": rows, "first_step": start_times,
-        "play_first_frame": play_first_frame() if startup else
-        {"status": "not measured", "why": "not asked (bench --only)"},
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor(),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "taichi": ".".join(map(str, ti.__version__)),
+        },
+        "rows": rows,
+        "first_step": start_times,
+        "play_first_frame": play_first_frame()
+        if startup
+        else {"status": "not measured", "why": "not asked (bench --only)"},
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "wall_s": time.perf_counter() - started,
     }
     record["targets"] = targets(rows, sizes, start_times)
     scope = ("--only " + ",".join(only) if only else "") + (" --quick" if quick else "")
-    record["session"] = session(quick, None, len(rows), record["wall_s"], commit,
-                                scope=scope.strip() or "every row, full size")
+    record["session"] = session(
+        quick,
+        None,
+        len(rows),
+        record["wall_s"],
+        commit,
+        scope=scope.strip() or "every row, full size",
+    )
     record["command"] = command
     atomic.write_text(out / "bench.json", json.dumps(record, indent=1))
     runtime.ensure(arch, "f64", fresh=True)
@@ -665,74 +907,101 @@ def vs_mpm88(rows: list[dict], r: dict) -> float | None:
     mpm88 row to compare with, or an mpm88 row itself)."""
     if r["group"] in ("mpm88", "like_for_like", "render") or "mps" not in r:
         return None
-    ref = _find(rows, group="mpm88", precision=r["precision"],
-                size=r["size"] if r["group"] != "dam_break" else "dam_break")
+    ref = _find(
+        rows,
+        group="mpm88",
+        precision=r["precision"],
+        size=r["size"] if r["group"] != "dam_break" else "dam_break",
+    )
     return r["mps"] / ref["mps"] if ref else None
 
 
 def table(record: dict) -> str:
-    lines = [f"{'group':<9} {'config':<28} {'prec':<4} {'particles':>9} {'M p-s/s':>8} "
-             f"{'ns/p-s':>7} {'vs mpm88':>8} {'first s':>7}"]
+    lines = [
+        f"{'group':<9} {'config':<28} {'prec':<4} {'particles':>9} {'M p-s/s':>8} "
+        f"{'ns/p-s':>7} {'vs mpm88':>8} {'first s':>7}"
+    ]
     for r in record["rows"]:
         if r["group"] == "like_for_like":
-            lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
-                         f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
-                         f"{r['ratio']:>8.2f} {r['first_step_s']:>7.2f}   "
-                         f"({r['ms_per_step']:.3g} ms against mpm88's "
-                         f"{r['mpm88']['ms_per_step']:.3g} ms per step)")
+            lines.append(
+                f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
+                f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
+                f"{r['ratio']:>8.2f} {r['first_step_s']:>7.2f}   "
+                f"({r['ms_per_step']:.3g} ms against mpm88's "
+                f"{r['mpm88']['ms_per_step']:.3g} ms per step)"
+            )
             continue
         if r["group"] == "render":
             continue
         ref = vs_mpm88(record["rows"], r)
         ratio = f"{ref:.2f}" if ref is not None else ""
-        lines.append(f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
-                     f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
-                     f"{ratio:>8} {r['first_step_s']:>7.2f}")
+        lines.append(
+            f"{r['group']:<9} {r['config']:<28} {r['precision']:<4} "
+            f"{r['particles']:>9} {r['mps']:>8.2f} {r['ns_per_particle_step']:>7.0f} "
+            f"{ratio:>8} {r['first_step_s']:>7.2f}"
+        )
     groups = {r["group"] for r in record["rows"]}
     notes = [f"  {g}: {DIFFERS[g]}" for g in DIFFERS if g in groups]
     if notes:
-        lines.append("what each row's 'vs mpm88' compares (per particle-substep, not per "
-                     "simulated second, unless like for like):")
+        lines.append(
+            "what each row's 'vs mpm88' compares (per particle-substep, not per "
+            "simulated second, unless like for like):"
+        )
         lines += notes
     stiff = [r for r in record["rows"] if r["group"] == "stiff_drag"]
     if stiff:
         best = min(r["ms_per_sim_second"] for r in stiff)
-        lines.append(f"stiff drag, mu = {STIFF_MU:g}: the step each scheme takes, and the cost "
-                     f"of a simulated second against the cheapest")
+        lines.append(
+            f"stiff drag, mu = {STIFF_MU:g}: the step each scheme takes, and the cost "
+            f"of a simulated second against the cheapest"
+        )
         for r in stiff:
-            lines.append(f"  {r['config']:<36} dt {r['dt']:.3g} ({r['dt_limit']}), "
-                         f"{r['ms_per_sim_second'] / 1e3:.3g} s per simulated s, "
-                         f"x{r['ms_per_sim_second'] / best:.1f}")
+            lines.append(
+                f"  {r['config']:<36} dt {r['dt']:.3g} ({r['dt_limit']}), "
+                f"{r['ms_per_sim_second'] / 1e3:.3g} s per simulated s, "
+                f"x{r['ms_per_sim_second'] / best:.1f}"
+            )
     for r in (r for r in record["rows"] if r["group"] == "render"):
-        lines.append(f"draw a frame, {r['config']} ({r['particles']} particles, "
-                     f"{r['frame'][0]}x{r['frame'][1]}, {r['frames']} frames): "
-                     f"{r['ms_per_frame']:.2f} ms (median)")
+        lines.append(
+            f"draw a frame, {r['config']} ({r['particles']} particles, "
+            f"{r['frame'][0]}x{r['frame'][1]}, {r['frames']} frames): "
+            f"{r['ms_per_frame']:.2f} ms (median)"
+        )
     fs = record.get("first_step")
     if fs:
-        lines.append(f"first step in a fresh process (dam_break): cold cache "
-                     f"{fs['cold']['wall_s']:.2f} s, warm {fs['warm']['wall_s']:.2f} s")
+        lines.append(
+            f"first step in a fresh process (dam_break): cold cache "
+            f"{fs['cold']['wall_s']:.2f} s, warm {fs['warm']['wall_s']:.2f} s"
+        )
     pf = record.get("play_first_frame", {})
-    lines.append("first frame of sandbox play: " + (
-        f"{pf['seconds']:.2f} s" if pf.get("status") == "ok" else f"{pf.get('why')}"))
+    lines.append(
+        "first frame of sandbox play: "
+        + (f"{pf['seconds']:.2f} s" if pf.get("status") == "ok" else f"{pf.get('why')}")
+    )
     lines.append("targets:")
     for t in record["targets"]:
-        lines.append(f"  [{'met' if t['met'] else 'MISSED':>6}] {t['target']}: {t['measured']} "
-                     f"(goal {t['goal']})")
+        lines.append(
+            f"  [{'met' if t['met'] else 'MISSED':>6}] {t['target']}: {t['measured']} "
+            f"(goal {t['goal']})"
+        )
     return "\n".join(lines)
 
 
 # --- the page ---------------------------------------------------------------------------------
 # the throughput by size (docs/bench.md): a column per configuration, M particle-substeps/s
-PIVOT = (("fluid f32", {"group": "fluid", "config": "anti_locking=off", "precision": "f32"}),
-         ("mpm88 f32", {"group": "mpm88", "config": "mpm88", "precision": "f32"}),
-         ("fluid f64", {"group": "fluid", "config": "anti_locking=off", "precision": "f64"}),
-         ("cell f64", {"group": "fluid", "config": "anti_locking=cell", "precision": "f64"}),
-         ("jbar f64", {"group": "fluid", "config": "anti_locking=jbar", "precision": "f64"}),
-         ("mixture svf_node f64", {"group": "mixture", "config": "scheme=svf_node",
-                                   "precision": "f64"}),
-         ("svf_node f32", {"group": "mixture", "config": "scheme=svf_node", "precision": "f32"}),
-         ("bangbang_particle f64", {"group": "mixture", "config": "scheme=bangbang_particle",
-                                    "precision": "f64"}))
+PIVOT = (
+    ("fluid f32", {"group": "fluid", "config": "anti_locking=off", "precision": "f32"}),
+    ("mpm88 f32", {"group": "mpm88", "config": "mpm88", "precision": "f32"}),
+    ("fluid f64", {"group": "fluid", "config": "anti_locking=off", "precision": "f64"}),
+    ("cell f64", {"group": "fluid", "config": "anti_locking=cell", "precision": "f64"}),
+    ("jbar f64", {"group": "fluid", "config": "anti_locking=jbar", "precision": "f64"}),
+    ("mixture svf_node f64", {"group": "mixture", "config": "scheme=svf_node", "precision": "f64"}),
+    ("svf_node f32", {"group": "mixture", "config": "scheme=svf_node", "precision": "f32"}),
+    (
+        "bangbang_particle f64",
+        {"group": "mixture", "config": "scheme=bangbang_particle", "precision": "f64"},
+    ),
+)
 
 
 def _cell(text) -> str:
@@ -741,7 +1010,8 @@ def _cell(text) -> str:
 
 def _md_table(head: list[str], rows: list[list]) -> list[str]:
     return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + [
-        "| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
+        "| " + " | ".join(_cell(c) for c in row) + " |" for row in rows
+    ]
 
 
 def _section(title: str, intro: str | None = None) -> list[str]:
@@ -757,35 +1027,58 @@ def page(record: dict, source: str | None = None) -> str:
     m = record.get("machine", {})
     rows = record["rows"]
     cmd = record.get("command", "sandbox bench")
-    lines = ["# Performance: `sandbox bench`, measured", "",
-             f"Written by `{cmd}` from the bench.json that run wrote"
-             + (f" (here {source}; `sandbox bench --page-from BENCH_JSON --write PAGE` writes "
-                "the page again without running)" if source else "")
-             + ". Every figure below is that run's; none is copied by hand. What the rows "
-             "mean, and why the figures are what they are: docs/bench-guide.md.", "",
-             f"- date: {ss.get('date', 'not recorded')}",
-             f"- commit: {ss.get('commit', 'not recorded')}",
-             f"- machine: {ss.get('machine') or m.get('platform', 'not recorded')}; "
-             f"Taichi {m.get('taichi', '?')}, arch {record.get('arch', '?')}, threads "
-             f"{record.get('threads', '?')}, opt_level {record.get('opt_level', '?')}",
-             f"- scope: {ss.get('scope', '--quick' if record.get('quick') else 'full size')}; "
-             f"{len(rows)} rows in {record.get('wall_s', math.nan):.0f} s, peak memory "
-             f"{record.get('peak_rss_mb', math.nan) / 1e3:.2f} GB", ""]
+    lines = [
+        "# Performance: `sandbox bench`, measured",
+        "",
+        f"Written by `{cmd}` from the bench.json that run wrote"
+        + (
+            f" (here {source}; `sandbox bench --page-from BENCH_JSON --write PAGE` writes "
+            "the page again without running)"
+            if source
+            else ""
+        )
+        + ". Every figure below is that run's; none is copied by hand. What the rows "
+        "mean, and why the figures are what they are: docs/bench-guide.md.",
+        "",
+        f"- date: {ss.get('date', 'not recorded')}",
+        f"- commit: {ss.get('commit', 'not recorded')}",
+        f"- machine: {ss.get('machine') or m.get('platform', 'not recorded')}; "
+        f"Taichi {m.get('taichi', '?')}, arch {record.get('arch', '?')}, threads "
+        f"{record.get('threads', '?')}, opt_level {record.get('opt_level', '?')}",
+        f"- scope: {ss.get('scope', '--quick' if record.get('quick') else 'full size')}; "
+        f"{len(rows)} rows in {record.get('wall_s', math.nan):.0f} s, peak memory "
+        f"{record.get('peak_rss_mb', math.nan) / 1e3:.2f} GB",
+        "",
+    ]
     like = [r for r in rows if r["group"] == "like_for_like"]
     if like:
-        lines += _section("Like for like: mpm88's own scene on both engines",
-                          f"{DIFFERS['like_for_like']}. The ratio is mpm88's time per step "
-                          "over ours (above 1: ours is faster).")
-        lines += _md_table(["particles (grid)", "ours ms", "mpm88 ms", "ratio"], [
-            [f"{r['particles']:,} ({r['cells'][0]} x {r['cells'][1]})",
-             f"{r['ms_per_step']:.3g}", f"{r['mpm88']['ms_per_step']:.3g}", f"{r['ratio']:.2f}"]
-            for r in like]) + [""]
+        lines += _section(
+            "Like for like: mpm88's own scene on both engines",
+            f"{DIFFERS['like_for_like']}. The ratio is mpm88's time per step "
+            "over ours (above 1: ours is faster).",
+        )
+        lines += _md_table(
+            ["particles (grid)", "ours ms", "mpm88 ms", "ratio"],
+            [
+                [
+                    f"{r['particles']:,} ({r['cells'][0]} x {r['cells'][1]})",
+                    f"{r['ms_per_step']:.3g}",
+                    f"{r['mpm88']['ms_per_step']:.3g}",
+                    f"{r['ratio']:.2f}",
+                ]
+                for r in like
+            ],
+        ) + [""]
     sizes = record.get("sizes", [])
-    cols = [(label, match) for label, match in PIVOT
-            if any(_find(rows, size=n, **match) for n in sizes)]
+    cols = [
+        (label, match) for label, match in PIVOT if any(_find(rows, size=n, **match) for n in sizes)
+    ]
     if cols:
-        lines += _section("Throughput by size", "M particle-substeps per second (the median "
-                          "of the blocks, the compile apart); ratio: fluid f32 over mpm88 f32.")
+        lines += _section(
+            "Throughput by size",
+            "M particle-substeps per second (the median "
+            "of the blocks, the compile apart); ratio: fluid f32 over mpm88 f32.",
+        )
         body = []
         for n in sizes:
             got = {label: _find(rows, size=n, **match) for label, match in cols}
@@ -802,61 +1095,135 @@ def page(record: dict, source: str | None = None) -> str:
         lines += _md_table(head, body) + [""]
     timed = [r for r in rows if r["group"] not in ("render",)]
     if timed:
-        lines += _section("Every row", "vs mpm88: throughput over mpm88's at the same "
-                          "precision and particle count (like for like: mpm88's time per step "
-                          "over ours).")
+        lines += _section(
+            "Every row",
+            "vs mpm88: throughput over mpm88's at the same "
+            "precision and particle count (like for like: mpm88's time per step "
+            "over ours).",
+        )
         body = []
         for r in timed:
             ratio = r["ratio"] if r["group"] == "like_for_like" else vs_mpm88(rows, r)
-            body.append([r["group"], r["config"], r["precision"], f"{r['particles']:,}",
-                         f"{r['mps']:.2f}", f"{r['ns_per_particle_step']:.0f}",
-                         f"{r['ms_per_step']:.3g}", "" if ratio is None else f"{ratio:.2f}",
-                         f"{r['first_step_s']:.2f}", f"{r.get('spread', math.nan):.0%}"])
-        lines += _md_table(["group", "config", "precision", "particles", "M p-s/s", "ns/p-s",
-                            "ms a step", "vs mpm88", "first step s", "blocks' spread"], body)
+            body.append(
+                [
+                    r["group"],
+                    r["config"],
+                    r["precision"],
+                    f"{r['particles']:,}",
+                    f"{r['mps']:.2f}",
+                    f"{r['ns_per_particle_step']:.0f}",
+                    f"{r['ms_per_step']:.3g}",
+                    "" if ratio is None else f"{ratio:.2f}",
+                    f"{r['first_step_s']:.2f}",
+                    f"{r.get('spread', math.nan):.0%}",
+                ]
+            )
+        lines += _md_table(
+            [
+                "group",
+                "config",
+                "precision",
+                "particles",
+                "M p-s/s",
+                "ns/p-s",
+                "ms a step",
+                "vs mpm88",
+                "first step s",
+                "blocks' spread",
+            ],
+            body,
+        )
         groups = {r["group"] for r in rows}
         lines += [""] + [f"- {g}: {DIFFERS[g]}." for g in DIFFERS if g in groups] + [""]
     stiff = [r for r in rows if r["group"] == "stiff_drag"]
     if stiff:
         best = min(r["ms_per_sim_second"] for r in stiff)
-        lines += _section(f"Stiff drag, mu = {STIFF_MU:g}", "The step each scheme takes and "
-                          "what sets it, and the cost of a simulated second against the "
-                          "cheapest.")
-        lines += _md_table(["config", "particles", "dt", "set by", "s per simulated s",
-                            "against the cheapest"], [
-            [r["config"], f"{r['particles']:,}", f"{r['dt']:.3g}", r["dt_limit"],
-             f"{r['ms_per_sim_second'] / 1e3:.3g}", f"x{r['ms_per_sim_second'] / best:.1f}"]
-            for r in stiff]) + [""]
+        lines += _section(
+            f"Stiff drag, mu = {STIFF_MU:g}",
+            "The step each scheme takes and "
+            "what sets it, and the cost of a simulated second against the "
+            "cheapest.",
+        )
+        lines += _md_table(
+            ["config", "particles", "dt", "set by", "s per simulated s", "against the cheapest"],
+            [
+                [
+                    r["config"],
+                    f"{r['particles']:,}",
+                    f"{r['dt']:.3g}",
+                    r["dt_limit"],
+                    f"{r['ms_per_sim_second'] / 1e3:.3g}",
+                    f"x{r['ms_per_sim_second'] / best:.1f}",
+                ]
+                for r in stiff
+            ],
+        ) + [""]
     lines += _section("Targets")
-    lines += _md_table(["target", "measured", "goal", "met"], [
-        [t["target"], t["measured"], t["goal"], "met" if t["met"] else "**missed**"]
-        for t in record["targets"]]) if record["targets"] else [
-        "None: this run measured none of the rows a target compares."]
+    lines += (
+        _md_table(
+            ["target", "measured", "goal", "met"],
+            [
+                [t["target"], t["measured"], t["goal"], "met" if t["met"] else "**missed**"]
+                for t in record["targets"]
+            ],
+        )
+        if record["targets"]
+        else ["None: this run measured none of the rows a target compares."]
+    )
     lines.append("")
     fs, pf = record.get("first_step"), record.get("play_first_frame") or {}
     lines += _section("Start-up")
     if fs:
-        lines += [f"- first step of dam_break in a fresh process: cold kernel cache "
-                  f"{fs['cold']['wall_s']:.2f} s (import {fs['cold']['import_s']:.2f} s), warm "
-                  f"{fs['warm']['wall_s']:.2f} s (import {fs['warm']['import_s']:.2f} s)"]
+        lines += [
+            f"- first step of dam_break in a fresh process: cold kernel cache "
+            f"{fs['cold']['wall_s']:.2f} s (import {fs['cold']['import_s']:.2f} s), warm "
+            f"{fs['warm']['wall_s']:.2f} s (import {fs['warm']['import_s']:.2f} s)"
+        ]
     else:
         lines += ["- first step in a fresh process: not measured (bench --only)"]
-    lines += ["- first frame of `sandbox play`: " + (
-        f"{pf['seconds']:.2f} s" if pf.get("status") == "ok"
-        else f"not measured ({pf.get('why', 'not recorded')})"), ""]
+    lines += [
+        "- first frame of `sandbox play`: "
+        + (
+            f"{pf['seconds']:.2f} s"
+            if pf.get("status") == "ok"
+            else f"not measured ({pf.get('why', 'not recorded')})"
+        ),
+        "",
+    ]
     drawn = [r for r in rows if r["group"] == "render"]
     if drawn:
-        lines += _section("Drawing a frame", "The Renderer's time to draw one frame "
-                          "(Renderer.draw: a snapshot to an RGB array; no simulation and no "
-                          "encoder at the same time), the median over the frames of a "
-                          "dam_break run, a snapshot at each output interval.")
-        lines += _md_table(["scene", "--set", "particles", "frame", "colour by", "frames",
-                            "ms a frame", "fastest to slowest"], [
-            [r["config"], " ".join(r.get("sets", [])) or "(none)", f"{r['particles']:,}",
-             f"{r['frame'][0]}x{r['frame'][1]}", r["color_by"], r["frames"],
-             f"{r['ms_per_frame']:.2f}",
-             f"{min(r['ms_per_frame_blocks']):.2f} to {max(r['ms_per_frame_blocks']):.2f}"]
-            for r in drawn]) + [""]
+        lines += _section(
+            "Drawing a frame",
+            "The Renderer's time to draw one frame "
+            "(Renderer.draw: a snapshot to an RGB array; no simulation and no "
+            "encoder at the same time), the median over the frames of a "
+            "dam_break run, a snapshot at each output interval.",
+        )
+        lines += _md_table(
+            [
+                "scene",
+                "--set",
+                "particles",
+                "frame",
+                "colour by",
+                "frames",
+                "ms a frame",
+                "fastest to slowest",
+            ],
+            [
+                [
+                    r["config"],
+                    " ".join(r.get("sets", [])) or "(none)",
+                    f"{r['particles']:,}",
+                    f"{r['frame'][0]}x{r['frame'][1]}",
+                    r["color_by"],
+                    r["frames"],
+                    f"{r['ms_per_frame']:.2f}",
+                    f"{min(r['ms_per_frame_blocks']):.2f} to {max(r['ms_per_frame_blocks']):.2f}",
+                ]
+                for r in drawn
+            ],
+        ) + [""]
     return "\n".join(lines)
 
 
@@ -867,28 +1234,38 @@ def load_record(path) -> dict:
     try:
         record = json.loads(path.read_text())
     except OSError as err:
-        raise BenchError(f"--page-from {path}: expected a bench.json that can be read, found: "
-                         f"{err.strerror}") from None
+        raise BenchError(
+            f"--page-from {path}: expected a bench.json that can be read, found: {err.strerror}"
+        ) from None
     except ValueError as err:
-        raise BenchError(f"--page-from {path}: expected a bench.json, found text that is not "
-                         f"JSON ({err})") from None
+        raise BenchError(
+            f"--page-from {path}: expected a bench.json, found text that is not JSON ({err})"
+        ) from None
     if not isinstance(record, dict) or not isinstance(record.get("rows"), list):
-        raise BenchError(f"--page-from {path}: expected a bench.json (an object whose 'rows' "
-                         f"is a list), found {type(record).__name__}"
-                         + ("" if not isinstance(record, dict) else " without a list 'rows'"))
+        raise BenchError(
+            f"--page-from {path}: expected a bench.json (an object whose 'rows' "
+            f"is a list), found {type(record).__name__}"
+            + ("" if not isinstance(record, dict) else " without a list 'rows'")
+        )
     try:
         page(record)
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
-        what = f"lacks the key {err}" if isinstance(err, KeyError) else f"is not as " \
-            f"`sandbox bench` writes it ({err})"
-        raise BenchError(f"--page-from {path}: expected a bench.json as `sandbox bench` writes "
-                         f"it; a row or figure {what}") from None
+        what = (
+            f"lacks the key {err}"
+            if isinstance(err, KeyError)
+            else f"is not as `sandbox bench` writes it ({err})"
+        )
+        raise BenchError(
+            f"--page-from {path}: expected a bench.json as `sandbox bench` writes "
+            f"it; a row or figure {what}"
+        ) from None
     return record
 
 
 def write_page(record: dict, path, source: str | None = None) -> str:
     """The page of `record` written to `path` whole (sandbox.atomic); its text."""
     from sandbox import atomic
+
     text = page(record, source)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     atomic.write_text(Path(path), text)

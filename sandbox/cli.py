@@ -3,6 +3,7 @@ lesson, verify.
 
 Exit codes: 0 ok, 2 bad input (one line per problem, no traceback), 3 unstable, 130 interrupted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,15 +26,17 @@ class _Parser(argparse.ArgumentParser):
 def _size(text: str) -> tuple[int, int]:
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
     if not m or not all(16 <= int(g) <= 4096 for g in m.groups()):
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, each 16 to 4096 "
-                                         f"(such as 768x384), found {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected WIDTHxHEIGHT in pixels, each 16 to 4096 (such as 768x384), found {text!r}"
+        )
     return int(m.group(1)), int(m.group(2))
 
 
 def _fps(text: str) -> int:
     if not text.strip().isdigit() or not 1 <= int(text) <= 120:
-        raise argparse.ArgumentTypeError(f"expected frames per second, an integer from 1 to "
-                                         f"120, found {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected frames per second, an integer from 1 to 120, found {text!r}"
+        )
     return int(text)
 
 
@@ -48,13 +51,15 @@ def _range(text: str, auto: bool = False):
         ok = False
     if not ok:
         extra = ", or auto (the range over the snapshots)" if auto else ""
-        raise argparse.ArgumentTypeError(f"expected LO,HI with LO < HI (such as 0,2e4){extra}, "
-                                         f"found {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected LO,HI with LO < HI (such as 0,2e4){extra}, found {text!r}"
+        )
     return lo, hi
 
 
 def _video_path(text: str) -> Path:
     from sandbox.video import check_path
+
     problem = check_path(text)
     if problem:
         raise argparse.ArgumentTypeError(problem)
@@ -63,39 +68,66 @@ def _video_path(text: str) -> Path:
 
 def _render_flags(p, auto_range: bool, what: str) -> None:
     from sandbox.model import COLOR_BY
-    p.add_argument("--video", type=_video_path, metavar="PATH",
-                   help=f"{what} (.mp4: H.264, yuv420p; or .gif)")
-    p.add_argument("--color-by", choices=COLOR_BY, metavar="Q",
-                   help="colour particles by " + ", ".join(COLOR_BY)
-                        + " (default: the scene's render.color_by)")
-    p.add_argument("--size", type=_size, metavar="WxH",
-                   help="frame size in pixels, rounded to multiples of 16 (default: the "
-                        "scene's render.size)")
-    p.add_argument("--fps", type=_fps, metavar="N",
-                   help="frames per second of the video (default: the scene's render.fps); "
-                        "one frame per output interval")
-    p.add_argument("--grid", action=argparse.BooleanOptionalAction, default=None,
-                   help="draw the cell lines (default: the scene's render.grid_lines)")
-    p.add_argument("--range", type=(lambda t: _range(t, auto=True)) if auto_range else _range,
-                   metavar="LO,HI", dest="color_range",
-                   help="colour scale of --color-by" + (" (or auto: over the snapshots)"
-                                                        if auto_range else "")
-                        + " (default: fixed from the scene, see docs/rendering.md)")
+
+    p.add_argument(
+        "--video", type=_video_path, metavar="PATH", help=f"{what} (.mp4: H.264, yuv420p; or .gif)"
+    )
+    p.add_argument(
+        "--color-by",
+        choices=COLOR_BY,
+        metavar="Q",
+        help="colour particles by "
+        + ", ".join(COLOR_BY)
+        + " (default: the scene's render.color_by)",
+    )
+    p.add_argument(
+        "--size",
+        type=_size,
+        metavar="WxH",
+        help="frame size in pixels, rounded to multiples of 16 (default: the scene's render.size)",
+    )
+    p.add_argument(
+        "--fps",
+        type=_fps,
+        metavar="N",
+        help="frames per second of the video (default: the scene's render.fps); "
+        "one frame per output interval",
+    )
+    p.add_argument(
+        "--grid",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="draw the cell lines (default: the scene's render.grid_lines)",
+    )
+    p.add_argument(
+        "--range",
+        type=(lambda t: _range(t, auto=True)) if auto_range else _range,
+        metavar="LO,HI",
+        dest="color_range",
+        help="colour scale of --color-by"
+        + (" (or auto: over the snapshots)" if auto_range else "")
+        + " (default: fixed from the scene, see docs/rendering.md)",
+    )
     _phases_flag(p)
 
 
 def _phases_flag(p) -> None:
-    p.add_argument("--phases", type=_phase_list, metavar="A,B",
-                   help="the phases to draw, in drawing order, the last on top (default: all, "
-                        "fixed ones behind); e.g. a saturated soil with its pore water: "
-                        "--phases water,soil, or --phases soil --color-by saturation")
+    p.add_argument(
+        "--phases",
+        type=_phase_list,
+        metavar="A,B",
+        help="the phases to draw, in drawing order, the last on top (default: all, "
+        "fixed ones behind); e.g. a saturated soil with its pore water: "
+        "--phases water,soil, or --phases soil --color-by saturation",
+    )
 
 
 def _phase_list(text: str) -> tuple[str, ...]:
     names = tuple(t.strip() for t in text.split(","))
     if not all(names) or len(set(names)) != len(names):
-        raise argparse.ArgumentTypeError(f"expected distinct phase names separated by commas, "
-                                         f"found {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected distinct phase names separated by commas, found {text!r}"
+        )
     return names
 
 
@@ -104,19 +136,23 @@ def _phases_problem(scn, names) -> str | None:
     known = [ph.name for ph in scn.phases]
     bad = [n for n in names or () if n not in known]
     if bad:
-        return (f"--phases: expected names of {scn.name}'s phases ({', '.join(known)}), "
-                f"found {', '.join(map(repr, bad))}")
+        return (
+            f"--phases: expected names of {scn.name}'s phases ({', '.join(known)}), "
+            f"found {', '.join(map(repr, bad))}"
+        )
     return None
 
 
 def _run_flags(parser, set_help: str, out_default: str) -> None:
     """The flags every command that runs a scenario takes."""
     parser.add_argument("scenario", help="a scenario file, or the name of a shipped scenario")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                        help=set_help)
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY.PATH=VALUE", help=set_help
+    )
     parser.add_argument("--out", metavar="DIR", help=f"output folder (default: {out_default})")
-    parser.add_argument("--arch", default="cpu",
-                        help="Taichi backend: cpu (default), gpu, cuda, vulkan")
+    parser.add_argument(
+        "--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda, vulkan"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar or line")
 
 
@@ -125,30 +161,51 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a scenario to history.csv and summary.json")
-    _run_flags(r, set_help="override a scenario value (dotted path; phases by name or index)",
-               out_default="output/<name>")
+    _run_flags(
+        r,
+        set_help="override a scenario value (dotted path; phases by name or index)",
+        out_default="output/<name>",
+    )
     _render_flags(r, auto_range=False, what="write a video of the run")
-    r.add_argument("--snapshots", action="store_true",
-                   help="keep the particle arrays of every output (OUT/snapshots/*.npz), to "
-                        "render later with `sandbox render` (--video and --vtk keep them too)")
-    r.add_argument("--vtk", action="store_true",
-                   help="write a .vtu per output and a .pvd collection (OUT/vtk/) for ParaView")
+    r.add_argument(
+        "--snapshots",
+        action="store_true",
+        help="keep the particle arrays of every output (OUT/snapshots/*.npz), to "
+        "render later with `sandbox render` (--video and --vtk keep them too)",
+    )
+    r.add_argument(
+        "--vtk",
+        action="store_true",
+        help="write a .vtu per output and a .pvd collection (OUT/vtk/) for ParaView",
+    )
 
-    rr = sub.add_parser("render", help="draw a run's (or a comparison's) snapshots again, "
-                                       "without simulating")
+    rr = sub.add_parser(
+        "render", help="draw a run's (or a comparison's) snapshots again, without simulating"
+    )
     rr.add_argument("folder", help="a run's output folder (with snapshots/) or a compare folder")
     _render_flags(rr, auto_range=True, what="the video to write (default: FOLDER/render.mp4)")
-    rr.add_argument("--vtk", action="store_true",
-                    help="write .vtu files and a .pvd from the snapshots (FOLDER/vtk/)")
+    rr.add_argument(
+        "--vtk",
+        action="store_true",
+        help="write .vtu files and a .pvd from the snapshots (FOLDER/vtk/)",
+    )
 
     cp = sub.add_parser("compare", help="run variants of a scene side by side")
     _run_flags(cp, set_help="an override for every variant", out_default="output/compare_<name>")
-    cp.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2",
-                    help="a --set key and the values to compare (several: every combination)")
+    cp.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="a --set key and the values to compare (several: every combination)",
+    )
     _render_flags(cp, auto_range=False, what="write a side-by-side video of the variants")
-    cp.add_argument("--snapshots", action="store_true",
-                    help="keep every variant's snapshots (to compose the video later with "
-                         "`sandbox render OUT`)")
+    cp.add_argument(
+        "--snapshots",
+        action="store_true",
+        help="keep every variant's snapshots (to compose the video later with "
+        "`sandbox render OUT`)",
+    )
     cp.add_argument("--vtk", action="store_true", help="a .vtu series for every variant")
 
     v = sub.add_parser("validate", help="check scenario files without running them")
@@ -157,100 +214,211 @@ def _parser() -> argparse.ArgumentParser:
 
     sub.add_parser("list", help="the shipped scenarios and what each shows")
 
-    b = sub.add_parser("bench", help="throughput against Taichi's mpm88, the cost of each "
-                                     "effect, start-up times (a table and bench.json)")
-    b.add_argument("--quick", action="store_true",
-                   help="small sizes and short timings (a check that every row runs)")
-    b.add_argument("--out", default="output/bench", help="folder for bench.json "
-                                                        "(default: output/bench)")
+    b = sub.add_parser(
+        "bench",
+        help="throughput against Taichi's mpm88, the cost of each "
+        "effect, start-up times (a table and bench.json)",
+    )
+    b.add_argument(
+        "--quick",
+        action="store_true",
+        help="small sizes and short timings (a check that every row runs)",
+    )
+    b.add_argument(
+        "--out", default="output/bench", help="folder for bench.json (default: output/bench)"
+    )
     b.add_argument("--arch", default="cpu", help="Taichi backend (default: cpu)")
-    b.add_argument("--threads", type=int, metavar="N",
-                   help="CPU threads (default: Taichi's, all cores)")
-    b.add_argument("--profile", action="store_true",
-                   help="Taichi's kernel profiler: each row's time per loop into bench.json")
-    b.add_argument("--only", metavar="GROUP[,GROUP]",
-                   help="only these groups' rows (like_for_like, mpm88, fluid, mixture, "
-                        "stiff_drag, dam_break, render); no start-up times")
-    b.add_argument("--write", metavar="PAGE",
-                   help="also write the run's results as a markdown page (such as "
-                        "docs/bench.md), from exactly what it wrote to bench.json")
-    b.add_argument("--page-from", metavar="BENCH_JSON",
-                   help="run nothing: the page of this bench.json (to --write PAGE, else "
-                        "printed)")
+    b.add_argument(
+        "--threads", type=int, metavar="N", help="CPU threads (default: Taichi's, all cores)"
+    )
+    b.add_argument(
+        "--profile",
+        action="store_true",
+        help="Taichi's kernel profiler: each row's time per loop into bench.json",
+    )
+    b.add_argument(
+        "--only",
+        metavar="GROUP[,GROUP]",
+        help="only these groups' rows (like_for_like, mpm88, fluid, mixture, "
+        "stiff_drag, dam_break, render); no start-up times",
+    )
+    b.add_argument(
+        "--write",
+        metavar="PAGE",
+        help="also write the run's results as a markdown page (such as "
+        "docs/bench.md), from exactly what it wrote to bench.json",
+    )
+    b.add_argument(
+        "--page-from",
+        metavar="BENCH_JSON",
+        help="run nothing: the page of this bench.json (to --write PAGE, else printed)",
+    )
 
-    pl = sub.add_parser("play", help="the scene in a window: switch the scheme, anti-locking, "
-                                     "the volume constraint and mu while it runs")
+    pl = sub.add_parser(
+        "play",
+        help="the scene in a window: switch the scheme, anti-locking, "
+        "the volume constraint and mu while it runs",
+    )
     pl.add_argument("scenario", help="a scenario file, or the name of a shipped scenario")
-    pl.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a scenario value (dotted path; phases by name or index)")
-    pl.add_argument("--size", type=_size, metavar="WxH",
-                    help="window size in pixels, rounded to multiples of 16 (default: the "
-                         "scene's render.size)")
-    pl.add_argument("--out", metavar="DIR", help="folder for screenshots and videos (default: "
-                                                 "output/play_<name>)")
-    pl.add_argument("--arch", default="cpu",
-                    help="Taichi backend: cpu (default), gpu, cuda, vulkan")
-    pl.add_argument("--record", action="store_true",
-                    help="record a video from the first frame (v stops it; so does quitting)")
-    pl.add_argument("--frames", type=int, metavar="N",
-                    help="quit after N frames (for scripted checks)")
+    pl.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario value (dotted path; phases by name or index)",
+    )
+    pl.add_argument(
+        "--size",
+        type=_size,
+        metavar="WxH",
+        help="window size in pixels, rounded to multiples of 16 (default: the scene's render.size)",
+    )
+    pl.add_argument(
+        "--out",
+        metavar="DIR",
+        help="folder for screenshots and videos (default: output/play_<name>)",
+    )
+    pl.add_argument(
+        "--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda, vulkan"
+    )
+    pl.add_argument(
+        "--record",
+        action="store_true",
+        help="record a video from the first frame (v stops it; so does quitting)",
+    )
+    pl.add_argument(
+        "--frames", type=int, metavar="N", help="quit after N frames (for scripted checks)"
+    )
     _phases_flag(pl)
 
     st = sub.add_parser("study", help="studies over many runs (convergence rates)")
     stsub = st.add_subparsers(dest="study", required=True, parser_class=_Parser)
-    c = stsub.add_parser("convergence", help="sweep h and d_p/h, fit gamma and delta "
-                                             "(physics.md section 7)")
-    c.add_argument("scenario", nargs="?", default="drag_relaxation",
-                   help="a scenario with a drag_relaxation metric (default: drag_relaxation)")
-    c.add_argument("--schemes", default="bangbang_node,svf_node", metavar="S1,S2",
-                   help="interaction schemes to compare (default: bangbang_node,svf_node)")
-    c.add_argument("--cells", default="16,32,64", metavar="N1,N2",
-                   help="h sweep: cells per unit length, h = 1/N (default: 16,32,64)")
-    c.add_argument("--ppc", default="1,2,3,4", metavar="K1,K2",
-                   help="d_p/h sweep: particles per cell (default: 1,2,3,4)")
-    c.add_argument("--fixed-cells", type=int, metavar="N",
-                   help="N of the ppc sweep (default: the middle of --cells)")
-    c.add_argument("--fixed-ppc", type=int, default=2, metavar="K",
-                   help="particles per cell of the h sweep (default: 2)")
+    c = stsub.add_parser(
+        "convergence", help="sweep h and d_p/h, fit gamma and delta (physics.md section 7)"
+    )
+    c.add_argument(
+        "scenario",
+        nargs="?",
+        default="drag_relaxation",
+        help="a scenario with a drag_relaxation metric (default: drag_relaxation)",
+    )
+    c.add_argument(
+        "--schemes",
+        default="bangbang_node,svf_node",
+        metavar="S1,S2",
+        help="interaction schemes to compare (default: bangbang_node,svf_node)",
+    )
+    c.add_argument(
+        "--cells",
+        default="16,32,64",
+        metavar="N1,N2",
+        help="h sweep: cells per unit length, h = 1/N (default: 16,32,64)",
+    )
+    c.add_argument(
+        "--ppc",
+        default="1,2,3,4",
+        metavar="K1,K2",
+        help="d_p/h sweep: particles per cell (default: 1,2,3,4)",
+    )
+    c.add_argument(
+        "--fixed-cells",
+        type=int,
+        metavar="N",
+        help="N of the ppc sweep (default: the middle of --cells)",
+    )
+    c.add_argument(
+        "--fixed-ppc",
+        type=int,
+        default=2,
+        metavar="K",
+        help="particles per cell of the h sweep (default: 2)",
+    )
     c.add_argument("--phase", help="whose E2 is used (default: the metric's alpha)")
-    c.add_argument("--jobs", type=int, metavar="J",
-                   help="parallel processes (default: min(CPUs, runs); 1 runs in-process)")
+    c.add_argument(
+        "--jobs",
+        type=int,
+        metavar="J",
+        help="parallel processes (default: min(CPUs, runs); 1 runs in-process)",
+    )
     c.add_argument("--out", metavar="DIR", help="output folder (default: output/study_<name>)")
-    c.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                   help="an override added to every run (such as time.end=0.2)")
+    c.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="an override added to every run (such as time.end=0.2)",
+    )
 
-    vf = sub.add_parser("verify", help="run the measurements behind the measured tables of "
-                                       "docs/ and write them as a page")
-    vf.add_argument("--write", metavar="PATH",
-                    help="write the page there (such as docs/verification.md; default: print "
-                         "it), and its records beside it (.json): the entries not run keep "
-                         "their rows")
-    vf.add_argument("--quick", action="store_true",
-                    help="the small subset (a few fast runs; sandbox verify --list marks them)")
-    vf.add_argument("--only", action="append", default=[], metavar="NAME",
-                    help="run this entry alone (again for more; --list names them)")
-    vf.add_argument("--list", action="store_true",
-                    help="the entries: name, command, metrics, guarding test and tier")
-    vf.add_argument("--out", metavar="DIR",
-                    help="keep each run's outputs in DIR/NAME (default: a temporary folder)")
+    vf = sub.add_parser(
+        "verify",
+        help="run the measurements behind the measured tables of docs/ and write them as a page",
+    )
+    vf.add_argument(
+        "--write",
+        metavar="PATH",
+        help="write the page there (such as docs/verification.md; default: print "
+        "it), and its records beside it (.json): the entries not run keep "
+        "their rows",
+    )
+    vf.add_argument(
+        "--quick",
+        action="store_true",
+        help="the small subset (a few fast runs; sandbox verify --list marks them)",
+    )
+    vf.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="run this entry alone (again for more; --list names them)",
+    )
+    vf.add_argument(
+        "--list",
+        action="store_true",
+        help="the entries: name, command, metrics, guarding test and tier",
+    )
+    vf.add_argument(
+        "--out",
+        metavar="DIR",
+        help="keep each run's outputs in DIR/NAME (default: a temporary folder)",
+    )
     vf.add_argument("--arch", default="cpu", help="Taichi backend (default: cpu)")
-    vf.add_argument("--page-only", action="store_true",
-                    help="with --write PAGE: write PAGE again from its records (PAGE's .json), "
-                         "running nothing")
+    vf.add_argument(
+        "--page-only",
+        action="store_true",
+        help="with --write PAGE: write PAGE again from its records (PAGE's .json), running nothing",
+    )
 
     from sandbox.lesson import add_flags
-    ls = sub.add_parser("lesson", help="a guided lesson: goal, predict, run, observe, explain, "
-                                       "extend (without N: the list)")
-    ls.add_argument("number", nargs="?", type=_lesson_number, metavar="N",
-                    help="the lesson's number (sandbox lesson lists them), or all: every "
-                         "lesson with no input, one after another")
+
+    ls = sub.add_parser(
+        "lesson",
+        help="a guided lesson: goal, predict, run, observe, explain, extend (without N: the list)",
+    )
+    ls.add_argument(
+        "number",
+        nargs="?",
+        type=_lesson_number,
+        metavar="N",
+        help="the lesson's number (sandbox lesson lists them), or all: every "
+        "lesson with no input, one after another",
+    )
     add_flags(ls)
-    ls.add_argument("--write", metavar="PAGE",
-                    help="with all: write what each lesson measured as a page (such as "
-                         "docs/lessons.md), its records beside it (.json); a --quick or --only "
-                         "run keeps the other records")
-    ls.add_argument("--only", action="append", type=_lesson_number, default=[], metavar="N",
-                    help="with all: this lesson alone (again for more)")
+    ls.add_argument(
+        "--write",
+        metavar="PAGE",
+        help="with all: write what each lesson measured as a page (such as "
+        "docs/lessons.md), its records beside it (.json); a --quick or --only "
+        "run keeps the other records",
+    )
+    ls.add_argument(
+        "--only",
+        action="append",
+        type=_lesson_number,
+        default=[],
+        metavar="N",
+        help="with all: this lesson alone (again for more)",
+    )
     return p
 
 
@@ -258,17 +426,20 @@ def _lesson_number(text: str) -> int | str:
     if text.strip() == "all":
         return "all"
     if not text.strip().isdigit():
-        raise argparse.ArgumentTypeError(f"expected a lesson number such as 1, or all, found "
-                                         f"{text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected a lesson number such as 1, or all, found {text!r}"
+        )
     return int(text)
 
 
 def _arch_refused(arch: str) -> bool:
     """An --arch this machine cannot run: the one-line reason on stderr, and True."""
     from sandbox.model import arch_problem
+
     problem = arch_problem(arch)
     if problem is None and arch != "cpu":
         from sandbox.engine.runtime import arch_unavailable
+
         problem = arch_unavailable(arch)
     if problem:
         print(problem, file=sys.stderr)
@@ -277,6 +448,7 @@ def _arch_refused(arch: str) -> bool:
 
 def _load(source, overrides):
     from sandbox.scenario import ScenarioError, load_scenario
+
     try:
         return load_scenario(source, overrides), None
     except ScenarioError as err:
@@ -296,29 +468,44 @@ def cmd_run(args) -> int:
         return EXIT_BAD_INPUT
     from sandbox.progress import Progress
     from sandbox.runner import Outputs, render_options_for, run
+
     out = Path(args.out) if args.out else Path("output") / scn.name
     from sandbox.atomic import make_out_dir
+
     problem = make_out_dir(out)
     if problem:
         print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
-    signal.signal(signal.SIGTERM, _interrupt)   # SIGTERM stops a run as cleanly as Ctrl-C does
+    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops a run as cleanly as Ctrl-C does
     if _phases_problem(scn, args.phases):
         print(_phases_problem(scn, args.phases), file=sys.stderr)
         return EXIT_BAD_INPUT
-    outputs = Outputs(snapshots=args.snapshots, vtk=args.vtk, video=args.video, fps=args.fps,
-                      render=render_options_for(scn, color_by=args.color_by, size=args.size,
-                                                grid=args.grid, color_range=args.color_range,
-                                                phases=args.phases))
+    outputs = Outputs(
+        snapshots=args.snapshots,
+        vtk=args.vtk,
+        video=args.video,
+        fps=args.fps,
+        render=render_options_for(
+            scn,
+            color_by=args.color_by,
+            size=args.size,
+            grid=args.grid,
+            color_range=args.color_range,
+            phases=args.phases,
+        ),
+    )
     try:
-        res = run(scn, out, arch=args.arch, progress=None if args.quiet else Progress(),
-                  outputs=outputs)
-    except ValueError as exc:     # a scene the loader accepts but the engine cannot build
+        res = run(
+            scn, out, arch=args.arch, progress=None if args.quiet else Progress(), outputs=outputs
+        )
+    except ValueError as exc:  # a scene the loader accepts but the engine cannot build
         print(f"{scn.source}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     s = res.summary
-    line = (f"{scn.name}: {res.status}: {s['steps']} steps to t = {s['time']:.6g}, "
-            f"dt {s['dt']:.3g} ({s['dt_limit']}), {s['wall_s']['total']:.1f} s; -> {out}")
+    line = (
+        f"{scn.name}: {res.status}: {s['steps']} steps to t = {s['time']:.6g}, "
+        f"dt {s['dt']:.3g} ({s['dt_limit']}), {s['wall_s']['total']:.1f} s; -> {out}"
+    )
     print(line)
     for w in s["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
@@ -339,38 +526,58 @@ def _print_outputs(o: dict | None, out: Path) -> None:
         print(f"vtk: {out / o['vtk']}")
     if o.get("video"):
         ms = o.get("render_ms_per_frame")
-        print(f"video: {o['video']} ({o['frames']} frames, {o['size'][0]}x{o['size'][1]} at "
-              f"{o['fps']} fps" + (f"; {ms:.1f} ms to draw a frame" if ms else "") + ")")
+        print(
+            f"video: {o['video']} ({o['frames']} frames, {o['size'][0]}x{o['size'][1]} at "
+            f"{o['fps']} fps" + (f"; {ms:.1f} ms to draw a frame" if ms else "") + ")"
+        )
 
 
 def cmd_render(args) -> int:
     folder = Path(args.folder)
     if not folder.is_dir():
-        print(f"{folder}: expected a run's output folder, found "
-              f"{'a file' if folder.exists() else 'nothing'}", file=sys.stderr)
+        print(
+            f"{folder}: expected a run's output folder, found "
+            f"{'a file' if folder.exists() else 'nothing'}",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     from sandbox import snapshots
+
     is_compare = (folder / "compare.json").is_file()
     if not is_compare and not snapshots.list_snapshots(folder):
-        print(f"{folder}: no snapshots (snapshots/snap_*.npz) to render; run with --video, "
-              f"--snapshots or --vtk to keep them", file=sys.stderr)
+        print(
+            f"{folder}: no snapshots (snapshots/snap_*.npz) to render; run with --video, "
+            f"--snapshots or --vtk to keep them",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)
     if args.vtk:
         if is_compare:
-            print("--vtk: expected a run's folder; a compare folder's variants are run "
-                  "folders (FOLDER/<variant>)", file=sys.stderr)
+            print(
+                "--vtk: expected a run's folder; a compare folder's variants are run "
+                "folders (FOLDER/<variant>)",
+                file=sys.stderr,
+            )
             return EXIT_BAD_INPUT
         from sandbox.render import vtk_folder
+
         info = vtk_folder(folder)
         print(f"vtk: {info['files']} files, {info['pvd']}")
         if args.video is None:
             return EXIT_OK
     video = args.video or folder / "render.mp4"
-    flags = dict(color_by=args.color_by, size=args.size, fps=args.fps, grid=args.grid,
-                 color_range=args.color_range, phases=args.phases)
+    flags = dict(
+        color_by=args.color_by,
+        size=args.size,
+        fps=args.fps,
+        grid=args.grid,
+        color_range=args.color_range,
+        phases=args.phases,
+    )
     if is_compare:
         from sandbox.compare import CompareError, compose
+
         try:
             info = compose(folder, video, **flags)
         except (CompareError, ValueError) as err:
@@ -378,24 +585,29 @@ def cmd_render(args) -> int:
             return EXIT_BAD_INPUT
     else:
         from sandbox.render import render_folder
+
         try:
             info = render_folder(folder, video, **flags)
-        except ValueError as err:      # --phases naming a phase the run does not have
+        except ValueError as err:  # --phases naming a phase the run does not have
             print(f"{folder}: --{err}", file=sys.stderr)
             return EXIT_BAD_INPUT
     ms = info.get("render_ms_per_frame")
-    print(f"video: {info['path']} ({info['frames']} frames, {info['size'][0]}x{info['size'][1]}"
-          f" at {info['fps']} fps, colour by {info['color_by']}"
-          + (f"; {ms:.1f} ms to draw a frame" if ms else "") + ")")
+    print(
+        f"video: {info['path']} ({info['frames']} frames, {info['size'][0]}x{info['size'][1]}"
+        f" at {info['fps']} fps, colour by {info['color_by']}"
+        + (f"; {ms:.1f} ms to draw a frame" if ms else "")
+        + ")"
+    )
     return EXIT_OK
 
 
 def cmd_compare(args) -> int:
     from sandbox.compare import CompareError, make_variants, parse_vary
     from sandbox.scenario import ScenarioError
+
     try:
         vary = parse_vary(args.vary)
-        variants = make_variants(args.scenario, vary, args.set)   # every variant checked first
+        variants = make_variants(args.scenario, vary, args.set)  # every variant checked first
     except (CompareError, ScenarioError) as err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -406,11 +618,25 @@ def cmd_compare(args) -> int:
     if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     from sandbox.compare import run_compare, table
+
     signal.signal(signal.SIGTERM, _interrupt)
-    rec = run_compare(args.scenario, vary, args.set, args.out, video=args.video,
-                      color_by=args.color_by, size=args.size, fps=args.fps, grid=args.grid,
-                      color_range=args.color_range, snapshots=args.snapshots, vtk=args.vtk,
-                      arch=args.arch, quiet=args.quiet, phases=args.phases)
+    rec = run_compare(
+        args.scenario,
+        vary,
+        args.set,
+        args.out,
+        video=args.video,
+        color_by=args.color_by,
+        size=args.size,
+        fps=args.fps,
+        grid=args.grid,
+        color_range=args.color_range,
+        snapshots=args.snapshots,
+        vtk=args.vtk,
+        arch=args.arch,
+        quiet=args.quiet,
+        phases=args.phases,
+    )
     print(table(rec))
     for r in rec["variants"]:
         if r["status"] not in ("ok", "not run"):
@@ -419,10 +645,16 @@ def cmd_compare(args) -> int:
     print(f"-> {out / 'compare.csv'}, {out / 'compare.json'}")
     v = rec.get("video")
     if v and v.get("frames"):
-        print(f"video: {v['path']} ({v['frames']} frames, {v['size'][0]}x{v['size'][1]} at "
-              f"{v['fps']} fps, {len(v['panels'])} panels)")
-    return {"ok": EXIT_OK, "unstable": EXIT_UNSTABLE, "interrupted": EXIT_INTERRUPTED,
-            "error": EXIT_BAD_INPUT}[rec["status"]]
+        print(
+            f"video: {v['path']} ({v['frames']} frames, {v['size'][0]}x{v['size'][1]} at "
+            f"{v['fps']} fps, {len(v['panels'])} panels)"
+        )
+    return {
+        "ok": EXIT_OK,
+        "unstable": EXIT_UNSTABLE,
+        "interrupted": EXIT_INTERRUPTED,
+        "error": EXIT_BAD_INPUT,
+    }[rec["status"]]
 
 
 def cmd_validate(args) -> int:
@@ -437,8 +669,10 @@ def cmd_validate(args) -> int:
             print(f"{f}: ok ({scn.name}, {n} phase{'s' if n != 1 else ''})")
             source = _scheme_source(scn)
             if source:
-                print(f"{f}: runs {source} (interaction.scheme {scn.interaction.scheme}: "
-                      f"a scheme's code, as a lesson script is)")
+                print(
+                    f"{f}: runs {source} (interaction.scheme {scn.interaction.scheme}: "
+                    f"a scheme's code, as a lesson script is)"
+                )
             for w in scn.warnings:
                 print(f"warning: {w}", file=sys.stderr)
     return code
@@ -447,11 +681,13 @@ def cmd_validate(args) -> int:
 def _scheme_source(scn) -> str | None:
     """The file of a learner's drag scheme the scene runs (methods/drag/user.py), or None."""
     from sandbox.methods import drag
+
     return drag.get(scn.interaction.scheme).source
 
 
 def cmd_list(args) -> int:
     from sandbox.scenario import list_scenarios
+
     rows = list_scenarios()
     width = max((len(n) for n, _ in rows), default=0)
     for name, desc in rows:
@@ -462,22 +698,34 @@ def cmd_list(args) -> int:
 def cmd_study(args) -> int:
     from sandbox import study
     from sandbox.scenario import ScenarioError
+
     try:
         schemes = study.parse_schemes(args.schemes)
         cells = study.parse_int_list("--cells", args.cells)
         ppcs = study.parse_int_list("--ppc", args.ppc)
         signal.signal(signal.SIGTERM, _interrupt)
-        data = study.convergence(args.scenario, schemes, cells, ppcs,
-                                 fixed_cells=args.fixed_cells, fixed_ppc=args.fixed_ppc,
-                                 phase=args.phase, jobs=args.jobs, out_dir=args.out,
-                                 extra_overrides=args.set, log=study.print_log)
+        data = study.convergence(
+            args.scenario,
+            schemes,
+            cells,
+            ppcs,
+            fixed_cells=args.fixed_cells,
+            fixed_ppc=args.fixed_ppc,
+            phase=args.phase,
+            jobs=args.jobs,
+            out_dir=args.out,
+            extra_overrides=args.set,
+            log=study.print_log,
+        )
     except (study.StudyError, ScenarioError) as err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT
     bad = [r for r in data["runs"] if r["status"] != "ok" and not r["reused"]]
     for r in bad:
-        print(f"warning: {r['scheme']} N={r['cells']} ppc={r['ppc']}: {r['status']}: "
-              f"{r['message']}", file=sys.stderr)
+        print(
+            f"warning: {r['scheme']} N={r['cells']} ppc={r['ppc']}: {r['status']}: {r['message']}",
+            file=sys.stderr,
+        )
     print(study.fits_table(data["fits"], data["settings"]))
     print(f"-> {data['settings']['out_dir']}")
     return EXIT_OK
@@ -489,10 +737,12 @@ def _write_problem(write: Path | None) -> str | None:
     if write is None:
         return None
     from sandbox.atomic import make_out_dir
+
     problem = make_out_dir(write.parent)
     if problem or write.is_dir():
-        return (f"--write {write}: expected a file path in a folder that can be written"
-                + (f" ({problem})" if problem else ", found a folder"))
+        return f"--write {write}: expected a file path in a folder that can be written" + (
+            f" ({problem})" if problem else ", found a folder"
+        )
     return None
 
 
@@ -515,6 +765,7 @@ def cmd_bench(args) -> int:
         return EXIT_BAD_INPUT
     if args.page_from:
         from sandbox import bench
+
         try:
             rec = bench.load_record(args.page_from)
         except bench.BenchError as err:
@@ -536,12 +787,19 @@ def cmd_bench(args) -> int:
     if args.profile:
         os.environ["SANDBOX_KERNEL_PROFILER"] = "1"
     from sandbox import bench
+
     signal.signal(signal.SIGTERM, _interrupt)
     try:
         only = tuple(g.strip() for g in args.only.split(",")) if args.only else None
-        rec = bench.run_bench(quick=args.quick, out_dir=args.out, arch=args.arch,
-                              log=lambda m: print(m, file=sys.stderr, flush=True),
-                              only=only, startup=only is None, command=_bench_command(args))
+        rec = bench.run_bench(
+            quick=args.quick,
+            out_dir=args.out,
+            arch=args.arch,
+            log=lambda m: print(m, file=sys.stderr, flush=True),
+            only=only,
+            startup=only is None,
+            command=_bench_command(args),
+        )
     except bench.BenchError as err:
         print(f"bench: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -555,7 +813,8 @@ def cmd_bench(args) -> int:
 
 def cmd_play(args) -> int:
     from sandbox.play import display_problem, no_display_message
-    problem = display_problem()        # before Taichi and the scene: the answer is immediate
+
+    problem = display_problem()  # before Taichi and the scene: the answer is immediate
     if problem:
         print(no_display_message(problem), file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -566,6 +825,7 @@ def cmd_play(args) -> int:
     if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     from sandbox.play import size_problem
+
     problem = size_problem(scn, args.size)
     if problem:
         print(f"--size: {problem}", file=sys.stderr)
@@ -577,29 +837,44 @@ def cmd_play(args) -> int:
         print(f"--frames: expected a count of 1 or more, found {args.frames}", file=sys.stderr)
         return EXIT_BAD_INPUT
     import time
+
     t0 = time.perf_counter()
     signal.signal(signal.SIGTERM, _interrupt)
     from sandbox.play import FIRST_FRAME, Controller, WindowError, run_window
+
     out = Path(args.out) if args.out else Path("output") / f"play_{scn.name}"
     try:
-        ctrl = Controller(scn, size=args.size, out_dir=out, arch=args.arch,
-                          log=lambda m: print(m, flush=True), phases=args.phases)
-    except ValueError as exc:     # a scene the loader accepts but the engine cannot build
+        ctrl = Controller(
+            scn,
+            size=args.size,
+            out_dir=out,
+            arch=args.arch,
+            log=lambda m: print(m, flush=True),
+            phases=args.phases,
+        )
+    except ValueError as exc:  # a scene the loader accepts but the engine cannot build
         print(f"{scn.source}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.record:
         ctrl.toggle_recording()
     try:
-        run_window(ctrl, frames=args.frames, on_first_frame=lambda: print(
-            f"{scn.name}: {FIRST_FRAME} {time.perf_counter() - t0:.2f} s", flush=True))
+        run_window(
+            ctrl,
+            frames=args.frames,
+            on_first_frame=lambda: print(
+                f"{scn.name}: {FIRST_FRAME} {time.perf_counter() - t0:.2f} s", flush=True
+            ),
+        )
     except WindowError as exc:
         print(f"sandbox play: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     finally:
-        ctrl.close()                  # a video being recorded is finished, on Ctrl-C too
+        ctrl.close()  # a video being recorded is finished, on Ctrl-C too
     sim = ctrl.sim
-    print(f"{scn.name}: left at t = {sim.time:.6g}, step {sim.steps}"
-          + (f"; {len(ctrl.files)} file(s) in {out}" if ctrl.files else ""))
+    print(
+        f"{scn.name}: left at t = {sim.time:.6g}, step {sim.steps}"
+        + (f"; {len(ctrl.files)} file(s) in {out}" if ctrl.files else "")
+    )
     return EXIT_OK
 
 
@@ -607,15 +882,21 @@ def cmd_verify(args) -> int:
     """Exit 0 when every figure passes its test's tolerance, 1 when one does not, 3 when a run
     went unstable, 2 for bad input."""
     from sandbox import verify
+
     if args.list:
         for e in verify.ENTRIES:
-            print(f"{e.name:<26} {'quick ' if e.quick else '      '}{e.command}\n"
-                  f"{'':<33}{', '.join(c.metric for c in e.checks)}; {e.test} ({e.tier})")
+            print(
+                f"{e.name:<26} {'quick ' if e.quick else '      '}{e.command}\n"
+                f"{'':<33}{', '.join(c.metric for c in e.checks)}; {e.test} ({e.tier})"
+            )
         return EXIT_OK
     if args.page_only:
         if not args.write:
-            print("--page-only: expected --write PAGE (the page to write again from its "
-                  "records), found none", file=sys.stderr)
+            print(
+                "--page-only: expected --write PAGE (the page to write again from its "
+                "records), found none",
+                file=sys.stderr,
+            )
             return EXIT_BAD_INPUT
         try:
             verify.rewrite_page(Path(args.write))
@@ -635,9 +916,14 @@ def cmd_verify(args) -> int:
         print(_write_problem(write), file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)
-    records, text = verify.verify(quick=args.quick, only=args.only or None, write=write,
-                                  out=Path(args.out) if args.out else None, arch=args.arch,
-                                  log=lambda m: print(m, file=sys.stderr, flush=True))
+    records, text = verify.verify(
+        quick=args.quick,
+        only=args.only or None,
+        write=write,
+        out=Path(args.out) if args.out else None,
+        arch=args.arch,
+        log=lambda m: print(m, file=sys.stderr, flush=True),
+    )
     print(f"-> {write}" if write is not None else text)
     if any(r["status"] != "ok" for r in records):
         return EXIT_UNSTABLE
@@ -646,32 +932,40 @@ def cmd_verify(args) -> int:
 
 def cmd_lesson(args) -> int:
     from sandbox import lesson
+
     files = lesson.lesson_files()
     if args.number is None:
         print(lesson.listing())
         return EXIT_OK
     if args.number != "all" and (args.write or args.only):
-        print(f"--{'write' if args.write else 'only'}: expected `sandbox lesson all`, found "
-              f"lesson {args.number}", file=sys.stderr)
+        print(
+            f"--{'write' if args.write else 'only'}: expected `sandbox lesson all`, found "
+            f"lesson {args.number}",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     have = ", ".join(map(str, files)) or "none"
     for n in args.only if args.number == "all" else [args.number]:
         if n not in files:
-            print(f"lesson {n}: expected the number of a lesson ({have}; `sandbox lesson` "
-                  f"lists them), found none numbered {n}", file=sys.stderr)
+            print(
+                f"lesson {n}: expected the number of a lesson ({have}; `sandbox lesson` "
+                f"lists them), found none numbered {n}",
+                file=sys.stderr,
+            )
             return EXIT_BAD_INPUT
     if args.number != "all":
         return lesson.start(lesson.load_lesson(args.number), args)
     if args.notebook:
         if args.write:
-            print("--notebook: writes notebooks and runs nothing, so no --write",
-                  file=sys.stderr)
+            print("--notebook: writes notebooks and runs nothing, so no --write", file=sys.stderr)
             return EXIT_BAD_INPUT
         from sandbox.lesson_notebook import write_notebooks
+
         chosen = [lesson.load_lesson(n) for n in (args.only or files)]
         return write_notebooks(chosen, Path(args.notebook), args.quick, args.arch, args.out)
     write = Path(args.write) if args.write else None
     from sandbox.atomic import make_out_dir
+
     problem = _write_problem(write) or (make_out_dir(Path(args.out)) if args.out else None)
     if problem:
         print(problem, file=sys.stderr)
@@ -680,9 +974,14 @@ def cmd_lesson(args) -> int:
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)
     try:
-        text, code = lesson.write_all(args.only or None, args.quick, write, arch=args.arch,
-                                      out=Path(args.out) if args.out else None,
-                                      progress=not args.quiet)
+        text, code = lesson.write_all(
+            args.only or None,
+            args.quick,
+            write,
+            arch=args.arch,
+            out=Path(args.out) if args.out else None,
+            progress=not args.quiet,
+        )
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     print(f"-> {write}" if write is not None else text)
@@ -692,10 +991,18 @@ def cmd_lesson(args) -> int:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "render": cmd_render, "compare": cmd_compare,
-                "validate": cmd_validate, "list": cmd_list, "bench": cmd_bench,
-                "study": cmd_study, "play": cmd_play, "lesson": cmd_lesson,
-                "verify": cmd_verify}[args.command](args)
+        return {
+            "run": cmd_run,
+            "render": cmd_render,
+            "compare": cmd_compare,
+            "validate": cmd_validate,
+            "list": cmd_list,
+            "bench": cmd_bench,
+            "study": cmd_study,
+            "play": cmd_play,
+            "lesson": cmd_lesson,
+            "verify": cmd_verify,
+        }[args.command](args)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except BrokenPipeError:

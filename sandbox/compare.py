@@ -15,6 +15,7 @@ scene's metric as a time series for every variant (SERIES says which quantity st
 metric, and the plot says so), drawn up to the current time with a cursor there. `sandbox
 render OUT --video ...` composes it again from the snapshots, with other colours or size.
 """
+
 from __future__ import annotations
 
 import csv
@@ -30,9 +31,17 @@ import numpy as np
 
 from sandbox.atomic import write_text
 
-MAX_ROW_WIDTH = 1920          # default panel size: the scene's, scaled so the row fits this
-VARIANT_COLORS = [(31, 119, 180), (214, 39, 40), (44, 160, 44), (148, 103, 189),
-                  (255, 127, 14), (140, 86, 75), (227, 119, 194), (127, 127, 127)]
+MAX_ROW_WIDTH = 1920  # default panel size: the scene's, scaled so the row fits this
+VARIANT_COLORS = [
+    (31, 119, 180),
+    (214, 39, 40),
+    (44, 160, 44),
+    (148, 103, 189),
+    (255, 127, 14),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+]
 
 
 class CompareError(ValueError):
@@ -64,39 +73,48 @@ def split_values(text: str) -> list[str]:
 def parse_vary(specs: list[str]) -> list[tuple[str, list[str]]]:
     """[(key, [values])] from `KEY=V1,V2,...` texts; CompareError (one line) if malformed."""
     if not specs:
-        raise CompareError("compare: expected at least one --vary KEY=V1,V2 "
-                           "(such as --vary anti_locking=false,true)")
+        raise CompareError(
+            "compare: expected at least one --vary KEY=V1,V2 "
+            "(such as --vary anti_locking=false,true)"
+        )
     out: list[tuple[str, list[str]]] = []
     for spec in specs:
         key, sep, raw = spec.partition("=")
         key = key.strip()
         if not sep:
-            raise CompareError(f"--vary {spec}: expected KEY=V1,V2[,...] (such as "
-                               f"anti_locking=false,true), found no '='")
+            raise CompareError(
+                f"--vary {spec}: expected KEY=V1,V2[,...] (such as "
+                f"anti_locking=false,true), found no '='"
+            )
         if not key or not all(p.strip() for p in key.split(".")):
-            raise CompareError(f"--vary {spec}: expected a dotted key path before '=' (such "
-                               f"as interaction.scheme), found {key!r}")
+            raise CompareError(
+                f"--vary {spec}: expected a dotted key path before '=' (such "
+                f"as interaction.scheme), found {key!r}"
+            )
         values = split_values(raw)
         if any(not v for v in values):
-            raise CompareError(f"--vary {spec}: expected values separated by commas, found an "
-                               f"empty value")
+            raise CompareError(
+                f"--vary {spec}: expected values separated by commas, found an empty value"
+            )
         if len(values) < 2:
-            raise CompareError(f"--vary {spec}: expected at least two values to compare "
-                               f"(V1,V2), found one")
+            raise CompareError(
+                f"--vary {spec}: expected at least two values to compare (V1,V2), found one"
+            )
         if len(set(values)) != len(values):
             raise CompareError(f"--vary {spec}: expected different values, found one twice")
         if key in [k for k, _ in out]:
-            raise CompareError(f"--vary {spec}: {key} is varied twice; give its values in one "
-                               f"--vary")
+            raise CompareError(
+                f"--vary {spec}: {key} is varied twice; give its values in one --vary"
+            )
         out.append((key, values))
     return out
 
 
 @dataclass
 class Variant:
-    label: str                 # what differs: `key=value[, key=value]`
-    changes: list[str]         # the `key=value` overrides of this variant
-    scenario: object           # its Scenario
+    label: str  # what differs: `key=value[, key=value]`
+    changes: list[str]  # the `key=value` overrides of this variant
+    scenario: object  # its Scenario
     dirname: str
 
     @property
@@ -107,8 +125,10 @@ class Variant:
 def slug(changes: list[str]) -> str:
     """A folder name for a variant: [`domain.cells=[32,16]`, `anti_locking=true`] ->
     `domain.cells=32_16__anti_locking=true`."""
-    parts = [re.sub(r"[^A-Za-z0-9._=+-]+", "_", re.sub(r"[\[\]{}()'\"]", "", c)).strip("_")
-             for c in changes]
+    parts = [
+        re.sub(r"[^A-Za-z0-9._=+-]+", "_", re.sub(r"[\[\]{}()'\"]", "", c)).strip("_")
+        for c in changes
+    ]
     return "__".join(p for p in parts if p) or "variant"
 
 
@@ -116,6 +136,7 @@ def make_variants(source, vary: list[tuple[str, list[str]]], overrides=()) -> li
     """Load every variant (base overrides, then its --vary values) through the scenario loader;
     the first that fails raises ScenarioError with its lines, `--set K=V` read `--vary K=V`."""
     from sandbox.scenario import ScenarioError, load_scenario
+
     variants, seen = [], set()
     for combo in itertools.product(*[[f"{k}={v}" for v in values] for k, values in vary]):
         changes = list(combo)
@@ -148,15 +169,22 @@ def series_for(metrics: dict, phases: list[dict], history: dict, snaps: dict) ->
         params = params or {}
         if name == "drag_relaxation":
             a, b = params["alpha"], params["beta"]
-            dv = np.hypot(history[f"{a}.vx"] - history[f"{b}.vx"],
-                          history[f"{a}.vy"] - history[f"{b}.vy"])
+            dv = np.hypot(
+                history[f"{a}.vx"] - history[f"{b}.vx"], history[f"{a}.vy"] - history[f"{b}.vy"]
+            )
             return t, dv, f"drag_relaxation: |v_{a} - v_{b}| [m/s], mass-averaged (history)"
         if name == "surge_front" and f"front.{params['phase']}" in snaps:
-            return (snaps["t"], snaps[f"front.{params['phase']}"],
-                    f"surge_front: front x of {params['phase']} [m] (snapshots)")
+            return (
+                snaps["t"],
+                snaps[f"front.{params['phase']}"],
+                f"surge_front: front x of {params['phase']} [m] (snapshots)",
+            )
         if name == "saturation" and "max_saturation" in snaps:
-            return (snaps["t"], snaps["max_saturation"],
-                    "saturation: largest saturation at a particle [-] (snapshots)")
+            return (
+                snaps["t"],
+                snaps["max_saturation"],
+                "saturation: largest saturation at a particle [-] (snapshots)",
+            )
         if name == "vibrating_bar":
             ph = params["phase"]
             return t, history[f"{ph}.vx"], f"vibrating_bar: {ph}.vx [m/s], mass-averaged (history)"
@@ -170,15 +198,35 @@ def series_for(metrics: dict, phases: list[dict], history: dict, snaps: dict) ->
             drift = np.hypot(px - px[0], py - py[0]) if len(px) else px
             return t, drift, "momentum: |P(t) - P(0)| [kg m/s], inside + outflow (history)"
     ph = moving[0]
-    return t, history.get(f"{ph}.vy", np.zeros_like(t)), \
-        f"{ph}.vy [m/s], mass-averaged (history; the scene has no metric with a time series)"
+    return (
+        t,
+        history.get(f"{ph}.vy", np.zeros_like(t)),
+        f"{ph}.vy [m/s], mass-averaged (history; the scene has no metric with a time series)",
+    )
 
 
 # ----------------------------------------------------------------------------- running
-def run_compare(source, vary, overrides=(), out_dir=None, *, video=None, color_by=None,
-                size=None, fps=None, grid=None, color_range=None, snapshots=False, vtk=False,
-                arch="cpu", quiet=False, log=None, on_frame=None, progress_for=None,
-                phases=None) -> dict:
+def run_compare(
+    source,
+    vary,
+    overrides=(),
+    out_dir=None,
+    *,
+    video=None,
+    color_by=None,
+    size=None,
+    fps=None,
+    grid=None,
+    color_range=None,
+    snapshots=False,
+    vtk=False,
+    arch="cpu",
+    quiet=False,
+    log=None,
+    on_frame=None,
+    progress_for=None,
+    phases=None,
+) -> dict:
     """Run every variant, write compare.csv / compare.json (and the video); returns the
     compare record (its `status`: ok, unstable (some variant), or interrupted).
     `progress_for(variant)`, if given, makes each variant's `progress` for runner.run (called
@@ -186,55 +234,115 @@ def run_compare(source, vary, overrides=(), out_dir=None, *, video=None, color_b
     every step (a lesson) plugs in there; by default a Progress bar unless `quiet`."""
     from sandbox import runner
     from sandbox.progress import Progress
+
     variants = make_variants(source, vary, overrides)
     base = variants[0].scenario
     out = Path(out_dir) if out_dir else Path("output") / f"compare_{base.name}"
     out.mkdir(parents=True, exist_ok=True)
     keep = bool(video or snapshots or vtk)
-    record = {"scenario": str(source), "name": base.name, "overrides": list(overrides),
-              "vary": [{"key": k, "values": v} for k, v in vary],
-              "variants": [{"label": v.label, "dir": v.dirname, "changes": v.changes,
-                            "status": "not run", "message": "", "steps": 0, "wall_s": None,
-                            "metrics": {}} for v in variants],
-              "video": None, "status": "ok"}
+    record = {
+        "scenario": str(source),
+        "name": base.name,
+        "overrides": list(overrides),
+        "vary": [{"key": k, "values": v} for k, v in vary],
+        "variants": [
+            {
+                "label": v.label,
+                "dir": v.dirname,
+                "changes": v.changes,
+                "status": "not run",
+                "message": "",
+                "steps": 0,
+                "wall_s": None,
+                "metrics": {},
+            }
+            for v in variants
+        ],
+        "video": None,
+        "status": "ok",
+    }
     interrupted = False
     try:
         for v, row in zip(variants, record["variants"]):
-            opts = runner.Outputs(snapshots=keep, vtk=vtk,
-                                  render=runner.render_options_for(
-                                      v.scenario, color_by=color_by, size=size, grid=grid,
-                                      color_range=color_range, phases=phases))
-            prog = (progress_for(v) if progress_for is not None else
-                    None if quiet else Progress(label=f"{base.name} [{v.label}]"))
+            opts = runner.Outputs(
+                snapshots=keep,
+                vtk=vtk,
+                render=runner.render_options_for(
+                    v.scenario,
+                    color_by=color_by,
+                    size=size,
+                    grid=grid,
+                    color_range=color_range,
+                    phases=phases,
+                ),
+            )
+            prog = (
+                progress_for(v)
+                if progress_for is not None
+                else None
+                if quiet
+                else Progress(label=f"{base.name} [{v.label}]")
+            )
             try:
-                res = runner.run(v.scenario, out / v.dirname, arch=arch, progress=prog,
-                                 keep_history=False, outputs=opts)
-            except ValueError as exc:          # a variant the engine cannot build
+                res = runner.run(
+                    v.scenario,
+                    out / v.dirname,
+                    arch=arch,
+                    progress=prog,
+                    keep_history=False,
+                    outputs=opts,
+                )
+            except ValueError as exc:  # a variant the engine cannot build
                 row.update(status="error", message=" ".join(str(exc).split()))
                 continue
             s = res.summary
-            row.update(status=res.status, message=res.message, steps=s["steps"],
-                       wall_s=s["wall_s"]["total"], metrics=s["metrics"])
+            row.update(
+                status=res.status,
+                message=res.message,
+                steps=s["steps"],
+                wall_s=s["wall_s"]["total"],
+                metrics=s["metrics"],
+            )
             if log:
-                log(f"{base.name} [{v.label}]: {res.status}, {s['steps']} steps, "
-                    f"{s['wall_s']['total']:.1f} s")
+                log(
+                    f"{base.name} [{v.label}]: {res.status}, {s['steps']} steps, "
+                    f"{s['wall_s']['total']:.1f} s"
+                )
             if res.status == "interrupted":
                 interrupted = True
                 break
     except KeyboardInterrupt:
         interrupted = True
     statuses = [r["status"] for r in record["variants"]]
-    record["status"] = ("interrupted" if interrupted else
-                        "unstable" if "unstable" in statuses else
-                        "error" if "error" in statuses else "ok")
+    record["status"] = (
+        "interrupted"
+        if interrupted
+        else "unstable"
+        if "unstable" in statuses
+        else "error"
+        if "error" in statuses
+        else "ok"
+    )
     _write_tables(out, record)
     if video and not interrupted:
-        done = [(r["label"], out / r["dir"]) for r in record["variants"]
-                if r["status"] in ("ok", "unstable")]
+        done = [
+            (r["label"], out / r["dir"])
+            for r in record["variants"]
+            if r["status"] in ("ok", "unstable")
+        ]
         if done:
             try:
-                info = compose(out, video, color_by=color_by, size=size, fps=fps, grid=grid,
-                               color_range=color_range, on_frame=on_frame, phases=phases)
+                info = compose(
+                    out,
+                    video,
+                    color_by=color_by,
+                    size=size,
+                    fps=fps,
+                    grid=grid,
+                    color_range=color_range,
+                    on_frame=on_frame,
+                    phases=phases,
+                )
                 record["video"] = info
             except KeyboardInterrupt:
                 record["status"] = "interrupted"
@@ -267,10 +375,16 @@ def _write_tables(out: Path, record: dict) -> None:
     w.writerow(["variant", *keys, *figs, "wall_s", "steps", "status"])
     for r in record["variants"]:
         vals = dict(c.split("=", 1) for c in r["changes"])
-        w.writerow([r["label"], *[vals[k] for k in keys],
-                    *[_cell(r["metrics"].get(f)) for f in figs],
-                    "" if r["wall_s"] is None else f"{r['wall_s']:.3f}", r["steps"],
-                    r["status"]])
+        w.writerow(
+            [
+                r["label"],
+                *[vals[k] for k in keys],
+                *[_cell(r["metrics"].get(f)) for f in figs],
+                "" if r["wall_s"] is None else f"{r['wall_s']:.3f}",
+                r["steps"],
+                r["status"],
+            ]
+        )
     write_text(out / "compare.csv", buf.getvalue())
     write_text(out / "compare.json", json.dumps(record, indent=2, default=str) + "\n")
 
@@ -287,13 +401,24 @@ def table(record: dict) -> str:
         return str(x)
 
     head = ["variant", *figs, "wall_s", "steps", "status"]
-    rows = [[r["label"], *[num(r["metrics"].get(f)) for f in figs],
-             "-" if r["wall_s"] is None else f"{r['wall_s']:.1f}", str(r["steps"]),
-             r["status"]] for r in record["variants"]]
+    rows = [
+        [
+            r["label"],
+            *[num(r["metrics"].get(f)) for f in figs],
+            "-" if r["wall_s"] is None else f"{r['wall_s']:.1f}",
+            str(r["steps"]),
+            r["status"],
+        ]
+        for r in record["variants"]
+    ]
     widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
-    lines = ["  ".join(str(x).ljust(wd) if i == 0 else str(x).rjust(wd)
-                       for i, (x, wd) in enumerate(zip(line, widths)))
-             for line in [head, *rows]]
+    lines = [
+        "  ".join(
+            str(x).ljust(wd) if i == 0 else str(x).rjust(wd)
+            for i, (x, wd) in enumerate(zip(line, widths))
+        )
+        for line in [head, *rows]
+    ]
     return "\n".join(lines)
 
 
@@ -304,6 +429,7 @@ def _plot_strip(width, height, curves, t_end, ylabel, fs):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
+
     dpi = 100
     fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor="white")
     FigureCanvasAgg(fig)
@@ -346,8 +472,18 @@ def load_record(folder: Path) -> dict:
     return json.loads((Path(folder) / "compare.json").read_text())
 
 
-def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
-            color_range=None, on_frame=None, phases=None) -> dict:
+def compose(
+    out_dir,
+    video,
+    *,
+    color_by=None,
+    size=None,
+    fps=None,
+    grid=None,
+    color_range=None,
+    on_frame=None,
+    phases=None,
+) -> dict:
     """The side-by-side video of a comparison folder's variants, from their snapshots
     (`phases`: the phases drawn, in order, as render.RenderOptions; by default the run's)."""
     from sandbox import snapshots as snp
@@ -363,13 +499,18 @@ def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
         time_text,
     )
     from sandbox.video import VideoWriter
+
     out = Path(out_dir)
     record = load_record(out)
-    rows = [r for r in record["variants"] if (out / r["dir"] / snp.SNAP_DIR).is_dir()
-            and snp.list_snapshots(out / r["dir"])]
+    rows = [
+        r
+        for r in record["variants"]
+        if (out / r["dir"] / snp.SNAP_DIR).is_dir() and snp.list_snapshots(out / r["dir"])
+    ]
     if not rows:
-        raise CompareError(f"{out}: no variant has snapshots (run compare with --video or "
-                           f"--snapshots)")
+        raise CompareError(
+            f"{out}: no variant has snapshots (run compare with --video or --snapshots)"
+        )
     paths = [snp.list_snapshots(out / r["dir"]) for r in rows]
     first = [snp.read(p[0]) for p in paths]
     meta0 = first[0].meta
@@ -402,7 +543,8 @@ def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
                 x = arrs["x"][a]
                 key = f"front.{phm['name']}"
                 acc.setdefault(key, []).append(
-                    float(x[:, 0].max()) + 0.5 * phm["spacing"] if len(x) else math.nan)
+                    float(x[:, 0].max()) + 0.5 * phm["spacing"] if len(x) else math.nan
+                )
                 if a.any():
                     sat.append(float(arrs["saturation"][a].max()))
             acc["max_saturation"].append(max(sat) if sat else math.nan)
@@ -411,74 +553,102 @@ def compose(out_dir, video, *, color_by=None, size=None, fps=None, grid=None,
                 lo, hi = min(lo, a_), max(hi, b_)
         series_snap.append({k: np.array(v, dtype=float) for k, v in acc.items()})
         times.append(np.array(ts))
-    shared = tuple(color_range) if color_range is not None else (
-        (lo, hi) if color_by != "phase" and math.isfinite(lo) else None)
+    shared = (
+        tuple(color_range)
+        if color_range is not None
+        else ((lo, hi) if color_by != "phase" and math.isfinite(lo) else None)
+    )
 
     fs = int(min(max(round(min(pw, ph) / 28), 9), 18))
     head_h = fs + max(6, fs // 2) + 4
     plot_h = max(144, round16(0.45 * ph))
     W = pw * n
-    H = -(-(head_h + ph + plot_h) // 16) * 16        # up to a multiple of 16: the plot grows
+    H = -(-(head_h + ph + plot_h) // 16) * 16  # up to a multiple of 16: the plot grows
     plot_h = H - head_h - ph
     colors = [VARIANT_COLORS[i % len(VARIANT_COLORS)] for i in range(n)]
     renderers = []
     for i, (r, s0) in enumerate(zip(rows, first)):
         title = r["label"] + ("" if r["status"] == "ok" else f" ({r['status']})")
-        renderers.append(Renderer(s0.meta, RenderOptions(
-            color_by=color_by, size=(pw, ph), grid=grid, color_range=shared, title=title,
-            title_color=colors[i], show_time=False, phases=phases)))
+        renderers.append(
+            Renderer(
+                s0.meta,
+                RenderOptions(
+                    color_by=color_by,
+                    size=(pw, ph),
+                    grid=grid,
+                    color_range=shared,
+                    title=title,
+                    title_color=colors[i],
+                    show_time=False,
+                    phases=phases,
+                ),
+            )
+        )
 
     curves, ylabel = [], ""
     for i, r in enumerate(rows):
         summ = json.loads((out / r["dir"] / "summary.json").read_text())
         hist_path = out / r["dir"] / "history.csv"
         hist = read_csv_table(hist_path) if hist_path.exists() else {}
-        t, y, ylabel = series_for(summ["scenario"].get("metrics", {}), first[i].meta["phases"],
-                                  hist, series_snap[i])
+        t, y, ylabel = series_for(
+            summ["scenario"].get("metrics", {}), first[i].meta["phases"], hist, series_snap[i]
+        )
         value = ", ".join(r["changes"][k].split("=", 1)[1] for k in range(len(r["changes"])))
         curves.append((value, colors[i], t, y))
     t_end = max(float(tt[-1]) for tt in times)
-    full, faint, x_of, (ay0, ay1) = _plot_strip(W, plot_h, curves, max(
-        t_end, float(meta0.get("end", t_end))), ylabel, fs)
+    full, faint, x_of, (ay0, ay1) = _plot_strip(
+        W, plot_h, curves, max(t_end, float(meta0.get("end", t_end))), ylabel, fs
+    )
 
     # the timeline: the snapshots of the variant that has most; the others show their latest
     timeline = max(times, key=len)
     header = np.empty((head_h, W, 3), np.uint8)
     header[:] = BG
     keys = ", ".join(d["key"] for d in record["vary"])
-    put_text(header, f"{record['name']}: comparing {keys}", 6, 3, fs, bold=True,
-             max_w=int(W * 0.7))
+    put_text(header, f"{record['name']}: comparing {keys}", 6, 3, fs, bold=True, max_w=int(W * 0.7))
     writer = VideoWriter(video, fps, (W, H))
     frames = 0
-    panels = [(r["label"], (i * pw, head_h, (i + 1) * pw, head_h + ph)) for i, r in
-              enumerate(rows)]
+    panels = [(r["label"], (i * pw, head_h, (i + 1) * pw, head_h + ph)) for i, r in enumerate(rows)]
     cache: dict = {}
     try:
         for t in timeline:
             img = np.empty((H, W, 3), np.uint8)
             img[:] = BG
             img[:head_h] = header
-            put_text(img, time_text(float(t), float(meta0.get("output_every", 0.01))),
-                     W - 6, 3, fs, fg=TEXT, anchor="right")
+            put_text(
+                img,
+                time_text(float(t), float(meta0.get("output_every", 0.01))),
+                W - 6,
+                3,
+                fs,
+                fg=TEXT,
+                anchor="right",
+            )
             for i, (rend, plist, ts) in enumerate(zip(renderers, paths, times)):
                 k = int(np.searchsorted(ts, t + 1e-9 * max(1.0, abs(t)), side="right")) - 1
                 k = max(k, 0)
                 if cache.get(i, (None,))[0] != k:
                     cache[i] = (k, rend.draw(snp.read(plist[k])))
-                img[head_h:head_h + ph, i * pw:(i + 1) * pw] = cache[i][1]
+                img[head_h : head_h + ph, i * pw : (i + 1) * pw] = cache[i][1]
             strip = faint.copy()
             cx = x_of(float(t))
             strip[:, :cx] = full[:, :cx]
-            strip[ay0:ay1, max(cx - 1, 0):cx + 1] = (60, 60, 60)
-            img[head_h + ph:] = strip
+            strip[ay0:ay1, max(cx - 1, 0) : cx + 1] = (60, 60, 60)
+            img[head_h + ph :] = strip
             if on_frame is not None:
                 on_frame(img, float(t))
             writer.write(img)
             frames += 1
     finally:
         writer.close()
-    return {"path": str(video), "frames": frames, "size": [W, H], "fps": fps,
-            "panel_size": [pw, ph], "panels": [{"label": lb, "rect": list(rc)}
-                                               for lb, rc in panels],
-            "color_by": color_by, "color_range": list(shared) if shared else None,
-            "series": ylabel}
+    return {
+        "path": str(video),
+        "frames": frames,
+        "size": [W, H],
+        "fps": fps,
+        "panel_size": [pw, ph],
+        "panels": [{"label": lb, "rect": list(rc)} for lb, rc in panels],
+        "color_by": color_by,
+        "color_range": list(shared) if shared else None,
+        "series": ylabel,
+    }

@@ -45,6 +45,7 @@ A new lesson is one more file, found by its name (nothing else to register): for
 
 Lessons sit above the runner, compare and study, below the command line (architecture.md).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -64,11 +65,11 @@ from typing import TYPE_CHECKING
 
 from sandbox.atomic import write_bytes, write_text
 
-if TYPE_CHECKING:       # numpy is imported where it is used (a lesson's list starts fast)
+if TYPE_CHECKING:  # numpy is imported where it is used (a lesson's list starts fast)
     import numpy as np
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 0, 2, 3, 130
-WIDTH = 92          # wrap width of the printed text
+WIDTH = 92  # wrap width of the printed text
 PATTERN = "[0-9][0-9]_*.py"
 
 
@@ -77,6 +78,7 @@ PATTERN = "[0-9][0-9]_*.py"
 class Finding:
     """One measured statement: `text` is made from the numbers; `agrees` says whether the
     measurement agrees with what the lesson teaches (the tests check it does at --quick)."""
+
     key: str
     text: str
     agrees: bool
@@ -84,10 +86,10 @@ class Finding:
 
 @dataclass
 class Observation:
-    headline: list[str]                       # the phenomenon in numbers: printed first
+    headline: list[str]  # the phenomenon in numbers: printed first
     table: list[str] = field(default_factory=list)
     findings: list[Finding] = field(default_factory=list)
-    answer: str | None = None                 # the choice the measurement supports
+    answer: str | None = None  # the choice the measurement supports
 
     def finding(self, key: str) -> Finding:
         for f in self.findings:
@@ -149,7 +151,7 @@ def num(x, digits: int = 3) -> str:
     if 1e-3 <= abs(x) < 1e5:
         # a number with more integer digits than `digits` is rounded, not put in exponent
         # form (100 at 2 digits read "1e+02")
-        return f"{x:.0f}" if abs(x) >= 10 ** digits else f"{x:.{digits}g}"
+        return f"{x:.0f}" if abs(x) >= 10**digits else f"{x:.{digits}g}"
     return f"{x:.{max(digits - 1, 0)}e}".replace("e-0", "e-").replace("e+0", "e+")
 
 
@@ -202,6 +204,7 @@ def duration(s: float) -> str:
 
 def jsonable(value):
     import numpy as np
+
     if isinstance(value, dict):
         return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -221,12 +224,14 @@ def jsonable(value):
 def velocity(hist: dict, phase: str):
     """A phase's mass-averaged velocity per output, shape (n, 2), from history.csv's columns."""
     import numpy as np
+
     return np.stack([hist[f"{phase}.vx"], hist[f"{phase}.vy"]], axis=1)
 
 
 def relative_speed(hist: dict, a: str, b: str):
     """|v_a - v_b| per output."""
     import numpy as np
+
     return np.linalg.norm(velocity(hist, a) - velocity(hist, b), axis=1)
 
 
@@ -234,6 +239,7 @@ def momentum(hist: dict, phases) -> "np.ndarray":
     """The phases' total momentum per output, inside the box plus what left through open
     sides, shape (n, 2)."""
     import numpy as np
+
     px = sum(hist[f"{p}.px"] + hist.get(f"{p}.outflow_px", 0.0) for p in phases)
     py = sum(hist[f"{p}.py"] + hist.get(f"{p}.outflow_py", 0.0) for p in phases)
     return np.stack([px, py], axis=1)
@@ -243,6 +249,7 @@ def fit_decay(t, y, lo: float = 0.03, hi: float = 0.95) -> float:
     """The time constant tau of y = y0 exp(-t / tau), fitted (least squares on log y) over the
     samples where y / y[0] lies in [lo, hi]; nan with fewer than three."""
     import numpy as np
+
     t, y = np.asarray(t, float), np.asarray(y, float)
     r = y / y[0] if len(y) and y[0] > 0 else np.zeros_like(y)
     use = (r >= lo) & (r <= hi)
@@ -256,11 +263,11 @@ def fit_decay(t, y, lo: float = 0.03, hi: float = 0.95) -> float:
 @dataclass
 class VariantOutcome:
     label: str
-    values: dict            # key -> value (as given to --vary)
+    values: dict  # key -> value (as given to --vary)
     status: str
     metrics: dict
     summary: dict
-    history: dict           # history.csv as columns (numpy arrays)
+    history: dict  # history.csv as columns (numpy arrays)
     folder: Path
 
 
@@ -288,8 +295,16 @@ class Context:
     """What a lesson's run() works with: the output folder, quick or not, and helpers that run
     scenes, save frames and draw plots, each output recorded in `files`."""
 
-    def __init__(self, lesson: Lesson, out: Path, quick: bool, arch: str = "cpu",
-                 say=print, progress: bool = True, bar=None):
+    def __init__(
+        self,
+        lesson: Lesson,
+        out: Path,
+        quick: bool,
+        arch: str = "cpu",
+        say=print,
+        progress: bool = True,
+        bar=None,
+    ):
         self.lesson, self.out, self.quick, self.arch = lesson, out, quick, arch
         self.say = say
         # a bar where a person watches; in a log the lesson's own lines say what ran.
@@ -311,19 +326,32 @@ class Context:
         if self.bar is not None:
             return self.bar(label)
         from sandbox.progress import Progress
+
         return Progress(label=label)
 
     def _log_run(self, line: str) -> None:
         self.say("  ran " + line)
 
-    def compare(self, part: str, scene: str, vary, overrides=(), *, video: bool = True,
-                size=None, fps=None, color_by=None, probe=None) -> Comparison:
+    def compare(
+        self,
+        part: str,
+        scene: str,
+        vary,
+        overrides=(),
+        *,
+        video: bool = True,
+        size=None,
+        fps=None,
+        color_by=None,
+        probe=None,
+    ) -> Comparison:
         """`sandbox compare SCENE --vary K=V1,V2 ... --set ...` into OUT/PART/, with the
         side-by-side video OUT/PART.mp4 and its first and last frames as PNGs.
         `vary` is [(key, [values])]; `probe(variant)`, if given, returns an object whose
         step(sim) is called after every step of that variant's run (and close() at its end)."""
         from sandbox.compare import run_compare
         from sandbox.observe import read_csv_table
+
         vary = [(k, [_text(v) for v in vals]) for k, vals in vary]
         folder = self.out / part
         path = self.out / f"{part}.mp4" if video else None
@@ -336,29 +364,54 @@ class Context:
 
         progress_for = None
         if probe is not None or self.bar is not None:
+
             def progress_for(v):
                 bar = self.progress(f"{scene} [{v.label}]")
                 return _Probed(probe(v), bar) if probe is not None else bar
-        rec = run_compare(scene, vary, list(overrides), folder, video=path, size=size, fps=fps,
-                          color_by=color_by, quiet=not self.show_progress, log=self._log_run,
-                          on_frame=on_frame if video else None, progress_for=progress_for,
-                          arch=self.arch)
+
+        rec = run_compare(
+            scene,
+            vary,
+            list(overrides),
+            folder,
+            video=path,
+            size=size,
+            fps=fps,
+            color_by=color_by,
+            quiet=not self.show_progress,
+            log=self._log_run,
+            on_frame=on_frame if video else None,
+            progress_for=progress_for,
+            arch=self.arch,
+        )
         if rec["status"] == "interrupted":
             raise KeyboardInterrupt
         variants = []
         for r in rec["variants"]:
             vdir = folder / r["dir"]
-            summ = json.loads((vdir / "summary.json").read_text()) \
-                if (vdir / "summary.json").is_file() else {}
-            hist = read_csv_table(vdir / "history.csv") if (vdir / "history.csv").is_file() \
+            summ = (
+                json.loads((vdir / "summary.json").read_text())
+                if (vdir / "summary.json").is_file()
                 else {}
-            variants.append(VariantOutcome(r["label"], dict(c.split("=", 1) for c in
-                                                            r["changes"]),
-                                           r["status"], r["metrics"], summ, hist, vdir))
+            )
+            hist = read_csv_table(vdir / "history.csv") if (vdir / "history.csv").is_file() else {}
+            variants.append(
+                VariantOutcome(
+                    r["label"],
+                    dict(c.split("=", 1) for c in r["changes"]),
+                    r["status"],
+                    r["metrics"],
+                    summ,
+                    hist,
+                    vdir,
+                )
+            )
         for r, v in zip(rec["variants"], variants):
             if v.status != "ok":
-                raise LessonStopped("unstable" if v.status == "unstable" else "error",
-                                    f"{scene} [{v.label}]: {v.status}: {r['message']}")
+                raise LessonStopped(
+                    "unstable" if v.status == "unstable" else "error",
+                    f"{scene} [{v.label}]: {v.status}: {r['message']}",
+                )
         frames = []
         if video and path is not None and path.exists():
             self.videos.append(path)
@@ -374,13 +427,19 @@ class Context:
         its history kept in memory."""
         from sandbox import runner
         from sandbox.scenario import load_scenario
-        scn = scenario if not isinstance(scenario, (str, Path)) else load_scenario(
-            scenario, list(overrides))
-        res = runner.run(scn, self.out / part, arch=self.arch,
-                         progress=self.progress(f"{scn.name} [{part}]"))
+
+        scn = (
+            scenario
+            if not isinstance(scenario, (str, Path))
+            else load_scenario(scenario, list(overrides))
+        )
+        res = runner.run(
+            scn, self.out / part, arch=self.arch, progress=self.progress(f"{scn.name} [{part}]")
+        )
         s = res.summary
-        self._log_run(f"{scn.name} [{part}]: {res.status}, {s['steps']} steps, "
-                      f"{s['wall_s']['total']:.1f} s")
+        self._log_run(
+            f"{scn.name} [{part}]: {res.status}, {s['steps']} steps, {s['wall_s']['total']:.1f} s"
+        )
         if res.status == "interrupted":
             raise KeyboardInterrupt
         if res.status != "ok":
@@ -390,6 +449,7 @@ class Context:
     def save_image(self, name: str, rgb) -> Path:
         import numpy as np
         from PIL import Image
+
         buf = io.BytesIO()
         Image.fromarray(np.asarray(rgb, dtype=np.uint8)).save(buf, format="PNG")
         path = self.out / name
@@ -403,6 +463,7 @@ class Context:
         """A matplotlib figure (no pyplot state) with `ncols` axes, saved as OUT/NAME.png."""
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
+
         fig = Figure(figsize=size, dpi=100)
         FigureCanvasAgg(fig)
         axes = fig.subplots(1, ncols, squeeze=True)
@@ -494,7 +555,8 @@ class LessonResult:
     @property
     def exit_code(self) -> int:
         return {"ok": EXIT_OK, "unstable": EXIT_UNSTABLE, "interrupted": EXIT_INTERRUPTED}.get(
-            self.status, EXIT_BAD_INPUT)
+            self.status, EXIT_BAD_INPUT
+        )
 
 
 class _Report:
@@ -512,21 +574,44 @@ class _Report:
         for i, block in enumerate(re.split(r"\n\s*\n", text.strip())):
             if i:
                 self("")
-            self(textwrap.fill(" ".join(block.split()), WIDTH, initial_indent=indent,
-                               subsequent_indent=indent, break_on_hyphens=False))
+            self(
+                textwrap.fill(
+                    " ".join(block.split()),
+                    WIDTH,
+                    initial_indent=indent,
+                    subsequent_indent=indent,
+                    break_on_hyphens=False,
+                )
+            )
 
     def item(self, text: str, indent: str = "  - ") -> None:
-        self(textwrap.fill(" ".join(text.split()), WIDTH, initial_indent=indent,
-                           subsequent_indent=" " * len(indent), break_on_hyphens=False))
+        self(
+            textwrap.fill(
+                " ".join(text.split()),
+                WIDTH,
+                initial_indent=indent,
+                subsequent_indent=" " * len(indent),
+                break_on_hyphens=False,
+            )
+        )
 
 
 def default_out(lesson: Lesson) -> Path:
     return Path("output") / "lessons" / lesson.slug
 
 
-def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=None,
-            arch: str = "cpu", stdin=None, stdout=None, progress: bool = True,
-            prediction: str | None = None, bar=None) -> LessonResult:
+def execute(
+    lesson: Lesson,
+    quick: bool = False,
+    no_input: bool = False,
+    out=None,
+    arch: str = "cpu",
+    stdin=None,
+    stdout=None,
+    progress: bool = True,
+    prediction: str | None = None,
+    bar=None,
+) -> LessonResult:
     """Goal, predict, run, observe, explain, extend; the outcome also in OUT/lesson.json.
     `prediction`: the learner's choice made elsewhere (a notebook's widget), not asked for;
     `bar(label)`: each run's progress bar (Context)."""
@@ -536,22 +621,25 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
     out = Path(out) if out is not None else default_out(lesson)
     out.mkdir(parents=True, exist_ok=True)
     total = len(lesson_files())
-    say(f"Lesson {lesson.number}{f' of {total}' if total >= lesson.number else ''}: "
-        f"{lesson.title}")
+    say(f"Lesson {lesson.number}{f' of {total}' if total >= lesson.number else ''}: {lesson.title}")
     say.para(f"Goal: {lesson.goal}", indent="")
     say.para(f"Predict: {lesson.question}", indent="")
     for k, text in lesson.choices.items():
         say.item(text, indent=f"  {k}) ")
     if prediction is not None:
         if prediction not in lesson.choices:
-            raise ValueError(f"prediction: expected one of {', '.join(lesson.choices)}, "
-                             f"found {prediction!r}")
+            raise ValueError(
+                f"prediction: expected one of {', '.join(lesson.choices)}, found {prediction!r}"
+            )
         say(f"  (predicted: {prediction}) {lesson.choices[prediction]})")
     elif wants_input(no_input, stdin):
         prediction = ask(lesson.choices, stdin, say)
     else:
-        say("  (not asked: " + ("--no-input" if no_input else "stdin is not a terminal")
-            + "; think of your answer now)")
+        say(
+            "  (not asked: "
+            + ("--no-input" if no_input else "stdin is not a terminal")
+            + "; think of your answer now)"
+        )
     say(f"Run ({'--quick, a small size' if quick else 'full size'}), outputs in {out}:")
     ctx = Context(lesson, out, quick, arch=arch, say=say, progress=progress, bar=bar)
     status, m, obs = "ok", {}, None
@@ -578,7 +666,7 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
         say("")
         say("Observe:")
         for line in obs.table:
-            if len(line) + 2 > WIDTH:     # a note under the table
+            if len(line) + 2 > WIDTH:  # a note under the table
                 say.item(line, indent="  ")
             else:
                 say("  " + line)
@@ -589,11 +677,15 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
             if prediction is None:
                 say.item(f"The measurement supports {obs.answer}) {right}", indent="  > ")
             elif prediction == obs.answer:
-                say.item(f"You predicted {prediction}); the measurement agrees: "
-                         f"{obs.answer}) {right}", indent="  > ")
+                say.item(
+                    f"You predicted {prediction}); the measurement agrees: {obs.answer}) {right}",
+                    indent="  > ",
+                )
             else:
-                say.item(f"You predicted {prediction}); the measurement supports "
-                         f"{obs.answer}) {right}", indent="  > ")
+                say.item(
+                    f"You predicted {prediction}); the measurement supports {obs.answer}) {right}",
+                    indent="  > ",
+                )
         say("")
         say("Explain:")
         say.para(lesson.explain(m, obs))
@@ -603,17 +695,35 @@ def execute(lesson: Lesson, quick: bool = False, no_input: bool = False, out=Non
         say.para(ext.text)
         say(f"    {ext.command}")
     wall = time.perf_counter() - t0
-    record = {"lesson": lesson.slug, "number": lesson.number, "title": lesson.title,
-              "quick": quick, "status": status, "prediction": prediction,
-              "answer": obs.answer if obs else None,
-              "findings": [asdict(f) for f in obs.findings] if obs else [],
-              "headline": obs.headline if obs else [], "outcome": m,
-              "files": [str(p.relative_to(out)) if _inside(p, out) else str(p)
-                        for p in ctx.files], "wall_s": wall}
+    record = {
+        "lesson": lesson.slug,
+        "number": lesson.number,
+        "title": lesson.title,
+        "quick": quick,
+        "status": status,
+        "prediction": prediction,
+        "answer": obs.answer if obs else None,
+        "findings": [asdict(f) for f in obs.findings] if obs else [],
+        "headline": obs.headline if obs else [],
+        "outcome": m,
+        "files": [str(p.relative_to(out)) if _inside(p, out) else str(p) for p in ctx.files],
+        "wall_s": wall,
+    }
     write_text(out / "lesson.json", json.dumps(jsonable(record), indent=2) + "\n")
     write_text(out / "report.txt", say.buf.getvalue())
-    return LessonResult(lesson.slug, status, m, obs, prediction, list(ctx.files), out,
-                        say.buf.getvalue(), wall, list(ctx.videos), list(ctx.plots))
+    return LessonResult(
+        lesson.slug,
+        status,
+        m,
+        obs,
+        prediction,
+        list(ctx.files),
+        out,
+        say.buf.getvalue(),
+        wall,
+        list(ctx.videos),
+        list(ctx.plots),
+    )
 
 
 def _inside(p: Path, folder: Path) -> bool:
@@ -672,19 +782,25 @@ def listing() -> str:
 
 # ----------------------------------------------------------------------------- command line
 def add_flags(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--quick", action="store_true",
-                   help="a small size (a coarser grid, a shorter run): seconds, not minutes")
-    p.add_argument("--no-input", action="store_true",
-                   help="do not ask for a prediction (scripts, CI; also when stdin is not a "
-                        "terminal)")
-    p.add_argument("--out", metavar="DIR",
-                   help="output folder (default: output/lessons/NN_name)")
-    p.add_argument("--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda, "
-                                                 "vulkan")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="a small size (a coarser grid, a shorter run): seconds, not minutes",
+    )
+    p.add_argument(
+        "--no-input",
+        action="store_true",
+        help="do not ask for a prediction (scripts, CI; also when stdin is not a terminal)",
+    )
+    p.add_argument("--out", metavar="DIR", help="output folder (default: output/lessons/NN_name)")
+    p.add_argument("--arch", default="cpu", help="Taichi backend: cpu (default), gpu, cuda, vulkan")
     p.add_argument("--quiet", action="store_true", help="no progress bars on stderr")
-    p.add_argument("--notebook", metavar="DIR",
-                   help="run nothing: write the lesson as a Jupyter notebook DIR/NN_name.ipynb "
-                        "(at the small size with --quick; docs/jupyter.md)")
+    p.add_argument(
+        "--notebook",
+        metavar="DIR",
+        help="run nothing: write the lesson as a Jupyter notebook DIR/NN_name.ipynb "
+        "(at the small size with --quick; docs/jupyter.md)",
+    )
 
 
 def _interrupt(signum, frame):
@@ -696,35 +812,46 @@ def start(lesson: Lesson, args) -> int:
     --notebook write it as a notebook."""
     if getattr(args, "notebook", None):
         from sandbox.lesson_notebook import write_notebooks
+
         return write_notebooks([lesson], Path(args.notebook), args.quick, args.arch, args.out)
     from sandbox.model import arch_problem
+
     if arch_problem(args.arch):
         print(arch_problem(args.arch), file=sys.stderr)
         return EXIT_BAD_INPUT
     out = Path(args.out) if args.out else default_out(lesson)
     from sandbox.atomic import make_out_dir
+
     problem = make_out_dir(out)
     if problem:
         print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)
     try:
-        res = execute(lesson, quick=args.quick, no_input=args.no_input, out=out,
-                      arch=args.arch, progress=not args.quiet)
+        res = execute(
+            lesson,
+            quick=args.quick,
+            no_input=args.no_input,
+            out=out,
+            arch=args.arch,
+            progress=not args.quiet,
+        )
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     return res.exit_code
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):     # usage errors are bad input: exit 2, one line
+    def error(self, message):  # usage errors are bad input: exit 2, one line
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
 def main(lesson: Lesson, argv=None) -> int:
     """The command line of one lesson file: python lessons/NN_name.py [--quick] ..."""
-    p = _Parser(prog=f"lessons/{lesson.slug}.py",
-                description=f"Lesson {lesson.number}: {lesson.title}. {lesson.goal}")
+    p = _Parser(
+        prog=f"lessons/{lesson.slug}.py",
+        description=f"Lesson {lesson.number}: {lesson.title}. {lesson.goal}",
+    )
     add_flags(p)
     return start(lesson, p.parse_args(argv))
 
@@ -757,11 +884,19 @@ def flatten(value, prefix: str = "") -> dict:
 def page_record(rec: dict) -> dict:
     """What the page keeps of one lesson.json: its status, headline, findings and figures."""
     size = "quick" if rec["quick"] else "full"
-    return {"name": f"{rec['lesson']}:{size}", "lesson": rec["lesson"],
-            "number": rec["number"], "title": rec["title"], "size": size,
-            "status": rec["status"], "headline": list(rec.get("headline") or []),
-            "answer": rec.get("answer"), "findings": list(rec.get("findings") or []),
-            "figures": flatten(rec.get("outcome") or {}), "wall_s": rec.get("wall_s")}
+    return {
+        "name": f"{rec['lesson']}:{size}",
+        "lesson": rec["lesson"],
+        "number": rec["number"],
+        "title": rec["title"],
+        "size": size,
+        "status": rec["status"],
+        "headline": list(rec.get("headline") or []),
+        "answer": rec.get("answer"),
+        "findings": list(rec.get("findings") or []),
+        "figures": flatten(rec.get("outcome") or {}),
+        "wall_s": rec.get("wall_s"),
+    }
 
 
 def page_names(lessons: list[Lesson]) -> list[str]:
@@ -773,21 +908,28 @@ def _cell(x) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def lessons_page(store: dict, lessons: list[Lesson],
-                 command: str = "sandbox lesson all --write docs/lessons.md") -> str:
+def lessons_page(
+    store: dict, lessons: list[Lesson], command: str = "sandbox lesson all --write docs/lessons.md"
+) -> str:
     """The page: per lesson (every lesson there is, measured or not) its headline at each size,
     each finding's verdict beside the other size's, and every figure of its outcome."""
     from sandbox.verify import session_lines
+
     records, sessions = store["records"], store["sessions"]
-    lines = ["# Lessons: what each one measured", "",
-             f"Written by `{command}` (full size) and the same with `--quick` (the quick "
-             "column): every lesson run with no input, its figures read from the lesson.json it "
-             "wrote (sandbox/lesson.py). A run with `--quick` or `--only N` replaces those "
-             "records and keeps the others as last measured (the records: the .json of the "
-             "same name beside this page); each column names the run that measured it. A "
-             "finding agrees where the measurement agrees with what the lesson teaches; where "
-             "it does not, its sentence says what was measured.", "",
-             "The runs behind this page:", ""]
+    lines = [
+        "# Lessons: what each one measured",
+        "",
+        f"Written by `{command}` (full size) and the same with `--quick` (the quick "
+        "column): every lesson run with no input, its figures read from the lesson.json it "
+        "wrote (sandbox/lesson.py). A run with `--quick` or `--only N` replaces those "
+        "records and keeps the others as last measured (the records: the .json of the "
+        "same name beside this page); each column names the run that measured it. A "
+        "finding agrees where the measurement agrees with what the lesson teaches; where "
+        "it does not, its sentence says what was measured.",
+        "",
+        "The runs behind this page:",
+        "",
+    ]
     lines += session_lines(sessions) + [""]
     lines += ["| lesson | full size | `--quick` |", "|---|---|---|"]
 
@@ -796,9 +938,11 @@ def lessons_page(store: dict, lessons: list[Lesson],
             return "not measured"
         agree = sum(bool(f["agrees"]) for f in r["findings"])
         wall = r.get("wall_s")
-        return (f"{r['status']}, {agree} of {len(r['findings'])} findings agree"
-                + (f", {wall:.0f} s" if isinstance(wall, (int, float)) else "")
-                + f" (run {r['session']})")
+        return (
+            f"{r['status']}, {agree} of {len(r['findings'])} findings agree"
+            + (f", {wall:.0f} s" if isinstance(wall, (int, float)) else "")
+            + f" (run {r['session']})"
+        )
 
     for les in lessons:
         full, quick = (records.get(f"{les.slug}:{s}") for s in PAGE_SIZES)
@@ -806,20 +950,24 @@ def lessons_page(store: dict, lessons: list[Lesson],
     lines.append("")
     for les in lessons:
         recs = {s: records.get(f"{les.slug}:{s}") for s in PAGE_SIZES}
-        lines += [f"## Lesson {les.number}: {les.title}", "",
-                  f"`sandbox lesson {les.number} --no-input` (full size), `sandbox lesson "
-                  f"{les.number} --quick --no-input`.", ""]
+        lines += [
+            f"## Lesson {les.number}: {les.title}",
+            "",
+            f"`sandbox lesson {les.number} --no-input` (full size), `sandbox lesson "
+            f"{les.number} --quick --no-input`.",
+            "",
+        ]
         for size, r in recs.items():
             label = "Full size" if size == "full" else "`--quick`"
             if r is None:
                 lines += [f"**{label}:** not measured.", ""]
                 continue
             lines += [f"**{label}** (run {r['session']}, {r['status']}):", ""]
-            lines += [f"- {h}" for h in r["headline"]] or ["- (no headline: the lesson "
-                                                           "stopped)"]
+            lines += [f"- {h}" for h in r["headline"]] or ["- (no headline: the lesson stopped)"]
             if r.get("answer"):
-                lines.append(f"- the measurement supports {r['answer']}) "
-                             f"{les.choices.get(r['answer'], '')}")
+                lines.append(
+                    f"- the measurement supports {r['answer']}) {les.choices.get(r['answer'], '')}"
+                )
             lines.append("")
         keys = list(dict.fromkeys(f["key"] for r in recs.values() if r for f in r["findings"]))
         if keys:
@@ -828,31 +976,45 @@ def lessons_page(store: dict, lessons: list[Lesson],
                 cells = []
                 for r in recs.values():
                     f = next((f for f in (r or {}).get("findings", ()) if f["key"] == k), None)
-                    cells.append("" if f is None else
-                                 ("agrees: " if f["agrees"] else "**disagrees**: ")
-                                 + _cell(f["text"]))
+                    cells.append(
+                        ""
+                        if f is None
+                        else ("agrees: " if f["agrees"] else "**disagrees**: ") + _cell(f["text"])
+                    )
                 lines.append(f"| {k} | {cells[0]} | {cells[1]} |")
             lines.append("")
         names = list(dict.fromkeys(k for r in recs.values() if r for k in r["figures"]))
         if names:
-            lines += ["<details><summary>Every figure of the measured outcome "
-                      "(lesson.json)</summary>", "",
-                      "| figure | full size | `--quick` |", "|---|---|---|"]
+            lines += [
+                "<details><summary>Every figure of the measured outcome (lesson.json)</summary>",
+                "",
+                "| figure | full size | `--quick` |",
+                "|---|---|---|",
+            ]
             for k in names:
-                vals = [_cell(r["figures"][k]) if r and k in r["figures"] else ""
-                        for r in recs.values()]
+                vals = [
+                    _cell(r["figures"][k]) if r and k in r["figures"] else "" for r in recs.values()
+                ]
                 lines.append(f"| {_cell(k)} | {vals[0]} | {vals[1]} |")
             lines += ["", "</details>", ""]
     return "\n".join(lines)
 
 
-def write_all(numbers: list[int] | None, quick: bool, write: Path | None, arch: str = "cpu",
-              out: Path | None = None, progress: bool = True, stdout=None) -> tuple[str, int]:
+def write_all(
+    numbers: list[int] | None,
+    quick: bool,
+    write: Path | None,
+    arch: str = "cpu",
+    out: Path | None = None,
+    progress: bool = True,
+    stdout=None,
+) -> tuple[str, int]:
     """Run the lessons (`numbers`, else every one) with no input, each into OUT/NN_name
     (default output/lessons/NN_name), and with `write` merge their records into the page's
     store and write the store and the page, each whole. The page's text and the exit code
     (the worst lesson's: 0 when every lesson ran to its end)."""
     from sandbox.verify import git_commit, load_store, merge_store, session, store_path
+
     lessons = catalogue()
     chosen = [les for les in lessons if numbers is None or les.number in numbers]
     commit = git_commit()
@@ -860,17 +1022,20 @@ def write_all(numbers: list[int] | None, quick: bool, write: Path | None, arch: 
     records, code = [], EXIT_OK
     for les in chosen:
         folder = (Path(out) / les.slug) if out is not None else default_out(les)
-        res = execute(les, quick=quick, no_input=True, out=folder, arch=arch, stdout=stdout,
-                      progress=progress)
+        res = execute(
+            les, quick=quick, no_input=True, out=folder, arch=arch, stdout=stdout, progress=progress
+        )
         code = max(code, res.exit_code)
         if res.status == "interrupted":
             break
         records.append(page_record(json.loads((res.out / "lesson.json").read_text())))
     scope = ("--only " + " ".join(map(str, numbers)) if numbers else "every lesson") + (
-        ", --quick" if quick else ", full size")
+        ", --quick" if quick else ", full size"
+    )
     run = session(quick, None, len(records), time.perf_counter() - t0, commit, scope=scope)
-    store = merge_store(load_store(write) if write is not None else None, records, run,
-                        page_names(lessons))
+    store = merge_store(
+        load_store(write) if write is not None else None, records, run, page_names(lessons)
+    )
     command = "sandbox lesson all" + (f" --write {write}" if write is not None else "")
     text = lessons_page(store, lessons, command)
     if write is not None and records:

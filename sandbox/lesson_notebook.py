@@ -11,6 +11,7 @@ and the next step, each made from what was measured. It runs top to bottom on a 
 Writing needs nothing beyond the core install (the file is nbformat 4 JSON written here);
 running it needs Jupyter (`pip install -e '.[notebook]'`; docs/jupyter.md).
 """
+
 from __future__ import annotations
 
 import json
@@ -27,8 +28,13 @@ def _md(text: str) -> dict:
 
 
 def _code(text: str) -> dict:
-    return {"cell_type": "code", "metadata": {}, "execution_count": None, "outputs": [],
-            "source": _lines(text)}
+    return {
+        "cell_type": "code",
+        "metadata": {},
+        "execution_count": None,
+        "outputs": [],
+        "source": _lines(text),
+    }
 
 
 def _lines(text: str) -> list[str]:
@@ -48,26 +54,31 @@ def notebook(lesson, quick: bool, arch: str = "cpu", out: str | None = None) -> 
     if out is not None:
         args.append(f"out={out!r}")
     flag = " --quick" if quick else ""
-    size = ("the small size (`quick=True`: a coarser grid, a shorter run)" if quick else
-            "full size (`quick=False`; `quick=True` runs it small, in seconds)")
+    size = (
+        "the small size (`quick=True`: a coarser grid, a shorter run)"
+        if quick
+        else "full size (`quick=False`; `quick=True` runs it small, in seconds)"
+    )
     cells = [
-        _md(f"# Lesson {lesson.number}: {lesson.title}\n\n"
+        _md(
+            f"# Lesson {lesson.number}: {lesson.title}\n\n"
             f"The lesson `sandbox lesson {lesson.number}` runs, from its own file "
             f"`lessons/{lesson.slug}.py`, at {size}. Run the cells top to bottom "
             f"(Run > Run All Cells); written by `sandbox lesson {lesson.number} --notebook "
-            f"DIR{flag}`.\n\n**Goal.** {_para(lesson.goal)}"),
-        _code("from sandbox.notebook import LessonBook\n\n"
-              f"book = LessonBook({', '.join(args)})"),
+            f"DIR{flag}`.\n\n**Goal.** {_para(lesson.goal)}"
+        ),
+        _code(f"from sandbox.notebook import LessonBook\n\nbook = LessonBook({', '.join(args)})"),
         _md(f"## Predict\n\n{_para(lesson.question)}\n\nChoose your answer before the runs:"),
         _code("book.predict()"),
-        _md("## Run\n\nEach run of the lesson with its progress bar; the files go to "
-            "`book.out`."),
+        _md("## Run\n\nEach run of the lesson with its progress bar; the files go to `book.out`."),
         _code("book.run()"),
         _md("## Observe\n\nThe comparison, side by side, and the lesson's plots:"),
         _code("book.show_videos()"),
         _code("book.show_plots()"),
-        _md("## Measured\n\nWhat the runs measured, and each finding: whether it agrees with "
-            "what the lesson teaches (where it does not, the sentence says what was measured)."),
+        _md(
+            "## Measured\n\nWhat the runs measured, and each finding: whether it agrees with "
+            "what the lesson teaches (where it does not, the sentence says what was measured)."
+        ),
         _code("book.show_findings()"),
         _md("## Explain"),
         _code("book.explain()"),
@@ -76,26 +87,34 @@ def notebook(lesson, quick: bool, arch: str = "cpu", out: str | None = None) -> 
     ]
     for i, cell in enumerate(cells):
         cell["id"] = f"{lesson.slug}-{i}"
-    return {"nbformat": 4, "nbformat_minor": 5, "cells": cells,
-            "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3",
-                                        "language": "python"},
-                         "language_info": {"name": "python"},
-                         "sandbox": {"lesson": lesson.slug, "quick": quick}}}
+    return {
+        "nbformat": 4,
+        "nbformat_minor": 5,
+        "cells": cells,
+        "metadata": {
+            "kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"},
+            "language_info": {"name": "python"},
+            "sandbox": {"lesson": lesson.slug, "quick": quick},
+        },
+    }
 
 
 def notebook_path(folder: Path, lesson) -> Path:
     return Path(folder) / f"{lesson.slug}.ipynb"
 
 
-def write_notebooks(lessons, folder: Path, quick: bool, arch: str = "cpu",
-                    out: str | None = None) -> int:
+def write_notebooks(
+    lessons, folder: Path, quick: bool, arch: str = "cpu", out: str | None = None
+) -> int:
     """Write each lesson's notebook into `folder`; the exit code (2 for a folder that cannot be
     made, said in one line)."""
     try:
         Path(folder).mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        print(f"--notebook {folder}: expected a folder that can be written, found: "
-              f"{exc.strerror}", file=sys.stderr)
+        print(
+            f"--notebook {folder}: expected a folder that can be written, found: {exc.strerror}",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     for les in lessons:
         path = notebook_path(folder, les)

@@ -4,6 +4,7 @@
 observe, runner and CLI read them and never look at raw YAML. One concept, one name: each
 attribute is spelled exactly as its YAML key.
 """
+
 from __future__ import annotations
 
 import math
@@ -12,16 +13,19 @@ from typing import Any, Mapping
 
 from sandbox.methods.drag import SHIPPED
 
-ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")   # Taichi backends (--arch)
+ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")  # Taichi backends (--arch)
 
 
 def arch_problem(arch: str) -> str | None:
     """The one-line complaint about an --arch that Taichi has no backend for, or None."""
-    return None if arch in ARCHES else (f"--arch: expected one of {', '.join(ARCHES)}, "
-                                        f"found {arch!r}")
+    return (
+        None if arch in ARCHES else (f"--arch: expected one of {', '.join(ARCHES)}, found {arch!r}")
+    )
+
+
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("slip", "no_slip", "open")
-WALL_KINDS = ("slip", "no_slip")          # the kinds a side may give one phase (open: all of them)
+WALL_KINDS = ("slip", "no_slip")  # the kinds a side may give one phase (open: all of them)
 SHAPES = ("linear", "gimp", "quadratic")
 UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
@@ -37,7 +41,7 @@ ANTI_LOCKING_METHODS = ("auto", "cell_average", "jbar", "smoothed", "bbar")
 # the older names, still accepted wherever a method is named (anti_locking_method was cell and
 # smooth, anti_locking cell_average and smoothed: two names for one method)
 ANTI_LOCKING_ALIASES = {"cell": "cell_average", "smooth": "smoothed"}
-ANTI_LOCKING = ("none",) + ANTI_LOCKING_METHODS       # anti_locking: the method in use
+ANTI_LOCKING = ("none",) + ANTI_LOCKING_METHODS  # anti_locking: the method in use
 # any accepted name -> the method's one name; the loader and the live switch both read it
 METHOD_IN_USE = {**{m: m for m in ANTI_LOCKING_METHODS}, **ANTI_LOCKING_ALIASES}
 COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
@@ -60,7 +64,7 @@ class Domain:
 @dataclass(frozen=True)
 class Time:
     end: float
-    dt: float | None          # None means automatic (CFL and the other limits)
+    dt: float | None  # None means automatic (CFL and the other limits)
     cfl: float
     output_every: float
 
@@ -75,7 +79,7 @@ class Numerics:
     precision: str = "f64"
     seed_jitter: float = 0.0
     seed: int = 0
-    damping: float = 0.0      # nodal velocity damping rate [1/s]: v <- v exp(-damping dt)
+    damping: float = 0.0  # nodal velocity damping rate [1/s]: v <- v exp(-damping dt)
 
 
 @dataclass(frozen=True)
@@ -87,15 +91,15 @@ class Material:
     viscosity: float = 0.0
     # a fluid's pressure stops at zero where it would go into tension (unsaturated flow without
     # suction: engine/docs/seepage.md); on by default, the seepage scenes' pore water resolved
-    tension_cutoff: bool = True     # fluid only (the engine reads it for fluids alone)
-    friction_angle: float = 0.0     # degrees; elastoplastic only
-    cohesion: float = 0.0           # elastoplastic only
-    dilatancy_angle: float = 0.0    # degrees; elastoplastic only
+    tension_cutoff: bool = True  # fluid only (the engine reads it for fluids alone)
+    friction_angle: float = 0.0  # degrees; elastoplastic only
+    cohesion: float = 0.0  # elastoplastic only
+    dilatancy_angle: float = 0.0  # degrees; elastoplastic only
 
 
 @dataclass(frozen=True)
 class Body:
-    shape: str                      # box | circle | polygon
+    shape: str  # box | circle | polygon
     min: tuple[float, float] | None = None
     max: tuple[float, float] | None = None
     center: tuple[float, float] | None = None
@@ -119,16 +123,16 @@ class Body:
         if self.shape == "box":
             return (self.max[0] - self.min[0]) * (self.max[1] - self.min[1])
         if self.shape == "circle":
-            return math.pi * self.radius ** 2
-        v = self.vertices                                   # the shoelace formula
-        return 0.5 * abs(sum(v[i][0] * v[i - 1][1] - v[i - 1][0] * v[i][1]
-                             for i in range(len(v))))
+            return math.pi * self.radius**2
+        v = self.vertices  # the shoelace formula
+        return 0.5 * abs(sum(v[i][0] * v[i - 1][1] - v[i - 1][0] * v[i][1] for i in range(len(v))))
 
 
 @dataclass(frozen=True)
 class Surcharge:
     """A pressure on the top surface of a phase (its topmost particle in each lattice column),
     ramped linearly from 0 over `ramp` (0: applied at once)."""
+
     pressure: float
     ramp: float = 0.0
 
@@ -138,6 +142,7 @@ class Emit:
     """A source: the phase's bodies are seeded again every `every` seconds from `start` to
     `end` (a batch at start, and one each interval after it while the time is <= end): rain,
     when the body is a thin layer at the top of the box falling at its body velocity."""
+
     every: float
     end: float
     start: float = 0.0
@@ -155,6 +160,7 @@ class Geostatic:
     at most `speed` (checked once the ramp is complete; 0: never) or `duration` has passed;
     then their velocities are set to zero (stresses, strains and positions kept) and the
     clock starts at t = 0 with every phase."""
+
     phases: tuple[str, ...]
     duration: float
     damping: float = 10.0
@@ -165,6 +171,7 @@ class Geostatic:
 @dataclass(frozen=True)
 class Initial:
     """How the scene starts: as seeded (stress-free, at rest), or after `geostatic` settling."""
+
     geostatic: Geostatic | None = None
 
 
@@ -189,6 +196,7 @@ class Pair:
     """The coupling of two phases: either `drag`, or `hydraulic_conductivity` (exactly one of
     the two is given; the other stays None). `porosity` goes with the conductivity: the pair's
     porous phase's porosity if given (it must equal it), needed where neither phase is porous."""
+
     phases: tuple[str, str]
     drag: float | None = None
     hydraulic_conductivity: float | None = None
@@ -205,8 +213,8 @@ class Interaction:
     porosity: float | None = None
     volume_constraint: bool = True
     pairs: tuple[Pair, ...] = ()
-    constraint_modulus: float | None = None     # None: the engine chooses
-    phi_at_particle: str | None = None          # one of PHI_AT_PARTICLE; None: the scheme's
+    constraint_modulus: float | None = None  # None: the engine chooses
+    phi_at_particle: str | None = None  # one of PHI_AT_PARTICLE; None: the scheme's
     # default (engine/interaction.py: cell_linear for svf_capped, else nodal)
     # a fluid in the pores of porous phases: its volume fraction follows the pore space, its
     # continuity is the mixture's, and the pore pressure is shared with the skeleton
@@ -222,10 +230,10 @@ class Interaction:
 @dataclass(frozen=True)
 class Render:
     color_by: str = "phase"
-    size: tuple[int, int] = (768, 384)      # pixels, rounded to multiples of 16 when drawn
-    fps: int = 30                           # video frames per second; one frame per output
-    grid_lines: bool = False                # draw the cell lines (cell crossing shows)
-    color_range: tuple[float, float] | None = None   # scale of color_by; None: from the scene
+    size: tuple[int, int] = (768, 384)  # pixels, rounded to multiples of 16 when drawn
+    fps: int = 30  # video frames per second; one frame per output
+    grid_lines: bool = False  # draw the cell lines (cell crossing shows)
+    color_range: tuple[float, float] | None = None  # scale of color_by; None: from the scene
 
 
 @dataclass(frozen=True)
@@ -240,17 +248,17 @@ class Scenario:
     boundaries: Mapping[str, str | Mapping[str, str]]
     phases: tuple[Phase, ...]
     interaction: Interaction
-    anti_locking: str          # the method in use: none, auto, cell_average, jbar, ...
+    anti_locking: str  # the method in use: none, auto, cell_average, jbar, ...
     render: Render
     metrics: Mapping[str, Mapping[str, Any]]
-    source: str = "<memory>"             # the file it came from (for messages)
+    source: str = "<memory>"  # the file it came from (for messages)
     # the method anti_locking: true turns on (and a live switch to true): auto (per phase:
     # smoothed for fluids, cell_average for the others), cell_average, jbar, smoothed or bbar
     anti_locking_method: str = "auto"
     # the particle's own share of its volumetric strain under anti-locking, in fluids and
     # elastoplastic phases (0: the pure average of the seed)
     anti_locking_stabilization: float = 0.3
-    initial: Initial = field(default_factory=Initial)   # a geostatic start, or as seeded
+    initial: Initial = field(default_factory=Initial)  # a geostatic start, or as seeded
     resolved: Mapping[str, Any] = field(default_factory=dict, compare=False)  # plain-data form
     # what the loader warns about: a combination that runs but is known to go wrong, each line
     # naming what works (summary.json's warnings and stderr carry them)
@@ -276,8 +284,10 @@ class Scenario:
 
     def walls(self) -> dict[str, tuple[str, ...]]:
         """side -> the kind each phase meets there, in phase order (see wall_kind)."""
-        return {side: tuple(wall_kind(self.boundaries[side], ph) for ph in self.phases)
-                for side in SIDES}
+        return {
+            side: tuple(wall_kind(self.boundaries[side], ph) for ph in self.phases)
+            for side in SIDES
+        }
 
 
 def wall_kind(boundary: str | Mapping[str, str], phase: Phase) -> str:
@@ -306,8 +316,12 @@ class PorosityError(ValueError):
         self.path, self.message = path, message
 
 
-def coupling_porosity(pair: tuple[tuple[str, int, float], tuple[str, int, float]],
-                      given: float | None, key: str, where: str) -> float:
+def coupling_porosity(
+    pair: tuple[tuple[str, int, float], tuple[str, int, float]],
+    given: float | None,
+    key: str,
+    where: str,
+) -> float:
     """The porosity n with which a pair's hydraulic conductivity becomes its drag coefficient:
     that of the pair's porous phase (phases[].porosity > 0), the one the phase's particles and
     the observers use too. A porosity given with the coupling (`given`, at `key`:
@@ -318,21 +332,30 @@ def coupling_porosity(pair: tuple[tuple[str, int, float], tuple[str, int, float]
     porous = [p for p in pair if p[2] > 0]
     if not porous:
         if given is None:
-            raise PorosityError(where, f"expected porosity with hydraulic_conductivity for the "
-                                       f"pair {names} (neither phase is porous), found none")
+            raise PorosityError(
+                where,
+                f"expected porosity with hydraulic_conductivity for the "
+                f"pair {names} (neither phase is porous), found none",
+            )
         return float(given)
     if len(porous) == 2 and abs(porous[0][2] - porous[1][2]) > POROSITY_TOL:
         (a, ia, na), (b, ib, nb) = porous
-        raise PorosityError(where, f"expected one porosity in the pair {names} (a hydraulic "
-                                   f"conductivity converts with the porous phase's), found "
-                                   f"phases[{ia}].porosity = {na:g} ({a}) and "
-                                   f"phases[{ib}].porosity = {nb:g} ({b}): couple them by drag")
+        raise PorosityError(
+            where,
+            f"expected one porosity in the pair {names} (a hydraulic "
+            f"conductivity converts with the porous phase's), found "
+            f"phases[{ia}].porosity = {na:g} ({a}) and "
+            f"phases[{ib}].porosity = {nb:g} ({b}): couple them by drag",
+        )
     name, index, n = porous[0]
     if given is not None and abs(given - n) > POROSITY_TOL:
-        raise PorosityError(key, f"expected {n:g}, the porosity of phase {name!r} "
-                                 f"(phases[{index}].porosity), found {given:g}: the hydraulic "
-                                 f"conductivity converts with the porous phase's porosity "
-                                 f"(leave {key} out, or make it equal)")
+        raise PorosityError(
+            key,
+            f"expected {n:g}, the porosity of phase {name!r} "
+            f"(phases[{index}].porosity), found {given:g}: the hydraulic "
+            f"conductivity converts with the porous phase's porosity "
+            f"(leave {key} out, or make it equal)",
+        )
     return float(n)
 
 
@@ -367,26 +390,75 @@ METRIC_FIGURES: dict[str, tuple[str, ...]] = {
     "vibrating_bar": ("frequency_error", "frequency"),
     "surge_front": ("front_shift", "front_error", "front_error_raw"),
     # names with <alpha>, <beta> are templates: the observer fills in the phase names
-    "drag_relaxation": ("E2.<alpha>", "E2_rel.<alpha>", "E2.<beta>", "E2_rel.<beta>",
-                        "shared_volume", "tau", "terminal_velocity_error"),
+    "drag_relaxation": (
+        "E2.<alpha>",
+        "E2_rel.<alpha>",
+        "E2.<beta>",
+        "E2_rel.<beta>",
+        "shared_volume",
+        "tau",
+        "terminal_velocity_error",
+    ),
     "saturation": ("max_saturation",),
     "pore_pressure": ("pore_pressure_error",),
-    "darcy": ("darcy_ratio", "drainage_rate", "darcy_rate", "darcy_after", "darcy_ratio_spread",
-              "pressure_field_error", "pressure_field_error_rows", "pressure_field_error_within",
-              "pressure_field_error_stone", "darcy_flux_ratio", "stone_fill", "stone_expansion"),
-    "consolidation": ("consolidation_error", "consolidation_error.0.05",
-                      "consolidation_error.0.2", "consolidation_error.0.5", "settlement_error"),
+    "darcy": (
+        "darcy_ratio",
+        "drainage_rate",
+        "darcy_rate",
+        "darcy_after",
+        "darcy_ratio_spread",
+        "pressure_field_error",
+        "pressure_field_error_rows",
+        "pressure_field_error_within",
+        "pressure_field_error_stone",
+        "darcy_flux_ratio",
+        "stone_fill",
+        "stone_expansion",
+    ),
+    "consolidation": (
+        "consolidation_error",
+        "consolidation_error.0.05",
+        "consolidation_error.0.2",
+        "consolidation_error.0.5",
+        "settlement_error",
+    ),
     "undrained": ("undrained_ratio", "undrained_ratio_spread", "skempton_B"),
-    "cantilever": ("tip_deflection_ratio", "tip_deflection_ratio_eb", "tip_deflection",
-                   "beam_theory_deflection", "euler_bernoulli_deflection", "residual_speed"),
+    "cantilever": (
+        "tip_deflection_ratio",
+        "tip_deflection_ratio_eb",
+        "tip_deflection",
+        "beam_theory_deflection",
+        "euler_bernoulli_deflection",
+        "residual_speed",
+    ),
     "leveling": ("surface_slope", "surface_flatness", "residual_speed", "yield_slope"),
-    "filter": ("surface_flatness", "penetration_spread", "penetration_time", "residual_speed",
-               "pressure_field_error", "pressure_field_error_rows", "pressure_field_error_within",
-               "pressure_field_error_stone"),
-    "embankment": ("front_position", "front_time.25", "front_time.50", "front_time.75",
-                   "breakthrough_time", "toe_displacement", "toe_displacement_max",
-                   "crest_settlement"),
-    "infiltration": ("infiltration_depth", "infiltration_fraction", "infiltration_time.50",
-                     "infiltration_time.90", "slide_displacement", "slide_displacement_max"),
+    "filter": (
+        "surface_flatness",
+        "penetration_spread",
+        "penetration_time",
+        "residual_speed",
+        "pressure_field_error",
+        "pressure_field_error_rows",
+        "pressure_field_error_within",
+        "pressure_field_error_stone",
+    ),
+    "embankment": (
+        "front_position",
+        "front_time.25",
+        "front_time.50",
+        "front_time.75",
+        "breakthrough_time",
+        "toe_displacement",
+        "toe_displacement_max",
+        "crest_settlement",
+    ),
+    "infiltration": (
+        "infiltration_depth",
+        "infiltration_fraction",
+        "infiltration_time.50",
+        "infiltration_time.90",
+        "slide_displacement",
+        "slide_displacement_max",
+    ),
     "pressure_scatter": ("pressure_scatter.<phase>", "pressure_scatter_samples"),
 }

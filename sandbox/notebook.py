@@ -21,6 +21,7 @@ This module needs Jupyter's packages (the notebook extra: pip install -e '.[note
 IPython it stops at import with one line saying so, and `play` without ipywidgets likewise. A
 lesson's notebook runs without ipywidgets too: its prediction is then a markdown list.
 """
+
 from __future__ import annotations
 
 import asyncio
@@ -41,8 +42,10 @@ class NotebookExtraMissing(ImportError):
 
 
 def _missing(what: str) -> NotebookExtraMissing:
-    return NotebookExtraMissing(f"sandbox.notebook: {what} is not installed; install the "
-                                f"notebook extra: {EXTRA} (ipywidgets, ipykernel, nbclient)")
+    return NotebookExtraMissing(
+        f"sandbox.notebook: {what} is not installed; install the "
+        f"notebook extra: {EXTRA} (ipywidgets, ipykernel, nbclient)"
+    )
 
 
 try:
@@ -75,9 +78,11 @@ class ProgressBar:
 
     def _html(self, frac: float, text: str, failed: bool = False) -> str:
         colour = "#b41e1e" if failed else "#2c7a2c"
-        return (f'<div class="sandbox-progress"><code>{html.escape(self.label)}</code> '
-                f'<progress value="{frac:.4f}" max="1" style="width:16em;accent-color:'
-                f'{colour}"></progress> {html.escape(text)}</div>')
+        return (
+            f'<div class="sandbox-progress"><code>{html.escape(self.label)}</code> '
+            f'<progress value="{frac:.4f}" max="1" style="width:16em;accent-color:'
+            f'{colour}"></progress> {html.escape(text)}</div>'
+        )
 
     def __call__(self, sim) -> None:
         self.step(sim)
@@ -89,15 +94,22 @@ class ProgressBar:
         self.last = now
         end = sim.scenario.time.end
         frac = self.frac = min(max(sim.time / end, 0.0), 1.0) if end > 0 else 1.0
-        self.handle.update(HTML(self._html(frac, f"t {sim.time:.4g} / {end:g} s, "
-                                                 f"{now - self.t0:.0f} s")))
+        self.handle.update(
+            HTML(self._html(frac, f"t {sim.time:.4g} / {end:g} s, {now - self.t0:.0f} s"))
+        )
 
     def close(self, sim=None, status: str = "ok") -> None:
         wall = time.perf_counter() - self.t0
         sim_end = f"t {sim.time:.4g} s, " if sim is not None else ""
-        self.handle.update(HTML(self._html(1.0 if status == "ok" else self.frac,
-                                           f"ended: {sim_end}{wall:.1f} s",
-                                           failed=status != "ok")))
+        self.handle.update(
+            HTML(
+                self._html(
+                    1.0 if status == "ok" else self.frac,
+                    f"ended: {sim_end}{wall:.1f} s",
+                    failed=status != "ok",
+                )
+            )
+        )
 
 
 class _Lines(io.StringIO):
@@ -117,11 +129,12 @@ class LessonBook:
 
     def __init__(self, number: int, quick: bool = False, out=None, arch: str = "cpu"):
         from sandbox import lesson as L
+
         self.lesson = L.load_lesson(int(number))
         self.quick, self.arch = bool(quick), arch
         self.out = Path(out) if out is not None else L.default_out(self.lesson)
         self.result = None
-        self.choice = None                # the prediction's widget, where ipywidgets is
+        self.choice = None  # the prediction's widget, where ipywidgets is
 
     # --- predict
     def predict(self):
@@ -129,13 +142,20 @@ class LessonBook:
         w = widgets_module()
         choices = self.lesson.choices
         if w is None:
-            display(Markdown("\n".join(f"- **{k})** {t}" for k, t in choices.items())
-                             + "\n\n*(ipywidgets is not installed, so no buttons: note your "
-                               "answer before the runs)*"))
+            display(
+                Markdown(
+                    "\n".join(f"- **{k})** {t}" for k, t in choices.items())
+                    + "\n\n*(ipywidgets is not installed, so no buttons: note your "
+                    "answer before the runs)*"
+                )
+            )
             return None
-        self.choice = w.RadioButtons(options=[(f"{k}) {t}", k) for k, t in choices.items()],
-                                     value=None, layout=w.Layout(width="auto"),
-                                     style={"description_width": "initial"})
+        self.choice = w.RadioButtons(
+            options=[(f"{k}) {t}", k) for k, t in choices.items()],
+            value=None,
+            layout=w.Layout(width="auto"),
+            style={"description_width": "initial"},
+        )
         return self.choice
 
     @property
@@ -147,13 +167,23 @@ class LessonBook:
         """The lesson's runs (lesson.execute, as `sandbox lesson N` runs them), each with its
         bar; the outcome in `result`, the report and lesson.json in `out`."""
         from sandbox import lesson as L
+
         self.out.mkdir(parents=True, exist_ok=True)
-        self.result = L.execute(self.lesson, quick=self.quick, no_input=True, out=self.out,
-                                arch=self.arch, stdout=_Lines(), prediction=self.prediction,
-                                bar=ProgressBar)
+        self.result = L.execute(
+            self.lesson,
+            quick=self.quick,
+            no_input=True,
+            out=self.out,
+            arch=self.arch,
+            stdout=_Lines(),
+            prediction=self.prediction,
+            bar=ProgressBar,
+        )
         if self.result.status != "ok":
-            print(f"lesson {self.lesson.number}: {self.result.status} (see {self.out}/"
-                  f"report.txt); the cells below have nothing to show")
+            print(
+                f"lesson {self.lesson.number}: {self.result.status} (see {self.out}/"
+                f"report.txt); the cells below have nothing to show"
+            )
 
     def _ran(self) -> bool:
         if self.result is None or self.result.observation is None:
@@ -189,11 +219,13 @@ class LessonBook:
             out.append(f"- {mark}: {_md_text(f.text)}")
         if obs.answer is not None:
             right = _md_text(les.choices.get(obs.answer, ""))
-            said = (f"The measurement supports **{obs.answer})** {right}"
-                    if res.prediction is None else
-                    f"You predicted **{res.prediction})**; the measurement "
-                    f"{'agrees' if res.prediction == obs.answer else 'supports'}: "
-                    f"**{obs.answer})** {right}")
+            said = (
+                f"The measurement supports **{obs.answer})** {right}"
+                if res.prediction is None
+                else f"You predicted **{res.prediction})**; the measurement "
+                f"{'agrees' if res.prediction == obs.answer else 'supports'}: "
+                f"**{obs.answer})** {right}"
+            )
             out += ["", said]
         return "\n".join(out)
 
@@ -205,8 +237,14 @@ class LessonBook:
     def explain(self) -> None:
         if self._ran():
             text = self.lesson.explain(self.result.outcome, self.result.observation)
-            display(Markdown("\n\n".join(" ".join(b.split()) for b in
-                                         re.split(r"\n\s*\n", textwrap.dedent(text).strip()))))
+            display(
+                Markdown(
+                    "\n\n".join(
+                        " ".join(b.split())
+                        for b in re.split(r"\n\s*\n", textwrap.dedent(text).strip())
+                    )
+                )
+            )
 
     def next_step(self) -> None:
         if self._ran():
@@ -222,6 +260,7 @@ def _md_text(text: str) -> str:
 # ----------------------------------------------------------------------------- the live view
 def frame_png(frame) -> bytes:
     from PIL import Image as PILImage
+
     buf = io.BytesIO()
     PILImage.fromarray(frame).save(buf, format="PNG", compress_level=1)
     return buf.getvalue()
@@ -239,6 +278,7 @@ class LiveView:
         from sandbox.methods import drag
         from sandbox.model import COLOR_BY
         from sandbox.play import METHODS
+
         self.ctrl, self.w = ctrl, w
         self.max_fps = float(max_fps)
         self.pending: deque = deque()
@@ -251,15 +291,24 @@ class LiveView:
         W, H = ctrl.size
         self.image = w.Image(format="png", width=W, height=H)
         # the drag registry's schemes, a scheme the scene loaded from its own file among them
-        self.scheme = w.Dropdown(options=list(drag.names()), description="scheme",
-                                 disabled=not multi)
+        self.scheme = w.Dropdown(
+            options=list(drag.names()), description="scheme", disabled=not multi
+        )
         self.anti_locking = w.Checkbox(description="anti-locking", indent=False)
         self.method = w.Dropdown(options=list(METHODS), description="method")
-        self.volume_constraint = w.Checkbox(description="volume constraint", indent=False,
-                                            disabled=not multi)
-        self.mu = w.FloatLogSlider(base=10, min=ctrl.mu_lo, max=ctrl.mu_hi, step=0.05,
-                                   description="mu", disabled=not multi,
-                                   readout_format=".3g", continuous_update=False)
+        self.volume_constraint = w.Checkbox(
+            description="volume constraint", indent=False, disabled=not multi
+        )
+        self.mu = w.FloatLogSlider(
+            base=10,
+            min=ctrl.mu_lo,
+            max=ctrl.mu_hi,
+            step=0.05,
+            description="mu",
+            disabled=not multi,
+            readout_format=".3g",
+            continuous_update=False,
+        )
         self.colour = w.Dropdown(options=list(COLOR_BY), description="colour")
         self.pause = w.ToggleButton(description="pause", icon="pause")
         self.one_step = w.Button(description="one step", icon="step-forward")
@@ -276,23 +325,30 @@ class LiveView:
         on(self.mu, lambda v: ctrl.set_slider("mu", math.log10(v)) if v > 0 else None)
         on(self.colour, lambda v: ctrl.set_color(v))
         on(self.pause, lambda v: ctrl.toggle_pause() if v != ctrl.paused else None)
-        on(self.record, lambda v: ctrl.toggle_recording()
-           if v != (ctrl.recorder is not None) else None)
+        on(
+            self.record,
+            lambda v: ctrl.toggle_recording() if v != (ctrl.recorder is not None) else None,
+        )
         self.one_step.on_click(lambda _: self.pending.append(ctrl.single_step))
         self.reset.on_click(lambda _: self.pending.append(ctrl.reset))
         self.screenshot.on_click(lambda _: self.pending.append(ctrl.screenshot))
         row = w.HBox
-        self.widget = w.VBox([
-            self.image,
-            row([self.pause, self.one_step, self.reset, self.screenshot, self.record]),
-            row([self.scheme, self.colour]),
-            row([self.anti_locking, self.method, self.volume_constraint]),
-            self.mu, self.status])
+        self.widget = w.VBox(
+            [
+                self.image,
+                row([self.pause, self.one_step, self.reset, self.screenshot, self.record]),
+                row([self.scheme, self.colour]),
+                row([self.anti_locking, self.method, self.volume_constraint]),
+                self.mu,
+                self.status,
+            ]
+        )
 
     def _on(self, widget, call) -> None:
         def changed(change):
             if not self._syncing:
                 self.pending.append(lambda: call(change["new"]))
+
         widget.observe(changed, names="value")
 
     def _ipython_display_(self):
@@ -308,18 +364,22 @@ class LiveView:
                 self.volume_constraint.value = bool(sim.volume_constraint)
                 m = max(ctrl.mu, default=0.0)
                 if m > 0 and abs(math.log10(m) - math.log10(self.mu.value or 1e-300)) > 1e-4:
-                    self.mu.value = min(max(m, 10 ** ctrl.mu_lo), 10 ** ctrl.mu_hi)
+                    self.mu.value = min(max(m, 10**ctrl.mu_lo), 10**ctrl.mu_hi)
             self.anti_locking.value = sim.anti_locking != "none"
-            self.method.value = sim.al_method          # one name per method (METHODS)
+            self.method.value = sim.al_method  # one name per method (METHODS)
             self.colour.value = ctrl.color_by
             self.pause.value = bool(ctrl.paused)
             self.pause.description = "run" if ctrl.paused else "pause"
             self.pause.icon = "play" if ctrl.paused else "pause"
             self.record.value = ctrl.recorder is not None
-            self.record.description = (f"stop ({ctrl.recorder.frames})" if ctrl.recorder
-                                       is not None else "record")
-            note = (f'<span style="color:#b41e1e">{html.escape(ctrl.unstable)}</span>'
-                    if ctrl.unstable else html.escape(ctrl.message))
+            self.record.description = (
+                f"stop ({ctrl.recorder.frames})" if ctrl.recorder is not None else "record"
+            )
+            note = (
+                f'<span style="color:#b41e1e">{html.escape(ctrl.unstable)}</span>'
+                if ctrl.unstable
+                else html.escape(ctrl.message)
+            )
             files = ", ".join(html.escape(str(p)) for p in ctrl.files[-2:])
             self.status.value = note + (f"<br><small>files: {files}</small>" if files else "")
         finally:
@@ -344,11 +404,13 @@ class LiveView:
                 t = time.perf_counter()
                 self.tick()
                 idle = self.ctrl.paused and not self.pending
-                await asyncio.sleep(1.0 / 15.0 if idle else max(0.0, gap - (
-                    time.perf_counter() - t)))
-        except Exception as exc:          # shown under the view, not lost in the kernel's log
-            self.status.value = (f'<span style="color:#b41e1e">live view stopped: '
-                                 f'{html.escape(str(exc))}</span>')
+                await asyncio.sleep(
+                    1.0 / 15.0 if idle else max(0.0, gap - (time.perf_counter() - t))
+                )
+        except Exception as exc:  # shown under the view, not lost in the kernel's log
+            self.status.value = (
+                f'<span style="color:#b41e1e">live view stopped: {html.escape(str(exc))}</span>'
+            )
             raise
 
     def frame_rate(self, seconds: float = 10.0) -> dict:
@@ -363,9 +425,13 @@ class LiveView:
             frames += 1
             png_s += self._png_s
         wall = time.perf_counter() - t0
-        return {"frames": frames, "seconds": wall,
-                "fps": frames / wall if wall > 0 else math.nan,
-                "png_ms": 1000.0 * png_s / max(frames, 1), "sim_time": self.ctrl.sim.time}
+        return {
+            "frames": frames,
+            "seconds": wall,
+            "fps": frames / wall if wall > 0 else math.nan,
+            "png_ms": 1000.0 * png_s / max(frames, 1),
+            "sim_time": self.ctrl.sim.time,
+        }
 
     def start(self):
         """Make frames on the kernel's event loop until `stop()`."""
@@ -382,8 +448,15 @@ class LiveView:
         return files
 
 
-def play(scenario, size=None, out_dir=None, arch: str = "cpu", set_values=(),
-         start: bool = True, max_fps: float = 30.0) -> LiveView:
+def play(
+    scenario,
+    size=None,
+    out_dir=None,
+    arch: str = "cpu",
+    set_values=(),
+    start: bool = True,
+    max_fps: float = 30.0,
+) -> LiveView:
     """A live view of SCENARIO (a name, a file or a Scenario; `set_values` as --set KEY=VALUE),
     shown in the cell and running (`start=False`: still, `view.tick()` steps it); the files
     go to out_dir (default output/play_NAME), as with `sandbox play`."""
@@ -391,8 +464,12 @@ def play(scenario, size=None, out_dir=None, arch: str = "cpu", set_values=(),
         raise _missing("ipywidgets")
     from sandbox.play import Controller
     from sandbox.scenario import load_scenario
-    scn = scenario if not isinstance(scenario, (str, Path)) else load_scenario(
-        scenario, list(set_values))
+
+    scn = (
+        scenario
+        if not isinstance(scenario, (str, Path))
+        else load_scenario(scenario, list(set_values))
+    )
     view = LiveView(Controller(scn, size=size, out_dir=out_dir, arch=arch), max_fps=max_fps)
     view.tick()
     display(view.widget)
@@ -401,18 +478,17 @@ def play(scenario, size=None, out_dir=None, arch: str = "cpu", set_values=(),
     return view
 
 
-
-
 def frame_rate(scenario="dam_break", seconds: float = 10.0, size=None, arch: str = "cpu") -> dict:
     """The live view's frame rate on SCENARIO (LiveView.frame_rate), in a view of its own."""
     import tempfile
 
     from sandbox.play import Controller
     from sandbox.scenario import load_scenario
+
     scn = scenario if not isinstance(scenario, (str, Path)) else load_scenario(scenario)
     with tempfile.TemporaryDirectory(prefix="sandbox_fps_") as tmp:
         view = LiveView(Controller(scn, size=size, out_dir=tmp, arch=arch))
-        view.tick()                       # the first frame: the kernels compiled
+        view.tick()  # the first frame: the kernels compiled
         try:
             return {"scenario": scn.name, **view.frame_rate(seconds)}
         finally:

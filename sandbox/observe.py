@@ -5,6 +5,7 @@ velocity and kinetic energy, plus what left through open sides. A scene's metric
 observers (`metrics:` in the scenario, model.METRIC_PARAMS): each samples the simulation at every
 output and, at the end, reports its figures (model.METRIC_FIGURES) into summary.json.
 """
+
 from __future__ import annotations
 
 import csv
@@ -64,8 +65,9 @@ class Observer:
         self.soil = params["soil"]
         soil, fluid = scn.phase(self.soil), scn.phase(self.phase)
         if soil.surcharge is None:
-            raise ValueError(f"metrics.{metric}: expected a surcharge on phase "
-                             f"'{self.soil}', found none")
+            raise ValueError(
+                f"metrics.{metric}: expected a surcharge on phase '{self.soil}', found none"
+            )
         return soil, fluid
 
 
@@ -84,8 +86,13 @@ class FreeFall(Observer):
     def sample(self, sim, diag):
         x = sim.particles(self.phase, fields=("x",))["x"]
         margin = 2.0 * sim.h
-        if len(x) == 0 or x[:, 0].min() < margin or x[:, 1].min() < margin or \
-                x[:, 0].max() > sim.size[0] - margin or x[:, 1].max() > sim.size[1] - margin:
+        if (
+            len(x) == 0
+            or x[:, 0].min() < margin
+            or x[:, 1].min() < margin
+            or x[:, 0].max() > sim.size[0] - margin
+            or x[:, 1].max() > sim.size[1] - margin
+        ):
             return
         d = diag[self.phase]
         ref = self.v0 + self.g * sim.time
@@ -110,12 +117,17 @@ class Momentum(Observer):
 
     @staticmethod
     def _total(diag):
-        return np.array([sum(d["px"] + d["outflow_px"] for d in diag.values()),
-                         sum(d["py"] + d["outflow_py"] for d in diag.values())])
+        return np.array(
+            [
+                sum(d["px"] + d["outflow_px"] for d in diag.values()),
+                sum(d["py"] + d["outflow_py"] for d in diag.values()),
+            ]
+        )
 
     def sample(self, sim, diag):
-        self.worst = max(self.worst,
-                         float(np.linalg.norm(self._total(diag) - self.p0) / self.scale))
+        self.worst = max(
+            self.worst, float(np.linalg.norm(self._total(diag) - self.p0) / self.scale)
+        )
 
     def finish(self, sim):
         return {"momentum_drift": self.worst}
@@ -146,10 +158,12 @@ class Hydrostatic(Observer):
         rows = np.floor(y / sim.h).astype(int)
         errs = [p[rows == r].mean() - ref[rows == r].mean() for r in np.unique(rows)]
         scale = self.rho * self.g * self.H
-        return {"pressure_error": float(np.sqrt(np.mean(np.square(errs))) / scale),
-                # particle by particle, not row-averaged: the noise anti-locking acts on
-                "pressure_noise": float(np.sqrt(np.mean(np.square(p - ref))) / scale),
-                "residual_speed": float(np.linalg.norm(parts["v"][act], axis=1).max())}
+        return {
+            "pressure_error": float(np.sqrt(np.mean(np.square(errs))) / scale),
+            # particle by particle, not row-averaged: the noise anti-locking acts on
+            "pressure_noise": float(np.sqrt(np.mean(np.square(p - ref))) / scale),
+            "residual_speed": float(np.linalg.norm(parts["v"][act], axis=1).max()),
+        }
 
 
 class VibratingBar(Observer):
@@ -182,13 +196,16 @@ class VibratingBar(Observer):
         tz = t[idx] - v[idx] * (t[idx + 1] - t[idx]) / (v[idx + 1] - v[idx])
         guess = math.pi * (len(tz) - 1) / (tz[-1] - tz[0])
         omega = fit_frequency(t, v, guess)
-        return {"frequency_error": float(abs(omega - self.omega) / self.omega),
-                "frequency": float(omega)}
+        return {
+            "frequency_error": float(abs(omega - self.omega) / self.omega),
+            "frequency": float(omega),
+        }
 
 
 def fit_frequency(t: np.ndarray, v: np.ndarray, guess: float) -> float:
     """The omega of the least-squares fit v ~ a cos(omega t) + b sin(omega t) + c, searched near
     `guess` (zero crossings alone pick up the cell-crossing noise of single samples)."""
+
     def residual(w):
         A = np.stack([np.cos(w * t), np.sin(w * t), np.ones_like(t)], axis=1)
         coef = np.linalg.lstsq(A, v, rcond=None)[0]
@@ -198,7 +215,7 @@ def fit_frequency(t: np.ndarray, v: np.ndarray, guess: float) -> float:
     res = np.array([residual(w) for w in grid])
     k = int(np.clip(np.argmin(res), 1, len(grid) - 2))
     lo, hi = grid[k - 1], grid[k + 1]
-    for _ in range(60):   # golden-section refinement inside the bracket
+    for _ in range(60):  # golden-section refinement inside the bracket
         a = hi - 0.618034 * (hi - lo)
         b = lo + 0.618034 * (hi - lo)
         if residual(a) < residual(b):
@@ -255,9 +272,11 @@ class SurgeFront(Observer):
         shifts = np.linspace(0.0, 1.0, 1001)
         errs = np.array([self.errors(s, Td, Zd) for s in shifts])
         best = int(np.argmin(errs))
-        return {"front_shift": float(shifts[best]),
-                "front_error": self.errors(self.lag, Td, Zd),
-                "front_error_raw": float(errs[0])}
+        return {
+            "front_shift": float(shifts[best]),
+            "front_error": self.errors(self.lag, Td, Zd),
+            "front_error_raw": float(errs[0]),
+        }
 
 
 class DragRelaxation(Observer):
@@ -272,6 +291,7 @@ class DragRelaxation(Observer):
     def __init__(self, sim, params):
         super().__init__(sim, params)
         from sandbox.engine.seeding import inside, seed_phase
+
         scn = sim.scenario
         self.a, self.b = params["alpha"], params["beta"]
         ia_, ib = sim.phase_names.index(self.a), sim.phase_names.index(self.b)
@@ -326,10 +346,11 @@ class DragRelaxation(Observer):
             err = np.array(err)
             e2 = float(np.sum(0.5 * (err[1:] + err[:-1]) * np.diff(t)) / tf) if tf > 0 else math.nan
             out[f"E2.{name}"] = e2
-            out[f"E2_rel.{name}"] = e2 / self.w0 ** 2 if self.w0 > 0 else math.nan
+            out[f"E2_rel.{name}"] = e2 / self.w0**2 if self.w0 > 0 else math.nan
         if self.fixed and t[-1] >= 5 * self.tau and np.linalg.norm(self.v_inf) > 0:
             out["terminal_velocity_error"] = float(
-                np.linalg.norm(self.last_va - self.v_inf) / np.linalg.norm(self.v_inf))
+                np.linalg.norm(self.last_va - self.v_inf) / np.linalg.norm(self.v_inf)
+            )
         return out
 
 
@@ -360,7 +381,7 @@ def block_scatter(x: np.ndarray, p: np.ndarray, h: float) -> tuple[float, int]:
     M[:, 0, 0], M[:, 1, 1] = bsum(dx[:, 0] ** 2), bsum(dx[:, 1] ** 2)
     M[:, 0, 1] = M[:, 1, 0] = bsum(dx[:, 0] * dx[:, 1])
     rhs = np.stack([bsum(dx[:, 0] * dp_), bsum(dx[:, 1] * dp_)], axis=1)
-    grad = np.einsum("bij,bj->bi", np.linalg.pinv(M), rhs)    # pinv: a block in one line
+    grad = np.einsum("bij,bj->bi", np.linalg.pinv(M), rhs)  # pinv: a block in one line
     r = dp_ - np.einsum("pi,pi->p", dx, grad[blk])
     use = cnt[blk] >= 4
     return float(np.sum(r[use] ** 2)), int(np.sum(cnt[cnt >= 4] - 3))
@@ -383,8 +404,7 @@ class PressureScatter(Observer):
         _, y0, _, y1 = _bbox(ph)
         self.scale = ph.material.density * float(np.linalg.norm(scn.gravity)) * (y1 - y0)
         w = params.get("window")
-        self.t0, self.t1 = (float(w[0]), float(w[1])) if w else (0.5 * scn.time.end,
-                                                                  scn.time.end)
+        self.t0, self.t1 = (float(w[0]), float(w[1])) if w else (0.5 * scn.time.end, scn.time.end)
         self.values = []
 
     def sample(self, sim, diag):
@@ -397,9 +417,12 @@ class PressureScatter(Observer):
             self.values.append(math.sqrt(ss / dof) / self.scale)
 
     def finish(self, sim):
-        return {f"pressure_scatter.{self.phase}":
-                float(np.mean(self.values)) if self.values else math.nan,
-                "pressure_scatter_samples": len(self.values)}
+        return {
+            f"pressure_scatter.{self.phase}": float(np.mean(self.values))
+            if self.values
+            else math.nan,
+            "pressure_scatter_samples": len(self.values),
+        }
 
 
 class Saturation(Observer):
@@ -445,7 +468,7 @@ class PorePressure(Observer):
         if not inside.any() or scale <= 0:
             return {"pore_pressure_error": math.nan}
         dev = d["pressure"][inside] - self.rho * self.g * (self.H - z[inside])
-        return {"pore_pressure_error": float(np.sqrt(np.mean(dev ** 2)) / scale)}
+        return {"pore_pressure_error": float(np.sqrt(np.mean(dev**2)) / scale)}
 
 
 def darcy_coefficient(sim, fluid: str, stone: str) -> float:
@@ -453,11 +476,15 @@ def darcy_coefficient(sim, fluid: str, stone: str) -> float:
     hydraulic conductivity, or from the drag coefficient the run uses (section 4: mu = n^2
     gamma_w / k for bang-bang, n gamma_w / ((1 - n) k) for SVF), so it needs no gravity."""
     from sandbox.engine import interaction as ia
+
     scn = sim.scenario
     a, b = sorted((sim.phase_names.index(fluid), sim.phase_names.index(stone)))
     entry = {frozenset(p.phases): p for p in scn.interaction.pairs}.get(frozenset((fluid, stone)))
-    k = (entry.hydraulic_conductivity if entry is not None
-         else scn.interaction.hydraulic_conductivity)
+    k = (
+        entry.hydraulic_conductivity
+        if entry is not None
+        else scn.interaction.hydraulic_conductivity
+    )
     if k is not None and (entry is None or entry.drag is None):
         return float(k) / (scn.phase(fluid).material.density * float(np.linalg.norm(scn.gravity)))
     n = scn.phase(stone).porosity
@@ -467,8 +494,9 @@ def darcy_coefficient(sim, fluid: str, stone: str) -> float:
     return n / ((1 - n) * mu) if ia.CODE[sim.scheme] in ia.SVF else n * n / mu
 
 
-def seepage_pressure(y: np.ndarray, surface: float, z0: float, z1: float, rho: float,
-                     g: float) -> np.ndarray:
+def seepage_pressure(
+    y: np.ndarray, surface: float, z0: float, z1: float, rho: float, g: float
+) -> np.ndarray:
     """The 1-D seepage solution's pressure (compression positive, as the engine's `pressure`)
     for water standing to `surface` over a stone from z0 (its outlet, drained to p = 0) to z1:
     hydrostatic rho g (surface - y) in the pool (0 above the mean surface, where a wavy
@@ -476,8 +504,7 @@ def seepage_pressure(y: np.ndarray, surface: float, z0: float, z1: float, rho: f
     from h + L to 0 across it), h = surface - z1 the pool's depth."""
     y = np.asarray(y, dtype=np.float64)
     h, L = max(surface - z1, 0.0), z1 - z0
-    return np.where(y >= z1, rho * g * np.maximum(surface - y, 0.0),
-                    rho * g * h * (y - z0) / L)
+    return np.where(y >= z1, rho * g * np.maximum(surface - y, 0.0), rho * g * h * (y - z0) / L)
 
 
 def steady_start(t, outflow, base: float, given: bool) -> float:
@@ -555,8 +582,9 @@ class SeepageField:
         self._last = {
             "rows": float(np.sqrt(np.sum(row_mean[inv] ** 2) / n)) / self.scale,
             "within": float(np.sqrt(np.sum((dev - row_mean[inv]) ** 2) / n)) / self.scale,
-            "stone": float(np.sqrt(np.sum(dev[y < self.z1] ** 2) / n)) / self.scale}
-        return float(np.sqrt(np.mean(dev ** 2)) / self.scale), surface - self.z1
+            "stone": float(np.sqrt(np.sum(dev[y < self.z1] ** 2) / n)) / self.scale,
+        }
+        return float(np.sqrt(np.mean(dev**2)) / self.scale), surface - self.z1
 
     def sample(self, sim, diag) -> None:
         d = sim.particles(self.phase, fields=("x", "pressure"))
@@ -580,8 +608,10 @@ class SeepageField:
     def mean_parts(self, after: float, h: float) -> dict[str, float]:
         """pressure_field_error_rows, _within and _stone over the same window."""
         use = self._window(after, h)
-        return {f"pressure_field_error_{k}": float(np.array(v)[use].mean()) if use.any()
-                else math.nan for k, v in self.parts.items()}
+        return {
+            f"pressure_field_error_{k}": float(np.array(v)[use].mean()) if use.any() else math.nan
+            for k, v in self.parts.items()
+        }
 
 
 class Darcy(Observer):
@@ -634,16 +664,19 @@ class Darcy(Observer):
         inside = (y >= self.z0) & (y < self.z1)
         core = (y >= self.z0 + self.cell) & (y < self.z1 - self.cell)
         core_volume = self.n * max(self.L - 2.0 * self.cell, 0.0) * self.W
-        self.fill.append(float(d["mass"][core].sum()) / (self.rho * core_volume)
-                         if core_volume > 0 else math.nan)
-        self.expansion.append(float(d["volumetric_strain"][core].mean())
-                              if core.any() else math.nan)
+        self.fill.append(
+            float(d["mass"][core].sum()) / (self.rho * core_volume) if core_volume > 0 else math.nan
+        )
+        self.expansion.append(
+            float(d["volumetric_strain"][core].mean()) if core.any() else math.nan
+        )
         self.t.append(sim.time)
         self.out.append(diag[self.phase]["outflow_mass"])
         self.depth.append(float(d["volume"][above].sum()) / self.W)
         self.k.append(darcy_coefficient(sim, self.phase, self.stone_name) * self.gw)
-        self.flux.append(-float((d["mass"][inside] * d["v"][inside, 1]).sum())
-                         / (self.rho * self.L * self.W))
+        self.flux.append(
+            -float((d["mass"][inside] * d["v"][inside, 1]).sum()) / (self.rho * self.L * self.W)
+        )
 
     def series(self):
         """time, outflow rate q and Darcy's rate, at the interior samples."""
@@ -660,21 +693,34 @@ class Darcy(Observer):
         # a stone that starts dry: the start-up counts from the first outflow
         after = steady_start(self.t, self.out, self.after, self.given_after is not None)
         use = (t >= after) & (h > sim.h) & (qd > 0) if len(t) else np.array([], bool)
-        out = {"darcy_after": float(after),
-               "pressure_field_error": self.field.mean(after, sim.h),
-               **self.field.mean_parts(after, sim.h)}
+        out = {
+            "darcy_after": float(after),
+            "pressure_field_error": self.field.mean(after, sim.h),
+            **self.field.mean_parts(after, sim.h),
+        }
         if not use.any():
-            return {**out, "darcy_ratio": math.nan, "drainage_rate": math.nan,
-                    "darcy_rate": math.nan, "darcy_ratio_spread": math.nan,
-                    "darcy_flux_ratio": math.nan, "stone_fill": math.nan,
-                    "stone_expansion": math.nan}
+            return {
+                **out,
+                "darcy_ratio": math.nan,
+                "drainage_rate": math.nan,
+                "darcy_rate": math.nan,
+                "darcy_ratio_spread": math.nan,
+                "darcy_flux_ratio": math.nan,
+                "stone_fill": math.nan,
+                "stone_expansion": math.nan,
+            }
         ratio = q[use] / qd[use]
         flux = np.array(self.flux)[1:-1][use]
-        return {**out, "darcy_ratio": float(ratio.mean()), "drainage_rate": float(q[use].mean()),
-                "darcy_rate": float(qd[use].mean()), "darcy_ratio_spread": float(ratio.std()),
-                "darcy_flux_ratio": float(np.mean(flux / qd[use])),
-                "stone_fill": _finite_mean(np.array(self.fill)[1:-1][use]),
-                "stone_expansion": _finite_mean(np.array(self.expansion)[1:-1][use])}
+        return {
+            **out,
+            "darcy_ratio": float(ratio.mean()),
+            "drainage_rate": float(q[use].mean()),
+            "darcy_rate": float(qd[use].mean()),
+            "darcy_ratio_spread": float(ratio.std()),
+            "darcy_flux_ratio": float(np.mean(flux / qd[use])),
+            "stone_fill": _finite_mean(np.array(self.fill)[1:-1][use]),
+            "stone_expansion": _finite_mean(np.array(self.expansion)[1:-1][use]),
+        }
 
 
 def _finite_mean(a: np.ndarray) -> float:
@@ -689,9 +735,9 @@ def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):
     at once (ramp 0) or ramped linearly over `ramp` (the step solution averaged over the ramp)."""
     z = np.asarray(z, dtype=float)
     M = (2 * np.arange(terms) + 1) * np.pi / 2
-    rate = M ** 2 * cv / H ** 2
+    rate = M**2 * cv / H**2
     if ramp > 0:
-        if t < ramp:     # still loading: the average of the step solution over [0, t], scaled
+        if t < ramp:  # still loading: the average of the step solution over [0, t], scaled
             f = (1.0 - np.exp(-rate * t)) / (rate * ramp)
         else:
             f = (np.exp(-rate * (t - ramp)) - np.exp(-rate * t)) / (rate * ramp)
@@ -727,7 +773,7 @@ class Consolidation(Observer):
         S = 1.0 / self.E_oed + n / fluid.material.bulk_modulus
         self.cv = darcy_coefficient(sim, self.phase, self.soil) / S
         self.B = (1.0 / self.E_oed) / S
-        self.targets = [tv * self.H ** 2 / self.cv for tv in self.TV]
+        self.targets = [tv * self.H**2 / self.cv for tv in self.TV]
         x = sim.particles(self.soil, fields=("x",))["x"]
         dp = scn.spacing(self.soil)
         self.top_rows = x[:, 1] > x[:, 1].max() - 0.5 * dp
@@ -759,18 +805,23 @@ class Consolidation(Observer):
                 worst = max(worst, abs(float(p[m].mean()) - ref) / self.p0)
                 dev.append((p[m] - p[m].mean()) / self.p0)
         self.errors[self.TV[k]] = worst
-        self.scatter[self.TV[k]] = (float(np.sqrt(np.mean(np.concatenate(dev) ** 2)))
-                                    if dev else math.nan)
+        self.scatter[self.TV[k]] = (
+            float(np.sqrt(np.mean(np.concatenate(dev) ** 2))) if dev else math.nan
+        )
         top = sim.particles(self.soil, fields=("x",))["x"][self.top_rows, 1].mean()
         self.settle = (self.top0 - float(top), self.settlement(sim.time))
 
     def finish(self, sim):
         out = {f"consolidation_error.{tv:g}": self.errors.get(tv, math.nan) for tv in self.TV}
         out.update({f"consolidation_scatter.{tv:g}": self.scatter[tv] for tv in self.scatter})
-        out["consolidation_error"] = (max(self.errors.values())
-                                      if len(self.errors) == len(self.TV) else math.nan)
-        out["settlement_error"] = (abs(self.settle[0] - self.settle[1]) / abs(self.settle[1])
-                                   if self.settle and self.settle[1] else math.nan)
+        out["consolidation_error"] = (
+            max(self.errors.values()) if len(self.errors) == len(self.TV) else math.nan
+        )
+        out["settlement_error"] = (
+            abs(self.settle[0] - self.settle[1]) / abs(self.settle[1])
+            if self.settle and self.settle[1]
+            else math.nan
+        )
         return out
 
 
@@ -794,6 +845,7 @@ class Undrained(Observer):
         self.p0 = soil.surcharge.pressure
         self.z1 = _top(soil)
         from sandbox.engine.materials import biot_fast_wave_speed  # (imports Taichi)
+
         c = biot_fast_wave_speed(E_oed, mat.density, n, Kf, fluid.material.density)
         period = 4.0 * (self.z1 - _bottom(soil)) / c
         self.after = params.get("settle_time", soil.surcharge.ramp + 2.0 * period)
@@ -810,9 +862,11 @@ class Undrained(Observer):
     def finish(self, sim):
         ref = self.B * self.p0
         m = np.array(self.means)
-        return {"undrained_ratio": float(m.mean() / ref) if len(m) else math.nan,
-                "undrained_ratio_spread": float(m.std() / ref) if len(m) else math.nan,
-                "skempton_B": self.B}
+        return {
+            "undrained_ratio": float(m.mean() / ref) if len(m) else math.nan,
+            "undrained_ratio_spread": float(m.std() / ref) if len(m) else math.nan,
+            "skempton_B": self.B,
+        }
 
 
 def elastic_constants(material) -> tuple[float, float]:
@@ -840,9 +894,9 @@ class Cantilever(Observer):
         E, nu = elastic_constants(ph.material)
         t, L = y1 - y0, x1
         q = ph.material.density * float(np.linalg.norm(scn.gravity)) * t
-        self.euler_bernoulli = q * L ** 4 / (8 * (E / (1 - nu * nu)) * t ** 3 / 12)
+        self.euler_bernoulli = q * L**4 / (8 * (E / (1 - nu * nu)) * t**3 / 12)
         G = ph.material.shear_modulus
-        self.reference = self.euler_bernoulli + q * L ** 2 / (2 * self.KAPPA * G * t)
+        self.reference = self.euler_bernoulli + q * L**2 / (2 * self.KAPPA * G * t)
         x = sim.particles(self.phase, fields=("x",))["x"]
         dp = scn.spacing(self.phase)
         self.tip = x[:, 0] > x[:, 0].max() - 0.5 * dp
@@ -851,11 +905,14 @@ class Cantilever(Observer):
     def finish(self, sim):
         d = sim.particles(self.phase, fields=("x", "v"))
         sag = self.y_tip0 - float(d["x"][self.tip, 1].mean())
-        return {"tip_deflection_ratio": sag / self.reference,
-                "tip_deflection_ratio_eb": sag / self.euler_bernoulli, "tip_deflection": sag,
-                "beam_theory_deflection": self.reference,
-                "euler_bernoulli_deflection": self.euler_bernoulli,
-                "residual_speed": float(np.linalg.norm(d["v"], axis=1).max())}
+        return {
+            "tip_deflection_ratio": sag / self.reference,
+            "tip_deflection_ratio_eb": sag / self.euler_bernoulli,
+            "tip_deflection": sag,
+            "beam_theory_deflection": self.reference,
+            "euler_bernoulli_deflection": self.euler_bernoulli,
+            "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()),
+        }
 
 
 def surface_profile(x: np.ndarray, y: np.ndarray, width: float, columns: int):
@@ -886,8 +943,11 @@ class Leveling(Observer):
         mat = scn.phase(self.phase).material
         g = float(np.linalg.norm(scn.gravity))
         tau_y = mat.cohesion if mat.model == "elastoplastic" and mat.friction_angle == 0 else 0.0
-        self.yield_slope = (4 * tau_y / (mat.density * g * self.W) / abs(self.slope0)
-                            if self.slope0 and g > 0 else math.nan)
+        self.yield_slope = (
+            4 * tau_y / (mat.density * g * self.W) / abs(self.slope0)
+            if self.slope0 and g > 0
+            else math.nan
+        )
 
     def _slope(self, x):
         cx, top = surface_profile(x[:, 0], x[:, 1], self.W, self.cols)
@@ -896,10 +956,12 @@ class Leveling(Observer):
     def finish(self, sim):
         d = sim.particles(self.phase, fields=("x", "v"))
         cx, top = surface_profile(d["x"][:, 0], d["x"][:, 1], self.W, self.cols)
-        return {"surface_slope": self._slope(d["x"]) / self.slope0,
-                "surface_flatness": float(np.std(top) / np.mean(top)),
-                "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()),
-                "yield_slope": self.yield_slope}
+        return {
+            "surface_slope": self._slope(d["x"]) / self.slope0,
+            "surface_flatness": float(np.std(top) / np.mean(top)),
+            "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()),
+            "yield_slope": self.yield_slope,
+        }
 
 
 class Filter(Observer):
@@ -953,12 +1015,16 @@ class Filter(Observer):
     def finish(self, sim):
         d = sim.particles(self.phase, fields=("x", "v"))
         after = steady_start(self.field.t, self.field.out, self.after, False)
-        return {"surface_flatness": self.flat, "penetration_spread": self.spread,
-                "penetration_time": self.when,
-                "pressure_field_error": self.field.mean(after, sim.h),
-                **self.field.mean_parts(after, sim.h),
-                "residual_speed": float(np.linalg.norm(d["v"], axis=1).max()) if len(d["v"])
-                else math.nan}
+        return {
+            "surface_flatness": self.flat,
+            "penetration_spread": self.spread,
+            "penetration_time": self.when,
+            "pressure_field_error": self.field.mean(after, sim.h),
+            **self.field.mean_parts(after, sim.h),
+            "residual_speed": float(np.linalg.norm(d["v"], axis=1).max())
+            if len(d["v"])
+            else math.nan,
+        }
 
 
 class Embankment(Observer):
@@ -1001,8 +1067,7 @@ class Embankment(Observer):
         xw = sim.particles(self.phase, fields=("x",))["x"]
         cx, top = surface_profile(xs[:, 0], xs[:, 1], self.W, self.cols)
         surface = np.interp(xw[:, 0], cx, top, left=0.0, right=0.0) if len(cx) else 0.0 * xw[:, 0]
-        inside = ((xw[:, 1] < surface - 0.5 * sim.h) & (xw[:, 0] >= self.x0)) | (
-            xw[:, 0] > self.x1)
+        inside = ((xw[:, 1] < surface - 0.5 * sim.h) & (xw[:, 0] >= self.x0)) | (xw[:, 0] > self.x1)
         front = float(xw[inside, 0].max()) if inside.any() else self.x0
         self.front = float(min(max((front - self.x0) / (self.x1 - self.x0), 0.0), 1.0))
         for f in self.FRACTIONS:
@@ -1015,11 +1080,16 @@ class Embankment(Observer):
 
     def finish(self, sim):
         self.sample(sim, None)
-        return {"front_position": self.front, "front_time.25": self.reached[0.25],
-                "front_time.50": self.reached[0.5], "front_time.75": self.reached[0.75],
-                "breakthrough_time": self.reached[1.0], "toe_displacement": self.toe_disp,
-                "toe_displacement_max": self.toe_max,
-                "crest_settlement": float((self.crest0 - self.crest_now) / self.H)}
+        return {
+            "front_position": self.front,
+            "front_time.25": self.reached[0.25],
+            "front_time.50": self.reached[0.5],
+            "front_time.75": self.reached[0.75],
+            "breakthrough_time": self.reached[1.0],
+            "toe_displacement": self.toe_disp,
+            "toe_displacement_max": self.toe_max,
+            "crest_settlement": float((self.crest0 - self.crest_now) / self.H),
+        }
 
 
 class Infiltration(Observer):
@@ -1079,11 +1149,14 @@ class Infiltration(Observer):
 
     def finish(self, sim):
         self.sample(sim, None)
-        return {"infiltration_depth": self.depth,
-                "infiltration_fraction": float(self.depth / self.thickness),
-                "infiltration_time.50": self.reached[0.5],
-                "infiltration_time.90": self.reached[0.9],
-                "slide_displacement": self.slide, "slide_displacement_max": self.slide_max}
+        return {
+            "infiltration_depth": self.depth,
+            "infiltration_fraction": float(self.depth / self.thickness),
+            "infiltration_time.50": self.reached[0.5],
+            "infiltration_time.90": self.reached[0.9],
+            "slide_displacement": self.slide,
+            "slide_displacement_max": self.slide_max,
+        }
 
 
 OBSERVERS = {
@@ -1108,5 +1181,6 @@ OBSERVERS = {
 
 
 def make_observers(sim) -> list[Observer]:
-    return [OBSERVERS[name](sim, dict(params or {}))
-            for name, params in sim.scenario.metrics.items()]
+    return [
+        OBSERVERS[name](sim, dict(params or {})) for name, params in sim.scenario.metrics.items()
+    ]

@@ -17,6 +17,7 @@ Where there is no display, `display_problem()` says so without importing Taichi.
     ctrl.handle_key("c")          # colour by the next quantity
     rgb = ctrl.frame()            # (H, W, 3) uint8, H and W multiples of 16
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -41,13 +42,13 @@ from sandbox.methods import drag
 from sandbox.model import ANTI_LOCKING_METHODS, COLOR_BY, METRIC_FIGURES, Scenario
 from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
 
-SCHEME_KEYS = ("1", "2", "3", "4", "5", "6", "7", "8", "9")   # the drag registry's schemes
-MU_STEP = 0.25               # decades per Up / Down
-MU_DECADES = 3               # the slider spans the scene's mu times 10^-3 ... 10^3
+SCHEME_KEYS = ("1", "2", "3", "4", "5", "6", "7", "8", "9")  # the drag registry's schemes
+MU_STEP = 0.25  # decades per Up / Down
+MU_DECADES = 3  # the slider spans the scene's mu times 10^-3 ... 10^3
 SLIDER_W, SLIDER_H = 208, 39  # the room ti.GUI's slider takes at the window's top right
-MESSAGE_S = 6.0              # seconds a message stays in the band
-METRIC_EVERY_S = 0.5         # the live metric is evaluated at most this often (wall time)
-FRAME_BUDGET_S = 0.25        # wall time a frame may step before it is shown part-way
+MESSAGE_S = 6.0  # seconds a message stays in the band
+METRIC_EVERY_S = 0.5  # the live metric is evaluated at most this often (wall time)
+FRAME_BUDGET_S = 0.25  # wall time a frame may step before it is shown part-way
 BAND_BG = (232, 232, 232)
 ERROR = (180, 30, 30)
 RECORDING = (200, 20, 20)
@@ -56,14 +57,16 @@ HEADLINE = {"surge_front": "front_error", "drag_relaxation": "E2_rel.<alpha>"}
 # what a metric shows while its figure waits for the end of the run (surge_front's error needs
 # the front up to T = 2.5): the quantity it follows, as it stands
 LIVE = {"surge_front": lambda ob: ("front Z", ob.Z[-1] if ob.Z else math.nan)}
-NO_DISPLAY_HINT = ("`sandbox run SCENARIO --video out.mp4` draws the same frames into a video, "
-                   "`sandbox compare SCENARIO --vary KEY=A,B --video out.mp4` shows variants "
-                   "side by side")
+NO_DISPLAY_HINT = (
+    "`sandbox run SCENARIO --video out.mp4` draws the same frames into a video, "
+    "`sandbox compare SCENARIO --vary KEY=A,B --video out.mp4` shows variants "
+    "side by side"
+)
 
 
 # anti_locking_method's names, in the order m steps through them, and the name of the method
 # in use that each one sets (Simulation.al_method)
-METHODS = ANTI_LOCKING_METHODS      # anti_locking_method's names, in the order m cycles them
+METHODS = ANTI_LOCKING_METHODS  # anti_locking_method's names, in the order m cycles them
 
 
 class WindowError(RuntimeError):
@@ -74,13 +77,14 @@ class WindowError(RuntimeError):
 class Event:
     """One input: a key press (`key` as ti.GUI names it: "a", "1", " ", "Up", "Escape") or a
     slider's new value (`slider` "mu", `value` log10 of mu)."""
+
     key: str | None = None
     modifiers: tuple[str, ...] = ()
     slider: str | None = None
     value: float = 0.0
 
 
-LINE_GAP = 5                 # pixels between the band's lines
+LINE_GAP = 5  # pixels between the band's lines
 
 
 def band_font(size) -> int:
@@ -126,24 +130,33 @@ def wrap(text: str, size: int, width: int, lines: int) -> list[str]:
 class Controller:
     """A scene and its play state: paused, colour mode, messages, the recording, the files."""
 
-    def __init__(self, scenario: Scenario, size=None, out_dir=None, arch: str = "cpu",
-                 frame_budget_s: float = FRAME_BUDGET_S, clock=time.perf_counter, log=None,
-                 phases=None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        size=None,
+        out_dir=None,
+        arch: str = "cpu",
+        frame_budget_s: float = FRAME_BUDGET_S,
+        clock=time.perf_counter,
+        log=None,
+        phases=None,
+    ):
         self.scenario = scenario
-        self.phases = tuple(phases) if phases else None   # drawn, in order (render.draw_order)
+        self.phases = tuple(phases) if phases else None  # drawn, in order (render.draw_order)
         self.arch = arch
         problem = size_problem(scenario, size)
         if problem:
             raise ValueError(problem)
         self.size = W, H = frame_size(size or scenario.render.size)
         self.band_h = band_height(self.size, band_lines(scenario))
-        self.out_dir = Path(out_dir) if out_dir is not None else Path("output") / \
-            f"play_{scenario.name}"
+        self.out_dir = (
+            Path(out_dir) if out_dir is not None else Path("output") / f"play_{scenario.name}"
+        )
         self.budget = float(frame_budget_s)
         self.clock = clock
         self.log = log
         self.color_by = scenario.render.color_by
-        self.user: dict[str, object] = {}      # the switches made, in order (replayed on reset)
+        self.user: dict[str, object] = {}  # the switches made, in order (replayed on reset)
         self.files: list[Path] = []
         self.recorder = None
         self.quit = False
@@ -156,10 +169,12 @@ class Controller:
         from sandbox import snapshots
         from sandbox.engine import Simulation
         from sandbox.observe import make_observers
+
         if sim is None:
             self.sim = sim = Simulation(self.scenario, arch=self.arch)
-            self.static = snapshots.scene_meta(sim, render={"color_by": self.color_by,
-                                                            "size": list(self.size)})
+            self.static = snapshots.scene_meta(
+                sim, render={"color_by": self.color_by, "size": list(self.size)}
+            )
             self._renderer = None
         for name, value in self.user.items():
             sim.set_setting(name, value)
@@ -173,9 +188,9 @@ class Controller:
         self.fps: float | None = None
         self._last_frame_t: float | None = None
         self._metric_text, self._metric_t = "", -math.inf
-        self._fresh = True          # the picture has changed since the last frame recorded
-        self._cached = None         # (key, frame) while nothing changes
-        if not hasattr(self, "mu_lo"):   # the slider's span stays that of the scene as loaded
+        self._fresh = True  # the picture has changed since the last frame recorded
+        self._cached = None  # (key, frame) while nothing changes
+        if not hasattr(self, "mu_lo"):  # the slider's span stays that of the scene as loaded
             self.mu_lo, self.mu_hi = self._mu_range()
 
     def _mu_range(self) -> tuple[float, float]:
@@ -199,7 +214,7 @@ class Controller:
         diag = self.sim.diagnostics()
         for ob in self.observers:
             ob.sample(self.sim, diag)
-        self._metric_t = -math.inf          # evaluate the live figure again
+        self._metric_t = -math.inf  # evaluate the live figure again
 
     def _set(self, name: str, value) -> None:
         self.sim.set_setting(name, value)
@@ -228,14 +243,14 @@ class Controller:
         if key in ("Control_L", "Control_R", "Shift_L", "Shift_R", "Alt_L", "Alt_R"):
             return
         if "Control" in modifiers and key == "c":
-            key = "Escape"                     # Ctrl-C in the window quits as in a terminal
+            key = "Escape"  # Ctrl-C in the window quits as in a terminal
         k = key.lower() if len(key) == 1 else key
-        if k in SCHEME_KEYS[:len(drag.names())]:
+        if k in SCHEME_KEYS[: len(drag.names())]:
             self.set_scheme(drag.names()[SCHEME_KEYS.index(k)])
         elif k == "a":
             self.set_anti_locking(self.sim.anti_locking == "none")
         elif k == "m":
-            order = METHODS                      # the next method, round
+            order = METHODS  # the next method, round
             self.set_method(order[(order.index(self.sim.al_method) + 1) % len(order)])
         elif k == "k":
             self.set_volume_constraint(not self.sim.volume_constraint)
@@ -271,8 +286,10 @@ class Controller:
     def set_method(self, method: str) -> None:
         """anti_locking_method by its name (METHODS; the older cell and smooth are taken too)."""
         self._set("anti_locking_method", method)
-        self.say(f"anti_locking_method {self.sim.al_method}"
-                 + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)"))
+        self.say(
+            f"anti_locking_method {self.sim.al_method}"
+            + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)")
+        )
 
     def set_volume_constraint(self, on: bool) -> None:
         if self._one_phase("the volume constraint"):
@@ -294,8 +311,8 @@ class Controller:
         if self._one_phase("mu"):
             return
         v = min(max(float(value), self.mu_lo), self.mu_hi)
-        self._set("drag", 10.0 ** v)
-        self.say(f"mu {fmt_number(10.0 ** v)}")
+        self._set("drag", 10.0**v)
+        self.say(f"mu {fmt_number(10.0**v)}")
 
     def cycle_color(self) -> None:
         self.set_color(COLOR_BY[(COLOR_BY.index(self.color_by) + 1) % len(COLOR_BY)])
@@ -314,7 +331,7 @@ class Controller:
             return
         self.paused = not self.paused
         if not self.paused and self.sim.time >= self.scenario.time.end * (1 - 1e-12):
-            self.past_end = True               # run on past time.end once asked to
+            self.past_end = True  # run on past time.end once asked to
         self._last_frame_t = None
         self.say("paused" if self.paused else "running")
 
@@ -324,14 +341,14 @@ class Controller:
             return
         self.paused = True
         from sandbox.engine import SimulationUnstable
+
         try:
             self.sim.step()
         except SimulationUnstable as exc:
             self._went_unstable(exc)
             return
         self._after_steps()
-        self.say(f"one step: dt = {fmt_number(self.sim.last_dt.dt)} s "
-                 f"({self.sim.last_dt.limit})")
+        self.say(f"one step: dt = {fmt_number(self.sim.last_dt.dt)} s ({self.sim.last_dt.limit})")
 
     def reset(self) -> None:
         """Back to t = 0 with the switches as they stand, in place: the same Simulation's
@@ -357,6 +374,7 @@ class Controller:
 
     def screenshot(self) -> Path | None:
         from PIL import Image
+
         frame = self._cached[1] if self._cached is not None else self._compose()
         try:
             path = self._next_path(".png")
@@ -364,8 +382,9 @@ class Controller:
             Image.fromarray(frame).save(buf, format="PNG")
             write_bytes(path, buf.getvalue())
         except OSError as exc:
-            self.say(f"screenshot: cannot write into {self.out_dir}: {exc.strerror or exc}",
-                     error=True)
+            self.say(
+                f"screenshot: cannot write into {self.out_dir}: {exc.strerror or exc}", error=True
+            )
             return None
         self._wrote(path, "screenshot")
         self.say(f"screenshot {path}")
@@ -375,13 +394,14 @@ class Controller:
         """Start a video, or finish the one being recorded (then it is in place and plays)."""
         if self.recorder is None:
             from sandbox.video import VideoError, VideoWriter
+
             try:
                 path = self._next_path(".mp4")
                 self.recorder = VideoWriter(path, self.scenario.render.fps, self.size)
             except (OSError, VideoError) as exc:
                 self.say(f"video: cannot start: {exc}", error=True)
                 return None
-            self._fresh = True                 # the picture now is the video's first frame
+            self._fresh = True  # the picture now is the video's first frame
             self.say(f"recording {path.name}")
             return None
         return self.stop_recording()
@@ -391,6 +411,7 @@ class Controller:
         if rec is None:
             return None
         from sandbox.video import VideoError
+
         frames = rec.frames
         try:
             path = rec.close()
@@ -426,6 +447,7 @@ class Controller:
         img = self._compose()
         if self.recorder is not None and self._fresh:
             from sandbox.video import VideoError
+
             try:
                 self.recorder.write(img)
             except VideoError as exc:
@@ -436,6 +458,7 @@ class Controller:
 
     def _advance(self) -> None:
         from sandbox.engine import SimulationUnstable
+
         sim, scn = self.sim, self.scenario
         every, end = scn.time.output_every, scn.time.end
         k = math.floor(sim.time / every * (1 + 1e-9) + 1e-9) + 1
@@ -478,10 +501,17 @@ class Controller:
         if self._renderer is None:
             from sandbox.render import Renderer
             from sandbox.runner import render_options_for
+
             W, H = self.size
-            self._renderer = Renderer(self.static, render_options_for(
-                self.scenario, color_by=self.color_by, size=(W, H - self.band_h),
-                phases=self.phases))
+            self._renderer = Renderer(
+                self.static,
+                render_options_for(
+                    self.scenario,
+                    color_by=self.color_by,
+                    size=(W, H - self.band_h),
+                    phases=self.phases,
+                ),
+            )
         return self._renderer
 
     def metric_text(self) -> str:
@@ -497,7 +527,7 @@ class Controller:
                 figure = figure.replace(f"<{role}>", str((params or {}).get(role, role)))
             try:
                 value = ob.finish(self.sim).get(figure)
-            except Exception:                  # an observer not ready yet (too few samples)
+            except Exception:  # an observer not ready yet (too few samples)
                 value = None
             parts.append(f"{figure} {_number(value)}")
             if name in LIVE:
@@ -517,8 +547,15 @@ class Controller:
         keys = [f"1-{min(len(drag.names()), len(SCHEME_KEYS))} scheme"] if self.multiphase else []
         keys += ["a anti-locking", "m method"]
         keys += ["k constraint", "Up/Down mu"] if self.multiphase else []
-        keys += ["c colour", "space pause", "n step", "r reset", "s screenshot", "v video",
-                 "Esc quit"]
+        keys += [
+            "c colour",
+            "space pause",
+            "n step",
+            "r reset",
+            "s screenshot",
+            "v video",
+            "Esc quit",
+        ]
         return "  ".join(keys)
 
     def hud_lines(self) -> list[tuple[str, tuple]]:
@@ -532,7 +569,7 @@ class Controller:
         if self.multiphase:
             switches.append(f"volume_constraint {'on' if sim.volume_constraint else 'off'}")
         top = [("   ".join(state), RECORDING if self.recorder is not None else TEXT)]
-        if self.multiphase:        # two short lines beside the slider
+        if self.multiphase:  # two short lines beside the slider
             top.append(("   ".join(switches), TEXT))
         else:
             top = [("   ".join(state + switches), top[0][1])]
@@ -540,8 +577,11 @@ class Controller:
             fs, W = band_font(self.size), self.size[0]
             return top + [(t, ERROR) for t in wrap(self.unstable, fs, W - 12, 2)]
         recent = self.clock() - self._message_t < MESSAGE_S and self.message
-        last = (self.message, ERROR if self.message_error else TEXT) if recent \
+        last = (
+            (self.message, ERROR if self.message_error else TEXT)
+            if recent
             else (self._hint(), MUTED)
+        )
         return top + [(self.metric_text(), TEXT), last]
 
     def _band(self, lines) -> np.ndarray:
@@ -550,9 +590,17 @@ class Controller:
         img = np.empty((self.band_h, W, 3), np.uint8)
         img[:] = BAND_BG
         pad = 6
-        if self.multiphase:           # under the window's slider; the frame alone shows mu here
-            put_text(img, "mu " + ", ".join(fmt_number(m) for m in sorted(set(self.mu))),
-                     W - SLIDER_W + pad, 3, fs, fg=MUTED, bg=BAND_BG, max_w=SLIDER_W - 2 * pad)
+        if self.multiphase:  # under the window's slider; the frame alone shows mu here
+            put_text(
+                img,
+                "mu " + ", ".join(fmt_number(m) for m in sorted(set(self.mu))),
+                W - SLIDER_W + pad,
+                3,
+                fs,
+                fg=MUTED,
+                bg=BAND_BG,
+                max_w=SLIDER_W - 2 * pad,
+            )
         for i, (text, color) in enumerate(lines):
             y = 3 + i * (fs + LINE_GAP)
             right = W - SLIDER_W if self.multiphase and y < SLIDER_H else W
@@ -562,6 +610,7 @@ class Controller:
 
     def _compose(self) -> np.ndarray:
         from sandbox import snapshots
+
         lines = self.hud_lines()
         key = (self.sim.steps, self.color_by, tuple(lines))
         if self._cached is not None and self._cached[0] == key:
@@ -622,8 +671,12 @@ def virtual_display(size: str = "1280x1024x24"):
     if exe is None:
         raise FileNotFoundError("Xvfb is not installed")
     r, w = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", size, "-nolisten", "tcp"],
-                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [exe, "-displayfd", str(w), "-screen", "0", size, "-nolisten", "tcp"],
+        pass_fds=(w,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     os.close(w)
     try:
         ready, _, _ = select.select([r], [], [], 30)
@@ -655,15 +708,16 @@ def gui_image(frame: np.ndarray) -> np.ndarray:
 def open_window(ctrl: Controller):
     """A ti.GUI window of the Controller's frame size."""
     import taichi as ti
+
     try:
-        return ti.GUI(f"sandbox play: {ctrl.scenario.name}", res=ctrl.size,
-                      background_color=0xFFFFFF)
-    except Exception as exc:            # Taichi's GUI raises RuntimeError, or its own kinds
+        return ti.GUI(
+            f"sandbox play: {ctrl.scenario.name}", res=ctrl.size, background_color=0xFFFFFF
+        )
+    except Exception as exc:  # Taichi's GUI raises RuntimeError, or its own kinds
         raise WindowError(f"cannot open a window: {exc}") from None
 
 
-def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None,
-               gui=None) -> int:
+def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None, gui=None) -> int:
     """Show the Controller's frames in a window (`gui`: a ti.GUI, or anything with its methods;
     default: a new one) until Esc, q or the window is closed (or `frames` have been shown);
     returns the frames shown. The caller closes the Controller."""
@@ -682,9 +736,9 @@ def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None,
                 else:
                     ctrl.handle(Event(key=e.key, modifiers=tuple(e.modifier)))
             if slider is not None:
-                if abs(slider.value - last) > 1e-4:    # it holds float32: 1e-7 is no move
+                if abs(slider.value - last) > 1e-4:  # it holds float32: 1e-7 is no move
                     ctrl.set_slider("mu", slider.value)
-                if abs(ctrl.mu_log - last) > 1e-4:     # a key, a switch or reset moved mu
+                if abs(ctrl.mu_log - last) > 1e-4:  # a key, a switch or reset moved mu
                     slider.value = ctrl.mu_log
                 last = slider.value
             if ctrl.quit:
@@ -697,14 +751,14 @@ def run_window(ctrl: Controller, frames: int | None = None, on_first_frame=None,
             if frames is not None and shown >= frames:
                 break
             if ctrl.paused:
-                time.sleep(1.0 / 60.0)     # nothing moves: no need to spin a core
+                time.sleep(1.0 / 60.0)  # nothing moves: no need to spin a core
     finally:
         gui.close()
     return shown
 
 
 # -------------------------------------------------------------------------------- first frame
-FIRST_FRAME = "first frame shown after"     # the line `sandbox play` prints (the bench reads it)
+FIRST_FRAME = "first frame shown after"  # the line `sandbox play` prints (the bench reads it)
 
 
 def time_to_first_frame(scenario: str = "dam_break", timeout: float = 300.0) -> dict:
@@ -715,8 +769,10 @@ def time_to_first_frame(scenario: str = "dam_break", timeout: float = 300.0) -> 
     if display_problem() is None:
         return _first_frame(scenario, dict(os.environ), "DISPLAY", timeout)
     if shutil.which("Xvfb") is None:
-        return {"status": "not measured",
-                "why": "no display and no Xvfb (install it: apt-get install xvfb)"}
+        return {
+            "status": "not measured",
+            "why": "no display and no Xvfb (install it: apt-get install xvfb)",
+        }
     try:
         with virtual_display() as display:
             return _first_frame(scenario, dict(os.environ, DISPLAY=display), "Xvfb", timeout)
@@ -729,9 +785,14 @@ def _first_frame(scenario: str, env: dict, where: str, timeout: float) -> dict:
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
     with tempfile.TemporaryDirectory(prefix="sandbox_play_") as tmp:
         t0 = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-m", "sandbox", "play", scenario, "--frames",
-                                 "1", "--out", tmp], cwd=tmp, env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "sandbox", "play", scenario, "--frames", "1", "--out", tmp],
+            cwd=tmp,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         seconds = None
         try:
             deadline = t0 + timeout
@@ -747,6 +808,9 @@ def _first_frame(scenario: str, env: dict, where: str, timeout: float) -> dict:
             out, err = proc.communicate()
     if seconds is None or proc.returncode != 0:
         tail = (err or "").strip().splitlines()
-        return {"status": "not measured", "why": f"sandbox play {scenario} failed (exit "
-                f"{proc.returncode}): {tail[-1] if tail else 'no message'}"}
+        return {
+            "status": "not measured",
+            "why": f"sandbox play {scenario} failed (exit "
+            f"{proc.returncode}): {tail[-1] if tail else 'no message'}",
+        }
     return {"status": "ok", "seconds": seconds, "display": where, "scenario": scenario}

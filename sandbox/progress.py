@@ -15,6 +15,7 @@ result line follows at the end):
 A Progress is the `progress` callable of runner.run (called at each output); the runner also
 calls its `step` after every step and its `close` at the end.
 """
+
 from __future__ import annotations
 
 import sys
@@ -24,9 +25,9 @@ from rich.console import Console
 from rich.progress import BarColumn, TextColumn
 from rich.progress import Progress as RichProgress
 
-DELAY = 3.0        # seconds before anything is shown
-MEASURE = 1.0      # seconds of stepping (after the first, compiling step) before rates are shown
-REFRESH = 0.25     # seconds between redraws of the bar
+DELAY = 3.0  # seconds before anything is shown
+MEASURE = 1.0  # seconds of stepping (after the first, compiling step) before rates are shown
+REFRESH = 0.25  # seconds between redraws of the bar
 WIDTH = 20
 
 
@@ -41,18 +42,24 @@ def _duration(s: float) -> str:
 
 
 class Progress:
-    def __init__(self, label: str | None = None, stream=None, tty: bool | None = None,
-                 delay: float = DELAY, refresh: float = REFRESH):
+    def __init__(
+        self,
+        label: str | None = None,
+        stream=None,
+        tty: bool | None = None,
+        delay: float = DELAY,
+        refresh: float = REFRESH,
+    ):
         self.stream = stream if stream is not None else sys.stderr
         self.tty = self.stream.isatty() if tty is None else tty
         self.label = label
         self.delay, self.refresh = delay, refresh
         self.t0 = time.perf_counter()
-        self.first = None            # (wall, sim time, steps) after the first step (compiled)
+        self.first = None  # (wall, sim time, steps) after the first step (compiled)
         self.last_draw = 0.0
         self.shown = False
         self.line_printed = False
-        self._rich = None            # the terminal's bar, made when first drawn
+        self._rich = None  # the terminal's bar, made when first drawn
         self._task = None
 
     # runner.run calls progress(sim) at every output, step(sim) after every step
@@ -64,8 +71,11 @@ class Progress:
         if self.first is None:
             self.first = (now, sim.time, sim.steps)
             return
-        if (now - self.t0 < self.delay or now - self.first[0] < min(self.delay, MEASURE)
-                or now - self.last_draw < self.refresh):
+        if (
+            now - self.t0 < self.delay
+            or now - self.first[0] < min(self.delay, MEASURE)
+            or now - self.last_draw < self.refresh
+        ):
             return
         self.last_draw = now
         if self.tty:
@@ -84,15 +94,22 @@ class Progress:
         return steps_s, left, end
 
     def _eta(self, left: float) -> str:
-        return ("time left unknown" if left == float("inf") else
-                f"{_duration(left)} left" if left < 1 else f"about {_duration(left)} left")
+        return (
+            "time left unknown"
+            if left == float("inf")
+            else f"{_duration(left)} left"
+            if left < 1
+            else f"about {_duration(left)} left"
+        )
 
     def _text(self, sim, now) -> str:
         """The quiet line of a log."""
         steps_s, left, end = self._rates(sim, now)
         name = self.label or sim.scenario.name
-        return (f"{name}: t = {sim.time:.4g} / {end:g} s after {now - self.t0:.1f} s, "
-                f"{steps_s:.0f} steps/s, {self._eta(left)}")
+        return (
+            f"{name}: t = {sim.time:.4g} / {end:g} s after {now - self.t0:.1f} s, "
+            f"{steps_s:.0f} steps/s, {self._eta(left)}"
+        )
 
     def _bar(self, sim, now):
         steps_s, left, end = self._rates(sim, now)
@@ -101,17 +118,34 @@ class Progress:
             # transient: it is cleared when the run ends
             console = Console(file=self.stream, force_terminal=True)
             self._rich = RichProgress(
-                TextColumn("{task.description}", markup=False), BarColumn(bar_width=WIDTH),
-                TextColumn("t {task.fields[t]}   {task.fields[rate]}   {task.fields[eta]}",
-                           markup=False),
-                console=console, auto_refresh=False, transient=True,
-                redirect_stdout=False, redirect_stderr=False)
+                TextColumn("{task.description}", markup=False),
+                BarColumn(bar_width=WIDTH),
+                TextColumn(
+                    "t {task.fields[t]}   {task.fields[rate]}   {task.fields[eta]}", markup=False
+                ),
+                console=console,
+                auto_refresh=False,
+                transient=True,
+                redirect_stdout=False,
+                redirect_stderr=False,
+            )
             self._rich.start()
-            self._task = self._rich.add_task(self.label or sim.scenario.name,
-                                             total=end if end > 0 else 1.0, t="", rate="", eta="")
+            self._task = self._rich.add_task(
+                self.label or sim.scenario.name,
+                total=end if end > 0 else 1.0,
+                t="",
+                rate="",
+                eta="",
+            )
         done = min(max(sim.time, 0.0), end) if end > 0 else 1.0
-        self._rich.update(self._task, completed=done, t=f"{sim.time:.4g} / {end:g} s",
-                          rate=f"{steps_s:.0f} steps/s", eta=self._eta(left), refresh=True)
+        self._rich.update(
+            self._task,
+            completed=done,
+            t=f"{sim.time:.4g} / {end:g} s",
+            rate=f"{steps_s:.0f} steps/s",
+            eta=self._eta(left),
+            refresh=True,
+        )
         self.shown = True
 
     def close(self, sim=None, status: str = "ok") -> None:

@@ -16,6 +16,7 @@ wants), so a frame is exactly what the video holds.
     r = Renderer(snapshot.meta, RenderOptions(color_by="pressure", size=(768, 384), grid=True))
     rgb = r.draw(snapshot)          # (384, 768, 3) uint8
 """
+
 from __future__ import annotations
 
 import functools
@@ -45,7 +46,7 @@ QUANTITIES = {
     "saturation": ("saturation", "-", "sum phi", "turbo"),
     "plastic_strain": ("plastic strain", "-", "eps_p", "inferno"),
 }
-SIGNED_CMAP = "coolwarm"     # a pressure scale that spans 0 (tension and compression)
+SIGNED_CMAP = "coolwarm"  # a pressure scale that spans 0 (tension and compression)
 
 
 def round16(n: int) -> int:
@@ -62,8 +63,8 @@ class RenderOptions:
     color_by: str = "phase"
     size: tuple[int, int] = (768, 384)
     grid: bool = False
-    color_range: tuple[float, float] | None = None   # None: the snapshot's meta ranges
-    title: str | None = None                         # None: the scene's name
+    color_range: tuple[float, float] | None = None  # None: the snapshot's meta ranges
+    title: str | None = None  # None: the scene's name
     title_color: tuple[int, int, int] = TEXT
     show_time: bool = True
     # the phases drawn, in drawing order (the last on top); None: every phase, the fixed ones
@@ -72,22 +73,25 @@ class RenderOptions:
 
     def __post_init__(self):
         if self.color_by not in COLOR_BY:
-            raise ValueError(f"color_by: expected one of {', '.join(COLOR_BY)}, "
-                             f"found {self.color_by!r}")
+            raise ValueError(
+                f"color_by: expected one of {', '.join(COLOR_BY)}, found {self.color_by!r}"
+            )
 
 
 # ----------------------------------------------------------------------------- text and colour
 @functools.lru_cache(maxsize=None)
 def font(size: int, bold: bool = False):
     from PIL import ImageFont
+
     try:
         import matplotlib
+
         name = "DejaVuSans-Bold.ttf" if bold else "DejaVuSans.ttf"
         path = Path(matplotlib.__file__).parent / "mpl-data" / "fonts" / "ttf" / name
         return ImageFont.truetype(str(path), size)
     except (ImportError, OSError):
         try:
-            return ImageFont.load_default(size)       # Pillow >= 10.1: a scalable font
+            return ImageFont.load_default(size)  # Pillow >= 10.1: a scalable font
         except TypeError:
             return ImageFont.load_default()
 
@@ -96,6 +100,7 @@ def font(size: int, bold: bool = False):
 def text_patch(text: str, size: int, bold: bool, fg: tuple, bg: tuple) -> np.ndarray:
     """`text` drawn on a `bg` rectangle just large enough for it, as an RGB array."""
     from PIL import Image, ImageDraw
+
     f = font(size, bold)
     ascent, descent = f.getmetrics()
     w = max(1, int(math.ceil(f.getlength(text))) + 1)
@@ -116,7 +121,7 @@ def blit(img: np.ndarray, patch: np.ndarray, x: int, y: int) -> None:
     x0, y0 = max(x, 0), max(y, 0)
     x1, y1 = min(x + w, img.shape[1]), min(y + h, img.shape[0])
     if x1 > x0 and y1 > y0:
-        img[y0:y1, x0:x1] = patch[y0 - y:y1 - y, x0 - x:x1 - x]
+        img[y0:y1, x0:x1] = patch[y0 - y : y1 - y, x0 - x : x1 - x]
 
 
 def put_text(img, text, x, y, size, fg=TEXT, bg=BG, bold=False, anchor="left", max_w=None):
@@ -139,6 +144,7 @@ def put_text(img, text, x, y, size, fg=TEXT, bg=BG, bold=False, anchor="left", m
 def colormap(name: str) -> np.ndarray:
     """A 256-entry uint8 RGB table of a matplotlib colour map."""
     import matplotlib
+
     lut = matplotlib.colormaps[name](np.linspace(0.0, 1.0, 256))[:, :3]
     out = np.round(lut * 255).astype(np.uint8)
     out.setflags(write=False)
@@ -179,16 +185,19 @@ def settings_text(settings: dict, compact: bool = False) -> str:
     mu = settings.get("mu") or []
     uniq = sorted(set(round(float(m), 12) for m in mu))
     scheme = settings.get("scheme", "none")
-    parts = [scheme if compact else f"scheme {scheme}",
-             f"anti_locking {settings.get('anti_locking', 'none')}"]
+    parts = [
+        scheme if compact else f"scheme {scheme}",
+        f"anti_locking {settings.get('anti_locking', 'none')}",
+    ]
     if uniq:
         parts.append("mu " + ", ".join(fmt_number(m) for m in uniq))
     return (" | " if compact else "   ").join(parts)
 
 
 def time_text(t: float, output_every: float, step: int | None = None) -> str:
-    digits = int(min(max(math.ceil(-math.log10(output_every) - 1e-9), 0), 6)) if output_every > 0 \
-        else 3
+    digits = (
+        int(min(max(math.ceil(-math.log10(output_every) - 1e-9), 0), 6)) if output_every > 0 else 3
+    )
     s = f"t = {t:.{digits}f} s"
     return s if step is None else f"{s}   step {step}"
 
@@ -198,8 +207,8 @@ def disc(r: float) -> tuple[np.ndarray, np.ndarray]:
     if r < 0.75:
         return np.zeros(1, int), np.zeros(1, int)
     k = int(math.ceil(r))
-    dy, dx = np.mgrid[-k:k + 1, -k:k + 1]
-    keep = dx ** 2 + dy ** 2 <= r * r + 0.25
+    dy, dx = np.mgrid[-k : k + 1, -k : k + 1]
+    keep = dx**2 + dy**2 <= r * r + 0.25
     return dx[keep].ravel(), dy[keep].ravel()
 
 
@@ -230,12 +239,15 @@ def draw_order(phases: list[dict], names) -> list[int]:
     water; `soil` alone coloured by saturation, or `water,soil`, shows the skeleton."""
     known = [ph["name"] for ph in phases]
     if names is None:
-        return [i for i, ph in enumerate(phases) if ph["fixed"]] + \
-               [i for i, ph in enumerate(phases) if not ph["fixed"]]
+        return [i for i, ph in enumerate(phases) if ph["fixed"]] + [
+            i for i, ph in enumerate(phases) if not ph["fixed"]
+        ]
     bad = [n for n in names if n not in known]
     if bad or not names or len(set(names)) != len(names):
-        raise ValueError(f"phases: expected distinct names of this scene's phases "
-                         f"({', '.join(known)}), found {','.join(names) or 'none'}")
+        raise ValueError(
+            f"phases: expected distinct names of this scene's phases "
+            f"({', '.join(known)}), found {','.join(names) or 'none'}"
+        )
     return [known.index(n) for n in names]
 
 
@@ -266,7 +278,7 @@ class Renderer:
         self._layout()
         self._stamps()
         self.base = self._draw_base()
-        yy, xx = np.mgrid[0:self.H, 0:self.W]
+        yy, xx = np.mgrid[0 : self.H, 0 : self.W]
         self.hatch = ((xx + yy) // max(2, fs // 5)) % 3 == 0
 
     # -- layout
@@ -311,8 +323,11 @@ class Renderer:
                 continue
             s = min((x1 - x0) / self.Lx, (y1 - y0) / self.Ly)
             fits.append((s, where == "bottom", (x0, y0, x1, y1)))
-        s, bottom_side, (x0, y0, x1, y1) = max(fits) if fits else (
-            min((W - 4) / self.Lx, (H - 4) / self.Ly), False, (2, 2, W - 2, H - 2))
+        s, bottom_side, (x0, y0, x1, y1) = (
+            max(fits)
+            if fits
+            else (min((W - 4) / self.Lx, (H - 4) / self.Ly), False, (2, 2, W - 2, H - 2))
+        )
         self.scale = s
         vw, vh = int(self.Lx * s), int(self.Ly * s)
         ox = x0 + ((x1 - x0) - vw) // 2
@@ -334,7 +349,7 @@ class Renderer:
             r = 0.5 * math.sqrt(2.0) * float(ph["spacing"]) * self.scale + 0.5
             if ph["fixed"]:
                 k = max(0, int(math.floor(r)))
-                dy, dx = np.mgrid[-k:k + 1, -k:k + 1]      # squares: no gaps in the hatching
+                dy, dx = np.mgrid[-k : k + 1, -k : k + 1]  # squares: no gaps in the hatching
                 self.stamps.append([(dx.ravel(), dy.ravel())])
             else:
                 # a disc takes a whole pixel for rounding: with half of one, a body of 4 x 4
@@ -358,10 +373,12 @@ class Renderer:
         # the box's sides: closed walls solid, open sides dashed
         b = self.meta.get("boundaries", {})
         th = max(1, fs // 8)
-        sides = {"left": (slice(y0, y1), slice(x0 - th, x0)),
-                 "right": (slice(y0, y1), slice(x1, x1 + th)),
-                 "bottom": (slice(y1, y1 + th), slice(x0 - th, x1 + th)),
-                 "top": (slice(y0 - th, y0), slice(x0 - th, x1 + th))}
+        sides = {
+            "left": (slice(y0, y1), slice(x0 - th, x0)),
+            "right": (slice(y0, y1), slice(x1, x1 + th)),
+            "bottom": (slice(y1, y1 + th), slice(x0 - th, x1 + th)),
+            "top": (slice(y0 - th, y0), slice(x0 - th, x1 + th)),
+        }
         for side, sl in sides.items():
             if b.get(side, "slip") == "open":
                 seg = img[sl]
@@ -374,8 +391,16 @@ class Renderer:
             else:
                 img[sl] = WALL
         title = self.options.title if self.options.title is not None else self.meta["scene"]
-        put_text(img, title, pad, pad // 2 + 1, fs, fg=self.options.title_color, bold=True,
-                 max_w=int(W * (0.55 if self.options.show_time else 0.95)))
+        put_text(
+            img,
+            title,
+            pad,
+            pad // 2 + 1,
+            fs,
+            fg=self.options.title_color,
+            bold=True,
+            max_w=int(W * (0.55 if self.options.show_time else 0.95)),
+        )
         self._draw_legend(img)
         return img
 
@@ -385,17 +410,20 @@ class Renderer:
         x, y = lx0, ly0
         if self.field:
             if self.legend_side == "right":
-                title = self.bar_title if text_width(self.bar_title, fs) <= lx1 - lx0 \
+                title = (
+                    self.bar_title
+                    if text_width(self.bar_title, fs) <= lx1 - lx0
                     else self.bar_short
+                )
                 put_text(img, title, x, y, fs, max_w=lx1 - lx0)
-                y += line + fs // 2           # room for the top tick's label
+                y += line + fs // 2  # room for the top tick's label
                 length = max(16, int(0.55 * (self.view[3] - self.view[1])))
                 length = max(min(length, ly1 - y - pad - fs), 2)
                 grad = self.lut[np.linspace(255, 0, max(length, 2)).round().astype(int)]
-                img[y:y + length, x:x + self.bar_w] = grad[:, None, :]
+                img[y : y + length, x : x + self.bar_w] = grad[:, None, :]
                 for frac, v in ((0.0, self.hi), (0.5, 0.5 * (self.lo + self.hi)), (1.0, self.lo)):
                     ty = y + int(frac * (length - 1))
-                    img[ty, x + self.bar_w:x + self.bar_w + 3] = TEXT
+                    img[ty, x + self.bar_w : x + self.bar_w + 3] = TEXT
                     put_text(img, fmt_number(v), x + self.bar_w + pad, ty - fs // 2 - 1, fs)
                 y += length + line
             else:
@@ -403,9 +431,12 @@ class Renderer:
                 tw = put_text(img, title, x, y, fs)
                 bx0, bx1 = x + tw + pad, lx1 - pad
                 grad = self.lut[np.linspace(0, 255, max(bx1 - bx0, 2)).round().astype(int)]
-                img[y + 2:y + 2 + self.bar_w, bx0:bx1] = grad[None, :, :]
-                for frac, v, anc in ((0.0, self.lo, "left"), (0.5, 0.5 * (self.lo + self.hi),
-                                                               "centre"), (1.0, self.hi, "right")):
+                img[y + 2 : y + 2 + self.bar_w, bx0:bx1] = grad[None, :, :]
+                for frac, v, anc in (
+                    (0.0, self.lo, "left"),
+                    (0.5, 0.5 * (self.lo + self.hi), "centre"),
+                    (1.0, self.hi, "right"),
+                ):
                     tx = bx0 + int(frac * (bx1 - bx0 - 1))
                     put_text(img, fmt_number(v), tx, y + 3 + self.bar_w, fs, anchor=anc)
                 y += self.bar_w + line + pad
@@ -458,12 +489,18 @@ class Renderer:
         bins = size_bins(volume[act], seeded)
         for k in np.unique(bins)[::-1]:
             sel = bins == k
-            self._splat(img, px[sel], py[sel], self.stamps[i][k],
-                        colors if colors.ndim == 1 else colors[sel])
+            self._splat(
+                img,
+                px[sel],
+                py[sel],
+                self.stamps[i][k],
+                colors if colors.ndim == 1 else colors[sel],
+            )
 
     def draw(self, snap) -> np.ndarray:
         """The frame of one snapshot, (H, W, 3) uint8."""
         from sandbox.snapshots import quantity_values
+
         img = self.base.copy()
         for i in self.order:
             ph = self.phases[i]
@@ -479,15 +516,26 @@ class Renderer:
                 img[mask] = light
                 img[mask & self.hatch] = dark
             else:
-                cols = map_colors(quantity_values(arrs, self.options.color_by), self.lo, self.hi,
-                                  self.lut) if self.field else np.array(ph["color"], np.uint8)
+                cols = (
+                    map_colors(
+                        quantity_values(arrs, self.options.color_by), self.lo, self.hi, self.lut
+                    )
+                    if self.field
+                    else np.array(ph["color"], np.uint8)
+                )
                 self._splat_sized(img, px, py, i, arrs.get("volume"), act, cols)
         meta = snap.meta
         fs, pad = self.fs, self.pad
         if self.options.show_time:
-            put_text(img, time_text(meta["time"], self.meta["output_every"], meta.get("step")),
-                     self.W - pad, pad // 2 + 1, fs, anchor="right",
-                     max_w=int(self.W * 0.42))
+            put_text(
+                img,
+                time_text(meta["time"], self.meta["output_every"], meta.get("step")),
+                self.W - pad,
+                pad // 2 + 1,
+                fs,
+                anchor="right",
+                max_w=int(self.W * 0.42),
+            )
         settings = meta.get("settings", {})
         fy0 = self.footer[1]
         text = settings_text(settings)
@@ -498,8 +546,9 @@ class Renderer:
 
 
 # ----------------------------------------------------------------------------- again, later
-def options_from_meta(meta: dict, color_by=None, size=None, grid=None, color_range=None,
-                      phases=None) -> RenderOptions:
+def options_from_meta(
+    meta: dict, color_by=None, size=None, grid=None, color_range=None, phases=None
+) -> RenderOptions:
     """Options for drawing saved snapshots again: each flag given, else what the run used.
     `color_range` is (lo, hi), "auto" (the range observed over the snapshots: pass it through
     resolve_range) or None (the run's range for the run's quantity, else the scene's)."""
@@ -507,23 +556,38 @@ def options_from_meta(meta: dict, color_by=None, size=None, grid=None, color_ran
     color_by = color_by or r.get("color_by", "phase")
     if color_range is None and color_by == r.get("color_by") and r.get("color_range"):
         color_range = tuple(r["color_range"])
-    return RenderOptions(color_by=color_by, size=frame_size(size or r.get("size", (768, 384))),
-                         grid=bool(r.get("grid_lines", False) if grid is None else grid),
-                         color_range=None if color_range in (None, "auto") else
-                         tuple(float(v) for v in color_range),
-                         phases=tuple(phases or r.get("phases") or ()) or None)
+    return RenderOptions(
+        color_by=color_by,
+        size=frame_size(size or r.get("size", (768, 384))),
+        grid=bool(r.get("grid_lines", False) if grid is None else grid),
+        color_range=None if color_range in (None, "auto") else tuple(float(v) for v in color_range),
+        phases=tuple(phases or r.get("phases") or ()) or None,
+    )
 
 
-def render_folder(folder, video, *, color_by=None, size=None, fps=None, grid=None,
-                  color_range=None, phases=None, on_frame=None) -> dict:
+def render_folder(
+    folder,
+    video,
+    *,
+    color_by=None,
+    size=None,
+    fps=None,
+    grid=None,
+    color_range=None,
+    phases=None,
+    on_frame=None,
+) -> dict:
     """Draw a run folder's snapshots (OUT/snapshots/*.npz) into a video again, without
     simulating; with the options the run used, the frames are the run's own."""
     from sandbox import snapshots as snp
     from sandbox.video import VideoWriter
+
     paths = snp.list_snapshots(folder)
     if not paths:
-        raise FileNotFoundError(f"{folder}: no snapshots (snap_*.npz) to render; run with "
-                                f"--video, --snapshots or --vtk to keep them")
+        raise FileNotFoundError(
+            f"{folder}: no snapshots (snap_*.npz) to render; run with "
+            f"--video, --snapshots or --vtk to keep them"
+        )
     first = snp.read(paths[0])
     opts = options_from_meta(first.meta, color_by, size, grid, color_range, phases)
     if color_range == "auto" and opts.color_by != "phase":
@@ -532,6 +596,7 @@ def render_folder(folder, video, *, color_by=None, size=None, fps=None, grid=Non
     fps = int(fps or first.meta.get("render", {}).get("fps", 30))
     frames, cost = 0, []
     import time
+
     with VideoWriter(video, fps, (rend.W, rend.H)) as writer:
         for p in paths:
             snap = first if p == paths[0] else snp.read(p)
@@ -542,19 +607,29 @@ def render_folder(folder, video, *, color_by=None, size=None, fps=None, grid=Non
                 on_frame(img, snap)
             writer.write(img)
             frames += 1
-    return {"path": str(video), "frames": frames, "size": [rend.W, rend.H], "fps": fps,
-            "color_by": opts.color_by, "color_range": [rend.lo, rend.hi] if rend.field else None,
-            "render_ms_per_frame": 1e3 * float(np.median(cost)) if cost else None}
+    return {
+        "path": str(video),
+        "frames": frames,
+        "size": [rend.W, rend.H],
+        "fps": fps,
+        "color_by": opts.color_by,
+        "color_range": [rend.lo, rend.hi] if rend.field else None,
+        "render_ms_per_frame": 1e3 * float(np.median(cost)) if cost else None,
+    }
 
 
 def vtk_folder(folder) -> dict:
     """.vtu files and a .pvd collection (OUT/vtk/) from a run folder's snapshots."""
     from sandbox import snapshots as snp
+
     paths = snp.list_snapshots(folder)
     if not paths:
         raise FileNotFoundError(f"{folder}: no snapshots (snap_*.npz) to convert")
-    base = snp.snapshot_dir(folder).parent if snp.snapshot_dir(folder) != Path(folder) \
+    base = (
+        snp.snapshot_dir(folder).parent
+        if snp.snapshot_dir(folder) != Path(folder)
         else Path(folder)
+    )
     out = base / snp.VTK_DIR
     out.mkdir(parents=True, exist_ok=True)
     pvd = None

@@ -5,6 +5,7 @@ Every output is written under a temporary name and moved into place, so a file i
 half-written; an interrupted (Ctrl-C) or unstable run still leaves the history so far, the
 snapshots and video frames so far (the video closed, so it plays) and a summary that says so.
 """
+
 from __future__ import annotations
 
 import csv
@@ -44,7 +45,7 @@ class RunResult:
 
 def atomic_write_text(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".part")
-    with deferred_interrupts():      # a Ctrl-C here waits until the file is in place
+    with deferred_interrupts():  # a Ctrl-C here waits until the file is in place
         with open(tmp, "w") as fh:
             fh.write(text)
             fh.flush()
@@ -66,9 +67,10 @@ class _HistoryWriter:
 
     def write(self, row: dict) -> None:
         if self.fh:
-            with deferred_interrupts():     # whole rows only
-                self.writer.writerow({k: (repr(float(v)) if isinstance(v, float) else v)
-                                      for k, v in row.items()})
+            with deferred_interrupts():  # whole rows only
+                self.writer.writerow(
+                    {k: (repr(float(v)) if isinstance(v, float) else v) for k, v in row.items()}
+                )
                 self.fh.flush()
 
     def close(self) -> None:
@@ -88,10 +90,11 @@ class Outputs:
     grid (default: the scene's render section), `fps` the video's frame rate (default: the
     scene's). `on_frame(frame, snapshot)` sees every rendered frame (RGB uint8), before it is
     encoded."""
+
     snapshots: bool = False
     vtk: bool = False
     video: Path | None = None
-    render: object = None          # render.RenderOptions
+    render: object = None  # render.RenderOptions
     fps: int | None = None
     on_frame: object = None
 
@@ -103,6 +106,7 @@ class Outputs:
 def render_options_for(scn: Scenario, **flags):
     """The scene's render section with any flags given (None: the scene's value)."""
     from sandbox.render import RenderOptions, frame_size
+
     r = scn.render
     color_by = flags.get("color_by") or r.color_by
     rng = flags.get("color_range")
@@ -110,10 +114,13 @@ def render_options_for(scn: Scenario, **flags):
         rng = r.color_range
     grid = flags.get("grid")
     phases = flags.get("phases")
-    return RenderOptions(color_by=color_by, size=frame_size(flags.get("size") or r.size),
-                         grid=bool(r.grid_lines if grid is None else grid),
-                         color_range=tuple(rng) if rng is not None else None,
-                         phases=tuple(phases) if phases else None)
+    return RenderOptions(
+        color_by=color_by,
+        size=frame_size(flags.get("size") or r.size),
+        grid=bool(r.grid_lines if grid is None else grid),
+        color_range=tuple(rng) if rng is not None else None,
+        phases=tuple(phases) if phases else None,
+    )
 
 
 class _OutputWriter:
@@ -122,15 +129,22 @@ class _OutputWriter:
     def __init__(self, spec: Outputs, out: Path | None, sim):
         from sandbox import snapshots
         from sandbox.render import Renderer
+
         scn = sim.scenario
         self.spec = spec
         self.opts = spec.render or render_options_for(scn)
         self.fps = int(spec.fps or scn.render.fps)
-        self.static = snapshots.scene_meta(sim, render={
-            "color_by": self.opts.color_by, "size": list(self.opts.size), "fps": self.fps,
-            "grid_lines": self.opts.grid,
-            "color_range": list(self.opts.color_range) if self.opts.color_range else None,
-            "phases": list(self.opts.phases) if self.opts.phases else None})
+        self.static = snapshots.scene_meta(
+            sim,
+            render={
+                "color_by": self.opts.color_by,
+                "size": list(self.opts.size),
+                "fps": self.fps,
+                "grid_lines": self.opts.grid,
+                "color_range": list(self.opts.color_range) if self.opts.color_range else None,
+                "phases": list(self.opts.phases) if self.opts.phases else None,
+            },
+        )
         self.snap_dir = self.vtk_dir = None
         keep = spec.snapshots or spec.vtk or spec.video is not None
         if keep and out is None:
@@ -138,7 +152,7 @@ class _OutputWriter:
         if keep:
             self.snap_dir = out / snapshots.SNAP_DIR
             self.snap_dir.mkdir(parents=True, exist_ok=True)
-            for old in self.snap_dir.glob("snap_*.npz"):   # a former run's would mix in
+            for old in self.snap_dir.glob("snap_*.npz"):  # a former run's would mix in
                 old.unlink()
         if spec.vtk:
             self.vtk_dir = out / snapshots.VTK_DIR
@@ -151,6 +165,7 @@ class _OutputWriter:
         self.video = None
         if spec.video is not None:
             from sandbox.video import VideoWriter
+
             self.video = VideoWriter(spec.video, self.fps, (self.renderer.W, self.renderer.H))
         self.count = 0
         self.render_s: list[float] = []
@@ -158,6 +173,7 @@ class _OutputWriter:
 
     def record(self, sim) -> None:
         from sandbox import snapshots
+
         t0 = time.perf_counter()
         snap = snapshots.capture(sim, self.static, self.count)
         if self.snap_dir is not None:
@@ -188,19 +204,27 @@ class _OutputWriter:
                 return str(Path(p).resolve().relative_to(out.resolve())) if out else str(p)
             except ValueError:
                 return str(p)
+
         info = {"snapshots": self.count if self.snap_dir is not None else 0}
         if self.snap_dir is not None:
             info["snapshot_dir"] = rel(self.snap_dir)
         if self.vtk_dir is not None:
             info["vtk"] = rel(self.pvd.path)
         if self.renderer is not None:
-            info.update({"color_by": self.opts.color_by, "size": [self.renderer.W,
-                                                                  self.renderer.H],
-                         "fps": self.fps, "grid_lines": self.opts.grid,
-                         "color_range": [self.renderer.lo, self.renderer.hi]
-                         if self.renderer.field else None,
-                         "render_ms_per_frame": 1e3 * statistics.median(self.render_s)
-                         if self.render_s else None})
+            info.update(
+                {
+                    "color_by": self.opts.color_by,
+                    "size": [self.renderer.W, self.renderer.H],
+                    "fps": self.fps,
+                    "grid_lines": self.opts.grid,
+                    "color_range": [self.renderer.lo, self.renderer.hi]
+                    if self.renderer.field
+                    else None,
+                    "render_ms_per_frame": 1e3 * statistics.median(self.render_s)
+                    if self.render_s
+                    else None,
+                }
+            )
         if self.video is not None:
             info["video"] = str(self.video.path)
             info["frames"] = self.video.frames
@@ -209,8 +233,14 @@ class _OutputWriter:
         return info
 
 
-def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cpu",
-        progress=None, keep_history: bool = True, outputs: Outputs | None = None) -> RunResult:
+def run(
+    scn: Scenario,
+    out_dir: str | os.PathLike | None = None,
+    arch: str = "cpu",
+    progress=None,
+    keep_history: bool = True,
+    outputs: Outputs | None = None,
+) -> RunResult:
     """Build the scene, run it to time.end writing a history row per output interval (and the
     snapshots, .vtu files and video frames `outputs` asks for). `progress(sim)` is called at
     every output; if it has `step(sim)` that is called after every step, and `close()` at the
@@ -230,7 +260,7 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     history: list[dict] = []
     step_times: list[float] = []
     dts: list[float] = []
-    full: list[float] = []      # steps not shortened to land on an output time
+    full: list[float] = []  # steps not shortened to land on an output time
     limits: Counter = Counter()
 
     def record():
@@ -277,7 +307,7 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
             writer.close()
             if extra is not None:
                 extra.close()
-        except KeyboardInterrupt:   # a second Ctrl-C while closing: the files are in place
+        except KeyboardInterrupt:  # a second Ctrl-C while closing: the files are in place
             status, message = "interrupted", f"interrupted at step {sim.steps}, t = {sim.time:.6g}"
         finally:
             if hasattr(progress, "close"):
@@ -293,12 +323,19 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     typical = statistics.median(step_times) if step_times else 0.0
     compile_s = max(step_times[0] - typical, 0.0) if step_times else 0.0
     clamped = sim.clamp_counts()
-    warnings = list(scn.warnings)         # the loader's (sandbox/scenario.py, scene_warnings)
-    warnings += [f"phase '{name}': {n} particle step(s) held inside a closed side of the box"
-                 for name, n in clamped.items() if n > 0]
-    warnings += [f"phase '{name}': its bodies hold no lattice site at this resolution (lattice "
-                 f"spacing {scn.spacing(name):.4g}); it has no "
-                 f"particles" for name, n in zip(sim.phase_names, sim.counts) if n == 0]
+    warnings = list(scn.warnings)  # the loader's (sandbox/scenario.py, scene_warnings)
+    warnings += [
+        f"phase '{name}': {n} particle step(s) held inside a closed side of the box"
+        for name, n in clamped.items()
+        if n > 0
+    ]
+    warnings += [
+        f"phase '{name}': its bodies hold no lattice site at this resolution (lattice "
+        f"spacing {scn.spacing(name):.4g}); it has no "
+        f"particles"
+        for name, n in zip(sim.phase_names, sim.counts)
+        if n == 0
+    ]
     summary = {
         "name": scn.name,
         "status": status,
@@ -312,16 +349,22 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
         "dt_max": max(dts) if dts else None,
         "dt_limit": limits.most_common(1)[0][0] if limits else None,
         "dt_limits": dict(limits),
-        "wall_s": {"build": t_built - t_start, "compile": compile_s,
-                   "run": max((t_done - t_built) - compile_s - output_s, 0.0),
-                   "output": output_s, "total": t_done - t_start},
+        "wall_s": {
+            "build": t_built - t_start,
+            "compile": compile_s,
+            "run": max((t_done - t_built) - compile_s - output_s, 0.0),
+            "output": output_s,
+            "total": t_done - t_start,
+        },
         "particles": {name: int(c) for name, c in zip(sim.phase_names, sim.counts)},
         "settling": sim.settled,
         "compiled_effects": sim.compiled_effects,
         "clamped": clamped,
         "warnings": warnings,
-        "metrics": {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                    for k, v in metrics.items()},
+        "metrics": {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in metrics.items()
+        },
         "arch": arch,
     }
     if extra is not None:
@@ -329,4 +372,3 @@ def run(scn: Scenario, out_dir: str | os.PathLike | None = None, arch: str = "cp
     if out is not None:
         atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return RunResult(status, summary["message"], summary, out, history, sim)
-

@@ -6,6 +6,7 @@ Every mistake in a document is collected (not just the first) and reported as on
     load_scenario("dam_break")                          # a shipped scenario, by name
     load_scenario("my.yaml", ["time.end=2", "phases.fluid.material.density=1.2"])
 """
+
 from __future__ import annotations
 
 import ast
@@ -59,8 +60,14 @@ from .model import (
 )
 
 __all__ = [
-    "ScenarioError", "load_scenario", "load_scenario_text", "scenario_from_dict",
-    "apply_overrides", "list_scenarios", "scenario_dirs", "find_scenario",
+    "ScenarioError",
+    "load_scenario",
+    "load_scenario_text",
+    "scenario_from_dict",
+    "apply_overrides",
+    "list_scenarios",
+    "scenario_dirs",
+    "find_scenario",
 ]
 
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
@@ -83,6 +90,7 @@ class ScenarioError(Exception):
 
 # ----------------------------------------------------------------------------- YAML reading
 
+
 class _Loader(yaml.SafeLoader):
     """SafeLoader that also reads `1e-3`, `1E5`, `-2.5e+4` as floats (YAML 1.1 needs a dot),
     and reports a scalar its tag cannot read (`!!float x`, `!!int`, `!!bool maybe`) as a YAML
@@ -94,17 +102,22 @@ class _Loader(yaml.SafeLoader):
             return super().construct_object(node, deep)
         except (ValueError, TypeError, IndexError, KeyError, AttributeError, OverflowError):
             kind = str(node.tag).rsplit(":", 1)[-1]
-            found = (_short(repr(node.value[:60])) if isinstance(node.value, str)
-                     else "a collection")
+            found = _short(repr(node.value[:60])) if isinstance(node.value, str) else "a collection"
             raise yaml.constructor.ConstructorError(
-                None, None, f"expected a value its tag ({kind}) can read, found {found}",
-                node.start_mark) from None
+                None,
+                None,
+                f"expected a value its tag ({kind}) can read, found {found}",
+                node.start_mark,
+            ) from None
 
 
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+
-                    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?)$""", re.X),
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+
+                    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?)$""",
+        re.X,
+    ),
     list("-+0123456789."),
 )
 
@@ -117,8 +130,11 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
     digits = sum(c.isdigit() for c in node.value)
     if digits > _MAX_INT_DIGITS:
         raise yaml.constructor.ConstructorError(
-            None, None, f"expected an integer of at most {_MAX_INT_DIGITS} digits, found one "
-                        f"of {digits}", node.start_mark)
+            None,
+            None,
+            f"expected an integer of at most {_MAX_INT_DIGITS} digits, found one of {digits}",
+            node.start_mark,
+        )
     return yaml.SafeLoader.construct_yaml_int(loader, node)
 
 
@@ -130,10 +146,11 @@ def _yaml_error_line(source: str, exc: yaml.YAMLError, text: str = "") -> str:
         # raised before parsing starts, with a character position rather than a mark
         before = text[: exc.position]
         line, column = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
-        what = (f"#x{exc.character:04x}" if isinstance(exc.character, int)
-                else repr(exc.character))
-        return (f"{source}:{line}:{column}: YAML syntax error: unacceptable character {what}: "
-                f"{exc.reason}")
+        what = f"#x{exc.character:04x}" if isinstance(exc.character, int) else repr(exc.character)
+        return (
+            f"{source}:{line}:{column}: YAML syntax error: unacceptable character {what}: "
+            f"{exc.reason}"
+        )
     mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     problem = getattr(exc, "problem", None) or getattr(exc, "context", None) or str(exc)
     where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark is not None else source
@@ -141,13 +158,17 @@ def _yaml_error_line(source: str, exc: yaml.YAMLError, text: str = "") -> str:
 
 
 def _too_deep(source: str) -> ScenarioError:
-    return ScenarioError([f"{source}: expected collections nested at most a few hundred levels "
-                          f"deep, found deeper nesting (too deep to read)"])
+    return ScenarioError(
+        [
+            f"{source}: expected collections nested at most a few hundred levels "
+            f"deep, found deeper nesting (too deep to read)"
+        ]
+    )
 
 
 def _duplicate_keys(node: yaml.Node, path: str, out: list[str], seen: set[int]) -> None:
     """Report keys given twice in one mapping (PyYAML silently keeps the last one)."""
-    if id(node) in seen:                       # an alias: its anchor was checked already
+    if id(node) in seen:  # an alias: its anchor was checked already
         return
     seen.add(id(node))
     if isinstance(node, yaml.MappingNode):
@@ -158,8 +179,10 @@ def _duplicate_keys(node: yaml.Node, path: str, out: list[str], seen: set[int]) 
             key, line = key_node.value, key_node.start_mark.line + 1
             key_path = _join(path, key)
             if key in first_line:
-                out.append(f"{key_path}: duplicate key: expected each key once in a mapping, "
-                           f"found {key!r} at lines {first_line[key]} and {line}")
+                out.append(
+                    f"{key_path}: duplicate key: expected each key once in a mapping, "
+                    f"found {key!r} at lines {first_line[key]} and {line}"
+                )
             else:
                 first_line[key] = line
             _duplicate_keys(value_node, key_path, out, seen)
@@ -172,7 +195,7 @@ def _read_yaml(text: str, source: str) -> tuple[Any, list[str]]:
     """Parse one YAML document; return (data, duplicate-key errors). Syntax errors raise."""
     loader = None
     try:
-        loader = _Loader(text)       # the reader refuses control characters here already
+        loader = _Loader(text)  # the reader refuses control characters here already
         node = loader.get_single_node()
         duplicates: list[str] = []
         if node is not None:
@@ -180,7 +203,7 @@ def _read_yaml(text: str, source: str) -> tuple[Any, list[str]]:
         data = loader.construct_document(node) if node is not None else None
     except yaml.YAMLError as exc:
         raise ScenarioError([_yaml_error_line(source, exc, text)]) from None
-    except RecursionError:           # PyYAML composes nested collections recursively
+    except RecursionError:  # PyYAML composes nested collections recursively
         raise _too_deep(source) from None
     finally:
         if loader is not None:
@@ -194,6 +217,7 @@ def _parse_value(text: str) -> Any:
 
 
 # ----------------------------------------------------------------------------- messages
+
 
 def _join(path: str, key: Any) -> str:
     return f"{path}.{key}" if path else str(key)
@@ -240,9 +264,13 @@ def describe(value: Any) -> str:
     if isinstance(value, dict):
         if not value:
             return "{} (an empty mapping)"
-        return _short("a mapping with keys " + ", ".join(_short(_bounded_repr(k) if not
-                                                                isinstance(k, str) else k)
-                                                         for k in list(value)[:8]), 60)
+        return _short(
+            "a mapping with keys "
+            + ", ".join(
+                _short(_bounded_repr(k) if not isinstance(k, str) else k) for k in list(value)[:8]
+            ),
+            60,
+        )
     return f"{_short(_bounded_repr(value))} (a {type(value).__name__})"
 
 
@@ -259,14 +287,15 @@ def _fmt(x: float) -> str:
 # Each check is called as check(validator, path, value) and returns the normalised value, or
 # BAD after recording an error; `.what` describes what it expects (used for missing keys too).
 
+
 class _Bad:
     def __repr__(self) -> str:
         return "<invalid>"
 
 
 BAD: Any = _Bad()
-REQUIRED: Any = object()     # a key with no default
-OPTIONAL: Any = object()     # a key left out of the result when absent (the section fills it)
+REQUIRED: Any = object()  # a key with no default
+OPTIONAL: Any = object()  # a key left out of the result when absent (the section fills it)
 
 
 def _is_number(value: Any) -> bool:
@@ -290,8 +319,10 @@ class _Number:
     def __init__(self, lo=None, hi=None, lo_open=False, hi_open=False):
         self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
         if lo is not None and hi is not None:
-            self.what = (f"a number in {'(' if lo_open else '['}{_fmt(lo)}, "
-                         f"{_fmt(hi)}{')' if hi_open else ']'}")
+            self.what = (
+                f"a number in {'(' if lo_open else '['}{_fmt(lo)}, "
+                f"{_fmt(hi)}{')' if hi_open else ']'}"
+            )
         elif lo is not None:
             self.what = f"a number {'>' if lo_open else '>='} {_fmt(lo)}"
         elif hi is not None:
@@ -324,9 +355,12 @@ class _Integer:
             self.what = "an integer"
 
     def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
-        if (not isinstance(value, int) or isinstance(value, bool)
-                or (self.lo is not None and value < self.lo)
-                or (self.hi is not None and value > self.hi)):
+        if (
+            not isinstance(value, int)
+            or isinstance(value, bool)
+            or (self.lo is not None and value < self.lo)
+            or (self.hi is not None and value > self.hi)
+        ):
             return v.expected(path, self.what, value)
         return value
 
@@ -358,26 +392,33 @@ class _Choice:
             value = self.aliases.get(value, value)
             if value in self.choices:
                 return value
-            return v.error(path, f"expected {self.what}, found {describe(value)}"
-                                 f"{_did_you_mean(value, self.choices)}")
+            return v.error(
+                path,
+                f"expected {self.what}, found {describe(value)}"
+                f"{_did_you_mean(value, self.choices)}",
+            )
         return v.expected(path, self.what, value)
 
 
 class _SchemeName:
     """A drag scheme of the registry (methods/drag/), or a learner's FILE.py:FUNCTION beside the
     scene, which is loaded (run) and registered here (methods/drag/user.py)."""
+
     what = "one of " + ", ".join(SCHEMES) + ", or FILE.py:FUNCTION"
 
     def __call__(self, v: "_Validator", path: str, value: Any) -> Any:
         from sandbox.methods import drag
         from sandbox.methods.drag import user
+
         if not isinstance(value, str):
             return v.expected(path, self.what, value)
         if value in drag.names() and not user.is_spec(value):
             return value
         if not user.is_spec(value):
-            return v.error(path, f"expected {self.what}, found {describe(value)}"
-                                 f"{_did_you_mean(value, SCHEMES)}")
+            return v.error(
+                path,
+                f"expected {self.what}, found {describe(value)}{_did_you_mean(value, SCHEMES)}",
+            )
         src = Path(v.source)
         try:
             user.load(value, src.resolve().parent if src.is_file() else None)
@@ -431,13 +472,36 @@ class _Custom:
 # ----------------------------------------------------------------------------- velocity expressions
 
 _EXPR_NAMES: dict[str, Any] = {
-    "pi": np.pi, "e": np.e, "sin": np.sin, "cos": np.cos, "tan": np.tan, "exp": np.exp,
-    "log": np.log, "sqrt": np.sqrt, "abs": np.abs, "tanh": np.tanh, "sinh": np.sinh,
-    "cosh": np.cosh, "arctan": np.arctan, "where": np.where, "minimum": np.minimum,
+    "pi": np.pi,
+    "e": np.e,
+    "sin": np.sin,
+    "cos": np.cos,
+    "tan": np.tan,
+    "exp": np.exp,
+    "log": np.log,
+    "sqrt": np.sqrt,
+    "abs": np.abs,
+    "tanh": np.tanh,
+    "sinh": np.sinh,
+    "cosh": np.cosh,
+    "arctan": np.arctan,
+    "where": np.where,
+    "minimum": np.minimum,
     "maximum": np.maximum,
 }
-_EXPR_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Compare, ast.Call, ast.Name, ast.Load,
-               ast.Constant, ast.operator, ast.unaryop, ast.cmpop)
+_EXPR_NODES = (
+    ast.Expression,
+    ast.BinOp,
+    ast.UnaryOp,
+    ast.Compare,
+    ast.Call,
+    ast.Name,
+    ast.Load,
+    ast.Constant,
+    ast.operator,
+    ast.unaryop,
+    ast.cmpop,
+)
 
 
 class _FloatConstants(ast.NodeTransformer):
@@ -470,8 +534,11 @@ def expression_ok(text: str, x: np.ndarray, y: np.ndarray) -> bool:
         # an integer constant beyond a float's range makes float() raise OverflowError
         tree = ast.fix_missing_locations(_FloatConstants().visit(tree))
         with np.errstate(all="ignore"):
-            result = eval(compile(tree, "<velocity>", "eval"),  # noqa: S307 (names whitelisted)
-                          {"__builtins__": {}}, {**_EXPR_NAMES, "x": x, "y": y})
+            result = eval(
+                compile(tree, "<velocity>", "eval"),  # noqa: S307 (names whitelisted)
+                {"__builtins__": {}},
+                {**_EXPR_NAMES, "x": x, "y": y},
+            )
             result = np.asarray(result)
             if np.iscomplexobj(result) or result.dtype.kind not in "biuf":
                 return False
@@ -485,7 +552,7 @@ def _sample_points(bbox: tuple[float, float, float, float] | None) -> tuple[np.n
     """A 3 x 3 grid of points well inside the body (or the unit square when it is unknown)."""
     x0, y0, x1, y1 = bbox if bbox is not None else (0.0, 0.0, 1.0, 1.0)
     f = np.array([0.3, 0.5, 0.7])
-    with np.errstate(all="ignore"):      # a body far too large overflows; it is refused anyway
+    with np.errstate(all="ignore"):  # a body far too large overflows; it is refused anyway
         return np.meshgrid(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
 
 
@@ -534,8 +601,12 @@ _NUMERICS = {
 }
 _BOUNDARY_KIND = _Choice(BOUNDARY_KINDS, aliases={"no-slip": "no_slip"})
 _WALL_KIND = _Choice(WALL_KINDS, aliases={"no-slip": "no_slip"})
-_SIDE_WHAT = ("a boundary kind (" + ", ".join(BOUNDARY_KINDS) + ") or a mapping phase -> "
-              + " or ".join(WALL_KINDS))
+_SIDE_WHAT = (
+    "a boundary kind ("
+    + ", ".join(BOUNDARY_KINDS)
+    + ") or a mapping phase -> "
+    + " or ".join(WALL_KINDS)
+)
 _MATERIAL_COMMON = {
     "density": (_POS, REQUIRED),
     "bulk_modulus": (_POS, REQUIRED),
@@ -551,19 +622,20 @@ _MATERIAL_EXTRA = {
         "shear_modulus": (_POS, REQUIRED),
         "friction_angle": (_Number(0, 90, hi_open=True), 0.0),
         "cohesion": (_NONNEG, 0.0),
-        "dilatancy_angle": (_NONNEG, 0.0),     # <= friction_angle, checked with it
+        "dilatancy_angle": (_NONNEG, 0.0),  # <= friction_angle, checked with it
     },
 }
 _POINT = _Pair(_ANY)
 _BODY_GEOMETRY = {
     "box": {"min": (_POINT, REQUIRED), "max": (_POINT, REQUIRED)},
     "circle": {"center": (_POINT, REQUIRED), "radius": (_POS, REQUIRED)},
-    "polygon": {"vertices": (_Section("a list of at least 3 points [x, y]", "vertices"),
-                             REQUIRED)},
+    "polygon": {"vertices": (_Section("a list of at least 3 points [x, y]", "vertices"), REQUIRED)},
 }
 _OPEN_FRACTION = _Number(0, 1, lo_open=True, hi_open=True)
-_PAIRS_WHAT = ("a list of pairs {phases: [a, b], drag: ...} or "
-               "{phases: [a, b], hydraulic_conductivity: ..., porosity: ...}")
+_PAIRS_WHAT = (
+    "a list of pairs {phases: [a, b], drag: ...} or "
+    "{phases: [a, b], hydraulic_conductivity: ..., porosity: ...}"
+)
 _COUPLING_WHAT = "drag, or hydraulic_conductivity and porosity"
 _INTERACTION = {
     "scheme": (_SchemeName(), "none"),
@@ -573,12 +645,12 @@ _INTERACTION = {
     "volume_constraint": (_Bool(), True),
     "pairs": (_Section(_PAIRS_WHAT, "pairs"), None),
     "constraint_modulus": (_Maybe(_POS), None),
-    "phi_at_particle": (_Maybe(_Choice(PHI_AT_PARTICLE)), None),   # None: the scheme's own
+    "phi_at_particle": (_Maybe(_Choice(PHI_AT_PARTICLE)), None),  # None: the scheme's own
     "pore_pressure": (_Bool(), True),
     "pore_pressure_smoothing": (_Bool(), False),
     "relative_permeability": (_Choice(RELATIVE_PERMEABILITY), "linear"),
 }
-_PAIR_FIELDS = {                 # one item of interaction.pairs; the coupling is checked after
+_PAIR_FIELDS = {  # one item of interaction.pairs; the coupling is checked after
     "phases": (_Section("two different phase names [a, b]", "pair_phases"), REQUIRED),
     "drag": (_Maybe(_NONNEG), None),
     "hydraulic_conductivity": (_Maybe(_POS), None),
@@ -592,41 +664,55 @@ _RENDER = {
     "color_range": (_Maybe(_Pair(_ANY, ("lo", "hi"))), None),
 }
 _TOP = {
-    "name": (_String(NAME_RE, "a name of letters, digits, '_' and '-' "
-                              "(starting with a letter or '_')"), REQUIRED),
+    "name": (
+        _String(NAME_RE, "a name of letters, digits, '_' and '-' (starting with a letter or '_')"),
+        REQUIRED,
+    ),
     "description": (_String(), ""),
     "domain": (_Section("a mapping with size and cells", "domain"), REQUIRED),
     "time": (_Section("a mapping with at least end", "time"), REQUIRED),
     "gravity": (_Pair(_ANY, ("gx", "gy")), [0.0, -9.81]),
     "numerics": (_Section("a mapping", "numerics"), None),
-    "boundaries": (_Section("a boundary kind or a mapping side -> kind (or side -> phase -> "
-                            "kind)", "boundaries"), None),
+    "boundaries": (
+        _Section(
+            "a boundary kind or a mapping side -> kind (or side -> phase -> kind)", "boundaries"
+        ),
+        None,
+    ),
     "phases": (_Section("a non-empty list of phases", "phases"), REQUIRED),
     "interaction": (_Section("a mapping", "interaction"), None),
     "initial": (_Section("a mapping with geostatic", "initial"), None),
-    "anti_locking": (_Section("true, false or one of " + ", ".join(ANTI_LOCKING),
-                              "anti_locking"), False),
+    "anti_locking": (
+        _Section("true, false or one of " + ", ".join(ANTI_LOCKING), "anti_locking"),
+        False,
+    ),
     "anti_locking_method": (_Choice(ANTI_LOCKING_METHODS, ANTI_LOCKING_ALIASES), "auto"),
     "anti_locking_stabilization": (_Number(0, 1), 0.3),
     "render": (_Section("a mapping", "render"), None),
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }
-_PARAM_CHECKS = {float: _ANY, int: _Integer(), str: _String(), bool: _Bool(),
-                 tuple: _Pair(_Number(0), ("t0", "t1"))}   # a time window
+_PARAM_CHECKS = {
+    float: _ANY,
+    int: _Integer(),
+    str: _String(),
+    bool: _Bool(),
+    tuple: _Pair(_Number(0), ("t0", "t1")),
+}  # a time window
 # metric parameters that name a phase
 _PHASE_PARAMS = ("phase", "alpha", "beta", "stone", "soil")
 
 
 # ----------------------------------------------------------------------------- validation
 
+
 class _Validator:
     """Walks a plain-data document, collecting errors and building the resolved dict."""
 
     def __init__(self, source: str, origins: Mapping[str, str] | None = None):
         self.source = source
-        self.origins = dict(origins or {})     # canonical key path -> "--set K=V"
+        self.origins = dict(origins or {})  # canonical key path -> "--set K=V"
         self.errors: list[str] = []
-        self.warnings: list[str] = []     # a scene that runs, with a known limit: said, not refused
+        self.warnings: list[str] = []  # a scene that runs, with a known limit: said, not refused
         self.phase_names: list[str] | None = None
 
     # -- reporting
@@ -659,9 +745,18 @@ class _Validator:
         return best
 
     # -- mappings
-    def fields(self, path: str, value: Any, spec: Mapping[str, tuple], *, ignore=(),
-               foreign=(), unknown: str = "unknown key", takes: str = "valid keys",
-               what: str = "a mapping") -> Any:
+    def fields(
+        self,
+        path: str,
+        value: Any,
+        spec: Mapping[str, tuple],
+        *,
+        ignore=(),
+        foreign=(),
+        unknown: str = "unknown key",
+        takes: str = "valid keys",
+        what: str = "a mapping",
+    ) -> Any:
         """Check a mapping against `spec` (key -> (check, default)); return the resolved dict.
 
         Keys in `foreign` belong to a sibling variant (another model or shape): they get the
@@ -684,8 +779,9 @@ class _Validator:
             if key in value:
                 out[key] = check(self, key_path, value[key])
             elif default is REQUIRED:
-                out[key] = self.error(key_path, f"expected {check.what}, "
-                                                f"found no value (required key missing)")
+                out[key] = self.error(
+                    key_path, f"expected {check.what}, found no value (required key missing)"
+                )
             elif default is not OPTIONAL:
                 out[key] = check(self, key_path, default)
         return out
@@ -698,8 +794,9 @@ class _Validator:
     # -- sections
     def document(self, data: Any) -> Any:
         if not isinstance(data, dict):
-            return self.error("", f"expected a mapping of scenario keys at the top level, "
-                                  f"found {describe(data)}")
+            return self.error(
+                "", f"expected a mapping of scenario keys at the top level, found {describe(data)}"
+            )
         out = self.fields("", data, _TOP)
         self.bodies_inside(out.get("domain"), out.get("phases"))
         self.boundary_phases(out.get("boundaries"))
@@ -718,10 +815,12 @@ class _Validator:
         for i, ph in enumerate(phases):
             own = ph.get("particles_per_cell") if isinstance(ph, dict) else None
             if isinstance(own, int) and own != ppc:
-                self.error(f"phases[{i}].particles_per_cell",
-                           f"expected {ppc} (numerics.particles_per_cell) under numerics.shape "
-                           f"gimp, whose particle half-width is one for all phases, found "
-                           f"{own}; use shape linear or quadratic for a phase seeded apart")
+                self.error(
+                    f"phases[{i}].particles_per_cell",
+                    f"expected {ppc} (numerics.particles_per_cell) under numerics.shape "
+                    f"gimp, whose particle half-width is one for all phases, found "
+                    f"{own}; use shape linear or quadratic for a phase seeded apart",
+                )
 
     def domain(self, path: str, value: Any) -> Any:
         out = self.fields(path, value, _DOMAIN)
@@ -730,8 +829,11 @@ class _Validator:
         (lx, ly), (nx, ny) = out["size"], out["cells"]
         hx, hy = lx / nx, ly / ny
         if abs(hx - hy) > 1e-9 * max(hx, hy):
-            self.error(_join(path, "cells"), f"expected square cells (size/cells equal on both "
-                                             f"axes), found h = {_fmt(hx)} x {_fmt(hy)}")
+            self.error(
+                _join(path, "cells"),
+                f"expected square cells (size/cells equal on both "
+                f"axes), found h = {_fmt(hx)} x {_fmt(hy)}",
+            )
         return out
 
     def dt(self, path: str, value: Any) -> Any:
@@ -750,8 +852,10 @@ class _Validator:
         if "output_every" not in out:
             out["output_every"] = BAD if end is BAD else end / 100.0
         elif BAD not in (end, out["output_every"]) and out["output_every"] > end:
-            self.error(_join(path, "output_every"), f"expected a number <= time.end "
-                                                    f"({_fmt(end)}), found {out['output_every']!r}")
+            self.error(
+                _join(path, "output_every"),
+                f"expected a number <= time.end ({_fmt(end)}), found {out['output_every']!r}",
+            )
         return out
 
     def numerics(self, path: str, value: Any) -> Any:
@@ -759,17 +863,22 @@ class _Validator:
         # APIC's affine matrix is the velocity gradient, its B D^-1 exact only for splines; on
         # linear hats D_p is singular where a particle sits on a node, and the stress suite's
         # impact collapsed a particle (J < 0) at step 98 (tests/test_stress.py)
-        if isinstance(out, dict) and out.get("transfer") == "apic" \
-                and out.get("shape") == "linear":
+        if isinstance(out, dict) and out.get("transfer") == "apic" and out.get("shape") == "linear":
             shape, transfer = _join(path, "shape"), _join(path, "transfer")
             if self._origin(shape) is not None and self._origin(transfer) is None:
                 # the --set that made the combination is the one to name
-                self.error(shape, "linear needs transfer flip or pic: apic (numerics."
-                                  "transfer) collapses particles on linear hats; with apic "
-                                  "use quadratic or gimp")
+                self.error(
+                    shape,
+                    "linear needs transfer flip or pic: apic (numerics."
+                    "transfer) collapses particles on linear hats; with apic "
+                    "use quadratic or gimp",
+                )
             else:
-                self.error(transfer, "apic needs shape quadratic or gimp (it collapses "
-                                     "particles on linear hats); with linear use flip")
+                self.error(
+                    transfer,
+                    "apic needs shape quadratic or gimp (it collapses "
+                    "particles on linear hats); with linear use flip",
+                )
         return out
 
     def boundaries(self, path: str, value: Any) -> Any:
@@ -777,8 +886,11 @@ class _Validator:
             kind = "slip" if value is None else _BOUNDARY_KIND(self, path, value)
             return BAD if kind is BAD else {side: kind for side in SIDES}
         if not isinstance(value, dict):
-            return self.expected(path, "a boundary kind (" + ", ".join(BOUNDARY_KINDS)
-                                 + ") or a mapping side -> kind", value)
+            return self.expected(
+                path,
+                "a boundary kind (" + ", ".join(BOUNDARY_KINDS) + ") or a mapping side -> kind",
+                value,
+            )
         side = _Custom(_SIDE_WHAT, _Validator.side)
         return self.fields(path, value, {s: (side, "slip") for s in SIDES})
 
@@ -796,9 +908,12 @@ class _Validator:
             kind_path = _join(path, name)
             if kind == "open":
                 side = path.rsplit(".", 1)[-1]
-                out[name] = self.error(kind_path, f"expected {' or '.join(WALL_KINDS)}, found "
-                                                  f"'open' (an open side is open to every "
-                                                  f"phase: write {side}: open)")
+                out[name] = self.error(
+                    kind_path,
+                    f"expected {' or '.join(WALL_KINDS)}, found "
+                    f"'open' (an open side is open to every "
+                    f"phase: write {side}: open)",
+                )
             else:
                 out[name] = _WALL_KIND(self, kind_path, kind)
         return BAD if BAD in out.values() else out
@@ -812,21 +927,29 @@ class _Validator:
             for name in kinds if isinstance(kinds, dict) else ():
                 if name not in names:
                     hint = _did_you_mean(name, names) if isinstance(name, str) else ""
-                    self.error(f"boundaries.{side}.{name}", f"expected the name of a phase "
-                                                            f"({', '.join(names)}), found "
-                                                            f"{describe(name)}{hint}")
+                    self.error(
+                        f"boundaries.{side}.{name}",
+                        f"expected the name of a phase "
+                        f"({', '.join(names)}), found "
+                        f"{describe(name)}{hint}",
+                    )
 
     def coupling_porosities(self, phases: Any, interaction: Any) -> None:
         """Each pair coupled by a hydraulic conductivity: its porosity is its porous phase's
         (a porosity given with the conductivity must equal it), or the given one where neither
         phase is porous (model.coupling_porosity)."""
-        if self.phase_names is None or not isinstance(interaction, dict) or any(
-                not isinstance(p, dict) or not isinstance(p.get("porosity"), float)
-                for p in phases):
+        if (
+            self.phase_names is None
+            or not isinstance(interaction, dict)
+            or any(
+                not isinstance(p, dict) or not isinstance(p.get("porosity"), float) for p in phases
+            )
+        ):
             return
         pairs = interaction.get("pairs")
         if not isinstance(pairs, list) or any(
-                not isinstance(q, dict) or q.get("phases", BAD) is BAD for q in pairs):
+            not isinstance(q, dict) or q.get("phases", BAD) is BAD for q in pairs
+        ):
             return
         entries = {frozenset(q["phases"]): (i, q) for i, q in enumerate(pairs)}
         reported: set[str] = set()
@@ -839,9 +962,8 @@ class _Validator:
                 else:
                     q, where = interaction, "interaction"
                 k, n = q.get("hydraulic_conductivity"), q.get("porosity")
-                if (found is not None and q.get("drag") is not None) or k is None \
-                        or BAD in (k, n):
-                    continue                     # coupled by drag, or already refused
+                if (found is not None and q.get("drag") is not None) or k is None or BAD in (k, n):
+                    continue  # coupled by drag, or already refused
                 pair = tuple((phases[j]["name"], j, phases[j]["porosity"]) for j in (a, b))
                 try:
                     coupling_porosity(pair, n, _join(where, "porosity"), where)
@@ -861,9 +983,12 @@ class _Validator:
             if name is BAD:
                 continue
             if name in first_index:
-                self.error(f"{path}[{i}].name", f"expected a phase name not used before, found "
-                                                f"{name!r} (also the name of phases"
-                                                f"[{first_index[name]}])")
+                self.error(
+                    f"{path}[{i}].name",
+                    f"expected a phase name not used before, found "
+                    f"{name!r} (also the name of phases"
+                    f"[{first_index[name]}])",
+                )
             else:
                 first_index[name] = i
         names_ok = all(isinstance(p, dict) and p.get("name", BAD) is not BAD for p in out)
@@ -871,47 +996,82 @@ class _Validator:
         return out
 
     def phase(self, path: str, value: Any) -> Any:
-        return self.fields(path, value, {
-            "name": (_String(PHASE_NAME_RE, "a phase name of letters, digits and '_' "
-                                            "(starting with a letter or '_')"), REQUIRED),
-            "fixed": (_Bool(), False),
-            "porosity": (_Number(0, 1, hi_open=True), 0.0),
-            # its own seeding density; None: numerics.particles_per_cell (model.Phase)
-            "particles_per_cell": (_Maybe(_Integer(1, 8)), None),
-            "surcharge": (_Section("a mapping with pressure (and ramp)", "surcharge"), None),
-            "emit": (_Section("a mapping with every and end (and start)", "emit"), None),
-            "material": (_Section("a mapping with model, density, bulk_modulus, ...",
-                                  "material"), REQUIRED),
-            "bodies": (_Section("a non-empty list of bodies", "bodies"), REQUIRED),
-        })
+        return self.fields(
+            path,
+            value,
+            {
+                "name": (
+                    _String(
+                        PHASE_NAME_RE,
+                        "a phase name of letters, digits and '_' (starting with a letter or '_')",
+                    ),
+                    REQUIRED,
+                ),
+                "fixed": (_Bool(), False),
+                "porosity": (_Number(0, 1, hi_open=True), 0.0),
+                # its own seeding density; None: numerics.particles_per_cell (model.Phase)
+                "particles_per_cell": (_Maybe(_Integer(1, 8)), None),
+                "surcharge": (_Section("a mapping with pressure (and ramp)", "surcharge"), None),
+                "emit": (_Section("a mapping with every and end (and start)", "emit"), None),
+                "material": (
+                    _Section("a mapping with model, density, bulk_modulus, ...", "material"),
+                    REQUIRED,
+                ),
+                "bodies": (_Section("a non-empty list of bodies", "bodies"), REQUIRED),
+            },
+        )
 
     def surcharge(self, path: str, value: Any) -> Any:
         if value is None:
             return None
-        return self.fields(path, value, {"pressure": (_NONNEG, REQUIRED),
-                                         "ramp": (_NONNEG, 0.0)},
-                           what="a mapping with pressure (and ramp)")
+        return self.fields(
+            path,
+            value,
+            {"pressure": (_NONNEG, REQUIRED), "ramp": (_NONNEG, 0.0)},
+            what="a mapping with pressure (and ramp)",
+        )
 
     def initial(self, path: str, value: Any) -> Any:
-        return self.fields(path, value, {"geostatic": (_Section(
-            "a mapping with phases and duration (and damping, ramp, speed)", "geostatic"),
-            None)}, what="a mapping with geostatic")
+        return self.fields(
+            path,
+            value,
+            {
+                "geostatic": (
+                    _Section(
+                        "a mapping with phases and duration (and damping, ramp, speed)", "geostatic"
+                    ),
+                    None,
+                )
+            },
+            what="a mapping with geostatic",
+        )
 
     def geostatic(self, path: str, value: Any) -> Any:
         """The settling phase before t = 0 (model.Geostatic)."""
         if value is None:
             return None
-        out = self.fields(path, value, {
-            "phases": (_Section("a non-empty list of phase names", "geostatic_phases"),
-                       REQUIRED),
-            "duration": (_POS, REQUIRED), "damping": (_NONNEG, 10.0),
-            "ramp": (_NONNEG, 0.0), "speed": (_NONNEG, 0.0)},
-            what="a mapping with phases and duration (and damping, ramp, speed)")
+        out = self.fields(
+            path,
+            value,
+            {
+                "phases": (
+                    _Section("a non-empty list of phase names", "geostatic_phases"),
+                    REQUIRED,
+                ),
+                "duration": (_POS, REQUIRED),
+                "damping": (_NONNEG, 10.0),
+                "ramp": (_NONNEG, 0.0),
+                "speed": (_NONNEG, 0.0),
+            },
+            what="a mapping with phases and duration (and damping, ramp, speed)",
+        )
         if isinstance(out, dict):
             ramp, duration = out.get("ramp"), out.get("duration")
             if isinstance(ramp, float) and isinstance(duration, float) and ramp > duration:
-                self.error(_join(path, "ramp"), f"expected a time <= duration "
-                                                f"({_fmt(duration)}), found {_fmt(ramp)}")
+                self.error(
+                    _join(path, "ramp"),
+                    f"expected a time <= duration ({_fmt(duration)}), found {_fmt(ramp)}",
+                )
         return out
 
     def geostatic_phases(self, path: str, value: Any) -> Any:
@@ -929,20 +1089,28 @@ class _Validator:
     def emit(self, path: str, value: Any) -> Any:
         if value is None:
             return None
-        out = self.fields(path, value, {"every": (_POS, REQUIRED), "end": (_NONNEG, REQUIRED),
-                                        "start": (_NONNEG, 0.0)},
-                          what="a mapping with every and end (and start)")
+        out = self.fields(
+            path,
+            value,
+            {"every": (_POS, REQUIRED), "end": (_NONNEG, REQUIRED), "start": (_NONNEG, 0.0)},
+            what="a mapping with every and end (and start)",
+        )
         if out is BAD or not isinstance(out, dict):
             return out
         start, end, every = out.get("start"), out.get("end"), out.get("every")
         if all(isinstance(v, float) for v in (start, end, every)):
             if end < start:
-                return self.error(_join(path, "end"), f"expected a time >= start "
-                                                      f"({_fmt(start)}), found {_fmt(end)}")
+                return self.error(
+                    _join(path, "end"),
+                    f"expected a time >= start ({_fmt(start)}), found {_fmt(end)}",
+                )
             if (end - start) / every + 1 > self.MAX_BATCHES:
-                return self.error(_join(path, "every"), f"expected at most "
-                                  f"{self.MAX_BATCHES} batches from start to end, found "
-                                  f"{int((end - start) / every) + 1} (every {_fmt(every)})")
+                return self.error(
+                    _join(path, "every"),
+                    f"expected at most "
+                    f"{self.MAX_BATCHES} batches from start to end, found "
+                    f"{int((end - start) / every) + 1} (every {_fmt(every)})",
+                )
         return out
 
     def required_choice(self, path: str, value: dict, key: str, options) -> Any:
@@ -950,8 +1118,9 @@ class _Validator:
         check = _Choice(options)
         if key in value:
             return check(self, _join(path, key), value[key])
-        return self.error(_join(path, key), f"expected {check.what}, "
-                                            f"found no value (required key missing)")
+        return self.error(
+            _join(path, key), f"expected {check.what}, found no value (required key missing)"
+        )
 
     def material(self, path: str, value: Any) -> Any:
         if not isinstance(value, dict):
@@ -964,20 +1133,35 @@ class _Validator:
             return BAD
         spec = {**_MATERIAL_COMMON, **_MATERIAL_EXTRA[model]}
         foreign = {k for m in MODELS for k in _MATERIAL_EXTRA[m]} - set(spec)
-        out = self.fields(path, value, spec, ignore=("model",), foreign=foreign,
-                          unknown=f"not a parameter of model {model!r}",
-                          takes=f"model {model!r} takes")
+        out = self.fields(
+            path,
+            value,
+            spec,
+            ignore=("model",),
+            foreign=foreign,
+            unknown=f"not a parameter of model {model!r}",
+            takes=f"model {model!r} takes",
+        )
         if model == "elastoplastic":
-            friction, cohesion, dilatancy = (out["friction_angle"], out["cohesion"],
-                                             out["dilatancy_angle"])
+            friction, cohesion, dilatancy = (
+                out["friction_angle"],
+                out["cohesion"],
+                out["dilatancy_angle"],
+            )
             if BAD not in (friction, dilatancy) and dilatancy > friction:
-                self.error(_join(path, "dilatancy_angle"), f"expected a number in [0, "
-                                                           f"friction_angle = {_fmt(friction)}], "
-                                                           f"found {dilatancy!r}")
+                self.error(
+                    _join(path, "dilatancy_angle"),
+                    f"expected a number in [0, "
+                    f"friction_angle = {_fmt(friction)}], "
+                    f"found {dilatancy!r}",
+                )
             if friction == 0 and cohesion == 0:
-                self.error(path, "expected some strength (friction_angle > 0 or cohesion > 0), "
-                                 "found friction_angle = 0 and cohesion = 0 "
-                                 "(no strength: use model 'fluid')")
+                self.error(
+                    path,
+                    "expected some strength (friction_angle > 0 or cohesion > 0), "
+                    "found friction_angle = 0 and cohesion = 0 "
+                    "(no strength: use model 'fluid')",
+                )
         return {"model": model, **out}
 
     def bodies(self, path: str, value: Any) -> Any:
@@ -987,30 +1171,42 @@ class _Validator:
 
     def body(self, path: str, value: Any) -> Any:
         if not isinstance(value, dict):
-            return self.expected(path, "a mapping with shape (" + ", ".join(BODY_SHAPES)
-                                 + ") and its keys", value)
+            return self.expected(
+                path, "a mapping with shape (" + ", ".join(BODY_SHAPES) + ") and its keys", value
+            )
         shape = self.required_choice(path, value, "shape", BODY_SHAPES)
         if shape is BAD:
             # without a shape only the keys can be checked; accept any shape's keys
-            geometry = {k: (c, OPTIONAL) for s in BODY_SHAPES
-                        for k, (c, _) in _BODY_GEOMETRY[s].items()}
+            geometry = {
+                k: (c, OPTIONAL) for s in BODY_SHAPES for k, (c, _) in _BODY_GEOMETRY[s].items()
+            }
             self.fields(path, value, geometry, ignore=("shape", "velocity"))
             return BAD
         spec = _BODY_GEOMETRY[shape]
         foreign = {k for s in BODY_SHAPES for k in _BODY_GEOMETRY[s]} - set(spec)
         # velocity is checked below, once the body's extent (for sample points) is known
-        out = self.fields(path, value, spec, ignore=("shape", "velocity"), foreign=foreign,
-                          unknown=f"unknown key for shape {shape!r}",
-                          takes=f"shape {shape!r} takes")
+        out = self.fields(
+            path,
+            value,
+            spec,
+            ignore=("shape", "velocity"),
+            foreign=foreign,
+            unknown=f"unknown key for shape {shape!r}",
+            takes=f"shape {shape!r} takes",
+        )
         out = {"shape": shape, **out}
         if shape == "box" and BAD not in (out["min"], out["max"]):
             if not all(lo < hi for lo, hi in zip(out["min"], out["max"])):
-                self.error(_join(path, "max"), f"expected a point above min on both axes, found "
-                                               f"min = {out['min']} and max = {out['max']}")
+                self.error(
+                    _join(path, "max"),
+                    f"expected a point above min on both axes, found "
+                    f"min = {out['min']} and max = {out['max']}",
+                )
                 out["max"] = BAD
         bbox = None if BAD in out.values() else _make_body(out).bbox()
         out["velocity"] = _Pair(_Velocity(bbox), ("vx", "vy"))(
-            self, _join(path, "velocity"), value.get("velocity", [0.0, 0.0]))
+            self, _join(path, "velocity"), value.get("velocity", [0.0, 0.0])
+        )
         return out
 
     def vertices(self, path: str, value: Any) -> Any:
@@ -1029,13 +1225,19 @@ class _Validator:
         if not area > 1e-12 * extent * extent:
             with np.errstate(over="ignore"):
                 found = area * scale * scale
-            return self.error(path, f"expected a polygon with nonzero area, found area "
-                                    f"{_fmt(found)} (the vertices are on one line)")
+            return self.error(
+                path,
+                f"expected a polygon with nonzero area, found area "
+                f"{_fmt(found)} (the vertices are on one line)",
+            )
         return points
 
     def bodies_inside(self, domain: Any, phases: Any) -> None:
-        if not isinstance(domain, dict) or domain.get("size", BAD) is BAD \
-                or not isinstance(phases, list):
+        if (
+            not isinstance(domain, dict)
+            or domain.get("size", BAD) is BAD
+            or not isinstance(phases, list)
+        ):
             return
         lx, ly = domain["size"]
         tx, ty = 1e-12 * lx, 1e-12 * ly
@@ -1046,10 +1248,12 @@ class _Validator:
                     continue
                 x0, y0, x1, y1 = _make_body(body).bbox()
                 if x0 < -tx or y0 < -ty or x1 > lx + tx or y1 > ly + ty:
-                    self.error(f"phases[{i}].bodies[{j}]",
-                               f"expected a body inside the domain [0, {_fmt(lx)}] x "
-                               f"[0, {_fmt(ly)}], found bounds [{_fmt(x0)}, {_fmt(x1)}] x "
-                               f"[{_fmt(y0)}, {_fmt(y1)}]")
+                    self.error(
+                        f"phases[{i}].bodies[{j}]",
+                        f"expected a body inside the domain [0, {_fmt(lx)}] x "
+                        f"[0, {_fmt(ly)}], found bounds [{_fmt(x0)}, {_fmt(x1)}] x "
+                        f"[{_fmt(y0)}, {_fmt(y1)}]",
+                    )
 
     def interaction(self, path: str, value: Any) -> Any:
         out = self.fields(path, value, _INTERACTION)
@@ -1057,14 +1261,19 @@ class _Validator:
             return out
         if out["hydraulic_conductivity"] is None and out["porosity"] is not None:
             # (the conductivity without porosity: checked per pair, coupling_porosities)
-            self.error(path, "expected hydraulic_conductivity and porosity together, "
-                             "found porosity without hydraulic_conductivity")
+            self.error(
+                path,
+                "expected hydraulic_conductivity and porosity together, "
+                "found porosity without hydraulic_conductivity",
+            )
         kr, scheme = out["relative_permeability"], out["scheme"]
         if kr == "cubic" and scheme not in (BAD, "svf_node"):
             # only the node-based SVF drag factor carries k_r (engine/docs/seepage.md)
-            self.error(_join(path, "relative_permeability"),
-                       f"expected linear with scheme {scheme!r} (cubic needs scheme svf_node), "
-                       f"found 'cubic'")
+            self.error(
+                _join(path, "relative_permeability"),
+                f"expected linear with scheme {scheme!r} (cubic needs scheme svf_node), "
+                f"found 'cubic'",
+            )
         return out
 
     def pairs(self, path: str, value: Any) -> Any:
@@ -1075,8 +1284,9 @@ class _Validator:
         out, first_index = [], {}
         for i, item in enumerate(value):
             item_path = f"{path}[{i}]"
-            pair = self.fields(item_path, item, _PAIR_FIELDS,
-                               what="a mapping with phases and " + _COUPLING_WHAT)
+            pair = self.fields(
+                item_path, item, _PAIR_FIELDS, what="a mapping with phases and " + _COUPLING_WHAT
+            )
             out.append(pair)
             if pair is BAD:
                 continue
@@ -1086,9 +1296,11 @@ class _Validator:
                 continue
             key = frozenset(names)
             if key in first_index:
-                self.error(_join(item_path, "phases"),
-                           f"expected each pair of phases once, found {names[0]!r} and "
-                           f"{names[1]!r} again (also {path}[{first_index[key]}])")
+                self.error(
+                    _join(item_path, "phases"),
+                    f"expected each pair of phases once, found {names[0]!r} and "
+                    f"{names[1]!r} again (also {path}[{first_index[key]}])",
+                )
             else:
                 first_index[key] = i
         return out
@@ -1098,13 +1310,18 @@ class _Validator:
         drag = pair["drag"] is not None
         k, n = pair["hydraulic_conductivity"] is not None, pair["porosity"] is not None
         if drag and (k or n):
-            others = " and ".join(key for key, given in (("hydraulic_conductivity", k),
-                                                         ("porosity", n)) if given)
-            self.error(path, f"expected {_COUPLING_WHAT} (not both), found drag together "
-                             f"with {others}")
-        elif n and not k:      # (k without n: checked with the phases, coupling_porosities)
-            self.error(path, "expected hydraulic_conductivity and porosity together, "
-                             "found porosity without hydraulic_conductivity")
+            others = " and ".join(
+                key for key, given in (("hydraulic_conductivity", k), ("porosity", n)) if given
+            )
+            self.error(
+                path, f"expected {_COUPLING_WHAT} (not both), found drag together with {others}"
+            )
+        elif n and not k:  # (k without n: checked with the phases, coupling_porosities)
+            self.error(
+                path,
+                "expected hydraulic_conductivity and porosity together, "
+                "found porosity without hydraulic_conductivity",
+            )
         elif not (drag or k):
             self.error(path, f"expected {_COUPLING_WHAT}, found none of them")
 
@@ -1131,56 +1348,77 @@ class _Validator:
         if isinstance(value, str) and value in ANTI_LOCKING_ALIASES:
             return ANTI_LOCKING_ALIASES[value]
         hint = _did_you_mean(value, ANTI_LOCKING) if isinstance(value, str) else ""
-        return self.error(path, f"expected true, false or one of {', '.join(ANTI_LOCKING)}, "
-                                f"found {describe(value)}{hint}")
+        return self.error(
+            path,
+            f"expected true, false or one of {', '.join(ANTI_LOCKING)}, "
+            f"found {describe(value)}{hint}",
+        )
 
     def render(self, path: str, value: Any) -> Any:
         out = self.fields(path, value, _RENDER)
         rng = out.get("color_range") if isinstance(out, dict) else None
         if isinstance(rng, list) and BAD not in rng and not rng[0] < rng[1]:
-            self.error(_join(path, "color_range"), f"expected [lo, hi] with lo < hi, found "
-                                                   f"[{_fmt(rng[0])}, {_fmt(rng[1])}]")
+            self.error(
+                _join(path, "color_range"),
+                f"expected [lo, hi] with lo < hi, found [{_fmt(rng[0])}, {_fmt(rng[1])}]",
+            )
         return out
 
     def metrics(self, path: str, value: Any) -> Any:
         if value is None:
             return {}
-        if isinstance(value, list):             # shorthand: a list of observer names
+        if isinstance(value, list):  # shorthand: a list of observer names
             entries: dict[str, Any] = {}
             for i, name in enumerate(value):
                 if not isinstance(name, str):
                     self.expected(f"{path}[{i}]", "an observer name", name)
                 elif name in entries:
-                    self.error(f"{path}[{i}]", f"expected each observer once, found {name!r} "
-                                               f"again")
+                    self.error(f"{path}[{i}]", f"expected each observer once, found {name!r} again")
                 else:
                     entries[name] = None
             value = entries
         if not isinstance(value, dict):
-            return self.expected(path, "a mapping observer -> parameters (or a list of "
-                                       "observer names)", value)
+            return self.expected(
+                path, "a mapping observer -> parameters (or a list of observer names)", value
+            )
         out = {}
         for name, params in value.items():
             name_path = _join(path, name)
             if name not in METRIC_PARAMS:
-                self.error(name_path, "unknown observer" + (
-                    _did_you_mean(name, METRIC_PARAMS)
-                    or f" (observers: {', '.join(METRIC_PARAMS)})"))
+                self.error(
+                    name_path,
+                    "unknown observer"
+                    + (
+                        _did_you_mean(name, METRIC_PARAMS)
+                        or f" (observers: {', '.join(METRIC_PARAMS)})"
+                    ),
+                )
                 continue
-            spec = {key: (self._param_check(key, typ), REQUIRED if required else OPTIONAL)
-                    for key, (typ, required) in METRIC_PARAMS[name].items()}
-            out[name] = self.fields(name_path, params, spec, unknown="unknown parameter",
-                                    takes=f"{name!r} takes",
-                                    what="a mapping of parameters (or nothing)")
+            spec = {
+                key: (self._param_check(key, typ), REQUIRED if required else OPTIONAL)
+                for key, (typ, required) in METRIC_PARAMS[name].items()
+            }
+            out[name] = self.fields(
+                name_path,
+                params,
+                spec,
+                unknown="unknown parameter",
+                takes=f"{name!r} takes",
+                what="a mapping of parameters (or nothing)",
+            )
             if name == "drag_relaxation" and out[name] is not BAD:
                 alpha, beta = out[name].get("alpha", BAD), out[name].get("beta", BAD)
                 if BAD not in (alpha, beta) and alpha == beta:
-                    self.error(_join(name_path, "beta"), f"expected a phase other than alpha "
-                                                         f"({alpha!r}), found {beta!r}")
+                    self.error(
+                        _join(name_path, "beta"),
+                        f"expected a phase other than alpha ({alpha!r}), found {beta!r}",
+                    )
             win = out[name].get("window") if isinstance(out[name], dict) else None
             if isinstance(win, list) and BAD not in win and not win[0] < win[1]:
-                self.error(_join(name_path, "window"), f"expected [t0, t1] with t0 < t1, "
-                                                       f"found [{_fmt(win[0])}, {_fmt(win[1])}]")
+                self.error(
+                    _join(name_path, "window"),
+                    f"expected [t0, t1] with t0 < t1, found [{_fmt(win[0])}, {_fmt(win[1])}]",
+                )
         return out
 
     # -- warnings: combinations that run but are known to go wrong (the stress suite measured
@@ -1193,34 +1431,42 @@ class _Validator:
             if ph["fixed"]:
                 continue
             shear = mat.get("shear_modulus", 0.0)
-            if (method in ("cell_average", "auto") and mat["model"] == "elastic" and shear > 0
-                    and mat["bulk_modulus"] / shear >= CELL_GAIN_KG
-                    and r["numerics"]["damping"] == 0):
-                self.warn("anti_locking_method",
-                          f"the cell average on an elastic solid this close to incompressible "
-                          f"(phases[{i}], {ph['name']!r}, K/G = "
-                          f"{mat['bulk_modulus'] / shear:.3g}) gains energy without damping "
-                          f"(+52% over 1 s at K/G = 500, x36 at 1e4 on linear hats); use "
-                          f"anti_locking_method bbar (its energy-consistent form) or jbar")
+            if (
+                method in ("cell_average", "auto")
+                and mat["model"] == "elastic"
+                and shear > 0
+                and mat["bulk_modulus"] / shear >= CELL_GAIN_KG
+                and r["numerics"]["damping"] == 0
+            ):
+                self.warn(
+                    "anti_locking_method",
+                    f"the cell average on an elastic solid this close to incompressible "
+                    f"(phases[{i}], {ph['name']!r}, K/G = "
+                    f"{mat['bulk_modulus'] / shear:.3g}) gains energy without damping "
+                    f"(+52% over 1 s at K/G = 500, x36 at 1e4 on linear hats); use "
+                    f"anti_locking_method bbar (its energy-consistent form) or jbar",
+                )
             own = ph.get("particles_per_cell")
-            if (mat["model"] == "fluid" and (own or ppc) == 1
-                    and any(g != 0 for g in r["gravity"])):
-                self.warn(f"phases[{i}].particles_per_cell" if own else
-                          "numerics.particles_per_cell",
-                          f"one particle per cell lets a fluid (phases[{i}], {ph['name']!r}) "
-                          f"compact under its own weight (a water column 0.5 m tall sank 72 mm "
-                          f"in 0.4 s at 64 x 64 cells, 99 mm in 1 s at 32 x 32, where its "
-                          f"static sink is 8 mm); use 2 (2 x 2 per cell) or more")
+            if mat["model"] == "fluid" and (own or ppc) == 1 and any(g != 0 for g in r["gravity"]):
+                self.warn(
+                    f"phases[{i}].particles_per_cell" if own else "numerics.particles_per_cell",
+                    f"one particle per cell lets a fluid (phases[{i}], {ph['name']!r}) "
+                    f"compact under its own weight (a water column 0.5 m tall sank 72 mm "
+                    f"in 0.4 s at 64 x 64 cells, 99 mm in 1 s at 32 x 32, where its "
+                    f"static sink is 8 mm); use 2 (2 x 2 per cell) or more",
+                )
             if mat["model"] == "elastic":
                 c = wave_speed_of(mat)
                 for j, body in enumerate(ph["bodies"]):
                     speed = _body_speed(body)
                     if c > 0 and speed > IMPACT_SPEED_SHARE * c:
-                        self.warn(f"phases[{i}].bodies[{j}].velocity",
-                                  f"speed {_fmt(speed)} is {speed / c:.2g} of the P-wave speed "
-                                  f"{_fmt(c)} of {ph['name']!r}: an impact this fast strains "
-                                  f"it by tens of percent, past the small-strain elastic law, "
-                                  f"which then gains energy; use model neo_hookean")
+                        self.warn(
+                            f"phases[{i}].bodies[{j}].velocity",
+                            f"speed {_fmt(speed)} is {speed / c:.2g} of the P-wave speed "
+                            f"{_fmt(c)} of {ph['name']!r}: an impact this fast strains "
+                            f"it by tens of percent, past the small-strain elastic law, "
+                            f"which then gains energy; use model neo_hookean",
+                        )
 
     def _param_check(self, key: str, typ: type):
         if key not in _PHASE_PARAMS or self.phase_names is None:
@@ -1241,7 +1487,6 @@ class _Validator:
         return _Custom(what, phase_name)
 
 
-
 # from this K/G up an undamped elastic solid gains energy under the cell average (the stress
 # suite's near-incompressible block, tests/test_stress.py CELL_GAINS; K/G <= 100 holds)
 CELL_GAIN_KG = 500.0
@@ -1252,8 +1497,9 @@ IMPACT_SPEED_SHARE = 0.2
 
 def wave_speed_of(mat: Mapping[str, Any]) -> float:
     """sqrt((K + 4G/3) / rho) of a resolved material (engine/materials.py's wave_speed)."""
-    return math.sqrt((mat["bulk_modulus"] + 4.0 * mat.get("shear_modulus", 0.0) / 3.0)
-                     / mat["density"])
+    return math.sqrt(
+        (mat["bulk_modulus"] + 4.0 * mat.get("shear_modulus", 0.0) / 3.0) / mat["density"]
+    )
 
 
 def _body_speed(body: Mapping[str, Any]) -> float:
@@ -1262,17 +1508,22 @@ def _body_speed(body: Mapping[str, Any]) -> float:
     comps = []
     for value in body["velocity"]:
         if isinstance(value, str):
-            tree = ast.fix_missing_locations(_FloatConstants().visit(
-                ast.parse(value.strip(), mode="eval")))
+            tree = ast.fix_missing_locations(
+                _FloatConstants().visit(ast.parse(value.strip(), mode="eval"))
+            )
             with np.errstate(all="ignore"):
-                value = eval(compile(tree, "<velocity>", "eval"),  # noqa: S307 (checked names)
-                             {"__builtins__": {}}, {**_EXPR_NAMES, "x": x, "y": y})
+                value = eval(
+                    compile(tree, "<velocity>", "eval"),  # noqa: S307 (checked names)
+                    {"__builtins__": {}},
+                    {**_EXPR_NAMES, "x": x, "y": y},
+                )
         comps.append(np.broadcast_to(np.asarray(value, dtype=float), x.shape))
-    with np.errstate(all="ignore"):      # a speed beyond a float is inf, and warned about
+    with np.errstate(all="ignore"):  # a speed beyond a float is inf, and warned about
         return float(np.hypot(*comps).max())
 
 
 # ----------------------------------------------------------------------------- building
+
 
 class _ReadOnlyDict(dict):
     """A dict that refuses changes, so a frozen Scenario stays frozen (still JSON-friendly)."""
@@ -1298,10 +1549,15 @@ def _make_body(d: Mapping[str, Any]) -> Body:
         return tuple(d[key]) if d.get(key) is not None else None
 
     vertices = d.get("vertices")
-    return Body(shape=d["shape"], min=point("min"), max=point("max"), center=point("center"),
-                radius=d.get("radius"),
-                vertices=tuple(tuple(p) for p in vertices) if vertices is not None else None,
-                velocity=tuple(d.get("velocity", (0.0, 0.0))))
+    return Body(
+        shape=d["shape"],
+        min=point("min"),
+        max=point("max"),
+        center=point("center"),
+        radius=d.get("radius"),
+        vertices=tuple(tuple(p) for p in vertices) if vertices is not None else None,
+        velocity=tuple(d.get("velocity", (0.0, 0.0))),
+    )
 
 
 _METHOD = METHOD_IN_USE
@@ -1323,44 +1579,69 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
     """The frozen dataclasses from a validated resolved dict."""
     t = r["time"]
     phases = tuple(
-        Phase(name=p["name"], material=Material(**p["material"]),
-              bodies=tuple(_make_body(b) for b in p["bodies"]), fixed=p["fixed"],
-              porosity=p["porosity"], particles_per_cell=p["particles_per_cell"],
-              surcharge=Surcharge(**p["surcharge"]) if p["surcharge"] else None,
-              emit=Emit(**p["emit"]) if p["emit"] else None)
-        for p in r["phases"])
-    pairs = tuple(Pair(phases=tuple(q["phases"]), drag=q["drag"],
-                       hydraulic_conductivity=q["hydraulic_conductivity"],
-                       porosity=q["porosity"])
-                  for q in r["interaction"]["pairs"])
+        Phase(
+            name=p["name"],
+            material=Material(**p["material"]),
+            bodies=tuple(_make_body(b) for b in p["bodies"]),
+            fixed=p["fixed"],
+            porosity=p["porosity"],
+            particles_per_cell=p["particles_per_cell"],
+            surcharge=Surcharge(**p["surcharge"]) if p["surcharge"] else None,
+            emit=Emit(**p["emit"]) if p["emit"] else None,
+        )
+        for p in r["phases"]
+    )
+    pairs = tuple(
+        Pair(
+            phases=tuple(q["phases"]),
+            drag=q["drag"],
+            hydraulic_conductivity=q["hydraulic_conductivity"],
+            porosity=q["porosity"],
+        )
+        for q in r["interaction"]["pairs"]
+    )
     return Scenario(
         name=r["name"],
         description=r["description"],
         domain=Domain(size=tuple(r["domain"]["size"]), cells=tuple(r["domain"]["cells"])),
-        time=Time(end=t["end"], dt=None if t["dt"] == "auto" else t["dt"], cfl=t["cfl"],
-                  output_every=t["output_every"]),
+        time=Time(
+            end=t["end"],
+            dt=None if t["dt"] == "auto" else t["dt"],
+            cfl=t["cfl"],
+            output_every=t["output_every"],
+        ),
         gravity=tuple(r["gravity"]),
         numerics=Numerics(**r["numerics"]),
-        boundaries=_ReadOnlyDict({side: _ReadOnlyDict(kind) if isinstance(kind, dict) else kind
-                                  for side, kind in r["boundaries"].items()}),
+        boundaries=_ReadOnlyDict(
+            {
+                side: _ReadOnlyDict(kind) if isinstance(kind, dict) else kind
+                for side, kind in r["boundaries"].items()
+            }
+        ),
         phases=phases,
         interaction=Interaction(**{**r["interaction"], "pairs": pairs}),
         anti_locking=_anti_locking(r["anti_locking"], r["anti_locking_method"]),
         anti_locking_method=_METHOD[r["anti_locking_method"]],
         anti_locking_stabilization=r["anti_locking_stabilization"],
         initial=_initial(r["initial"]),
-        render=Render(color_by=r["render"]["color_by"], size=tuple(r["render"]["size"]),
-                      fps=r["render"]["fps"], grid_lines=r["render"]["grid_lines"],
-                      color_range=tuple(r["render"]["color_range"])
-                      if r["render"]["color_range"] is not None else None),
+        render=Render(
+            color_by=r["render"]["color_by"],
+            size=tuple(r["render"]["size"]),
+            fps=r["render"]["fps"],
+            grid_lines=r["render"]["grid_lines"],
+            color_range=tuple(r["render"]["color_range"])
+            if r["render"]["color_range"] is not None
+            else None,
+        ),
         metrics=_ReadOnlyDict({k: _ReadOnlyDict(v) for k, v in r["metrics"].items()}),
         source=source,
         resolved=copy.deepcopy(dict(r)),
     )
 
 
-def _validate(data: Any, source: str, origins: Mapping[str, str] | None = None,
-              earlier: Sequence[str] = ()) -> Scenario:
+def _validate(
+    data: Any, source: str, origins: Mapping[str, str] | None = None, earlier: Sequence[str] = ()
+) -> Scenario:
     v = _Validator(source, origins)
     resolved = v.document(data)
     errors = [*earlier, *v.errors]
@@ -1380,6 +1661,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
 
 # ----------------------------------------------------------------------------- --set overrides
 
+
 class _SetError(Exception):
     pass
 
@@ -1395,8 +1677,7 @@ def _list_index(items: list, part: str, path: str) -> int:
     if _is_index(part):
         index = int(part)
         if index >= len(items):
-            raise _SetError(f"{path} has no item {index} (it has {len(items)}, "
-                            f"numbered from 0)")
+            raise _SetError(f"{path} has no item {index} (it has {len(items)}, numbered from 0)")
         return index
     names = [item.get("name") for item in items if isinstance(item, dict)]
     for i, item in enumerate(items):
@@ -1421,8 +1702,8 @@ def _set_path(data: dict, parts: Sequence[str], value: Any) -> tuple[str, list[s
             path = _join(path, part)
             if last:
                 node[part] = value
-            elif node.get(part) is None:      # a missing (or empty) section is created
-                if _is_index(parts[i + 1]):   # ... but not a list, whose items are not there
+            elif node.get(part) is None:  # a missing (or empty) section is created
+                if _is_index(parts[i + 1]):  # ... but not a list, whose items are not there
                     raise _SetError(f"{path} has no item {parts[i + 1]} (it has none)")
                 node[part] = {}
                 created.append(path)
@@ -1445,18 +1726,21 @@ def _apply(data: Any, overrides: Sequence[str], source: str | None):
     errors: list[str] = []
     origins: dict[str, str] = {}
     if isinstance(overrides, (str, bytes)):
-        overrides = [overrides]               # one override, not a list of characters
+        overrides = [overrides]  # one override, not a list of characters
     for text in overrides:
         label = f"--set {text}"
         key, sep, raw = str(text).partition("=")
         parts = [p.strip() for p in key.split(".")]
         if not sep:
-            errors.append(f"{prefix}{label}: expected KEY=VALUE (such as time.end=2.0), "
-                          f"found no '='")
+            errors.append(
+                f"{prefix}{label}: expected KEY=VALUE (such as time.end=2.0), found no '='"
+            )
             continue
         if not all(parts):
-            errors.append(f"{prefix}{label}: expected a dotted key path (such as "
-                          f"numerics.shape), found {key.strip()!r}")
+            errors.append(
+                f"{prefix}{label}: expected a dotted key path (such as "
+                f"numerics.shape), found {key.strip()!r}"
+            )
             continue
         try:
             value = _parse_value(raw)
@@ -1477,8 +1761,9 @@ def _apply(data: Any, overrides: Sequence[str], source: str | None):
     return data, errors, origins
 
 
-def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str], *,
-                    source: str | None = None) -> dict:
+def apply_overrides(
+    data: Mapping[str, Any], overrides: Sequence[str], *, source: str | None = None
+) -> dict:
     """A deep copy of `data` with each `dotted.key.path=value` set; ScenarioError if any fails."""
     new, errors, _ = _apply(data, overrides, source)
     if errors:
@@ -1488,14 +1773,21 @@ def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str], *,
 
 # ----------------------------------------------------------------------------- loading
 
-def load_scenario_text(text: str, source: str = "<string>", overrides: Sequence[str] = ()
-                       ) -> Scenario:
+
+def load_scenario_text(
+    text: str, source: str = "<string>", overrides: Sequence[str] = ()
+) -> Scenario:
     """Parse and validate a YAML document (then apply --set overrides)."""
     data, errors = _read_yaml(text, source)
     if not isinstance(data, dict):
-        raise ScenarioError([*errors, f"{source}: expected a mapping of scenario keys at the "
-                                      f"top level, found {describe(data)}"])
-    try:     # copying and checking walk the document recursively too
+        raise ScenarioError(
+            [
+                *errors,
+                f"{source}: expected a mapping of scenario keys at the "
+                f"top level, found {describe(data)}",
+            ]
+        )
+    try:  # copying and checking walk the document recursively too
         data, set_errors, origins = _apply(data, overrides, source)
         return _validate(data, source, origins, [*errors, *set_errors])
     except RecursionError:
@@ -1513,7 +1805,7 @@ def _shipped() -> dict[str, Path]:
     found: dict[str, Path] = {}
     for folder in scenario_dirs():
         for path in sorted(folder.glob("*.yaml")) + sorted(folder.glob("*.yml")):
-            found.setdefault(path.stem, path)    # the first folder wins
+            found.setdefault(path.stem, path)  # the first folder wins
     return found
 
 
@@ -1525,8 +1817,9 @@ def find_scenario(source: str | os.PathLike) -> Path:
         return path
     if path.exists():
         raise ScenarioError([f"{text}: expected a YAML file, found a directory"])
-    is_bare_name = (os.sep not in text and "/" not in text
-                    and path.suffix.lower() not in (".yaml", ".yml"))
+    is_bare_name = (
+        os.sep not in text and "/" not in text and path.suffix.lower() not in (".yaml", ".yml")
+    )
     if not is_bare_name:
         raise ScenarioError([f"{text}: file not found"])
     shipped = _shipped()
@@ -1539,8 +1832,9 @@ def find_scenario(source: str | os.PathLike) -> Path:
         hint = "shipped scenarios: " + ", ".join(sorted(shipped))
     else:
         hint = "no scenarios are shipped"
-    raise ScenarioError([f"{text}: file not found, and no shipped scenario is named "
-                         f"{text!r} ({hint})"])
+    raise ScenarioError(
+        [f"{text}: file not found, and no shipped scenario is named {text!r} ({hint})"]
+    )
 
 
 def load_scenario(source: str | os.PathLike, overrides: Sequence[str] = ()) -> Scenario:

@@ -25,6 +25,7 @@ last step, interpolated to each particle with the engine's shape functions; befo
 step, or in a scene of one phase (the engine keeps no phi then), the same rule computed here
 from the particles. So a picture shows what max_saturation says.
 """
+
 from __future__ import annotations
 
 import base64
@@ -42,8 +43,17 @@ import numpy as np
 from sandbox.atomic import deferred_interrupts, part_path, write_text
 
 FORMAT = 1
-FIELDS = ("x", "v", "pressure", "plastic_strain", "volume_fraction", "saturation", "mass",
-          "volume", "active")
+FIELDS = (
+    "x",
+    "v",
+    "pressure",
+    "plastic_strain",
+    "volume_fraction",
+    "saturation",
+    "mass",
+    "volume",
+    "active",
+)
 # fields a snapshot written before them lacks: read() leaves them out, and what uses them falls
 # back (render.py draws a particle at its seeded size without `volume`)
 OPTIONAL = ("volume",)
@@ -110,17 +120,25 @@ def default_ranges(sim) -> dict[str, list[float]]:
     if pressure[1] <= pressure[0]:
         pressure = [0.0, 1.0]
     vmax = float(np.max(v0, initial=0.0))
-    speed = math.sqrt(vmax ** 2 + 2.0 * g * scn.domain.size[1])
-    return {"pressure": pressure, "speed": [0.0, speed if speed > 0 else 1.0],
-            "volume_fraction": [0.0, 1.0], "saturation": [0.0, 2.0],
-            "plastic_strain": [0.0, 1.0]}
+    speed = math.sqrt(vmax**2 + 2.0 * g * scn.domain.size[1])
+    return {
+        "pressure": pressure,
+        "speed": [0.0, speed if speed > 0 else 1.0],
+        "volume_fraction": [0.0, 1.0],
+        "saturation": [0.0, 2.0],
+        "plastic_strain": [0.0, 1.0],
+    }
 
 
 def _settings(sim) -> dict:
     """The settings a learner may switch while the scene runs, as they are now."""
     mu = [float(m) for m in sim.mu_values] if sim.multiphase else []
-    return {"scheme": sim.scheme, "anti_locking": sim.anti_locking, "mu": mu,
-            "volume_constraint": bool(sim.volume_constraint)}
+    return {
+        "scheme": sim.scheme,
+        "anti_locking": sim.anti_locking,
+        "mu": mu,
+        "volume_constraint": bool(sim.volume_constraint),
+    }
 
 
 def scene_meta(sim, render: dict | None = None) -> dict:
@@ -129,15 +147,28 @@ def scene_meta(sim, render: dict | None = None) -> dict:
     models = [ph.material.model for ph in scn.phases]
     colors = phase_colors(models)
     return {
-        "format": FORMAT, "scene": scn.name, "end": scn.time.end,
+        "format": FORMAT,
+        "scene": scn.name,
+        "end": scn.time.end,
         "output_every": scn.time.output_every,
-        "domain": {"size": list(scn.domain.size), "cells": list(scn.domain.cells),
-                   "h": scn.domain.h},
+        "domain": {
+            "size": list(scn.domain.size),
+            "cells": list(scn.domain.cells),
+            "h": scn.domain.h,
+        },
         "boundaries": dict(scn.boundaries),
-        "phases": [{"name": ph.name, "model": ph.material.model, "fixed": bool(ph.fixed),
-                    "porosity": ph.porosity, "density": ph.material.density,
-                    "color": list(c), "spacing": scn.spacing(ph)}
-                   for ph, c in zip(scn.phases, colors)],
+        "phases": [
+            {
+                "name": ph.name,
+                "model": ph.material.model,
+                "fixed": bool(ph.fixed),
+                "porosity": ph.porosity,
+                "density": ph.material.density,
+                "color": list(c),
+                "spacing": scn.spacing(ph),
+            }
+            for ph, c in zip(scn.phases, colors)
+        ],
         "ranges": default_ranges(sim),
         "render": dict(render or {}),
     }
@@ -148,6 +179,7 @@ def _weights(x: np.ndarray, shape: str, h: float, lp: float):
     node on the grid with its PAD ghost nodes, and the per-axis weights (n, support, 2)."""
     from sandbox.engine.grid import PAD, support
     from sandbox.engine.interaction import shape_1d
+
     ns = support(shape)
     g = np.asarray(x, dtype=np.float64) / h
     base = np.floor(g - (0.0 if shape == "linear" else 0.5)).astype(np.int64)
@@ -157,29 +189,41 @@ def _weights(x: np.ndarray, shape: str, h: float, lp: float):
 
 
 @functools.lru_cache(maxsize=16)
-def _node_integrals(shape: str, nx: int, ny: int, h: float, lp: float,
-                    open_sides: tuple[bool, bool, bool, bool] = (False,) * 4) -> np.ndarray:
+def _node_integrals(
+    shape: str,
+    nx: int,
+    ny: int,
+    h: float,
+    lp: float,
+    open_sides: tuple[bool, bool, bool, bool] = (False,) * 4,
+) -> np.ndarray:
     """The integral of each node's shape function over the box (ghost nodes included), as the
     engine's (interaction.node_integrals_1d: whole past an open side, given left, right, bottom,
     top); cached: it is a Python loop over the nodes."""
     from sandbox.engine.grid import PAD
     from sandbox.engine.interaction import node_integrals_1d
-    out = np.outer(node_integrals_1d(shape, nx, h, lp, PAD, *open_sides[:2]),
-                   node_integrals_1d(shape, ny, h, lp, PAD, *open_sides[2:]))
+
+    out = np.outer(
+        node_integrals_1d(shape, nx, h, lp, PAD, *open_sides[:2]),
+        node_integrals_1d(shape, ny, h, lp, PAD, *open_sides[2:]),
+    )
     out.setflags(write=False)
     return out
 
 
-def nodal_fractions(xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=0.25,
-                    open_sides=(False,) * 4):
+def nodal_fractions(
+    xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=0.25, open_sides=(False,) * 4
+):
     """Each phase's nodal volume fraction on the grid with its ghost nodes, by the engine's rule
     (physics.md section 3, Simulation._p2g and _phi): phi_I = sum_p N_I(x_p) V_p / integral N_I,
     V_p a porous phase's grain volume and any other phase's current volume; a pore fluid's
     phi is n_I times that, n_I = 1 - the porous phases' fractions, clamped to [N_MIN, 1]. For a
     state the engine has no nodal fields of (before its first step, or one phase alone)."""
     from sandbox.engine.grid import N_MIN
-    vint = _node_integrals(shape, int(nx), int(ny), float(h), float(lp),
-                           tuple(bool(o) for o in open_sides))
+
+    vint = _node_integrals(
+        shape, int(nx), int(ny), float(h), float(lp), tuple(bool(o) for o in open_sides)
+    )
     out = []
     for x, vol in zip(xs, vols):
         g = np.zeros_like(vint)
@@ -222,9 +266,17 @@ def engine_fractions(sim, xs: list[np.ndarray], vols: list[np.ndarray]) -> list[
     scn = sim.scenario
     porous = [i in sim.porous_ids for i in range(sim.nphase)]
     pore = [i in sim.pore_fluid_ids for i in range(sim.nphase)]
-    return nodal_fractions(xs, vols, porous, pore, scn.domain.h, *scn.domain.cells,
-                           shape=sim.shape, lp=0.5 / scn.numerics.particles_per_cell,
-                           open_sides=sim.side_open)
+    return nodal_fractions(
+        xs,
+        vols,
+        porous,
+        pore,
+        scn.domain.h,
+        *scn.domain.cells,
+        shape=sim.shape,
+        lp=0.5 / scn.numerics.particles_per_cell,
+        open_sides=sim.side_open,
+    )
 
 
 READ = ("x", "v", "mass", "volume", "J", "pressure", "plastic_strain", "active")
@@ -240,13 +292,22 @@ def capture(sim, static: dict, index: int) -> Snapshot:
     act = [p["active"].astype(bool) for p in parts]
     xs = [p["x"][a] for p, a in zip(parts, act)]
     # the volume a particle fills: a skeleton's grains keep theirs, V0 (docs/seepage.md)
-    vols = [p["volume"][a] / p["J"][a] if i in sim.porous_ids else p["volume"][a]
-            for i, (p, a) in enumerate(zip(parts, act))]
+    vols = [
+        p["volume"][a] / p["J"][a] if i in sim.porous_ids else p["volume"][a]
+        for i, (p, a) in enumerate(zip(parts, act))
+    ]
     nodal = engine_fractions(sim, xs, vols)
     sat_nodes = sum(nodal) if nodal else None
     lp = 0.5 / scn.numerics.particles_per_cell
-    snap = Snapshot(meta={**static, "index": index, "time": float(sim.time),
-                          "step": int(sim.steps), "settings": _settings(sim)})
+    snap = Snapshot(
+        meta={
+            **static,
+            "index": index,
+            "time": float(sim.time),
+            "step": int(sim.steps),
+            "settings": _settings(sim),
+        }
+    )
     for i, (name, p, a) in enumerate(zip(sim.phase_names, parts, act)):
         n = len(a)
         own = np.zeros(n)
@@ -254,11 +315,14 @@ def capture(sim, static: dict, index: int) -> Snapshot:
         own[a], sat[a] = at_particles((nodal[i], sat_nodes), xs[i], sim.shape, scn.domain.h, lp)
         f32 = np.float32
         snap.phases[name] = {
-            "x": p["x"].astype(f32), "v": p["v"].astype(f32),
+            "x": p["x"].astype(f32),
+            "v": p["v"].astype(f32),
             "pressure": p["pressure"].astype(f32),
             "plastic_strain": p["plastic_strain"].astype(f32),
-            "volume_fraction": own.astype(f32), "saturation": sat.astype(f32),
-            "mass": p["mass"].astype(f32), "volume": p["volume"].astype(f32),
+            "volume_fraction": own.astype(f32),
+            "saturation": sat.astype(f32),
+            "mass": p["mass"].astype(f32),
+            "volume": p["volume"].astype(f32),
             "active": a.astype(np.uint8),
         }
     return snap
@@ -292,8 +356,11 @@ def read(path: Path) -> Snapshot:
         meta = json.loads(str(z["meta"]))
         snap = Snapshot(meta=meta)
         for ph in meta["phases"]:
-            snap.phases[ph["name"]] = {k: z[f"{ph['name']}.{k}"] for k in FIELDS
-                                       if k not in OPTIONAL or f"{ph['name']}.{k}" in z}
+            snap.phases[ph["name"]] = {
+                k: z[f"{ph['name']}.{k}"]
+                for k in FIELDS
+                if k not in OPTIONAL or f"{ph['name']}.{k}" in z
+            }
     return snap
 
 
@@ -353,13 +420,20 @@ def _b64_array(a: np.ndarray) -> str:
     return base64.b64encode(head).decode() + base64.b64encode(raw).decode()
 
 
-_VTK_TYPES = {np.dtype("float32"): "Float32", np.dtype("float64"): "Float64",
-              np.dtype("int32"): "Int32", np.dtype("uint8"): "UInt8", np.dtype("int64"): "Int64"}
+_VTK_TYPES = {
+    np.dtype("float32"): "Float32",
+    np.dtype("float64"): "Float64",
+    np.dtype("int32"): "Int32",
+    np.dtype("uint8"): "UInt8",
+    np.dtype("int64"): "Int64",
+}
 
 
 def _data_array(name: str, a: np.ndarray, ncomp: int = 1) -> str:
-    return (f'<DataArray type="{_VTK_TYPES[a.dtype]}" Name="{name}" '
-            f'NumberOfComponents="{ncomp}" format="binary">{_b64_array(a)}</DataArray>')
+    return (
+        f'<DataArray type="{_VTK_TYPES[a.dtype]}" Name="{name}" '
+        f'NumberOfComponents="{ncomp}" format="binary">{_b64_array(a)}</DataArray>'
+    )
 
 
 def vtu_text(snap: Snapshot) -> str:
@@ -382,32 +456,38 @@ def vtu_text(snap: Snapshot) -> str:
     p3[:, :2] = x
     v3 = np.zeros((n, 3), np.float32)
     v3[:, :2] = np.concatenate(vel) if vel else 0.0
-    point_data = [_data_array("velocity", v3.ravel(), 3),
-                  _data_array("speed", np.hypot(v3[:, 0], v3[:, 1]).astype(np.float32)),
-                  _data_array("phase", np.concatenate(pid) if pid else np.zeros(0, np.int32))]
+    point_data = [
+        _data_array("velocity", v3.ravel(), 3),
+        _data_array("speed", np.hypot(v3[:, 0], v3[:, 1]).astype(np.float32)),
+        _data_array("phase", np.concatenate(pid) if pid else np.zeros(0, np.int32)),
+    ]
     point_data += [_data_array(k, np.concatenate(v).astype(np.float32)) for k, v in scalars.items()]
     names = ";".join(ph["name"] for ph in snap.meta["phases"])
-    return "\n".join([
-        '<?xml version="1.0"?>',
-        '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
-        'header_type="UInt32">',
-        '<UnstructuredGrid>',
-        f'<FieldData>{_data_array("TIME", np.array([snap.time], np.float64))}</FieldData>',
-        f'<Piece NumberOfPoints="{n}" NumberOfCells="{n}">',
-        '<PointData Scalars="pressure" Vectors="velocity">',
-        *point_data,
-        '</PointData>',
-        f'<Points>{_data_array("Points", p3.ravel(), 3)}</Points>',
-        '<Cells>',
-        _data_array("connectivity", np.arange(n, dtype=np.int32)),
-        _data_array("offsets", np.arange(1, n + 1, dtype=np.int32)),
-        _data_array("types", np.full(n, VTK_VERTEX, dtype=np.uint8)),
-        '</Cells>',
-        '</Piece>',
-        '</UnstructuredGrid>',
-        f'<!-- scene {xml_escape.escape(snap.meta["scene"])}, t = {snap.time!r}, '
-        f'phases (phase = 0, 1, ...): {xml_escape.escape(names)} -->',
-        '</VTKFile>', ''])
+    return "\n".join(
+        [
+            '<?xml version="1.0"?>',
+            '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
+            'header_type="UInt32">',
+            "<UnstructuredGrid>",
+            f"<FieldData>{_data_array('TIME', np.array([snap.time], np.float64))}</FieldData>",
+            f'<Piece NumberOfPoints="{n}" NumberOfCells="{n}">',
+            '<PointData Scalars="pressure" Vectors="velocity">',
+            *point_data,
+            "</PointData>",
+            f"<Points>{_data_array('Points', p3.ravel(), 3)}</Points>",
+            "<Cells>",
+            _data_array("connectivity", np.arange(n, dtype=np.int32)),
+            _data_array("offsets", np.arange(1, n + 1, dtype=np.int32)),
+            _data_array("types", np.full(n, VTK_VERTEX, dtype=np.uint8)),
+            "</Cells>",
+            "</Piece>",
+            "</UnstructuredGrid>",
+            f"<!-- scene {xml_escape.escape(snap.meta['scene'])}, t = {snap.time!r}, "
+            f"phases (phase = 0, 1, ...): {xml_escape.escape(names)} -->",
+            "</VTKFile>",
+            "",
+        ]
+    )
 
 
 def write_vtu(snap: Snapshot, path: Path) -> Path:
@@ -425,17 +505,30 @@ class PvdWriter:
 
     def add(self, time: float, vtu: Path) -> None:
         self.entries.append((float(time), Path(vtu).name))
-        rows = [f'    <DataSet timestep="{t!r}" group="" part="0" file="{xml_escape.escape(f)}"/>'
-                for t, f in self.entries]
-        write_text(self.path, "\n".join([
-            '<?xml version="1.0"?>',
-            '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
-            '  <Collection>', *rows, '  </Collection>', '</VTKFile>', '']))
+        rows = [
+            f'    <DataSet timestep="{t!r}" group="" part="0" file="{xml_escape.escape(f)}"/>'
+            for t, f in self.entries
+        ]
+        write_text(
+            self.path,
+            "\n".join(
+                [
+                    '<?xml version="1.0"?>',
+                    '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+                    "  <Collection>",
+                    *rows,
+                    "  </Collection>",
+                    "</VTKFile>",
+                    "",
+                ]
+            ),
+        )
 
 
 def read_vtu(path: Path) -> dict[str, np.ndarray]:
     """The point arrays of a .vtu written by vtu_text (and `Points`), for tests and scripts."""
     import xml.etree.ElementTree as ET
+
     root = ET.parse(path).getroot()
     types = {v: k for k, v in _VTK_TYPES.items()}
     out = {}

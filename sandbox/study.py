@@ -24,6 +24,7 @@ the workers and the study.
 Outputs (each written under a temporary name, then moved into place): convergence.csv,
 convergence.json, convergence.md, error_vs_h.png and error_vs_time.png.
 """
+
 from __future__ import annotations
 
 import csv
@@ -46,9 +47,28 @@ DEFAULT_CELLS = (16, 32, 64)
 DEFAULT_PPCS = (1, 2, 3, 4)
 METRIC = "drag_relaxation"
 
-CSV_COLUMNS = ("scheme", "sweep", "cells", "nx", "ny", "h", "ppc", "dp_over_h", "E2", "E",
-               "E_rel", "wall_total_s", "wall_run_s", "steps", "particles", "particle_steps",
-               "status", "reused", "run", "message")
+CSV_COLUMNS = (
+    "scheme",
+    "sweep",
+    "cells",
+    "nx",
+    "ny",
+    "h",
+    "ppc",
+    "dp_over_h",
+    "E2",
+    "E",
+    "E_rel",
+    "wall_total_s",
+    "wall_run_s",
+    "steps",
+    "particles",
+    "particle_steps",
+    "status",
+    "reused",
+    "run",
+    "message",
+)
 
 
 class StudyError(ValueError):
@@ -56,6 +76,7 @@ class StudyError(ValueError):
 
 
 # ----------------------------------------------------------------------------- fitting
+
 
 def fit_slope(x: Iterable[float], y: Iterable[float]) -> tuple[float, float]:
     """(slope, prefactor) of the least-squares power law y = prefactor * x**slope.
@@ -74,6 +95,7 @@ def fit_slope(x: Iterable[float], y: Iterable[float]) -> tuple[float, float]:
 
 # ----------------------------------------------------------------------------- one run
 
+
 def _run_one(spec: dict) -> dict:
     """One simulation; a worker's task (top level, so a spawned process can unpickle it).
 
@@ -84,26 +106,45 @@ def _run_one(spec: dict) -> dict:
     from sandbox.scenario import load_scenario
 
     nan = math.nan
-    out = {"E2": nan, "E": nan, "E_rel": nan, "wall_total_s": nan, "wall_run_s": nan,
-           "steps": 0, "particles": 0, "particle_steps": 0, "status": "error", "message": ""}
+    out = {
+        "E2": nan,
+        "E": nan,
+        "E_rel": nan,
+        "wall_total_s": nan,
+        "wall_run_s": nan,
+        "steps": 0,
+        "particles": 0,
+        "particle_steps": 0,
+        "status": "error",
+        "message": "",
+    }
     try:
         scn = load_scenario(spec["scenario"], spec["overrides"])
         res = runner.run(scn, out_dir=None, progress=None, keep_history=False)
-    except Exception as exc:    # noqa: BLE001 (recorded, and reported by the caller)
+    except Exception as exc:  # noqa: BLE001 (recorded, and reported by the caller)
         out["message"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         return out
     s = res.summary
     particles = int(sum(s["particles"].values()))
-    out.update(status=res.status, message=res.message, steps=int(s["steps"]),
-               particles=particles, particle_steps=particles * int(s["steps"]),
-               wall_total_s=float(s["wall_s"]["total"]), wall_run_s=float(s["wall_s"]["run"]))
+    out.update(
+        status=res.status,
+        message=res.message,
+        steps=int(s["steps"]),
+        particles=particles,
+        particle_steps=particles * int(s["steps"]),
+        wall_total_s=float(s["wall_s"]["total"]),
+        wall_run_s=float(s["wall_s"]["run"]),
+    )
     if res.status == "ok":
         phase = spec["phase"]
         e2, e2_rel = res.metrics.get(f"E2.{phase}"), res.metrics.get(f"E2_rel.{phase}")
         e2 = nan if e2 is None else float(e2)
         e2_rel = nan if e2_rel is None else float(e2_rel)
-        out.update(E2=e2, E=math.sqrt(e2) if e2 >= 0 else nan,
-                   E_rel=math.sqrt(e2_rel) if e2_rel >= 0 else nan)
+        out.update(
+            E2=e2,
+            E=math.sqrt(e2) if e2 >= 0 else nan,
+            E_rel=math.sqrt(e2_rel) if e2_rel >= 0 else nan,
+        )
     return out
 
 
@@ -112,8 +153,12 @@ def _worker_init(threads: int) -> None:
     os.environ.setdefault("SANDBOX_THREADS", str(threads))
 
 
-def _execute(specs: Sequence[dict], jobs: int, log: Callable[[str], None] | None = None,
-             worker: Callable[[dict], dict] = _run_one) -> list[dict]:
+def _execute(
+    specs: Sequence[dict],
+    jobs: int,
+    log: Callable[[str], None] | None = None,
+    worker: Callable[[dict], dict] = _run_one,
+) -> list[dict]:
     """worker(spec) for each spec, in order; in-process for jobs == 1, else in a spawn pool."""
     results: list[dict | None] = [None] * len(specs)
 
@@ -126,7 +171,7 @@ def _execute(specs: Sequence[dict], jobs: int, log: Callable[[str], None] | None
     if jobs <= 1 or len(specs) <= 1:
         for i, spec in enumerate(specs):
             res = worker(spec)
-            if res.get("status") == "interrupted":   # Ctrl-C inside a run stops the study
+            if res.get("status") == "interrupted":  # Ctrl-C inside a run stops the study
                 raise KeyboardInterrupt
             done(i, res)
         return results
@@ -136,8 +181,9 @@ def _execute(specs: Sequence[dict], jobs: int, log: Callable[[str], None] | None
 
     ctx = multiprocessing.get_context("spawn")
     threads = max(1, (os.cpu_count() or 1) // jobs)
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init,
-                               initargs=(threads,))
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(threads,)
+    )
     try:
         futures = {pool.submit(worker, spec): i for i, spec in enumerate(specs)}
         for fut in as_completed(futures):
@@ -145,7 +191,7 @@ def _execute(specs: Sequence[dict], jobs: int, log: Callable[[str], None] | None
             if res.get("status") == "interrupted":
                 raise KeyboardInterrupt
             done(futures[fut], res)
-    except BaseException:      # Ctrl-C, or a worker that died: stop the runs still going
+    except BaseException:  # Ctrl-C, or a worker that died: stop the runs still going
         _stop_pool(pool)
         raise
     pool.shutdown(wait=True)
@@ -169,20 +215,25 @@ def _describe(res: dict) -> str:
         return f"{res.get('status')}: {res.get('message', '')}"
     if "E" not in res:
         return "ok"
-    return (f"E = {res['E']:.3g}, {res['steps']} steps, {res['particles']} particles, "
-            f"{res['wall_total_s']:.1f} s")
+    return (
+        f"E = {res['E']:.3g}, {res['steps']} steps, {res['particles']} particles, "
+        f"{res['wall_total_s']:.1f} s"
+    )
 
 
 # ----------------------------------------------------------------------------- the study
+
 
 def _domain_cells(size: Sequence[float], n: int) -> tuple[int, int]:
     cells = []
     for length in size:
         c = length * n
         if abs(c - round(c)) > 1e-9 * max(1.0, abs(c)) or round(c) < 1:
-            raise StudyError(f"--cells {n}: expected N cells per unit length to give a whole "
-                             f"number of cells across the domain {list(size)}, found "
-                             f"{length:g} * {n} = {c:g}")
+            raise StudyError(
+                f"--cells {n}: expected N cells per unit length to give a whole "
+                f"number of cells across the domain {list(size)}, found "
+                f"{length:g} * {n} = {c:g}"
+            )
         cells.append(int(round(c)))
     return cells[0], cells[1]
 
@@ -203,8 +254,9 @@ def parse_int_list(option: str, text: str) -> list[int]:
     try:
         values = [int(part) for part in str(text).split(",") if part.strip()]
     except ValueError:
-        raise StudyError(f"{option}: expected comma-separated integers such as 16,32,64, "
-                         f"found {text!r}") from None
+        raise StudyError(
+            f"{option}: expected comma-separated integers such as 16,32,64, found {text!r}"
+        ) from None
     return _check_ints(option, values)
 
 
@@ -218,13 +270,16 @@ def _check_schemes(schemes: Sequence[str]) -> list[str]:
         raise StudyError("--schemes: expected at least one scheme, found none")
     for s in schemes:
         if s not in STUDY_SCHEMES and not user.is_spec(s):
-            raise StudyError(f"--schemes: expected schemes from {', '.join(STUDY_SCHEMES)} "
-                             f"or FILE.py:FUNCTION beside the scene, found {s!r}")
+            raise StudyError(
+                f"--schemes: expected schemes from {', '.join(STUDY_SCHEMES)} "
+                f"or FILE.py:FUNCTION beside the scene, found {s!r}"
+            )
     return list(dict.fromkeys(schemes))
 
 
-def _plan(scenario: str, schemes, cells, ppcs, fixed_cells, fixed_ppc, phase,
-          extra_overrides) -> tuple[dict, list[dict], list[dict]]:
+def _plan(
+    scenario: str, schemes, cells, ppcs, fixed_cells, fixed_ppc, phase, extra_overrides
+) -> tuple[dict, list[dict], list[dict]]:
     """Check everything (no Taichi yet); return (settings, records, specs to run)."""
     from sandbox.scenario import load_scenario
 
@@ -237,44 +292,75 @@ def _plan(scenario: str, schemes, cells, ppcs, fixed_cells, fixed_ppc, phase,
     fixed_ppc = _check_ints("--fixed-ppc", [fixed_ppc])[0]
     extra = [extra_overrides] if isinstance(extra_overrides, str) else list(extra_overrides)
 
-    base = load_scenario(scenario, extra)       # ScenarioError for a bad file or --set
+    base = load_scenario(scenario, extra)  # ScenarioError for a bad file or --set
     if METRIC not in base.metrics:
-        raise StudyError(f"{scenario}: expected a scenario with a '{METRIC}' metric (the "
-                         f"study measures its E2), found metrics: "
-                         f"{', '.join(base.metrics) or 'none'}")
+        raise StudyError(
+            f"{scenario}: expected a scenario with a '{METRIC}' metric (the "
+            f"study measures its E2), found metrics: "
+            f"{', '.join(base.metrics) or 'none'}"
+        )
     names = [p.name for p in base.phases]
     if phase is None:
         phase = base.metrics[METRIC]["alpha"]
     if phase not in names:
-        raise StudyError(f"--phase: expected the name of a phase ({', '.join(names)}), "
-                         f"found {phase!r}")
+        raise StudyError(
+            f"--phase: expected the name of a phase ({', '.join(names)}), found {phase!r}"
+        )
 
     size = base.domain.size
     records, specs, index = [], [], {}
-    for sweep, points in (("h", [(n, fixed_ppc) for n in cells]),
-                          ("ppc", [(fixed_cells, k) for k in ppcs])):
+    for sweep, points in (
+        ("h", [(n, fixed_ppc) for n in cells]),
+        ("ppc", [(fixed_cells, k) for k in ppcs]),
+    ):
         for scheme in schemes:
             for n, k in points:
                 nx, ny = _domain_cells(size, n)
                 key = (scheme, nx, ny, k)
-                rec = {"scheme": scheme, "sweep": sweep, "cells": n, "nx": nx, "ny": ny,
-                       "h": 1.0 / n, "ppc": k, "dp_over_h": 1.0 / k, "run": None,
-                       "reused": key in index}
+                rec = {
+                    "scheme": scheme,
+                    "sweep": sweep,
+                    "cells": n,
+                    "nx": nx,
+                    "ny": ny,
+                    "h": 1.0 / n,
+                    "ppc": k,
+                    "dp_over_h": 1.0 / k,
+                    "run": None,
+                    "reused": key in index,
+                }
                 if key not in index:
-                    overrides = [f"domain.cells=[{nx},{ny}]",
-                                 f"numerics.particles_per_cell={k}",
-                                 f"interaction.scheme={scheme}", *extra]
-                    load_scenario(scenario, overrides)   # every run's settings check out now
+                    overrides = [
+                        f"domain.cells=[{nx},{ny}]",
+                        f"numerics.particles_per_cell={k}",
+                        f"interaction.scheme={scheme}",
+                        *extra,
+                    ]
+                    load_scenario(scenario, overrides)  # every run's settings check out now
                     index[key] = len(specs)
-                    specs.append({"scenario": str(scenario), "overrides": overrides,
-                                  "phase": phase,
-                                  "label": f"{scheme} N={n} ({nx}x{ny}) ppc={k}"})
+                    specs.append(
+                        {
+                            "scenario": str(scenario),
+                            "overrides": overrides,
+                            "phase": phase,
+                            "label": f"{scheme} N={n} ({nx}x{ny}) ppc={k}",
+                        }
+                    )
                 rec["run"] = index[key]
                 records.append(rec)
-    settings = {"scenario": str(scenario), "name": base.name, "schemes": schemes,
-                "cells": cells, "ppcs": ppcs, "fixed_cells": fixed_cells,
-                "fixed_ppc": fixed_ppc, "phase": phase, "extra_overrides": extra,
-                "domain_size": list(size), "simulations": len(specs)}
+    settings = {
+        "scenario": str(scenario),
+        "name": base.name,
+        "schemes": schemes,
+        "cells": cells,
+        "ppcs": ppcs,
+        "fixed_cells": fixed_cells,
+        "fixed_ppc": fixed_ppc,
+        "phase": phase,
+        "extra_overrides": extra,
+        "domain_size": list(size),
+        "simulations": len(specs),
+    }
     return settings, records, specs
 
 
@@ -286,9 +372,14 @@ def fits_for(runs: Sequence[dict], schemes: Sequence[str]) -> dict:
         ps = [r for r in runs if r["scheme"] == scheme and r["sweep"] == "ppc"]
         gamma, a = fit_slope([r["h"] for r in hs], [r["E"] for r in hs])
         delta, b = fit_slope([r["dp_over_h"] for r in ps], [r["E"] for r in ps])
-        fits[scheme] = {"gamma": gamma, "a": a, "delta": delta, "b": b,
-                        "points_h": sum(_usable(r["E"]) for r in hs),
-                        "points_ppc": sum(_usable(r["E"]) for r in ps)}
+        fits[scheme] = {
+            "gamma": gamma,
+            "a": a,
+            "delta": delta,
+            "b": b,
+            "points_h": sum(_usable(r["E"]) for r in hs),
+            "points_ppc": sum(_usable(r["E"]) for r in ps),
+        }
     return fits
 
 
@@ -296,19 +387,27 @@ def _usable(e) -> bool:
     return e is not None and math.isfinite(e) and e > 0
 
 
-def convergence(scenario: str = "drag_relaxation", schemes: Sequence[str] = DEFAULT_SCHEMES,
-                cells: Sequence[int] = DEFAULT_CELLS, ppcs: Sequence[int] = DEFAULT_PPCS,
-                fixed_cells: int | None = None, fixed_ppc: int = 2, phase: str | None = None,
-                jobs: int | None = None, out_dir: str | os.PathLike | None = None,
-                extra_overrides: Sequence[str] = (),
-                log: Callable[[str], None] | None = None) -> dict:
+def convergence(
+    scenario: str = "drag_relaxation",
+    schemes: Sequence[str] = DEFAULT_SCHEMES,
+    cells: Sequence[int] = DEFAULT_CELLS,
+    ppcs: Sequence[int] = DEFAULT_PPCS,
+    fixed_cells: int | None = None,
+    fixed_ppc: int = 2,
+    phase: str | None = None,
+    jobs: int | None = None,
+    out_dir: str | os.PathLike | None = None,
+    extra_overrides: Sequence[str] = (),
+    log: Callable[[str], None] | None = None,
+) -> dict:
     """Run both sweeps for each scheme, fit gamma and delta, write the outputs; return the JSON.
 
     Raises StudyError (bad settings, or a scenario without a drag_relaxation metric) or
     ScenarioError (a bad scenario or override) before any simulation starts. `log`, if given,
     is called with one line per finished run."""
-    settings, records, specs = _plan(scenario, schemes, cells, ppcs, fixed_cells, fixed_ppc,
-                                     phase, extra_overrides)
+    settings, records, specs = _plan(
+        scenario, schemes, cells, ppcs, fixed_cells, fixed_ppc, phase, extra_overrides
+    )
     if jobs is None:
         jobs = min(os.cpu_count() or 1, len(specs))
     jobs = _check_ints("--jobs", [jobs])[0]
@@ -316,8 +415,9 @@ def convergence(scenario: str = "drag_relaxation", schemes: Sequence[str] = DEFA
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise StudyError(f"--out {out}: expected a folder that can be written, found: "
-                         f"{exc.strerror}") from None
+        raise StudyError(
+            f"--out {out}: expected a folder that can be written, found: {exc.strerror}"
+        ) from None
     settings.update(jobs=jobs, out_dir=str(out))
 
     results = _execute(specs, jobs, log)
@@ -326,15 +426,20 @@ def convergence(scenario: str = "drag_relaxation", schemes: Sequence[str] = DEFA
         res = results[rec["run"]]
         runs.append({**rec, **res})
     fits = fits_for(runs, settings["schemes"])
-    data = {"settings": settings, "runs": runs, "fits": fits,
-            "model": "E <= a h^gamma + b (d_p/h)^delta, E = sqrt(E2) of the phase "
-                     "(physics.md section 7); gamma from the h sweep (prefactor a), delta "
-                     "from the ppc sweep (prefactor b)"}
+    data = {
+        "settings": settings,
+        "runs": runs,
+        "fits": fits,
+        "model": "E <= a h^gamma + b (d_p/h)^delta, E = sqrt(E2) of the phase "
+        "(physics.md section 7); gamma from the h sweep (prefactor a), delta "
+        "from the ppc sweep (prefactor b)",
+    }
     write_outputs(data, out)
     return _jsonable(data)
 
 
 # ----------------------------------------------------------------------------- outputs
+
 
 def _jsonable(value):
     if isinstance(value, float) and not math.isfinite(value):
@@ -353,26 +458,33 @@ def _g(x, fmt=".3g") -> str:
 
 
 def fits_table(fits: dict, settings: dict) -> str:
-    lines = [f"| scheme | gamma (h sweep, ppc = {settings['fixed_ppc']}) | a | "
-             f"delta (ppc sweep, N = {settings['fixed_cells']}) | b |",
-             "| --- | --- | --- | --- | --- |"]
+    lines = [
+        f"| scheme | gamma (h sweep, ppc = {settings['fixed_ppc']}) | a | "
+        f"delta (ppc sweep, N = {settings['fixed_cells']}) | b |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     for scheme, f in fits.items():
-        lines.append(f"| {scheme} | {_g(f['gamma'], '.2f')} | {_g(f['a'])} | "
-                     f"{_g(f['delta'], '.2f')} | {_g(f['b'])} |")
+        lines.append(
+            f"| {scheme} | {_g(f['gamma'], '.2f')} | {_g(f['a'])} | "
+            f"{_g(f['delta'], '.2f')} | {_g(f['b'])} |"
+        )
     return "\n".join(lines)
 
 
 def runs_table(runs: Sequence[dict]) -> str:
-    lines = ["| scheme | sweep | N | cells | h | ppc | d_p/h | E | E_rel | steps | particles "
-             "| run s | total s | status |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
-             "| --- |"]
+    lines = [
+        "| scheme | sweep | N | cells | h | ppc | d_p/h | E | E_rel | steps | particles "
+        "| run s | total s | status |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for r in runs:
         status = r["status"] + (" (reused)" if r["reused"] else "")
-        lines.append(f"| {r['scheme']} | {r['sweep']} | {r['cells']} | {r['nx']}x{r['ny']} "
-                     f"| {_g(r['h'])} | {r['ppc']} | {_g(r['dp_over_h'])} | {_g(r['E'])} "
-                     f"| {_g(r['E_rel'])} | {r['steps']} | {r['particles']} "
-                     f"| {_g(r['wall_run_s'])} | {_g(r['wall_total_s'])} | {status} |")
+        lines.append(
+            f"| {r['scheme']} | {r['sweep']} | {r['cells']} | {r['nx']}x{r['ny']} "
+            f"| {_g(r['h'])} | {r['ppc']} | {_g(r['dp_over_h'])} | {_g(r['E'])} "
+            f"| {_g(r['E_rel'])} | {r['steps']} | {r['particles']} "
+            f"| {_g(r['wall_run_s'])} | {_g(r['wall_total_s'])} | {status} |"
+        )
     return "\n".join(lines)
 
 
@@ -387,18 +499,20 @@ def _csv_text(runs: Sequence[dict]) -> str:
 
 def _markdown(data: dict) -> str:
     s = data["settings"]
-    return (f"# Convergence study: {s['name']}\n\n"
-            f"E = sqrt(E2.{s['phase']}), the RMS error of the phase's mean velocity against "
-            f"the rigid-body solution (physics.md section 7); model E <= a h^gamma + "
-            f"b (d_p/h)^delta.\n"
-            f"h sweep: N = {', '.join(map(str, s['cells']))} cells per unit length at "
-            f"{s['fixed_ppc']} particles per cell; ppc sweep: "
-            f"{', '.join(map(str, s['ppcs']))} particles per cell at N = {s['fixed_cells']}.\n"
-            f"Overrides: {', '.join(s['extra_overrides']) or 'none'}; {s['simulations']} "
-            f"simulations on {s['jobs']} process(es) (a configuration in both sweeps runs "
-            f"once: 'reused').\n\n"
-            f"## Fits\n\n{fits_table(data['fits'], s)}\n\n"
-            f"## Runs\n\n{runs_table(data['runs'])}\n")
+    return (
+        f"# Convergence study: {s['name']}\n\n"
+        f"E = sqrt(E2.{s['phase']}), the RMS error of the phase's mean velocity against "
+        f"the rigid-body solution (physics.md section 7); model E <= a h^gamma + "
+        f"b (d_p/h)^delta.\n"
+        f"h sweep: N = {', '.join(map(str, s['cells']))} cells per unit length at "
+        f"{s['fixed_ppc']} particles per cell; ppc sweep: "
+        f"{', '.join(map(str, s['ppcs']))} particles per cell at N = {s['fixed_cells']}.\n"
+        f"Overrides: {', '.join(s['extra_overrides']) or 'none'}; {s['simulations']} "
+        f"simulations on {s['jobs']} process(es) (a configuration in both sweeps runs "
+        f"once: 'reused').\n\n"
+        f"## Fits\n\n{fits_table(data['fits'], s)}\n\n"
+        f"## Runs\n\n{runs_table(data['runs'])}\n"
+    )
 
 
 def _save_png(fig, path: Path) -> None:
@@ -409,6 +523,7 @@ def _save_png(fig, path: Path) -> None:
 
 def _plots(data: dict, out: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -416,14 +531,18 @@ def _plots(data: dict, out: Path) -> None:
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
     def points(scheme, sweep, key):
-        rs = [r for r in runs if r["scheme"] == scheme and r["sweep"] == sweep
-              and _usable(r["E"]) and r[key] > 0]
+        rs = [
+            r
+            for r in runs
+            if r["scheme"] == scheme and r["sweep"] == sweep and _usable(r["E"]) and r[key] > 0
+        ]
         return np.array([r[key] for r in rs]), np.array([r["E"] for r in rs])
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    panels = ((axes[0], "h", "h", "gamma", "a", f"h (at {s['fixed_ppc']} particles per cell)"),
-              (axes[1], "ppc", "dp_over_h", "delta", "b",
-               f"d_p / h (at h = 1/{s['fixed_cells']})"))
+    panels = (
+        (axes[0], "h", "h", "gamma", "a", f"h (at {s['fixed_ppc']} particles per cell)"),
+        (axes[1], "ppc", "dp_over_h", "delta", "b", f"d_p / h (at h = 1/{s['fixed_cells']})"),
+    )
     for ax, sweep, key, slope_key, pre_key, xlabel in panels:
         for i, scheme in enumerate(s["schemes"]):
             c = colors[i % len(colors)]
@@ -434,8 +553,9 @@ def _plots(data: dict, out: Path) -> None:
             slope, pre = fits[scheme][slope_key], fits[scheme][pre_key]
             if math.isfinite(slope):
                 xs = np.geomspace(x.min(), x.max(), 50) if x.min() < x.max() else x
-                ax.loglog(xs, pre * xs ** slope, "-", color=c,
-                          label=f"{scheme}: {slope_key} = {slope:.2f}")
+                ax.loglog(
+                    xs, pre * xs**slope, "-", color=c, label=f"{scheme}: {slope_key} = {slope:.2f}"
+                )
             else:
                 ax.plot([], [], "o", color=c, label=f"{scheme}: {slope_key} = n/a")
         ax.set_xlabel(xlabel)
@@ -453,13 +573,26 @@ def _plots(data: dict, out: Path) -> None:
     for i, scheme in enumerate(s["schemes"]):
         c = colors[i % len(colors)]
         for sweep, marker in (("h", "o"), ("ppc", "s")):
-            rs = [r for r in runs if r["scheme"] == scheme and r["sweep"] == sweep
-                  and not r["reused"] and _usable(r["E"]) and _usable(r["wall_run_s"])]
+            rs = [
+                r
+                for r in runs
+                if r["scheme"] == scheme
+                and r["sweep"] == sweep
+                and not r["reused"]
+                and _usable(r["E"])
+                and _usable(r["wall_run_s"])
+            ]
             if rs:
-                ax.loglog([r["wall_run_s"] for r in rs], [r["E"] for r in rs], marker,
-                          color=c, label=f"{scheme} ({sweep} sweep)")
-    ax.set_xlabel(f"wall seconds of the run (build and compilation left out; "
-                  f"{s['jobs']} process(es))")
+                ax.loglog(
+                    [r["wall_run_s"] for r in rs],
+                    [r["E"] for r in rs],
+                    marker,
+                    color=c,
+                    label=f"{scheme} ({sweep} sweep)",
+                )
+    ax.set_xlabel(
+        f"wall seconds of the run (build and compilation left out; {s['jobs']} process(es))"
+    )
     ax.set_ylabel(f"E = sqrt(E2.{s['phase']})")
     ax.set_title(f"{s['name']}: accuracy against cost")
     ax.grid(True, which="both", alpha=0.3)

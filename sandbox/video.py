@@ -9,6 +9,7 @@ handed to it whole (Ctrl-C is held back while a frame is written). GIF goes thro
 Pillow plugin. H.264 in yuv420p needs even sizes and players prefer multiples of 16: frames
 must be sized so (render.frame_size does that).
 """
+
 from __future__ import annotations
 
 import os
@@ -48,8 +49,10 @@ class VideoWriter:
         if self.kind not in FORMATS:
             raise VideoError(check_path(path))
         if self.kind == ".mp4" and (self.size[0] % 16 or self.size[1] % 16):
-            raise VideoError(f"an MP4 frame must be a multiple of 16 pixels each way, "
-                             f"found {self.size[0]}x{self.size[1]}")
+            raise VideoError(
+                f"an MP4 frame must be a multiple of 16 pixels each way, "
+                f"found {self.size[0]}x{self.size[1]}"
+            )
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = part_path(self.path, keep_suffix=True)
         self.frames = 0
@@ -61,25 +64,57 @@ class VideoWriter:
 
     def _start_ffmpeg(self):
         import imageio_ffmpeg
+
         w, h = self.size
-        cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error",
-               "-f", "rawvideo", "-vcodec", "rawvideo", "-pix_fmt", "rgb24",
-               "-s", f"{w}x{h}", "-r", str(self.fps), "-i", "-", "-an",
-               "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", str(CRF),
-               "-r", str(self.fps), "-f", "mp4", str(self.tmp)]
+        cmd = [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-y",
+            "-loglevel",
+            "error",
+            "-f",
+            "rawvideo",
+            "-vcodec",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-s",
+            f"{w}x{h}",
+            "-r",
+            str(self.fps),
+            "-i",
+            "-",
+            "-an",
+            "-vcodec",
+            "libx264",
+            "-pix_fmt",
+            "yuv420p",
+            "-crf",
+            str(CRF),
+            "-r",
+            str(self.fps),
+            "-f",
+            "mp4",
+            str(self.tmp),
+        ]
         self._err = tempfile.TemporaryFile()
         with deferred_interrupts():
-            self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                          stderr=self._err, start_new_session=True)
+            self._proc = subprocess.Popen(
+                cmd,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.DEVNULL,
+                stderr=self._err,
+                start_new_session=True,
+            )
 
     def write(self, frame: np.ndarray) -> None:
         if self.closed:
             raise VideoError("the video is closed")
         frame = np.ascontiguousarray(frame, dtype=np.uint8)
         if frame.shape != (self.size[1], self.size[0], 3):
-            raise VideoError(f"expected a {self.size[0]}x{self.size[1]} RGB frame, found shape "
-                             f"{frame.shape}")
-        with deferred_interrupts():            # a frame goes to ffmpeg whole, or not at all
+            raise VideoError(
+                f"expected a {self.size[0]}x{self.size[1]} RGB frame, found shape {frame.shape}"
+            )
+        with deferred_interrupts():  # a frame goes to ffmpeg whole, or not at all
             if self._proc is not None:
                 try:
                     self._proc.stdin.write(frame.tobytes())
@@ -88,6 +123,7 @@ class VideoWriter:
             else:
                 if self._gif is None:
                     import imageio.v3 as iio
+
                     self._gif = iio.imopen(self.tmp, "w", extension=".gif", plugin="pillow")
                 self._gif.write(frame, duration=1000.0 / self.fps, loop=0)
             self.frames += 1
@@ -131,6 +167,7 @@ class VideoWriter:
 def probe(path) -> tuple[int, float, tuple[int, int]]:
     """(frames, seconds, (width, height)) of a video file, read back with ffmpeg."""
     import imageio_ffmpeg
+
     frames, secs = imageio_ffmpeg.count_frames_and_secs(str(path))
     reader = imageio_ffmpeg.read_frames(str(path))
     meta = next(reader)
@@ -141,6 +178,7 @@ def probe(path) -> tuple[int, float, tuple[int, int]]:
 def read_frames(path) -> list[np.ndarray]:
     """Every frame of a video, decoded to RGB uint8 arrays (for tests and checks)."""
     import imageio_ffmpeg
+
     reader = imageio_ffmpeg.read_frames(str(path))
     meta = next(reader)
     w, h = meta["size"]

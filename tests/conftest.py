@@ -24,12 +24,18 @@ BASE = {
     "time": {"end": 0.05, "output_every": 0.01},
     "gravity": [0.0, -9.81],
     "numerics": {"shape": "linear", "particles_per_cell": 2},
-    "phases": [{
-        "name": "block",
-        "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1.0e6,
-                     "shear_modulus": 1.0e6},
-        "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}],
-    }],
+    "phases": [
+        {
+            "name": "block",
+            "material": {
+                "model": "elastic",
+                "density": 1000.0,
+                "bulk_modulus": 1.0e6,
+                "shear_modulus": 1.0e6,
+            },
+            "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}],
+        }
+    ],
 }
 
 
@@ -46,6 +52,8 @@ def merge(base: dict, changes: dict) -> dict:
 @pytest.fixture
 def make_scenario():
     """A small scene from the base dict with nested changes merged in."""
+
     def make(**changes):
         return scenario_from_dict(merge(BASE, changes))
+
     return make

@@ -15,6 +15,7 @@ the largest deviation from the reference (run it under several SANDBOX_THREADS t
 the run-to-run scatter that threaded float atomics give); `--scatter EPS` steps with
 dt (1 + EPS), EPS about 1e-15, to show how far a round-off change carries in 40 steps.
 """
+
 from __future__ import annotations
 
 import copy
@@ -29,7 +30,7 @@ import numpy as np
 REFERENCE = Path(__file__).with_name("safety_net.json")
 STEPS = 40
 DT = 1.0e-3
-ORDERS = (1, 2, 3)           # the moments E[q^k] of each coordinate of x and v
+ORDERS = (1, 2, 3)  # the moments E[q^k] of each coordinate of x and v
 # |a - b| <= RTOL * |ref| + ATOL, x in units of the box and v of sqrt(g L). Measured on the
 # engine the reference was recorded on (2 cores): SANDBOX_THREADS = 1, 2 and 4 give the same
 # moments to the bit (on the CPU the particle scatters run serialised, docs/model.md
@@ -41,8 +42,14 @@ RTOL = 1e-10
 ATOL = 1e-12
 
 FACTORS: dict[str, tuple[str, ...]] = {
-    "scheme": ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle",
-               "svf_capped"),
+    "scheme": (
+        "none",
+        "bangbang_node",
+        "bangbang_particle",
+        "svf_node",
+        "svf_particle",
+        "svf_capped",
+    ),
     "anti_locking": ("none", "auto", "cell_average", "jbar", "smoothed", "bbar"),
     "shape": ("linear", "gimp", "quadratic"),
     "update": ("usl", "musl"),
@@ -66,15 +73,35 @@ BASE = {
     "numerics": {"particles_per_cell": 2, "flip_ratio": 0.95},
     "boundaries": {"left": "slip", "right": "no_slip", "bottom": "no_slip", "top": "open"},
     "phases": [
-        {"name": "soil",
-         "material": {"density": 2000.0, "bulk_modulus": 2.0e5, "shear_modulus": 1.0e5},
-         "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [0.5, 0.25],
-                     "velocity": ["0.2*sin(6.2832*y)", "-0.1*x"]}]},
-        {"name": "water",
-         "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1.0e5,
-                      "viscosity": 0.01},
-         "bodies": [{"shape": "box", "min": [0.0, 0.28125], "max": [0.375, 0.40625],
-                     "velocity": [0.3, -0.2]}]},
+        {
+            "name": "soil",
+            "material": {"density": 2000.0, "bulk_modulus": 2.0e5, "shear_modulus": 1.0e5},
+            "bodies": [
+                {
+                    "shape": "box",
+                    "min": [0.0, 0.0],
+                    "max": [0.5, 0.25],
+                    "velocity": ["0.2*sin(6.2832*y)", "-0.1*x"],
+                }
+            ],
+        },
+        {
+            "name": "water",
+            "material": {
+                "model": "fluid",
+                "density": 1000.0,
+                "bulk_modulus": 1.0e5,
+                "viscosity": 0.01,
+            },
+            "bodies": [
+                {
+                    "shape": "box",
+                    "min": [0.0, 0.28125],
+                    "max": [0.375, 0.40625],
+                    "velocity": [0.3, -0.2],
+                }
+            ],
+        },
     ],
     "interaction": {"drag": 2.0e4},
 }
@@ -90,10 +117,17 @@ def covering(factors: dict[str, tuple[str, ...]]) -> list[dict[str, str]]:
     most pairs not yet covered (the first such in product order: deterministic). Rows with an
     EXCLUDED pair are left out, and so are those pairs."""
     names = list(factors)
-    todo = {((f, a), (g, b)) for f, g in itertools.combinations(names, 2)
-            for a in factors[f] for b in factors[g]} - EXCLUDED
-    product = [row for row in itertools.product(*(factors[f] for f in names))
-               if not EXCLUDED & set(itertools.combinations(zip(names, row), 2))]
+    todo = {
+        ((f, a), (g, b))
+        for f, g in itertools.combinations(names, 2)
+        for a in factors[f]
+        for b in factors[g]
+    } - EXCLUDED
+    product = [
+        row
+        for row in itertools.product(*(factors[f] for f in names))
+        if not EXCLUDED & set(itertools.combinations(zip(names, row), 2))
+    ]
     rows = []
     while todo:
         best, gain = None, -1
@@ -117,7 +151,7 @@ def scene(case: dict[str, str]) -> dict:
     d["phases"][0]["material"].update(MATERIALS[case["material"]])
     if case["pore"] != "solid":
         d["phases"][0]["porosity"] = 0.4
-    if case["pore"] == "pore":          # the water fills the skeleton's pores and stands above
+    if case["pore"] == "pore":  # the water fills the skeleton's pores and stands above
         d["phases"][1]["bodies"][0]["min"] = [0.0, 0.0]
     d["interaction"].update(scheme=case["scheme"], pore_pressure=case["pore"] == "pore")
     d["anti_locking"] = False if case["anti_locking"] == "none" else case["anti_locking"]
@@ -137,7 +171,7 @@ def moments(case: dict[str, str], dt_scale: float = 1.0) -> dict[str, list[float
     for name in sim.phase_names:
         p = sim.particles(name, fields=("x", "v"))
         q = np.hstack([p["x"] / SIZE, p["v"] / np.sqrt(G * SIZE)])
-        out[name] = [float(v) for k in ORDERS for v in np.mean(q ** k, axis=0)]
+        out[name] = [float(v) for k in ORDERS for v in np.mean(q**k, axis=0)]
     return out
 
 
@@ -158,8 +192,13 @@ def load() -> dict:
 def main(argv: list[str]) -> int:
     if argv == ["--record"]:
         cases = covering(FACTORS)
-        data = {"steps": STEPS, "dt": DT, "orders": list(ORDERS), "factors": FACTORS,
-                "cases": [{"case": c, "moments": moments(c)} for c in cases]}
+        data = {
+            "steps": STEPS,
+            "dt": DT,
+            "orders": list(ORDERS),
+            "factors": FACTORS,
+            "cases": [{"case": c, "moments": moments(c)} for c in cases],
+        }
         tmp = REFERENCE.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(data, indent=1) + "\n")
         os.replace(tmp, REFERENCE)
@@ -177,8 +216,10 @@ def main(argv: list[str]) -> int:
                 worst[case_id(entry["case"]) + ":" + name] = (float(d.max()), float(rel.max()))
         a = max(v[0] for v in worst.values())
         r = max(v[1] for v in worst.values())
-        print(f"threads {os.environ.get('SANDBOX_THREADS', 'all')}, dt x {scale!r}: largest "
-              f"|d| {a:.3e}, largest |d|/|ref| {r:.3e} over {len(ref)} cases")
+        print(
+            f"threads {os.environ.get('SANDBOX_THREADS', 'all')}, dt x {scale!r}: largest "
+            f"|d| {a:.3e}, largest |d|/|ref| {r:.3e} over {len(ref)} cases"
+        )
         return 0
     print("usage: python tests/safety_net.py --record | --scatter [EPS]", file=sys.stderr)
     return 2

@@ -2,6 +2,7 @@
 grid-projected J-bar, switchable while a scene runs; the locking they cure (a nearly
 incompressible cantilever, a stiff yield-stress fluid whose surface freezes), what they leave
 alone (a pure pressure fluid), and the pressure noise of a hydrostatic column."""
+
 import numpy as np
 import pytest
 
@@ -43,8 +44,12 @@ def test_keys_resolve_to_a_method():
     for old, name in ANTI_LOCKING_ALIASES.items():
         for key in ("anti_locking_method", "anti_locking"):
             for given in (old, name):
-                scn = load_scenario("hydrostatic_column", ["anti_locking=true", f"{key}={given}"]
-                                    if key == "anti_locking_method" else [f"{key}={given}"])
+                scn = load_scenario(
+                    "hydrostatic_column",
+                    ["anti_locking=true", f"{key}={given}"]
+                    if key == "anti_locking_method"
+                    else [f"{key}={given}"],
+                )
                 assert scn.anti_locking == name, (key, given)
                 if key == "anti_locking_method":
                     assert scn.anti_locking_method == name
@@ -98,20 +103,35 @@ def test_auto_is_smooth_for_a_fluid_and_the_cell_average_for_a_solid(make_scenar
     fluid is what smooth gives it, to round-off, and the block's pressure is its cell's
     volume-weighted mean strain's (smooth gives a solid the cell -> node -> cell mean, which
     mixes its neighbours in)."""
+
     def sim_of(method):
         scn = make_scenario(
-            phases=[{"name": "block", "material": {"model": "elastic", "density": 1000.0,
-                                                   "bulk_modulus": 1.0e6, "shear_modulus": 1.0e6},
-                     "bodies": [{"shape": "box", "min": [0.1, 0.0], "max": [0.4, 0.3]}]},
-                    {"name": "water", "material": {"model": "fluid", "density": 1000.0,
-                                                   "bulk_modulus": 1.0e6},
-                     "bodies": [{"shape": "box", "min": [0.55, 0.0], "max": [0.9, 0.35]}]}],
+            phases=[
+                {
+                    "name": "block",
+                    "material": {
+                        "model": "elastic",
+                        "density": 1000.0,
+                        "bulk_modulus": 1.0e6,
+                        "shear_modulus": 1.0e6,
+                    },
+                    "bodies": [{"shape": "box", "min": [0.1, 0.0], "max": [0.4, 0.3]}],
+                },
+                {
+                    "name": "water",
+                    "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1.0e6},
+                    "bodies": [{"shape": "box", "min": [0.55, 0.0], "max": [0.9, 0.35]}],
+                },
+            ],
             interaction={"scheme": "none", "volume_constraint": False},
-            time={"end": 0.05, "dt": 5e-4},        # one step for both (the CFL step is shared)
-            anti_locking=True, **({"anti_locking_method": method} if method else {}))
+            time={"end": 0.05, "dt": 5e-4},  # one step for both (the CFL step is shared)
+            anti_locking=True,
+            **({"anti_locking_method": method} if method else {}),
+        )
         sim = Simulation(scn)
         sim.advance(steps=20)
         return sim
+
     auto, smooth = sim_of(None), sim_of("smooth")
     assert auto.anti_locking == "auto" and "anti_locking:auto" in auto.compiled_effects
     wa, ws = (s.particles("water", fields=("pressure",))["pressure"] for s in (auto, smooth))
@@ -137,12 +157,13 @@ def test_auto_is_smooth_for_a_fluid_and_the_cell_average_for_a_solid(make_scenar
 @pytest.mark.verification
 def test_cantilever_locks_without_and_bends_with_anti_locking():
     off = checked("cantilever")
-    assert off["tip_deflection_ratio"] < 0.75                    # locked
+    assert off["tip_deflection_ratio"] < 0.75  # locked
     assert off["residual_speed"] < 1e-3
     on = checked("cantilever_cell")
     # the shear term of Timoshenko's beam adds 0.0125 (L/t = 8) / (1 - nu) to Euler-Bernoulli
     assert on["tip_deflection_ratio_eb"] == pytest.approx(
-        on["tip_deflection_ratio"] * (1 + 0.0125 / 0.51), rel=1e-6)
+        on["tip_deflection_ratio"] * (1 + 0.0125 / 0.51), rel=1e-6
+    )
     assert on["residual_speed"] < 1e-3
 
 
@@ -166,7 +187,7 @@ def test_cantilever_other_poisson_ratios(nu):
     name = {0.499: "cantilever_nu0499", 0.3: "cantilever_nu03"}[nu]
     off = checked(name)
     if nu == 0.499:
-        assert off["tip_deflection_ratio"] < 0.3                 # locked
+        assert off["tip_deflection_ratio"] < 0.3  # locked
     for method in METHODS:
         assert checked(f"{name}_{method}")["residual_speed"] < 1e-3, method
 
@@ -176,7 +197,7 @@ def test_cantilever_other_poisson_ratios(nu):
 def test_pure_pressure_fluid_levels_either_way():
     """Nothing to lock without shear stiffness: the water's tilted surface levels with
     anti-locking off, and on (with the stabilisation) it levels too and settles."""
-    off = checked("leveling_water")          # |slope| bounded: an overshoot is no levelling
+    off = checked("leveling_water")  # |slope| bounded: an overshoot is no levelling
     on = checked("leveling_water_cell")
     assert abs(off["surface_slope"]) < 0.1 and abs(on["surface_slope"]) < 0.1
 
@@ -252,22 +273,32 @@ def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
 
 
 @pytest.mark.verification
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "on quadratic B-splines the smoothed jittered column does not settle: residual_speed "
-    "0.159 at T = 6 (off 0.026; on linear hats smooth gives 0.024). It rolls: up the slip walls, "
-    "down the middle (mean displacement 0.83 cells from t = 2 to 6 against 0.24 off, the "
-    "regular column 0.91 against 0.24; on linear hats off under 2e-5). The cause is the quadratic "
-    "support cut off at a closed side: a hydrostatic pressure pulls the nodes one cell in "
-    "toward the wall (8.5 m/s^2) and the floor row down (19.2), and only a particle-scale "
-    "pressure pattern in the wall layer holds them; it is most of off's noise, and on all free "
-    "nodes just 0.040 of off's 0.2105 is force-free (test below). The fit takes the pattern "
-    "from every moving particle: the unbalanced wall nodes drive the roll (+0.63 m/s^2 upward "
-    "at the wall nodes against +0.07 off) and the speed gate, lam ~ |v|, destroys the pattern "
-    "as fast as the motion rebuilds it. A slower gate trades the noise for speed without "
-    "settling (docs/anti-locking.md); issue 18, item 5"))
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason=(
+        "on quadratic B-splines the smoothed jittered column does not settle: residual_speed "
+        "0.159 at T = 6 (off 0.026; on linear hats smooth gives 0.024). It rolls: up the slip walls, "
+        "down the middle (mean displacement 0.83 cells from t = 2 to 6 against 0.24 off, the "
+        "regular column 0.91 against 0.24; on linear hats off under 2e-5). The cause is the quadratic "
+        "support cut off at a closed side: a hydrostatic pressure pulls the nodes one cell in "
+        "toward the wall (8.5 m/s^2) and the floor row down (19.2), and only a particle-scale "
+        "pressure pattern in the wall layer holds them; it is most of off's noise, and on all free "
+        "nodes just 0.040 of off's 0.2105 is force-free (test below). The fit takes the pattern "
+        "from every moving particle: the unbalanced wall nodes drive the roll (+0.63 m/s^2 upward "
+        "at the wall nodes against +0.07 off) and the speed gate, lam ~ |v|, destroys the pattern "
+        "as fast as the motion rebuilds it. A slower gate trades the noise for speed without "
+        "settling (docs/anti-locking.md); issue 18, item 5"
+    ),
+)
 def test_smooth_jittered_column_on_quadratic_splines_settles():
-    m = _metrics("hydrostatic_column", "numerics.shape=quadratic", "numerics.seed_jitter=0.2",
-                 "time.end=6", *_on("smooth"))
+    m = _metrics(
+        "hydrostatic_column",
+        "numerics.shape=quadratic",
+        "numerics.seed_jitter=0.2",
+        "time.end=6",
+        *_on("smooth"),
+    )
     assert m["residual_speed"] < 0.1
 
 
@@ -315,10 +346,10 @@ def test_quadratic_columns_pressure_noise_is_held_by_the_nodes_balance():
     dev = d["pressure"] - rho_g * (1.0 - z0)
     M = _quadratic_force_operator(sim, d["x"], d["volume"])
     bearing = M.T @ np.linalg.lstsq(M.T, dev, rcond=1e-12)[0]
-    rms = lambda a: float(np.sqrt(np.mean(np.square(a)))) / rho_g   # noqa: E731 (H = 1)
-    assert rms(dev) > 0.18                                   # measured 0.2105
-    assert rms(dev - bearing) < 0.25 * rms(dev)              # force-free: 0.040
-    assert rms(bearing) > 0.5 * rms(dev)                     # force-bearing: 0.207
+    rms = lambda a: float(np.sqrt(np.mean(np.square(a)))) / rho_g  # noqa: E731 (H = 1)
+    assert rms(dev) > 0.18  # measured 0.2105
+    assert rms(dev - bearing) < 0.25 * rms(dev)  # force-free: 0.040
+    assert rms(bearing) > 0.5 * rms(dev)  # force-bearing: 0.207
 
 
 # ------------------------------------------------------------- smoothed (issue 15, item 2)
@@ -338,7 +369,7 @@ def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
 @pytest.mark.parametrize("method", METHODS)
 def test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little(method):
     """They lower the scatter and cure none of it (docs/pressure-metrics.md)."""
-    off = entry("dam_break").check("pressure_scatter.water").figure   # its test: test_scenes
+    off = entry("dam_break").check("pressure_scatter.water").figure  # its test: test_scenes
     on = checked(f"dam_break_{method}")["pressure_scatter.water"]
     assert 0.5 * off < on < off
 
@@ -384,13 +415,16 @@ def test_smooth_jittered_column_sinks_a_little_the_price_of_the_smoothing():
     jittered column creeps. Measured at t = 6: top 0.962 of the domain's unit height against
     0.986 off (docs/pressure-metrics.md); a regular column keeps its top exactly (0.9795 either
     way)."""
+
     def top(*sets):
-        sim = Simulation(load_scenario("hydrostatic_column", ["numerics.seed_jitter=0.2",
-                                                              "time.end=6", *sets]))
+        sim = Simulation(
+            load_scenario("hydrostatic_column", ["numerics.seed_jitter=0.2", "time.end=6", *sets])
+        )
         sim.advance(until=6.0)
         return float(sim.particles("water", fields=("x",))["x"][:, 1].max())
+
     off, on = top(), top(*_on("smooth"))
-    assert on > off - 0.05                 # measured 0.024 lower
+    assert on > off - 0.05  # measured 0.024 lower
 
 
 @pytest.mark.verification

@@ -1,5 +1,6 @@
 """`sandbox bench`: no timed tests here. The quick bench runs and its JSON holds every row it
 plans; its parts fail clearly; a scene compiles only the effects it uses."""
+
 from __future__ import annotations
 
 import json
@@ -17,19 +18,24 @@ def test_like_for_like_runs_the_same_scene_on_both_sides(tmp_path):
     count, grid, dt, shape function, transfer, update and precision (read from the Simulation
     and from the imported mpm88 module)."""
     from sandbox.engine import runtime
+
     try:
         row = bench.bench_like_for_like(600, "cpu", 0.01, 1, tmp_path)
     finally:
         runtime.ensure("cpu", "f64", fresh=True)
     ours, ref = row["ran"]["ours"], row["ran"]["mpm88"]
-    assert ours["particles"] == ref["particles"] == row["particles"] == 576   # 30 x 30 grid
+    assert ours["particles"] == ref["particles"] == row["particles"] == 576  # 30 x 30 grid
     assert ours["grid"] == ref["grid"] == [30, 30]
     assert ours["dt"] == pytest.approx(ref["dt"], rel=1e-6)
     assert ours["dt"] == pytest.approx(2e-4 * 128 / 30, rel=1e-6)
     for key in ("shape", "transfer", "update", "precision"):
         assert ours[key] == ref[key], key
-    assert (ours["shape"], ours["transfer"], ours["update"], ours["precision"]) == \
-        ("quadratic", "apic", "usl", "f32")
+    assert (ours["shape"], ours["transfer"], ours["update"], ours["precision"]) == (
+        "quadratic",
+        "apic",
+        "usl",
+        "f32",
+    )
     assert row["ratio"] == pytest.approx(row["mpm88"]["ms_per_step"] / row["ms_per_step"])
 
 
@@ -37,14 +43,15 @@ def test_bench_only_names_an_unknown_group_and_its_near_match(tmp_path):
     res = sandbox(tmp_path, "bench", "--only", "like_for_lik")
     assert res.returncode == 2 and "did you mean 'like_for_like'" in res.stderr
     assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
-    assert "[Taichi]" not in res.stdout + res.stderr            # refused before Taichi starts
+    assert "[Taichi]" not in res.stdout + res.stderr  # refused before Taichi starts
 
 
-@pytest.mark.verification   # three sizes of both engines; the fast tier runs the row itself
+@pytest.mark.verification  # three sizes of both engines; the fast tier runs the row itself
 def test_bench_only_runs_the_groups_asked(tmp_path):
     out = tmp_path / "bench"
-    res = sandbox(tmp_path, "bench", "--quick", "--only", "like_for_like", "--out", out,
-                  timeout=900)
+    res = sandbox(
+        tmp_path, "bench", "--quick", "--only", "like_for_like", "--out", out, timeout=900
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     rec = json.loads((out / "bench.json").read_text())
     assert {r["group"] for r in rec["rows"]} == {"like_for_like"}
@@ -77,14 +84,16 @@ def test_engine_quick_bench_writes_every_row(tmp_path):
     ref = next(r for r in rec["rows"] if r["size"] == "dam_break")
     assert ref["particles"] == dam["particles"]
     single = next(r for r in rec["rows"] if r["group"] == "fluid")
-    assert not any(e.startswith(("interaction", "volume_fractions", "anti_locking"))
-                   for e in single["effects"])
+    assert not any(
+        e.startswith(("interaction", "volume_fractions", "anti_locking")) for e in single["effects"]
+    )
     assert {"cold", "warm"} <= set(rec["first_step"])
     assert all(rec["first_step"][k]["wall_s"] > 0 for k in ("cold", "warm"))
     names = [t["target"] for t in rec["targets"]]
     assert any("mpm88" in n for n in names) and any("warm start" in n for n in names)
-    assert any("svf_node" in n for n in names) and any("cost per particle-substep," in n
-                                                      for n in names)
+    assert any("svf_node" in n for n in names) and any(
+        "cost per particle-substep," in n for n in names
+    )
     assert "M p-s/s" in res.stdout and "targets:" in res.stdout
 
 
@@ -95,6 +104,7 @@ def test_mpm88_from_the_installed_package_is_resized(tmp_path):
     import taichi as ti
 
     from sandbox.engine import runtime
+
     runtime.ensure("cpu", "f32", fresh=True)
     try:
         mod, grid, dt = bench.mpm88_module(2048, tmp_path)
@@ -124,19 +134,32 @@ def test_bench_rejects_bad_flags(tmp_path):
 
 def test_targets_compare_like_with_like():
     rows = [
-        {"group": "fluid", "config": "anti_locking=off", "precision": "f32", "size": n,
-         "mps": mps, "ns_per_particle_step": 1e3 / mps}
-        for n, mps in ((10, 10.0), (100, 20.0), (1000, 22.0))] + [
-        {"group": "mpm88", "config": "mpm88", "precision": "f32", "size": n, "mps": 11.0,
-         "ns_per_particle_step": 1e3 / 11.0} for n in (10, 100, 1000)]
+        {
+            "group": "fluid",
+            "config": "anti_locking=off",
+            "precision": "f32",
+            "size": n,
+            "mps": mps,
+            "ns_per_particle_step": 1e3 / mps,
+        }
+        for n, mps in ((10, 10.0), (100, 20.0), (1000, 22.0))
+    ] + [
+        {
+            "group": "mpm88",
+            "config": "mpm88",
+            "precision": "f32",
+            "size": n,
+            "mps": 11.0,
+            "ns_per_particle_step": 1e3 / 11.0,
+        }
+        for n in (10, 100, 1000)
+    ]
     t = {x["target"]: x for x in bench.targets(rows, (10, 100, 1000), None)}
-    assert t["fluid f32 / mpm88 f32 at 10 particles"]["met"] is False      # 10 / 11
+    assert t["fluid f32 / mpm88 f32 at 10 particles"]["met"] is False  # 10 / 11
     assert t["fluid f32 / mpm88 f32 at 1000 particles"]["measured"] == pytest.approx(2.0)
-    assert t["fluid f32: cost per particle-substep, 100 to 1000"]["measured"] == \
-        pytest.approx(1.1)
+    assert t["fluid f32: cost per particle-substep, 100 to 1000"]["measured"] == pytest.approx(1.1)
     assert t["fluid f32: cost per particle-substep, 100 to 1000"]["met"] is True
-    assert t["fluid f32: cost at 10 over the larger sizes' best"]["measured"] == \
-        pytest.approx(2.2)
+    assert t["fluid f32: cost at 10 over the larger sizes' best"]["measured"] == pytest.approx(2.2)
     assert t["fluid f32: cost at 10 over the larger sizes' best"]["met"] is False
 
 
@@ -147,13 +170,22 @@ def test_a_scene_compiles_only_the_effects_it_uses(make_scenario):
     plain.advance(steps=2)
     eff = plain.compiled_effects
     assert "gravity" not in eff and "return_mapping" not in eff
-    assert not any(e.startswith(("interaction", "volume_fractions", "anti_locking"))
-                   for e in eff)
-    soil = make_scenario(phases=[{
-        "name": "block", "material": {"model": "elastoplastic", "density": 1000.0,
-                                      "bulk_modulus": 1.0e6, "shear_modulus": 1.0e6,
-                                      "friction_angle": 30.0},
-        "bodies": [{"shape": "box", "min": [0.375, 0.0], "max": [0.625, 0.25]}]}])
+    assert not any(e.startswith(("interaction", "volume_fractions", "anti_locking")) for e in eff)
+    soil = make_scenario(
+        phases=[
+            {
+                "name": "block",
+                "material": {
+                    "model": "elastoplastic",
+                    "density": 1000.0,
+                    "bulk_modulus": 1.0e6,
+                    "shear_modulus": 1.0e6,
+                    "friction_angle": 30.0,
+                },
+                "bodies": [{"shape": "box", "min": [0.375, 0.0], "max": [0.625, 0.25]}],
+            }
+        ]
+    )
     eff = Simulation(soil).compiled_effects
     assert "gravity" in eff and "return_mapping" in eff
 
@@ -166,59 +198,100 @@ def _synthetic_record(quick: bool = False) -> dict:
     for i, row in enumerate(bench.plan(quick)):
         n = row["size"] if isinstance(row["size"], int) else 2048
         if row["group"] == "render":
-            res = {"particles": n, "frames": 31, "frame": [768, 384], "color_by": "speed",
-                   "ms_per_frame": 4.8765 + i, "ms_per_frame_blocks": [4.1234, 4.8765, 9.9],
-                   "spread": 1.2}
+            res = {
+                "particles": n,
+                "frames": 31,
+                "frame": [768, 384],
+                "color_by": "speed",
+                "ms_per_frame": 4.8765 + i,
+                "ms_per_frame_blocks": [4.1234, 4.8765, 9.9],
+                "spread": 1.2,
+            }
         else:
             mps = 10.0 + i + 0.123456
-            res = {"particles": n, "cells": [125, 125], "mps": mps,
-                   "ns_per_particle_step": 1e3 / mps, "ms_per_step": n / mps / 1e3,
-                   "first_step_s": 0.456789, "spread": 0.0712, "dt": 1.23456e-4,
-                   "dt_limit": "cfl", "ms_per_sim_second": n / mps / 1e3 / 1.23456e-4}
+            res = {
+                "particles": n,
+                "cells": [125, 125],
+                "mps": mps,
+                "ns_per_particle_step": 1e3 / mps,
+                "ms_per_step": n / mps / 1e3,
+                "first_step_s": 0.456789,
+                "spread": 0.0712,
+                "dt": 1.23456e-4,
+                "dt_limit": "cfl",
+                "ms_per_sim_second": n / mps / 1e3 / 1.23456e-4,
+            }
             if row["group"] == "like_for_like":
                 res.update(mpm88={"ms_per_step": res["ms_per_step"] * 0.8123}, ratio=0.8123)
         rows.append(bench.measured_row(row, res))
-    startup = {"cold": {"wall_s": 2.7412, "import_s": 0.5, "in_process_s": 2.0},
-               "warm": {"wall_s": 1.0312, "import_s": 0.5, "in_process_s": 0.6}}
-    return {"quick": quick, "arch": "cpu", "sizes": list(sizes), "only": list(bench.GROUPS),
-            "threads": 2, "opt_level": "default",
-            "machine": {"platform": "Linux-test", "processor": "x86_64", "cpus": 2,
-                        "python": "3.12", "taichi": "1.7.0"},
-            "rows": rows, "first_step": startup,
-            "play_first_frame": {"status": "ok", "seconds": 2.9712},
-            "peak_rss_mb": 960.0, "wall_s": 271.4, "targets": bench.targets(rows, sizes, startup),
-            "session": {"date": "2026-12-20 20:00 UTC", "commit": "abc123 + uncommitted changes",
-                        "machine": "Linux-test, x86_64, 2 cores, Python 3.12",
-                        "scope": "every row, full size", "runs": len(rows), "wall_s": 271.4},
-            "command": "sandbox bench --write docs/bench.md"}
+    startup = {
+        "cold": {"wall_s": 2.7412, "import_s": 0.5, "in_process_s": 2.0},
+        "warm": {"wall_s": 1.0312, "import_s": 0.5, "in_process_s": 0.6},
+    }
+    return {
+        "quick": quick,
+        "arch": "cpu",
+        "sizes": list(sizes),
+        "only": list(bench.GROUPS),
+        "threads": 2,
+        "opt_level": "default",
+        "machine": {
+            "platform": "Linux-test",
+            "processor": "x86_64",
+            "cpus": 2,
+            "python": "3.12",
+            "taichi": "1.7.0",
+        },
+        "rows": rows,
+        "first_step": startup,
+        "play_first_frame": {"status": "ok", "seconds": 2.9712},
+        "peak_rss_mb": 960.0,
+        "wall_s": 271.4,
+        "targets": bench.targets(rows, sizes, startup),
+        "session": {
+            "date": "2026-12-20 20:00 UTC",
+            "commit": "abc123 + uncommitted changes",
+            "machine": "Linux-test, x86_64, 2 cores, Python 3.12",
+            "scope": "every row, full size",
+            "runs": len(rows),
+            "wall_s": 271.4,
+        },
+        "command": "sandbox bench --write docs/bench.md",
+    }
 
 
 def test_the_page_holds_every_row_and_target_formatted():
     rec = _synthetic_record()
     text = bench.page(rec, "output/bench/bench.json")
-    for key in ("2026-12-20 20:00 UTC", "abc123 + uncommitted changes", "Linux-test",
-                "`sandbox bench --write docs/bench.md`", "Taichi 1.7.0"):
+    for key in (
+        "2026-12-20 20:00 UTC",
+        "abc123 + uncommitted changes",
+        "Linux-test",
+        "`sandbox bench --write docs/bench.md`",
+        "Taichi 1.7.0",
+    ):
         assert key in text, key
     for r in rec["rows"]:
-        assert f"| {r['group']} | {r['config']} |" in text or \
-            (r["group"] == "render" and f"| {r['config']} |" in text), r["config"]
+        assert f"| {r['group']} | {r['config']} |" in text or (
+            r["group"] == "render" and f"| {r['config']} |" in text
+        ), r["config"]
     for t in rec["targets"]:
         line = next(ln for ln in text.splitlines() if ln.startswith(f"| {t['target']} |"))
-        assert f"| {t['measured']} | {t['goal']} | {'met' if t['met'] else '**missed**'} |" \
-            in line
+        assert f"| {t['measured']} | {t['goal']} | {'met' if t['met'] else '**missed**'} |" in line
     assert any(not t["met"] for t in rec["targets"]) and any(t["met"] for t in rec["targets"])
     # the like-for-like rows: ours and mpm88's ms and the ratio, as the bench measured them
     like = [r for r in rec["rows"] if r["group"] == "like_for_like"]
     assert len(like) == 3
     for r in like:
-        assert (f"| {r['particles']:,} (125 x 125) | {r['ms_per_step']:.3g} | "
-                f"{r['mpm88']['ms_per_step']:.3g} | 0.81 |") in text
+        assert (
+            f"| {r['particles']:,} (125 x 125) | {r['ms_per_step']:.3g} | "
+            f"{r['mpm88']['ms_per_step']:.3g} | 0.81 |"
+        ) in text
     # numbers rounded, not raw floats; the start-up, play's first frame and drawing a frame
     assert "10.123456" not in text and "| 10.12 |" in text
     assert "cold kernel cache 2.74 s" in text and "warm 1.03 s" in text
     assert "first frame of `sandbox play`: 2.97 s" in text
-    assert "| dam_break at 12,800 particles | domain.cells=[160,100] | 12,800 | 768x384 |" \
-        in text
+    assert "| dam_break at 12,800 particles | domain.cells=[160,100] | 12,800 | 768x384 |" in text
     assert "## Throughput by size" in text and "| 1,000,000 |" in text
     assert "## Stiff drag" in text and "## Targets" in text
 
@@ -234,12 +307,15 @@ def test_page_from_renders_a_bench_json_again(tmp_path):
     assert "| like_for_like |" in text and "[Taichi]" not in res.stdout + res.stderr
 
 
-@pytest.mark.parametrize("content, expected", [
-    (None, "expected a bench.json that can be read"),
-    ("{not json", "not JSON"),
-    ("[1, 2]", "'rows' is a list"),
-    ('{"rows": [{"group": "fluid", "config": "x", "precision": "f32"}]}', "lacks the key"),
-])
+@pytest.mark.parametrize(
+    "content, expected",
+    [
+        (None, "expected a bench.json that can be read"),
+        ("{not json", "not JSON"),
+        ("[1, 2]", "'rows' is a list"),
+        ('{"rows": [{"group": "fluid", "config": "x", "precision": "f32"}]}', "lacks the key"),
+    ],
+)
 def test_a_bad_page_from_is_one_line_naming_the_file(tmp_path, content, expected):
     src = tmp_path / "mine.json"
     if content is not None:

@@ -5,6 +5,7 @@ subprocess costs about 0.5 s, mostly numpy and yaml imports). The tests named `t
 start Taichi and run a few short simulations (a few seconds each); they are part of the default
 tier and can be left out with `-k "not engine"`.
 """
+
 from __future__ import annotations
 
 import csv
@@ -26,7 +27,7 @@ REPO = Path(__file__).resolve().parent.parent
 BAD_DIR = REPO / "tests" / "bad_scenarios"
 SHIPPED = ["colliding_blocks", "dam_break", "free_fall", "hydrostatic_column", "vibrating_bar"]
 EXIT_BAD_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 2, 3, 130
-RUN_TIMEOUT = 300          # seconds; a hung subprocess fails the test instead of hanging it
+RUN_TIMEOUT = 300  # seconds; a hung subprocess fails the test instead of hanging it
 
 
 def _env() -> dict:
@@ -40,17 +41,33 @@ def _cmd(*args: str, python_flags: tuple[str, ...] = ()) -> list[str]:
     return [sys.executable, *python_flags, "-m", "sandbox", *map(str, args)]
 
 
-def sandbox(cwd: Path, *args: str, python_flags: tuple[str, ...] = (),
-            timeout: float = RUN_TIMEOUT) -> subprocess.CompletedProcess:
+def sandbox(
+    cwd: Path, *args: str, python_flags: tuple[str, ...] = (), timeout: float = RUN_TIMEOUT
+) -> subprocess.CompletedProcess:
     """Run `python -m sandbox ARGS` in `cwd`, as a user would from a shell."""
-    return subprocess.run(_cmd(*args, python_flags=python_flags), cwd=cwd, env=_env(),
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        _cmd(*args, python_flags=python_flags),
+        cwd=cwd,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def sandbox_many(cwd: Path, *commands: tuple[str, ...]) -> list[subprocess.CompletedProcess]:
     """Several cheap invocations at once (they are independent; this halves the wall time)."""
-    procs = [subprocess.Popen(_cmd(*args), cwd=cwd, env=_env(), stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for args in commands]
+    procs = [
+        subprocess.Popen(
+            _cmd(*args),
+            cwd=cwd,
+            env=_env(),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for args in commands
+    ]
     results = []
     for args, p in zip(commands, procs):
         out, err = p.communicate(timeout=RUN_TIMEOUT)
@@ -88,7 +105,7 @@ def assert_complete_csv(header: list[str], rows: list[list[str]]) -> None:
     for i, row in enumerate(rows):
         assert len(row) == len(header), f"row {i + 1}: {len(row)} fields, header {len(header)}"
         for value in row:
-            float(value)                          # every field is a number
+            float(value)  # every field is a number
 
 
 def part_files(folder: Path) -> list[Path]:
@@ -119,21 +136,31 @@ def test_bad_scenario_file(tmp_path, path):
     assert not out.exists() or not any(out.iterdir()), list(out.iterdir())
 
     assert validate.returncode == EXIT_BAD_INPUT, validate.stderr
-    assert validate.stderr == run.stderr           # the same message, whichever command
+    assert validate.stderr == run.stderr  # the same message, whichever command
     assert validate.stdout == ""
     assert_no_taichi(validate)
 
 
 def test_bad_file_does_not_import_taichi(tmp_path):
     # -X importtime lists every module imported: the engine must not be among them
-    res = sandbox(tmp_path, "run", BAD_DIR / "unknown_top_key.yaml", "--out", tmp_path / "o",
-                  python_flags=("-X", "importtime"))
+    res = sandbox(
+        tmp_path,
+        "run",
+        BAD_DIR / "unknown_top_key.yaml",
+        "--out",
+        tmp_path / "o",
+        python_flags=("-X", "importtime"),
+    )
     assert res.returncode == EXIT_BAD_INPUT
-    imported = [line.rsplit("|", 1)[-1].strip() for line in res.stderr.splitlines()
-                if line.startswith("import time:")]
-    assert "sandbox.scenario" in imported                 # the listing did work
-    assert not [m for m in imported if m.split(".")[0] == "taichi" or
-                m.startswith("sandbox.engine")], "taichi or the engine was imported"
+    imported = [
+        line.rsplit("|", 1)[-1].strip()
+        for line in res.stderr.splitlines()
+        if line.startswith("import time:")
+    ]
+    assert "sandbox.scenario" in imported  # the listing did work
+    assert not [
+        m for m in imported if m.split(".")[0] == "taichi" or m.startswith("sandbox.engine")
+    ], "taichi or the engine was imported"
 
 
 def test_validate_many_bad_files_reports_each(tmp_path):
@@ -141,10 +168,11 @@ def test_validate_many_bad_files_reports_each(tmp_path):
     lines = assert_bad_input(res, n_lines=None)
     for path in BAD_FILES:
         assert any(line.startswith(str(path)) for line in lines), path
-    assert len(lines) == len(BAD_FILES)                   # each file holds one mistake
+    assert len(lines) == len(BAD_FILES)  # each file holds one mistake
 
 
 # ----------------------------------------------------------------------------- files and names
+
 
 def test_missing_file(tmp_path):
     (res,) = sandbox_many(tmp_path, ("run", "no/such/scenario.yaml", "--out", tmp_path / "o"))
@@ -155,8 +183,9 @@ def test_missing_file(tmp_path):
 
 
 def test_unknown_shipped_name_suggests_close_match(tmp_path):
-    run, validate = sandbox_many(tmp_path, ("run", "dam_brek", "--out", tmp_path / "o"),
-                                 ("validate", "dam_brek"))
+    run, validate = sandbox_many(
+        tmp_path, ("run", "dam_brek", "--out", tmp_path / "o"), ("validate", "dam_brek")
+    )
     for res in (run, validate):
         (line,) = assert_bad_input(res)
         assert line.startswith("dam_brek: file not found")
@@ -184,8 +213,10 @@ BAD_SETS = {
 def test_bad_set(tmp_path, case):
     override, fragment = BAD_SETS[case]
     run, validate = sandbox_many(
-        tmp_path, ("run", "free_fall", "--set", override, "--out", tmp_path / "o"),
-        ("validate", "free_fall", "--set", override))
+        tmp_path,
+        ("run", "free_fall", "--set", override, "--out", tmp_path / "o"),
+        ("validate", "free_fall", "--set", override),
+    )
     for res in (run, validate):
         (line,) = assert_bad_input(res)
         assert f"--set {override}" in line, line
@@ -213,6 +244,7 @@ def test_set_creating_an_unknown_section_names_the_set(tmp_path):
 
 # ----------------------------------------------------------------------------- bad arguments
 
+
 def test_bad_arch(tmp_path):
     out = tmp_path / "o"
     res = sandbox(tmp_path, "run", "free_fall", "--arch", "nonsense", "--out", out)
@@ -221,9 +253,11 @@ def test_bad_arch(tmp_path):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("args", [("frobnicate",), (), ("run",), ("run", "free_fall", "--bogus")],
-                         ids=["unknown_subcommand", "no_subcommand", "run_no_scenario",
-                              "unknown_option"])
+@pytest.mark.parametrize(
+    "args",
+    [("frobnicate",), (), ("run",), ("run", "free_fall", "--bogus")],
+    ids=["unknown_subcommand", "no_subcommand", "run_no_scenario", "unknown_option"],
+)
 def test_argument_errors(tmp_path, args):
     (res,) = sandbox_many(tmp_path, args)
     (line,) = assert_bad_input(res)
@@ -232,6 +266,7 @@ def test_argument_errors(tmp_path, args):
 
 
 # ----------------------------------------------------------------------------- list, validate
+
 
 def test_list(tmp_path):
     (res,) = sandbox_many(tmp_path, ("list",))
@@ -265,13 +300,16 @@ def test_validate_warns_but_accepts(tmp_path):
     gravity: tests/test_stress.py) validates (exit 0) with one warning line on stderr that
     names the file, the --set and what works; a run writes the same line into summary.json
     (tests/test_stress.py, test_one_particle_per_cell_fluid_is_warned_about)."""
-    (res,) = sandbox_many(tmp_path, ("validate", "hydrostatic_column", "--set",
-                                     "numerics.particles_per_cell=1"))
+    (res,) = sandbox_many(
+        tmp_path, ("validate", "hydrostatic_column", "--set", "numerics.particles_per_cell=1")
+    )
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr
     (line,) = res.stderr.splitlines()
-    assert line.startswith(f"warning: {REPO / 'scenarios' / 'hydrostatic_column.yaml'}: --set "
-                           f"numerics.particles_per_cell=1: one particle per cell"), line
+    assert line.startswith(
+        f"warning: {REPO / 'scenarios' / 'hydrostatic_column.yaml'}: --set "
+        f"numerics.particles_per_cell=1: one particle per cell"
+    ), line
     assert "use 2 (2 x 2 per cell) or more" in line, line
     assert_no_taichi(res)
 
@@ -283,8 +321,7 @@ FREE_FALL_COLUMNS = ["block.mass", "block.px", "block.py", "block.vx", "block.vy
 
 def test_engine_short_run(tmp_path):
     out = tmp_path / "out"
-    res = sandbox(tmp_path, "run", "free_fall", "--set", "time.end=0.02", "--out", out,
-                  "--quiet")
+    res = sandbox(tmp_path, "run", "free_fall", "--set", "time.end=0.02", "--out", out, "--quiet")
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr
 
@@ -293,7 +330,7 @@ def test_engine_short_run(tmp_path):
     assert set(FREE_FALL_COLUMNS) <= set(header), header
     assert_complete_csv(header, rows)
     times = [float(r[header.index("time")]) for r in rows]
-    assert times == pytest.approx([0.0, 0.01, 0.02], abs=1e-12)   # t = 0, then every 0.01
+    assert times == pytest.approx([0.0, 0.01, 0.02], abs=1e-12)  # t = 0, then every 0.01
     assert int(rows[0][0]) == 0
 
     s = json.loads((out / "summary.json").read_text())
@@ -307,15 +344,14 @@ def test_engine_short_run(tmp_path):
     assert isinstance(s["compiled_effects"], list)
     assert isinstance(s["metrics"], dict) and "velocity_error" in s["metrics"]
     assert isinstance(s["scenario"], dict) and s["scenario"]["name"] == "free_fall"
-    assert s["scenario"]["time"]["end"] == 0.02                    # the --set was applied
+    assert s["scenario"]["time"]["end"] == 0.02  # the --set was applied
     assert part_files(out) == []
     assert "free_fall: ok:" in res.stdout
 
 
 def test_engine_unstable_run(tmp_path):
     out = tmp_path / "out"
-    res = sandbox(tmp_path, "run", "free_fall", "--set", "time.dt=0.01", "--out", out,
-                  "--quiet")
+    res = sandbox(tmp_path, "run", "free_fall", "--set", "time.dt=0.01", "--out", out, "--quiet")
     assert res.returncode == EXIT_UNSTABLE, (res.returncode, res.stderr)
     assert "Traceback" not in res.stderr
     assert "phase 'block'" in res.stderr, res.stderr
@@ -326,8 +362,11 @@ def test_engine_unstable_run(tmp_path):
     assert suggestion and 0 < float(suggestion.group(1)) < 0.01, res.stderr
     # the limit the step broke, and what went wrong (issue 9)
     assert "dt = 0.01 exceeds the CFL limit" in res.stderr, res.stderr
-    assert re.search(r"\d+ particle\(s\) (with a collapsed volume|faster than the runaway "
-                     r"limit|not finite)", res.stderr), res.stderr
+    assert re.search(
+        r"\d+ particle\(s\) (with a collapsed volume|faster than the runaway "
+        r"limit|not finite)",
+        res.stderr,
+    ), res.stderr
 
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "unstable"
@@ -336,7 +375,7 @@ def test_engine_unstable_run(tmp_path):
     assert_complete_csv(header, rows)
     assert len(rows) >= 1 and int(rows[0][0]) == 0
     steps = [int(r[0]) for r in rows]
-    assert steps == sorted(steps) and steps[-1] < s["steps"]      # the rows before it failed
+    assert steps == sorted(steps) and steps[-1] < s["steps"]  # the rows before it failed
     assert all(math.isfinite(float(v)) for r in rows for v in r)
     assert part_files(out) == []
 
@@ -346,9 +385,15 @@ def interrupt_when(cwd: Path, ready, what: str, signum, *args):
     to stop: (the finished process, its stderr). SIGINT is reset to its default in the child: a
     shell that started pytest in the background may have left it ignored, and an ignored SIGINT
     stays ignored across exec."""
-    proc = subprocess.Popen(_cmd(*args), cwd=cwd, env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        _cmd(*args),
+        cwd=cwd,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         deadline = time.monotonic() + 60
         ok = False
@@ -376,8 +421,18 @@ def test_engine_interrupted_run(tmp_path, signum):
         return part.exists() and part.read_text().count("\n") - 1 >= 3
 
     proc, stderr = interrupt_when(
-        tmp_path, ready, "3 history rows", signum,
-        "run", "hydrostatic_column", "--set", "time.end=1000", "--out", out, "--quiet")
+        tmp_path,
+        ready,
+        "3 history rows",
+        signum,
+        "run",
+        "hydrostatic_column",
+        "--set",
+        "time.end=1000",
+        "--out",
+        out,
+        "--quiet",
+    )
     assert proc.returncode == EXIT_INTERRUPTED, (proc.returncode, stderr)
     assert "Traceback" not in stderr, stderr
     assert "interrupted" in stderr
@@ -395,9 +450,19 @@ def test_engine_scene_the_engine_cannot_build_is_bad_input(tmp_path):
     """A hydraulic conductivity needs gamma_w = rho_w |g|: without gravity the run is refused
     with one line and exit 2, not a traceback."""
     out = tmp_path / "o"
-    res = sandbox(tmp_path, "run", "porous_settling", "--set", "gravity=[0, 0]",
-                  "--set", "interaction.hydraulic_conductivity=0.01",
-                  "--set", "interaction.porosity=0.4", "--out", out)
+    res = sandbox(
+        tmp_path,
+        "run",
+        "porous_settling",
+        "--set",
+        "gravity=[0, 0]",
+        "--set",
+        "interaction.hydraulic_conductivity=0.01",
+        "--set",
+        "interaction.porosity=0.4",
+        "--out",
+        out,
+    )
     (line,) = assert_bad_input(res)
     assert "porous_settling.yaml: interaction.hydraulic_conductivity: expected gravity" in line
 
@@ -408,6 +473,7 @@ def test_an_arch_this_machine_lacks_is_refused_not_run_on_the_cpu(tmp_path, arch
     the run's summary.json then named the arch asked for. Now: exit 2, one line, nothing
     written; where the machine has the backend, the run goes on it."""
     from sandbox.engine import runtime
+
     if runtime.arch_unavailable(arch) is None:
         pytest.skip(f"this machine starts {arch}")
     out = tmp_path / "o"

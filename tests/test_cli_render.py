@@ -1,6 +1,7 @@
 """`sandbox run --video`, `sandbox render` and `sandbox compare` as a user meets them: real
 subprocesses, real exit codes, real files (see test_cli.py). Bad input is refused before
 Taichi starts; the `test_engine_*` tests run short, small scenes."""
+
 from __future__ import annotations
 
 import json
@@ -36,12 +37,18 @@ def test_bad_render_compare_and_video_flags(tmp_path):
     (tmp_path / "empty").mkdir()
     cases = [
         (("compare", "drag_relaxation", "--vary", "interaction.scheme"), "found no '='"),
-        (("compare", "drag_relaxation", "--vary", "interaction.scheme=svf_node"),
-         "expected at least two values"),
-        (("compare", "drag_relaxation", "--vary", "interaction.schem=bangbang_node,svf_node"),
-         "--vary interaction.schem=bangbang_node: unknown key (did you mean 'scheme'?)"),
-        (("compare", "drag_relaxation", "--vary", "interaction.scheme=svf_node,svf_nod"),
-         "--vary interaction.scheme=svf_nod: expected one of none,"),
+        (
+            ("compare", "drag_relaxation", "--vary", "interaction.scheme=svf_node"),
+            "expected at least two values",
+        ),
+        (
+            ("compare", "drag_relaxation", "--vary", "interaction.schem=bangbang_node,svf_node"),
+            "--vary interaction.schem=bangbang_node: unknown key (did you mean 'scheme'?)",
+        ),
+        (
+            ("compare", "drag_relaxation", "--vary", "interaction.scheme=svf_node,svf_nod"),
+            "--vary interaction.scheme=svf_nod: expected one of none,",
+        ),
         (("compare", "drag_relaxation"), "expected at least one --vary"),
         (("run", "free_fall", "--video", "out.avi"), "expected a file name ending in .mp4 or .gif"),
         (("run", "free_fall", "--size", "640by480"), "expected WIDTHxHEIGHT"),
@@ -58,8 +65,22 @@ def test_bad_render_compare_and_video_flags(tmp_path):
 
 def test_engine_run_video_vtk_and_render_again(tmp_path):
     out = tmp_path / "o"
-    res = sandbox(tmp_path, "run", "drag_relaxation", *SMALL_DRAG, "--out", out,
-                  "--video", "v.mp4", "--vtk", "--fps", "12", "--size", "480x240", "--grid")
+    res = sandbox(
+        tmp_path,
+        "run",
+        "drag_relaxation",
+        *SMALL_DRAG,
+        "--out",
+        out,
+        "--video",
+        "v.mp4",
+        "--vtk",
+        "--fps",
+        "12",
+        "--size",
+        "480x240",
+        "--grid",
+    )
     assert res.returncode == 0, res.stderr
     s = json.loads((out / "summary.json").read_text())
     n = len(list((out / "snapshots").glob("snap_*.npz")))
@@ -73,13 +94,28 @@ def test_engine_run_video_vtk_and_render_again(tmp_path):
     assert part_files(out) == [] and all_part_files(tmp_path) == []
 
     # again from the snapshots: with the run's own options the same frames, then other colours
-    same, other = sandbox_many(tmp_path, ("render", out, "--video", "same.mp4"),
-                               ("render", out, "--video", "speed.gif", "--color-by", "speed",
-                                "--size", "300x150", "--fps", "5", "--no-grid"))
+    same, other = sandbox_many(
+        tmp_path,
+        ("render", out, "--video", "same.mp4"),
+        (
+            "render",
+            out,
+            "--video",
+            "speed.gif",
+            "--color-by",
+            "speed",
+            "--size",
+            "300x150",
+            "--fps",
+            "5",
+            "--no-grid",
+        ),
+    )
     assert same.returncode == 0, same.stderr
     assert other.returncode == 0, other.stderr
     assert_no_taichi(same)
     from sandbox.video import probe, read_frames
+
     assert probe(tmp_path / "same.mp4")[::2] == (n, (480, 240))
     a, b = read_frames(tmp_path / "v.mp4"), read_frames(tmp_path / "same.mp4")
     assert max(int(np.abs(x.astype(int) - y).max()) for x, y in zip(a, b)) <= 2
@@ -93,10 +129,22 @@ def test_engine_interrupted_run_leaves_a_playable_video(tmp_path, signum):
     snaps = out / "snapshots"
     # frames 0 and 1 have gone to the encoder once the third snapshot exists
     proc, stderr = interrupt_when(
-        tmp_path, lambda: snaps.is_dir() and len(list(snaps.glob("snap_*.npz"))) >= 3,
-        "3 snapshots", signum,
-        "run", "hydrostatic_column", "--set", "time.end=1000", "--set", "time.output_every=0.01",
-        "--out", out, "--video", out / "v.mp4", "--quiet")
+        tmp_path,
+        lambda: snaps.is_dir() and len(list(snaps.glob("snap_*.npz"))) >= 3,
+        "3 snapshots",
+        signum,
+        "run",
+        "hydrostatic_column",
+        "--set",
+        "time.end=1000",
+        "--set",
+        "time.output_every=0.01",
+        "--out",
+        out,
+        "--video",
+        out / "v.mp4",
+        "--quiet",
+    )
     assert proc.returncode == EXIT_INTERRUPTED, (proc.returncode, stderr)
     assert "Traceback" not in stderr, stderr
     s = json.loads((out / "summary.json").read_text())
@@ -107,9 +155,19 @@ def test_engine_interrupted_run_leaves_a_playable_video(tmp_path, signum):
 
 
 def test_engine_compare_prints_the_table_and_writes_the_video(tmp_path):
-    res = sandbox(tmp_path, "compare", "drag_relaxation", "--vary",
-                  "interaction.scheme=bangbang_node,svf_node", *SMALL_DRAG, "--out", "cmp",
-                  "--video", "cmp.mp4", "--quiet")
+    res = sandbox(
+        tmp_path,
+        "compare",
+        "drag_relaxation",
+        "--vary",
+        "interaction.scheme=bangbang_node,svf_node",
+        *SMALL_DRAG,
+        "--out",
+        "cmp",
+        "--video",
+        "cmp.mp4",
+        "--quiet",
+    )
     assert res.returncode == 0, res.stderr
     lines = res.stdout.splitlines()
     head = next(i for i, line in enumerate(lines) if line.startswith("variant"))
@@ -121,8 +179,17 @@ def test_engine_compare_prints_the_table_and_writes_the_video(tmp_path):
     for d in ("interaction.scheme=bangbang_node", "interaction.scheme=svf_node"):
         assert json.loads((tmp_path / "cmp" / d / "summary.json").read_text())["status"] == "ok"
     # composed again from the snapshots, in other colours, without simulating
-    again = sandbox(tmp_path, "render", "cmp", "--video", "again.mp4", "--color-by", "speed",
-                    "--size", "320x160")
+    again = sandbox(
+        tmp_path,
+        "render",
+        "cmp",
+        "--video",
+        "again.mp4",
+        "--color-by",
+        "speed",
+        "--size",
+        "320x160",
+    )
     assert again.returncode == 0, again.stderr
     assert_no_taichi(again)
     assert frames_of(tmp_path / "again.mp4") == 7

@@ -1,6 +1,7 @@
 """Every relative link of README.md and of the pages under docs/ points to a file that exists,
 and a link to a heading (`page.md#heading`) to a heading the page has: a dead link is caught
 here without mkdocs (`.ci/run` builds the site with `mkdocs build --strict` as well)."""
+
 from __future__ import annotations
 
 import re
@@ -31,8 +32,9 @@ def prose(text: str, inline: bool = True) -> str:
 
 
 def links(text: str) -> list[str]:
-    return [t for t in LINK.findall(prose(text))
-            if not re.match(r"^[a-z][a-z0-9+.-]*:", t)]          # not http:, mailto:, ...
+    return [
+        t for t in LINK.findall(prose(text)) if not re.match(r"^[a-z][a-z0-9+.-]*:", t)
+    ]  # not http:, mailto:, ...
 
 
 def slug(heading: str) -> str:
@@ -44,8 +46,7 @@ def slug(heading: str) -> str:
 
 
 def anchors(path: Path) -> set[str]:
-    heads = re.findall(r"^#{1,6}\s+(.*?)\s*$", prose(path.read_text(), inline=False),
-                       flags=re.M)
+    heads = re.findall(r"^#{1,6}\s+(.*?)\s*$", prose(path.read_text(), inline=False), flags=re.M)
     return {slug(h) for h in heads}
 
 
@@ -66,7 +67,8 @@ def test_every_relative_link_points_to_a_file_that_exists():
     # the README links each reference page; the check reads them (not an empty pass)
     assert len(found[ROOT / "README.md"]) >= 15
     assert {"docs/testing.md", "docs/verification.md", "scenarios/earth_dam.png"} <= set(
-        found[ROOT / "README.md"])
+        found[ROOT / "README.md"]
+    )
     problems = [f"{p.relative_to(ROOT)}: {d}" for p in found for d in dead_links(p)]
     assert not problems, "\n".join(problems)
 
@@ -74,8 +76,10 @@ def test_every_relative_link_points_to_a_file_that_exists():
 def test_the_checker_finds_a_dead_link_and_a_dead_anchor(tmp_path):
     page = tmp_path / "p.md"
     (tmp_path / "there.md").write_text("# A heading: `with code`\n")
-    page.write_text("[ok](there.md#a-heading-with-code) [gone](missing.md) "
-                    "[no anchor](there.md#elsewhere) [web](https://example.org/x.md)\n"
-                    "`[in code](nothing.md)`\n\n    [indented code](nothing.md)\n")
+    page.write_text(
+        "[ok](there.md#a-heading-with-code) [gone](missing.md) "
+        "[no anchor](there.md#elsewhere) [web](https://example.org/x.md)\n"
+        "`[in code](nothing.md)`\n\n    [indented code](nothing.md)\n"
+    )
     dead = dead_links(page)
     assert len(dead) == 2 and dead[0].startswith("missing.md") and "#elsewhere" in dead[1]

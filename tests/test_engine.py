@@ -1,5 +1,6 @@
 """The engine core: shape functions, transfers, materials, walls, seeding, time step, live
 settings."""
+
 import math
 
 import numpy as np
@@ -59,13 +60,22 @@ def test_shape_functions_partition_of_unity_and_gradients(shape):
     assert r[:, 3].max() < 1e-4 / h
 
 
-@pytest.mark.parametrize("shape,update,transfer", [
-    ("linear", "musl", "flip"), ("linear", "usl", "flip"), ("linear", "musl", "pic"),
-    ("quadratic", "musl", "apic"), ("gimp", "musl", "flip"), ("gimp", "usl", "apic"),
-    ("quadratic", "musl", "flip"), ("quadratic", "usl", "pic"),
-])
-def test_free_fall_is_exact_for_every_shape_update_and_transfer(make_scenario, shape, update,
-                                                                transfer):
+@pytest.mark.parametrize(
+    "shape,update,transfer",
+    [
+        ("linear", "musl", "flip"),
+        ("linear", "usl", "flip"),
+        ("linear", "musl", "pic"),
+        ("quadratic", "musl", "apic"),
+        ("gimp", "musl", "flip"),
+        ("gimp", "usl", "apic"),
+        ("quadratic", "musl", "flip"),
+        ("quadratic", "usl", "pic"),
+    ],
+)
+def test_free_fall_is_exact_for_every_shape_update_and_transfer(
+    make_scenario, shape, update, transfer
+):
     scn = make_scenario(numerics={"shape": shape, "update": update, "transfer": transfer})
     sim = Simulation(scn)
     m0 = sim.initial["block"]["mass"]
@@ -82,32 +92,45 @@ def test_neo_hookean_stress_is_the_derivative_of_its_energy(make_scenario):
     tens of percent from I), every particle's stress is its energy's derivative, J sigma =
     (d psi / d F) F^T in plane and J sigma_zz = lambda ln J; its F is the product of the steps'
     (I + dt L), so det F is the particle's volume ratio J. Scenes without the model carry no F."""
-    soft = {"model": "neo_hookean", "density": 1000.0, "bulk_modulus": 100.0,
-            "shear_modulus": 60.0}
-    scn = make_scenario(gravity=[0.0, 0.0], phases=[{
-        "name": "block", "material": soft,
-        "bodies": [{"shape": "box", "min": [0.3, 0.3], "max": [0.6, 0.6],
-                    "velocity": ["1.5 * (x - 0.45) + 0.8 * (y - 0.45)", "-0.6 * (y - 0.45)"]}]}])
+    soft = {"model": "neo_hookean", "density": 1000.0, "bulk_modulus": 100.0, "shear_modulus": 60.0}
+    scn = make_scenario(
+        gravity=[0.0, 0.0],
+        phases=[
+            {
+                "name": "block",
+                "material": soft,
+                "bodies": [
+                    {
+                        "shape": "box",
+                        "min": [0.3, 0.3],
+                        "max": [0.6, 0.6],
+                        "velocity": ["1.5 * (x - 0.45) + 0.8 * (y - 0.45)", "-0.6 * (y - 0.45)"],
+                    }
+                ],
+            }
+        ],
+    )
     sim = Simulation(scn)
     assert "deformation_gradient" in sim.compiled_effects
     sim.advance(until=0.3)
-    F = sim.F.to_numpy()[:sim.n]
-    sig = sim.sigma.to_numpy()[:sim.n]
+    F = sim.F.to_numpy()[: sim.n]
+    sig = sim.sigma.to_numpy()[: sim.n]
     J = np.linalg.det(F)
-    assert np.abs(F - np.eye(2)).max() > 0.3                  # far from small strain
-    assert J == pytest.approx(sim.J.to_numpy()[:sim.n], rel=1e-9)
+    assert np.abs(F - np.eye(2)).max() > 0.3  # far from small strain
+    assert J == pytest.approx(sim.J.to_numpy()[: sim.n], rel=1e-9)
     Gm, lam = 60.0, 100.0 - 2.0 * 60.0 / 3.0
     eps = 1e-6
-    P = np.zeros_like(F)                                       # d psi / d F, central differences
+    P = np.zeros_like(F)  # d psi / d F, central differences
     for a in range(2):
         for b in range(2):
             dF = np.zeros((2, 2))
             dF[a, b] = eps
-            P[:, a, b] = (neo_hookean_energy(F + dF, Gm, lam)
-                          - neo_hookean_energy(F - dF, Gm, lam)) / (2 * eps)
+            P[:, a, b] = (
+                neo_hookean_energy(F + dF, Gm, lam) - neo_hookean_energy(F - dF, Gm, lam)
+            ) / (2 * eps)
     kirchhoff = np.einsum("pab,pcb->pac", P, F)
     assert np.abs(J[:, None, None] * sig - kirchhoff).max() < 1e-6 * np.abs(kirchhoff).max()
-    p = sim.pressure.to_numpy()[:sim.n]
+    p = sim.pressure.to_numpy()[: sim.n]
     szz = lam * np.log(J) / J
     assert p == pytest.approx(-(sig[:, 0, 0] + sig[:, 1, 1] + szz) / 3.0, rel=1e-9, abs=1e-12)
     plain = Simulation(make_scenario())
@@ -115,16 +138,31 @@ def test_neo_hookean_stress_is_the_derivative_of_its_energy(make_scenario):
 
 
 def test_fixed_phase_never_moves(make_scenario):
-    scn = make_scenario(phases=[
-        {"name": "stone", "fixed": True,
-         "material": {"model": "elastic", "density": 2000.0, "bulk_modulus": 1e6,
-                      "shear_modulus": 1e6},
-         "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 0.25]}]},
-        {"name": "block",
-         "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1e6,
-                      "shear_modulus": 1e6},
-         "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}]},
-    ])
+    scn = make_scenario(
+        phases=[
+            {
+                "name": "stone",
+                "fixed": True,
+                "material": {
+                    "model": "elastic",
+                    "density": 2000.0,
+                    "bulk_modulus": 1e6,
+                    "shear_modulus": 1e6,
+                },
+                "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 0.25]}],
+            },
+            {
+                "name": "block",
+                "material": {
+                    "model": "elastic",
+                    "density": 1000.0,
+                    "bulk_modulus": 1e6,
+                    "shear_modulus": 1e6,
+                },
+                "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}],
+            },
+        ]
+    )
     sim = Simulation(scn)
     x0 = sim.particles("stone")["x"].copy()
     sim.advance(until=0.05)
@@ -137,13 +175,20 @@ def test_fixed_phase_never_moves(make_scenario):
 
 def leaving_block(make_scenario):
     """A fluid block moving out through an open right side."""
-    return make_scenario(gravity=[0.0, 0.0], boundaries={"right": "open"},
-                         time={"end": 0.1, "output_every": 0.01},
-                         phases=[{"name": "block",
-                                  "material": {"model": "fluid", "density": 1000.0,
-                                               "bulk_modulus": 1e5},
-                                  "bodies": [{"shape": "box", "min": [0.6, 0.4],
-                                              "max": [0.95, 0.6], "velocity": [2.0, 0.5]}]}])
+    return make_scenario(
+        gravity=[0.0, 0.0],
+        boundaries={"right": "open"},
+        time={"end": 0.1, "output_every": 0.01},
+        phases=[
+            {
+                "name": "block",
+                "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e5},
+                "bodies": [
+                    {"shape": "box", "min": [0.6, 0.4], "max": [0.95, 0.6], "velocity": [2.0, 0.5]}
+                ],
+            }
+        ],
+    )
 
 
 def test_open_side_lets_particles_go_and_counts_outflow(make_scenario):
@@ -152,7 +197,7 @@ def test_open_side_lets_particles_go_and_counts_outflow(make_scenario):
     d0 = sim.initial["block"]
     sim.advance(until=0.1)
     d = sim.diagnostics()["block"]
-    assert 0 < d["count"] < sim.counts[0]                       # some left, some stayed
+    assert 0 < d["count"] < sim.counts[0]  # some left, some stayed
     assert d["outflow_mass"] > 0
     assert d["mass"] + d["outflow_mass"] == pytest.approx(d0["mass"], rel=1e-12)
     assert d["px"] + d["outflow_px"] == pytest.approx(d0["px"], rel=1e-10)
@@ -174,8 +219,7 @@ def test_reset_puts_the_scene_back_in_place(make_scenario):
     for _ in range(2):
         sim.set_setting("damping", 5.0)
         sim.advance(until=0.1)
-        runs.append((sim.particles("block", include_inactive=True), sim.diagnostics(),
-                     sim.steps))
+        runs.append((sim.particles("block", include_inactive=True), sim.diagnostics(), sim.steps))
         assert runs[-1][1]["block"]["outflow_mass"] > 0
         sim.reset()
         assert sim.time == 0.0 and sim.steps == 0 and sim.generation == gen
@@ -195,15 +239,22 @@ def test_closed_sides_hold_particles_inside_and_count_them(make_scenario):
     """A particle past a closed side (as an overshooting step leaves it) is put back on the side
     and counted; nothing indexes outside the grid. Walls stop normal motion, so a stable step
     never gets there by itself: place the particles there, as the step would."""
-    scn = make_scenario(gravity=[0.0, 0.0], numerics={"shape": "quadratic"},
-                        phases=[{"name": "block",
-                                 "material": {"model": "fluid", "density": 1000.0,
-                                              "bulk_modulus": 1e4},
-                                 "bodies": [{"shape": "box", "min": [0.8, 0.8], "max": [1.0, 1.0],
-                                             "velocity": [1.0, 1.0]}]}])
+    scn = make_scenario(
+        gravity=[0.0, 0.0],
+        numerics={"shape": "quadratic"},
+        phases=[
+            {
+                "name": "block",
+                "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e4},
+                "bodies": [
+                    {"shape": "box", "min": [0.8, 0.8], "max": [1.0, 1.0], "velocity": [1.0, 1.0]}
+                ],
+            }
+        ],
+    )
     sim = Simulation(scn)
     x = sim.x.to_numpy()
-    x[:4] = [[1.03, 0.9], [0.9, 1.02], [1.01, 1.02], [1.0, 1.0]]   # within the ghost nodes
+    x[:4] = [[1.03, 0.9], [0.9, 1.02], [1.01, 1.02], [1.0, 1.0]]  # within the ghost nodes
     sim.x.from_numpy(x)
     sim.advance(until=0.02)
     x = sim.particles("block")["x"]
@@ -218,16 +269,36 @@ def _sliding_pair(make_scenario, bottom, steps=5):
     0.2, nothing else acting (no gravity, no coupling): the velocity of each one's bottom row
     of particles after a few steps (MUSL: both the grid update's walls and the remap's)."""
     scn = make_scenario(
-        gravity=[0.0, 0.0], boundaries={"bottom": bottom},
+        gravity=[0.0, 0.0],
+        boundaries={"bottom": bottom},
         interaction={"volume_constraint": False},
-        phases=[{"name": "block", "material": {"model": "elastic", "density": 1000.0,
-                                               "bulk_modulus": 1e5, "shear_modulus": 1e5},
-                 "bodies": [{"shape": "box", "min": [0.125, 0.0], "max": [0.375, 0.25],
-                             "velocity": [0.2, 0.0]}]},
-                {"name": "water", "material": {"model": "fluid", "density": 1000.0,
-                                               "bulk_modulus": 1e5},
-                 "bodies": [{"shape": "box", "min": [0.5, 0.0], "max": [0.75, 0.25],
-                             "velocity": [0.2, 0.0]}]}])
+        phases=[
+            {
+                "name": "block",
+                "material": {
+                    "model": "elastic",
+                    "density": 1000.0,
+                    "bulk_modulus": 1e5,
+                    "shear_modulus": 1e5,
+                },
+                "bodies": [
+                    {
+                        "shape": "box",
+                        "min": [0.125, 0.0],
+                        "max": [0.375, 0.25],
+                        "velocity": [0.2, 0.0],
+                    }
+                ],
+            },
+            {
+                "name": "water",
+                "material": {"model": "fluid", "density": 1000.0, "bulk_modulus": 1e5},
+                "bodies": [
+                    {"shape": "box", "min": [0.5, 0.0], "max": [0.75, 0.25], "velocity": [0.2, 0.0]}
+                ],
+            },
+        ],
+    )
     sim = Simulation(scn)
     if steps:
         sim.advance(steps=steps)
@@ -244,16 +315,16 @@ def test_a_plain_no_slip_floor_pins_a_solid_and_lets_a_fluid_slide(make_scenario
     (model fluid) only loses its flow into the floor: its bottom row keeps the tangential
     velocity it had, exactly (nothing else acts on it), and never moves into the floor."""
     sim, v = _sliding_pair(make_scenario, "no_slip")
-    assert sim.walls[2] == (1, 0)                       # bottom: block no_slip, water slip
+    assert sim.walls[2] == (1, 0)  # bottom: block no_slip, water slip
     assert "walls_per_phase" in sim.compiled_effects
     assert np.allclose(v["water"][:, 0], 0.2, rtol=1e-9)
     assert np.allclose(v["water"][:, 1], 0.0, atol=1e-12)
-    assert v["block"][:, 0].max() < 0.1                 # held back by the wall nodes
+    assert v["block"][:, 0].max() < 0.1  # held back by the wall nodes
 
 
 def test_a_side_given_per_phase_can_pin_the_fluid_and_let_the_solid_slide(make_scenario):
     sim, v = _sliding_pair(make_scenario, {"water": "no_slip"})
-    assert sim.walls[2] == (0, 1)                       # the block, not named, slips
+    assert sim.walls[2] == (0, 1)  # the block, not named, slips
     assert np.allclose(v["block"][:, 0], 0.2, rtol=1e-6)
     assert v["water"][:, 0].max() < 0.1
     # every phase alike (as a single-phase scene's sides are): one kind per side, compiled
@@ -269,21 +340,31 @@ def test_seeding_is_deterministic_and_jitter_stays_in_its_cell(make_scenario):
     assert len(a.x) == round(0.25 / dp) * round(0.25 / dp)
     assert np.abs(a.x - a.lattice).max() <= 0.3 * dp + 1e-15
     assert np.abs(a.x - a.lattice).max() > 0.1 * dp
-    other = seed_phase(make_scenario(numerics={"particles_per_cell": 3, "seed_jitter": 0.3,
-                                               "seed": 8}), 0)
+    other = seed_phase(
+        make_scenario(numerics={"particles_per_cell": 3, "seed_jitter": 0.3, "seed": 8}), 0
+    )
     assert not np.array_equal(a.x, other.x)
     assert np.array_equal(seed_phase(make_scenario(), 0).x, seed_phase(make_scenario(), 0).lattice)
 
 
-@pytest.mark.parametrize("body,area", [
-    ({"shape": "circle", "center": [0.5, 0.5], "radius": 0.3}, math.pi * 0.09),
-    ({"shape": "polygon", "vertices": [[0.1, 0.1], [0.9, 0.1], [0.5, 0.8]]}, 0.5 * 0.8 * 0.7),
-])
+@pytest.mark.parametrize(
+    "body,area",
+    [
+        ({"shape": "circle", "center": [0.5, 0.5], "radius": 0.3}, math.pi * 0.09),
+        ({"shape": "polygon", "vertices": [[0.1, 0.1], [0.9, 0.1], [0.5, 0.8]]}, 0.5 * 0.8 * 0.7),
+    ],
+)
 def test_seeded_volume_matches_the_body(make_scenario, body, area):
-    scn = make_scenario(domain={"size": [1.0, 1.0], "cells": [64, 64]},
-                        phases=[{"name": "p", "material": {"model": "fluid", "density": 1.0,
-                                                           "bulk_modulus": 1.0},
-                                 "bodies": [body]}])
+    scn = make_scenario(
+        domain={"size": [1.0, 1.0], "cells": [64, 64]},
+        phases=[
+            {
+                "name": "p",
+                "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
+                "bodies": [body],
+            }
+        ],
+    )
     s = seed_phase(scn, 0)
     assert s.volume.sum() == pytest.approx(area, rel=0.01)
 
@@ -291,16 +372,25 @@ def test_seeded_volume_matches_the_body(make_scenario, body, area):
 def test_a_phase_seeded_at_its_own_density(make_scenario):
     """phases[].particles_per_cell: that phase's lattice is h / 4 (16 particles a cell, each
     V0 = d_p^2, the same volume and mass in all), the other phase keeps numerics' 2 x 2."""
-    two = make_scenario(phases=[
-        {"name": "a", "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
-         "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [0.25, 0.25]}]},
-        {"name": "b", "particles_per_cell": 4,
-         "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
-         "bodies": [{"shape": "box", "min": [0.5, 0.5], "max": [0.75, 0.75]}]}])
+    two = make_scenario(
+        phases=[
+            {
+                "name": "a",
+                "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
+                "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [0.25, 0.25]}],
+            },
+            {
+                "name": "b",
+                "particles_per_cell": 4,
+                "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
+                "bodies": [{"shape": "box", "min": [0.5, 0.5], "max": [0.75, 0.75]}],
+            },
+        ]
+    )
     a, b = seed_phase(two, 0), seed_phase(two, 1)
-    assert len(a.x) == 4 * 4 * 4 and len(b.x) == 16 * 4 * 4      # a 4 x 4-cell box each
+    assert len(a.x) == 4 * 4 * 4 and len(b.x) == 16 * 4 * 4  # a 4 x 4-cell box each
     assert a.volume.sum() == pytest.approx(b.volume.sum(), rel=1e-12)
-    assert np.allclose(np.unique(b.x[:, 0]) % (1 / 64), 1 / 128)   # d_p = h / 4, centred
+    assert np.allclose(np.unique(b.x[:, 0]) % (1 / 64), 1 / 128)  # d_p = h / 4, centred
 
 
 def test_drucker_prager_return_lands_on_the_yield_surface():
@@ -329,28 +419,40 @@ def test_drucker_prager_return_lands_on_the_yield_surface():
 
     go()
     r = res.to_numpy()
-    sq = np.sqrt(0.5 * (dev ** 2).sum(axis=(1, 2)))
+    sq = np.sqrt(0.5 * (dev**2).sum(axis=(1, 2)))
     f_trial = sq - (k + alpha * ps.to_numpy())
     yielding = f_trial > 0
     assert yielding.sum() > 50 and (~yielding).sum() > 50
-    assert np.abs(r[yielding, 0]).max() < 1e-9 * (1 + sq.max())       # on the surface (or apex)
+    assert np.abs(r[yielding, 0]).max() < 1e-9 * (1 + sq.max())  # on the surface (or apex)
     assert (r[yielding, 1] > 0).all()
     assert np.abs(r[~yielding, 2]).max() == 0.0 and (r[~yielding, 1] == 0).all()
 
 
 def test_soil_column_yields_and_only_plastic_scenes_compile_the_return(make_scenario):
-    soil = {"model": "elastoplastic", "density": 2000.0, "bulk_modulus": 2e6, "shear_modulus": 1e6,
-            "friction_angle": 30.0, "cohesion": 0.0}
-    scn = make_scenario(time={"end": 0.25, "output_every": 0.05},
-                        phases=[{"name": "soil", "material": soil,
-                                 "bodies": [{"shape": "box", "min": [0.0, 0.0],
-                                             "max": [0.25, 0.5]}]}])
+    soil = {
+        "model": "elastoplastic",
+        "density": 2000.0,
+        "bulk_modulus": 2e6,
+        "shear_modulus": 1e6,
+        "friction_angle": 30.0,
+        "cohesion": 0.0,
+    }
+    scn = make_scenario(
+        time={"end": 0.25, "output_every": 0.05},
+        phases=[
+            {
+                "name": "soil",
+                "material": soil,
+                "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [0.25, 0.5]}],
+            }
+        ],
+    )
     sim = Simulation(scn)
     sim.advance(until=0.25)
     parts = sim.particles("soil")
     assert np.isfinite(parts["x"]).all()
     assert parts["plastic_strain"].max() > 0
-    assert parts["x"][:, 0].max() > 0.25 + scn.domain.h      # the column spreads
+    assert parts["x"][:, 0].max() > 0.25 + scn.domain.h  # the column spreads
     assert "return_mapping" in sim.compiled_effects
     assert "return_mapping" not in Simulation(make_scenario()).compiled_effects
 
@@ -361,7 +463,7 @@ def test_live_settings_change_between_steps(make_scenario):
     sim.set_setting("damping", 200.0)
     sim.advance(until=0.04)
     v2 = sim.diagnostics()["block"]["vy"]
-    assert v2 == pytest.approx(-G / 200.0, rel=0.05)   # heavy damping: terminal speed g / c
+    assert v2 == pytest.approx(-G / 200.0, rel=0.05)  # heavy damping: terminal speed g / c
     sim.set_setting("damping", 0.0)
     sim.set_setting("gravity", [0.0, 0.0])
     sim.advance(until=0.05)
@@ -377,11 +479,20 @@ def test_time_step_reports_its_limit(make_scenario):
     assert sim.choose_dt().limit == "cfl"
     c = math.sqrt((1e6 + 4e6 / 3) / 1000.0)
     assert sim.choose_dt().dt == pytest.approx(0.3 * scn_h(sim) / c, rel=1e-9)
-    visc = make_scenario(phases=[{"name": "honey",
-                                  "material": {"model": "fluid", "density": 1000.0,
-                                               "bulk_modulus": 1e4, "viscosity": 1e4},
-                                  "bodies": [{"shape": "box", "min": [0.2, 0.2],
-                                              "max": [0.8, 0.6]}]}])
+    visc = make_scenario(
+        phases=[
+            {
+                "name": "honey",
+                "material": {
+                    "model": "fluid",
+                    "density": 1000.0,
+                    "bulk_modulus": 1e4,
+                    "viscosity": 1e4,
+                },
+                "bodies": [{"shape": "box", "min": [0.2, 0.2], "max": [0.8, 0.6]}],
+            }
+        ]
+    )
     assert Simulation(visc).choose_dt().limit == "viscous"
     assert Simulation(make_scenario(time={"dt": 1e-5})).choose_dt().limit == "fixed"
 
@@ -400,10 +511,16 @@ def test_too_large_a_forced_step_stops_with_where_and_what_to_try(make_scenario)
 
 
 def test_a_phase_with_no_particles_runs(make_scenario):
-    scn = make_scenario(phases=[
-        BASE_BLOCK,
-        {"name": "speck", "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
-         "bodies": [{"shape": "circle", "center": [0.1, 0.1], "radius": 0.001}]}])
+    scn = make_scenario(
+        phases=[
+            BASE_BLOCK,
+            {
+                "name": "speck",
+                "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1.0},
+                "bodies": [{"shape": "circle", "center": [0.1, 0.1], "radius": 0.001}],
+            },
+        ]
+    )
     sim = Simulation(scn)
     assert sim.counts.tolist()[1] == 0
     sim.advance(until=0.02)
@@ -412,10 +529,16 @@ def test_a_phase_with_no_particles_runs(make_scenario):
     assert d["block"]["vy"] == pytest.approx(-G * sim.time, rel=1e-10)
 
 
-BASE_BLOCK = {"name": "block",
-              "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1.0e6,
-                           "shear_modulus": 1.0e6},
-              "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}]}
+BASE_BLOCK = {
+    "name": "block",
+    "material": {
+        "model": "elastic",
+        "density": 1000.0,
+        "bulk_modulus": 1.0e6,
+        "shear_modulus": 1.0e6,
+    },
+    "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}],
+}
 
 
 def test_single_precision_runs_one_and_two_phase_scenes(make_scenario):
@@ -426,14 +549,26 @@ def test_single_precision_runs_one_and_two_phase_scenes(make_scenario):
         assert sim.x.dtype == ti.f32
         sim.advance(until=0.05)
         assert sim.diagnostics()["block"]["vy"] == pytest.approx(-G * sim.time, rel=1e-5)
-        pair = make_scenario(numerics={"precision": "f32"}, gravity=[0.0, 0.0],
-                             interaction={"scheme": "svf_node", "drag": 50.0,
-                                          "volume_constraint": False},
-                             phases=[BASE_BLOCK, {
-                                 "name": "fluid", "material": {"model": "fluid", "density": 1.0,
-                                                               "bulk_modulus": 1e3},
-                                 "bodies": [{"shape": "circle", "center": [0.5, 0.62],
-                                             "radius": 0.1, "velocity": [1.0, 0.0]}]}])
+        pair = make_scenario(
+            numerics={"precision": "f32"},
+            gravity=[0.0, 0.0],
+            interaction={"scheme": "svf_node", "drag": 50.0, "volume_constraint": False},
+            phases=[
+                BASE_BLOCK,
+                {
+                    "name": "fluid",
+                    "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 1e3},
+                    "bodies": [
+                        {
+                            "shape": "circle",
+                            "center": [0.5, 0.62],
+                            "radius": 0.1,
+                            "velocity": [1.0, 0.0],
+                        }
+                    ],
+                },
+            ],
+        )
         sim = Simulation(pair)
         p0 = sum(d["px"] for d in sim.initial.values())
         sim.advance(until=0.05)
@@ -450,14 +585,14 @@ def test_a_scene_built_again_starts_a_fresh_program_once_the_one_before_is_gone(
     cache knows its kernels again (the same field ids) and the old fields are freed."""
     scn = make_scenario()
     a = Simulation(scn)
-    b = Simulation(scn)                   # a is alive: the same program
+    b = Simulation(scn)  # a is alive: the same program
     assert b.generation == a.generation
     a.advance(steps=2)
     b.advance(steps=2)
     assert a.diagnostics()["block"]["vy"] == b.diagnostics()["block"]["vy"]
     gen = a.generation
     del a, b
-    c = Simulation(scn)                   # nothing alive: a fresh program
+    c = Simulation(scn)  # nothing alive: a fresh program
     assert c.generation == gen + 1
     c.advance(steps=2)
     assert c.diagnostics()["block"]["vy"] < 0.0

@@ -1,6 +1,7 @@
 """The fields a learner colours by are the engine's own (issue 15, item 5): a snapshot's
 volume_fraction and saturation come from the engine's nodal fields, and --phases chooses which
 phases a picture draws, in which order."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,12 +18,14 @@ def test_snapshot_fractions_are_the_engines_from_the_first_step_on():
     snapshot computes the engine's rule itself, and it is the engine's own nodal phi of the
     first step (to round-off); later the particles read the engine's max_saturation."""
     from sandbox.engine import Simulation
+
     sim = Simulation(load_scenario("permeameter", ["domain.cells=[8,16]"]))
     static = snp.scene_meta(sim)
     s0 = snp.capture(sim, static, 0)
     parts = [sim.particles(i, fields=("x", "volume", "J")) for i in range(sim.nphase)]
-    vols = [p["volume"] / p["J"] if i in sim.porous_ids else p["volume"]
-            for i, p in enumerate(parts)]
+    vols = [
+        p["volume"] / p["J"] if i in sim.porous_ids else p["volume"] for i, p in enumerate(parts)
+    ]
     mine = snp.engine_fractions(sim, [p["x"] for p in parts], vols)
     sim.advance(steps=1)
     for i in range(sim.nphase):
@@ -37,8 +40,7 @@ def test_snapshot_fractions_are_the_engines_from_the_first_step_on():
     sim.advance(until=0.5)
     s = snp.capture(sim, static, 1)
     engine = float(sim.saturation().max())
-    shown = max(float(p["saturation"][p["active"].astype(bool)].max())
-                for p in s.phases.values())
+    shown = max(float(p["saturation"][p["active"].astype(bool)].max()) for p in s.phases.values())
     # interpolation never exceeds the nodes' largest value; measured 1.1027 against 1.1148
     # (1.1% below)
     assert engine * 0.98 <= shown <= engine + 1e-6
@@ -48,12 +50,14 @@ def test_filter_stone_picture_shows_what_max_saturation_says(tmp_path):
     """filter_stone at 16 x 16 cells to t = 1 (the stone wet through): the largest particle
     saturation of the last snapshot against the run's max_saturation (the engine's nodes)."""
     from sandbox.runner import Outputs, run
+
     scn = load_scenario("filter_stone", ["domain.cells=[16,16]", "time.end=1.0"])
     res = run(scn, tmp_path, keep_history=False, outputs=Outputs(snapshots=True))
     assert res.status == "ok", res.message
     last = snp.read(snp.list_snapshots(tmp_path)[-1])
-    shown = max(float(p["saturation"][p["active"].astype(bool)].max())
-                for p in last.phases.values())
+    shown = max(
+        float(p["saturation"][p["active"].astype(bool)].max()) for p in last.phases.values()
+    )
     engine = res.metrics["max_saturation"]
     # the largest nodes sit on the open bottom, where the water leaves and no particle sits on
     # the node: measured 1.3092 against 1.3733 (4.7% below; 0.2% to 4% at other times)
@@ -65,10 +69,9 @@ def test_filter_stone_picture_shows_what_max_saturation_says(tmp_path):
     a = w["active"].astype(bool)
     low = w["x"][a, 1] < 0.15
     assert 2.2 < np.median(w["volume"][a][low]) / scn.spacing("water") ** 2 < 2.8  # 2.45
-    r = Renderer(last.meta, RenderOptions(color_by="pressure", size=(512, 512),
-                                          phases=("water",)))
+    r = Renderer(last.meta, RenderOptions(color_by="pressure", size=(512, 512), phases=("water",)))
     px, py = r._pixels(np.array([[0.02, 0.2], [0.98, 0.02]]))
-    stone = r.draw(last)[py[0]:py[1], px[0]:px[1]]
+    stone = r.draw(last)[py[0] : py[1], px[0] : px[1]]
     assert stone.size and not (stone == VIEW_BG).all(axis=2).any()
     # inside the full stone the water fills its pores: saturation about 1 (measured: median
     # 1.044, largest 1.089 at t = 1, as the front reaches the outlet; 1.004 and 1.06 at t = 2;
@@ -91,26 +94,59 @@ def saturated_column():
     d = 1.0 / 32
     xs, ys = np.meshgrid(np.arange(d / 2, 1.0, d), np.arange(d / 2, 0.5, d))
     x = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)
-    meta = {"format": 1, "scene": "column", "end": 1.0, "output_every": 0.1,
-            "domain": {"size": [1.0, 1.0], "cells": [16, 16], "h": 1 / 16},
-            "boundaries": {"left": "slip", "right": "slip", "bottom": "no_slip", "top": "open"},
-            "phases": [{"name": "soil", "model": "elastoplastic", "fixed": False,
-                        "porosity": 0.4, "density": 2.65, "color": list(SOIL), "spacing": d},
-                       {"name": "water", "model": "fluid", "fixed": False, "porosity": 0.0,
-                        "density": 1.0, "color": list(WATER), "spacing": d}],
-            "ranges": {"pressure": [0.0, 1.0], "speed": [0.0, 1.0],
-                       "volume_fraction": [0.0, 1.0], "saturation": [0.0, 2.0],
-                       "plastic_strain": [0.0, 1.0]},
-            "render": {}, "index": 0, "time": 0.0, "step": 0, "settings": {}}
+    meta = {
+        "format": 1,
+        "scene": "column",
+        "end": 1.0,
+        "output_every": 0.1,
+        "domain": {"size": [1.0, 1.0], "cells": [16, 16], "h": 1 / 16},
+        "boundaries": {"left": "slip", "right": "slip", "bottom": "no_slip", "top": "open"},
+        "phases": [
+            {
+                "name": "soil",
+                "model": "elastoplastic",
+                "fixed": False,
+                "porosity": 0.4,
+                "density": 2.65,
+                "color": list(SOIL),
+                "spacing": d,
+            },
+            {
+                "name": "water",
+                "model": "fluid",
+                "fixed": False,
+                "porosity": 0.0,
+                "density": 1.0,
+                "color": list(WATER),
+                "spacing": d,
+            },
+        ],
+        "ranges": {
+            "pressure": [0.0, 1.0],
+            "speed": [0.0, 1.0],
+            "volume_fraction": [0.0, 1.0],
+            "saturation": [0.0, 2.0],
+            "plastic_strain": [0.0, 1.0],
+        },
+        "render": {},
+        "index": 0,
+        "time": 0.0,
+        "step": 0,
+        "settings": {},
+    }
     snap = snp.Snapshot(meta=meta)
     n = len(x)
     for name, sat in (("soil", 0.9), ("water", 0.9)):
-        snap.phases[name] = {"x": x, "v": np.zeros((n, 2), np.float32),
-                             "pressure": np.zeros(n, np.float32),
-                             "plastic_strain": np.zeros(n, np.float32),
-                             "volume_fraction": np.full(n, 0.5, np.float32),
-                             "saturation": np.full(n, sat, np.float32),
-                             "mass": np.ones(n, np.float32), "active": np.ones(n, np.uint8)}
+        snap.phases[name] = {
+            "x": x,
+            "v": np.zeros((n, 2), np.float32),
+            "pressure": np.zeros(n, np.float32),
+            "plastic_strain": np.zeros(n, np.float32),
+            "volume_fraction": np.full(n, 0.5, np.float32),
+            "saturation": np.full(n, sat, np.float32),
+            "mass": np.ones(n, np.float32),
+            "active": np.ones(n, np.uint8),
+        }
     return snap
 
 
@@ -123,12 +159,11 @@ def test_phases_choose_what_is_drawn_and_on_top():
         px, py = r._pixels(middle)
         return tuple(int(c) for c in r.draw(snap)[py[0], px[0]])
 
-    assert colour() == WATER                              # the sand hidden behind its water
-    assert colour(phases=("water", "soil")) == SOIL       # the skeleton drawn over it
+    assert colour() == WATER  # the sand hidden behind its water
+    assert colour(phases=("water", "soil")) == SOIL  # the skeleton drawn over it
     assert colour(phases=("soil",)) == SOIL
     # the skeleton coloured by the saturation its pore water gives it
-    r = Renderer(snap.meta, RenderOptions(size=(256, 256), color_by="saturation",
-                                          phases=("soil",)))
+    r = Renderer(snap.meta, RenderOptions(size=(256, 256), color_by="saturation", phases=("soil",)))
     px, py = r._pixels(middle)
     assert tuple(r.draw(snap)[py[0], px[0]]) == tuple(r.lut[round(0.9 / 2.0 * 255)])
     with pytest.raises(ValueError, match="phases: expected distinct names"):
@@ -136,16 +171,17 @@ def test_phases_choose_what_is_drawn_and_on_top():
 
 
 def test_phases_flag_names_a_phase_of_the_scene(tmp_path, capsys):
-    assert main(["run", "filter_stone", "--phases", "water,sand", "--out",
-                 str(tmp_path / "o")]) == 2
+    assert (
+        main(["run", "filter_stone", "--phases", "water,sand", "--out", str(tmp_path / "o")]) == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["--phases: expected names of filter_stone's phases (stone, water), "
-                   "found 'sand'"]
+    assert err == ["--phases: expected names of filter_stone's phases (stone, water), found 'sand'"]
     assert not (tmp_path / "o" / "summary.json").exists()
 
 
 def test_a_runs_phases_are_kept_for_render_again():
     from sandbox.render import options_from_meta
+
     meta = saturated_column().meta
     assert options_from_meta(meta).phases is None
     meta["render"] = {"phases": ["water", "soil"]}
@@ -155,10 +191,15 @@ def test_a_runs_phases_are_kept_for_render_again():
 
 def test_the_window_draws_the_phases_asked_for(tmp_path):
     from sandbox.play import Controller
-    ctrl = Controller(load_scenario("filter_stone", ["domain.cells=[16,16]"]), size=(512, 512),
-                      out_dir=tmp_path, phases=("water", "stone"))
+
+    ctrl = Controller(
+        load_scenario("filter_stone", ["domain.cells=[16,16]"]),
+        size=(512, 512),
+        out_dir=tmp_path,
+        phases=("water", "stone"),
+    )
     try:
-        assert ctrl.renderer.order == [1, 0]                # the stone over its water
+        assert ctrl.renderer.order == [1, 0]  # the stone over its water
         # the live metric names its phase (pressure_scatter.<phase>), with no figure yet
         assert "pressure_scatter.water -" in ctrl.metric_text()
     finally:
@@ -169,17 +210,23 @@ def test_render_again_with_phases_and_a_bad_name(tmp_path, capsys):
     folder = tmp_path / "run"
     (folder / snp.SNAP_DIR).mkdir(parents=True)
     snp.write(saturated_column(), folder / snp.SNAP_DIR)
-    assert main(["render", str(folder), "--phases", "water,soil", "--video",
-                 str(tmp_path / "a.gif")]) == 0
+    assert (
+        main(["render", str(folder), "--phases", "water,soil", "--video", str(tmp_path / "a.gif")])
+        == 0
+    )
     from sandbox.video import read_frames
+
     frame = read_frames(tmp_path / "a.gif")[0]
     r = Renderer(saturated_column().meta, RenderOptions(size=(768, 384)))
     px, py = r._pixels(np.array([[0.5, 0.25]]))
-    assert np.abs(frame[py[0], px[0]].astype(int) - SOIL).max() <= 12   # the soil on top
+    assert np.abs(frame[py[0], px[0]].astype(int) - SOIL).max() <= 12  # the soil on top
     capsys.readouterr()
-    assert main(["render", str(folder), "--phases", "sand", "--video",
-                 str(tmp_path / "b.gif")]) == 2
+    assert (
+        main(["render", str(folder), "--phases", "sand", "--video", str(tmp_path / "b.gif")]) == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"{folder}: --phases: expected distinct names of this scene's phases "
-                   f"(soil, water), found sand"]
+    assert err == [
+        f"{folder}: --phases: expected distinct names of this scene's phases "
+        f"(soil, water), found sand"
+    ]
     assert not (tmp_path / "b.gif").exists()

@@ -1,6 +1,7 @@
 """initial.geostatic (Simulation.settle; docs/model.md, "A geostatic start"): the named phases
 settle under their weight before t = 0 and start at rest with the stress that carries it; the
 other phases wait, untouched."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,13 +10,16 @@ import pytest
 from sandbox.engine import Simulation
 
 RHO, G, H = 1000.0, 9.81, 0.25
-BLOCK = {"name": "block",
-         "material": {"model": "elastic", "density": RHO, "bulk_modulus": 1.0e6,
-                      "shear_modulus": 1.0e6},
-         "bodies": [{"shape": "box", "min": [0.25, 0.0], "max": [0.75, H]}]}
-DROP = {"name": "drop", "material": {"model": "fluid", "density": 500.0, "bulk_modulus": 1e5},
-        "bodies": [{"shape": "box", "min": [0.4, 0.7], "max": [0.6, 0.8],
-                    "velocity": [0.0, -0.5]}]}
+BLOCK = {
+    "name": "block",
+    "material": {"model": "elastic", "density": RHO, "bulk_modulus": 1.0e6, "shear_modulus": 1.0e6},
+    "bodies": [{"shape": "box", "min": [0.25, 0.0], "max": [0.75, H]}],
+}
+DROP = {
+    "name": "drop",
+    "material": {"model": "fluid", "density": 500.0, "bulk_modulus": 1e5},
+    "bodies": [{"shape": "box", "min": [0.4, 0.7], "max": [0.6, 0.8], "velocity": [0.0, -0.5]}],
+}
 SETTLE = {"geostatic": {"phases": ["block"], "duration": 0.2, "damping": 200.0, "ramp": 0.05}}
 
 

@@ -1,5 +1,6 @@
 """Interaction between phases (physics.md sections 3, 4, 6, 7): volume fractions, the six drag
 schemes, stiff drag, the volume constraint, live switching, and the rigid-body reference."""
+
 import math
 
 import numpy as np
@@ -19,17 +20,45 @@ def two_bodies(scheme, mu=4.0, cells=16, **extra):
     """A disk of alpha across a strip of beta, moving apart along it, no gravity, no walls in
     reach."""
     doc = {
-        "name": "pair", "domain": {"size": [2.0, 1.0], "cells": [2 * cells, cells]},
-        "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0.0, 0.0],
+        "name": "pair",
+        "domain": {"size": [2.0, 1.0], "cells": [2 * cells, cells]},
+        "time": {"end": 0.05, "output_every": 0.01},
+        "gravity": [0.0, 0.0],
         "phases": [
-            {"name": "beta", "material": {"model": "elastic", "density": 1.0, "bulk_modulus": 1e3,
-                                          "shear_modulus": 1e3},
-             "bodies": [{"shape": "box", "min": [0.27, 0.41], "max": [1.73, 0.59],
-                         "velocity": [-0.1, 0.02]}]},
-            {"name": "alpha", "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 1e3,
-                                           "shear_modulus": 1e3},
-             "bodies": [{"shape": "circle", "center": [0.71, 0.5], "radius": 0.14,
-                         "velocity": [0.5, -0.05]}]},
+            {
+                "name": "beta",
+                "material": {
+                    "model": "elastic",
+                    "density": 1.0,
+                    "bulk_modulus": 1e3,
+                    "shear_modulus": 1e3,
+                },
+                "bodies": [
+                    {
+                        "shape": "box",
+                        "min": [0.27, 0.41],
+                        "max": [1.73, 0.59],
+                        "velocity": [-0.1, 0.02],
+                    }
+                ],
+            },
+            {
+                "name": "alpha",
+                "material": {
+                    "model": "elastic",
+                    "density": 2.0,
+                    "bulk_modulus": 1e3,
+                    "shear_modulus": 1e3,
+                },
+                "bodies": [
+                    {
+                        "shape": "circle",
+                        "center": [0.71, 0.5],
+                        "radius": 0.14,
+                        "velocity": [0.5, -0.05],
+                    }
+                ],
+            },
         ],
         "interaction": {"scheme": scheme, "drag": mu, "volume_constraint": False},
     }
@@ -57,7 +86,7 @@ def test_svf_of_an_axis_aligned_box_is_exact_up_to_the_walls():
     (a denominator of h^2 there would halve it), and never more anywhere."""
     sim = Simulation(load_scenario("porous_settling"))
     sim.step(1e-9)
-    phi = sim.nodal("stone")["phi"]                  # box nodes, (nx+1) x (ny+1)
+    phi = sim.nodal("stone")["phi"]  # box nodes, (nx+1) x (ny+1)
     # nodes whose support lies in the block (y <= 0.3 - h): walls x = 0, x = L and y = 0 included
     inside = phi[:, : int(0.3 / sim.h)]
     assert np.abs(inside - 0.6).max() < 1e-12
@@ -100,8 +129,10 @@ def test_stiff_drag_stays_stable_at_the_cfl_step(scheme):
 
 
 def test_particle_schemes_limit_the_step_by_their_drag():
-    res = run(two_bodies("svf_particle", mu=3e4, time={"end": 0.01, "output_every": 0.005}),
-              keep_history=False)
+    res = run(
+        two_bodies("svf_particle", mu=3e4, time={"end": 0.01, "output_every": 0.005}),
+        keep_history=False,
+    )
     assert res.status == "ok"
     assert res.summary["dt_limit"] == "drag"
     sim = res.sim
@@ -110,8 +141,9 @@ def test_particle_schemes_limit_the_step_by_their_drag():
 
 def test_only_multiphase_scenes_compile_interaction():
     single = Simulation(load_scenario("free_fall"))
-    assert not any(e.startswith("interaction") or e == "volume_fractions"
-                   for e in single.compiled_effects)
+    assert not any(
+        e.startswith("interaction") or e == "volume_fractions" for e in single.compiled_effects
+    )
     with pytest.raises(ValueError):
         single.set_setting("scheme", "svf_node")
 
@@ -121,7 +153,7 @@ def test_scheme_drag_and_constraint_switch_while_running():
     sim.advance(steps=5)
     d = sim.diagnostics()
     w_none = d["alpha"]["vx"] - d["beta"]["vx"]
-    assert w_none == pytest.approx(0.6, rel=1e-9)            # no interaction: no drag
+    assert w_none == pytest.approx(0.6, rel=1e-9)  # no interaction: no drag
     sim.set_setting("scheme", "svf_node")
     sim.set_setting("drag", 40.0)
     sim.advance(steps=50)
@@ -149,8 +181,8 @@ def cell_linear_phi(sim, phase, x):
     np.add.at(vol, (c[:, 0], c[:, 1]), q["volume"])
     np.add.at(mom, (c[:, 0], c[:, 1]), (q["x"] - (c + 0.5) * h) * q["volume"][:, None])
     k = np.clip(np.floor(x / h).astype(int), 0, top)
-    grad = 12.0 / h ** 4 * mom[k[:, 0], k[:, 1]]
-    return vol[k[:, 0], k[:, 1]] / h ** 2 + np.einsum("ij,ij->i", grad, x - (k + 0.5) * h)
+    grad = 12.0 / h**4 * mom[k[:, 0], k[:, 1]]
+    return vol[k[:, 0], k[:, 1]] / h**2 + np.einsum("ij,ij->i", grad, x - (k + 0.5) * h)
 
 
 def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
@@ -162,11 +194,16 @@ def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
     mu = 4.0
     for scheme, setting in (("svf_capped", None), ("svf_particle", "cell_linear")):
         extra = {} if setting is None else {"phi_at_particle": setting}
-        sim = Simulation(two_bodies(scheme, mu=mu, interaction={
-            "scheme": scheme, "drag": mu, "volume_constraint": False, **extra}))
+        sim = Simulation(
+            two_bodies(
+                scheme,
+                mu=mu,
+                interaction={"scheme": scheme, "drag": mu, "volume_constraint": False, **extra},
+            )
+        )
         assert sim.phi_at_particle(scheme) == "cell_linear"
-        sim.advance(until=0.03)       # the disk's lattice slides h/4 along beta's
-        sim._estimate_drag()          # the drag factors of the present state
+        sim.advance(until=0.03)  # the disk's lattice slides h/4 along beta's
+        sim._estimate_drag()  # the drag factors of the present state
         assert f"phi_at_particle:{scheme}=cell_linear" in sim.compiled_effects
         raw, clamped, peak = 0.0, 0.0, 0.0
         for a, b in (("alpha", "beta"), ("beta", "alpha")):
@@ -182,9 +219,15 @@ def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
             # takes 15% off the drag factors (0.293 against 0.343)
             assert peak > 1.3
             assert clamped < (1 - 0.07) * raw
-    assert Simulation(two_bodies("svf_capped", interaction={
-        "scheme": "svf_capped", "drag": mu, "phi_at_particle": "nodal"})).phi_at_particle(
-        "svf_capped") == "nodal"
+    assert (
+        Simulation(
+            two_bodies(
+                "svf_capped",
+                interaction={"scheme": "svf_capped", "drag": mu, "phi_at_particle": "nodal"},
+            )
+        ).phi_at_particle("svf_capped")
+        == "nodal"
+    )
 
 
 def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme="svf_particle"):
@@ -197,7 +240,7 @@ def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme="svf_par
     sim = Simulation(two_bodies(scheme))
     for _ in range(20):
         sim.step()
-        sides = sim.gpf.to_numpy()[0].sum(axis=(1, 2))       # (side, 2); side 1 is alpha's
+        sides = sim.gpf.to_numpy()[0].sum(axis=(1, 2))  # (side, 2); side 1 is alpha's
         on_alpha = sim.nodal("alpha")["drag_force"].sum(axis=(0, 1))
         expect = 0.5 * (sides[1] - sides[0])
         assert np.linalg.norm(on_alpha - expect) < 1e-12 * np.linalg.norm(expect)
@@ -211,12 +254,16 @@ def test_particle_svf_converges_at_second_order_on_the_strip():
     ns = (16, 32, 64)
     e = []
     for n in ns:
-        res = run(load_scenario("drag_relaxation", [f"domain.cells=[{2 * n},{n}]",
-                                                    "interaction.scheme=svf_particle"]),
-                  keep_history=False)
+        res = run(
+            load_scenario(
+                "drag_relaxation",
+                [f"domain.cells=[{2 * n},{n}]", "interaction.scheme=svf_particle"],
+            ),
+            keep_history=False,
+        )
         assert res.status == "ok", res.message
         e.append(math.sqrt(res.metrics["E2_rel.alpha"]))
-        if n == 32:           # the registry's figure (docs/verification.md)
+        if n == 32:  # the registry's figure (docs/verification.md)
             assert_passes("drag_relaxation_svf_particle_h32", res.metrics)
     slope = np.polyfit(np.log([1 / n for n in ns]), np.log(e), 1)[0]
     assert slope >= 2.0
@@ -224,8 +271,9 @@ def test_particle_svf_converges_at_second_order_on_the_strip():
 
 
 def test_drag_from_hydraulic_conductivity_depends_on_the_form():
-    scn = load_scenario("porous_settling", ["interaction.hydraulic_conductivity=0.01",
-                                            "interaction.porosity=0.4"])
+    scn = load_scenario(
+        "porous_settling", ["interaction.hydraulic_conductivity=0.01", "interaction.porosity=0.4"]
+    )
     gw = 1000.0 * 9.81
     assert drag_coefficients(scn, "bangbang_node")[0] == pytest.approx(0.16 * gw / 0.01)
     assert drag_coefficients(scn, "svf_node")[0] == pytest.approx(0.4 * gw / (0.6 * 0.01))
@@ -233,10 +281,12 @@ def test_drag_from_hydraulic_conductivity_depends_on_the_form():
 
 def test_volume_constraint_keeps_a_porous_block_from_over_filling():
     on = run(load_scenario("porous_settling"), keep_history=False)
-    off = run(load_scenario("porous_settling", ["interaction.volume_constraint=false"]),
-              keep_history=False)
+    off = run(
+        load_scenario("porous_settling", ["interaction.volume_constraint=false"]),
+        keep_history=False,
+    )
     assert on.status == off.status == "ok"
-    assert on.metrics["max_saturation"] < 1.04          # measured 1.020
+    assert on.metrics["max_saturation"] < 1.04  # measured 1.020
     assert off.metrics["max_saturation"] > 1.2
 
 
@@ -246,16 +296,38 @@ def test_volume_constraint_is_an_exchange_that_keeps_the_momentum():
     momentum changes by far more than round-off, and the overlap shrinks) while the total
     momentum stays put: the constraint is an exchange, equal and opposite at every node."""
     doc = {
-        "name": "overlap", "domain": {"size": [1.0, 1.0], "cells": [16, 16]},
-        "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0.0, 0.0],
+        "name": "overlap",
+        "domain": {"size": [1.0, 1.0], "cells": [16, 16]},
+        "time": {"end": 0.05, "output_every": 0.01},
+        "gravity": [0.0, 0.0],
         "phases": [
-            {"name": "a", "material": {"model": "elastic", "density": 1.0, "bulk_modulus": 100.0,
-                                       "shear_modulus": 50.0},
-             "bodies": [{"shape": "box", "min": [0.3, 0.35], "max": [0.55, 0.65],
-                         "velocity": [0.1, 0.03]}]},
-            {"name": "b", "material": {"model": "elastic", "density": 2.5, "bulk_modulus": 100.0,
-                                       "shear_modulus": 50.0},
-             "bodies": [{"shape": "box", "min": [0.45, 0.3], "max": [0.7, 0.6]}]},
+            {
+                "name": "a",
+                "material": {
+                    "model": "elastic",
+                    "density": 1.0,
+                    "bulk_modulus": 100.0,
+                    "shear_modulus": 50.0,
+                },
+                "bodies": [
+                    {
+                        "shape": "box",
+                        "min": [0.3, 0.35],
+                        "max": [0.55, 0.65],
+                        "velocity": [0.1, 0.03],
+                    }
+                ],
+            },
+            {
+                "name": "b",
+                "material": {
+                    "model": "elastic",
+                    "density": 2.5,
+                    "bulk_modulus": 100.0,
+                    "shear_modulus": 50.0,
+                },
+                "bodies": [{"shape": "box", "min": [0.45, 0.3], "max": [0.7, 0.6]}],
+            },
         ],
         "interaction": {"scheme": "none", "drag": 0.0, "volume_constraint": True},
     }
@@ -265,7 +337,7 @@ def test_volume_constraint_is_an_exchange_that_keeps_the_momentum():
     p0 = total_momentum(sim)
     sim.advance(steps=1)
     assert sim.saturation().max() > 1.99
-    sim.advance(until=0.05)           # measured: saturation 2.0 -> 1.06 by t = 0.048
+    sim.advance(until=0.05)  # measured: saturation 2.0 -> 1.06 by t = 0.048
     d1 = sim.diagnostics()
     # each block's momentum changed by about 25 times the total (measured: 0.19 and 0.20,
     # the total 0.0082); block a was pushed back (it started at +0.1 in x), b forwards
@@ -282,8 +354,13 @@ def test_volume_constraint_is_an_exchange_that_keeps_the_momentum():
 # measured with `sandbox run drag_relaxation --set domain.cells=[32,16] --set
 # interaction.scheme=S`: bangbang_node 2.3e-2, bangbang_particle 3.6e-3, svf_node 1.8e-4,
 # svf_particle 1.8e-4, svf_capped 1.4e-3 (docs/schemes.md).
-E2_REL_BOUND = {"bangbang_node": 5e-2, "bangbang_particle": 2e-2, "svf_node": 1e-3,
-                "svf_particle": 4e-4, "svf_capped": 3e-3}
+E2_REL_BOUND = {
+    "bangbang_node": 5e-2,
+    "bangbang_particle": 2e-2,
+    "svf_node": 1e-3,
+    "svf_particle": 4e-4,
+    "svf_capped": 3e-3,
+}
 # svf_capped clamps the cell-wise linear reconstruction, which overshoots wherever the two
 # lattices have slid apart, inside the bodies too: its error is 8 times particle SVF's (E2)
 # and does not fall with h (docs/schemes.md); the floor is half its measured E2_rel
@@ -292,14 +369,16 @@ E2_REL_FLOOR = {"svf_capped": 7e-4}
 
 @pytest.mark.parametrize("scheme", MOVING)
 def test_drag_relaxation_against_the_rigid_body_solution(scheme):
-    res = run(load_scenario("drag_relaxation", ["domain.cells=[32,16]",
-                                                f"interaction.scheme={scheme}"]),
-              keep_history=False)
+    res = run(
+        load_scenario("drag_relaxation", ["domain.cells=[32,16]", f"interaction.scheme={scheme}"]),
+        keep_history=False,
+    )
     assert res.status == "ok", res.message
     assert E2_REL_FLOOR.get(scheme, 0.0) < res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
     # the figure docs/verification.md shows, within twice itself (the verify registry's bound)
-    assert within(f"drag_relaxation_{scheme}", "E2_rel.alpha", res.metrics["E2_rel.alpha"]), \
+    assert within(f"drag_relaxation_{scheme}", "E2_rel.alpha", res.metrics["E2_rel.alpha"]), (
         res.metrics
+    )
 
 
 def sweep(resolutions):
@@ -307,9 +386,13 @@ def sweep(resolutions):
     out, metrics = {}, {}
     for n in resolutions:
         for scheme in ("bangbang_node", "svf_node"):
-            res = run(load_scenario("drag_relaxation", [f"domain.cells=[{2 * n},{n}]",
-                                                        f"interaction.scheme={scheme}"]),
-                      keep_history=False)
+            res = run(
+                load_scenario(
+                    "drag_relaxation",
+                    [f"domain.cells=[{2 * n},{n}]", f"interaction.scheme={scheme}"],
+                ),
+                keep_history=False,
+            )
             assert res.status == "ok", res.message
             out[scheme, n] = math.sqrt(res.metrics["E2.alpha"])
             metrics[scheme, n] = res.metrics
@@ -336,8 +419,9 @@ def test_the_strip_sweeps_figures_are_the_pages(strip_sweep):
 
 def test_bang_bang_converges_linearly(strip_sweep):
     ns, e, _ = strip_sweep
-    slope = np.polyfit(np.log([1 / n for n in ns]),
-                       np.log([e["bangbang_node", n] for n in ns]), 1)[0]
+    slope = np.polyfit(np.log([1 / n for n in ns]), np.log([e["bangbang_node", n] for n in ns]), 1)[
+        0
+    ]
     assert 0.6 <= slope <= 1.6
 
 
@@ -348,16 +432,26 @@ def test_svf_beats_bang_bang_on_the_strip(strip_sweep):
     assert min(ratio[1:]) >= 10
 
 
-@pytest.mark.parametrize("n", [16, pytest.param(32, marks=pytest.mark.verification),
-                               pytest.param(64, marks=pytest.mark.verification)])
+@pytest.mark.parametrize(
+    "n",
+    [
+        16,
+        pytest.param(32, marks=pytest.mark.verification),
+        pytest.param(64, marks=pytest.mark.verification),
+    ],
+)
 def test_svf_beats_bang_bang_by_far_inside(n):
     e = {}
     for scheme in ("bangbang_node", "svf_node"):
-        res = run(load_scenario("drag_relaxation_inside", [f"domain.cells=[{2 * n},{n}]",
-                                                           f"interaction.scheme={scheme}"]),
-                  keep_history=False)
+        res = run(
+            load_scenario(
+                "drag_relaxation_inside",
+                [f"domain.cells=[{2 * n},{n}]", f"interaction.scheme={scheme}"],
+            ),
+            keep_history=False,
+        )
         e[scheme] = math.sqrt(res.metrics["E2.alpha"])
-        if n == 16:        # the registry's drag_inside_<scheme> (docs/verification.md)
+        if n == 16:  # the registry's drag_inside_<scheme> (docs/verification.md)
             assert_passes(f"drag_inside_{scheme}", res.metrics)
     assert e["bangbang_node"] >= 100 * e["svf_node"]
 
@@ -375,13 +469,16 @@ def test_fixed_stone_terminal_velocity_at_every_stiffness(mu):
     mu = 10, what is left of the transient at 6 tau; round-off above). From mu = 1e3 on, tau is
     1e-3 or less, and 0.05 s is 50 tau."""
     end = 0.6 if mu < 100 else 0.05
-    res = run(load_scenario("drag_fixed_stone", [f"interaction.drag={mu}",
-                                                 f"time.end={end}"]), keep_history=False)
+    res = run(
+        load_scenario("drag_fixed_stone", [f"interaction.drag={mu}", f"time.end={end}"]),
+        keep_history=False,
+    )
     assert res.status == "ok", res.message
     assert res.metrics["terminal_velocity_error"] < 0.01
     # the figures docs/verification.md shows, within the verify registry's bounds
-    assert_passes("drag_fixed_stone" + ("" if mu == 10.0 else f"_mu{mu:.0e}".replace("+0", "")),
-                  res.metrics)
+    assert_passes(
+        "drag_fixed_stone" + ("" if mu == 10.0 else f"_mu{mu:.0e}".replace("+0", "")), res.metrics
+    )
 
 
 def _filled_stone(scheme, mu, cells=16, end=0.05, **extra):
@@ -390,18 +487,33 @@ def _filled_stone(scheme, mu, cells=16, end=0.05, **extra):
     the terminal velocity is rho g / mu. Slip sides hold x; the open top and bottom let alpha
     fall through (it leaves the box at the bottom)."""
     doc = {
-        "name": "filled_stone", "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
-        "time": {"end": end, "output_every": end / 5}, "gravity": [0.0, -1.0],
+        "name": "filled_stone",
+        "domain": {"size": [1.0, 1.0], "cells": [cells, cells]},
+        "time": {"end": end, "output_every": end / 5},
+        "gravity": [0.0, -1.0],
         "boundaries": {"left": "slip", "right": "slip", "bottom": "open", "top": "open"},
         "phases": [
-            {"name": "stone", "fixed": True,
-             "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 1e3,
-                          "shear_modulus": 1e3},
-             "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]},
-            {"name": "alpha",
-             "material": {"model": "elastic", "density": 1.0, "bulk_modulus": 10.0,
-                          "shear_modulus": 10.0},
-             "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]},
+            {
+                "name": "stone",
+                "fixed": True,
+                "material": {
+                    "model": "elastic",
+                    "density": 2.0,
+                    "bulk_modulus": 1e3,
+                    "shear_modulus": 1e3,
+                },
+                "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}],
+            },
+            {
+                "name": "alpha",
+                "material": {
+                    "model": "elastic",
+                    "density": 1.0,
+                    "bulk_modulus": 10.0,
+                    "shear_modulus": 10.0,
+                },
+                "bodies": [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}],
+            },
         ],
         "interaction": {"scheme": scheme, "drag": mu, "volume_constraint": False},
     }
@@ -449,44 +561,101 @@ def test_three_phases_reach_the_coupled_steady_state():
     soft = {"model": "elastic", "bulk_modulus": 10.0, "shear_modulus": 10.0}
     box = [{"shape": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]
     phases = [
-        {"name": "stone", "fixed": True, "bodies": box,
-         "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 1e3,
-                      "shear_modulus": 1e3}},
+        {
+            "name": "stone",
+            "fixed": True,
+            "bodies": box,
+            "material": {
+                "model": "elastic",
+                "density": 2.0,
+                "bulk_modulus": 1e3,
+                "shear_modulus": 1e3,
+            },
+        },
         {"name": "alpha", "material": {**soft, "density": 1.0}, "bodies": box},
-        {"name": "gamma", "material": {**soft, "density": 3.0}, "bodies": box}]
-    pairs = [{"phases": ["stone", "alpha"], "drag": mu1},
-             {"phases": ["stone", "gamma"], "drag": mu2},
-             {"phases": ["alpha", "gamma"], "drag": mu3}]
-    sim = Simulation(_filled_stone("bangbang_node", 1.0, phases=phases,
-                                   interaction={"scheme": "bangbang_node", "pairs": pairs,
-                                                "volume_constraint": False}))
+        {"name": "gamma", "material": {**soft, "density": 3.0}, "bodies": box},
+    ]
+    pairs = [
+        {"phases": ["stone", "alpha"], "drag": mu1},
+        {"phases": ["stone", "gamma"], "drag": mu2},
+        {"phases": ["alpha", "gamma"], "drag": mu3},
+    ]
+    sim = Simulation(
+        _filled_stone(
+            "bangbang_node",
+            1.0,
+            phases=phases,
+            interaction={"scheme": "bangbang_node", "pairs": pairs, "volume_constraint": False},
+        )
+    )
     sim.advance(until=0.02)
     A = np.array([[mu1 + mu3, -mu3], [-mu3, mu2 + mu3]])
     va, vg = np.linalg.solve(A, [-1.0, -3.0])
     assert _inner_velocity(sim, "alpha")[1] == pytest.approx(va, rel=0.01)
     assert _inner_velocity(sim, "gamma")[1] == pytest.approx(vg, rel=0.01)
-    assert abs(va - vg) > 0.1 * abs(va)          # the pair's own drag did not tie them
+    assert abs(va - vg) > 0.1 * abs(va)  # the pair's own drag did not tie them
 
 
 def test_three_free_phases_keep_momentum_and_lose_energy_under_stiff_drag():
     """No fixed phase, no gravity: backward Euler keeps the nodes' total momentum to
     round-off and the kinetic energy falls (x up to about 1e3)."""
     doc = {
-        "name": "three", "domain": {"size": [2.0, 1.0], "cells": [32, 16]},
-        "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0.0, 0.0],
+        "name": "three",
+        "domain": {"size": [2.0, 1.0], "cells": [32, 16]},
+        "time": {"end": 0.05, "output_every": 0.01},
+        "gravity": [0.0, 0.0],
         "phases": [
-            {"name": "beta", "material": {"model": "elastic", "density": 1.0,
-                                          "bulk_modulus": 1e3, "shear_modulus": 1e3},
-             "bodies": [{"shape": "box", "min": [0.27, 0.41], "max": [1.73, 0.59],
-                         "velocity": [-0.1, 0.02]}]},
-            {"name": "alpha", "material": {"model": "elastic", "density": 2.0,
-                                           "bulk_modulus": 1e3, "shear_modulus": 1e3},
-             "bodies": [{"shape": "circle", "center": [0.71, 0.5], "radius": 0.14,
-                         "velocity": [0.5, -0.05]}]},
-            {"name": "gamma", "material": {"model": "fluid", "density": 1.0,
-                                           "bulk_modulus": 1e3, "viscosity": 0.0},
-             "bodies": [{"shape": "circle", "center": [1.2, 0.5], "radius": 0.2,
-                         "velocity": [-0.3, 0.1]}]},
+            {
+                "name": "beta",
+                "material": {
+                    "model": "elastic",
+                    "density": 1.0,
+                    "bulk_modulus": 1e3,
+                    "shear_modulus": 1e3,
+                },
+                "bodies": [
+                    {
+                        "shape": "box",
+                        "min": [0.27, 0.41],
+                        "max": [1.73, 0.59],
+                        "velocity": [-0.1, 0.02],
+                    }
+                ],
+            },
+            {
+                "name": "alpha",
+                "material": {
+                    "model": "elastic",
+                    "density": 2.0,
+                    "bulk_modulus": 1e3,
+                    "shear_modulus": 1e3,
+                },
+                "bodies": [
+                    {
+                        "shape": "circle",
+                        "center": [0.71, 0.5],
+                        "radius": 0.14,
+                        "velocity": [0.5, -0.05],
+                    }
+                ],
+            },
+            {
+                "name": "gamma",
+                "material": {
+                    "model": "fluid",
+                    "density": 1.0,
+                    "bulk_modulus": 1e3,
+                    "viscosity": 0.0,
+                },
+                "bodies": [
+                    {
+                        "shape": "circle",
+                        "center": [1.2, 0.5],
+                        "radius": 0.2,
+                        "velocity": [-0.3, 0.1],
+                    }
+                ],
+            },
         ],
         "interaction": {"scheme": "svf_node", "drag": 1e6, "volume_constraint": False},
     }

@@ -10,6 +10,7 @@ run the lesson's own file as the script does, so one run serves both checks; les
 notebook runs in the verification tier. The framework's own behaviour (asking, not asking,
 the listing, bad numbers) is tested with a lesson that runs nothing.
 """
+
 from __future__ import annotations
 
 import base64
@@ -33,8 +34,14 @@ LESSONS = [1, 2, 3, 4, 5, 6, 7]
 
 def run_quick(number: int, tmp_path) -> L.LessonResult:
     les = L.load_lesson(number)
-    res = L.execute(les, quick=True, no_input=True, out=tmp_path / les.slug,
-                    stdout=io.StringIO(), progress=False)
+    res = L.execute(
+        les,
+        quick=True,
+        no_input=True,
+        out=tmp_path / les.slug,
+        stdout=io.StringIO(),
+        progress=False,
+    )
     assert res.status == "ok", res.report
     return res
 
@@ -42,6 +49,7 @@ def run_quick(number: int, tmp_path) -> L.LessonResult:
 def _notebook_extra() -> str | None:
     """None where a notebook can be executed here, else why not."""
     import importlib.util
+
     for name in ("nbclient", "nbformat", "ipykernel", "IPython"):
         if importlib.util.find_spec(name) is None:
             return f"{name} is not installed (the notebook extra: pip install -e '.[notebook]')"
@@ -62,17 +70,29 @@ def execute_notebook(nb, folder: Path, timeout: int = 900) -> None:
 
     from jupyter_client import KernelManager
     from nbclient import NotebookClient
+
     spec = folder / "jupyter" / "kernels" / "sandbox-test"
     spec.mkdir(parents=True, exist_ok=True)
-    (spec / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "sandbox test", "language": "python"}))
+    (spec / "kernel.json").write_text(
+        json.dumps(
+            {
+                "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+                "display_name": "sandbox test",
+                "language": "python",
+            }
+        )
+    )
     with mock.patch.dict("os.environ", {"JUPYTER_PATH": str(folder / "jupyter")}):
         # the kernel is given time to end by itself: Taichi writes its kernel cache at exit
         # under a lock file, and a kernel killed then leaves the lock, and the cache unused
         km = KernelManager(kernel_name="sandbox-test", shutdown_wait_time=60.0)
-        NotebookClient(nb, km=km, timeout=timeout, kernel_name="sandbox-test",
-                       resources={"metadata": {"path": str(folder)}}).execute()
+        NotebookClient(
+            nb,
+            km=km,
+            timeout=timeout,
+            kernel_name="sandbox-test",
+            resources={"metadata": {"path": str(folder)}},
+        ).execute()
 
 
 def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.LessonResult:
@@ -88,23 +108,35 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     import nbformat
 
     from sandbox import cli
+
     les = L.load_lesson(number)
     out = tmp_path / les.slug
-    assert cli.main(["lesson", str(number), "--quick", "--notebook", str(tmp_path),
-                     "--out", str(out)]) == 0
+    assert (
+        cli.main(["lesson", str(number), "--quick", "--notebook", str(tmp_path), "--out", str(out)])
+        == 0
+    )
     path = tmp_path / f"{les.slug}.ipynb"
     nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert [c.source for c in code[1:]] == [
-        "book.predict()", "book.run()", "book.show_videos()", "book.show_plots()",
-        "book.show_findings()", "book.explain()", "book.next_step()"]
+        "book.predict()",
+        "book.run()",
+        "book.show_videos()",
+        "book.show_plots()",
+        "book.show_findings()",
+        "book.explain()",
+        "book.next_step()",
+    ]
     at = nb.cells.index(code[1]) + 1
-    if prediction is not None:        # as a learner clicks the choice
+    if prediction is not None:  # as a learner clicks the choice
         nb.cells.insert(at, nbformat.v4.new_code_cell(f"book.choice.value = {prediction!r}"))
     kept = tmp_path / "result.pickle"
-    nb.cells.append(nbformat.v4.new_code_cell(
-        f"import pickle; pickle.dump(book.result, open({str(kept)!r}, 'wb'))"))
+    nb.cells.append(
+        nbformat.v4.new_code_cell(
+            f"import pickle; pickle.dump(book.result, open({str(kept)!r}, 'wb'))"
+        )
+    )
     execute_notebook(nb, tmp_path)
     res = pickle.loads(kept.read_bytes())
     assert res.status == "ok", res.report
@@ -112,6 +144,7 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     def shown(source, kind):
         cell = next(c for c in nb.cells if c.cell_type == "code" and c.source == source)
         return [o["data"][kind] for o in cell.outputs if kind in o.get("data", {})]
+
     assert shown("book.predict()", "application/vnd.jupyter.widget-view+json")
     bars = shown("book.run()", "text/html")
     assert len(bars) >= 2, bars
@@ -136,6 +169,7 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
 
 def check_outputs(res: L.LessonResult, videos: list[str], plots: list[str]) -> None:
     from sandbox.video import probe
+
     for name in videos:
         path = res.out / name
         frames, fps, size = probe(path)
@@ -149,7 +183,7 @@ def check_outputs(res: L.LessonResult, videos: list[str], plots: list[str]) -> N
     assert rec["findings"] and rec["outcome"]
     report = (res.out / "report.txt").read_text()
     assert report == res.report
-    for f in res.observation.findings:       # what it found is what it printed
+    for f in res.observation.findings:  # what it found is what it printed
         assert " ".join(f.text.split())[:60] in " ".join(report.split())
 
 
@@ -183,6 +217,7 @@ def _set(path: str, value):
             d = d[int(k)] if isinstance(d, list) else d[k]
         last = int(keys[-1]) if isinstance(d, list) else keys[-1]
         d[last] = value(d[last]) if callable(value) else value
+
     return mutate
 
 
@@ -190,15 +225,22 @@ def _both(*mutations):
     def mutate(m):
         for f in mutations:
             f(m)
+
     return mutate
 
 
 # ----------------------------------------------------------------------------- the lessons
 def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
     # stdin is a pipe that stays open and silent: a lesson that read it would hang here
-    proc = subprocess.run([sys.executable, "-m", "sandbox", "lesson", "1", "--quick", "--out",
-                           str(tmp_path / "l1")], cwd=tmp_path, env=_env(),
-                          stdin=subprocess.PIPE, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sandbox", "lesson", "1", "--quick", "--out", str(tmp_path / "l1")],
+        cwd=tmp_path,
+        env=_env(),
+        stdin=subprocess.PIPE,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "not asked: stdin is not a terminal" in proc.stdout
     rec = json.loads((tmp_path / "l1" / "lesson.json").read_text())
@@ -206,13 +248,19 @@ def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
     m = rec["outcome"]
     assert m["none"]["drift_alpha"] < 1e-9 and m["none"]["drift_beta"] < 1e-9
     assert m["alone"]["max_velocity_difference"] < 1e-9
-    assert m["none"]["speed_left"] > 0.999           # they pass through each other
-    assert m["svf_node"]["speed_left"] < 0.2         # drag pulls them together
+    assert m["none"]["speed_left"] > 0.999  # they pass through each other
+    assert m["svf_node"]["speed_left"] < 0.2  # drag pulls them together
     assert m["svf_node"]["drift_total"] < 1e-9
     assert all(f["agrees"] for f in rec["findings"]), rec["findings"]
-    contradicts(1, m, {"separate_momentum": _set("none/drift_alpha", 0.1),
-                       "parallel_analyses": _set("alone/max_velocity_difference", 1.0),
-                       "drag_exchanges": _set("svf_node/speed_left", 0.9)})
+    contradicts(
+        1,
+        m,
+        {
+            "separate_momentum": _set("none/drift_alpha", 0.1),
+            "parallel_analyses": _set("alone/max_velocity_difference", 1.0),
+            "drag_exchanges": _set("svf_node/speed_left", 0.9),
+        },
+    )
     # the first screen shows the phenomenon: the measured numbers within the first 30 lines
     head = proc.stdout.splitlines()[:30]
     assert any(line.strip().startswith("- No interaction") for line in head), head
@@ -220,7 +268,7 @@ def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
     assert (tmp_path / "l1" / "momentum.png").stat().st_size > 0
 
 
-@pytest.mark.verification   # lesson 1's runs again (the fast tier runs it from the command line)
+@pytest.mark.verification  # lesson 1's runs again (the fast tier runs it from the command line)
 def test_lesson_1_as_a_notebook_shows_its_video_and_findings(tmp_path):
     if NO_NOTEBOOK:
         pytest.skip(NO_NOTEBOOK)
@@ -230,7 +278,7 @@ def test_lesson_1_as_a_notebook_shows_its_video_and_findings(tmp_path):
 
 
 def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(tmp_path):
-    res = run_notebook(2, tmp_path, prediction="c")     # the notebook, from its widget
+    res = run_notebook(2, tmp_path, prediction="c")  # the notebook, from its widget
     r1, r5 = res.outcome["runs"]["1"], res.outcome["runs"]["5"]
     assert r1["E_rel"] < 0.05 and r5["E_rel"] < 0.05
     speedup = r1["tau_fitted"] / r5["tau_fitted"]
@@ -238,14 +286,26 @@ def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(
     assert r5["left_simulated"] < r1["left_simulated"]
     agree(res, "analytic_mu1", "analytic_mu5", "speedup", "same_final")
     w0 = abs(r1["w0"])
-    contradicts(2, res.outcome, {
-        "analytic_mu1": _set("runs/1/E_rel", 0.2),
-        "speedup": _set("runs/5/tau_fitted", r1["tau_fitted"] / 2),
-        # a centre-of-mass velocity that drifted: not the common velocity drag leads to
-        "same_final": _set("runs/5/vc_end", lambda v: v + 0.1 * w0),
-    })
-    contradicts(2, res.outcome, {"same_final": _set("runs/5/final_velocity",    # mu = 5 further
-                                                    lambda v: v + 10 * w0)})
+    contradicts(
+        2,
+        res.outcome,
+        {
+            "analytic_mu1": _set("runs/1/E_rel", 0.2),
+            "speedup": _set("runs/5/tau_fitted", r1["tau_fitted"] / 2),
+            # a centre-of-mass velocity that drifted: not the common velocity drag leads to
+            "same_final": _set("runs/5/vc_end", lambda v: v + 0.1 * w0),
+        },
+    )
+    contradicts(
+        2,
+        res.outcome,
+        {
+            "same_final": _set(
+                "runs/5/final_velocity",  # mu = 5 further
+                lambda v: v + 10 * w0,
+            )
+        },
+    )
     assert res.observation.answer == "c"
     assert f"relaxes {L.num(speedup)} times faster" in res.report
     check_outputs(res, ["drag.mp4"], ["relaxation.png"])
@@ -259,8 +319,9 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
     by = {(r["scheme"], r["N"]): r for r in runs}
     for N in {r["N"] for r in runs}:
         assert by[("svf_node", N)]["E_rel"] * 5 < by[("bangbang_node", N)]["E_rel"]
-        assert by[("svf_node", N)]["steps"] == pytest.approx(by[("bangbang_node", N)]["steps"],
-                                                             rel=0.01)
+        assert by[("svf_node", N)]["steps"] == pytest.approx(
+            by[("bangbang_node", N)]["steps"], rel=0.01
+        )
     fits = res.outcome["fits"]
     assert fits["svf_node"]["gamma"] > fits["bangbang_node"]["gamma"] + 0.5
     agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps", "same_cost")
@@ -271,21 +332,24 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
     assert "spread by up to" in res.report
     i_sv = [i for i, r in enumerate(runs) if r["scheme"] == "svf_node"]
     Ns = sorted({r["N"] for r in runs})
-    i_fine_bb = next(i for i, r in enumerate(runs) if r["scheme"] == "bangbang_node"
-                     and r["N"] == Ns[-1])
+    i_fine_bb = next(
+        i for i, r in enumerate(runs) if r["scheme"] == "bangbang_node" and r["N"] == Ns[-1]
+    )
     i_coarse_sv = next(i for i in i_sv if runs[i]["N"] == Ns[0])
-    contradicts(3, res.outcome, {
-        "equal_cost": _both(*(_set(f"runs/{i}/E_rel", lambda e: e * 100) for i in i_sv)),
-        "same_steps": _set(f"runs/{i_sv[0]}/steps", lambda n: int(n * 1.5)),
-        "coarse_beats_fine": _set(f"runs/{i_coarse_sv}/E_rel",
-                                  10 * runs[i_fine_bb]["E_rel"]),
-        "rates": _set("fits/svf_node/gamma", fits["bangbang_node"]["gamma"]),
-        # SVF's step timed at three times bang-bang's: not the same cost
-        "same_cost": _both(*(_set(f"runs/{i}/cost_s", lambda c: 3 * c) for i in i_sv)),
-        # bang-bang already as accurate on the finest grid: no finer grid needed
-        "catch_up": _set(f"runs/{i_fine_bb}/E_rel",
-                         0.5 * min(runs[i]["E_rel"] for i in i_sv)),
-    })
+    contradicts(
+        3,
+        res.outcome,
+        {
+            "equal_cost": _both(*(_set(f"runs/{i}/E_rel", lambda e: e * 100) for i in i_sv)),
+            "same_steps": _set(f"runs/{i_sv[0]}/steps", lambda n: int(n * 1.5)),
+            "coarse_beats_fine": _set(f"runs/{i_coarse_sv}/E_rel", 10 * runs[i_fine_bb]["E_rel"]),
+            "rates": _set("fits/svf_node/gamma", fits["bangbang_node"]["gamma"]),
+            # SVF's step timed at three times bang-bang's: not the same cost
+            "same_cost": _both(*(_set(f"runs/{i}/cost_s", lambda c: 3 * c) for i in i_sv)),
+            # bang-bang already as accurate on the finest grid: no finer grid needed
+            "catch_up": _set(f"runs/{i_fine_bb}/E_rel", 0.5 * min(runs[i]["E_rel"] for i in i_sv)),
+        },
+    )
     assert res.observation.answer == "c"
     check_outputs(res, ["accuracy_cost.mp4"], ["accuracy_cost.png"])
 
@@ -302,17 +366,29 @@ def test_lesson_4_particle_sums_do_not_cancel_and_the_correction_keeps_momentum(
     assert svf["local_mismatch"] > 0.01
     assert min(sc, key=lambda s: sc[s]["E_rel"]) in ("svf_node", "svf_particle")
     assert sc["bangbang_particle"]["E_rel"] < sc["bangbang_node"]["E_rel"]
-    agree(res, "momentum_kept", "imbalance_bangbang_particle", "imbalance_svf_particle", "best",
-          "accuracy_bangbang", "accuracy_svf")
-    contradicts(4, res.outcome, {
-        "momentum_kept": _set("schemes/svf_node/drift", 1e-3),
-        "imbalance_bangbang_particle": _set("schemes/bangbang_particle/local_mismatch", 1e-3),
-        "imbalance_svf_particle": _set("schemes/svf_particle/local_mismatch", 1e-3),
-        "accuracy_bangbang": _set("schemes/bangbang_particle/E_rel",
-                                  2 * sc["bangbang_node"]["E_rel"]),
-        "accuracy_svf": _set("schemes/svf_particle/E_rel", 1.5 * sc["svf_node"]["E_rel"]),
-        "best": _set("schemes/bangbang_particle/E_rel", 1e-12),
-    })
+    agree(
+        res,
+        "momentum_kept",
+        "imbalance_bangbang_particle",
+        "imbalance_svf_particle",
+        "best",
+        "accuracy_bangbang",
+        "accuracy_svf",
+    )
+    contradicts(
+        4,
+        res.outcome,
+        {
+            "momentum_kept": _set("schemes/svf_node/drift", 1e-3),
+            "imbalance_bangbang_particle": _set("schemes/bangbang_particle/local_mismatch", 1e-3),
+            "imbalance_svf_particle": _set("schemes/svf_particle/local_mismatch", 1e-3),
+            "accuracy_bangbang": _set(
+                "schemes/bangbang_particle/E_rel", 2 * sc["bangbang_node"]["E_rel"]
+            ),
+            "accuracy_svf": _set("schemes/svf_particle/E_rel", 1.5 * sc["svf_node"]["E_rel"]),
+            "best": _set("schemes/bangbang_particle/E_rel", 1e-12),
+        },
+    )
     assert res.observation.answer == "b"
     check_outputs(res, ["node_particle.mp4"], ["node_particle.png"])
 
@@ -323,25 +399,37 @@ def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_fr
     res = run_notebook(5, tmp_path)
     c, lv, wa = (res.outcome[k] for k in ("cantilever", "leveling", "water"))
     off, on = c["off"]["tip_deflection_ratio"], c["on"]["tip_deflection_ratio"]
-    assert off < 0.75 and abs(on - 1) < abs(off - 1)            # toward 1
+    assert off < 0.75 and abs(on - 1) < abs(off - 1)  # toward 1
     assert lv["off"]["surface_slope"] > 1.5 * lv["off"]["yield_slope"]
     assert lv["on"]["surface_slope"] < lv["off"]["surface_slope"] / 3
-    assert abs(wa["off"]["surface_slope"]) < 0.1                 # plain water does not lock
-    assert wa["on"]["residual_speed"] > 5 * wa["off"]["residual_speed"]   # the price
-    agree(res, "beam_locks", "beam_cured", "fluid_freezes", "fluid_levels",
-          "water_does_not_lock", "price_pure_average")
-    contradicts(5, res.outcome, {
-        "beam_locks": _set("cantilever/off/tip_deflection_ratio", 0.95),
-        "beam_cured": _set("cantilever/on/tip_deflection_ratio", 0.7),
-        "fluid_freezes": _set("leveling/off/surface_slope", lv["off"]["yield_slope"]),
-        "fluid_levels": _set("leveling/on/surface_slope", lv["off"]["surface_slope"]),
-        "water_does_not_lock": _set("water/off/surface_slope", 0.5),
-        "price_pure_average": _set("water/on/residual_speed", wa["off"]["residual_speed"]),
-        "price_default_share": _set("leveling/on/residual_speed", 0.5),
-    })
+    assert abs(wa["off"]["surface_slope"]) < 0.1  # plain water does not lock
+    assert wa["on"]["residual_speed"] > 5 * wa["off"]["residual_speed"]  # the price
+    agree(
+        res,
+        "beam_locks",
+        "beam_cured",
+        "fluid_freezes",
+        "fluid_levels",
+        "water_does_not_lock",
+        "price_pure_average",
+    )
+    contradicts(
+        5,
+        res.outcome,
+        {
+            "beam_locks": _set("cantilever/off/tip_deflection_ratio", 0.95),
+            "beam_cured": _set("cantilever/on/tip_deflection_ratio", 0.7),
+            "fluid_freezes": _set("leveling/off/surface_slope", lv["off"]["yield_slope"]),
+            "fluid_levels": _set("leveling/on/surface_slope", lv["off"]["surface_slope"]),
+            "water_does_not_lock": _set("water/off/surface_slope", 0.5),
+            "price_pure_average": _set("water/on/residual_speed", wa["off"]["residual_speed"]),
+            "price_default_share": _set("leveling/on/residual_speed", 0.5),
+        },
+    )
     assert res.observation.answer == "c"
-    check_outputs(res, ["cantilever.mp4", "leveling.mp4", "water_pure_average.mp4"],
-                  ["locking.png"])
+    check_outputs(
+        res, ["cantilever.mp4", "leveling.mp4", "water_pure_average.mp4"], ["locking.png"]
+    )
 
 
 # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
@@ -354,12 +442,17 @@ def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path)
     assert weak["toe_displacement"] > 2 * strong["toe_displacement"] > 0
     assert weak["crest_settlement"] > strong["crest_settlement"]
     agree(res, "same_seepage", "weak_face_fails")
-    contradicts(7, res.outcome, {
-        "same_seepage": _set("runs/0.02/front_time.50",
-                             lambda t: t + max(0.2 * strong["front_time.50"],
-                                               2 * weak["output_every"])),
-        "weak_face_fails": _set("runs/0.02/toe_displacement", strong["toe_displacement"]),
-    })
+    contradicts(
+        7,
+        res.outcome,
+        {
+            "same_seepage": _set(
+                "runs/0.02/front_time.50",
+                lambda t: t + max(0.2 * strong["front_time.50"], 2 * weak["output_every"]),
+            ),
+            "weak_face_fails": _set("runs/0.02/toe_displacement", strong["toe_displacement"]),
+        },
+    )
     assert res.observation.answer == "c"
     check_outputs(res, ["dam.mp4"], ["seepage_and_failure.png"])
 
@@ -375,24 +468,36 @@ def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     assert p["naive"]["max_saturation"] > 1.3
     for side in ("off", "on"):
         assert 0.75 <= f[side]["drainage_rate"] / f[side]["darcy_rate"] <= 1.25
-    agree(res, "darcy", "naive_fast", "overfill", "filter_darcy", "front_even",
-          "filter_pressure_field")
-    contradicts(6, res.outcome, {
-        "darcy": _set("permeameter/pore/darcy_ratio", 0.5),
-        "naive_fast": _set("permeameter/naive/darcy_ratio", 1.0),
-        "overfill": _set("permeameter/naive/max_saturation", p["pore"]["max_saturation"]),
-        "filter_darcy": _set("filter_stone/on/drainage_rate", 2 * f["on"]["darcy_rate"]),
-        "filter_surface": _set("filter_stone/on/surface_flatness",
-                               2 * f["off"]["surface_flatness"]),
-        "front_even": _set("filter_stone/off/penetration_spread", 0.2),
-        "filter_pressure_field": _set("filter_stone/on/pressure_field_error",
-                                      f["off"]["pressure_field_error"]),
-    })
+    agree(
+        res,
+        "darcy",
+        "naive_fast",
+        "overfill",
+        "filter_darcy",
+        "front_even",
+        "filter_pressure_field",
+    )
+    contradicts(
+        6,
+        res.outcome,
+        {
+            "darcy": _set("permeameter/pore/darcy_ratio", 0.5),
+            "naive_fast": _set("permeameter/naive/darcy_ratio", 1.0),
+            "overfill": _set("permeameter/naive/max_saturation", p["pore"]["max_saturation"]),
+            "filter_darcy": _set("filter_stone/on/drainage_rate", 2 * f["on"]["darcy_rate"]),
+            "filter_surface": _set(
+                "filter_stone/on/surface_flatness", 2 * f["off"]["surface_flatness"]
+            ),
+            "front_even": _set("filter_stone/off/penetration_spread", 0.2),
+            "filter_pressure_field": _set(
+                "filter_stone/on/pressure_field_error", f["off"]["pressure_field_error"]
+            ),
+        },
+    )
     # the surface sentence says what was measured, whichever way it came out
     text = res.observation.finding("filter_surface").text
     fo, fn = f["off"]["surface_flatness"], f["on"]["surface_flatness"]
-    word = ("about the same" if abs(fn / fo - 1) <= 0.1 else
-            "smoother" if fn < fo else "rougher")
+    word = "about the same" if abs(fn / fo - 1) <= 0.1 else "smoother" if fn < fo else "rougher"
     assert word in text
     assert res.observation.answer == "b"
     check_outputs(res, ["permeameter.mp4", "filter_stone.mp4"], ["seepage.png"])
@@ -401,6 +506,7 @@ def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
 # ----------------------------------------------------------------------------- the framework
 class _Nothing(L.Lesson):
     """A lesson that runs nothing: the framework's course without a simulation."""
+
     number, name, title = 9, "nothing", "Nothing runs"
     goal = "Test the framework."
     question = "Which?"
@@ -413,8 +519,12 @@ class _Nothing(L.Lesson):
         return {"x": 1.5, "nan": math.nan}
 
     def observe(self, m):
-        return L.Observation([f"x = {L.num(m['x'])}"], ["a table"],
-                             [L.Finding("k", f"x is {L.num(m['x'])}", True)], answer="a")
+        return L.Observation(
+            [f"x = {L.num(m['x'])}"],
+            ["a table"],
+            [L.Finding("k", f"x is {L.num(m['x'])}", True)],
+            answer="a",
+        )
 
     def extend(self, m):
         return L.Extension("Try this.", "sandbox list")
@@ -436,11 +546,12 @@ class _Stdin:
 
 def test_no_input_and_a_pipe_never_read_stdin(tmp_path):
     # --no-input with a terminal that would answer; no flag with a pipe that must not be read
-    for case, no_input, stdin in (("flag", True, _Stdin(["b\n"], True)),
-                                  ("pipe", False, _Stdin(["b\n"], False))):
+    for case, no_input, stdin in (
+        ("flag", True, _Stdin(["b\n"], True)),
+        ("pipe", False, _Stdin(["b\n"], False)),
+    ):
         out = io.StringIO()
-        res = L.execute(_Nothing(), no_input=no_input, out=tmp_path / case, stdin=stdin,
-                        stdout=out)
+        res = L.execute(_Nothing(), no_input=no_input, out=tmp_path / case, stdin=stdin, stdout=out)
         assert stdin.reads == 0 and res.prediction is None and res.status == "ok"
         assert "not asked" in out.getvalue()
         rec = json.loads((tmp_path / case / "lesson.json").read_text())
@@ -468,8 +579,9 @@ def test_words_follow_the_numbers():
     assert L.pct(0.153) == "15%" and L.pct(1.2) == "120%" and L.num(3.4e-5) == "3.40e-5"
     # more integer digits than asked for: rounded, not "1e+02"
     assert L.num(100.0, 2) == "100" and L.num(99.4, 2) == "99" and L.num(1234.5) == "1234"
-    assert L.fit_decay([0, 1, 2, 3], [1, math.exp(-2), math.exp(-4), math.exp(-6)],
-                       lo=1e-3, hi=1.0) == pytest.approx(0.5)
+    assert L.fit_decay(
+        [0, 1, 2, 3], [1, math.exp(-2), math.exp(-4), math.exp(-6)], lo=1e-3, hi=1.0
+    ) == pytest.approx(0.5)
 
 
 def test_lesson_files_are_numbered_in_order_and_name_themselves():
@@ -486,8 +598,11 @@ def test_lesson_command_lists_and_rejects_before_taichi(tmp_path):
     assert ok.returncode == 0, ok.stderr
     assert_no_taichi(ok)
     assert all(f" {n}  " in ok.stdout for n in LESSONS), ok.stdout
-    for args in (("lesson", "99"), ("lesson", "abc"), ("lesson", "1", "--quick", "--out",
-                                                       str(REPO / "pyproject.toml"))):
+    for args in (
+        ("lesson", "99"),
+        ("lesson", "abc"),
+        ("lesson", "1", "--quick", "--out", str(REPO / "pyproject.toml")),
+    ):
         res = sandbox(tmp_path, *args)
         lines = assert_bad_input(res)
         assert_no_taichi(res)
@@ -497,9 +612,15 @@ def test_lesson_command_lists_and_rejects_before_taichi(tmp_path):
 
 def test_lesson_file_runs_as_a_script(tmp_path):
     env = _env()
-    env.pop("PYTHONPATH")       # the file finds the sandbox package beside lessons/ itself
-    res = subprocess.run([sys.executable, str(REPO / "lessons" / "02_drag.py"), "--help"],
-                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    env.pop("PYTHONPATH")  # the file finds the sandbox package beside lessons/ itself
+    res = subprocess.run(
+        [sys.executable, str(REPO / "lessons" / "02_drag.py"), "--help"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode == 0, res.stderr
     assert "--quick" in res.stdout and "--no-input" in res.stdout
 
@@ -507,26 +628,40 @@ def test_lesson_file_runs_as_a_script(tmp_path):
 # ----------------------------------------------------------------------------- the lessons' page
 def _fake_execute(outcomes: dict):
     """L.execute as far as write_all sees it: lesson.json written from a made-up outcome."""
+
     def execute(les, quick=False, no_input=False, out=None, **_):
         size = "quick" if quick else "full"
         m = outcomes[(les.number, size)]
-        rec = {"lesson": les.slug, "number": les.number, "title": les.title, "quick": quick,
-               "status": "ok", "prediction": None, "answer": "a",
-               "findings": [{"key": "k1", "text": f"{size}: tau {m['tau']} | fits",
-                             "agrees": True},
-                            {"key": "k2", "text": f"{size}: drift", "agrees": size == "full"}],
-               "headline": [f"{size} headline of lesson {les.number}"], "outcome": m,
-               "files": [], "wall_s": 12.3}
+        rec = {
+            "lesson": les.slug,
+            "number": les.number,
+            "title": les.title,
+            "quick": quick,
+            "status": "ok",
+            "prediction": None,
+            "answer": "a",
+            "findings": [
+                {"key": "k1", "text": f"{size}: tau {m['tau']} | fits", "agrees": True},
+                {"key": "k2", "text": f"{size}: drift", "agrees": size == "full"},
+            ],
+            "headline": [f"{size} headline of lesson {les.number}"],
+            "outcome": m,
+            "files": [],
+            "wall_s": 12.3,
+        }
         Path(out).mkdir(parents=True, exist_ok=True)
         (Path(out) / "lesson.json").write_text(json.dumps(rec))
         return L.LessonResult(les.slug, "ok", m, None, None, [], Path(out), "", 12.3)
+
     return execute
 
 
 def test_the_lessons_page_keeps_full_size_when_a_quick_run_is_written(tmp_path, monkeypatch):
-    outcomes = {(1, "full"): {"tau": 1.0612345, "runs": [{"E": 0.0724}, {"E": 3.51e-6}]},
-                (1, "quick"): {"tau": 1.07, "runs": [{"E": 0.151}]},
-                (2, "quick"): {"tau": 0.2, "runs": []}}
+    outcomes = {
+        (1, "full"): {"tau": 1.0612345, "runs": [{"E": 0.0724}, {"E": 3.51e-6}]},
+        (1, "quick"): {"tau": 1.07, "runs": [{"E": 0.151}]},
+        (2, "quick"): {"tau": 0.2, "runs": []},
+    }
     monkeypatch.setattr(L, "execute", _fake_execute(outcomes))
     page = tmp_path / "docs" / "lessons.md"
     L.write_all([1], False, page, out=tmp_path / "out")
@@ -535,15 +670,13 @@ def test_the_lessons_page_keeps_full_size_when_a_quick_run_is_written(tmp_path, 
     text, code = L.write_all([1, 2], True, page, out=tmp_path / "out")
     assert code == 0 and page.read_text() == text
     store = json.loads(page.with_suffix(".json").read_text())
-    assert list(store["records"]) == ["01_two_phases:full", "01_two_phases:quick",
-                                      "02_drag:quick"]
-    assert store["records"]["01_two_phases:full"]["session"] == "1"     # kept, and its run
+    assert list(store["records"]) == ["01_two_phases:full", "01_two_phases:quick", "02_drag:quick"]
+    assert store["records"]["01_two_phases:full"]["session"] == "1"  # kept, and its run
     assert set(store["sessions"]) == {"1", "2"} and "--quick" in store["sessions"]["2"]["scope"]
     one = text.split("## Lesson 1:")[1].split("## Lesson 2:")[0]
     assert "full headline of lesson 1" in one and "quick headline of lesson 1" in one
     # each finding's verdict at both sizes, a bar in its text escaped; figures rounded
-    assert "| k1 | agrees: full: tau 1.0612345 \\| fits | agrees: quick: tau 1.07 \\| fits |" \
-        in one
+    assert "| k1 | agrees: full: tau 1.0612345 \\| fits | agrees: quick: tau 1.07 \\| fits |" in one
     assert "| k2 | agrees: full: drift | **disagrees**: quick: drift |" in one
     assert "| tau | 1.06 | 1.07 |" in one and "| runs[1].E | 3.51e-6 |  |" in one
     assert "| runs[0].E | 0.0724 | 0.151 |" in one
@@ -551,16 +684,27 @@ def test_the_lessons_page_keeps_full_size_when_a_quick_run_is_written(tmp_path, 
     assert all(f"## Lesson {n}:" in text for n in LESSONS)
     three = text.split("## Lesson 3:")[1].split("## Lesson 4:")[0]
     assert three.count("not measured") == 2
-    assert "| 2: Drag pulls the phases together | not measured | ok, 1 of 2 findings agree" \
-        in text
+    assert "| 2: Drag pulls the phases together | not measured | ok, 1 of 2 findings agree" in text
 
 
-@pytest.mark.verification   # a real lesson in a fresh process; the fast tier writes the page from
+@pytest.mark.verification  # a real lesson in a fresh process; the fast tier writes the page from
 # synthetic outcomes (test_the_lessons_page_keeps_full_size_when_a_quick_run_is_written)
 def test_lesson_all_writes_the_page_of_one_quick_lesson(tmp_path):
     page = tmp_path / "lessons.md"
-    res = sandbox(tmp_path, "lesson", "all", "--quick", "--only", "1", "--write", page,
-                  "--out", tmp_path / "runs", "--quiet", timeout=600)
+    res = sandbox(
+        tmp_path,
+        "lesson",
+        "all",
+        "--quick",
+        "--only",
+        "1",
+        "--write",
+        page,
+        "--out",
+        tmp_path / "runs",
+        "--quiet",
+        timeout=600,
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     text = page.read_text()
     assert "| 1: Two phases, one space | not measured | ok, 3 of 3 findings agree" in text
@@ -571,9 +715,11 @@ def test_lesson_all_writes_the_page_of_one_quick_lesson(tmp_path):
 
 
 def test_lesson_write_and_only_are_refused_without_all(tmp_path):
-    for args in (("lesson", "1", "--write", str(tmp_path / "p.md")),
-                 ("lesson", "all", "--only", "99"),
-                 ("lesson", "all", "--write", str(tmp_path))):
+    for args in (
+        ("lesson", "1", "--write", str(tmp_path / "p.md")),
+        ("lesson", "all", "--only", "99"),
+        ("lesson", "all", "--write", str(tmp_path)),
+    ):
         res = sandbox(tmp_path, *args)
         assert_bad_input(res)
         assert_no_taichi(res)
@@ -590,19 +736,34 @@ def test_notebook_flag_writes_notebooks_and_runs_nothing(tmp_path, capsys):
     assert_no_taichi(res)
     for les in L.catalogue():
         nb = json.loads((tmp_path / "nb" / f"{les.slug}.ipynb").read_text())
-        assert nb["nbformat"] == 4 and nb["metadata"]["sandbox"] == {"lesson": les.slug,
-                                                                    "quick": True}
+        assert nb["nbformat"] == 4 and nb["metadata"]["sandbox"] == {
+            "lesson": les.slug,
+            "quick": True,
+        }
         text = "".join("".join(c["source"]) for c in nb["cells"])
         assert " ".join(les.goal.split()) in text and " ".join(les.question.split()) in text
         assert f"LessonBook({les.number}, quick=True)" in text
         assert len({c["id"] for c in nb["cells"]}) == len(nb["cells"])
-    script = subprocess.run([sys.executable, str(REPO / "lessons" / "02_drag.py"), "--quick",
-                             "--notebook", str(tmp_path / "again")], cwd=tmp_path, env=_env(),
-                            capture_output=True, text=True, timeout=120)
+    script = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "lessons" / "02_drag.py"),
+            "--quick",
+            "--notebook",
+            str(tmp_path / "again"),
+        ],
+        cwd=tmp_path,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert script.returncode == 0, script.stderr
-    assert (tmp_path / "again" / "02_drag.ipynb").read_text() == \
-        (tmp_path / "nb" / "02_drag.ipynb").read_text()
+    assert (tmp_path / "again" / "02_drag.ipynb").read_text() == (
+        tmp_path / "nb" / "02_drag.ipynb"
+    ).read_text()
     from sandbox import cli
+
     capsys.readouterr()
     assert cli.main(["lesson", "1", "--notebook", str(REPO / "pyproject.toml" / "x")]) == 2
     err = capsys.readouterr().err.splitlines()

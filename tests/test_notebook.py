@@ -6,6 +6,7 @@ where Playwright and chromium are installed, at the end.
 
 One tiny two-phase scene (tests/test_play.py's PAIR) and the unstable block serve every test:
 each Controller compiles its scene's kernels once."""
+
 from __future__ import annotations
 
 import asyncio
@@ -19,10 +20,12 @@ import time
 import numpy as np
 import pytest
 
-pytest.importorskip("IPython", reason="the notebook extra is not installed: "
-                                      "pip install -e '.[notebook]'")
-ipywidgets = pytest.importorskip("ipywidgets", reason="the notebook extra is not installed: "
-                                                      "pip install -e '.[notebook]'")
+pytest.importorskip(
+    "IPython", reason="the notebook extra is not installed: pip install -e '.[notebook]'"
+)
+ipywidgets = pytest.importorskip(
+    "ipywidgets", reason="the notebook extra is not installed: pip install -e '.[notebook]'"
+)
 
 from sandbox import notebook as nb  # noqa: E402
 from sandbox.play import Controller, end_process  # noqa: E402
@@ -32,8 +35,9 @@ from tests.test_play import BLOCK, PAIR  # noqa: E402
 
 @pytest.fixture(scope="module")
 def view(tmp_path_factory):
-    ctrl = Controller(scenario_from_dict(PAIR), out_dir=tmp_path_factory.mktemp("live"),
-                      frame_budget_s=math.inf)
+    ctrl = Controller(
+        scenario_from_dict(PAIR), out_dir=tmp_path_factory.mktemp("live"), frame_budget_s=math.inf
+    )
     v = nb.LiveView(ctrl)
     v.tick()
     yield v
@@ -42,6 +46,7 @@ def view(tmp_path_factory):
 
 def shown(view) -> np.ndarray:
     from PIL import Image
+
     return np.asarray(Image.open(io.BytesIO(view.image.value)).convert("RGB"))
 
 
@@ -60,7 +65,7 @@ def test_each_switch_reaches_the_controller_without_a_restart(view):
     view.tick()
     t = sim.time
     view.scheme.value = "bangbang_node"
-    assert sim.scheme != "bangbang_node"            # queued: made before the next frame
+    assert sim.scheme != "bangbang_node"  # queued: made before the next frame
     view.tick()
     assert sim.scheme == "bangbang_node"
     view.method.value = "jbar"
@@ -76,15 +81,16 @@ def test_each_switch_reaches_the_controller_without_a_restart(view):
     view.volume_constraint.value = False
     view.tick()
     assert sim.anti_locking == "none" and not sim.volume_constraint
-    view.mu.value = 10 ** 1.5
+    view.mu.value = 10**1.5
     view.tick()
-    assert ctrl.mu and all(m == pytest.approx(10 ** 1.5) for m in ctrl.mu)
+    assert ctrl.mu and all(m == pytest.approx(10**1.5) for m in ctrl.mu)
     assert "mu 31.6" in ctrl.message
     view.colour.value = "speed"
     view.tick()
     assert ctrl.color_by == "speed" and "colour speed" in "\n".join(
-        text for text, _ in ctrl.hud_lines())
-    assert ctrl.sim is sim and sim.time == t and sim.steps > 0      # never restarted
+        text for text, _ in ctrl.hud_lines()
+    )
+    assert ctrl.sim is sim and sim.time == t and sim.steps > 0  # never restarted
     view.scheme.value, view.volume_constraint.value = "svf_node", True
     view.pause.value = False
     view.tick()
@@ -94,12 +100,12 @@ def test_each_switch_reaches_the_controller_without_a_restart(view):
 def test_a_key_in_the_controller_moves_the_widgets(view):
     ctrl = view.ctrl
     ctrl.handle_key(" ")
-    ctrl.handle_key("2")           # scheme 2, as the window's key would
+    ctrl.handle_key("2")  # scheme 2, as the window's key would
     ctrl.handle_key("Up")
     view.tick()
     assert view.scheme.value == ctrl.sim.scheme == "bangbang_node" and view.pause.value
     assert math.log10(view.mu.value) == pytest.approx(ctrl.mu_log, abs=1e-6)
-    ctrl.handle_key("4")           # svf_node again
+    ctrl.handle_key("4")  # svf_node again
     ctrl.handle_key(" ")
     view.tick()
     assert view.scheme.value == "svf_node" and not view.pause.value
@@ -119,12 +125,13 @@ def test_pause_one_step_and_reset(view):
     scheme = sim.scheme
     view.reset.click()
     view.tick()
-    assert ctrl.sim is sim and sim.time > 0 and sim.scheme == scheme   # reset in place, runs
+    assert ctrl.sim is sim and sim.time > 0 and sim.scheme == scheme  # reset in place, runs
     assert "reset: t = 0" in ctrl.message and not view.pause.value
 
 
 def test_screenshot_and_record(view):
     from sandbox.video import probe
+
     ctrl = view.ctrl
     view.screenshot.click()
     view.tick()
@@ -143,15 +150,16 @@ def test_screenshot_and_record(view):
 
 
 def test_an_unstable_run_pauses_with_the_engines_message(tmp_path):
-    v = nb.LiveView(Controller(scenario_from_dict(BLOCK), out_dir=tmp_path,
-                               frame_budget_s=math.inf))
+    v = nb.LiveView(
+        Controller(scenario_from_dict(BLOCK), out_dir=tmp_path, frame_budget_s=math.inf)
+    )
     for _ in range(6):
         v.tick()
         if v.ctrl.unstable:
             break
     assert v.ctrl.unstable and v.ctrl.paused and v.pause.value
     assert "phase 'block'" in html.unescape(v.status.value) and "time.dt" in v.status.value
-    v.pause.value = False                      # running on is refused until reset
+    v.pause.value = False  # running on is refused until reset
     v.tick()
     assert v.ctrl.paused and v.pause.value
     v.reset.click()
@@ -167,7 +175,7 @@ def test_the_loop_makes_frames_and_takes_changes_on_the_event_loop(view):
     async def main():
         view.start()
         await asyncio.sleep(0.3)
-        view.colour.value = "phase"           # as the browser's widget sends it
+        view.colour.value = "phase"  # as the browser's widget sends it
         await asyncio.sleep(0.3)
         view.stopped = True
         await view.task
@@ -183,7 +191,8 @@ def test_frame_rate_is_measured_over_the_frames_shown(view):
     view.tick()
     rate = view.frame_rate(seconds=0.5)
     assert rate["frames"] >= 2 and rate["fps"] == pytest.approx(
-        rate["frames"] / rate["seconds"], rel=1e-9)
+        rate["frames"] / rate["seconds"], rel=1e-9
+    )
     assert 0 < rate["png_ms"] < 1000 * rate["seconds"] / rate["frames"]
 
 
@@ -223,6 +232,7 @@ def _browser_problem() -> str | None:
     """None where JupyterLab, Playwright and chromium are all here, else which is missing."""
     import importlib.util
     import shutil
+
     if importlib.util.find_spec("playwright") is None:
         return "Playwright is not installed (pip install playwright; .ci/run installs it)"
     if importlib.util.find_spec("jupyterlab") is None:
@@ -234,12 +244,13 @@ def _browser_problem() -> str | None:
 
 def _free_port() -> int:
     import socket
+
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
 
 
-@pytest.mark.verification   # a whole lesson's runs in JupyterLab (about a minute)
+@pytest.mark.verification  # a whole lesson's runs in JupyterLab (about a minute)
 def test_a_lesson_notebook_in_a_real_browser(tmp_path):
     """JupyterLab serves lesson 1's notebook (written by `sandbox lesson 1 --notebook DIR
     --quick`); chromium, driven by Playwright, opens it, runs every cell as a learner would
@@ -255,24 +266,45 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
     from playwright.sync_api import sync_playwright
 
     from sandbox import cli
+
     out = tmp_path / "l1"
-    assert cli.main(["lesson", "1", "--quick", "--notebook", str(tmp_path), "--out",
-                     str(out)]) == 0
-    spec = tmp_path / "jupyter" / "kernels" / "python3"     # this Python, whatever else is
+    assert cli.main(["lesson", "1", "--quick", "--notebook", str(tmp_path), "--out", str(out)]) == 0
+    spec = tmp_path / "jupyter" / "kernels" / "python3"  # this Python, whatever else is
     spec.mkdir(parents=True)
-    (spec / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "Python 3", "language": "python"}))
+    (spec / "kernel.json").write_text(
+        json.dumps(
+            {
+                "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+                "display_name": "Python 3",
+                "language": "python",
+            }
+        )
+    )
     port, token = _free_port(), "sandbox-test"
-    env = dict(__import__("os").environ, JUPYTER_PATH=str(tmp_path / "jupyter"),
-               JUPYTER_CONFIG_DIR=str(tmp_path / "config"),
-               JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"))
+    env = dict(
+        __import__("os").environ,
+        JUPYTER_PATH=str(tmp_path / "jupyter"),
+        JUPYTER_CONFIG_DIR=str(tmp_path / "config"),
+        JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"),
+    )
     server = subprocess.Popen(
-        [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
-         "--ServerApp.ip=127.0.0.1", f"--IdentityProvider.token={token}",
-         f"--ServerApp.root_dir={tmp_path}", "--LabApp.expose_app_in_browser=True",
-         "--KernelManager.shutdown_wait_time=60", "--allow-root"],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        [
+            sys.executable,
+            "-m",
+            "jupyterlab",
+            "--no-browser",
+            f"--port={port}",
+            "--ServerApp.ip=127.0.0.1",
+            f"--IdentityProvider.token={token}",
+            f"--ServerApp.root_dir={tmp_path}",
+            "--LabApp.expose_app_in_browser=True",
+            "--KernelManager.shutdown_wait_time=60",
+            "--allow-root",
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     base = f"http://127.0.0.1:{port}"
     try:
         deadline = time.time() + 90
@@ -281,14 +313,17 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
                 urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2)
                 break
             except OSError:
-                assert server.poll() is None and time.time() < deadline, \
-                    server.stderr.read().decode()[-2000:] if server.poll() is not None else \
-                    "JupyterLab did not answer in 90 s"
+                assert server.poll() is None and time.time() < deadline, (
+                    server.stderr.read().decode()[-2000:]
+                    if server.poll() is not None
+                    else "JupyterLab did not answer in 90 s"
+                )
                 time.sleep(0.5)
         exe = shutil.which("chromium") or shutil.which("chromium-browser")
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=exe,
-                                         args=["--no-sandbox", "--disable-gpu"])
+            browser = pw.chromium.launch(
+                executable_path=exe, args=["--no-sandbox", "--disable-gpu"]
+            )
             page = browser.new_page()
             page.goto(f"{base}/lab/tree/01_two_phases.ipynb?token={token}")
             page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=120_000)
@@ -296,14 +331,18 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
                 "() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;"
                 " return w && w.sessionContext && w.sessionContext.session &&"
                 " w.sessionContext.session.kernel &&"
-                " w.sessionContext.session.kernel.status === 'idle'; }", timeout=120_000)
+                " w.sessionContext.session.kernel.status === 'idle'; }",
+                timeout=120_000,
+            )
             page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
             page.wait_for_selector(".jp-OutputArea video", timeout=600_000)
             src = page.eval_on_selector(".jp-OutputArea video source", "s => s.src")
             assert src.startswith("data:video/mp4;base64,"), src[:100]
             # the browser reads it as a video: its length is known once its data is loaded
-            page.wait_for_function("() => document.querySelector('.jp-OutputArea video')"
-                                   ".readyState >= 1", timeout=60_000)
+            page.wait_for_function(
+                "() => document.querySelector('.jp-OutputArea video').readyState >= 1",
+                timeout=60_000,
+            )
             page.wait_for_selector("text=The measurement supports", timeout=120_000)
             rec = json.loads((out / "lesson.json").read_text())
             text = " ".join(page.inner_text(".jp-Notebook").split())
@@ -314,17 +353,21 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
         # the kernel shut down first, and given time to end by itself (Taichi writes its kernel
         # cache at exit under a lock file: a kernel killed then leaves the lock behind)
         try:
-            for ses in json.loads(urllib.request.urlopen(
-                    f"{base}/api/sessions?token={token}", timeout=10).read()):
-                urllib.request.urlopen(urllib.request.Request(
-                    f"{base}/api/sessions/{ses['id']}?token={token}", method="DELETE"),
-                    timeout=90)
+            for ses in json.loads(
+                urllib.request.urlopen(f"{base}/api/sessions?token={token}", timeout=10).read()
+            ):
+                urllib.request.urlopen(
+                    urllib.request.Request(
+                        f"{base}/api/sessions/{ses['id']}?token={token}", method="DELETE"
+                    ),
+                    timeout=90,
+                )
         except OSError:
             pass
         end_process(server, timeout=60)
 
 
-@pytest.mark.verification   # a kernel of its own and the scene compiled there (about 10 s)
+@pytest.mark.verification  # a kernel of its own and the scene compiled there (about 10 s)
 def test_the_live_view_runs_in_a_real_kernel_between_cells(tmp_path):
     """In a Jupyter kernel (nbclient, headless): play() shows the view and its task makes
     frames while another cell awaits; a widget's change and a reset are taken there."""
@@ -333,27 +376,34 @@ def test_the_live_view_runs_in_a_real_kernel_between_cells(tmp_path):
     import nbformat
 
     from tests.test_lessons import NO_NOTEBOOK, execute_notebook
+
     if NO_NOTEBOOK:
         pytest.skip(NO_NOTEBOOK)
     nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell(c) for c in [
-        "import asyncio, json\nfrom sandbox.notebook import play\n"
-        "from sandbox.scenario import scenario_from_dict\n"
-        f"view = play(scenario_from_dict(json.loads({json.dumps(json.dumps(PAIR))})), "
-        f"out_dir={str(tmp_path / 'out')!r})",
-        "n0 = view.frames\nawait asyncio.sleep(2)\nview.colour.value = 'speed'\n"
-        "await asyncio.sleep(0.5)\n"
-        "print(json.dumps({'frames': view.frames - n0, 'colour': view.ctrl.color_by}))",
-        "sim = view.ctrl.sim\nview.reset.click()\nawait asyncio.sleep(0.5)\n"
-        "print(json.dumps({'same': view.ctrl.sim is sim, 'message': view.ctrl.message, "
-        "'t': sim.time}))\nview.stop()"]]
+    nb.cells = [
+        nbformat.v4.new_code_cell(c)
+        for c in [
+            "import asyncio, json\nfrom sandbox.notebook import play\n"
+            "from sandbox.scenario import scenario_from_dict\n"
+            f"view = play(scenario_from_dict(json.loads({json.dumps(json.dumps(PAIR))})), "
+            f"out_dir={str(tmp_path / 'out')!r})",
+            "n0 = view.frames\nawait asyncio.sleep(2)\nview.colour.value = 'speed'\n"
+            "await asyncio.sleep(0.5)\n"
+            "print(json.dumps({'frames': view.frames - n0, 'colour': view.ctrl.color_by}))",
+            "sim = view.ctrl.sim\nview.reset.click()\nawait asyncio.sleep(0.5)\n"
+            "print(json.dumps({'same': view.ctrl.sim is sim, 'message': view.ctrl.message, "
+            "'t': sim.time}))\nview.stop()",
+        ]
+    ]
     execute_notebook(nb, tmp_path, timeout=300)
 
     def printed(cell) -> dict:
         text = "".join(o.get("text", "") for o in cell.outputs if o["output_type"] == "stream")
         return json.loads(next(ln for ln in text.splitlines() if ln.startswith("{")))
-    assert any("application/vnd.jupyter.widget-view+json" in o.get("data", {})
-               for o in nb.cells[0].outputs)
+
+    assert any(
+        "application/vnd.jupyter.widget-view+json" in o.get("data", {}) for o in nb.cells[0].outputs
+    )
     ran = printed(nb.cells[1])
     assert ran["frames"] >= 5 and ran["colour"] == "speed", ran
     reset = printed(nb.cells[2])

@@ -5,6 +5,7 @@ installed (skipped, saying so, where it is not).
 Tiny scenes (64 to 128 particles): what costs here is kernel compilation (each scheme, each
 anti-locking method and each fresh Simulation compiles its own variants), so one two-phase and
 one single-phase Controller serve most tests."""
+
 from __future__ import annotations
 
 import math
@@ -27,18 +28,41 @@ from sandbox.video import probe, read_frames
 from tests.test_cli import _env
 
 PAIR = {
-    "name": "play_pair", "description": "a disk of alpha crossing a strip of beta",
+    "name": "play_pair",
+    "description": "a disk of alpha crossing a strip of beta",
     "domain": {"size": [2.0, 1.0], "cells": [16, 8]},
-    "time": {"end": 1.0, "output_every": 0.01}, "gravity": [0.0, 0.0],
+    "time": {"end": 1.0, "output_every": 0.01},
+    "gravity": [0.0, 0.0],
     "phases": [
-        {"name": "beta", "material": {"model": "elastic", "density": 1.0, "bulk_modulus": 1e3,
-                                      "shear_modulus": 1e3},
-         "bodies": [{"shape": "box", "min": [0.25, 0.375], "max": [1.75, 0.625],
-                     "velocity": [-0.1, 0.0]}]},
-        {"name": "alpha", "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 1e3,
-                                       "shear_modulus": 1e3},
-         "bodies": [{"shape": "circle", "center": [0.7, 0.5], "radius": 0.2,
-                     "velocity": [0.5, 0.0]}]},
+        {
+            "name": "beta",
+            "material": {
+                "model": "elastic",
+                "density": 1.0,
+                "bulk_modulus": 1e3,
+                "shear_modulus": 1e3,
+            },
+            "bodies": [
+                {
+                    "shape": "box",
+                    "min": [0.25, 0.375],
+                    "max": [1.75, 0.625],
+                    "velocity": [-0.1, 0.0],
+                }
+            ],
+        },
+        {
+            "name": "alpha",
+            "material": {
+                "model": "elastic",
+                "density": 2.0,
+                "bulk_modulus": 1e3,
+                "shear_modulus": 1e3,
+            },
+            "bodies": [
+                {"shape": "circle", "center": [0.7, 0.5], "radius": 0.2, "velocity": [0.5, 0.0]}
+            ],
+        },
     ],
     "interaction": {"scheme": "svf_node", "drag": 4.0, "volume_constraint": True},
     "metrics": {"momentum": {}},
@@ -46,13 +70,23 @@ PAIR = {
 }
 # one elastic block; time.dt far above its stable step: it blows up within a few steps
 BLOCK = {
-    "name": "play_block", "description": "a block with too long a step",
+    "name": "play_block",
+    "description": "a block with too long a step",
     "domain": {"size": [1.0, 1.0], "cells": [8, 8]},
-    "time": {"end": 1.0, "output_every": 0.05, "dt": 0.01}, "gravity": [0.0, -9.81],
-    "phases": [{"name": "block",
-                "material": {"model": "elastic", "density": 1000.0, "bulk_modulus": 1e6,
-                             "shear_modulus": 1e6},
-                "bodies": [{"shape": "box", "min": [0.25, 0.25], "max": [0.75, 0.75]}]}],
+    "time": {"end": 1.0, "output_every": 0.05, "dt": 0.01},
+    "gravity": [0.0, -9.81],
+    "phases": [
+        {
+            "name": "block",
+            "material": {
+                "model": "elastic",
+                "density": 1000.0,
+                "bulk_modulus": 1e6,
+                "shear_modulus": 1e6,
+            },
+            "bodies": [{"shape": "box", "min": [0.25, 0.25], "max": [0.75, 0.75]}],
+        }
+    ],
     "render": {"size": [320, 224]},
 }
 XVFB = shutil.which("Xvfb")
@@ -61,16 +95,18 @@ XVFB = shutil.which("Xvfb")
 @pytest.fixture(scope="module")
 def pair(tmp_path_factory):
     """The two-phase Controller (every frame steps to the next output: no wall-time budget)."""
-    ctrl = Controller(scenario_from_dict(PAIR), out_dir=tmp_path_factory.mktemp("play"),
-                      frame_budget_s=math.inf)
+    ctrl = Controller(
+        scenario_from_dict(PAIR), out_dir=tmp_path_factory.mktemp("play"), frame_budget_s=math.inf
+    )
     yield ctrl
     ctrl.close()
 
 
 @pytest.fixture(scope="module")
 def block(tmp_path_factory):
-    ctrl = Controller(scenario_from_dict(BLOCK), out_dir=tmp_path_factory.mktemp("block"),
-                      frame_budget_s=math.inf)
+    ctrl = Controller(
+        scenario_from_dict(BLOCK), out_dir=tmp_path_factory.mktemp("block"), frame_budget_s=math.inf
+    )
     yield ctrl
     ctrl.close()
 
@@ -94,7 +130,7 @@ def test_scheme_keys_switch_the_scheme_without_restarting(pair):
     for k, scheme in enumerate(SCHEMES, start=1):
         pair.handle(Event(key=str(k)))
         assert pair.sim is sim and sim.scheme == scheme
-        assert (sim.time, sim.steps) == (t, steps)          # a switch never restarts the scene
+        assert (sim.time, sim.steps) == (t, steps)  # a switch never restarts the scene
     pair.handle_key("4")
     pair.frame()
     assert sim.scheme == "svf_node" and sim.time > t and sim.steps > steps
@@ -110,7 +146,7 @@ def test_anti_locking_toggles_and_its_method_cycles(pair):
     assert sim.al_method == "cell_average" and sim.anti_locking == "cell_average"
     pair.handle_key("m")
     assert sim.al_method == "jbar" and sim.anti_locking == "jbar"
-    pair.frame()                                             # it runs with J-bar on
+    pair.frame()  # it runs with J-bar on
     pair.handle_key("a")
     assert sim.anti_locking == "none"
     pair.handle_key("m")
@@ -138,14 +174,14 @@ def test_mu_slider_is_log10_and_reaches_the_kernels(pair):
     pair.set_slider("mu", 2.0)
     assert sim.mu_values == pytest.approx([100.0]) and sim.mu.to_numpy() == pytest.approx([100.0])
     pair.handle(Event(slider="mu", value=-1.5))
-    assert sim.mu.to_numpy() == pytest.approx([10 ** -1.5])
+    assert sim.mu.to_numpy() == pytest.approx([10**-1.5])
     assert pair.mu_log == pytest.approx(-1.5)
-    pair.handle_key("Up")                                   # a quarter decade
-    assert sim.mu_values == pytest.approx([10 ** -1.25])
-    pair.set_slider("mu", 99.0)                             # clamped to the slider's span
-    assert sim.mu_values == pytest.approx([10 ** pair.mu_hi])
+    pair.handle_key("Up")  # a quarter decade
+    assert sim.mu_values == pytest.approx([10**-1.25])
+    pair.set_slider("mu", 99.0)  # clamped to the slider's span
+    assert sim.mu_values == pytest.approx([10**pair.mu_hi])
     pair.set_slider("mu", math.log10(4.0))
-    assert "mu 4" in band_text(pair)                        # under the slider, in the frame too
+    assert "mu 4" in band_text(pair)  # under the slider, in the frame too
 
 
 def test_colour_key_cycles_every_mode(pair):
@@ -181,7 +217,7 @@ def test_pause_stops_time_and_space_runs_on(pair):
 def test_single_step_takes_exactly_one_step(pair):
     running(pair)
     steps = pair.sim.steps
-    pair.handle_key("n")                                     # pauses first
+    pair.handle_key("n")  # pauses first
     assert pair.paused and pair.sim.steps == steps + 1
     pair.frame()
     assert pair.sim.steps == steps + 1
@@ -191,6 +227,7 @@ def test_single_step_takes_exactly_one_step(pair):
 
 def test_screenshot_is_a_png_of_the_frame(pair):
     from PIL import Image
+
     shown = pair.frame()
     path = pair.screenshot()
     assert path.suffix == ".png" and path in pair.files
@@ -213,7 +250,7 @@ def test_recording_writes_a_playable_video_of_the_frames(pair):
     frames, _, size = probe(path)
     assert frames == 4 and size == pair.size
     got = read_frames(path)
-    assert np.abs(got[-1].astype(int) - shown[-1].astype(int)).mean() < 8    # H.264, lossy
+    assert np.abs(got[-1].astype(int) - shown[-1].astype(int)).mean() < 8  # H.264, lossy
     # a recording still running when the Controller closes is finished too
     pair.handle_key("v")
     pair.frame()
@@ -229,7 +266,7 @@ def test_reset_returns_to_t0_keeping_the_switches(pair):
     old = pair.sim
     pair.handle_key("r")
     sim = pair.sim
-    assert sim is old and sim.time == 0.0 and sim.steps == 0      # reset in place
+    assert sim is old and sim.time == 0.0 and sim.steps == 0  # reset in place
     assert sim.scheme == "bangbang_node"
     assert not pair.paused
     pair.frame()
@@ -244,6 +281,7 @@ def test_metric_shows_live(pair):
 class FakeGUI:
     """ti.GUI's surface as run_window uses it, scripted: the keys pressed before each frame, the
     slider holding float32 as Taichi's does."""
+
     PRESS, EXIT = "press", "WMClose"
 
     def __init__(self, keys, slide=None):
@@ -261,13 +299,14 @@ class FakeGUI:
             @value.setter
             def value(self, v):
                 gui.value = np.float32(v)
+
         return Widget()
 
     def get_events(self, kind):
         k = len(self.images)
         if k in self.slide:
             self.value = np.float32(self.slide[k])
-        for key in (self.keys[k] if k < len(self.keys) else []):
+        for key in self.keys[k] if k < len(self.keys) else []:
             yield type("E", (), {"key": key, "modifier": []})()
 
     def set_image(self, img):
@@ -287,7 +326,7 @@ def test_window_loop_hands_keys_and_the_slider_to_the_controller(pair):
     gui = FakeGUI([[], ["5"], [], ["Escape"]], slide={2: 1.0})
     shown = play.run_window(pair, gui=gui)
     assert shown == 3 and gui.closed and pair.quit
-    assert gui.images[0].shape == (pair.size[0], pair.size[1], 3)     # x first, for ti.GUI
+    assert gui.images[0].shape == (pair.size[0], pair.size[1], 3)  # x first, for ti.GUI
     assert pair.sim.scheme == "svf_particle" and pair.mu == pytest.approx([10.0])
     pair.quit = False
     # a slider left alone changes nothing (float32 rounding is not a move)
@@ -311,7 +350,7 @@ def test_one_phase_says_so_and_changes_nothing(block):
 def test_unstable_run_pauses_with_the_message_and_reset_recovers(block):
     running(block)
     for _ in range(5):
-        block.frame()                                        # no exception
+        block.frame()  # no exception
         if block.unstable:
             break
     assert block.unstable and block.paused
@@ -329,11 +368,19 @@ def test_unstable_run_pauses_with_the_message_and_reset_recovers(block):
 def test_no_display_is_one_line_and_exit_2_before_taichi(tmp_path):
     env = _env()
     env.pop("DISPLAY", None)
-    code = ("import sys; from sandbox.cli import main; rc = main(['play', 'dam_break']); "
-            "assert 'taichi' not in sys.modules, 'taichi imported'; sys.exit(rc)")
+    code = (
+        "import sys; from sandbox.cli import main; rc = main(['play', 'dam_break']); "
+        "assert 'taichi' not in sys.modules, 'taichi imported'; sys.exit(rc)"
+    )
     t0 = time.perf_counter()
-    res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
-                         capture_output=True, text=True, timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and res.stdout == "" and "Traceback" not in res.stderr
@@ -342,8 +389,14 @@ def test_no_display_is_one_line_and_exit_2_before_taichi(tmp_path):
     assert time.perf_counter() - t0 < 20
     # a DISPLAY that names no server: the same, one line
     env["DISPLAY"] = ":987"
-    res = subprocess.run([sys.executable, "-m", "sandbox", "play", "dam_break"], cwd=tmp_path,
-                         env=env, capture_output=True, text=True, timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-m", "sandbox", "play", "dam_break"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
     assert "DISPLAY=:987" in res.stderr and "sandbox run" in res.stderr
 
@@ -380,17 +433,38 @@ def _scene_file(tmp_path):
 def test_window_under_xvfb_shows_frames_records_and_quits(tmp_path, xvfb):
     scene, out = _scene_file(tmp_path), tmp_path / "out"
     env = dict(_env(), DISPLAY=xvfb)
-    res = subprocess.run([sys.executable, "-m", "sandbox", "play", str(scene), "--frames", "3",
-                          "--record", "--out", str(out)], cwd=tmp_path, env=env,
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sandbox",
+            "play",
+            str(scene),
+            "--frames",
+            "3",
+            "--record",
+            "--out",
+            str(out),
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     assert play.FIRST_FRAME in res.stdout and "Traceback" not in res.stderr
     videos = list(out.glob("*.mp4"))
     assert len(videos) == 1 and probe(videos[0])[0] == 3
     # Ctrl-C in the terminal: exit 130, the video finished and playable
-    proc = subprocess.Popen([sys.executable, "-m", "sandbox", "play", str(scene), "--record",
-                             "--out", str(out)], cwd=tmp_path, env=env, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sandbox", "play", str(scene), "--record", "--out", str(out)],
+        cwd=tmp_path,
+        env=env,
+        text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     try:
         for line in proc.stdout:
             if play.FIRST_FRAME in line:
@@ -413,7 +487,6 @@ def test_time_to_first_frame_under_xvfb(tmp_path, monkeypatch, xvfb):
     assert res["status"] == "ok" and 0 < res["seconds"] < 120 and res["display"] == "DISPLAY"
 
 
-
 def _rss_mb() -> float:
     with open("/proc/self/status") as f:
         return next(int(ln.split()[1]) / 1024 for ln in f if ln.startswith("VmRSS"))
@@ -428,12 +501,14 @@ def test_fifty_resets_in_place_compile_nothing_and_keep_memory_flat(pair, monkey
     more to the next frame on filter_stone, growing 13 to 20 MB a reset). After a reset the
     scene runs as it ran the first time."""
     from taichi.lang import kernel_impl
+
     running(pair)
     pair.set_scheme("bangbang_node")
     sim, gen = pair.sim, pair.sim.generation
-    pair.reset()                         # the first reset compiles its zeroing kernel
-    first = [pair.frame() is not None and sim.particles("alpha", fields=("x", "v"))
-             for _ in range(3)]
+    pair.reset()  # the first reset compiles its zeroing kernel
+    first = [
+        pair.frame() is not None and sim.particles("alpha", fields=("x", "v")) for _ in range(3)
+    ]
     made = []
     materialize = kernel_impl.Kernel.materialize
 
@@ -460,8 +535,9 @@ def test_fifty_resets_in_place_compile_nothing_and_keep_memory_flat(pair, monkey
     assert sorted(waits)[25] < 5 * sorted(plain)[2] + 0.05, (waits, plain)
     assert grew < 8.0, grew
     pair.reset()
-    again = [pair.frame() is not None and sim.particles("alpha", fields=("x", "v"))
-             for _ in range(3)]
+    again = [
+        pair.frame() is not None and sim.particles("alpha", fields=("x", "v")) for _ in range(3)
+    ]
     for a, b in zip(first, again):
         for k in ("x", "v"):
             np.testing.assert_allclose(b[k], a[k], rtol=1e-9, atol=1e-12)

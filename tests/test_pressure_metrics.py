@@ -1,6 +1,7 @@
 """The pressure metrics themselves (issue 15): pressure_scatter and pressure_field_error read
 0 for an exact field and the injected RMS for a noisy one. Synthetic particle fields on a
 stand-in for the Simulation (no Taichi): these test the yardstick, not the engine."""
+
 from __future__ import annotations
 
 import math
@@ -25,8 +26,10 @@ class FakeSim:
     def particles(self, phase, include_inactive=False, fields=("x", "pressure")):
         d = self.data[phase]
         # what a test does not give: at rest (v), massless (mass and any other scalar)
-        return {k: d[k] if k in d else np.zeros_like(d["x"]) if k == "v" else
-                np.zeros(len(d["x"])) for k in fields}
+        return {
+            k: d[k] if k in d else np.zeros_like(d["x"]) if k == "v" else np.zeros(len(d["x"]))
+            for k in fields
+        }
 
 
 def lattice(x0, y0, x1, y1, dp):
@@ -39,7 +42,7 @@ def lattice(x0, y0, x1, y1, dp):
 def test_block_scatter_of_a_linear_field_a_noisy_one_and_a_checkerboard():
     h = 1.0 / 32
     x = lattice(0.0, 0.0, 1.0, 1.0, h / 2)
-    p = 3.0 - 2.0 * x[:, 1] + 0.5 * x[:, 0]               # any linear field is no noise
+    p = 3.0 - 2.0 * x[:, 1] + 0.5 * x[:, 0]  # any linear field is no noise
     ss, dof = block_scatter(x, p, h)
     assert dof == len(x) - 3 * 16 * 16 and math.sqrt(ss / dof) < 1e-12
     noise = np.random.default_rng(1).normal(0.0, 0.01, len(x))
@@ -65,7 +68,7 @@ def test_pressure_scatter_reads_zero_for_hydrostatic_and_the_noise_over_rho_g_h(
     for noise, expect in ((0.0, 0.0), (0.05 * 1000 * 9.81 * 2.0, 0.05)):
         sim = _dam_break_sim(noise)
         ob = PressureScatter(sim, {"phase": "water", "window": [0.33, 0.6]})
-        for t in (0.0, 0.2, 0.4, 0.5, 0.7):     # two outputs in the window
+        for t in (0.0, 0.2, 0.4, 0.5, 0.7):  # two outputs in the window
             sim.time = t
             ob.sample(sim, None)
         m = ob.finish(sim)
@@ -80,11 +83,18 @@ def test_pressure_scatter_window_defaults_to_the_second_half_of_the_run():
     assert (ob.t0, ob.t1) == (0.3, 0.6)
 
 
-@pytest.mark.parametrize("window, expected", [
-    ("[0.6,0.3]", "metrics.pressure_scatter.window=[0.6,0.3]: expected [t0, t1] with t0 < t1, "
-                  "found [0.6, 0.3]"),
-    ("[-1,0.3]", "metrics.pressure_scatter.window[0]: expected a number >= 0, found -1"),
-    ("[0.3]", "expected [t0, t1], each a number >= 0, found [0.3] (a list of 1)")])
+@pytest.mark.parametrize(
+    "window, expected",
+    [
+        (
+            "[0.6,0.3]",
+            "metrics.pressure_scatter.window=[0.6,0.3]: expected [t0, t1] with t0 < t1, "
+            "found [0.6, 0.3]",
+        ),
+        ("[-1,0.3]", "metrics.pressure_scatter.window[0]: expected a number >= 0, found -1"),
+        ("[0.3]", "expected [t0, t1], each a number >= 0, found [0.3] (a list of 1)"),
+    ],
+)
 def test_a_bad_window_is_one_line(window, expected):
     with pytest.raises(ScenarioError) as info:
         load_scenario("dam_break", [f"metrics.pressure_scatter.window={window}"])
@@ -93,7 +103,7 @@ def test_a_bad_window_is_one_line(window, expected):
 
 
 # ------------------------------------------------------------------------- pressure_field_error
-RHO, G = 1.0, 1.0      # filter_stone and permeameter: water of density 1 under g = 1
+RHO, G = 1.0, 1.0  # filter_stone and permeameter: water of density 1 under g = 1
 
 
 def seepage_field(scn, surface: float, dp: float) -> tuple[np.ndarray, np.ndarray]:
@@ -112,8 +122,8 @@ def seepage_field(scn, surface: float, dp: float) -> tuple[np.ndarray, np.ndarra
 @pytest.mark.parametrize("name, observer", [("filter_stone", Filter), ("permeameter", Darcy)])
 def test_pressure_field_error_zero_for_seepage_and_the_noise_over_rho_g_h0(name, observer):
     scn = load_scenario(name)
-    dp = scn.spacing("water")                             # the water's own seeding (4 x 4)
-    h0 = 0.75 - 0.25                                      # both scenes: water to 0.75
+    dp = scn.spacing("water")  # the water's own seeding (4 x 4)
+    h0 = 0.75 - 0.25  # both scenes: water to 0.75
     x, p = seepage_field(scn, 0.75, dp)
     sim = FakeSim(scn, {"water": {"x": x, "pressure": p, "volume": np.full(len(x), dp * dp)}})
     ob = observer(sim, {"phase": "water", "stone": "stone"})
@@ -126,7 +136,7 @@ def test_pressure_field_error_zero_for_seepage_and_the_noise_over_rho_g_h0(name,
     states = [(0.0, 0.75, "wrong", 0.0), (0.5, 0.75, "wrong", 0.0), (1.0, 0.7, "wrong", 1e-3)]
     t = 1.0 + after
     for k, surface in enumerate(np.linspace(0.7, 0.45, 6)):
-        surface = dp * round(surface / dp)                # a whole number of particle rows
+        surface = dp * round(surface / dp)  # a whole number of particle rows
         states.append((t + 0.1 * k, float(surface), "exact" if k < 3 else "noisy", 0.01 * k))
     injected = []
     for t, surface, kind, out in states:
@@ -135,7 +145,7 @@ def test_pressure_field_error_zero_for_seepage_and_the_noise_over_rho_g_h0(name,
             ps = RHO * G * (surface - xs[:, 1])
         elif kind == "noisy":
             noise = rng.normal(0.0, 0.02 * RHO * G * h0, len(ps))
-            injected.append(math.sqrt(np.mean(noise ** 2)) / (RHO * G * h0))
+            injected.append(math.sqrt(np.mean(noise**2)) / (RHO * G * h0))
             ps = ps + noise
         sim.data["water"] = {"x": xs, "pressure": ps, "volume": np.full(len(xs), dp * dp)}
         sim.time = t
@@ -146,7 +156,7 @@ def test_pressure_field_error_zero_for_seepage_and_the_noise_over_rho_g_h0(name,
     noisy = ob.field.err[6:]
     # each the injected noise's own RMS (0.0196 to 0.0208 of rho g h0 over these particles)
     assert noisy == pytest.approx(injected, rel=1e-9)
-    assert ob.field.err[0] > 0.1                        # the wrong field reads as wrong
+    assert ob.field.err[0] > 0.1  # the wrong field reads as wrong
     m = ob.finish(sim)
     # the window: the six after the start-up, exact and noisy (the wrong three left out)
     assert m["pressure_field_error"] == pytest.approx(sum(injected) / 6, rel=1e-9)
@@ -154,11 +164,12 @@ def test_pressure_field_error_zero_for_seepage_and_the_noise_over_rho_g_h0(name,
     # add up to the whole's, and the stone's share is part of it; the exact states have none
     for k in range(3, len(states)):
         rows, within = ob.field.parts["rows"][k], ob.field.parts["within"][k]
-        assert rows ** 2 + within ** 2 == pytest.approx(ob.field.err[k] ** 2, rel=1e-9)
+        assert rows**2 + within**2 == pytest.approx(ob.field.err[k] ** 2, rel=1e-9)
         assert ob.field.parts["stone"][k] <= ob.field.err[k] * (1 + 1e-12)
     assert max(ob.field.parts["rows"][3:6]) < 1e-12
     assert m["pressure_field_error_within"] == pytest.approx(
-        np.mean(ob.field.parts["within"][3:]), rel=1e-9)
+        np.mean(ob.field.parts["within"][3:]), rel=1e-9
+    )
     # cell rows alternating by +-a about the seepage field: all of it in the rows' part
     xs, ps = seepage_field(scn, dp * round(0.7 / dp), dp)
     a = 0.05 * RHO * G * h0

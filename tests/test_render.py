@@ -2,6 +2,7 @@
 
 The first tests draw made-up snapshots (no Taichi); the `test_engine_*` ones run short, small
 scenes (a few seconds each, mostly kernel compilation)."""
+
 from __future__ import annotations
 
 import io
@@ -31,30 +32,72 @@ def _block(x0, y0, x1, y1, d):
 def made_up_snapshot(time=0.25, pressure=None):
     """A 2 x 1 box: water in the left half's upper part, a fixed stone along the bottom."""
     d = 1.0 / 32
-    meta = {"format": 1, "scene": "made_up", "end": 1.0, "output_every": 0.05,
-            "domain": {"size": [2.0, 1.0], "cells": [32, 16], "h": 1 / 16},
-            "boundaries": {"left": "slip", "right": "slip", "bottom": "no_slip", "top": "open"},
-            "phases": [{"name": "stone", "model": "elastic", "fixed": True, "porosity": 0.4,
-                        "density": 2650.0, "color": list(SOLID), "spacing": d},
-                       {"name": "water", "model": "fluid", "fixed": False, "porosity": 0.0,
-                        "density": 1000.0, "color": list(WATER), "spacing": d}],
-            "ranges": {"pressure": [0.0, 1.0], "speed": [0.0, 1.0],
-                       "volume_fraction": [0.0, 1.0], "saturation": [0.0, 2.0],
-                       "plastic_strain": [0.0, 1.0]},
-            "render": {}, "index": 0, "time": time, "step": 10,
-            "settings": {"scheme": "svf_node", "anti_locking": "none", "mu": [4.0],
-                         "volume_constraint": True}}
+    meta = {
+        "format": 1,
+        "scene": "made_up",
+        "end": 1.0,
+        "output_every": 0.05,
+        "domain": {"size": [2.0, 1.0], "cells": [32, 16], "h": 1 / 16},
+        "boundaries": {"left": "slip", "right": "slip", "bottom": "no_slip", "top": "open"},
+        "phases": [
+            {
+                "name": "stone",
+                "model": "elastic",
+                "fixed": True,
+                "porosity": 0.4,
+                "density": 2650.0,
+                "color": list(SOLID),
+                "spacing": d,
+            },
+            {
+                "name": "water",
+                "model": "fluid",
+                "fixed": False,
+                "porosity": 0.0,
+                "density": 1000.0,
+                "color": list(WATER),
+                "spacing": d,
+            },
+        ],
+        "ranges": {
+            "pressure": [0.0, 1.0],
+            "speed": [0.0, 1.0],
+            "volume_fraction": [0.0, 1.0],
+            "saturation": [0.0, 2.0],
+            "plastic_strain": [0.0, 1.0],
+        },
+        "render": {},
+        "index": 0,
+        "time": time,
+        "step": 10,
+        "settings": {
+            "scheme": "svf_node",
+            "anti_locking": "none",
+            "mu": [4.0],
+            "volume_constraint": True,
+        },
+    }
     snap = snp.Snapshot(meta=meta)
-    for name, x in (("stone", _block(0.0, 0.0, 2.0, 0.25, d)),
-                    ("water", _block(0.25, 0.5, 1.0, 0.875, d))):
+    for name, x in (
+        ("stone", _block(0.0, 0.0, 2.0, 0.25, d)),
+        ("water", _block(0.25, 0.5, 1.0, 0.875, d)),
+    ):
         n = len(x)
-        p = np.zeros(n, np.float32) if pressure is None or name == "stone" else \
-            np.linspace(0.0, 1.0, n).astype(np.float32)
-        snap.phases[name] = {"x": x, "v": np.zeros((n, 2), np.float32), "pressure": p,
-                             "plastic_strain": np.zeros(n, np.float32),
-                             "volume_fraction": np.ones(n, np.float32),
-                             "saturation": np.ones(n, np.float32),
-                             "mass": np.ones(n, np.float32), "active": np.ones(n, np.uint8)}
+        p = (
+            np.zeros(n, np.float32)
+            if pressure is None or name == "stone"
+            else np.linspace(0.0, 1.0, n).astype(np.float32)
+        )
+        snap.phases[name] = {
+            "x": x,
+            "v": np.zeros((n, 2), np.float32),
+            "pressure": p,
+            "plastic_strain": np.zeros(n, np.float32),
+            "volume_fraction": np.ones(n, np.float32),
+            "saturation": np.ones(n, np.float32),
+            "mass": np.ones(n, np.float32),
+            "active": np.ones(n, np.uint8),
+        }
     return snap
 
 
@@ -68,19 +111,19 @@ def test_frame_size_phase_colours_and_fixed_hatching():
     snap = made_up_snapshot()
     r = Renderer(snap.meta, RenderOptions(size=(770, 390)))
     img = r.draw(snap)
-    assert img.shape == (384, 768, 3) and img.dtype == np.uint8      # multiples of 16
+    assert img.shape == (384, 768, 3) and img.dtype == np.uint8  # multiples of 16
     assert frame_size((770, 390)) == (768, 384)
-    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 10            # not blank
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 10  # not blank
     water = img[pixels_of(r, snap.phases["water"]["x"])]
     assert (water == WATER).all(axis=1).all()
     stone = img[pixels_of(r, snap.phases["stone"]["x"])]
     light, dark = fixed_tones(SOLID, field_mode=False)
     is_tone = (stone == light).all(axis=1) | (stone == dark).all(axis=1)
     assert is_tone.all()
-    assert 0.1 < (stone == dark).all(axis=1).mean() < 0.6             # hatched, distinctly
-    assert not (img == WATER).all(axis=2)[:, : r.view[0]].any()       # nothing left of the box
+    assert 0.1 < (stone == dark).all(axis=1).mean() < 0.6  # hatched, distinctly
+    assert not (img == WATER).all(axis=2)[:, : r.view[0]].any()  # nothing left of the box
     again = r.draw(snap)
-    assert np.array_equal(img, again)                                 # deterministic
+    assert np.array_equal(img, again)  # deterministic
 
 
 def test_colour_by_field_uses_the_fixed_scale_and_draws_a_colour_bar():
@@ -110,7 +153,7 @@ def test_grid_lines_show_where_there_are_no_particles():
     x0, y0, x1, y1 = r.view
     assert not (plain[y0:y1, x0:x1] == GRID).all(axis=2).any()
     lines = (gridded[y0:y1, x0:x1] == GRID).all(axis=2)
-    assert lines.any(axis=0).sum() >= 31 - 20     # vertical cell lines (some under particles)
+    assert lines.any(axis=0).sum() >= 31 - 20  # vertical cell lines (some under particles)
 
 
 def test_every_frame_says_the_time_and_settings():
@@ -121,8 +164,8 @@ def test_every_frame_says_the_time_and_settings():
     c = Renderer(snap.meta, RenderOptions()).draw(snap)
     rows_time = np.nonzero((a != b).any(axis=(1, 2)))[0]
     rows_settings = np.nonzero((a != c).any(axis=(1, 2)))[0]
-    assert rows_time.size and rows_time.max() < 30             # the header's time stamp
-    assert rows_settings.size and rows_settings.min() > 384 - 30   # the footer's settings
+    assert rows_time.size and rows_time.max() < 30  # the header's time stamp
+    assert rows_settings.size and rows_settings.min() > 384 - 30  # the footer's settings
 
 
 def spread_water(sx, sy, volume=None):
@@ -131,13 +174,19 @@ def spread_water(sx, sy, volume=None):
     them); and the points midway between four neighbours, where a gap would show."""
     snap = made_up_snapshot()
     d = snap.meta["phases"][1]["spacing"]
-    xs, ys = np.meshgrid(np.arange(0.25 + sx * d / 2, 1.0, sx * d),
-                         np.arange(0.5 + sy * d / 2, 0.875, sy * d))
+    xs, ys = np.meshgrid(
+        np.arange(0.25 + sx * d / 2, 1.0, sx * d), np.arange(0.5 + sy * d / 2, 0.875, sy * d)
+    )
     x = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)
     n = len(x)
     w = {k: np.ones(n, np.float32) for k in ("volume_fraction", "saturation", "mass")}
-    w.update(x=x, v=np.zeros((n, 2), np.float32), pressure=np.zeros(n, np.float32),
-             plastic_strain=np.zeros(n, np.float32), active=np.ones(n, np.uint8))
+    w.update(
+        x=x,
+        v=np.zeros((n, 2), np.float32),
+        pressure=np.zeros(n, np.float32),
+        plastic_strain=np.zeros(n, np.float32),
+        active=np.ones(n, np.uint8),
+    )
     if volume is not None:
         w["volume"] = np.full(n, volume, np.float32)
     snap.phases["water"] = w
@@ -151,14 +200,14 @@ def test_a_spread_fluid_is_drawn_at_its_volume_without_gaps():
     the flow. Drawn at its seeded size (no volumes: an older snapshot) it shows the background
     between them; drawn at its volume, water everywhere."""
     r = Renderer(made_up_snapshot().meta, RenderOptions(size=(768, 384)))
-    for sx, sy in ((2.5 ** 0.5, 2.5 ** 0.5), (1.0, 2.5)):
+    for sx, sy in ((2.5**0.5, 2.5**0.5), (1.0, 2.5)):
         old, mid, d = spread_water(sx, sy)
         new, _, _ = spread_water(sx, sy, volume=2.5 * d * d)
         gaps = r.draw(old)[pixels_of(r, mid)]
         assert (gaps == VIEW_BG).all(axis=1).mean() > 0.9, (sx, sy)
         img = r.draw(new)
         assert (img[pixels_of(r, mid)] == WATER).all(), (sx, sy)
-        x0, x1, y0, y1 = 0.25 + d, 1.0 - d, 0.5 + d, 0.875 - d    # the block's inside
+        x0, x1, y0, y1 = 0.25 + d, 1.0 - d, 0.5 + d, 0.875 - d  # the block's inside
         (py0, py1), (px0, px1) = pixels_of(r, [[x0, y1], [x1, y0]])
         inside = img[py0:py1, px0:px1]
         assert (inside == WATER).all(axis=2).all(), (sx, sy)
@@ -185,9 +234,16 @@ def test_a_body_at_its_seeded_volume_is_drawn_as_before():
             snap.phases["stone"]["volume"][:] = 5.0 * d * d
             assert np.array_equal(r.draw(snap), before), (color_by, v)
     from sandbox.render import SIZE_BINS, size_bins
+
     seeded = 0.6 * d * d
-    assert list(size_bins(np.array([0.6, 0.59, 0.5, 1.0, 1.5, 100.0]) * d * d, seeded)) == \
-        [0, 0, 0, 6, 14, len(SIZE_BINS) - 1]        # J = 1, 1, 1, 1.67, 2.5, clamped
+    assert list(size_bins(np.array([0.6, 0.59, 0.5, 1.0, 1.5, 100.0]) * d * d, seeded)) == [
+        0,
+        0,
+        0,
+        6,
+        14,
+        len(SIZE_BINS) - 1,
+    ]  # J = 1, 1, 1, 1.67, 2.5, clamped
     assert SIZE_BINS[0] == 1.0 and SIZE_BINS[-1] == 2.0
 
 
@@ -244,27 +300,30 @@ def test_snapshot_and_vtu_round_trip(tmp_path):
     data = snp.read_vtu(vtu)
     n = sum(len(a["x"]) for a in snap.phases.values())
     assert data["Points"].shape == (n, 3) and data["velocity"].shape == (n, 3)
-    assert np.array_equal(data["types"], np.ones(n, np.uint8))          # VTK_VERTEX
+    assert np.array_equal(data["types"], np.ones(n, np.uint8))  # VTK_VERTEX
     assert np.array_equal(data["offsets"], np.arange(1, n + 1))
-    assert np.array_equal(data["Points"][:, :2], np.concatenate(
-        [snap.phases["stone"]["x"], snap.phases["water"]["x"]]))
+    assert np.array_equal(
+        data["Points"][:, :2],
+        np.concatenate([snap.phases["stone"]["x"], snap.phases["water"]["x"]]),
+    )
     assert set(np.unique(data["phase"])) == {0, 1}
     assert np.allclose(data["pressure"][data["phase"] == 1], snap.phases["water"]["pressure"])
     pvd = snp.PvdWriter(tmp_path / "s.pvd")
     pvd.add(0.25, vtu)
-    assert 'timestep="0.25"' in pvd.path.read_text() and 'file="snap_00000.vtu"' in \
-        pvd.path.read_text()
+    assert (
+        'timestep="0.25"' in pvd.path.read_text()
+        and 'file="snap_00000.vtu"' in pvd.path.read_text()
+    )
 
 
 def test_snapshots_carry_volumes_and_older_ones_still_read(tmp_path):
-    old = made_up_snapshot()                       # as written before volumes were kept
+    old = made_up_snapshot()  # as written before volumes were kept
     back = snp.read(snp.write(old, tmp_path))
     assert "volume" not in back.phases["water"] and "x" in back.phases["water"]
     assert "volume" not in snp.read_vtu(snp.write_vtu(back, tmp_path / "old.vtu"))
     Renderer(back.meta, RenderOptions()).draw(back)
     new, _, d = spread_water(1.0, 2.5, volume=2.5 * (1.0 / 32) ** 2)
-    new.phases["stone"]["volume"] = np.full(len(new.phases["stone"]["x"]), 0.6 * d * d,
-                                            np.float32)
+    new.phases["stone"]["volume"] = np.full(len(new.phases["stone"]["x"]), 0.6 * d * d, np.float32)
     new.meta["index"] = 1
     back = snp.read(snp.write(new, tmp_path))
     for name in ("stone", "water"):
@@ -282,26 +341,34 @@ def test_volume_fractions_fill_the_box_and_add_up():
         return snp.at_particles(phis, pts, "linear", h, 0.25)
 
     (phi,) = at(snp.nodal_fractions([x], [vol], [False], [False], h, nx, ny), x)
-    assert np.allclose(phi, 1.0)                          # walls included
+    assert np.allclose(phi, 1.0)  # walls included
     half = [x[x[:, 0] < 0.5], x[x[:, 0] >= 0.5]]
-    a, b = at(snp.nodal_fractions(half, [vol[: len(half[0])], vol[: len(half[1])]],
-                                  [False] * 2, [False] * 2, h, nx, ny), np.concatenate(half))
+    a, b = at(
+        snp.nodal_fractions(
+            half, [vol[: len(half[0])], vol[: len(half[1])]], [False] * 2, [False] * 2, h, nx, ny
+        ),
+        np.concatenate(half),
+    )
     assert np.allclose(a + b, 1.0)
     assert a[: len(half[0])].min() >= 0.5 - 1e-12
     # a pore fluid fills n of its mixture volume: over a porous phase of grain fraction 0.6
     # (porosity 0.4) it reads 0.4 and the two sum to 1
-    st, wa = at(snp.nodal_fractions([x, x], [0.6 * vol, vol], [True, False], [False, True],
-                                    h, nx, ny), x)
+    st, wa = at(
+        snp.nodal_fractions([x, x], [0.6 * vol, vol], [True, False], [False, True], h, nx, ny), x
+    )
     assert np.allclose(st, 0.6) and np.allclose(wa, 0.4)
 
 
 def test_progress_bar_on_a_terminal_one_line_off_it(monkeypatch):
     class Sim:
         time, steps = 0.0, 0
+
         class scenario:
             name = "demo"
+
             class time:
                 end = 2.0
+
     clock = [0.0]
     monkeypatch.setattr("sandbox.progress.time.perf_counter", lambda: clock[0])
     for tty in (True, False):
@@ -315,7 +382,7 @@ def test_progress_bar_on_a_terminal_one_line_off_it(monkeypatch):
             p.step(Sim)
         p.close()
         text = out.getvalue()
-        if tty:          # rich's bar, redrawn in place, and erased at the end
+        if tty:  # rich's bar, redrawn in place, and erased at the end
             assert text.count("\r") > 5 and "demo [v=1] " in text and "\u2501" in text
             assert "steps/s" in text and "left" in text and text.endswith("\x1b[2K")
         else:
@@ -332,11 +399,17 @@ def test_engine_video_frames_phase_colours_and_render_again(tmp_path):
     from sandbox.render import render_folder
     from sandbox.runner import Outputs, run
     from sandbox.scenario import load_scenario
+
     scn = load_scenario("porous_settling", ["time.end=0.06", "render.color_by=phase"])
     live, snaps = [], []
-    res = run(scn, tmp_path / "o", outputs=Outputs(
-        video=tmp_path / "o" / "v.mp4", on_frame=lambda f, s: (live.append(f.copy()),
-                                                                snaps.append(s))))
+    res = run(
+        scn,
+        tmp_path / "o",
+        outputs=Outputs(
+            video=tmp_path / "o" / "v.mp4",
+            on_frame=lambda f, s: (live.append(f.copy()), snaps.append(s)),
+        ),
+    )
     assert res.status == "ok"
     rows = (tmp_path / "o" / "history.csv").read_text().strip().count("\n")
     assert len(live) == rows == len(snp.list_snapshots(tmp_path / "o")) == 4
@@ -346,7 +419,7 @@ def test_engine_video_frames_phase_colours_and_render_again(tmp_path):
     decoded = read_frames(tmp_path / "o" / "v.mp4")
     r = Renderer(snaps[0].meta, RenderOptions(size=(256, 512)))
     for frame, snap in zip(decoded, snaps):
-        assert frame.std() > 10                                           # not blank
+        assert frame.std() > 10  # not blank
         water = _phase_median(frame, r, snap.phases["water"]["x"])
         assert np.abs(water - WATER).max() < 25, water
         stone = _phase_median(frame, r, snap.phases["stone"]["x"])
@@ -354,31 +427,43 @@ def test_engine_video_frames_phase_colours_and_render_again(tmp_path):
         assert np.abs(stone - (2 * light.astype(float) + dark) / 3).max() < 30, stone
     # the same frames again from the snapshots, without simulating
     again = []
-    info = render_folder(tmp_path / "o", tmp_path / "again.mp4",
-                         on_frame=lambda f, s: again.append(f.copy()))
+    info = render_folder(
+        tmp_path / "o", tmp_path / "again.mp4", on_frame=lambda f, s: again.append(f.copy())
+    )
     assert info["frames"] == 4
     assert all(np.array_equal(a, b) for a, b in zip(live, again)) and len(again) == 4
     redecoded = read_frames(tmp_path / "again.mp4")
     assert max(int(np.abs(a.astype(int) - b).max()) for a, b in zip(decoded, redecoded)) <= 2
     # ... and with other colours
-    info = render_folder(tmp_path / "o", tmp_path / "sat.gif", color_by="saturation",
-                         size=(200, 400), fps=10)
+    info = render_folder(
+        tmp_path / "o", tmp_path / "sat.gif", color_by="saturation", size=(200, 400), fps=10
+    )
     assert info["size"] == [208, 400] and probe(tmp_path / "sat.gif")[0] == 4
     assert not [p for p in tmp_path.rglob("*") if ".part" in p.name]
 
 
 def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
     from sandbox.compare import VARIANT_COLORS, parse_vary, run_compare
+
     vary = parse_vary(["interaction.scheme=bangbang_node,svf_node"])
     frames = []
-    rec = run_compare("drag_relaxation", vary, ["time.end=0.04", "domain.cells=[32,16]"],
-                      tmp_path / "cmp", video=tmp_path / "cmp.mp4", color_by="speed",
-                      quiet=True, on_frame=lambda f, t: frames.append((f.copy(), t)))
+    rec = run_compare(
+        "drag_relaxation",
+        vary,
+        ["time.end=0.04", "domain.cells=[32,16]"],
+        tmp_path / "cmp",
+        video=tmp_path / "cmp.mp4",
+        color_by="speed",
+        quiet=True,
+        on_frame=lambda f, t: frames.append((f.copy(), t)),
+    )
     assert rec["status"] == "ok"
     assert [r["status"] for r in rec["variants"]] == ["ok", "ok"]
     info = rec["video"]
-    assert [p["label"] for p in info["panels"]] == ["interaction.scheme=bangbang_node",
-                                                    "interaction.scheme=svf_node"]
+    assert [p["label"] for p in info["panels"]] == [
+        "interaction.scheme=bangbang_node",
+        "interaction.scheme=svf_node",
+    ]
     n_snaps = len(snp.list_snapshots(tmp_path / "cmp" / rec["variants"][0]["dir"]))
     assert info["frames"] == len(frames) == n_snaps == 9
     assert probe(tmp_path / "cmp.mp4")[0] == 9
@@ -394,10 +479,12 @@ def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
         x0, y0, x1, y1 = p["rect"]
         panel = last[y0:y1, x0:x1]
         title = panel[:24]
-        assert (title == VARIANT_COLORS[i]).all(axis=2).sum() > 20        # labelled, in colour
-        assert np.isin(panel.reshape(-1, 3) @ [65536, 256, 1], lut.astype(int) @ [65536, 256, 1]
-                       ).sum() > 500                                     # particles in colour
-    assert not np.array_equal(last[:, : W // 2][24:], last[:, W // 2:][24:])   # they differ
+        assert (title == VARIANT_COLORS[i]).all(axis=2).sum() > 20  # labelled, in colour
+        assert (
+            np.isin(panel.reshape(-1, 3) @ [65536, 256, 1], lut.astype(int) @ [65536, 256, 1]).sum()
+            > 500
+        )  # particles in colour
+    assert not np.array_equal(last[:, : W // 2][24:], last[:, W // 2 :][24:])  # they differ
     # the plot under the panels moves its cursor with the time
     top = info["panels"][0]["rect"][3]
     strip0, strip1 = frames[0][0][top:], last[top:]
@@ -406,5 +493,7 @@ def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
     assert table[0].startswith("variant,interaction.scheme,") and "E2_rel.alpha" in table[0]
     assert table[0].endswith("wall_s,steps,status") and len(table) == 3
     data = json.loads((tmp_path / "cmp" / "compare.json").read_text())
-    assert data["variants"][1]["metrics"]["E2_rel.alpha"] < \
-        data["variants"][0]["metrics"]["E2_rel.alpha"]                  # SVF beats bang-bang
+    assert (
+        data["variants"][1]["metrics"]["E2_rel.alpha"]
+        < data["variants"][0]["metrics"]["E2_rel.alpha"]
+    )  # SVF beats bang-bang

@@ -2,6 +2,7 @@
 over a covering design of scheme x anti-locking x shape x update x transfer x pore model x
 material, against the moments recorded in tests/safety_net.json before the engine's code
 moved. Every case in the verification tier; one in the fast tier."""
+
 import itertools
 
 import pytest

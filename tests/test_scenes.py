@@ -2,6 +2,7 @@
 
 CI-sized here; `pytest -m verification` adds the finer runs.
 """
+
 import numpy as np
 import pytest
 
@@ -38,8 +39,7 @@ def test_free_fall_follows_g_t_and_keeps_its_mass():
 
 def test_colliding_blocks_conserve_momentum():
     res = run_scene("colliding_blocks")
-    assert within("colliding_blocks", "momentum_drift", res.metrics["momentum_drift"]), \
-        res.metrics
+    assert within("colliding_blocks", "momentum_drift", res.metrics["momentum_drift"]), res.metrics
     # they did collide: the block (x < 1 at the start, moving at +0.6) was slowed down
     parts = res.sim.particles("blocks")
     block = parts["x"][:, 0] < np.median(parts["x"][:, 0])
@@ -48,9 +48,9 @@ def test_colliding_blocks_conserve_momentum():
 
 def test_hydrostatic_column_settles_to_rho_g_depth():
     res = run_scene("hydrostatic_column")
-    assert_passes("hydrostatic_column", res.metrics)        # pressure_error, pressure_noise
+    assert_passes("hydrostatic_column", res.metrics)  # pressure_error, pressure_noise
     ke = column(res, "water.ke")
-    assert ke[-1] < 1e-3 * ke.max()           # it has settled
+    assert ke[-1] < 1e-3 * ke.max()  # it has settled
 
 
 @pytest.fixture(scope="module")
@@ -58,15 +58,14 @@ def bar_errors():
     return {}
 
 
-BAR_ENTRY = {"[26,1]": "vibrating_bar_h1", "[52,2]": "vibrating_bar"}     # h = 1, 0.5
+BAR_ENTRY = {"[26,1]": "vibrating_bar_h1", "[52,2]": "vibrating_bar"}  # h = 1, 0.5
 
 
 @pytest.mark.parametrize("cells", ["[26,1]", "[52,2]"])
 def test_vibrating_bar_frequency(cells, bar_errors):
     res = run_scene("vibrating_bar", f"domain.cells={cells}")
     bar_errors[cells] = res.metrics["frequency_error"]
-    assert within(BAR_ENTRY[cells], "frequency_error", res.metrics["frequency_error"]), \
-        res.metrics
+    assert within(BAR_ENTRY[cells], "frequency_error", res.metrics["frequency_error"]), res.metrics
 
 
 def test_vibrating_bar_converges_under_refinement(bar_errors):
@@ -76,8 +75,11 @@ def test_vibrating_bar_converges_under_refinement(bar_errors):
 
 
 # nu = 0.3 at E = 100: K = E / (3 (1 - 2 nu)), G = E / (2 (1 + nu))
-BAR_NU03 = ["phases.bar.material.bulk_modulus=83.33333333333333",
-            "phases.bar.material.shear_modulus=38.46153846153846", "time.end=12"]
+BAR_NU03 = [
+    "phases.bar.material.bulk_modulus=83.33333333333333",
+    "phases.bar.material.shear_modulus=38.46153846153846",
+    "time.end=12",
+]
 
 
 def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
@@ -85,8 +87,9 @@ def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
     at nu = 0.3 the run (measured: frequency_error 1.4e-3, 1.5 periods on the default grid)
     matches the new reference and misses the old one by 9.5%."""
     res = run_scene("vibrating_bar", *BAR_NU03)
-    assert within("vibrating_bar_nu03", "frequency_error", res.metrics["frequency_error"]), \
+    assert within("vibrating_bar_nu03", "frequency_error", res.metrics["frequency_error"]), (
         res.metrics
+    )
     K, G = 83.33333333333333, 38.46153846153846
     omega_old = np.pi / 50.0 * np.sqrt(K + 4.0 * G / 3.0)
     assert abs(res.metrics["frequency"] - omega_old) / omega_old > 0.05
@@ -106,7 +109,7 @@ def test_vibrating_bar_fine_grid_beats_default():
 # 0.0216 without it); without the lag (front_error_raw) 0.157 and 0.180 (0.138 and 0.175)
 def test_dam_break_front_against_martin_and_moyce():
     m = run_scene("dam_break").metrics
-    assert_passes("dam_break", m)          # front_error, front_error_raw, pressure_scatter
+    assert_passes("dam_break", m)  # front_error, front_error_raw, pressure_scatter
     assert m["front_error"] < m["front_error_raw"]
     # a different lag is a different comparison: the error at the frozen one is what is tested
     other = run_scene("dam_break", "metrics.surge_front.gate_lag=0.0").metrics

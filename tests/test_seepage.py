@@ -2,6 +2,7 @@
 pore pressure shared with the skeleton (engine/docs/seepage.md), against the static pore
 pressure, Darcy's law in a falling-head permeameter, and Terzaghi's series; the naive model
 beside it, and the surcharge that loads a skeleton."""
+
 import math
 
 import numpy as np
@@ -35,16 +36,22 @@ def test_stone_static_pore_pressure_is_hydrostatic(scheme):
 
 def test_stone_static_other_porosity():
     """No constant tuned to the shipped stone: porosity 0.25 and another k pass the same test."""
-    m = _metrics("stone_static", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
-                 "interaction.hydraulic_conductivity=0.02")
+    m = _metrics(
+        "stone_static",
+        "phases.stone.porosity=0.25",
+        "interaction.porosity=0.25",
+        "interaction.hydraulic_conductivity=0.02",
+    )
     assert_passes("stone_static_n025", m)
 
 
 def test_naive_model_overfills_the_stone():
     """Without the pore-space continuity the water keeps its volume: a stone it fills at t = 0
     holds 1 + (1 - n) = 1.6 times its space (the volume constraint, off here, would blow it out)."""
-    scn = load_scenario("stone_static", ["interaction.pore_pressure=false",
-                                         "interaction.volume_constraint=false", "time.end=0.05"])
+    scn = load_scenario(
+        "stone_static",
+        ["interaction.pore_pressure=false", "interaction.volume_constraint=false", "time.end=0.05"],
+    )
     sim = Simulation(scn)
     assert "pore_pressure" not in sim.compiled_effects
     sim.advance(until=0.05)
@@ -135,14 +142,15 @@ STIFF = ["interaction.hydraulic_conductivity=5e-5", "time.end=0.6"]
 def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
     sim = Simulation(load_scenario("permeameter", STIFF + [f"interaction.scheme={scheme}"]))
     sim.step()
-    x = sim.last_dt.dt * 0.4 * 1.0 / 5e-5            # dt n g / k
+    x = sim.last_dt.dt * 0.4 * 1.0 / 5e-5  # dt n g / k
     assert x > 1.0
-    checked("permeameter_stiff" + SCHEME_ENTRY[scheme])       # darcy_flux_ratio
+    checked("permeameter_stiff" + SCHEME_ENTRY[scheme])  # darcy_flux_ratio
 
 
 @pytest.mark.verification
-@pytest.mark.parametrize("grid,method", [("coarse", "cell"), ("coarse", "smooth"),
-                                         ("fine", "cell"), ("fine", "smooth")])
+@pytest.mark.parametrize(
+    "grid,method", [("coarse", "cell"), ("coarse", "smooth"), ("fine", "cell"), ("fine", "smooth")]
+)
 def test_permeameter_pressure_field_with_anti_locking(grid, method):
     """The cell average lowers the seepage field's pressure error a little; the stored
     smoothing takes it below issue 15's 0.1 at both grids (docs/pressure-metrics.md): each
@@ -161,22 +169,27 @@ def test_permeameter_pressure_field_with_anti_locking(grid, method):
 
 @pytest.mark.verification
 def test_permeameter_other_porosity_and_naive():
-    m = _metrics("permeameter", "phases.stone.porosity=0.25", "interaction.porosity=0.25",
-                 "interaction.hydraulic_conductivity=0.02")
+    m = _metrics(
+        "permeameter",
+        "phases.stone.porosity=0.25",
+        "interaction.porosity=0.25",
+        "interaction.hydraulic_conductivity=0.02",
+    )
     assert_passes("permeameter_n025", m)
-    naive = _metrics("permeameter", "interaction.pore_pressure=false",
-                     "interaction.volume_constraint=false")
-    assert naive["darcy_ratio"] > 1.5          # the drag acts on a water fraction of 1
+    naive = _metrics(
+        "permeameter", "interaction.pore_pressure=false", "interaction.volume_constraint=false"
+    )
+    assert naive["darcy_ratio"] > 1.5  # the drag acts on a water fraction of 1
 
 
-@pytest.mark.verification   # 8,192 water particles to t = 4; the fast tier drains the 16 x 16
+@pytest.mark.verification  # 8,192 water particles to t = 4; the fast tier drains the 16 x 16
 # stone (tests/test_antilocking.py, ..._seepage_field_ci_sized) and wets it (tests/test_tension.py)
 def test_filter_stone_drains_at_darcys_rate():
     """A dry stone wets and drains at Darcy's rate (issue 4, item 4, asked within 25%; the
     registry's tolerance is 20% of the measured ratio, 1.008, issue 16)."""
     m = _metrics("filter_stone")
-    assert_passes("filter_stone", m)      # the rate, the front, the surface, the pressures
-    assert m["darcy_after"] > 1.0            # counted from the first outflow, not from t = 0
+    assert_passes("filter_stone", m)  # the rate, the front, the surface, the pressures
+    assert m["darcy_after"] > 1.0  # counted from the first outflow, not from t = 0
 
 
 @pytest.mark.verification
@@ -192,35 +205,52 @@ def test_the_conductivity_converts_with_the_stones_porosity():
 
     from sandbox.engine import interaction as ia
     from sandbox.model import PorosityError
+
     n, k, gw = 0.4, 0.05, 1.0 * 9.81
     for sets in ([], ["interaction.porosity=null"], ["interaction.porosity=0.4"]):
         scn = load_scenario("permeameter", ["gravity=[0, -9.81]", *sets])
         assert ia.drag_coefficients(scn, "svf_node")[0] == pytest.approx(
-            n * gw / ((1 - n) * k), rel=1e-12)
+            n * gw / ((1 - n) * k), rel=1e-12
+        )
         assert ia.drag_coefficients(scn, "bangbang_node")[0] == pytest.approx(
-            n * n * gw / k, rel=1e-12)
+            n * n * gw / k, rel=1e-12
+        )
     scn = load_scenario("permeameter")
-    other = dataclasses.replace(scn, interaction=dataclasses.replace(scn.interaction,
-                                                                      porosity=0.25))
+    other = dataclasses.replace(
+        scn, interaction=dataclasses.replace(scn.interaction, porosity=0.25)
+    )
     with pytest.raises(PorosityError) as info:
         ia.drag_coefficients(other, "svf_node")
-    assert str(info.value).startswith("interaction.porosity: expected 0.4, the porosity of phase "
-                                      "'stone' (phases[0].porosity), found 0.25")
+    assert str(info.value).startswith(
+        "interaction.porosity: expected 0.4, the porosity of phase "
+        "'stone' (phases[0].porosity), found 0.25"
+    )
 
 
 def test_darcy_observer_reads_k_from_the_drag_when_not_given():
     """k from mu (section 4's conversions inverted) equals the given k, for both forms."""
     from sandbox.observe import darcy_coefficient
+
     for scheme in ("svf_node", "bangbang_node"):
-        given = Simulation(load_scenario("permeameter", [f"interaction.scheme={scheme}",
-                                                         "time.end=0.1"]))
+        given = Simulation(
+            load_scenario("permeameter", [f"interaction.scheme={scheme}", "time.end=0.1"])
+        )
         k = darcy_coefficient(given, "water", "stone")
         mu = float(given.mu_values[0])
-        direct = Simulation(load_scenario("permeameter", [
-            f"interaction.scheme={scheme}", "time.end=0.1", f"interaction.drag={mu}",
-            "interaction.hydraulic_conductivity=null", "interaction.porosity=null"]))
+        direct = Simulation(
+            load_scenario(
+                "permeameter",
+                [
+                    f"interaction.scheme={scheme}",
+                    "time.end=0.1",
+                    f"interaction.drag={mu}",
+                    "interaction.hydraulic_conductivity=null",
+                    "interaction.porosity=null",
+                ],
+            )
+        )
         assert darcy_coefficient(direct, "water", "stone") == pytest.approx(k, rel=1e-9)
-        assert k == pytest.approx(0.05, rel=1e-12)       # gamma_w = 1 here
+        assert k == pytest.approx(0.05, rel=1e-12)  # gamma_w = 1 here
 
 
 # -------------------------------------------------------------------------- action = reaction
@@ -228,19 +258,34 @@ def test_pore_pressure_split_and_drag_keep_the_mixtures_momentum():
     """A water blob moving through a deformable porous block, no gravity, away from the walls:
     the pore-pressure split (n F on the water, (1 - n) F on the skeleton) and the drag are
     exchanges, so the total momentum stays put while each phase's changes."""
-    d = {"name": "mom", "domain": {"size": [1.0, 1.0], "cells": [16, 16]},
-         "time": {"end": 0.05, "output_every": 0.01}, "gravity": [0, 0],
-         "numerics": {"flip_ratio": 0.99},
-         "phases": [
-             {"name": "soil", "porosity": 0.4,
-              "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 50.0,
-                           "shear_modulus": 30.0},
-              "bodies": [{"shape": "box", "min": [0.25, 0.25], "max": [0.75, 0.75]}]},
-             {"name": "water", "material": {"model": "fluid", "density": 1.0,
-                                            "bulk_modulus": 100.0},
-              "bodies": [{"shape": "box", "min": [0.3, 0.3], "max": [0.6, 0.6],
-                          "velocity": [0.2, 0.1]}]}],
-         "interaction": {"scheme": "svf_node", "drag": 20.0, "volume_constraint": False}}
+    d = {
+        "name": "mom",
+        "domain": {"size": [1.0, 1.0], "cells": [16, 16]},
+        "time": {"end": 0.05, "output_every": 0.01},
+        "gravity": [0, 0],
+        "numerics": {"flip_ratio": 0.99},
+        "phases": [
+            {
+                "name": "soil",
+                "porosity": 0.4,
+                "material": {
+                    "model": "elastic",
+                    "density": 2.0,
+                    "bulk_modulus": 50.0,
+                    "shear_modulus": 30.0,
+                },
+                "bodies": [{"shape": "box", "min": [0.25, 0.25], "max": [0.75, 0.75]}],
+            },
+            {
+                "name": "water",
+                "material": {"model": "fluid", "density": 1.0, "bulk_modulus": 100.0},
+                "bodies": [
+                    {"shape": "box", "min": [0.3, 0.3], "max": [0.6, 0.6], "velocity": [0.2, 0.1]}
+                ],
+            },
+        ],
+        "interaction": {"scheme": "svf_node", "drag": 20.0, "volume_constraint": False},
+    }
     sim = Simulation(scenario_from_dict(d))
     assert "pore_pressure" in sim.compiled_effects
     p0 = sum(np.array([v["px"], v["py"]]) for v in sim.diagnostics().values())
@@ -249,7 +294,7 @@ def test_pore_pressure_split_and_drag_keep_the_mixtures_momentum():
     p1 = sum(np.array([v["px"], v["py"]]) for v in diag.values())
     scale = np.linalg.norm(p0)
     assert np.linalg.norm(p1 - p0) < 1e-9 * scale
-    assert abs(diag["soil"]["px"]) > 1e-3 * scale         # the skeleton was pushed
+    assert abs(diag["soil"]["px"]) > 1e-3 * scale  # the skeleton was pushed
 
 
 # -------------------------------------------------------------------------- the CFL speed
@@ -270,11 +315,12 @@ def test_biot_fast_wave_bounds_the_old_speeds_and_meets_its_limits():
         assert fast >= max(undrained, alone, math.sqrt(Kf / rf)) * (1 - 1e-12)
     Ms, rs, n, Kf = 100.0, 2.0, 0.4, 2500.0
     Q = Kf / n
-    rf = Q * (1 - n) * rs / (Ms + Q * (1 - n))        # compatible: no relative motion
+    rf = Q * (1 - n) * rs / (Ms + Q * (1 - n))  # compatible: no relative motion
     undrained = math.sqrt((Ms + Q) / (n * rf + (1 - n) * rs))
     assert biot_fast_wave_speed(Ms, rs, n, Kf, rf) == pytest.approx(undrained, rel=1e-12)
     assert biot_fast_wave_speed(0.0, rs, n, Kf, 1.0) == pytest.approx(
-        math.sqrt(Q * ((1 - n) / rs + n / 1.0)), rel=1e-12)
+        math.sqrt(Q * ((1 - n) / rs + n / 1.0)), rel=1e-12
+    )
     sim = Simulation(load_scenario("consolidation"))
     assert sim.wave_speeds == pytest.approx([66.416, 66.416], abs=1e-3)
 
@@ -284,14 +330,28 @@ def test_surcharge_loads_a_dry_column_to_its_oedometric_settlement():
     """A porous elastic column under a surcharge p0, damped to rest: stress -p0 through it and a
     settlement p0 H / E_oed, E_oed = K + 4 G / 3 (the skeleton's stress acts over its mixture
     volume, not its solid share)."""
-    d = {"name": "dry", "domain": {"size": [0.125, 1.25], "cells": [4, 40]},
-         "time": {"end": 2.0}, "gravity": [0, 0], "numerics": {"damping": 20.0},
-         "boundaries": {"left": "slip", "right": "slip", "bottom": "slip", "top": "open"},
-         "phases": [{"name": "soil", "porosity": 0.4,
-                     "surcharge": {"pressure": 1.0, "ramp": 0.1},
-                     "material": {"model": "elastic", "density": 2.0, "bulk_modulus": 60.0,
-                                  "shear_modulus": 30.0},
-                     "bodies": [{"shape": "box", "min": [0, 0], "max": [0.125, 1.0]}]}]}
+    d = {
+        "name": "dry",
+        "domain": {"size": [0.125, 1.25], "cells": [4, 40]},
+        "time": {"end": 2.0},
+        "gravity": [0, 0],
+        "numerics": {"damping": 20.0},
+        "boundaries": {"left": "slip", "right": "slip", "bottom": "slip", "top": "open"},
+        "phases": [
+            {
+                "name": "soil",
+                "porosity": 0.4,
+                "surcharge": {"pressure": 1.0, "ramp": 0.1},
+                "material": {
+                    "model": "elastic",
+                    "density": 2.0,
+                    "bulk_modulus": 60.0,
+                    "shear_modulus": 30.0,
+                },
+                "bodies": [{"shape": "box", "min": [0, 0], "max": [0.125, 1.0]}],
+            }
+        ],
+    }
     sim = Simulation(scenario_from_dict(d))
     assert "surcharge" in sim.compiled_effects
     x0 = sim.particles("soil", fields=("x",))["x"]
@@ -309,7 +369,7 @@ def test_terzaghi_series():
     H, cv = 1.0, 1.0
     z = np.linspace(0, H, 201)
     early = terzaghi(z, 1e-4, H, cv, 1.0)
-    assert early[0] == pytest.approx(0.0, abs=1e-12)          # drained boundary
+    assert early[0] == pytest.approx(0.0, abs=1e-12)  # drained boundary
     assert early[100:].min() == pytest.approx(1.0, abs=1e-3)  # the rest still carries p0
     # the average degree of consolidation: U(T_v = 0.2) = 0.504, U(0.5) = 0.764 (textbook)
     for tv, U in ((0.2, 0.504), (0.5, 0.764)):
@@ -339,7 +399,7 @@ def test_undrained_column_carries_skempton_b():
     m = _metrics("undrained_column", "time.end=0.25")
     assert m["skempton_B"] == pytest.approx(6250.0 / 6350.0, rel=1e-12)
     assert_passes("undrained_column", m)
-    assert m["undrained_ratio_spread"] < 0.01        # settled: the ringing has gone
+    assert m["undrained_ratio_spread"] < 0.01  # settled: the ringing has gone
     # the tie compiles only into a closed top under a surcharge: Terzaghi's open top keeps none
     assert Simulation(load_scenario("consolidation")).tie_ids == ()
 
@@ -348,12 +408,17 @@ def test_undrained_column_carries_skempton_b():
 def test_consolidation_other_porosity_and_permeability():
     """No constant tuned to the shipped column: porosity 0.3 and a stiffer drag (k / gamma_w
     = 0.3 / (0.7 x 500) = 8.6e-4, c_v = 0.084) reach T_v = 0.5 at t = 5.9."""
-    m = _metrics("consolidation", "phases.soil.porosity=0.3", "interaction.drag=500",
-                 "time.end=6.0", "time.output_every=0.02")
+    m = _metrics(
+        "consolidation",
+        "phases.soil.porosity=0.3",
+        "interaction.drag=500",
+        "time.end=6.0",
+        "time.output_every=0.02",
+    )
     assert m["consolidation_error"] < 0.1
 
 
-@pytest.mark.verification      # 27 s; the fast tier keeps test_consolidation_follows_terzaghi
+@pytest.mark.verification  # 27 s; the fast tier keeps test_consolidation_follows_terzaghi
 def test_consolidation_without_smoothing_is_worse():
     """What the pressure smoothing buys (measured, docs/seepage-guide.md): stop the run at T_v =
     0.2, where the run without it is still stable, and compare the pressure's scatter within the

@@ -1,5 +1,6 @@
 """The showcase scenes show their phenomenon in their metrics, not only in pictures: the earth
 dam seeps and its wetted downstream face sloughs while the same embankment dry stands."""
+
 from __future__ import annotations
 
 import math
@@ -12,7 +13,7 @@ from sandbox.scenario import load_scenario
 from sandbox.verify import entry
 from tests.verified import checked
 
-DRY, = entry("earth_dam_dry").sets
+(DRY,) = entry("earth_dam_dry").sets
 
 
 def run_metrics(name: str, overrides=()) -> dict:
@@ -29,8 +30,9 @@ def run_metrics(name: str, overrides=()) -> dict:
     return out
 
 
-def check_earth_dam(wet: dict, dry: dict, toe_min: float, toe_ratio: float,
-                    crest_ratio: float, dry_toe: float) -> None:
+def check_earth_dam(
+    wet: dict, dry: dict, toe_min: float, toe_ratio: float, crest_ratio: float, dry_toe: float
+) -> None:
     # the front advances along the base, in order, and most of the way across
     times = [wet["front_time.25"], wet["front_time.50"], wet["front_time.75"]]
     assert all(math.isfinite(t) for t in times) and times == sorted(times), wet
@@ -43,7 +45,7 @@ def check_earth_dam(wet: dict, dry: dict, toe_min: float, toe_ratio: float,
     assert dry["front_position"] == 0.0 and dry["toe_displacement"] < dry_toe, dry
 
 
-@pytest.mark.verification     # 40 s of CPU; the fast tier keeps the start of it, below
+@pytest.mark.verification  # 40 s of CPU; the fast tier keeps the start of it, below
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
     """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. It passes with
     the tension cut-off on by default (issue 15); the figures here were measured before.
@@ -88,7 +90,7 @@ def test_earth_dam_as_shipped():
     geostatic start: breakthrough at t = 3.3; wet toe 0.091, dry 0.0014; crest settlement
     0.093 against 0.019 (before the water slid along the no-slip base: breakthrough at t =
     7.8, wet toe 0.056, crest 0.080)."""
-    wet = checked("earth_dam")             # every figure of the page's rows, the registry's bounds
+    wet = checked("earth_dam")  # every figure of the page's rows, the registry's bounds
     dry = checked("earth_dam_dry")
     check_earth_dam(wet, dry, toe_min=0.023, toe_ratio=235.0, crest_ratio=19.0, dry_toe=1.6e-4)
     assert math.isfinite(wet["breakthrough_time"]) and wet["breakthrough_time"] < 12.0, wet
@@ -98,15 +100,28 @@ def test_a_source_emits_its_batches_on_time_with_the_bodies_area(make_scenario):
     """phases[].emit: a batch of the bodies at start and every interval after it; each holds
     the bodies' area (here a layer a third of the lattice spacing thick, which holds one row
     of lattice sites) at the phase's density."""
-    scn = make_scenario(gravity=[0.0, 0.0], phases=[{
-        "name": "rain", "material": {"model": "fluid", "density": 2.0, "bulk_modulus": 10.0},
-        "bodies": [{"shape": "box", "min": [0.0, 0.885], "max": [1.0, 0.895],
-                    "velocity": [0.0, -0.5]}],
-        "emit": {"every": 0.02, "end": 0.05}}])
+    scn = make_scenario(
+        gravity=[0.0, 0.0],
+        phases=[
+            {
+                "name": "rain",
+                "material": {"model": "fluid", "density": 2.0, "bulk_modulus": 10.0},
+                "bodies": [
+                    {
+                        "shape": "box",
+                        "min": [0.0, 0.885],
+                        "max": [1.0, 0.895],
+                        "velocity": [0.0, -0.5],
+                    }
+                ],
+                "emit": {"every": 0.02, "end": 0.05},
+            }
+        ],
+    )
     sim = Simulation(scn)
     assert "emit" in sim.compiled_effects
     batch = sim.counts[0] // 3
-    assert sim.counts[0] == 3 * batch and batch > 0          # t = 0, 0.02, 0.04
+    assert sim.counts[0] == 3 * batch and batch > 0  # t = 0, 0.02, 0.04
     d = sim.diagnostics()["rain"]
     assert d["count"] == batch and d["mass"] == pytest.approx(2.0 * 1.0 * 0.01, rel=1e-9)
     assert d["vy"] == pytest.approx(-0.5)
@@ -122,17 +137,20 @@ def test_a_source_emits_its_batches_on_time_with_the_bodies_area(make_scenario):
 NO_RAIN = list(entry("rain_slope_dry").sets)
 
 
-def check_rain_slope(wet: dict, dry: dict, slide_min: float, slide_ratio: float,
-                     dry_slide: float) -> None:
+def check_rain_slope(
+    wet: dict, dry: dict, slide_min: float, slide_ratio: float, dry_slide: float
+) -> None:
     assert wet["infiltration_fraction"] > 0.8, wet
     assert wet["infiltration_time.50"] < wet["infiltration_time.90"], wet
     assert wet["slide_displacement"] > slide_min, wet
     assert wet["slide_displacement"] > slide_ratio * max(dry["slide_displacement"], 1e-4), (
-        wet, dry)
+        wet,
+        dry,
+    )
     assert dry["infiltration_depth"] == 0.0 and dry["slide_displacement"] < dry_slide, dry
 
 
-@pytest.mark.verification     # 36 s of CPU; the fast tier keeps the start of it, below
+@pytest.mark.verification  # 36 s of CPU; the fast tier keeps the start of it, below
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
     scene is. With the tension cut-off (the default since issue 15) the face moved 0.0496
@@ -156,7 +174,7 @@ def test_rain_starts_to_soak_into_the_slope():
     at once. The bounds are half and twice the measured fraction."""
     wet = run_metrics("rain_slope", ["domain.cells=[48,20]", "time.end=2.5"])
     assert 0.129 < wet["infiltration_fraction"] < 0.517, wet
-    assert not math.isfinite(wet["infiltration_time.50"]), wet    # not yet half-way
+    assert not math.isfinite(wet["infiltration_time.50"]), wet  # not yet half-way
 
 
 @pytest.mark.verification
@@ -179,8 +197,10 @@ def first_second_speed(name: str, overrides=()) -> tuple[float, "Simulation"]:
     sim = Simulation(load_scenario(name, list(overrides)))
     k = sim.phase_names.index("soil")
     best = [0.0]
-    sim.advance(until=1.0, callback=lambda s: best.__setitem__(
-        0, max(best[0], float(s.speed.to_numpy()[k]))))
+    sim.advance(
+        until=1.0,
+        callback=lambda s: best.__setitem__(0, max(best[0], float(s.speed.to_numpy()[k]))),
+    )
     return best[0], sim
 
 
@@ -199,5 +219,5 @@ def test_a_geostatic_start_leaves_the_dry_embankment_at_rest():
     assert rec["steps"] > 0 and rec["time"] == pytest.approx(2.0) and rec["phases"] == ["soil"]
     assert rec["final_speed"] < 3e-4, rec
     assert sim.diagnostics()["water"]["count"] == sim.counts[1] > 0
-    assert cold > 0.01, cold                     # the drop the settling removes
+    assert cold > 0.01, cold  # the drop the settling removes
     assert settled < 0.015 * cold, (settled, cold)

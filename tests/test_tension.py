@@ -2,6 +2,7 @@
 measure reads expansion (material key tension_cutoff, on by default: docs/seepage-guide.md), and
 the relative permeability of partly filled pores (interaction.relative_permeability;
 engine/docs/seepage.md, "Partly filled pores")."""
+
 import math
 
 import numpy as np
@@ -49,8 +50,9 @@ def test_water_entering_dry_pores_holds_no_tension(scene):
 
 def _tension_without_the_cutoff(scene):
     name, phase, height, sets = scene
-    worst, lowest = tension_fraction(name, phase, height,
-                                     [*sets, f"phases.{phase}.material.tension_cutoff=false"])
+    worst, lowest = tension_fraction(
+        name, phase, height, [*sets, f"phases.{phase}.material.tension_cutoff=false"]
+    )
     assert worst > 0.05, (worst, lowest)
     assert lowest < -0.5
 
@@ -89,18 +91,21 @@ def test_smoothed_anti_locking_leaves_the_unfilled_pores_alone():
 def test_the_cutoff_is_a_fluids_key():
     with pytest.raises(ScenarioError) as err:
         load_scenario("filter_stone", ["phases.stone.material.tension_cutoff=false"])
-    assert "phases[0].material.tension_cutoff" in str(err.value) or \
-        "tension_cutoff" in str(err.value)
+    assert "phases[0].material.tension_cutoff" in str(err.value) or "tension_cutoff" in str(
+        err.value
+    )
     assert "elastic" in str(err.value)
-    assert load_scenario("filter_stone").phases[1].material.tension_cutoff is True   # default
+    assert load_scenario("filter_stone").phases[1].material.tension_cutoff is True  # default
     off = load_scenario("filter_stone", ["phases.water.material.tension_cutoff=false"])
     assert off.phases[1].material.tension_cutoff is False
 
 
 def test_cubic_relative_permeability_needs_svf_node():
     with pytest.raises(ScenarioError) as err:
-        load_scenario("filter_stone", ["interaction.scheme=bangbang_node",
-                                       "interaction.relative_permeability=cubic"])
+        load_scenario(
+            "filter_stone",
+            ["interaction.scheme=bangbang_node", "interaction.relative_permeability=cubic"],
+        )
     assert "interaction.relative_permeability" in str(err.value)
     assert load_scenario("filter_stone").interaction.relative_permeability == "linear"
 
@@ -108,10 +113,14 @@ def test_cubic_relative_permeability_needs_svf_node():
 def _first_step_drag(kr: str):
     """One short step of filter_stone with the water lowered into the stone's top half: the
     nodal drag on the water, the water's saturation of the pore space S = phi_f / n."""
-    sets = ["domain.cells=[16,16]", "time.end=0.1", "time.output_every=0.1",
-            "phases.water.bodies=[{shape: box, min: [0.0, 0.125], max: [1.0, 0.5]}]",
-            "interaction.hydraulic_conductivity=100.0",      # small x: drag force ~ D w
-            f"interaction.relative_permeability={kr}"]
+    sets = [
+        "domain.cells=[16,16]",
+        "time.end=0.1",
+        "time.output_every=0.1",
+        "phases.water.bodies=[{shape: box, min: [0.0, 0.125], max: [1.0, 0.5]}]",
+        "interaction.hydraulic_conductivity=100.0",  # small x: drag force ~ D w
+        f"interaction.relative_permeability={kr}",
+    ]
     sim = Simulation(load_scenario("filter_stone", sets))
     sim.step(1e-4)
     water, stone = sim.nodal("water"), sim.nodal("stone")

@@ -1,6 +1,7 @@
 """A learner's own drag scheme (methods/drag/user.py, docs/write-a-scheme.md): loaded from a
 file beside the scene, run like the shipped ones, and every bad file or function one line and
 exit 2. The registry (methods/drag/) that the validator, the live switch and play read."""
+
 import io
 import json
 import subprocess
@@ -32,7 +33,7 @@ def _scene(tmp_path, scheme, name="scene.yaml", case=CASE):
 
 
 def test_registry_lists_each_shipped_scheme_once_with_its_file():
-    assert drag.names()[:len(drag.SHIPPED)] == drag.SHIPPED
+    assert drag.names()[: len(drag.SHIPPED)] == drag.SHIPPED
     for name in drag.SHIPPED:
         s = drag.get(name)
         assert s.name == name and drag.of(drag.code(name)) is s
@@ -45,6 +46,7 @@ def test_a_learners_scheme_equal_to_svf_node_gives_its_moments(tmp_path):
     """The file's function is compiled into the step as svf_node's is: written the same, the
     safety net's svf_node case comes out the same."""
     from sandbox.engine import Simulation
+
     (tmp_path / "mine.py").write_text(SVF_AGAIN)
     path, entry = _scene(tmp_path, "mine.py:svf_again")
     scn = load_scenario(str(path))
@@ -56,12 +58,13 @@ def test_a_learners_scheme_equal_to_svf_node_gives_its_moments(tmp_path):
     got = {}
     for name in sim.phase_names:
         import numpy as np
+
         p = sim.particles(name, fields=("x", "v"))
         q = np.hstack([p["x"] / net.SIZE, p["v"] / np.sqrt(net.G * net.SIZE)])
-        got[name] = [float(v) for k in net.ORDERS for v in np.mean(q ** k, axis=0)]
+        got[name] = [float(v) for k in net.ORDERS for v in np.mean(q**k, axis=0)]
     assert net.deviation(got, entry["moments"]) <= 1
     assert "interaction:mine.py:svf_again" in sim.compiled_effects
-    sim.set_setting("scheme", "bangbang_node")      # switchable like the shipped ones
+    sim.set_setting("scheme", "bangbang_node")  # switchable like the shipped ones
     sim.set_setting("scheme", "mine.py:svf_again")
 
 
@@ -78,7 +81,8 @@ BAD = {
     "mine.py:negative": "expected negative to give a drag factor >= 0",
 }
 FILES = {
-    "mine.py": SVF_AGAIN + '''
+    "mine.py": SVF_AGAIN
+    + """
 NOT_A_FUNCTION = 3
 
 
@@ -92,7 +96,7 @@ def listy(phi_a, phi_b, m_a, m_b, mu, vol):
 
 def negative(phi_a, phi_b, m_a, m_b, mu, vol):
     return -mu * vol
-''',
+""",
     "bad.py": "def f(:\n    return 1\n",
     "raises.py": "1 / 0\n",
 }
@@ -104,16 +108,26 @@ def test_bad_scheme_files_are_one_line_and_exit_2(tmp_path):
     for name, text in FILES.items():
         (tmp_path / name).write_text(text)
     scenes = [str(_scene(tmp_path, spec, f"s{i}.yaml")[0]) for i, spec in enumerate(BAD)]
-    proc = subprocess.run([sys.executable, "-m", "sandbox", "validate", *scenes],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sandbox", "validate", *scenes],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == len(BAD), proc.stderr
     for line, scene, want in zip(lines, scenes, BAD.values()):
         assert line.startswith(f"{scene}: interaction.scheme: ") and want in line, line
     good = str(_scene(tmp_path, "mine.py:svf_again", "good.yaml")[0])
-    proc = subprocess.run([sys.executable, "-m", "sandbox", "validate", good],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sandbox", "validate", good],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     assert f"runs {tmp_path / 'mine.py'}" in proc.stdout
 
@@ -122,19 +136,23 @@ def test_a_body_taichi_cannot_compile_is_one_line_at_build(tmp_path):
     """Python accepts it (a number at the trial node), Taichi does not (a list inside): the
     build says so in one ValueError line, the command line's exit 2, before any step."""
     from sandbox.engine import Simulation
+
     (tmp_path / "py.py").write_text(
-        "def pythonic(phi_a, phi_b, m_a, m_b, mu, vol):\n"
-        "    return float(max([mu * vol, 0.0]))\n")
+        "def pythonic(phi_a, phi_b, m_a, m_b, mu, vol):\n    return float(max([mu * vol, 0.0]))\n"
+    )
     path, _ = _scene(tmp_path, "py.py:pythonic")
     with pytest.raises(ValueError) as err:
         Simulation(load_scenario(str(path)))
     msg = str(err.value)
-    assert msg.startswith("interaction.scheme: py.py:pythonic: expected a function Taichi "
-                          "compiles") and "\n" not in msg
+    assert (
+        msg.startswith("interaction.scheme: py.py:pythonic: expected a function Taichi compiles")
+        and "\n" not in msg
+    )
 
 
 def test_a_scene_in_memory_cannot_name_a_file():
     from sandbox.scenario import scenario_from_dict
+
     doc = net.scene(net.load()["cases"][0]["case"])
     doc["interaction"]["scheme"] = "mine.py:f"
     with pytest.raises(ScenarioError) as err:
@@ -142,19 +160,20 @@ def test_a_scene_in_memory_cannot_name_a_file():
     assert "interaction.scheme: expected a scene read from a file" in str(err.value)
 
 
-@pytest.mark.verification   # six drag_relaxation runs at two grids (about a minute of CPU)
+@pytest.mark.verification  # six drag_relaxation runs at two grids (about a minute of CPU)
 def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
     """The lesson at --quick with a scheme the test writes (the harmonic mean of the fractions,
     which is SVF-like at the strip's edge): its rate is fitted, the shipped ones keep theirs."""
     from sandbox import lesson as L
+
     les = L.load_lesson(8)
     out = tmp_path / les.slug
     out.mkdir()
     (out / "my_scheme.py").write_text(
         "def mine(phi_a, phi_b, m_a, m_b, mu, vol):\n"
-        "    return mu * vol * 2.0 * phi_a * phi_b / (phi_a + phi_b + 1e-12)\n")
-    res = L.execute(les, quick=True, no_input=True, out=out, stdout=io.StringIO(),
-                    progress=False)
+        "    return mu * vol * 2.0 * phi_a * phi_b / (phi_a + phi_b + 1e-12)\n"
+    )
+    res = L.execute(les, quick=True, no_input=True, out=out, stdout=io.StringIO(), progress=False)
     assert res.status == "ok", res.report
     assert "Using your" in res.report
     for f in res.observation.findings:

@@ -3,6 +3,7 @@ collects at the tier the entry says, every tolerance guards its figure (issue 16
 twice the figure's distance from its reference, for a ratio within 20% of the figure), and the
 command writes its page whole, with what was measured, where and when, or exits 2 for bad input.
 """
+
 from __future__ import annotations
 
 import json
@@ -17,9 +18,24 @@ from tests.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, part_
 
 def _collected(*marker_args: str) -> set[str]:
     ids = sorted({e.test for e in verify.ENTRIES})
-    proc = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p",
-                           "no:cacheprovider", *marker_args, *ids], cwd=REPO, env=_env(),
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "--collect-only",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            *marker_args,
+            *ids,
+        ],
+        cwd=REPO,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode in (0, 5), proc.stdout[-2000:] + proc.stderr[-2000:]
     return {line.strip() for line in proc.stdout.splitlines() if "::" in line}
 
@@ -36,8 +52,9 @@ def test_every_entry_names_a_test_collected_at_its_tier():
 
 
 def test_every_tolerance_guards_its_figure():
-    problems = [f"{e.name}: {p}" for e in verify.ENTRIES for c in e.checks
-                if (p := c.rule_problem())]
+    problems = [
+        f"{e.name}: {p}" for e in verify.ENTRIES for c in e.checks if (p := c.rule_problem())
+    ]
     assert not problems, "\n".join(problems)
 
 
@@ -89,22 +106,36 @@ def test_selection_quick_and_only():
     full, _ = verify.select(None, quick=False)
     assert len(full) == len(verify.ENTRIES)
     picked, _ = verify.select(["dam_break", "free_fall"], quick=False)
-    assert [e.name for e in picked] == ["free_fall", "dam_break"]       # registry order
+    assert [e.name for e in picked] == ["free_fall", "dam_break"]  # registry order
     _, problem = verify.select(["permeameter", "dam_brake"], quick=False)
     assert problem.startswith("--only: ") and "did you mean 'dam_break'" in problem
 
 
 def _rec(name, values, status="ok"):
     e = verify.entry(name)
-    return {"name": name, "command": e.command, "status": status, "message": "", "wall_s": 3.0,
-            "steps": 10, "precision": "f64",
-            "checks": [{"metric": m, "value": v, "passes": e.check(m).passes(v)}
-                       for m, v in values.items()]}
+    return {
+        "name": name,
+        "command": e.command,
+        "status": status,
+        "message": "",
+        "wall_s": 3.0,
+        "steps": 10,
+        "precision": "f64",
+        "checks": [
+            {"metric": m, "value": v, "passes": e.check(m).passes(v)} for m, v in values.items()
+        ],
+    }
 
 
 def _run(scope):
-    return {"date": "2026-12-20 18:00 UTC", "commit": "abc", "machine": "here", "scope": scope,
-            "runs": 1, "wall_s": 3.0}
+    return {
+        "date": "2026-12-20 18:00 UTC",
+        "commit": "abc",
+        "machine": "here",
+        "scope": scope,
+        "runs": 1,
+        "wall_s": 3.0,
+    }
 
 
 def test_page_says_what_failed_and_where_it_ran():
@@ -123,11 +154,15 @@ def test_page_says_what_failed_and_where_it_ran():
 
 
 def test_a_partial_write_keeps_the_other_entries_rows():
-    first = verify.merge(None, [_rec("free_fall", {"velocity_error": 1e-15}),
-                                _rec("dam_break", {"front_error": 0.04})], _run("every entry"))
-    second = verify.merge(first, [_rec("dam_break", {"front_error": 0.03})],
-                          _run("--only dam_break"))
-    assert list(second["records"]) == ["free_fall", "dam_break"]          # registry order
+    first = verify.merge(
+        None,
+        [_rec("free_fall", {"velocity_error": 1e-15}), _rec("dam_break", {"front_error": 0.04})],
+        _run("every entry"),
+    )
+    second = verify.merge(
+        first, [_rec("dam_break", {"front_error": 0.03})], _run("--only dam_break")
+    )
+    assert list(second["records"]) == ["free_fall", "dam_break"]  # registry order
     assert second["records"]["free_fall"]["session"] == "1"
     assert second["records"]["dam_break"]["session"] == "2"
     assert second["records"]["dam_break"]["checks"][0]["value"] == 0.03
@@ -138,10 +173,18 @@ def test_a_partial_write_keeps_the_other_entries_rows():
     assert set(third["sessions"]) == {"2", "3"}
     stale = dict(third["records"]["dam_break"], command="sandbox run dam_break --set x=1")
     gone = dict(stale, name="no_such_entry")
-    fourth = verify.merge({"sessions": third["sessions"],
-                           "records": {"dam_break": stale, "no_such_entry": gone,
-                                       "free_fall": third["records"]["free_fall"]}}, [],
-                          _run("nothing"))
+    fourth = verify.merge(
+        {
+            "sessions": third["sessions"],
+            "records": {
+                "dam_break": stale,
+                "no_such_entry": gone,
+                "free_fall": third["records"]["free_fall"],
+            },
+        },
+        [],
+        _run("nothing"),
+    )
     assert list(fourth["records"]) == ["free_fall"] and set(fourth["sessions"]) == {"3"}
 
 
@@ -154,19 +197,20 @@ def test_a_measured_figure_is_held_within_20_percent_of_itself():
 
 def test_verify_bad_input_is_one_line_before_taichi(tmp_path):
     res = sandbox(tmp_path, "verify", "--only", "hydrostatic_colum")
-    line, = assert_bad_input(res)
+    (line,) = assert_bad_input(res)
     assert "did you mean 'hydrostatic_column'" in line
     assert_no_taichi(res)
     (tmp_path / "page.md").mkdir()
     res = sandbox(tmp_path, "verify", "--only", "free_fall", "--write", "page.md")
-    line, = assert_bad_input(res)
+    (line,) = assert_bad_input(res)
     assert line.startswith("--write page.md: expected a file path")
     assert_no_taichi(res)
 
 
 def test_verify_writes_the_page_of_one_entry(tmp_path):
-    res = sandbox(tmp_path, "verify", "--only", "free_fall", "--write", "docs/v.md",
-                  "--out", "runs")
+    res = sandbox(
+        tmp_path, "verify", "--only", "free_fall", "--write", "docs/v.md", "--out", "runs"
+    )
     assert res.returncode == 0, res.stderr
     text = (tmp_path / "docs" / "v.md").read_text()
     assert text.startswith("# Verification")
@@ -174,7 +218,7 @@ def test_verify_writes_the_page_of_one_entry(tmp_path):
     assert "`sandbox run free_fall`" in row and "| velocity_error |" in row
     assert "| yes |" in row and verify.entry("free_fall").test in row
     assert (tmp_path / "runs" / "free_fall" / "summary.json").is_file()
-    store = json.loads((tmp_path / "docs" / "v.json").read_text())       # what a merge reads
+    store = json.loads((tmp_path / "docs" / "v.json").read_text())  # what a merge reads
     assert list(store["records"]) == ["free_fall"] and "| run |" in text
     assert not part_files(tmp_path / "docs")
 
@@ -193,7 +237,7 @@ def test_page_only_writes_the_page_again_from_its_records(tmp_path):
     rows = [line for line in text.splitlines() if line.startswith("| free_fall |")]
     assert rows and rows[0] in shipped and "free_fall" in store["records"]
     res = sandbox(tmp_path, "verify", "--page-only", "--write", "none.md")
-    line, = assert_bad_input(res)
+    (line,) = assert_bad_input(res)
     assert line.startswith(str(tmp_path / "none.json")) or line.startswith("none.json")
     assert_no_taichi(res)
 
@@ -201,17 +245,29 @@ def test_page_only_writes_the_page_again_from_its_records(tmp_path):
 def test_figures_are_the_stores_last_measurement():
     """A check's figure is the store's value for the entry's own command (nan for none, or for a
     record of another command), and a measured figure is its own reference."""
-    e = verify.Entry("x", "t", "free_fall", ("time.end=1",),
-                     (verify._c("velocity_error", 1e-3, text="r"),
-                      verify._m("front_time.25", 0.1, "when")), "t::x", "fast")
-    rec = {"name": "x", "command": e.command, "checks": [
-        {"metric": "velocity_error", "value": 6e-4}, {"metric": "front_time.25", "value": 0.5}]}
+    e = verify.Entry(
+        "x",
+        "t",
+        "free_fall",
+        ("time.end=1",),
+        (verify._c("velocity_error", 1e-3, text="r"), verify._m("front_time.25", 0.1, "when")),
+        "t::x",
+        "fast",
+    )
+    rec = {
+        "name": "x",
+        "command": e.command,
+        "checks": [
+            {"metric": "velocity_error", "value": 6e-4},
+            {"metric": "front_time.25", "value": 0.5},
+        ],
+    }
     (got,) = verify._with_figures((e,), {"records": {"x": rec}})
     err, when = got.checks
     assert err.figure == 6e-4 and err.reference == 0.0 and err.rule_problem() is None
     assert when.figure == when.reference == 0.5 and when.rule_problem() is None
     assert when.passes(0.55) and not when.passes(0.65)
     (other,) = verify._with_figures((e,), {"records": {"x": dict(rec, command="sandbox run y")}})
-    assert all(c.figure != c.figure for c in other.checks)            # nan: not measured
+    assert all(c.figure != c.figure for c in other.checks)  # nan: not measured
     assert "no figure measured" in other.checks[0].rule_problem()
     assert not other.checks[1].passes(0.5)

@@ -1,5 +1,6 @@
 """What the guarding tests of sandbox/verify.py's entries share: run an entry's own command and
 hold every figure of it to the registry's tolerance (so a test cannot drift from its page row)."""
+
 import functools
 
 from sandbox import verify

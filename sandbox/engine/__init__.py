@@ -10,5 +10,6 @@ __all__ = ["Simulation", "SimulationUnstable", "StepInfo", "DtLimit"]
 def __getattr__(name):
     if name in __all__:
         from sandbox.engine import simulation
+
         return getattr(simulation, name)
     raise AttributeError(f"module 'sandbox.engine' has no attribute {name!r}")

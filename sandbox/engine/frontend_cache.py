@@ -20,6 +20,7 @@ still parsed afresh each time: Taichi's transformer writes into it). The patch i
 to the pinned Taichi version it was written against; another version runs unpatched.
 SANDBOX_FRONTEND_CACHE=0 turns it off.
 """
+
 from __future__ import annotations
 
 import functools
@@ -41,10 +42,19 @@ def _pos_info_key(ctx, node):
     else:
         last = node.end_lineno
     last = max(last, node.end_lineno)
-    return (ctx.file, ctx.lineno_offset, ctx.func.func.__name__, ctx.indent,
-            node.__class__.__name__, node.lineno, node.end_lineno, node.col_offset,
-            node.end_col_offset, getattr(node, "body", None) and node.body[0].lineno,
-            tuple(ctx.src[first:last]))
+    return (
+        ctx.file,
+        ctx.lineno_offset,
+        ctx.func.func.__name__,
+        ctx.indent,
+        node.__class__.__name__,
+        node.lineno,
+        node.end_lineno,
+        node.col_offset,
+        node.end_col_offset,
+        getattr(node, "body", None) and node.body[0].lineno,
+        tuple(ctx.src[first:last]),
+    )
 
 
 def apply() -> bool:
@@ -54,6 +64,7 @@ def apply() -> bool:
     if os.environ.get("SANDBOX_FRONTEND_CACHE", "1") == "0":
         return False
     import taichi as ti
+
     if tuple(ti.__version__) != PATCHED_VERSION:
         return False
     from taichi.lang import kernel_impl

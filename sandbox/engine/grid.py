@@ -1,10 +1,11 @@
 """Grid facts that need no Taichi (the snapshot layer reads them to repeat the engine's rules in
 numpy): the ghost layer, the smallest nodal porosity, the wall kinds, each shape function's
 support and reach."""
+
 from __future__ import annotations
 
-PAD = 3                       # ghost nodes on each side: supports near a wall never index out of range
-N_MIN = 0.01                  # the smallest nodal porosity the pore-pressure split uses
+PAD = 3  # ghost nodes on each side: supports near a wall never index out of range
+N_MIN = 0.01  # the smallest nodal porosity the pore-pressure split uses
 WALL = {"slip": 0, "no_slip": 1, "open": 2}
 
 

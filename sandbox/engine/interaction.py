@@ -3,17 +3,17 @@ schemes (each its own file under sandbox/methods/drag/, the registry in its __in
 and the volume constraint. Python-side set-up here; the Taichi functions are methods of
 Simulation (simulation.py), compiled only for scenes with more than one phase.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
+from sandbox.methods import drag
 from sandbox.model import coupling_porosity
 
-from sandbox.methods import drag
-
-SCHEMES = drag.SHIPPED      # the shipped schemes (drag.names(): with those registered since)
+SCHEMES = drag.SHIPPED  # the shipped schemes (drag.names(): with those registered since)
 
 
 def phi_at_particle(scheme: str, setting: str | None) -> str:
@@ -34,13 +34,22 @@ def shape_1d(shape: str, r: np.ndarray, lp: float) -> np.ndarray:
         return np.clip(1.0 - a, 0.0, None)
     if shape == "quadratic":
         return np.where(a < 0.5, 0.75 - a * a, np.where(a < 1.5, 0.5 * (1.5 - a) ** 2, 0.0))
-    return np.where(a < lp, 1.0 - (r * r + lp * lp) / (2 * lp),
-                    np.where(a < 1 - lp, 1.0 - a,
-                             np.where(a < 1 + lp, (1 + lp - a) ** 2 / (4 * lp), 0.0)))
+    return np.where(
+        a < lp,
+        1.0 - (r * r + lp * lp) / (2 * lp),
+        np.where(a < 1 - lp, 1.0 - a, np.where(a < 1 + lp, (1 + lp - a) ** 2 / (4 * lp), 0.0)),
+    )
 
 
-def node_integrals_1d(shape: str, cells: int, h: float, lp: float, pad: int,
-                      open_lo: bool = False, open_hi: bool = False) -> np.ndarray:
+def node_integrals_1d(
+    shape: str,
+    cells: int,
+    h: float,
+    lp: float,
+    pad: int,
+    open_lo: bool = False,
+    open_hi: bool = False,
+) -> np.ndarray:
     """integral over [0, L] of each grid node's 1-D shape function (ghost nodes included).
 
     The SVF denominator of physics.md section 3: h inside, less at a wall (using h there would
@@ -48,11 +57,12 @@ def node_integrals_1d(shape: str, cells: int, h: float, lp: float, pad: int,
     wall: the domain goes on past it by the ghost layer (open_lo, open_hi). Gauss-Legendre on
     the pieces between breakpoints is exact for these piecewise polynomials."""
     gx, gw = np.polynomial.legendre.leggauss(6)
-    breaks = np.unique([-1.5, -1 - lp, -1, -1 + lp, -0.5, -lp, 0.0, lp, 0.5, 1 - lp, 1, 1 + lp,
-                        1.5])
+    breaks = np.unique(
+        [-1.5, -1 - lp, -1, -1 + lp, -0.5, -lp, 0.0, lp, 0.5, 1 - lp, 1, 1 + lp, 1.5]
+    )
     out = np.zeros(cells + 1 + 2 * pad)
     for idx in range(len(out)):
-        xi = idx - pad                      # node position in cells
+        xi = idx - pad  # node position in cells
         pts = np.clip(xi + breaks, -pad if open_lo else 0.0, cells + pad if open_hi else cells)
         total = 0.0
         for lo, hi in zip(pts[:-1], pts[1:]):
@@ -67,13 +77,17 @@ def fluid_unit_weight(scn, a: int, b: int) -> float:
     """gamma_w = rho_f |g| of the pair's fluid phase (for mu from a hydraulic conductivity)."""
     fluids = [i for i in (a, b) if scn.phases[i].material.model == "fluid"]
     if not fluids:
-        raise ValueError(f"interaction.hydraulic_conductivity: expected a fluid phase in the pair "
-                         f"{scn.phases[a].name}-{scn.phases[b].name} (gamma_w = rho_w |g|), "
-                         f"found none")
+        raise ValueError(
+            f"interaction.hydraulic_conductivity: expected a fluid phase in the pair "
+            f"{scn.phases[a].name}-{scn.phases[b].name} (gamma_w = rho_w |g|), "
+            f"found none"
+        )
     g = math.hypot(*scn.gravity)
     if g == 0:
-        raise ValueError("interaction.hydraulic_conductivity: expected gravity (gamma_w = "
-                         "rho_w |g|), found gravity [0, 0]")
+        raise ValueError(
+            "interaction.hydraulic_conductivity: expected gravity (gamma_w = "
+            "rho_w |g|), found gravity [0, 0]"
+        )
     return scn.phases[fluids[0]].material.density * g
 
 
@@ -92,14 +106,21 @@ def drag_coefficients(scn, scheme: str) -> np.ndarray:
         if entry is not None and entry.drag is not None:
             mus.append(float(entry.drag))
             continue
-        k, given = (entry.hydraulic_conductivity, entry.porosity) if entry is not None else (
-            inter.hydraulic_conductivity, inter.porosity)
+        k, given = (
+            (entry.hydraulic_conductivity, entry.porosity)
+            if entry is not None
+            else (inter.hydraulic_conductivity, inter.porosity)
+        )
         if k is None:
             mus.append(float(inter.drag))
             continue
         where = "interaction" if entry is None else f"interaction.pairs[{i}]"
-        n = coupling_porosity(tuple((names[j], j, scn.phases[j].porosity) for j in (a, b)),
-                              given, f"{where}.porosity", where)
+        n = coupling_porosity(
+            tuple((names[j], j, scn.phases[j].porosity) for j in (a, b)),
+            given,
+            f"{where}.porosity",
+            where,
+        )
         gw = fluid_unit_weight(scn, a, b)
         mus.append(n * gw / ((1 - n) * k) if drag.get(scheme).svf else n * n * gw / k)
     return np.array(mus, dtype=float)

@@ -23,6 +23,7 @@ compression.
   the Kirchhoff stress tau_K = G (F F^T - I) + lambda ln J I, the Cauchy stress tau_K / J. For
   small strains it is the elastic law with the same K and G.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,12 @@ import numpy as np
 import taichi as ti
 
 FLUID, ELASTIC, ELASTOPLASTIC, NEO_HOOKEAN = 0, 1, 2, 3
-MODEL_CODES = {"fluid": FLUID, "elastic": ELASTIC, "elastoplastic": ELASTOPLASTIC,
-               "neo_hookean": NEO_HOOKEAN}
+MODEL_CODES = {
+    "fluid": FLUID,
+    "elastic": ELASTIC,
+    "elastoplastic": ELASTOPLASTIC,
+    "neo_hookean": NEO_HOOKEAN,
+}
 
 
 def lame_lambda(material) -> float:
@@ -60,7 +65,9 @@ def drucker_prager(friction_deg: float, cohesion: float, dilatancy_deg: float):
 
 def wave_speed(material) -> float:
     """P-wave speed sqrt((K + 4G/3) / rho): the CFL limit's material part."""
-    return math.sqrt((material.bulk_modulus + 4.0 * material.shear_modulus / 3.0) / material.density)
+    return math.sqrt(
+        (material.bulk_modulus + 4.0 * material.shear_modulus / 3.0) / material.density
+    )
 
 
 def biot_fast_wave_speed(Ms: float, rho_s: float, n: float, Kf: float, rho_f: float) -> float:
@@ -74,7 +81,7 @@ def biot_fast_wave_speed(Ms: float, rho_s: float, n: float, Kf: float, rho_f: fl
     r1, r2, Q = (1.0 - n) * rho_s, n * rho_f, Kf / n
     a11, a22 = Ms + Q * (1.0 - n) ** 2, Q * n * n
     b = a11 * r2 + a22 * r1
-    det = Ms * Q * n * n                      # a11 a22 - a12^2
+    det = Ms * Q * n * n  # a11 a22 - a12^2
     disc = math.sqrt(max(b * b - 4.0 * r1 * r2 * det, 0.0))
     return math.sqrt((b + disc) / (2.0 * r1 * r2))
 

@@ -7,6 +7,7 @@ invalidates every field made before, so each Simulation remembers the generation
 in and refuses to run after a re-init; fields made outside a Simulation are kept alive across
 the next Simulation's build only if their owner is registered with `hold`.
 """
+
 from __future__ import annotations
 
 import gc
@@ -17,9 +18,10 @@ import taichi as ti
 
 from sandbox.engine import frontend_cache
 from sandbox.model import ARCHES
+
 # "used": something was built in this program since it was initialised
 _state = {"key": None, "generation": 0, "used": False}
-_live: "weakref.WeakSet" = weakref.WeakSet()     # what holds fields of the current program
+_live: "weakref.WeakSet" = weakref.WeakSet()  # what holds fields of the current program
 
 
 class ArchUnavailable(ValueError):
@@ -63,22 +65,30 @@ def ensure(arch: str = "cpu", precision: str = "f64", fresh: bool = False) -> in
             try:
                 kwargs["opt_level"] = int(level)
             except ValueError:
-                raise ValueError(f"SANDBOX_OPT_LEVEL: expected an integer, found {level!r}") from None
-        cache = os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0"   # Taichi's kernel cache
+                raise ValueError(
+                    f"SANDBOX_OPT_LEVEL: expected an integer, found {level!r}"
+                ) from None
+        cache = os.environ.get("SANDBOX_OFFLINE_CACHE", "1") != "0"  # Taichi's kernel cache
         # 1 GB rather than Taichi's 100 MB: the test suite's kernels alone fill 100 MB, and the
         # oldest, evicted, were compiled again later in the same run
         # another arch than the CPU starts quiet: Taichi's fall-back warning is replaced by
         # ArchUnavailable's one line
-        ti.init(arch=getattr(ti, arch), default_fp=fp_type(precision), offline_cache=cache,
-                offline_cache_max_size_of_files=2 ** 30,
-                log_level=ti.WARN if arch == "cpu" else ti.ERROR, **kwargs)
+        ti.init(
+            arch=getattr(ti, arch),
+            default_fp=fp_type(precision),
+            offline_cache=cache,
+            offline_cache_max_size_of_files=2**30,
+            log_level=ti.WARN if arch == "cpu" else ti.ERROR,
+            **kwargs,
+        )
         ti.set_logging_level(ti.WARN)
         started = ti.lang.impl.current_cfg().arch
         if arch != "cpu" and started in (ti.x64, ti.arm64):
-            _state["key"] = None                # a later ensure starts Taichi again
+            _state["key"] = None  # a later ensure starts Taichi again
             raise ArchUnavailable(
                 f"--arch {arch}: Taichi cannot start {arch} on this machine (it falls back to "
-                f"the CPU); use --arch cpu")
+                f"the CPU); use --arch cpu"
+            )
         _state["key"] = key
         _state["generation"] += 1
         _state["used"] = False
@@ -104,7 +114,7 @@ def ensure_for(owner, arch: str = "cpu", precision: str = "f64") -> int:
     a cache hit. A fresh program also frees the fields of the Simulations before it."""
     if _state["key"] == (arch, precision) and _state["used"]:
         if len(_live):
-            gc.collect()                        # a Simulation in a reference cycle
+            gc.collect()  # a Simulation in a reference cycle
         if not len(_live):
             ensure(arch, precision, fresh=True)
     gen = ensure(arch, precision)

@@ -6,6 +6,7 @@ stands for its d_p x d_p lattice cell (V0 = d_p^2, unit thickness). A phase is t
 bodies; where bodies of one phase overlap, the first one's velocity wins. `seed_jitter` moves each
 particle by up to that fraction of d_p in each direction, from a fixed seed per phase.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -15,9 +16,21 @@ import numpy as np
 from sandbox.model import Body, Scenario
 
 _EXPR_NAMES = {
-    "pi": np.pi, "e": np.e, "sin": np.sin, "cos": np.cos, "tan": np.tan, "exp": np.exp,
-    "log": np.log, "sqrt": np.sqrt, "abs": np.abs, "tanh": np.tanh, "sinh": np.sinh,
-    "cosh": np.cosh, "arctan": np.arctan, "where": np.where, "minimum": np.minimum,
+    "pi": np.pi,
+    "e": np.e,
+    "sin": np.sin,
+    "cos": np.cos,
+    "tan": np.tan,
+    "exp": np.exp,
+    "log": np.log,
+    "sqrt": np.sqrt,
+    "abs": np.abs,
+    "tanh": np.tanh,
+    "sinh": np.sinh,
+    "cosh": np.cosh,
+    "arctan": np.arctan,
+    "where": np.where,
+    "minimum": np.minimum,
     "maximum": np.maximum,
 }
 
@@ -35,7 +48,7 @@ def inside(body: Body, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         return (x >= body.min[0]) & (x < body.max[0]) & (y >= body.min[1]) & (y < body.max[1])
     if body.shape == "circle":
         cx, cy = body.center
-        return (x - cx) ** 2 + (y - cy) ** 2 < body.radius ** 2
+        return (x - cx) ** 2 + (y - cy) ** 2 < body.radius**2
     # polygon: even-odd ray casting
     vx = np.array([v[0] for v in body.vertices])
     vy = np.array([v[1] for v in body.vertices])
@@ -52,25 +65,26 @@ def inside(body: Body, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Seeded:
-    x: np.ndarray        # (n, 2) positions
-    v: np.ndarray        # (n, 2) velocities
-    volume: np.ndarray   # (n,) initial volumes
+    x: np.ndarray  # (n, 2) positions
+    v: np.ndarray  # (n, 2) velocities
+    volume: np.ndarray  # (n,) initial volumes
     lattice: np.ndarray  # (n, 2) positions before jitter (the lattice sites)
-    t_emit: np.ndarray | None = None   # (n,) when each particle appears (a phase with emit)
+    t_emit: np.ndarray | None = None  # (n,) when each particle appears (a phase with emit)
 
 
 def seed_phase(scn: Scenario, phase_index: int) -> Seeded:
     phase = scn.phases[phase_index]
     h = scn.domain.h
-    ppc = scn.particles_per_cell(phase)      # the phase's own, else numerics'
+    ppc = scn.particles_per_cell(phase)  # the phase's own, else numerics'
     dp = h / ppc
     nx, ny = scn.domain.cells
     # only the lattice rows and columns that the phase's bounding box touches
     x0, y0, x1, y1 = _union_bbox(phase.bodies)
     i0, i1 = max(int(np.floor(x0 / dp)) - 1, 0), min(int(np.ceil(x1 / dp)) + 1, nx * ppc)
     j0, j1 = max(int(np.floor(y0 / dp)) - 1, 0), min(int(np.ceil(y1 / dp)) + 1, ny * ppc)
-    gx, gy = np.meshgrid((np.arange(i0, i1) + 0.5) * dp, (np.arange(j0, j1) + 0.5) * dp,
-                         indexing="ij")
+    gx, gy = np.meshgrid(
+        (np.arange(i0, i1) + 0.5) * dp, (np.arange(j0, j1) + 0.5) * dp, indexing="ij"
+    )
     px, py = gx.ravel(), gy.ravel()
     taken = np.zeros(px.shape, dtype=bool)
     vel = np.zeros((px.size, 2))
@@ -89,16 +103,20 @@ def seed_phase(scn: Scenario, phase_index: int) -> Seeded:
         pos += rng.uniform(-jitter, jitter, size=pos.shape) * dp
         pos[:, 0] = np.clip(pos[:, 0], 0.0, scn.domain.size[0])
         pos[:, 1] = np.clip(pos[:, 1], 0.0, scn.domain.size[1])
-    if phase.emit is not None:      # one batch of the bodies per emission time
+    if phase.emit is not None:  # one batch of the bodies per emission time
         times = np.array(phase.emit.times())
         k = len(times)
         # a batch holds the bodies' area exactly (a layer thinner than the lattice spacing
         # would otherwise carry one whole row): the flux is area / every at any resolution.
         # A source's bodies are taken not to overlap.
         vol = sum(b.area() for b in phase.bodies) / len(pos) if len(pos) else dp * dp
-        return Seeded(x=np.tile(pos, (k, 1)), v=np.tile(vel, (k, 1)),
-                      volume=np.full(k * len(pos), vol), lattice=np.tile(lattice, (k, 1)),
-                      t_emit=np.repeat(times, len(pos)))
+        return Seeded(
+            x=np.tile(pos, (k, 1)),
+            v=np.tile(vel, (k, 1)),
+            volume=np.full(k * len(pos), vol),
+            lattice=np.tile(lattice, (k, 1)),
+            t_emit=np.repeat(times, len(pos)),
+        )
     return Seeded(x=pos, v=vel, volume=np.full(len(pos), dp * dp), lattice=lattice)
 
 

@@ -6,13 +6,12 @@ Each returns, for one particle, the base node and per-axis weights and derivativ
 - gimp:   uniform GIMP, particle half-width lp = h / (2 ppc); 3 nodes per axis (lp <= h/2).
 - quadratic: quadratic B-spline; 3 nodes per axis.
 """
+
 from __future__ import annotations
 
 import taichi as ti
 
 from sandbox.engine.grid import reach, support  # noqa: F401 (their home is grid.py)
-
-
 
 
 def make_stencil(shape: str, fp, inv_h: float, lp_over_h: float):
@@ -24,7 +23,7 @@ def make_stencil(shape: str, fp, inv_h: float, lp_over_h: float):
     def stencil(xp):
         g = xp * inv_h
         base = ti.cast(ti.floor(g - offset), ti.i32)
-        f = g - ti.cast(base, fp)          # position in cell units, relative to the base node
+        f = g - ti.cast(base, fp)  # position in cell units, relative to the base node
         w = ti.Matrix.zero(fp, n, 2)
         dw = ti.Matrix.zero(fp, n, 2)
         for d in ti.static(range(2)):

@@ -18,22 +18,30 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
-from sandbox.methods import drag
 from sandbox.engine import interaction as ia
 from sandbox.engine import runtime
-from sandbox.engine.materials import (ELASTOPLASTIC, FLUID, MODEL_CODES, NEO_HOOKEAN,
-                                      biot_fast_wave_speed, drucker_prager, lame_lambda,
-                                      make_return_mapping, wave_speed)
-from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.grid import N_MIN, PAD, WALL, reach, support  # noqa: F401 (re-exported)
+from sandbox.engine.materials import (
+    ELASTOPLASTIC,
+    FLUID,
+    MODEL_CODES,
+    NEO_HOOKEAN,
+    biot_fast_wave_speed,
+    drucker_prager,
+    lame_lambda,
+    make_return_mapping,
+    wave_speed,
+)
+from sandbox.engine.seeding import inside, seed_phase
 from sandbox.engine.shapes import make_stencil
+from sandbox.methods import drag
 from sandbox.model import ANTI_LOCKING_METHODS, METHOD_IN_USE, SIDES, Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 # a node-based scheme's factor (a plain function) -> its ti.func: one per function a process,
 # so that every Simulation shares the compiled variant
 _TI_FACTORS: dict = {}
-S_MIN = 0.05                  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
+S_MIN = 0.05  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
 # anti-locking (physics.md section 5): a compile-time code per method
 # smoothed (docs/seepage.md): per step a moving fluid particle's strain relaxes this share
 # toward its block's linear fit, in full from a speed of SMOOTH_MACH times the wave speed up
@@ -51,8 +59,23 @@ DIAG = ("mass", "px", "py", "ke", "count")
 PHASE_REALS = ("mat_K", "mat_G", "mat_lam", "mat_mu", "mat_alpha", "mat_k", "mat_beta", "phase_n")
 PHASE_INTS = ("mat_model", "mat_cut", "fixed", "pore_fluid")
 # the columns of Simulation._export_particles (what Simulation.particles reads back)
-EXPORT_COLUMNS = ("x0", "x1", "v0", "v1", "mass", "volume", "pressure", "s00", "s01", "s10",
-                  "s11", "plastic_strain", "J", "active", "volumetric_strain")
+EXPORT_COLUMNS = (
+    "x0",
+    "x1",
+    "v0",
+    "v1",
+    "mass",
+    "volume",
+    "pressure",
+    "s00",
+    "s01",
+    "s10",
+    "s11",
+    "plastic_strain",
+    "J",
+    "active",
+    "volumetric_strain",
+)
 
 
 class SimulationUnstable(RuntimeError):
@@ -60,8 +83,15 @@ class SimulationUnstable(RuntimeError):
     time-step limit the step broke (`limit`: cfl, viscous, drag, or None if it kept to all of
     them) and what to try (`stable_dt`)."""
 
-    def __init__(self, message: str, phase: str, step: int, time: float, stable_dt: float | None,
-                 limit: str | None = None):
+    def __init__(
+        self,
+        message: str,
+        phase: str,
+        step: int,
+        time: float,
+        stable_dt: float | None,
+        limit: str | None = None,
+    ):
         super().__init__(message)
         self.phase, self.step, self.time, self.stable_dt = phase, step, time, stable_dt
         self.limit = limit
@@ -70,6 +100,7 @@ class SimulationUnstable(RuntimeError):
 @dataclass
 class DtLimit:
     """One time-step criterion: a name and a function sim -> largest stable dt (or inf)."""
+
     name: str
     limit: callable
 
@@ -77,7 +108,7 @@ class DtLimit:
 @dataclass
 class StepInfo:
     dt: float
-    limit: str               # the criterion that set dt: cfl, viscous, fixed, given, ...
+    limit: str  # the criterion that set dt: cfl, viscous, fixed, given, ...
     shortened: bool = False  # cut short to land on a requested time
 
 
@@ -100,7 +131,7 @@ class Simulation:
         self.generation = runtime.ensure_for(self, arch, num.precision)
         self.arch = arch
         self.fp = fp = runtime.fp_type(num.precision)
-        self.np_fp = np.float64 if fp == ti.f64 else np.float32   # numpy arrays for the fields
+        self.np_fp = np.float64 if fp == ti.f64 else np.float32  # numpy arrays for the fields
         self.nphase = P = len(scn.phases)
         self.phase_names = [ph.name for ph in scn.phases]
         self.h = h = scn.domain.h
@@ -117,8 +148,12 @@ class Simulation:
         self.walls = tuple(tuple(WALL[k] for k in walls[s]) for s in SIDES)
         self.side_open = tuple(all(k == WALL["open"] for k in w) for w in self.walls)
         # per side: (axis, coordinate of the side, outward normal sign)
-        self._sides = ((0, 0.0, -1.0), (0, float(self.size[0]), 1.0),
-                       (1, 0.0, -1.0), (1, float(self.size[1]), 1.0))
+        self._sides = (
+            (0, 0.0, -1.0),
+            (0, float(self.size[0]), 1.0),
+            (1, 0.0, -1.0),
+            (1, float(self.size[1]), 1.0),
+        )
         self.models_used = sorted({ph.material.model for ph in scn.phases if not ph.fixed})
         self.has_plastic = "elastoplastic" in self.models_used
         # a hyperelastic phase carries its deformation gradient; other scenes allocate no F
@@ -128,103 +163,113 @@ class Simulation:
         self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
         self.has_gravity = any(g != 0.0 for g in scn.gravity)
         # fluids whose pressure stops at zero instead of going into tension (tension_cutoff)
-        self.has_cutoff = any(ph.material.model == "fluid" and ph.material.tension_cutoff
-                              for ph in scn.phases if not ph.fixed)
+        self.has_cutoff = any(
+            ph.material.model == "fluid" and ph.material.tension_cutoff
+            for ph in scn.phases
+            if not ph.fixed
+        )
         # porous phases (a skeleton whose particles stand for their solid share) and, with
         # interaction.pore_pressure, the fluids that fill their pores (docs/seepage.md)
         self.porous_ids = tuple(i for i, ph in enumerate(scn.phases) if ph.porosity > 0)
         self.has_porous = bool(self.porous_ids)
-        fluids = tuple(i for i, ph in enumerate(scn.phases)
-                       if ph.material.model == "fluid" and not ph.fixed and ph.porosity == 0)
-        self.pore_mode = (P > 1 and scn.interaction.pore_pressure and self.has_porous
-                          and bool(fluids))
+        fluids = tuple(
+            i
+            for i, ph in enumerate(scn.phases)
+            if ph.material.model == "fluid" and not ph.fixed and ph.porosity == 0
+        )
+        self.pore_mode = (
+            P > 1 and scn.interaction.pore_pressure and self.has_porous and bool(fluids)
+        )
         self.pore_fluid_ids = fluids if self.pore_mode else ()
-        self.has_surcharge = any(ph.surcharge is not None and ph.surcharge.pressure > 0
-                                 and not ph.fixed for ph in scn.phases)
+        self.has_surcharge = any(
+            ph.surcharge is not None and ph.surcharge.pressure > 0 and not ph.fixed
+            for ph in scn.phases
+        )
         # a surcharge under a closed top (the undrained column): the loading plate is impermeable,
         # so at the top side's nodes the pore fluids move normally with their skeletons
         # (_closed_top_tie; docs/seepage.md, "A closed loaded top")
-        self.tie_ids = (tuple(i for i in self.porous_ids if not scn.phases[i].fixed)
-                        + self.pore_fluid_ids
-                        if self.pore_mode and self.has_surcharge
-                        and not self.side_open[3] else ())
+        self.tie_ids = (
+            tuple(i for i in self.porous_ids if not scn.phases[i].fixed) + self.pore_fluid_ids
+            if self.pore_mode and self.has_surcharge and not self.side_open[3]
+            else ()
+        )
 
         # --- particles: seed each phase, concatenate -----------------------------------
         seeds = [seed_phase(scn, i) for i in range(P)]
         self.counts = np.array([len(s.x) for s in seeds], dtype=np.int64)
         self.offsets = np.concatenate([[0], np.cumsum(self.counts)])
         self.n = n = int(self.offsets[-1])
-        cap = max(n, 1)   # Taichi fields need at least one slot; a padding slot stays inactive
+        cap = max(n, 1)  # Taichi fields need at least one slot; a padding slot stays inactive
         self.x = ti.Vector.field(2, fp, shape=cap)
         self.v = ti.Vector.field(2, fp, shape=cap)
-        self.C = ti.Matrix.field(2, 2, fp, shape=cap)       # APIC affine matrix
+        self.C = ti.Matrix.field(2, 2, fp, shape=cap)  # APIC affine matrix
         self.mass = ti.field(fp, shape=cap)
         self.vol0 = ti.field(fp, shape=cap)
-        self.J = ti.field(fp, shape=cap)                    # V / V0
-        self.eps_v = ti.field(fp, shape=cap)                # total volumetric strain tr(eps)
-        self.eps_vp = ti.field(fp, shape=cap)               # plastic volumetric strain
-        self.xi = ti.field(fp, shape=cap)                   # equivalent plastic strain
-        self.tau = ti.Matrix.field(3, 3, fp, shape=cap)     # deviatoric stress (zz included)
-        self.pressure = ti.field(fp, shape=cap)             # p = -K (eps_v - eps_vp)
-        self.sigma = ti.Matrix.field(2, 2, fp, shape=cap)   # in-plane Cauchy stress, viscous part in
-        self.pid = ti.field(ti.i32, shape=cap)              # phase index
+        self.J = ti.field(fp, shape=cap)  # V / V0
+        self.eps_v = ti.field(fp, shape=cap)  # total volumetric strain tr(eps)
+        self.eps_vp = ti.field(fp, shape=cap)  # plastic volumetric strain
+        self.xi = ti.field(fp, shape=cap)  # equivalent plastic strain
+        self.tau = ti.Matrix.field(3, 3, fp, shape=cap)  # deviatoric stress (zz included)
+        self.pressure = ti.field(fp, shape=cap)  # p = -K (eps_v - eps_vp)
+        self.sigma = ti.Matrix.field(2, 2, fp, shape=cap)  # in-plane Cauchy stress, viscous part in
+        self.pid = ti.field(ti.i32, shape=cap)  # phase index
         self.active = ti.field(ti.i32, shape=cap)
-        self.rate = ti.Matrix.field(2, 2, fp, shape=cap)    # sym(grad v), for a deferred stress
+        self.rate = ti.Matrix.field(2, 2, fp, shape=cap)  # sym(grad v), for a deferred stress
         if self.has_hyper:
-            self.F = ti.Matrix.field(2, 2, fp, shape=cap)   # deformation gradient (neo_hookean)
+            self.F = ti.Matrix.field(2, 2, fp, shape=cap)  # deformation gradient (neo_hookean)
         # sources (phases[].emit): a particle waits inactive until its time comes
         self.has_emit = any(s.t_emit is not None for s in seeds)
         if self.has_emit:
-            self.t_emit = ti.field(fp, shape=cap)           # when it appears; -1 once it has
+            self.t_emit = ti.field(fp, shape=cap)  # when it appears; -1 once it has
 
         # --- per-phase material parameters ----------------------------------------------
         self.mat_K = ti.field(fp, shape=P)
         self.mat_G = ti.field(fp, shape=P)
-        self.mat_lam = ti.field(fp, shape=P)                # lambda = K - 2G/3 (neo_hookean)
+        self.mat_lam = ti.field(fp, shape=P)  # lambda = K - 2G/3 (neo_hookean)
         self.mat_mu = ti.field(fp, shape=P)
         self.mat_alpha = ti.field(fp, shape=P)
         self.mat_k = ti.field(fp, shape=P)
         self.mat_beta = ti.field(fp, shape=P)
         self.mat_model = ti.field(ti.i32, shape=P)
-        self.mat_cut = ti.field(ti.i32, shape=P)           # 1: a fluid with tension_cutoff
+        self.mat_cut = ti.field(ti.i32, shape=P)  # 1: a fluid with tension_cutoff
         self.fixed = ti.field(ti.i32, shape=P)
-        self.phase_n = ti.field(fp, shape=P)                # porosity of a porous phase, else 0
-        self.pore_fluid = ti.field(ti.i32, shape=P)         # 1: a fluid in the pores (pore_mode)
+        self.phase_n = ti.field(fp, shape=P)  # porosity of a porous phase, else 0
+        self.pore_fluid = ti.field(ti.i32, shape=P)  # 1: a fluid in the pores (pore_mode)
         if self.has_surcharge:
             self.ftrac = ti.Vector.field(2, fp, shape=cap)  # full surcharge force on a particle
-            self.load_scale = ti.field(fp, shape=P)         # the ramp's factor this step
+            self.load_scale = ti.field(fp, shape=P)  # the ramp's factor this step
 
         # --- grid: one layer per phase ----------------------------------------------------
         gshape = (P, self.nx + 1 + 2 * PAD, self.ny + 1 + 2 * PAD)
         self.gm = ti.field(fp, shape=gshape)
-        self.gp = ti.Vector.field(2, fp, shape=gshape)     # momentum
-        self.gf = ti.Vector.field(2, fp, shape=gshape)     # internal + external force
-        self.gv = ti.Vector.field(2, fp, shape=gshape)     # updated velocity v^{n+1}
-        self.gw = ti.Vector.field(2, fp, shape=gshape)     # v^n (FLIP), then MUSL's remapped velocity
+        self.gp = ti.Vector.field(2, fp, shape=gshape)  # momentum
+        self.gf = ti.Vector.field(2, fp, shape=gshape)  # internal + external force
+        self.gv = ti.Vector.field(2, fp, shape=gshape)  # updated velocity v^{n+1}
+        self.gw = ti.Vector.field(2, fp, shape=gshape)  # v^n (FLIP), then MUSL's remapped velocity
 
         # --- interaction (physics.md sections 3, 4, 6): only scenes with more than one phase ---
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
-        self.phi_mode = scn.interaction.phi_at_particle     # None: each scheme's default
+        self.phi_mode = scn.interaction.phi_at_particle  # None: each scheme's default
         if self.multiphase:
             npair = len(self.pairs)
-            self.gvol = ti.field(fp, shape=gshape)                        # sum N V_p
-            self.gdrag = ti.Vector.field(2, fp, shape=gshape)             # interaction force
+            self.gvol = ti.field(fp, shape=gshape)  # sum N V_p
+            self.gdrag = ti.Vector.field(2, fp, shape=gshape)  # interaction force
             self.gpf = ti.Vector.field(2, fp, shape=(npair, 2) + gshape[1:])  # one-sided sums
-            self.gdfac = ti.field(fp, shape=(npair,) + gshape[1:])       # particle drag factor
-            self.node_int = ti.field(fp, shape=gshape[1:])               # integral of N_I
+            self.gdfac = ti.field(fp, shape=(npair,) + gshape[1:])  # particle drag factor
+            self.node_int = ti.field(fp, shape=gshape[1:])  # integral of N_I
             self.mu = ti.field(fp, shape=npair)
             self.pair_of = ti.field(ti.i32, shape=(P, P))
             self.pair_a = ti.field(ti.i32, shape=npair)
             self.pair_b = ti.field(ti.i32, shape=npair)
-            self.m_min = ti.field(fp, shape=P)      # 1% of a full node's mass, per phase
-            self.kc = ti.field(fp, shape=())                             # constraint modulus
+            self.m_min = ti.field(fp, shape=P)  # 1% of a full node's mass, per phase
+            self.kc = ti.field(fp, shape=())  # constraint modulus
             self.drag_rate = ti.field(fp, shape=())
-            self.cvol = ti.field(fp, shape=(P, self.nx, self.ny))        # cell-wise reconstruction
+            self.cvol = ti.field(fp, shape=(P, self.nx, self.ny))  # cell-wise reconstruction
             self.cmom = ti.Vector.field(2, fp, shape=(P, self.nx, self.ny))
         if self.pore_mode:
-            self.gn = ti.field(fp, shape=gshape[1:])                     # nodal porosity
-            self.gfs = ti.Vector.field(2, fp, shape=gshape)   # a pore fluid's stress force
+            self.gn = ti.field(fp, shape=gshape[1:])  # nodal porosity
+            self.gfs = ti.Vector.field(2, fp, shape=gshape)  # a pore fluid's stress force
             self.pore_smoothing = bool(scn.interaction.pore_pressure_smoothing)
             self.kr_cubic = scn.interaction.relative_permeability == "cubic"
         else:
@@ -233,15 +278,15 @@ class Simulation:
 
         # --- anti-locking (section 5): a phase's elastic volumetric strain averaged per cell
         # (cell_average) or projected through the nodes (jbar); switchable between steps
-        self.al_cell = ti.field(fp, shape=(P, self.nx, self.ny, 2))   # sum V e, sum V
+        self.al_cell = ti.field(fp, shape=(P, self.nx, self.ny, 2))  # sum V e, sum V
         # sum N w e, sum N w: a per-particle scalar projected through the nodes (jbar, and
         # the pore-pressure smoothing)
         self.al_node = ti.field(fp, shape=gshape + (2,))
         # smoothed: per cell the sums of a weighted linear fit of a fluid's strain to its
         # particles (V, V dx, V dy, V dx dx, V dx dy, V dy dy, V e, V e dx, V e dy, count)
         self.al_fit = ti.field(fp, shape=(P, self.nx, self.ny, 10))
-        self.al_par = ti.field(ti.i32, shape=())      # the blocks' parity, alternating
-        self.al_beta = ti.field(fp, shape=P)       # the particle's own share (stabilisation)
+        self.al_par = ti.field(ti.i32, shape=())  # the blocks' parity, alternating
+        self.al_beta = ti.field(fp, shape=P)  # the particle's own share (stabilisation)
         # bbar: a particle's volumetric rate of the step and the cell it was taken in
         self.al_trv = ti.field(fp, shape=cap)
         self.al_c0 = ti.Vector.field(2, ti.i32, shape=cap)
@@ -250,20 +295,22 @@ class Simulation:
         self.flip_ratio = ti.field(fp, shape=())
         self.damping = ti.field(fp, shape=())
         self.gravity = ti.Vector.field(2, fp, shape=())
-        self.speed = ti.field(fp, shape=P)                 # max particle speed per phase
-        self.bad = ti.field(ti.i32, shape=P)               # non-finite particles per phase
-        self.c_wave = ti.field(fp, shape=P)                # P-wave speed per phase (0 if fixed)
-        self.runaway = ti.field(fp, shape=P)               # speed that counts as a blow-up
+        self.speed = ti.field(fp, shape=P)  # max particle speed per phase
+        self.bad = ti.field(ti.i32, shape=P)  # non-finite particles per phase
+        self.c_wave = ti.field(fp, shape=P)  # P-wave speed per phase (0 if fixed)
+        self.runaway = ti.field(fp, shape=P)  # speed that counts as a blow-up
         self.scan_min = ti.field(fp, shape=())
         self.scan_bad = ti.field(ti.i32, shape=())
         self.diag = ti.field(fp, shape=(P, len(DIAG)))
-        self.outflow = ti.field(fp, shape=(P, 3))          # mass, px, py that left through open sides
-        self.clamped = ti.field(ti.i32, shape=P)           # clamp events at closed sides
+        self.outflow = ti.field(fp, shape=(P, 3))  # mass, px, py that left through open sides
+        self.clamped = ti.field(ti.i32, shape=P)  # clamp events at closed sides
 
         # (phase, first particle, end) of each moving phase with particles, for _scan
         self._moving_ranges = tuple(
-            (i, int(self.offsets[i]), int(self.offsets[i + 1])) for i, ph in enumerate(scn.phases)
-            if not ph.fixed and self.counts[i] > 0)
+            (i, int(self.offsets[i]), int(self.offsets[i + 1]))
+            for i, ph in enumerate(scn.phases)
+            if not ph.fixed and self.counts[i] > 0
+        )
         self._scan_speed = [ti.field(fp, shape=()) for _ in self._moving_ranges]
         self._scan_nbad = [ti.field(ti.i32, shape=()) for _ in self._moving_ranges]
         # On the CPU, float atomics cost about ten times a plain add: the loops that scatter
@@ -279,12 +326,14 @@ class Simulation:
         # the momentum as it is scattered (m v + dt f: one nodal vector instead of two)
         self.fold_force = P == 1 and num.transfer != "flip"
         self._stencil = make_stencil(num.shape, fp, 1.0 / h, 0.5 / num.particles_per_cell)
-        self._reach = reach(num.shape, 0.5 / num.particles_per_cell)   # support radius / h
+        self._reach = reach(num.shape, 0.5 / num.particles_per_cell)  # support radius / h
         self._return_mapping = make_return_mapping(fp)
 
-        self._phase_fields = (tuple(getattr(self, name) for name in PHASE_REALS),
-                              tuple(getattr(self, name) for name in PHASE_INTS))
-        self._seeds = seeds             # kept for reset(): the scene's particles as seeded
+        self._phase_fields = (
+            tuple(getattr(self, name) for name in PHASE_REALS),
+            tuple(getattr(self, name) for name in PHASE_INTS),
+        )
+        self._seeds = seeds  # kept for reset(): the scene's particles as seeded
         self._start()
 
     def _start(self) -> None:
@@ -297,28 +346,31 @@ class Simulation:
             self._check_factor(drag.code(self.scheme))
         self.volume_constraint = bool(inter.volume_constraint) and self.multiphase
         self.schemes_compiled: set[str] = set()
-        self.anti_locking = scn.anti_locking             # the method in use, or none
-        self.al_method = scn.anti_locking_method         # the one anti_locking: true turns on
+        self.anti_locking = scn.anti_locking  # the method in use, or none
+        self.al_method = scn.anti_locking_method  # the one anti_locking: true turns on
         self.anti_locking_compiled: set[str] = set()
         if self.multiphase:
             self._load_interaction()
         self.time = 0.0
         self.steps = 0
         self.last_dt = StepInfo(0.0, "none")
-        self.wave_speeds = np.array([0.0 if ph.fixed else wave_speed(ph.material)
-                                     for ph in scn.phases])
+        self.wave_speeds = np.array(
+            [0.0 if ph.fixed else wave_speed(ph.material) for ph in scn.phases]
+        )
         if self.pore_mode:
             self._pore_wave_speeds()
-        self.dt_limits: list[DtLimit] = [DtLimit("cfl", _cfl_limit),
-                                         DtLimit("viscous", _viscous_limit),
-                                         DtLimit("drag", _drag_limit)]
+        self.dt_limits: list[DtLimit] = [
+            DtLimit("cfl", _cfl_limit),
+            DtLimit("viscous", _viscous_limit),
+            DtLimit("drag", _drag_limit),
+        ]
         self.initial = self.diagnostics()
         # a speed no sound run reaches: 100 x (wave speed + initial speeds + a fall across the box)
         self.speed_scale = float(self.max_speeds().max(initial=0.0)) + math.sqrt(
-            2.0 * math.hypot(*scn.gravity) * max(self.size))
+            2.0 * math.hypot(*scn.gravity) * max(self.size)
+        )
         self.runaway_speed = 100.0 * (self.wave_speeds + self.speed_scale) + 1e-12
-        self._set_speeds(self.wave_speeds.astype(self.np_fp),
-                         self.runaway_speed.astype(self.np_fp))
+        self._set_speeds(self.wave_speeds.astype(self.np_fp), self.runaway_speed.astype(self.np_fp))
         self._cfl_dt = self._scan_kernel(scn.time.cfl * h)
         self._estimate_drag()
         # a geostatic start (initial.geostatic): the scene is handed out at rest, settled
@@ -337,9 +389,10 @@ class Simulation:
         if not hasattr(self, "_reset_fields"):
             # every field of the scene, grouped by shape: one loop per shape zeroes them all
             from taichi.lang.field import Field
+
             found, groups = [], {}
             for value in vars(self).values():
-                for f in (value if isinstance(value, list) else [value]):
+                for f in value if isinstance(value, list) else [value]:
                     if isinstance(f, Field) and all(f is not g for g in found):
                         found.append(f)
                         groups.setdefault(tuple(f.shape), []).append(f)
@@ -377,6 +430,7 @@ class Simulation:
         particles restored, the damping and gravity set back, and the clock stays at t = 0.
         Returns the settling's record (steps, time, final speed, wall time)."""
         import time as _time
+
         scn = self.scenario
         t_wall = _time.perf_counter()
         ids = [self.phase_names.index(name) for name in geo.phases]
@@ -404,18 +458,20 @@ class Simulation:
                 if geo.ramp > 0:
                     self.gravity[None] = (g * min(1.0, (t + 0.5 * dt) / geo.ramp)).tolist()
                 self._cfl_before = self._cfl_dt
-                self._cfl_dt = self._substep(dt, cfl_h, code, bool(self.volume_constraint),
-                                             self._al_code())
+                self._cfl_dt = self._substep(
+                    dt, cfl_h, code, bool(self.volume_constraint), self._al_code()
+                )
                 t += dt
                 steps += 1
                 try:
                     self._check_stable(dt)
-                except SimulationUnstable as exc:   # a build error of the scene: exit 2
+                except SimulationUnstable as exc:  # a build error of the scene: exit 2
                     raise ValueError(
                         f"initial.geostatic: the settling went unstable at its step {steps} "
                         f"(t = {t:.4g} of {geo.duration:.4g}): "
                         f"{str(exc).splitlines()[0]}; try a larger damping or ramp, or a "
-                        f"smaller time.cfl") from exc
+                        f"smaller time.cfl"
+                    ) from exc
                 if t >= geo.ramp and (steps % 10 == 0 or t >= geo.duration * (1 - 1e-12)):
                     speed = float(self._phase_table()[ids, len(DIAG) + 3].max(initial=0.0))
                     if speed <= geo.speed:
@@ -430,7 +486,7 @@ class Simulation:
             a = f.to_numpy()
             a[sel] = 0.0
             f.from_numpy(a)
-        act = self.active.to_numpy()      # a settled particle that left the box stays gone
+        act = self.active.to_numpy()  # a settled particle that left the box stays gone
         act[hold] = act0[hold]
         self.active.from_numpy(act)
         self._emit_pending = pending
@@ -441,25 +497,34 @@ class Simulation:
         self._cfl_dt = self._scan_kernel(cfl_h)
         self._estimate_drag()
         self.initial = self.diagnostics()
-        return {"phases": list(geo.phases), "steps": steps, "time": t,
-                "stopped_by": "speed" if speed <= geo.speed else "duration",
-                "final_speed": speed, "final_ke": ke,
-                "clamped": {self.phase_names[i]: clamped[self.phase_names[i]] for i in ids},
-                "outflow_mass": {self.phase_names[i]: float(out_mass[i]) for i in ids},
-                "wall_s": _time.perf_counter() - t_wall}
+        return {
+            "phases": list(geo.phases),
+            "steps": steps,
+            "time": t,
+            "stopped_by": "speed" if speed <= geo.speed else "duration",
+            "final_speed": speed,
+            "final_ke": ke,
+            "clamped": {self.phase_names[i]: clamped[self.phase_names[i]] for i in ids},
+            "outflow_mass": {self.phase_names[i]: float(out_mass[i]) for i in ids},
+            "wall_s": _time.perf_counter() - t_wall,
+        }
 
     def _load(self, seeds):
         scn = self.scenario
-        n, cap = self.n, max(self.n, 1)
-        x = np.zeros((cap, 2)); v = np.zeros((cap, 2)); V0 = np.zeros(cap); m = np.zeros(cap)
-        pid = np.zeros(cap, dtype=np.int32); act = np.zeros(cap, dtype=np.int32)
+        cap = max(self.n, 1)
+        x = np.zeros((cap, 2))
+        v = np.zeros((cap, 2))
+        V0 = np.zeros(cap)
+        m = np.zeros(cap)
+        pid = np.zeros(cap, dtype=np.int32)
+        act = np.zeros(cap, dtype=np.int32)
         for i, (ph, s) in enumerate(zip(scn.phases, seeds)):
             a, b = self.offsets[i], self.offsets[i + 1]
             x[a:b] = s.x
             v[a:b] = 0.0 if ph.fixed else s.v
-            V0[a:b] = s.volume * (1.0 - ph.porosity)    # a porous phase's solid share
+            V0[a:b] = s.volume * (1.0 - ph.porosity)  # a porous phase's solid share
             m[a:b] = ph.material.density * V0[a:b]
-            if i in self.pore_fluid_ids:   # a pore fluid stands for the pores of its lattice cell
+            if i in self.pore_fluid_ids:  # a pore fluid stands for the pores of its lattice cell
                 m[a:b] *= self._porosity_at(s.x)
             pid[a:b] = i
             act[a:b] = 1 if s.t_emit is None else (s.t_emit <= 0.0)
@@ -469,26 +534,46 @@ class Simulation:
         if self.has_emit:
             for i, s in enumerate(seeds):
                 if s.t_emit is not None:
-                    te[self.offsets[i]:self.offsets[i + 1]] = np.where(s.t_emit > 0.0, s.t_emit,
-                                                                       -1.0)
+                    te[self.offsets[i] : self.offsets[i + 1]] = np.where(
+                        s.t_emit > 0.0, s.t_emit, -1.0
+                    )
             self._emit_pending = sorted(set(float(t) for t in te if t > 0.0))
         # every particle array in one kernel (a field written from numpy, or filled, compiles
         # a kernel of its own; fields start at zero, so the zero ones are not written)
-        self._init_particles(np.ascontiguousarray(np.hstack([x, v, V0[:, None], m[:, None],
-                                                             te[:, None]]).astype(f)),
-                             np.ascontiguousarray(np.stack([pid, act], axis=1)))
+        self._init_particles(
+            np.ascontiguousarray(np.hstack([x, v, V0[:, None], m[:, None], te[:, None]]).astype(f)),
+            np.ascontiguousarray(np.stack([pid, act], axis=1)),
+        )
         real = np.zeros((self.nphase, len(PHASE_REALS)))
         ints = np.zeros((self.nphase, len(PHASE_INTS)), dtype=np.int32)
         for i, ph in enumerate(scn.phases):
             mat = ph.material
             alpha, k, beta = drucker_prager(mat.friction_angle, mat.cohesion, mat.dilatancy_angle)
-            real[i] = (mat.bulk_modulus, mat.shear_modulus, lame_lambda(mat), mat.viscosity,
-                       alpha, k, beta, ph.porosity)
-            ints[i] = (MODEL_CODES[mat.model], int(mat.model == "fluid" and mat.tension_cutoff),
-                       int(ph.fixed), int(i in self.pore_fluid_ids))
+            real[i] = (
+                mat.bulk_modulus,
+                mat.shear_modulus,
+                lame_lambda(mat),
+                mat.viscosity,
+                alpha,
+                k,
+                beta,
+                ph.porosity,
+            )
+            ints[i] = (
+                MODEL_CODES[mat.model],
+                int(mat.model == "fluid" and mat.tension_cutoff),
+                int(ph.fixed),
+                int(i in self.pore_fluid_ids),
+            )
         g = scn.gravity
-        self._init_phases(real.astype(f), ints, scn.numerics.flip_ratio, scn.numerics.damping,
-                          float(g[0]), float(g[1]))
+        self._init_phases(
+            real.astype(f),
+            ints,
+            scn.numerics.flip_ratio,
+            scn.numerics.damping,
+            float(g[0]),
+            float(g[1]),
+        )
         if self.has_surcharge:
             self._load_surcharge(seeds)
         self._set_al_beta(scn.anti_locking_stabilization)
@@ -517,8 +602,15 @@ class Simulation:
             self.runaway[i] = runaway[i]
 
     @ti.kernel
-    def _init_phases(self, real: ti.types.ndarray(), ints: ti.types.ndarray(), flip: ti.f64,
-                     damping: ti.f64, gx: ti.f64, gy: ti.f64):
+    def _init_phases(
+        self,
+        real: ti.types.ndarray(),
+        ints: ti.types.ndarray(),
+        flip: ti.f64,
+        damping: ti.f64,
+        gx: ti.f64,
+        gy: ti.f64,
+    ):
         """Per phase the material (PHASE_REALS, PHASE_INTS); the scene's 0-D coefficients."""
         for i in range(real.shape[0]):
             for k in ti.static(range(len(PHASE_REALS))):
@@ -565,8 +657,9 @@ class Simulation:
         field holds its final value and is not written again."""
         if getattr(self, "_load_full", False):
             return
-        self._load_full = all(ph.surcharge is None or t >= ph.surcharge.ramp
-                              for ph in self.scenario.phases)
+        self._load_full = all(
+            ph.surcharge is None or t >= ph.surcharge.ramp for ph in self.scenario.phases
+        )
         scale = np.zeros(self.nphase)
         for i, ph in enumerate(self.scenario.phases):
             if ph.surcharge is not None:
@@ -603,19 +696,31 @@ class Simulation:
         table = np.full((self.nphase, self.nphase), -1, dtype=np.int32)
         for k, (a, b) in enumerate(self.pairs):
             table[a, b] = table[b, a] = k
-        m_min = [0.01 * ph.material.density * (1.0 - ph.porosity) * self.h ** 2
-                 for ph in scn.phases]
+        m_min = [0.01 * ph.material.density * (1.0 - ph.porosity) * self.h**2 for ph in scn.phases]
         kc = scn.interaction.constraint_modulus
-        kc = kc if kc is not None else max(
-            [ph.material.bulk_modulus for ph in scn.phases if not ph.fixed] or [1.0])
-        self._init_pairs(np.outer(ix, iy).astype(self.np_fp), table,
-                         np.array(self.pairs, dtype=np.int32).reshape(-1, 2),
-                         np.array(m_min, dtype=self.np_fp), kc)
+        kc = (
+            kc
+            if kc is not None
+            else max([ph.material.bulk_modulus for ph in scn.phases if not ph.fixed] or [1.0])
+        )
+        self._init_pairs(
+            np.outer(ix, iy).astype(self.np_fp),
+            table,
+            np.array(self.pairs, dtype=np.int32).reshape(-1, 2),
+            np.array(m_min, dtype=self.np_fp),
+            kc,
+        )
         self._set_mu(ia.drag_coefficients(scn, self.scheme))
 
     @ti.kernel
-    def _init_pairs(self, node_int: ti.types.ndarray(), pair_of: ti.types.ndarray(),
-                    pairs: ti.types.ndarray(), m_min: ti.types.ndarray(), kc: ti.f64):
+    def _init_pairs(
+        self,
+        node_int: ti.types.ndarray(),
+        pair_of: ti.types.ndarray(),
+        pairs: ti.types.ndarray(),
+        m_min: ti.types.ndarray(),
+        kc: ti.f64,
+    ):
         """The interaction's tables in one kernel (_load_interaction)."""
         for i, j in ti.ndrange(node_int.shape[0], node_int.shape[1]):
             self.node_int[i, j] = node_int[i, j]
@@ -635,9 +740,11 @@ class Simulation:
     def _write_coefficients(self):
         """mu (per pair) and al_beta (per phase) in one kernel: either may change between steps."""
         mu = getattr(self, "mu_values", None)
-        mu = mu if mu is not None and len(mu) else np.zeros(1)    # (a placeholder: one phase)
-        self._set_coefficients(np.ascontiguousarray(mu, dtype=self.np_fp),
-                               np.ascontiguousarray(self.al_beta_values, dtype=self.np_fp))
+        mu = mu if mu is not None and len(mu) else np.zeros(1)  # (a placeholder: one phase)
+        self._set_coefficients(
+            np.ascontiguousarray(mu, dtype=self.np_fp),
+            np.ascontiguousarray(self.al_beta_values, dtype=self.np_fp),
+        )
 
     @ti.kernel
     def _set_coefficients(self, mu: ti.types.ndarray(), beta: ti.types.ndarray()):
@@ -672,9 +779,11 @@ class Simulation:
         if self.multiphase:
             eff.append("volume_fractions")
             eff += [f"interaction:{s}" for s in sorted(self.schemes_compiled) if s != "none"]
-            eff += [f"phi_at_particle:{s}={self.phi_at_particle(s)}"
-                    for s in sorted(self.schemes_compiled)
-                    if drag.get(s).particle and drag.get(s).svf]
+            eff += [
+                f"phi_at_particle:{s}={self.phi_at_particle(s)}"
+                for s in sorted(self.schemes_compiled)
+                if drag.get(s).particle and drag.get(s).svf
+            ]
             if self.volume_constraint:
                 eff.append("volume_constraint")
             if self.pore_mode:
@@ -693,8 +802,9 @@ class Simulation:
             self._set_anti_locking(name, value)
         elif name == "anti_locking_stabilization":
             if not 0.0 <= float(value) <= 1.0:
-                raise ValueError(f"anti_locking_stabilization: expected a number in [0, 1], "
-                                 f"found {value!r}")
+                raise ValueError(
+                    f"anti_locking_stabilization: expected a number in [0, 1], found {value!r}"
+                )
             self._set_al_beta(float(value))
         elif name == "flip_ratio":
             self.flip_ratio[None] = float(value)
@@ -709,12 +819,15 @@ class Simulation:
                 raise ValueError(f"{name}: this scene has one phase, so no interaction")
             if name == "scheme":
                 if value not in drag.names():
-                    raise ValueError(f"scheme: expected one of {', '.join(drag.names())}, "
-                                     f"found {value!r}")
+                    raise ValueError(
+                        f"scheme: expected one of {', '.join(drag.names())}, found {value!r}"
+                    )
                 self.scheme = value
                 inter = self.scenario.interaction
                 if inter.hydraulic_conductivity is not None or inter.pairs:
-                    self._set_mu(ia.drag_coefficients(self.scenario, value))   # mu depends on the form
+                    self._set_mu(
+                        ia.drag_coefficients(self.scenario, value)
+                    )  # mu depends on the form
                 self._estimate_drag()
             elif name == "drag":
                 mus = np.broadcast_to(np.asarray(value, dtype=float), (len(self.pairs),))
@@ -725,9 +838,11 @@ class Simulation:
             else:
                 self.volume_constraint = bool(value)
         else:
-            raise KeyError(f"unknown runtime setting {name!r}; expected anti_locking, "
-                           f"anti_locking_method, anti_locking_stabilization, flip_ratio, "
-                           f"damping, gravity, scheme, drag, volume_constraint")
+            raise KeyError(
+                f"unknown runtime setting {name!r}; expected anti_locking, "
+                f"anti_locking_method, anti_locking_stabilization, flip_ratio, "
+                f"damping, gravity, scheme, drag, volume_constraint"
+            )
 
     def _set_al_beta(self, beta: float) -> None:
         """The stabilisation acts on the phases whose averaged modes nothing else holds: fluids
@@ -735,19 +850,24 @@ class Simulation:
         shear stiffness holds them, and any own share there brings the locking back (a
         cantilever at nu = 0.499 with 0.05: 0.75 of the beam-theory deflection)."""
         self.al_beta_values = np.array(
-            [beta if ph.material.model in ("fluid", "elastoplastic") else 0.0
-             for ph in self.scenario.phases])
+            [
+                beta if ph.material.model in ("fluid", "elastoplastic") else 0.0
+                for ph in self.scenario.phases
+            ]
+        )
         self._write_coefficients()
 
     def _set_anti_locking(self, name: str, value) -> None:
         """anti_locking: true / false (the scene's method when turned on) or a method name;
         anti_locking_method: one of ANTI_LOCKING_METHODS (takes effect at once if
         anti-locking is on)."""
-        methods = METHOD_IN_USE        # a method by its one name or an older one
+        methods = METHOD_IN_USE  # a method by its one name or an older one
         if name == "anti_locking_method":
             if value not in methods:
-                raise ValueError(f"anti_locking_method: expected one of "
-                                 f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}")
+                raise ValueError(
+                    f"anti_locking_method: expected one of "
+                    f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}"
+                )
             self.al_method = methods[value]
             if self.anti_locking != "none":
                 self.anti_locking = methods[value]
@@ -757,16 +877,21 @@ class Simulation:
         elif value in methods or value == "none":
             self.anti_locking = methods.get(value, "none")
         else:
-            raise ValueError(f"anti_locking: expected true, false or one of "
-                             f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}")
+            raise ValueError(
+                f"anti_locking: expected true, false or one of "
+                f"{', '.join(ANTI_LOCKING_METHODS)}, found {value!r}"
+            )
 
     def _al_code(self) -> int:
         """The compile-time code of the method in use; auto by the moving phases' models:
         smoothed where all are fluids, cell_average where none is, else both, per phase."""
         if self.anti_locking != "auto":
             return ANTI_LOCK[self.anti_locking]
-        fluid = {ph.material.model == "fluid" for ph, c in zip(self.scenario.phases, self.counts)
-                 if not ph.fixed and c > 0}
+        fluid = {
+            ph.material.model == "fluid"
+            for ph, c in zip(self.scenario.phases, self.counts)
+            if not ph.fixed and c > 0
+        }
         if fluid == {True}:
             return ANTI_LOCK["smoothed"]
         return AL_PER_PHASE if True in fluid else ANTI_LOCK["cell_average"]
@@ -825,12 +950,12 @@ class Simulation:
                 base, w, dw = self._stencil(xp)
                 mp = self.mass[p]
                 vol = self.vol0[p] * self.J[p]
-                svol = vol          # the volume the stress acts over
-                pvol = vol          # the volume the particle occupies (volume fractions)
+                svol = vol  # the volume the stress acts over
+                pvol = vol  # the volume the particle occupies (volume fractions)
                 if ti.static(self.has_porous):
                     n0 = self.phase_n[ph]
-                    if n0 > 0:      # a skeleton: effective stress over the mixture volume, and
-                        svol = vol / (1.0 - n0)   # its grains (incompressible) keep their volume
+                    if n0 > 0:  # a skeleton: effective stress over the mixture volume, and
+                        svol = vol / (1.0 - n0)  # its grains (incompressible) keep their volume
                         pvol = self.vol0[p]
                 vp = self.v[p]
                 stress = self.sigma[p]
@@ -842,7 +967,7 @@ class Simulation:
                         mom = vp + self.C[p] @ dpos
                     force = -svol * (stress @ gradN)
                     if ti.static(self.pore_mode):
-                        if self.pore_fluid[ph] == 1:   # shared with the skeleton: _pore_forces
+                        if self.pore_fluid[ph] == 1:  # shared with the skeleton: _pore_forces
                             self.gfs[ph, node[0], node[1]] += force
                             force = ti.Vector.zero(self.fp, 2)
                     if ti.static(self.has_surcharge):
@@ -879,7 +1004,7 @@ class Simulation:
                     if self._pinned(s, ph):
                         v = ti.Vector.zero(self.fp, 2)
                     else:
-                        held = v[axis] * outward > 0      # slip: no flow into the wall
+                        held = v[axis] * outward > 0  # slip: no flow into the wall
                         if ti.static(decided):
                             held = v_new[axis] == 0.0
                         if held:
@@ -933,7 +1058,7 @@ class Simulation:
             v_old = ti.Vector.zero(self.fp, 2)
             v_new = ti.Vector.zero(self.fp, 2)
             if m > 0 and self.fixed[ph] == 0:
-                if ti.static(self.fold_force):      # gp holds m v + dt f (no FLIP: no v^n)
+                if ti.static(self.fold_force):  # gp holds m v + dt f (no FLIP: no v^n)
                     v_new = self.gp[ph, i, j] / m
                 else:
                     v_old = self.gp[ph, i, j] / m
@@ -952,7 +1077,7 @@ class Simulation:
         if vint > 0:
             phi = self.gvol[ph, i, j] / vint
         if ti.static(self.pore_mode):
-            if self.pore_fluid[ph] == 1:   # a pore fluid fills (a share of) the pore space
+            if self.pore_fluid[ph] == 1:  # a pore fluid fills (a share of) the pore space
                 phi *= self.gn[i, j]
         return phi
 
@@ -1000,7 +1125,7 @@ class Simulation:
                 eps = self._gather(ph, self.x[p])
                 p_new = -self.mat_K[ph] * (eps - self.eps_vp[p])
                 if ti.static(self.has_cutoff):
-                    if self.mat_cut[ph] == 1:   # no tension; the measure keeps its expansion
+                    if self.mat_cut[ph] == 1:  # no tension; the measure keeps its expansion
                         p_new = self._no_tension(p, ph, p_new)
                 self.sigma[p] -= (p_new - self.pressure[p]) * ti.Matrix.identity(self.fp, 2)
                 self.pressure[p] = p_new
@@ -1113,8 +1238,13 @@ class Simulation:
         fractions use: physics.md section 3), times phi_a phi_b for SVF."""
         a, b = ti.static(self.pairs[k])
         D = ti.static(self._factor(scheme))(
-            self._phi(a, i, j), self._phi(b, i, j), self.gm[a, i, j], self.gm[b, i, j],
-            self.mu[k], self.node_int[i, j])
+            self._phi(a, i, j),
+            self._phi(b, i, j),
+            self.gm[a, i, j],
+            self.gm[b, i, j],
+            self.mu[k],
+            self.node_int[i, j],
+        )
         if ti.static(drag.of(scheme).svf):
             if ti.static(self.kr_cubic):
                 # relative permeability k_r = S^3 (docs/seepage.md): the phi factors give
@@ -1206,7 +1336,7 @@ class Simulation:
                     A[b, b] += c
                     if self.fixed[a] == 0:
                         A[b, a] -= c
-        for c in ti.static(range(P)):             # forward elimination
+        for c in ti.static(range(P)):  # forward elimination
             for rr in ti.static(range(c + 1, P)):
                 f = A[rr, c] / A[c, c]
                 for cc in ti.static(range(c, P)):
@@ -1214,7 +1344,7 @@ class Simulation:
                 for d in ti.static(range(2)):
                     r[rr, d] -= f * r[c, d]
         v = ti.Matrix.zero(self.fp, P, 2)
-        for cr in ti.static(range(P)):            # back substitution
+        for cr in ti.static(range(P)):  # back substitution
             c = ti.static(P - 1 - cr)
             for d in ti.static(range(2)):
                 acc = r[c, d]
@@ -1233,8 +1363,9 @@ class Simulation:
     @ti.func
     def _cell(self, xp):
         """The cell holding a point, and its centre."""
-        c = ti.min(ti.max(ti.cast(ti.floor(xp / self.h), ti.i32), 0),
-                   ti.Vector([self.nx - 1, self.ny - 1]))
+        c = ti.min(
+            ti.max(ti.cast(ti.floor(xp / self.h), ti.i32), 0), ti.Vector([self.nx - 1, self.ny - 1])
+        )
         return c, (ti.cast(c, self.fp) + 0.5) * self.h
 
     def _cell_phi(self, code: int) -> bool:
@@ -1266,11 +1397,13 @@ class Simulation:
 
         try:
             trial()
-        except Exception as exc:    # noqa: BLE001: Taichi's compile errors have no common base
+        except Exception as exc:  # Taichi's compile errors have no common base (noqa BLE001)
             first = str(exc).strip().splitlines()
-            raise ValueError(f"interaction.scheme: {s.name}: expected a function Taichi "
-                             f"compiles, found {type(exc).__name__}: "
-                             f"{first[-1] if first else ''}") from None
+            raise ValueError(
+                f"interaction.scheme: {s.name}: expected a function Taichi "
+                f"compiles, found {type(exc).__name__}: "
+                f"{first[-1] if first else ''}"
+            ) from None
 
     def phi_at_particle(self, scheme: str) -> str:
         """How `scheme` evaluates phi^b(x_p): interaction.phi_at_particle, else the scheme's
@@ -1300,8 +1433,10 @@ class Simulation:
     def _pair_acts(self, a, b, node):
         """Whether the pair (a, b) acts at a node: both phases above 1% of a full node's mass,
         the condition under which _grid_update_multi applies the equilibrium correction."""
-        return (self.gm[a, node[0], node[1]] > self.m_min[a]
-                and self.gm[b, node[0], node[1]] > self.m_min[b])
+        return (
+            self.gm[a, node[0], node[1]] > self.m_min[a]
+            and self.gm[b, node[0], node[1]] > self.m_min[b]
+        )
 
     @ti.func
     def _particle_drag(self, scheme: ti.template()):
@@ -1337,7 +1472,7 @@ class Simulation:
                             vol = vol / (1.0 - self.phase_n[a])
                 vp = self.v[p]
                 for b in ti.static(range(self.nphase)):
-                    k = self.pair_of[a, b]          # -1 for a == b: look nothing up then
+                    k = self.pair_of[a, b]  # -1 for a == b: look nothing up then
                     mu = ti.cast(0.0, self.fp)
                     if a != b:
                         mu = self.mu[k]
@@ -1360,8 +1495,9 @@ class Simulation:
                         if wsum > 0 and ssum > 0:
                             frac = ti.cast(1.0, self.fp)
                             if ti.static(drag.of(scheme).svf):
-                                frac = self._phi_at(b, xp, base, w,
-                                                    ti.static(self._cell_phi(scheme)))
+                                frac = self._phi_at(
+                                    b, xp, base, w, ti.static(self._cell_phi(scheme))
+                                )
                                 if ti.static(drag.of(scheme).capped):
                                     frac = ti.min(ti.max(frac, 0.0), 1.0)
                             factor = mu * vol * frac
@@ -1405,7 +1541,7 @@ class Simulation:
             if self.active[p] == 1 and not skip:
                 xp = self.x[p]
                 base, w, dw = self._stencil(xp)
-                grads = ti.Matrix.zero(self.fp, P, 2)   # grad of each phase's partial pressure
+                grads = ti.Matrix.zero(self.fp, P, 2)  # grad of each phase's partial pressure
                 acts = False
                 for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
                     node = self._node(base, a_, b_)
@@ -1425,7 +1561,7 @@ class Simulation:
                 if acts:
                     vol = self.vol0[p] * self.J[p]
                     if ti.static(self.has_porous):
-                        if self.phase_n[ph] > 0:       # a skeleton's grains keep their volume
+                        if self.phase_n[ph] > 0:  # a skeleton's grains keep their volume
                             vol = self.vol0[p]
                     for q in ti.static(range(P)):
                         if ti.static(q not in self.pore_fluid_ids):
@@ -1434,8 +1570,10 @@ class Simulation:
                                 for a_, b_ in ti.static(ti.ndrange(self.ns, self.ns)):
                                     node = self._node(base, a_, b_)
                                     # only where both can take their share (as the drag)
-                                    if (self.gm[ph, node[0], node[1]] > self.m_min[ph]
-                                            and self.gm[q, node[0], node[1]] > self.m_min[q]):
+                                    if (
+                                        self.gm[ph, node[0], node[1]] > self.m_min[ph]
+                                        and self.gm[q, node[0], node[1]] > self.m_min[q]
+                                    ):
                                         c = (-0.5 * vol * w[a_, 0] * w[b_, 1]) * g
                                         self.gf[ph, node[0], node[1]] += c
                                         self.gf[q, node[0], node[1]] -= c
@@ -1579,7 +1717,7 @@ class Simulation:
         else:
             self.J[p] *= F.determinant()
             self.eps_v[p] += dt * trv
-        hyper = ti.cast(0, ti.i32)      # (a Taichi variable, not a Python bool: see _pinned)
+        hyper = ti.cast(0, ti.i32)  # (a Taichi variable, not a Python bool: see _pinned)
         if ti.static(self.has_hyper):
             if self.mat_model[ph] == NEO_HOOKEAN:
                 # F <- (I + dt L) F; its volumetric strain is ln det F, exactly (the
@@ -1587,13 +1725,12 @@ class Simulation:
                 hyper = 1
                 Fp = F @ self.F[p]
                 self.F[p] = Fp
-                if ti.static(al != 4):        # (bbar integrates the cell's mean rate instead)
+                if ti.static(al != 4):  # (bbar integrates the cell's mean rate instead)
                     self.eps_v[p] = ti.log(Fp.determinant())
-        K = self.mat_K[ph]
         tau = self.tau[p]
         if ti.static(self.has_shear):
             G = self.mat_G[ph]
-            if G > 0 and hyper == 0:    # neo_hookean's deviator comes from F (_stress)
+            if G > 0 and hyper == 0:  # neo_hookean's deviator comes from F (_stress)
                 W = 0.5 * (L - L.transpose())
                 D3 = ti.Matrix([[D[0, 0], D[0, 1], 0.0], [D[1, 0], D[1, 1], 0.0], [0.0, 0.0, 0.0]])
                 W3 = ti.Matrix([[W[0, 0], W[0, 1], 0.0], [W[1, 0], W[1, 1], 0.0], [0.0, 0.0, 0.0]])
@@ -1620,8 +1757,14 @@ class Simulation:
         if ti.static(self.has_plastic):
             if self.mat_model[ph] == ELASTOPLASTIC:
                 tau, p_el, deps_vp, dxi = self._return_mapping(
-                    tau, p_el, K, self.mat_G[ph], self.mat_alpha[ph], self.mat_k[ph],
-                    self.mat_beta[ph])
+                    tau,
+                    p_el,
+                    K,
+                    self.mat_G[ph],
+                    self.mat_alpha[ph],
+                    self.mat_k[ph],
+                    self.mat_beta[ph],
+                )
                 self.eps_vp[p] += deps_vp
                 self.xi[p] += dxi
         self.tau[p] = tau
@@ -1642,9 +1785,16 @@ class Simulation:
         b = Fp @ Fp.transpose()
         G = self.mat_G[ph]
         lam = self.mat_lam[ph]
-        s3 = ti.Matrix([[G * (b[0, 0] - 1.0) + lam * lnJ, G * b[0, 1], 0.0],
-                        [G * b[1, 0], G * (b[1, 1] - 1.0) + lam * lnJ, 0.0],
-                        [0.0, 0.0, lam * lnJ]]) / J
+        s3 = (
+            ti.Matrix(
+                [
+                    [G * (b[0, 0] - 1.0) + lam * lnJ, G * b[0, 1], 0.0],
+                    [G * b[1, 0], G * (b[1, 1] - 1.0) + lam * lnJ, 0.0],
+                    [0.0, 0.0, lam * lnJ],
+                ]
+            )
+            / J
+        )
         pr = -(s3[0, 0] + s3[1, 1] + s3[2, 2]) / 3.0
         return s3 + pr * ti.Matrix.identity(self.fp, 3), pr
 
@@ -1677,7 +1827,8 @@ class Simulation:
                 if self.active[p] == 1 and self.fixed[ph] == 0:
                     c, xc = self._cell(self.x[p])
                     self._anti_locked_stress(
-                        p, ph, self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1])
+                        p, ph, self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
+                    )
         if ti.static(al == 2):
             ti.loop_config(serialize=self.serial_g)
             for I in ti.grouped(ti.ndrange(*self.al_node.shape)):
@@ -1818,8 +1969,20 @@ class Simulation:
                 V = self.vol0[p]
                 e = self._averaged_strain(p, ph)
                 d = (self.x[p] - xc) / self.h
-                sums = ti.Vector([V, V * d[0], V * d[1], V * d[0] * d[0], V * d[0] * d[1],
-                                  V * d[1] * d[1], V * e, V * e * d[0], V * e * d[1], 1.0])
+                sums = ti.Vector(
+                    [
+                        V,
+                        V * d[0],
+                        V * d[1],
+                        V * d[0] * d[0],
+                        V * d[0] * d[1],
+                        V * d[1] * d[1],
+                        V * e,
+                        V * e * d[0],
+                        V * e * d[1],
+                        1.0,
+                    ]
+                )
                 for k in ti.static(range(10)):
                     self.al_fit[ph, c[0], c[1], k] += sums[k]
         ti.loop_config(serialize=self.serial_g)
@@ -1841,8 +2004,9 @@ class Simulation:
                 c, xc = self._cell(self.x[p])
                 if self.mat_model[ph] == FLUID:
                     fit = self._block_fit(ph, c, (self.x[p] - xc) / self.h, self.al_par[None])
-                    lam = SMOOTH_RELAX * ti.min(1.0, self.v[p].norm() / (
-                        SMOOTH_MACH * self.c_wave[ph]))
+                    lam = SMOOTH_RELAX * ti.min(
+                        1.0, self.v[p].norm() / (SMOOTH_MACH * self.c_wave[ph])
+                    )
                     de = lam * (self.eps_vp[p] + fit - self.eps_v[p])
                     if ti.static(self.has_cutoff):
                         if self.mat_cut[ph] == 1:
@@ -1851,16 +2015,14 @@ class Simulation:
                             de = lam * (fit - ti.min(self.eps_v[p] - self.eps_vp[p], 0.0))
                     self.eps_v[p] += de
                     self.J[p] *= ti.exp(de)
-                    self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p],
-                                 self.rate[p])
+                    self._stress(p, ph, self.tau[p], self.eps_v[p] - self.eps_vp[p], self.rate[p])
                 else:
                     e_avg = ti.cast(0.0, self.fp)
                     if ti.static(cell_others):
                         e_avg = self.al_cell[ph, c[0], c[1], 0] / self.al_cell[ph, c[0], c[1], 1]
                     else:
                         for a_, b_ in ti.static(ti.ndrange(2, 2)):
-                            e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD,
-                                                         0]
+                            e_avg += 0.25 * self.al_node[ph, c[0] + a_ + PAD, c[1] + b_ + PAD, 0]
                     self._anti_locked_stress(p, ph, e_avg)
         ti.loop_config(serialize=True)
         for _ in range(1):
@@ -2005,7 +2167,7 @@ class Simulation:
             for p in range(a, b):
                 if self.active[p] == 1:
                     s = self.v[p].norm()
-                    if not (s <= lim) or not (self.J[p] > 0):   # NaN compares false
+                    if not (s <= lim) or not (self.J[p] > 0):  # NaN compares false
                         nbad[None] += 1
                     ti.atomic_max(spd[None], s)
                     ti.atomic_min(self.scan_min[None], ti.cast(cfl_h, self.fp) / (c + s))
@@ -2018,8 +2180,14 @@ class Simulation:
         return result
 
     @ti.kernel
-    def _substep(self, dt_: ti.f64, cfl_h: ti.f64, scheme: ti.template(),
-                 constraint: ti.template(), al: ti.template()) -> ti.f64:
+    def _substep(
+        self,
+        dt_: ti.f64,
+        cfl_h: ti.f64,
+        scheme: ti.template(),
+        constraint: ti.template(),
+        al: ti.template(),
+    ) -> ti.f64:
         """One whole step in one launch: each top-level loop below runs after the one before.
         `scheme` and `constraint` are compile-time: one cached variant per choice, compiled on
         first use. Returns the next CFL step, or -1 if the state went unstable (see _scan)."""
@@ -2093,8 +2261,10 @@ class Simulation:
     # stepping
     def _check_alive(self):
         if self.generation != runtime.generation():
-            raise RuntimeError("Taichi was re-initialised (another precision or arch) after this "
-                               "Simulation was built; build it again")
+            raise RuntimeError(
+                "Taichi was re-initialised (another precision or arch) after this "
+                "Simulation was built; build it again"
+            )
 
     def max_speeds(self) -> np.ndarray:
         self._scan_kernel(1.0)
@@ -2110,7 +2280,7 @@ class Simulation:
             dt = lim.limit(self)
             if dt < best.dt:
                 best = StepInfo(dt, lim.name)
-        if not math.isfinite(best.dt):   # nothing moves and nothing limits: one output interval
+        if not math.isfinite(best.dt):  # nothing moves and nothing limits: one output interval
             best = StepInfo(self.scenario.time.output_every, "output")
         return best
 
@@ -2130,9 +2300,10 @@ class Simulation:
             while self._emit_pending and self.time >= self._emit_pending[0] - 1e-12:
                 self._emit_pending.pop(0)
             self._emit(self.time + 1e-12)
-        self._cfl_before = self._cfl_dt      # the CFL limit this step had (for _check_stable)
-        self._cfl_dt = self._substep(dt, self.scenario.time.cfl * self.h, code,
-                                     bool(self.volume_constraint), self._al_code())
+        self._cfl_before = self._cfl_dt  # the CFL limit this step had (for _check_stable)
+        self._cfl_dt = self._substep(
+            dt, self.scenario.time.cfl * self.h, code, bool(self.volume_constraint), self._al_code()
+        )
         self.time += dt
         self.steps += 1
         self.last_dt = info
@@ -2151,7 +2322,8 @@ class Simulation:
             raise ValueError("advance needs steps or until")
         done = 0
         while (steps is None or done < steps) and (
-                until is None or self.time < until - 1e-12 * max(abs(until), 1.0)):
+            until is None or self.time < until - 1e-12 * max(abs(until), 1.0)
+        ):
             info = self.choose_dt()
             if until is not None and self.time + info.dt > until:
                 info = StepInfo(until - self.time, info.limit, shortened=True)
@@ -2167,15 +2339,21 @@ class Simulation:
         self._check_alive()
         self._diagnose()
         t = self._phase_table()
-        d, out = t[:, :len(DIAG)], t[:, len(DIAG):len(DIAG) + 3]
+        d, out = t[:, : len(DIAG)], t[:, len(DIAG) : len(DIAG) + 3]
         res = {}
         for i, name in enumerate(self.phase_names):
             m = d[i, 0]
             res[name] = {
-                "mass": m, "px": d[i, 1], "py": d[i, 2],
-                "vx": d[i, 1] / m if m > 0 else 0.0, "vy": d[i, 2] / m if m > 0 else 0.0,
-                "ke": d[i, 3], "count": int(round(d[i, 4])),
-                "outflow_mass": out[i, 0], "outflow_px": out[i, 1], "outflow_py": out[i, 2],
+                "mass": m,
+                "px": d[i, 1],
+                "py": d[i, 2],
+                "vx": d[i, 1] / m if m > 0 else 0.0,
+                "vy": d[i, 2] / m if m > 0 else 0.0,
+                "ke": d[i, 3],
+                "count": int(round(d[i, 4])),
+                "outflow_mass": out[i, 0],
+                "outflow_px": out[i, 1],
+                "outflow_py": out[i, 2],
             }
         return res
 
@@ -2202,11 +2380,21 @@ class Simulation:
         c = self._phase_table()[:, len(DIAG) + 5]
         return {name: int(c[i]) for i, name in enumerate(self.phase_names)}
 
-    PARTICLE_ARRAYS = ("x", "v", "mass", "volume", "pressure", "stress", "plastic_strain", "J",
-                       "active")
+    PARTICLE_ARRAYS = (
+        "x",
+        "v",
+        "mass",
+        "volume",
+        "pressure",
+        "stress",
+        "plastic_strain",
+        "J",
+        "active",
+    )
 
-    def particles(self, phase: str | int, include_inactive: bool = False,
-                  fields=PARTICLE_ARRAYS) -> dict[str, np.ndarray]:
+    def particles(
+        self, phase: str | int, include_inactive: bool = False, fields=PARTICLE_ARRAYS
+    ) -> dict[str, np.ndarray]:
         """numpy copies of one phase's particle arrays (active particles unless asked); `fields`
         names the ones to read back (observers that sample every output read only what they use)."""
         self._check_alive()
@@ -2221,13 +2409,15 @@ class Simulation:
         act = out[:, col["active"]] == 1
         keep = slice(None) if include_inactive else act
         read = {
-            "x": lambda: out[:, 0:2], "v": lambda: out[:, 2:4],
+            "x": lambda: out[:, 0:2],
+            "v": lambda: out[:, 2:4],
             "mass": lambda: out[:, col["mass"]],
             "volume": lambda: out[:, col["volume"]],
             "pressure": lambda: out[:, col["pressure"]],
-            "stress": lambda: out[:, col["s00"]:col["s11"] + 1].reshape(-1, 2, 2),
+            "stress": lambda: out[:, col["s00"] : col["s11"] + 1].reshape(-1, 2, 2),
             "plastic_strain": lambda: out[:, col["plastic_strain"]],
-            "J": lambda: out[:, col["J"]], "active": lambda: act,
+            "J": lambda: out[:, col["J"]],
+            "active": lambda: act,
             # the elastic volumetric strain eps_v - eps_vp (expansion positive): a fluid's
             # pressure measure, p = -K e (with tension_cutoff, its expansion is pore space the
             # fluid holds unfilled); not in PARTICLE_ARRAYS, so snapshots do not carry it
@@ -2262,8 +2452,11 @@ class Simulation:
         the whole grid with its ghost nodes): mass, velocity; with several phases also the
         volume fraction phi and the interaction force."""
         i = phase if isinstance(phase, int) else self.phase_names.index(phase)
-        sl = (i, slice(None), slice(None)) if ghosts else (
-            i, slice(PAD, PAD + self.nx + 1), slice(PAD, PAD + self.ny + 1))
+        sl = (
+            (i, slice(None), slice(None))
+            if ghosts
+            else (i, slice(PAD, PAD + self.nx + 1), slice(PAD, PAD + self.ny + 1))
+        )
         g = np.zeros(self.gm.shape[1:] + (6,), dtype=self.np_fp)
         self._export_nodal(g, i)
         out = {"mass": g[..., 0][sl[1:]], "velocity": g[..., 1:3][sl[1:]]}
@@ -2298,9 +2491,11 @@ class Simulation:
 
 
 # how an unstable run names the limit its step broke (physics.md sections 1, 2, 4)
-LIMIT_WORDS = {"cfl": "the CFL limit cfl h / (c + |v|)",
-               "viscous": "the viscous limit cfl h^2 / (4 nu)",
-               "drag": "the drag limit cfl / (D (1/m_a + 1/m_b))"}
+LIMIT_WORDS = {
+    "cfl": "the CFL limit cfl h / (c + |v|)",
+    "viscous": "the viscous limit cfl h^2 / (4 nu)",
+    "drag": "the drag limit cfl / (D (1/m_a + 1/m_b))",
+}
 
 
 def _unstable(sim: Simulation, dt: float) -> SimulationUnstable:
@@ -2322,32 +2517,47 @@ def _unstable(sim: Simulation, dt: float) -> SimulationUnstable:
     if (~finite).sum():
         what.append(f"{(~finite).sum()} particle(s) not finite (NaN or Inf)")
     if fast.sum():
-        what.append(f"{fast.sum()} particle(s) faster than the runaway limit "
-                    f"{sim.runaway_speed[i]:.3g} (fastest {speed[fast].max():.3g})")
+        what.append(
+            f"{fast.sum()} particle(s) faster than the runaway limit "
+            f"{sim.runaway_speed[i]:.3g} (fastest {speed[fast].max():.3g})"
+        )
     if collapsed.sum():
         what.append(f"{collapsed.sum()} particle(s) with a collapsed volume (J <= 0)")
     before = getattr(sim, "_cfl_before", math.inf)
-    limits = {"cfl": before if 0 <= before < 1e29 else math.inf,
-              "viscous": _viscous_limit(sim), "drag": _drag_limit(sim)}
+    limits = {
+        "cfl": before if 0 <= before < 1e29 else math.inf,
+        "viscous": _viscous_limit(sim),
+        "drag": _drag_limit(sim),
+    }
     # a stable step: the CFL step at the speeds a sound run reaches, and the other limits
-    stable = min(sim.scenario.time.cfl * sim.h / (sim.wave_speeds[i] + sim.speed_scale),
-                 limits["viscous"], limits["drag"])
+    stable = min(
+        sim.scenario.time.cfl * sim.h / (sim.wave_speeds[i] + sim.speed_scale),
+        limits["viscous"],
+        limits["drag"],
+    )
     broken = [k for k, lim in limits.items() if dt > lim * (1 + 1e-9)]
     if broken:
         worst = max(broken, key=lambda k: dt / limits[k])
-        why = (f"dt = {dt:.3g} exceeds {LIMIT_WORDS[worst]} = {limits[worst]:.3g}"
-               + "".join(f", and {LIMIT_WORDS[k]} = {limits[k]:.3g}" for k in broken
-                         if k != worst))
+        why = f"dt = {dt:.3g} exceeds {LIMIT_WORDS[worst]} = {limits[worst]:.3g}" + "".join(
+            f", and {LIMIT_WORDS[k]} = {limits[k]:.3g}" for k in broken if k != worst
+        )
         hint = f"try time.dt <= {stable:.3g}, or time.dt: auto"
     else:
         worst = None
         why = f"dt = {dt:.3g} kept to every time-step limit ({sim.last_dt.limit})"
-        hint = (f"try a smaller time.cfl, numerics.update: musl, numerics.damping, or "
-                f"time.dt <= {stable:.3g}")
+        hint = (
+            f"try a smaller time.cfl, numerics.update: musl, numerics.damping, or "
+            f"time.dt <= {stable:.3g}"
+        )
     return SimulationUnstable(
         f"unstable: phase '{name}' at step {sim.steps}, t = {sim.time:.6g} (dt = {dt:.3g}): "
         f"{'; '.join(what) or 'a non-finite state'}; {why}; {hint}",
-        name, sim.steps, sim.time, stable, worst)
+        name,
+        sim.steps,
+        sim.time,
+        stable,
+        worst,
+    )
 
 
 def _cfl_limit(sim: Simulation) -> float:
@@ -2372,5 +2582,5 @@ def _viscous_limit(sim: Simulation) -> float:
         if ph.fixed or sim.counts[i] == 0 or mat.viscosity <= 0:
             continue
         nu = mat.viscosity / mat.density
-        best = min(best, sim.scenario.time.cfl * sim.h ** 2 / (4.0 * nu))
+        best = min(best, sim.scenario.time.cfl * sim.h**2 / (4.0 * nu))
     return best

@@ -7,6 +7,7 @@ Adding a scheme is one new file here, declaring SCHEME, and its module's name in
 learner's own node-based scheme sits in a file beside the scene (user.py,
 docs/write-a-scheme.md) and is registered when the scene loads.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -29,6 +30,7 @@ class Scheme:
     integral); a Taichi function body. phi_at_particle (particle-based SVF): how phi^b(x_p)
     is evaluated unless the scene says, nodal or cell_linear; capped: phi^b(x_p) clamped to
     [0, 1]. source: the file a learner's scheme came from (None: shipped)."""
+
     name: str
     based: str
     svf: bool
@@ -48,8 +50,7 @@ class Scheme:
 
 
 # the shipped schemes, in the order `sandbox play`'s keys 1 ... 6 take them
-SHIPPED = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle",
-           "svf_capped")
+SHIPPED = ("none", "bangbang_node", "bangbang_particle", "svf_node", "svf_particle", "svf_capped")
 _REGISTRY: dict[str, Scheme] = {}
 for _module in SHIPPED:
     _s = importlib.import_module(f"{__name__}.{_module}").SCHEME

@@ -1,5 +1,6 @@
 """Bang-bang at the nodes (physics.md section 4): the pair's drag wherever both phases have
 mass, over the node's whole volume, whatever share of it each phase fills."""
+
 from sandbox.methods.drag import Scheme
 
 
@@ -7,5 +8,10 @@ def factor(phi_a, phi_b, m_a, m_b, mu, vol):
     return mu * vol
 
 
-SCHEME = Scheme("bangbang_node", "node", svf=False, factor=factor,
-                summary="bang-bang at the nodes: mu times the node's volume where both meet")
+SCHEME = Scheme(
+    "bangbang_node",
+    "node",
+    svf=False,
+    factor=factor,
+    summary="bang-bang at the nodes: mu times the node's volume where both meet",
+)

@@ -1,6 +1,11 @@
 """Bang-bang over the particles (physics.md section 4): one-sided sums, on each particle of a
 the drag of b's nodal velocity at it, over its whole volume (explicit: a dt limit)."""
+
 from sandbox.methods.drag import Scheme
 
-SCHEME = Scheme("bangbang_particle", "particle", svf=False,
-                summary="bang-bang over the particles: one-sided sums over each particle's volume")
+SCHEME = Scheme(
+    "bangbang_particle",
+    "particle",
+    svf=False,
+    summary="bang-bang over the particles: one-sided sums over each particle's volume",
+)

@@ -1,6 +1,11 @@
 """SVF over the particles (physics.md section 4): the one-sided sums scaled by the other phase's
 volume fraction at the particle, phi^b(x_p) from the nodal field unless the scene says."""
+
 from sandbox.methods.drag import Scheme
 
-SCHEME = Scheme("svf_particle", "particle", svf=True,
-                summary="SVF over the particles: phi^b(x_p) from the nodal field")
+SCHEME = Scheme(
+    "svf_particle",
+    "particle",
+    svf=True,
+    summary="SVF over the particles: phi^b(x_p) from the nodal field",
+)
