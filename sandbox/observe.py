@@ -476,6 +476,7 @@ def darcy_coefficient(sim, fluid: str, stone: str) -> float:
     hydraulic conductivity, or from the drag coefficient the run uses (section 4: mu = n^2
     gamma_w / k for bang-bang, n gamma_w / ((1 - n) k) for SVF), so it needs no gravity."""
     from sandbox.engine import interaction as ia
+    from sandbox.methods import drag
 
     scn = sim.scenario
     a, b = sorted((sim.phase_names.index(fluid), sim.phase_names.index(stone)))
@@ -491,7 +492,7 @@ def darcy_coefficient(sim, fluid: str, stone: str) -> float:
     mu = float(sim.mu_values[ia.pairs_of(len(scn.phases)).index((a, b))])
     if mu <= 0:
         return math.inf
-    return n / ((1 - n) * mu) if ia.CODE[sim.scheme] in ia.SVF else n * n / mu
+    return n / ((1 - n) * mu) if drag.get(sim.scheme).svf else n * n / mu
 
 
 def seepage_pressure(

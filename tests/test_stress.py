@@ -30,16 +30,17 @@ import numpy as np
 import pytest
 
 from sandbox.engine import Simulation, SimulationUnstable
-from sandbox.engine.interaction import CODE, NODE_BASED, PARTICLE_BASED, SCHEMES
+from sandbox.engine.interaction import SCHEMES
 from sandbox.engine.materials import lame_lambda, neo_hookean_energy
+from sandbox.methods import drag
 from sandbox.model import SHAPES
 from sandbox.runner import run
 from sandbox.scenario import ScenarioError, load_scenario, scenario_from_dict
 from tests.conftest import merge
 
 G = 9.81
-NODE_SCHEMES = [s for s in SCHEMES if CODE[s] in NODE_BASED]  # bangbang_node, svf_node
-PARTICLE_SCHEMES = [s for s in SCHEMES if CODE[s] in PARTICLE_BASED]
+NODE_SCHEMES = [s for s in SCHEMES if drag.get(s).node]  # bangbang_node, svf_node
+PARTICLE_SCHEMES = [s for s in SCHEMES if drag.get(s).particle]
 AL = {
     "off": (False, "cell"),
     "cell": (True, "cell"),
