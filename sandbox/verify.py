@@ -556,7 +556,7 @@ ENTRIES: tuple[Entry, ...] = (
             _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio"),
         ),
         _P + "test_stone_static_pore_pressure_is_hydrostatic[bangbang_node]",
-        "fast",
+        "verification",
     ),
     Entry(
         "stone_static_n025",
@@ -572,7 +572,7 @@ ENTRIES: tuple[Entry, ...] = (
             _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio"),
         ),
         _P + "test_stone_static_other_porosity",
-        "fast",
+        "verification",
         note="porosity 0.25, k = 0.02",
     ),
     Entry(
@@ -604,7 +604,7 @@ ENTRIES: tuple[Entry, ...] = (
             _r("stone_fill", 0.064, "full pores: the stone's water mass over rho n V"),
         ),
         _P + "test_permeameter_drains_at_darcys_rate[bangbang_node]",
-        "fast",
+        "verification",
     ),
     Entry(
         "permeameter_fine",
@@ -818,7 +818,7 @@ ENTRIES: tuple[Entry, ...] = (
         ),
         (_r("darcy_flux_ratio", 0.033, "Darcy's flux k (h + L) / L through the stone"),),
         _P + "test_permeameter_stiff_drag_keeps_darcys_flux[bangbang_node]",
-        "fast",
+        "verification",
         note="bangbang_node, k = 5e-5: x = dt n g / k = 2.9",
     ),
     # --- anti-locking ----------------------------------------------------------------------------

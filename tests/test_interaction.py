@@ -399,8 +399,10 @@ def sweep(resolutions):
     return out, metrics
 
 
-# CI-sized: h = 1/16, 1/24, 1/32; the verification tier sweeps h = 1/16, 1/32, 1/64
-SWEEPS = [(16, 24, 32), pytest.param((16, 32, 64), marks=pytest.mark.verification)]
+# CI-sized: h = 1/16 and 1/32 (a slope from two points: each size compiles its own kernels, so
+# h = 1/24 cost a third of the sweep's 26 s of CPU); the verification tier sweeps h = 1/16,
+# 1/32, 1/64
+SWEEPS = [(16, 32), pytest.param((16, 32, 64), marks=pytest.mark.verification)]
 
 
 @pytest.fixture(scope="module", params=SWEEPS, ids=["ci", "fine"])

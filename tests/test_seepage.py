@@ -28,12 +28,16 @@ def _metrics(name, *sets):
 
 
 # -------------------------------------------------------------------------- the static check
-@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+# bang-bang in the verification tier (about 10 s of CPU each): the fast tier keeps svf_node
+@pytest.mark.parametrize(
+    "scheme", ["svf_node", pytest.param("bangbang_node", marks=pytest.mark.verification)]
+)
 def test_stone_static_pore_pressure_is_hydrostatic(scheme):
     m = _metrics("stone_static", f"interaction.scheme={scheme}")
     assert_passes("stone_static" + SCHEME_ENTRY[scheme], m)
 
 
+@pytest.mark.verification  # 10 s of CPU; the fast tier keeps the shipped porosity
 def test_stone_static_other_porosity():
     """No constant tuned to the shipped stone: porosity 0.25 and another k pass the same test."""
     m = _metrics(
@@ -76,7 +80,10 @@ def elastic_strain(name: str = "permeameter", fluid: str = "water") -> float:
     return ph.material.density * math.hypot(*scn.gravity) * top / ph.material.bulk_modulus
 
 
-@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+# bang-bang in the verification tier (about 10 s of CPU each): the fast tier keeps svf_node
+@pytest.mark.parametrize(
+    "scheme", ["svf_node", pytest.param("bangbang_node", marks=pytest.mark.verification)]
+)
 def test_permeameter_drains_at_darcys_rate(scheme):
     m = _metrics("permeameter", f"interaction.scheme={scheme}")
     assert_passes("permeameter" + SCHEME_ENTRY[scheme], m)
@@ -138,7 +145,10 @@ def test_anti_locking_gives_the_permeameters_seepage_field_on_the_finer_grid():
 STIFF = ["interaction.hydraulic_conductivity=5e-5", "time.end=0.6"]
 
 
-@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
+# bang-bang in the verification tier (about 10 s of CPU each): the fast tier keeps svf_node
+@pytest.mark.parametrize(
+    "scheme", ["svf_node", pytest.param("bangbang_node", marks=pytest.mark.verification)]
+)
 def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
     sim = Simulation(load_scenario("permeameter", STIFF + [f"interaction.scheme={scheme}"]))
     sim.step()

@@ -374,18 +374,15 @@ def _near_incompressible(material, method, shape, until):
     return checked
 
 
+# every material, method and shape at least once (the verification tier runs all 36)
 NI_FAST = [
     ("solid_nu0.499", "jbar", "linear"),
-    ("solid_KG1e4", "jbar", "gimp"),
     ("solid_KG1e4", "jbar", "quadratic"),
     ("fluid", "cell", "linear"),
-    ("fluid", "jbar", "quadratic"),
     ("stiff_fluid_KG1e4", "cell", "gimp"),
-    ("stiff_fluid_KG1e4", "jbar", "linear"),
     pytest.param("solid_nu0.499", "cell", "linear", marks=CELL_GAINS),
     # bbar where the cell average gains (over 1 s, 16 x 8 cells: the worst excess -3.7% of the
     # budget at nu = 0.499 on linear hats, -5.6% at K/G = 1e4 on quadratic B-splines)
-    ("solid_nu0.499", "bbar", "linear"),
     ("solid_KG1e4", "bbar", "quadratic"),
 ]
 
@@ -598,7 +595,10 @@ def odd_phases(scheme: str):
     )
 
 
-@pytest.mark.parametrize("scheme", ["svf_node", "bangbang_particle"])
+# bangbang_particle in the verification tier (12 s of CPU): the fast tier keeps svf_node
+@pytest.mark.parametrize(
+    "scheme", ["svf_node", pytest.param("bangbang_particle", marks=pytest.mark.verification)]
+)
 def test_one_particle_empty_phase_inside_and_a_density_ratio_of_1000(scheme):
     sim = Simulation(odd_phases(scheme))
     assert sim.counts.tolist()[2:] == [1, 0] and sim.counts[1] > 0
@@ -821,16 +821,14 @@ def _matrix(scheme, method, shape):
     )
 
 
-# every scheme once, every shape and every anti-locking setting twice (a covering subset of
-# the 54 combinations, each of which compiles its own kernels)
+# the node-based schemes under each anti-locking setting but bbar, on linear and GIMP shapes:
+# each combination compiles its own kernels (7 to 13 s of CPU for a particle-based one), so the
+# fast tier keeps three; the verification tier runs all 54, and the particle-based schemes
+# step in the fast tier in test_particle_schemes_keep_to_their_automatic_dt
 MATRIX_FAST = [
     ("none", "off", "linear"),
     ("bangbang_node", "cell", "gimp"),
-    ("bangbang_particle", "jbar", "quadratic"),
     ("svf_node", "jbar", "linear"),
-    ("svf_particle", "off", "gimp"),
-    ("svf_capped", "cell", "quadratic"),
-    ("svf_node", "bbar", "gimp"),
 ]
 
 

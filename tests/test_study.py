@@ -48,8 +48,8 @@ def _sandbox(cwd: Path, *args: str, timeout: float = 300) -> subprocess.Complete
 
 @pytest.fixture(scope="module")
 def cli_study(tmp_path_factory):
-    """The CLI study, started in the background when first asked for: the in-process end-to-end
-    test asks for it first, so the two use both cores of a CI machine (half the wall time)."""
+    """The CLI study, started in the background when first asked for; its outputs serve both
+    test_convergence_end_to_end and test_cli_convergence."""
     cwd = tmp_path_factory.mktemp("cli_study")
     out = cwd / "study"
     env = dict(os.environ)
@@ -229,17 +229,14 @@ def test_execute_in_spawned_pool_keeps_order():
 # ----------------------------------------------------------------------------- end to end
 
 
-def test_convergence_end_to_end(tmp_path, cli_study):
-    data = study.convergence(
-        "drag_relaxation",
-        ["bangbang_node"],
-        cells=[8, 16],
-        ppcs=[1, 2],
-        fixed_cells=8,
-        jobs=1,
-        out_dir=tmp_path,
-        extra_overrides=SHORT,
-    )
+def test_convergence_end_to_end(cli_study):
+    """The CLI study's records (one study serves this test and test_cli_convergence: it cost
+    15 s of CPU a run): the sweeps, the reuse of a run both sweeps share, each run's figures,
+    the fits, and the CSV and page written from the same records."""
+    tmp_path, wait = cli_study
+    p = wait()
+    assert p.returncode == 0, p.stderr
+    data = json.loads((tmp_path / "convergence.json").read_text())
     _check_outputs(tmp_path)
     runs = data["runs"]
     assert [(r["sweep"], r["cells"], r["ppc"]) for r in runs] == [
@@ -262,10 +259,8 @@ def test_convergence_end_to_end(tmp_path, cli_study):
     fit = data["fits"]["bangbang_node"]
     assert math.isfinite(fit["gamma"]) and math.isfinite(fit["a"])
     assert math.isfinite(fit["delta"]) and math.isfinite(fit["b"])
-    # the files say the same
-    on_disk = json.loads((tmp_path / "convergence.json").read_text())
-    assert on_disk["fits"] == data["fits"] and len(on_disk["runs"]) == 4
-    assert on_disk["settings"]["extra_overrides"] == SHORT
+    # the other files say the same
+    assert data["settings"]["extra_overrides"] == ["time.end=0.05"]
     with open(tmp_path / "convergence.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 and float(rows[1]["E"]) == pytest.approx(runs[1]["E"])

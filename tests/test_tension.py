@@ -38,7 +38,12 @@ FILTER = ("filter_stone", "water", 0.75, ["domain.cells=[16,16]", "time.end=1.0"
 RAIN = ("rain_slope", "rain", 0.7, ["domain.cells=[36,15]", "time.end=1.5"])
 
 
-@pytest.mark.parametrize("scene", [FILTER, RAIN], ids=["filter_stone", "rain_slope"])
+# rain_slope in the verification tier (10 s of CPU): the fast tier keeps the filter stone
+@pytest.mark.parametrize(
+    "scene",
+    [FILTER, pytest.param(RAIN, marks=pytest.mark.verification)],
+    ids=["filter_stone", "rain_slope"],
+)
 def test_water_entering_dry_pores_holds_no_tension(scene):
     """As shipped (the cut-off on by default): measured no particle below -0.05 rho g H, the
     lowest pressure 0, in both."""
@@ -71,6 +76,7 @@ def test_without_the_cutoff_the_rain_goes_into_tension():
     _tension_without_the_cutoff(RAIN)
 
 
+@pytest.mark.verification  # 18 s of CPU (the shipped permeameter)
 def test_smoothed_anti_locking_leaves_the_unfilled_pores_alone():
     """anti_locking_method: smooth with the cut-off fits and relaxes only a cut-off fluid's
     compression (docs/seepage.md, "Smoothed anti-locking"). Smoothing the kept expansion with
