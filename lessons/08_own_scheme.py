@@ -187,6 +187,22 @@ class OwnScheme(Lesson):
                 ok,
             )
         ]
+        # the yardsticks behave as lesson 3 measured them: bang-bang at first order (0.94 at
+        # full size, 1.06 at --quick), SVF clearly faster (2.04 and 1.95)
+        first_order = 0.6 <= g_bb <= 1.6
+        faster = g_sv > g_bb + 0.5
+        findings.append(
+            Finding(
+                "yardsticks",
+                f"The yardsticks converge as lesson 3 found: bang-bang at first order "
+                f"(h^{num(g_bb, 2)}), SVF faster (h^{num(g_sv, 2)})."
+                if first_order and faster
+                else f"The yardsticks do not converge as lesson 3 found: bang-bang h^"
+                f"{num(g_bb, 2)} ({'first order' if first_order else 'not first order'}), "
+                f"SVF h^{num(g_sv, 2)} ({'faster' if faster else 'not clearly faster'}).",
+                first_order and faster,
+            )
+        )
         Nf = Ns[-1]
         e_me, e_sv = by[(MINE, Nf)]["E_rel"], by[("svf_node", Nf)]["E_rel"]
         findings.append(

@@ -178,5 +178,24 @@ def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
     assert "Using your" in res.report
     for f in res.observation.findings:
         assert f.agrees, f.text
+    # each finding can come out the other way, fed the measured outcome with its numbers changed
+    import copy
+
+    mine = next(k for k in res.outcome["fits"] if k.endswith(":mine"))
+    flat = {**res.outcome["fits"], "svf_node": res.outcome["fits"]["bangbang_node"]}
+    cases = {
+        "rates": lambda m: m["fits"].__setitem__(mine, float("nan")),
+        "yardsticks": lambda m: m.__setitem__("fits", flat),
+        "finest": lambda m: [
+            r.__setitem__("E_rel", float("nan")) for r in m["runs"] if r["scheme"] == mine
+        ],
+    }
+    agreeing = {f.key: f.text for f in res.observation.findings}
+    assert set(cases) == set(agreeing)
+    for key, mutate in cases.items():
+        m = copy.deepcopy(res.outcome)
+        mutate(m)
+        f = les.observe(m).finding(key)
+        assert not f.agrees and f.text != agreeing[key], (key, f.text)
     rec = json.loads((out / "lesson.json").read_text())
     assert rec["status"] == "ok" and rec["findings"]
