@@ -42,6 +42,13 @@ PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
 # so that every Simulation shares the compiled variant
 _TI_FACTORS: dict = {}
 S_MIN = 0.05  # the smallest saturation k_r = S^3 uses (1/S^2 at most 400)
+# thresholds with a name (what each means, where it is used)
+NO_LIMIT = 1e30  # the CFL scan's start: no particle has set a time-step limit yet
+NO_LIMIT_FOUND = 1e29  # a scan at or above it found no moving particle: no CFL limit
+RUNAWAY_FACTOR = 100.0  # a speed above this x (wave speed + speed scale) is a blow-up
+MASS_FLOOR = 0.01  # a node holds a phase from this share of a cell full of it
+TIME_EPS = 1e-12  # relative slack when a time is compared with an end or an emission time
+LIMIT_SLACK = 1e-9  # a dt past a limit by more than this fraction breaks it
 # anti-locking (physics.md section 5): a compile-time code per method
 # smoothed (docs/seepage.md): per step a moving fluid particle's strain relaxes this share
 # toward its block's linear fit, in full from a speed of SMOOTH_MACH times the wave speed up
@@ -56,7 +63,16 @@ AL_PER_PHASE = 5
 SUM_STRAIN, SUM_RATE, SUM_PRESSURE = 0, 1, 2
 DIAG = ("mass", "px", "py", "ke", "count")
 # the per-phase arrays Simulation._init_phases writes, in its table's column order
-PHASE_REALS = ("mat_K", "mat_G", "mat_lam", "mat_mu", "mat_alpha", "mat_k", "mat_beta", "phase_n")
+PHASE_REALS = (
+    "mat_K",
+    "mat_G",
+    "mat_lam",
+    "mat_viscosity",
+    "mat_alpha",
+    "mat_k",
+    "mat_beta",
+    "phase_porosity",
+)
 PHASE_INTS = ("mat_model", "mat_cut", "fixed", "pore_fluid")
 # the columns of Simulation._export_particles (what Simulation.particles reads back)
 EXPORT_COLUMNS = (
@@ -226,14 +242,14 @@ class Simulation:
         self.mat_K = ti.field(fp, shape=P)
         self.mat_G = ti.field(fp, shape=P)
         self.mat_lam = ti.field(fp, shape=P)  # lambda = K - 2G/3 (neo_hookean)
-        self.mat_mu = ti.field(fp, shape=P)
+        self.mat_viscosity = ti.field(fp, shape=P)
         self.mat_alpha = ti.field(fp, shape=P)
         self.mat_k = ti.field(fp, shape=P)
         self.mat_beta = ti.field(fp, shape=P)
         self.mat_model = ti.field(ti.i32, shape=P)
         self.mat_cut = ti.field(ti.i32, shape=P)  # 1: a fluid with tension_cutoff
         self.fixed = ti.field(ti.i32, shape=P)
-        self.phase_n = ti.field(fp, shape=P)  # porosity of a porous phase, else 0
+        self.phase_porosity = ti.field(fp, shape=P)  # porosity of a porous phase, else 0
         self.pore_fluid = ti.field(ti.i32, shape=P)  # 1: a fluid in the pores (pore_mode)
         if self.has_surcharge:
             self.ftrac = ti.Vector.field(2, fp, shape=cap)  # full surcharge force on a particle
@@ -365,11 +381,12 @@ class Simulation:
             DtLimit("drag", _drag_limit),
         ]
         self.initial = self.diagnostics()
-        # a speed no sound run reaches: 100 x (wave speed + initial speeds + a fall across the box)
+        # a speed no sound run reaches: RUNAWAY_FACTOR x (wave speed + initial speeds + a fall
+        # across the box)
         self.speed_scale = float(self.max_speeds().max(initial=0.0)) + math.sqrt(
             2.0 * math.hypot(*scn.gravity) * max(self.size)
         )
-        self.runaway_speed = 100.0 * (self.wave_speeds + self.speed_scale) + 1e-12
+        self.runaway_speed = RUNAWAY_FACTOR * (self.wave_speeds + self.speed_scale) + 1e-12
         self._set_speeds(self.wave_speeds.astype(self.np_fp), self.runaway_speed.astype(self.np_fp))
         self._cfl_dt = self._scan_kernel(scn.time.cfl * h)
         self._estimate_drag()
@@ -453,7 +470,7 @@ class Simulation:
         self._cfl_dt = self._scan_kernel(cfl_h)
         t, steps, speed = 0.0, 0, math.inf
         try:
-            while t < geo.duration * (1 - 1e-12):
+            while t < geo.duration * (1 - TIME_EPS):
                 dt = min(self.choose_dt().dt, geo.duration - t)
                 if geo.ramp > 0:
                     self.gravity[None] = (g * min(1.0, (t + 0.5 * dt) / geo.ramp)).tolist()
@@ -472,7 +489,7 @@ class Simulation:
                         f"{str(exc).splitlines()[0]}; try a larger damping or ramp, or a "
                         f"smaller time.cfl"
                     ) from exc
-                if t >= geo.ramp and (steps % 10 == 0 or t >= geo.duration * (1 - 1e-12)):
+                if t >= geo.ramp and (steps % 10 == 0 or t >= geo.duration * (1 - TIME_EPS)):
                     speed = float(self._phase_table()[ids, len(DIAG) + 3].max(initial=0.0))
                     if speed <= geo.speed:
                         break
@@ -696,7 +713,9 @@ class Simulation:
         table = np.full((self.nphase, self.nphase), -1, dtype=np.int32)
         for k, (a, b) in enumerate(self.pairs):
             table[a, b] = table[b, a] = k
-        m_min = [0.01 * ph.material.density * (1.0 - ph.porosity) * self.h**2 for ph in scn.phases]
+        m_min = [
+            MASS_FLOOR * ph.material.density * (1.0 - ph.porosity) * self.h**2 for ph in scn.phases
+        ]
         kc = scn.interaction.constraint_modulus
         kc = (
             kc
@@ -953,7 +972,7 @@ class Simulation:
                 svol = vol  # the volume the stress acts over
                 pvol = vol  # the volume the particle occupies (volume fractions)
                 if ti.static(self.has_porous):
-                    n0 = self.phase_n[ph]
+                    n0 = self.phase_porosity[ph]
                     if n0 > 0:  # a skeleton: effective stress over the mixture volume, and
                         svol = vol / (1.0 - n0)  # its grains (incompressible) keep their volume
                         pvol = self.vol0[p]
@@ -1465,11 +1484,11 @@ class Simulation:
                     if self.pore_fluid[a] == 1:
                         if ti.static(drag.of(scheme).svf):
                             vol *= self._n_at(base, w)
-                    elif self.phase_n[a] > 0:
+                    elif self.phase_porosity[a] > 0:
                         if ti.static(drag.of(scheme).svf):
                             vol = self.vol0[p]
                         else:
-                            vol = vol / (1.0 - self.phase_n[a])
+                            vol = vol / (1.0 - self.phase_porosity[a])
                 vp = self.v[p]
                 for b in ti.static(range(self.nphase)):
                     k = self.pair_of[a, b]  # -1 for a == b: look nothing up then
@@ -1561,7 +1580,7 @@ class Simulation:
                 if acts:
                     vol = self.vol0[p] * self.J[p]
                     if ti.static(self.has_porous):
-                        if self.phase_n[ph] > 0:  # a skeleton's grains keep their volume
+                        if self.phase_porosity[ph] > 0:  # a skeleton's grains keep their volume
                             vol = self.vol0[p]
                     for q in ti.static(range(P)):
                         if ti.static(q not in self.pore_fluid_ids):
@@ -1771,7 +1790,7 @@ class Simulation:
         self.pressure[p] = p_el
         s = ti.Matrix([[tau[0, 0] - p_el, tau[0, 1]], [tau[1, 0], tau[1, 1] - p_el]])
         if ti.static(self.has_viscosity):
-            s += 2.0 * self.mat_mu[ph] * D
+            s += 2.0 * self.mat_viscosity[ph] * D
         self.sigma[p] = s
 
     @ti.func
@@ -2150,7 +2169,7 @@ class Simulation:
         for ph in ti.static(range(self.nphase)):
             self.speed[ph] = 0.0
             self.bad[ph] = 0
-        self.scan_min[None] = 1e30
+        self.scan_min[None] = NO_LIMIT
         self.scan_bad[None] = 0
         # one loop per moving phase over its own particles, each reduction into a 0-D field:
         # Taichi then accumulates per thread (atomics into one shared slot per particle, by
@@ -2296,10 +2315,10 @@ class Simulation:
         if self.has_surcharge:
             self._set_load_scale(self.time, dt)
         self.anti_locking_compiled.add(self.anti_locking)
-        if self._emit_pending and self.time >= self._emit_pending[0] - 1e-12:
-            while self._emit_pending and self.time >= self._emit_pending[0] - 1e-12:
+        if self._emit_pending and self.time >= self._emit_pending[0] - TIME_EPS:
+            while self._emit_pending and self.time >= self._emit_pending[0] - TIME_EPS:
                 self._emit_pending.pop(0)
-            self._emit(self.time + 1e-12)
+            self._emit(self.time + TIME_EPS)
         self._cfl_before = self._cfl_dt  # the CFL limit this step had (for _check_stable)
         self._cfl_dt = self._substep(
             dt, self.scenario.time.cfl * self.h, code, bool(self.volume_constraint), self._al_code()
@@ -2322,7 +2341,7 @@ class Simulation:
             raise ValueError("advance needs steps or until")
         done = 0
         while (steps is None or done < steps) and (
-            until is None or self.time < until - 1e-12 * max(abs(until), 1.0)
+            until is None or self.time < until - TIME_EPS * max(abs(until), 1.0)
         ):
             info = self.choose_dt()
             if until is not None and self.time + info.dt > until:
@@ -2525,7 +2544,7 @@ def _unstable(sim: Simulation, dt: float) -> SimulationUnstable:
         what.append(f"{collapsed.sum()} particle(s) with a collapsed volume (J <= 0)")
     before = getattr(sim, "_cfl_before", math.inf)
     limits = {
-        "cfl": before if 0 <= before < 1e29 else math.inf,
+        "cfl": before if 0 <= before < NO_LIMIT_FOUND else math.inf,
         "viscous": _viscous_limit(sim),
         "drag": _drag_limit(sim),
     }
@@ -2535,7 +2554,7 @@ def _unstable(sim: Simulation, dt: float) -> SimulationUnstable:
         limits["viscous"],
         limits["drag"],
     )
-    broken = [k for k, lim in limits.items() if dt > lim * (1 + 1e-9)]
+    broken = [k for k, lim in limits.items() if dt > lim * (1 + LIMIT_SLACK)]
     if broken:
         worst = max(broken, key=lambda k: dt / limits[k])
         why = f"dt = {dt:.3g} exceeds {LIMIT_WORDS[worst]} = {limits[worst]:.3g}" + "".join(
@@ -2562,7 +2581,7 @@ def _unstable(sim: Simulation, dt: float) -> SimulationUnstable:
 
 def _cfl_limit(sim: Simulation) -> float:
     """CFL: dt <= cfl h / (c + |v|) over every moving particle, c its phase's P-wave speed."""
-    return sim._cfl_dt if sim._cfl_dt < 1e29 else math.inf
+    return sim._cfl_dt if sim._cfl_dt < NO_LIMIT_FOUND else math.inf
 
 
 def _drag_limit(sim: Simulation) -> float:
