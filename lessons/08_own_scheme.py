@@ -108,7 +108,6 @@ class OwnScheme(Lesson):
             str(scene),
             [("interaction.scheme", schemes), ("domain.cells", grids)],
             over,
-            video=False,
         )
         from sandbox.study import fit_slope
 

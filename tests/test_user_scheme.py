@@ -2,7 +2,6 @@
 file beside the scene, run like the shipped ones, and every bad file or function one line and
 exit 2. The registry (methods/drag/) that the validator, the live switch and play read."""
 
-import io
 import json
 import subprocess
 import sys
@@ -173,7 +172,10 @@ def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
         "def mine(phi_a, phi_b, m_a, m_b, mu, vol):\n"
         "    return mu * vol * 2.0 * phi_a * phi_b / (phi_a + phi_b + 1e-12)\n"
     )
-    res = L.execute(les, quick=True, no_input=True, out=out, stdout=io.StringIO(), progress=False)
+    # as its notebook (executed headless, its video and plot inline, its findings shown)
+    from tests.test_lessons import run_notebook
+
+    res = run_notebook(8, tmp_path)
     assert res.status == "ok", res.report
     assert "Using your" in res.report
     for f in res.observation.findings:
