@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
+import numpy as np
+
 from sandbox.methods.drag import SHIPPED
 
 ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")  # Taichi backends (--arch)
@@ -31,6 +33,26 @@ UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
 MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
+# the names a velocity expression in x and y may use: the loader checks an expression against
+# them and the seeder evaluates it with them
+EXPRESSION_NAMES: dict[str, Any] = {
+    "pi": np.pi,
+    "e": np.e,
+    "sin": np.sin,
+    "cos": np.cos,
+    "tan": np.tan,
+    "exp": np.exp,
+    "log": np.log,
+    "sqrt": np.sqrt,
+    "abs": np.abs,
+    "tanh": np.tanh,
+    "sinh": np.sinh,
+    "cosh": np.cosh,
+    "arctan": np.arctan,
+    "where": np.where,
+    "minimum": np.minimum,
+    "maximum": np.maximum,
+}
 # the shipped drag schemes: the registry in methods/drag/ (Taichi-free), one file each; a scene
 # may also name its own, FILE.py:FUNCTION beside it (methods/drag/user.py)
 SCHEMES = SHIPPED

@@ -29,6 +29,7 @@ from .model import (
     ANTI_LOCKING_METHODS,
     BOUNDARY_KINDS,
     COLOR_BY,
+    EXPRESSION_NAMES,
     METHOD_IN_USE,
     METRIC_PARAMS,
     MODELS,
@@ -471,24 +472,7 @@ class _Custom:
 
 # ----------------------------------------------------------------------------- velocity expressions
 
-_EXPR_NAMES: dict[str, Any] = {
-    "pi": np.pi,
-    "e": np.e,
-    "sin": np.sin,
-    "cos": np.cos,
-    "tan": np.tan,
-    "exp": np.exp,
-    "log": np.log,
-    "sqrt": np.sqrt,
-    "abs": np.abs,
-    "tanh": np.tanh,
-    "sinh": np.sinh,
-    "cosh": np.cosh,
-    "arctan": np.arctan,
-    "where": np.where,
-    "minimum": np.minimum,
-    "maximum": np.maximum,
-}
+_EXPR_NAMES = EXPRESSION_NAMES  # the names a velocity expression may use (model.py)
 _EXPR_NODES = (
     ast.Expression,
     ast.BinOp,

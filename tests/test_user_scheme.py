@@ -173,7 +173,7 @@ def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
         "    return mu * vol * 2.0 * phi_a * phi_b / (phi_a + phi_b + 1e-12)\n"
     )
     # as its notebook (executed headless, its video and plot inline, its findings shown)
-    from tests.test_lessons import run_notebook
+    from tests.test_lessons import contradicts, run_notebook
 
     res = run_notebook(8, tmp_path)
     assert res.status == "ok", res.report
@@ -181,8 +181,6 @@ def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
     for f in res.observation.findings:
         assert f.agrees, f.text
     # each finding can come out the other way, fed the measured outcome with its numbers changed
-    import copy
-
     mine = next(k for k in res.outcome["fits"] if k.endswith(":mine"))
     flat = {**res.outcome["fits"], "svf_node": res.outcome["fits"]["bangbang_node"]}
     cases = {
@@ -192,12 +190,7 @@ def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
             r.__setitem__("E_rel", float("nan")) for r in m["runs"] if r["scheme"] == mine
         ],
     }
-    agreeing = {f.key: f.text for f in res.observation.findings}
-    assert set(cases) == set(agreeing)
-    for key, mutate in cases.items():
-        m = copy.deepcopy(res.outcome)
-        mutate(m)
-        f = les.observe(m).finding(key)
-        assert not f.agrees and f.text != agreeing[key], (key, f.text)
+    assert set(cases) == {f.key for f in res.observation.findings}
+    contradicts(8, res.outcome, cases)
     rec = json.loads((out / "lesson.json").read_text())
     assert rec["status"] == "ok" and rec["findings"]

@@ -13,26 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sandbox.model import Body, Scenario
+from sandbox.model import EXPRESSION_NAMES, Body, Scenario
 
-_EXPR_NAMES = {
-    "pi": np.pi,
-    "e": np.e,
-    "sin": np.sin,
-    "cos": np.cos,
-    "tan": np.tan,
-    "exp": np.exp,
-    "log": np.log,
-    "sqrt": np.sqrt,
-    "abs": np.abs,
-    "tanh": np.tanh,
-    "sinh": np.sinh,
-    "cosh": np.cosh,
-    "arctan": np.arctan,
-    "where": np.where,
-    "minimum": np.minimum,
-    "maximum": np.maximum,
-}
+_EXPR_NAMES = EXPRESSION_NAMES  # the loader checks against the same names
 
 
 def eval_component(value, x: np.ndarray, y: np.ndarray) -> np.ndarray:
