@@ -101,7 +101,7 @@ def test_tension_cutoff_keeps_full_pores_full():
     the former 2 x 2 water drained at 1.140 of Darcy with max_saturation 1.214 (and at 16 x 32
     at 1.109, its measure banked in expansion: an expected failure until now). Measured
     darcy_ratio 0.978, max_saturation 1.054, stone_expansion -0.0001. The 16 x 32 case
-    is test_permeameter_drains_at_darcys_rate[bangbang_node] (verification tier since 17)."""
+    is test_permeameter_drains_at_darcys_rate[bangbang_node] (verification tier since issue 17)."""
     m = _metrics("permeameter", "interaction.scheme=bangbang_node", "domain.cells=[32,64]")
     assert_passes("permeameter_fine_bangbang", m)
     assert abs(m["stone_expansion"]) < elastic_strain()
