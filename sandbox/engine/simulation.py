@@ -350,6 +350,9 @@ class Simulation:
             tuple(getattr(self, name) for name in PHASE_INTS),
         )
         self._seeds = seeds  # kept for reset(): the scene's particles as seeded
+        scheme = scn.interaction.scheme if self.multiphase else "none"
+        if drag.get(scheme).source is not None:  # a learner's: compiled once, before any step
+            self._check_factor(drag.code(scheme))
         self._start()
 
     def _start(self) -> None:
@@ -358,8 +361,6 @@ class Simulation:
         self._load(seeds)
         inter = scn.interaction
         self.scheme = inter.scheme if self.multiphase else "none"
-        if drag.get(self.scheme).source is not None:
-            self._check_factor(drag.code(self.scheme))
         self.volume_constraint = bool(inter.volume_constraint) and self.multiphase
         self.schemes_compiled: set[str] = set()
         self.anti_locking = scn.anti_locking  # the method in use, or none
