@@ -24,7 +24,7 @@ compression.
   small strains it is the elastic law with the same K and G.
 """
 
-from __future__ import annotations
+# (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 
 import math
 
@@ -113,3 +113,122 @@ def make_return_mapping(fp):
         return tau, p, deps_vp, dxi
 
     return return_mapping
+
+
+class Materials:
+    """The law's Taichi functions: the strain-rate update of a particle and its stress (a mixin
+    of Simulation: they read its per-phase parameter fields and compile-time flags)."""
+
+    @ti.func
+    def _constitutive(self, p, ph, L, dt, trv, al: ti.template()):
+        """Strain-rate update of one particle's state and stress (materials.py has the law).
+        `trv` is the volumetric rate the pressure follows: tr D, or a pore fluid's mixture
+        continuity (its volume J still follows its own velocity). With anti-locking (al > 0)
+        only the kinematics and the trial deviatoric stress are updated here; the stress waits
+        for the averaged volumetric strain (_anti_lock)."""
+        D = 0.5 * (L + L.transpose())
+        trD = D[0, 0] + D[1, 1]
+        F = ti.Matrix.identity(self.fp, 2) + dt * L
+        if ti.static(al == 4):
+            # bbar: the volume and the volumetric strain follow the cell's mean rate
+            # (_bbar); a pore fluid's and a neo_hookean particle's volume still follow its own
+            # velocity (the latter's is det F)
+            self.al_trv[p] = trv
+            c0, xc0 = self._cell(self.x[p])
+            self.al_c0[p] = c0
+            if self._own_volume(ph) == 1:
+                self.J[p] *= F.determinant()
+        else:
+            self.J[p] *= F.determinant()
+            self.eps_v[p] += dt * trv
+        hyper = ti.cast(0, ti.i32)  # (a Taichi variable, not a Python bool: see _pinned)
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                # F <- (I + dt L) F; its volumetric strain is ln det F, exactly (the
+                # anti-locking averages read it as any phase's eps_v)
+                hyper = 1
+                Fp = F @ self.F[p]
+                self.F[p] = Fp
+                if ti.static(al != 4):  # (bbar integrates the cell's mean rate instead)
+                    self.eps_v[p] = ti.log(Fp.determinant())
+        tau = self.tau[p]
+        if ti.static(self.has_shear):
+            G = self.mat_G[ph]
+            if G > 0 and hyper == 0:  # neo_hookean's deviator comes from F (_stress)
+                W = 0.5 * (L - L.transpose())
+                D3 = ti.Matrix([[D[0, 0], D[0, 1], 0.0], [D[1, 0], D[1, 1], 0.0], [0.0, 0.0, 0.0]])
+                W3 = ti.Matrix([[W[0, 0], W[0, 1], 0.0], [W[1, 0], W[1, 1], 0.0], [0.0, 0.0, 0.0]])
+                dev = D3 - (trD / 3.0) * ti.Matrix.identity(self.fp, 3)
+                tau += dt * (2.0 * G * dev + W3 @ tau - tau @ W3)
+        if ti.static(al == 0):
+            self._stress(p, ph, tau, self.eps_v[p] - self.eps_vp[p], D)
+        else:
+            self.tau[p] = tau
+            self.rate[p] = D
+
+    @ti.func
+    def _stress(self, p, ph, tau, e_el, D):
+        """Stress from the trial deviatoric stress and the elastic volumetric strain e_el:
+        p = -K e_el, the return mapping for a plastic phase, the viscous part from D."""
+        K = self.mat_K[ph]
+        p_el = -K * e_el
+        if ti.static(self.has_hyper):
+            if self.mat_model[ph] == NEO_HOOKEAN:
+                tau, p_el = self._neo_hookean(p, ph, e_el)
+        if ti.static(self.has_cutoff):
+            if self.mat_cut[ph] == 1:
+                p_el = self._no_tension(p, ph, p_el)
+        if ti.static(self.has_plastic):
+            if self.mat_model[ph] == ELASTOPLASTIC:
+                tau, p_el, deps_vp, dxi = self._return_mapping(
+                    tau,
+                    p_el,
+                    K,
+                    self.mat_G[ph],
+                    self.mat_alpha[ph],
+                    self.mat_k[ph],
+                    self.mat_beta[ph],
+                )
+                self.eps_vp[p] += deps_vp
+                self.xi[p] += dxi
+        self.tau[p] = tau
+        self.pressure[p] = p_el
+        s = ti.Matrix([[tau[0, 0] - p_el, tau[0, 1]], [tau[1, 0], tau[1, 1] - p_el]])
+        if ti.static(self.has_viscosity):
+            s += 2.0 * self.mat_viscosity[ph] * D
+        self.sigma[p] = s
+
+    @ti.func
+    def _neo_hookean(self, p, ph, lnJ):
+        """The Cauchy stress of the compressible Neo-Hookean law (materials.py), from the
+        particle's F: tau_K = G (F F^T - I) + lambda lnJ I (3 x 3, F_zz = 1), sigma = tau_K / J.
+        lnJ is ln det F, or under anti-locking the averaged volumetric strain that replaces it
+        in the lambda term. Returns (deviator of sigma, pressure -tr(sigma) / 3)."""
+        Fp = self.F[p]
+        J = Fp.determinant()
+        b = Fp @ Fp.transpose()
+        G = self.mat_G[ph]
+        lam = self.mat_lam[ph]
+        s3 = (
+            ti.Matrix(
+                [
+                    [G * (b[0, 0] - 1.0) + lam * lnJ, G * b[0, 1], 0.0],
+                    [G * b[1, 0], G * (b[1, 1] - 1.0) + lam * lnJ, 0.0],
+                    [0.0, 0.0, lam * lnJ],
+                ]
+            )
+            / J
+        )
+        pr = -(s3[0, 0] + s3[1, 1] + s3[2, 2]) / 3.0
+        return s3 + pr * ti.Matrix.identity(self.fp, 3), pr
+
+    @ti.func
+    def _no_tension(self, p, ph, p_el):
+        """A fluid holds no tension (pores that are not full, free water that parts):
+        p = max(p_el, 0). The measure keeps its expansion, the space the water has left
+        unfilled: pressed again, the water fills it first and its pressure rises only then.
+        (Forgetting it, eps_v = eps_vp, ratcheted the pressure noise of full pores into a
+        mean compression: the permeameter drained at darcy_ratio 0.82. Keeping tension where
+        the fluid's nodal share S_p is near 1 went unstable in the bang-bang permeameter, and
+        a blend of the two raised its pressure_field_error from 0.89 to 3.7.)"""
+        return ti.max(p_el, 0.0)

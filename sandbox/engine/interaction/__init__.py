@@ -1,7 +1,8 @@
 """Interaction between phases (physics.md sections 3, 4, 6): volume fractions, the drag
 schemes (each its own file under sandbox/methods/drag/, the registry in its __init__.py),
-and the volume constraint. Python-side set-up here; the Taichi functions are methods of
-Simulation (simulation.py), compiled only for scenes with more than one phase.
+and the volume constraint. Python-side set-up here, Taichi-free (the snapshot layer reads it);
+the Taichi functions are mixins of Simulation, one file per concept: fractions.py, drag.py,
+constraint.py and pore_pressure.py, compiled only for scenes with more than one phase.
 """
 
 from __future__ import annotations
@@ -10,17 +11,18 @@ import math
 
 import numpy as np
 
-from sandbox.methods import drag
+# (as `schemes`: `drag` in this package is its module interaction/drag.py)
+from sandbox.methods import drag as schemes
 from sandbox.model import coupling_porosity
 
-SCHEMES = drag.SHIPPED  # the shipped schemes (drag.names(): with those registered since)
+SCHEMES = schemes.SHIPPED  # the shipped schemes (drag.names(): with those registered since)
 
 
 def phi_at_particle(scheme: str, setting: str | None) -> str:
     """How a particle-based SVF scheme evaluates phi^b(x_p) (physics.md section 4): the scene's
     setting (interaction.phi_at_particle), else the scheme's own default
     (methods/drag/svf_capped.py)."""
-    return setting if setting is not None else drag.get(scheme).phi_at_particle
+    return setting if setting is not None else schemes.get(scheme).phi_at_particle
 
 
 def pairs_of(nphase: int) -> list[tuple[int, int]]:
@@ -122,5 +124,5 @@ def drag_coefficients(scn, scheme: str) -> np.ndarray:
             where,
         )
         gw = fluid_unit_weight(scn, a, b)
-        mus.append(n * gw / ((1 - n) * k) if drag.get(scheme).svf else n * n * gw / k)
+        mus.append(n * gw / ((1 - n) * k) if schemes.get(scheme).svf else n * n * gw / k)
     return np.array(mus, dtype=float)
