@@ -13,6 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from sandbox.methods import materials
 from sandbox.methods.drag import SHIPPED
 
 ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")  # Taichi backends (--arch)
@@ -32,7 +33,8 @@ SHAPES = ("linear", "gimp", "quadratic")
 UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
-MODELS = ("fluid", "elastic", "elastoplastic", "neo_hookean")
+# the material laws: the registry in methods/materials/ (Taichi-free), one file each
+MODELS = materials.names()
 # the names a velocity expression in x and y may use: the loader checks an expression against
 # them and the seeder evaluates it with them
 EXPRESSION_NAMES: dict[str, Any] = {

@@ -23,6 +23,8 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import yaml
 
+from sandbox.methods import materials
+
 from .model import (
     ANTI_LOCKING,
     ANTI_LOCKING_ALIASES,
@@ -591,24 +593,25 @@ _SIDE_WHAT = (
     + ") or a mapping phase -> "
     + " or ".join(WALL_KINDS)
 )
-_MATERIAL_COMMON = {
-    "density": (_POS, REQUIRED),
-    "bulk_modulus": (_POS, REQUIRED),
-    "viscosity": (_NONNEG, 0.0),
+# a material's keys, from the laws' registry (sandbox/methods/materials/): every law's common
+# ones, and each law's own
+_KIND_CHECK = {
+    "positive": _POS,
+    "nonnegative": _NONNEG,
+    "bool": _Bool(),
+    "angle": _Number(0, 90, hi_open=True),
 }
-_MATERIAL_EXTRA = {
-    # on by default: a fluid holds no tension (docs/seepage-guide.md, "Partly filled pores")
-    "fluid": {"tension_cutoff": (_Bool(), True)},
-    "elastic": {"shear_modulus": (_NONNEG, REQUIRED)},
-    # hyperelastic (engine/materials.py): lambda = K - 2G/3, a solid, so G > 0
-    "neo_hookean": {"shear_modulus": (_POS, REQUIRED)},
-    "elastoplastic": {
-        "shear_modulus": (_POS, REQUIRED),
-        "friction_angle": (_Number(0, 90, hi_open=True), 0.0),
-        "cohesion": (_NONNEG, 0.0),
-        "dilatancy_angle": (_NONNEG, 0.0),  # <= friction_angle, checked with it
-    },
-}
+
+
+def _param_spec(params) -> dict:
+    return {
+        p.name: (_KIND_CHECK[p.kind], REQUIRED if p.default == materials.REQUIRED else p.default)
+        for p in params
+    }
+
+
+_MATERIAL_COMMON = _param_spec(materials.COMMON)
+_MATERIAL_EXTRA = {name: _param_spec(materials.get(name).parameters) for name in MODELS}
 _POINT = _Pair(_ANY)
 _BODY_GEOMETRY = {
     "box": {"min": (_POINT, REQUIRED), "max": (_POINT, REQUIRED)},
@@ -1126,26 +1129,11 @@ class _Validator:
             unknown=f"not a parameter of model {model!r}",
             takes=f"model {model!r} takes",
         )
-        if model == "elastoplastic":
-            friction, cohesion, dilatancy = (
-                out["friction_angle"],
-                out["cohesion"],
-                out["dilatancy_angle"],
-            )
-            if BAD not in (friction, dilatancy) and dilatancy > friction:
-                self.error(
-                    _join(path, "dilatancy_angle"),
-                    f"expected a number in [0, "
-                    f"friction_angle = {_fmt(friction)}], "
-                    f"found {dilatancy!r}",
-                )
-            if friction == 0 and cohesion == 0:
-                self.error(
-                    path,
-                    "expected some strength (friction_angle > 0 or cohesion > 0), "
-                    "found friction_angle = 0 and cohesion = 0 "
-                    "(no strength: use model 'fluid')",
-                )
+        law = materials.get(model)
+        if law.check is not None:  # the law's cross-parameter rules
+            given = {k: (None if v is BAD else v) for k, v in out.items()}
+            for key, message in law.check(given):
+                self.error(_join(path, key) if key else path, message)
         return {"model": model, **out}
 
     def bodies(self, path: str, value: Any) -> Any:

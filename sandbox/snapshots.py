@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import deferred_interrupts, part_path, write_text
+from sandbox.methods import materials as laws
 
 FORMAT = 1
 FIELDS = (
@@ -60,13 +61,10 @@ OPTIONAL = ("volume",)
 SNAP_DIR = "snapshots"
 VTK_DIR = "vtk"
 
-# phase colours by material model, in the order phases of that model appear (fixed phases are
-# drawn in a grey-toned, hatched version of theirs; see render.py)
-PALETTE = {
-    "fluid": [(52, 120, 219), (23, 190, 207), (31, 60, 140)],
-    "elastic": [(230, 126, 34), (192, 57, 43), (142, 68, 173)],
-    "elastoplastic": [(196, 160, 98), (130, 90, 50), (128, 128, 0)],
-}
+# phase colours by material model, in the order phases of that model appear (each law's
+# palette: methods/materials/; fixed phases are drawn in a grey-toned, hatched version of
+# theirs; see render.py)
+PALETTE = {name: [tuple(c) for c in laws.get(name).palette] for name in laws.names()}
 
 
 @dataclass

@@ -10,6 +10,7 @@ import taichi as ti
 
 from sandbox.engine.grid import PAD
 from sandbox.engine.materials import FLUID, NEO_HOOKEAN
+from sandbox.methods import materials as laws
 from sandbox.model import ANTI_LOCKING_METHODS, METHOD_IN_USE
 
 # a compile-time code per method
@@ -35,10 +36,7 @@ class AntiLocking:
         shear stiffness holds them, and any own share there brings the locking back (a
         cantilever at nu = 0.499 with 0.05: 0.75 of the beam-theory deflection)."""
         self.al_beta_values = np.array(
-            [
-                beta if ph.material.model in ("fluid", "elastoplastic") else 0.0
-                for ph in self.scenario.phases
-            ]
+            [beta if laws.get(ph.material.model).stabilised else 0.0 for ph in self.scenario.phases]
         )
         self._write_coefficients()
 
@@ -73,7 +71,7 @@ class AntiLocking:
         if self.anti_locking != "auto":
             return ANTI_LOCK[self.anti_locking]
         fluid = {
-            ph.material.model == "fluid"
+            laws.get(ph.material.model).fluid
             for ph, c in zip(self.scenario.phases, self.counts)
             if not ph.fixed and c > 0
         }

@@ -31,13 +31,14 @@ import math
 import numpy as np
 import taichi as ti
 
-FLUID, ELASTIC, ELASTOPLASTIC, NEO_HOOKEAN = 0, 1, 2, 3
-MODEL_CODES = {
-    "fluid": FLUID,
-    "elastic": ELASTIC,
-    "elastoplastic": ELASTOPLASTIC,
-    "neo_hookean": NEO_HOOKEAN,
-}
+from sandbox.methods import materials as laws
+
+# each law's compile-time code, from the laws' registry (sandbox/methods/materials/)
+MODEL_CODES = {name: laws.code(name) for name in laws.names()}
+FLUID = MODEL_CODES["fluid"]
+ELASTIC = MODEL_CODES["elastic"]
+ELASTOPLASTIC = MODEL_CODES["elastoplastic"]
+NEO_HOOKEAN = MODEL_CODES["neo_hookean"]
 
 
 def lame_lambda(material) -> float:

@@ -46,6 +46,7 @@ from sandbox.engine.state import PHASE_INTS, PHASE_REALS, State
 from sandbox.engine.stencil import Stencil
 from sandbox.engine.transfers import Transfers
 from sandbox.methods import drag
+from sandbox.methods import materials as laws
 from sandbox.model import SIDES, Scenario
 
 PARALLEL_MIN = int(os.environ.get("SANDBOX_PARALLEL_MIN", "20000"))
@@ -104,16 +105,17 @@ class Simulation(
             (1, float(self.size[1]), 1.0),
         )
         self.models_used = sorted({ph.material.model for ph in scn.phases if not ph.fixed})
-        self.has_plastic = "elastoplastic" in self.models_used
+        # what the laws in use compile (methods/materials/: each law declares it)
+        self.has_plastic = any(laws.compiles(m, "return_mapping") for m in self.models_used)
         # a hyperelastic phase carries its deformation gradient; other scenes allocate no F
         # and compile none of its code
-        self.has_hyper = "neo_hookean" in self.models_used
+        self.has_hyper = any(laws.compiles(m, "deformation_gradient") for m in self.models_used)
         self.has_shear = any(ph.material.shear_modulus > 0 for ph in scn.phases if not ph.fixed)
         self.has_viscosity = any(ph.material.viscosity > 0 for ph in scn.phases if not ph.fixed)
         self.has_gravity = any(g != 0.0 for g in scn.gravity)
         # fluids whose pressure stops at zero instead of going into tension (tension_cutoff)
         self.has_cutoff = any(
-            ph.material.model == "fluid" and ph.material.tension_cutoff
+            laws.get(ph.material.model).fluid and ph.material.tension_cutoff
             for ph in scn.phases
             if not ph.fixed
         )
@@ -124,7 +126,7 @@ class Simulation(
         fluids = tuple(
             i
             for i, ph in enumerate(scn.phases)
-            if ph.material.model == "fluid" and not ph.fixed and ph.porosity == 0
+            if laws.get(ph.material.model).fluid and not ph.fixed and ph.porosity == 0
         )
         self.pore_mode = (
             P > 1 and scn.interaction.pore_pressure and self.has_porous and bool(fluids)
@@ -390,10 +392,7 @@ class Simulation(
     def compiled_effects(self) -> list[str]:
         eff = [f"shape:{self.shape}", f"update:{self.update}", f"transfer:{self.transfer}"]
         eff += [f"material:{m}" for m in self.models_used]
-        if self.has_plastic:
-            eff.append("return_mapping")
-        if self.has_hyper:
-            eff.append("deformation_gradient")
+        eff += [e for m in laws.names() if m in self.models_used for e in laws.get(m).compiles]
         if self.has_viscosity:
             eff.append("viscosity")
         if self.has_gravity:

@@ -15,6 +15,7 @@ from sandbox.engine.readout import DIAG
 from sandbox.engine.seeding import inside
 from sandbox.engine.stability import TIME_EPS, SimulationUnstable
 from sandbox.methods import drag
+from sandbox.methods import materials as laws
 
 # the per-phase arrays State._init_phases writes, in its table's column order
 PHASE_REALS = (
@@ -175,7 +176,7 @@ class State:
             )
             ints[i] = (
                 MODEL_CODES[mat.model],
-                int(mat.model == "fluid" and mat.tension_cutoff),
+                int(laws.get(mat.model).fluid and mat.tension_cutoff),
                 int(ph.fixed),
                 int(i in self.pore_fluid_ids),
             )

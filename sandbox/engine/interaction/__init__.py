@@ -13,6 +13,7 @@ import numpy as np
 
 # (as `schemes`: `drag` in this package is its module interaction/drag.py)
 from sandbox.methods import drag as schemes
+from sandbox.methods import materials as laws
 from sandbox.model import coupling_porosity
 
 SCHEMES = schemes.SHIPPED  # the shipped schemes (drag.names(): with those registered since)
@@ -77,7 +78,7 @@ def node_integrals_1d(
 
 def fluid_unit_weight(scn, a: int, b: int) -> float:
     """gamma_w = rho_f |g| of the pair's fluid phase (for mu from a hydraulic conductivity)."""
-    fluids = [i for i in (a, b) if scn.phases[i].material.model == "fluid"]
+    fluids = [i for i in (a, b) if laws.get(scn.phases[i].material.model).fluid]
     if not fluids:
         raise ValueError(
             f"interaction.hydraulic_conductivity: expected a fluid phase in the pair "
