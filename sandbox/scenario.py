@@ -1468,10 +1468,8 @@ IMPACT_SPEED_SHARE = 0.2
 
 
 def wave_speed_of(mat: Mapping[str, Any]) -> float:
-    """sqrt((K + 4G/3) / rho) of a resolved material (engine/materials.py's wave_speed)."""
-    return math.sqrt(
-        (mat["bulk_modulus"] + 4.0 * mat.get("shear_modulus", 0.0) / 3.0) / mat["density"]
-    )
+    """sqrt((K + 4G/3) / rho) of a resolved material (the laws' registry's wave_speed)."""
+    return materials.wave_speed(mat["bulk_modulus"], mat.get("shear_modulus", 0.0), mat["density"])
 
 
 def _body_speed(body: Mapping[str, Any]) -> float:

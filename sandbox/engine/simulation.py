@@ -27,7 +27,7 @@ from sandbox.engine.interaction.drag import Drag
 from sandbox.engine.interaction.fractions import VolumeFractions
 from sandbox.engine.interaction.pore_pressure import PorePressure
 from sandbox.engine.loads import Loads
-from sandbox.engine.materials import Materials, make_return_mapping, wave_speed
+from sandbox.engine.materials import Materials, wave_speed
 from sandbox.engine.readout import DIAG, Readout
 from sandbox.engine.seeding import seed_phase
 from sandbox.engine.shapes import make_stencil
@@ -176,11 +176,11 @@ class Simulation(
         # --- per-phase material parameters ----------------------------------------------
         self.mat_K = ti.field(fp, shape=P)
         self.mat_G = ti.field(fp, shape=P)
-        self.mat_lam = ti.field(fp, shape=P)  # lambda = K - 2G/3 (neo_hookean)
         self.mat_viscosity = ti.field(fp, shape=P)
-        self.mat_alpha = ti.field(fp, shape=P)
-        self.mat_k = ti.field(fp, shape=P)
-        self.mat_beta = ti.field(fp, shape=P)
+        # each law's own coefficients (methods/materials/: neo_hookean's lambda = K - 2G/3,
+        # elastoplastic's Drucker-Prager alpha, k, beta), a field mat_<name> each
+        for name in laws.coefficient_names():
+            setattr(self, f"mat_{name}", ti.field(fp, shape=P))
         self.mat_model = ti.field(ti.i32, shape=P)
         self.mat_cut = ti.field(ti.i32, shape=P)  # 1: a fluid with tension_cutoff
         self.fixed = ti.field(ti.i32, shape=P)
@@ -278,7 +278,7 @@ class Simulation(
         self.fold_force = P == 1 and num.transfer != "flip"
         self._stencil = make_stencil(num.shape, fp, 1.0 / h, 0.5 / num.particles_per_cell)
         self._reach = reach(num.shape, 0.5 / num.particles_per_cell)  # support radius / h
-        self._return_mapping = make_return_mapping(fp)
+        self._load_laws()
 
         self._phase_fields = (
             tuple(getattr(self, name) for name in PHASE_REALS),

@@ -10,7 +10,7 @@ import numpy as np
 import taichi as ti
 
 from sandbox.engine.grid import N_MIN
-from sandbox.engine.materials import MODEL_CODES, drucker_prager, lame_lambda
+from sandbox.engine.materials import MODEL_CODES
 from sandbox.engine.readout import DIAG
 from sandbox.engine.seeding import inside
 from sandbox.engine.stability import TIME_EPS, SimulationUnstable
@@ -18,15 +18,8 @@ from sandbox.methods import drag
 from sandbox.methods import materials as laws
 
 # the per-phase arrays State._init_phases writes, in its table's column order
-PHASE_REALS = (
-    "mat_K",
-    "mat_G",
-    "mat_lam",
-    "mat_viscosity",
-    "mat_alpha",
-    "mat_k",
-    "mat_beta",
-    "phase_porosity",
+PHASE_REALS = ("mat_K", "mat_G", "mat_viscosity", "phase_porosity") + tuple(
+    f"mat_{name}" for name in laws.coefficient_names()
 )
 PHASE_INTS = ("mat_model", "mat_cut", "fixed", "pore_fluid")
 
@@ -163,16 +156,10 @@ class State:
         ints = np.zeros((self.nphase, len(PHASE_INTS)), dtype=np.int32)
         for i, ph in enumerate(scn.phases):
             mat = ph.material
-            alpha, k, beta = drucker_prager(mat.friction_angle, mat.cohesion, mat.dilatancy_angle)
-            real[i] = (
-                mat.bulk_modulus,
-                mat.shear_modulus,
-                lame_lambda(mat),
-                mat.viscosity,
-                alpha,
-                k,
-                beta,
-                ph.porosity,
+            law = laws.get(mat.model)
+            own = law.values(mat) if law.values is not None else {}
+            real[i] = (mat.bulk_modulus, mat.shear_modulus, mat.viscosity, ph.porosity) + tuple(
+                own.get(name, 0.0) for name in laws.coefficient_names()
             )
             ints[i] = (
                 MODEL_CODES[mat.model],

@@ -3,14 +3,20 @@ and the registry the other layers read: the scenario validator takes each law's 
 their checks from here, the engine its code and what it compiles, the renderer its colours.
 Taichi-free, so that the loader and `sandbox validate` read them without starting the engine.
 
-Adding a law is one new file here, declaring LAW, and its module's name in SHIPPED; its
-Taichi update and stress go into engine/materials.py (Materials._constitutive and _stress
-branch on what the law declares it compiles).
+Adding a law is one new file here, declaring LAW, and its module's name in SHIPPED. The file
+holds all of the law: its parameters and their checks, the per-phase coefficients the engine
+stores for it, and its Taichi functions, built by a factory (LAW.taichi) that imports Taichi only
+when a scene of the law is built: an `update` of the particle's own kinematics (neo_hookean's
+deformation gradient) and a `stress` (the return mapping, the tension cut-off, the stress from
+F), which engine/materials.py's Materials._constitutive and _stress call for the laws a scene
+uses. Every law shares the volumetric part p = -K e, the hypoelastic deviator (unless its
+update replaces it) and the viscous part.
 """
 
 from __future__ import annotations
 
 import importlib
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -50,7 +56,9 @@ class Law:
     yield). compiles: the engine's compile-time effects a phase of it turns on
     (return_mapping, deformation_gradient; summary.json's compiled_effects lists them). check:
     cross-parameter rules, values -> [(key or "", message)], a key "" meaning the material.
-    palette: the colours of its phases (render colour by phase, in order of appearance)."""
+    palette: the colours of its phases (render colour by phase, in order of appearance).
+    coefficients, values, taichi: what the engine stores and compiles for it (the module's
+    docstring)."""
 
     name: str
     summary: str
@@ -60,6 +68,14 @@ class Law:
     compiles: tuple[str, ...] = ()
     check: Callable[[dict], list[tuple[str, str]]] | None = None
     palette: tuple[tuple[int, int, int], ...] = field(default=())
+    # the per-phase coefficients the engine stores for the law (a field mat_<name> each), and
+    # their values from a resolved material
+    coefficients: tuple[str, ...] = ()
+    values: Callable | None = None
+    # () -> an object whose `update(sim, p, ph, F_inc, al)` (returns 1 where it replaces the
+    # hypoelastic deviator) and `stress(sim, p, ph, tau, p_el)` (returns tau, p_el) are Taichi
+    # functions; either may be None
+    taichi: Callable | None = None
 
 
 # the shipped laws, in the order of their compile-time codes
@@ -68,6 +84,16 @@ _REGISTRY: dict[str, Law] = {}
 for _module in SHIPPED:
     _law = importlib.import_module(f"{__name__}.{_module}").LAW
     _REGISTRY[_law.name] = _law
+
+
+def wave_speed(bulk_modulus: float, shear_modulus: float, density: float) -> float:
+    """The P-wave speed sqrt((K + 4G/3) / rho): the CFL limit's material part, every law's."""
+    return math.sqrt((bulk_modulus + 4.0 * shear_modulus / 3.0) / density)
+
+
+def coefficient_names() -> tuple[str, ...]:
+    """Every law's per-phase coefficients, in registry order (each a field mat_<name>)."""
+    return tuple(c for law in _REGISTRY.values() for c in law.coefficients)
 
 
 def names() -> tuple[str, ...]:
