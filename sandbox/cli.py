@@ -67,17 +67,17 @@ def _video_path(text: str) -> Path:
 
 
 def _render_flags(p, auto_range: bool, what: str) -> None:
-    from sandbox.model import COLOR_BY
+    from sandbox.methods import color_modes
 
     p.add_argument(
         "--video", type=_video_path, metavar="PATH", help=f"{what} (.mp4: H.264, yuv420p; or .gif)"
     )
     p.add_argument(
         "--color-by",
-        choices=COLOR_BY,
+        choices=color_modes.names(),
         metavar="Q",
         help="colour particles by "
-        + ", ".join(COLOR_BY)
+        + ", ".join(color_modes.names())
         + " (default: the scene's render.color_by)",
     )
     p.add_argument(
@@ -212,7 +212,17 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("files", nargs="+")
     v.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
 
-    sub.add_parser("list", help="the shipped scenarios and what each shows")
+    li = sub.add_parser(
+        "list", help="the shipped scenarios and what each shows (or the observers, colour modes)"
+    )
+    li.add_argument(
+        "what",
+        nargs="?",
+        default="scenarios",
+        choices=("scenarios", "observers", "color_modes"),
+        help="scenarios (default); observers: what `metrics:` may name, their parameters and "
+        "figures; color_modes: what --color-by may name (each a Markdown table, as docs/ has it)",
+    )
 
     b = sub.add_parser(
         "bench",
@@ -686,6 +696,11 @@ def _scheme_source(scn) -> str | None:
 
 
 def cmd_list(args) -> int:
+    if args.what != "scenarios":  # the registry's table (Taichi-free)
+        from sandbox.methods import color_modes, observers
+
+        print((observers if args.what == "observers" else color_modes).table(), end="")
+        return EXIT_OK
     from sandbox.scenario import list_scenarios
 
     rows = list_scenarios()

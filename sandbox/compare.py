@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import write_text
+from sandbox.methods import color_modes
 
 MAX_ROW_WIDTH = 1920  # default panel size: the scene's, scaled so the row fits this
 VARIANT_COLORS = [
@@ -516,6 +517,7 @@ def compose(
     meta0 = first[0].meta
     rmeta = meta0.get("render", {})
     color_by = color_by or rmeta.get("color_by", "phase")
+    scaled = color_modes.get(color_by).field  # drawn on a colour scale, shared by the panels
     n = len(rows)
     if size is None:
         w, h = rmeta.get("size", [768, 384])
@@ -548,7 +550,7 @@ def compose(
                 if a.any():
                     sat.append(float(arrs["saturation"][a].max()))
             acc["max_saturation"].append(max(sat) if sat else math.nan)
-            if color_by != "phase" and color_range is None:
+            if scaled and color_range is None:
                 a_, b_ = snp.observed_range([s], color_by)
                 lo, hi = min(lo, a_), max(hi, b_)
         series_snap.append({k: np.array(v, dtype=float) for k, v in acc.items()})
@@ -556,7 +558,7 @@ def compose(
     shared = (
         tuple(color_range)
         if color_range is not None
-        else ((lo, hi) if color_by != "phase" and math.isfinite(lo) else None)
+        else ((lo, hi) if scaled and math.isfinite(lo) else None)
     )
 
     fs = int(min(max(round(min(pw, ph) / 28), 9), 18))

@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sandbox.methods import materials
+from sandbox.methods import color_modes, materials, observers
 from sandbox.methods.drag import SHIPPED
 
 ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")  # Taichi backends (--arch)
@@ -68,7 +68,8 @@ ANTI_LOCKING_ALIASES = {"cell": "cell_average", "smooth": "smoothed"}
 ANTI_LOCKING = ("none",) + ANTI_LOCKING_METHODS  # anti_locking: the method in use
 # any accepted name -> the method's one name; the loader and the live switch both read it
 METHOD_IN_USE = {**{m: m for m in ANTI_LOCKING_METHODS}, **ANTI_LOCKING_ALIASES}
-COLOR_BY = ("phase", "pressure", "speed", "volume_fraction", "saturation", "plastic_strain")
+# the colour modes (render.color_by): the registry in methods/color_modes.py, in the c key's order
+COLOR_BY = color_modes.names()
 # how particle-based SVF evaluates the other phase's volume fraction at a particle
 PHI_AT_PARTICLE = ("nodal", "cell_linear")
 # a pore fluid's relative permeability: k_r = S or S^3 (interaction.relative_permeability)
@@ -383,106 +384,11 @@ def coupling_porosity(
     return float(n)
 
 
-# The scene metrics a scenario may ask for (`metrics:` mapping observer -> params), with each
-# observer's parameters: name -> (type, required); a parameter named phase, alpha or beta
-# must name a phase of the scenario. observe.py implements them; the figures each
-# one writes into summary.json's `metrics` are listed in METRIC_FIGURES.
+# The scene metrics a scenario may ask for (`metrics:` mapping observer -> params): views of the
+# observer registry (sandbox/methods/observers.py), for the readers that want plain tables.
+# METRIC_PARAMS: observer -> {param: (type, required)}; a str parameter names a phase.
+# METRIC_FIGURES: observer -> the figures it may write into summary.json's `metrics`.
 METRIC_PARAMS: dict[str, dict[str, tuple[type, bool]]] = {
-    "free_fall": {"phase": (str, True)},
-    "momentum": {},
-    "hydrostatic": {"phase": (str, True), "settle_time": (float, False)},
-    "vibrating_bar": {"phase": (str, True)},
-    "surge_front": {"phase": (str, True), "width": (float, False), "gate_lag": (float, False)},
-    "drag_relaxation": {"alpha": (str, True), "beta": (str, True)},
-    "saturation": {},
-    "pore_pressure": {"phase": (str, True), "stone": (str, True)},
-    "darcy": {"phase": (str, True), "stone": (str, True), "transient": (float, False)},
-    "consolidation": {"phase": (str, True), "soil": (str, True)},
-    "undrained": {"phase": (str, True), "soil": (str, True), "settle_time": (float, False)},
-    "cantilever": {"phase": (str, True)},
-    "leveling": {"phase": (str, True)},
-    "filter": {"phase": (str, True), "stone": (str, True)},
-    "embankment": {"phase": (str, True), "soil": (str, True)},
-    "infiltration": {"phase": (str, True), "soil": (str, True)},
-    # window: [t0, t1], the outputs averaged over (a tuple parameter: two times, t0 < t1)
-    "pressure_scatter": {"phase": (str, True), "window": (tuple, False)},
+    o.name: {p.name: (p.type, p.required) for p in o.params} for o in observers.entries()
 }
-METRIC_FIGURES: dict[str, tuple[str, ...]] = {
-    "free_fall": ("velocity_error",),
-    "momentum": ("momentum_drift",),
-    "hydrostatic": ("pressure_error", "pressure_noise", "residual_speed"),
-    "vibrating_bar": ("frequency_error", "frequency"),
-    "surge_front": ("front_shift", "front_error", "front_error_raw"),
-    # names with <alpha>, <beta> are templates: the observer fills in the phase names
-    "drag_relaxation": (
-        "E2.<alpha>",
-        "E2_rel.<alpha>",
-        "E2.<beta>",
-        "E2_rel.<beta>",
-        "shared_volume",
-        "tau",
-        "terminal_velocity_error",
-    ),
-    "saturation": ("max_saturation",),
-    "pore_pressure": ("pore_pressure_error",),
-    "darcy": (
-        "darcy_ratio",
-        "drainage_rate",
-        "darcy_rate",
-        "darcy_after",
-        "darcy_ratio_spread",
-        "pressure_field_error",
-        "pressure_field_error_rows",
-        "pressure_field_error_within",
-        "pressure_field_error_stone",
-        "darcy_flux_ratio",
-        "stone_fill",
-        "stone_expansion",
-    ),
-    "consolidation": (
-        "consolidation_error",
-        "consolidation_error.0.05",
-        "consolidation_error.0.2",
-        "consolidation_error.0.5",
-        "settlement_error",
-    ),
-    "undrained": ("undrained_ratio", "undrained_ratio_spread", "skempton_B"),
-    "cantilever": (
-        "tip_deflection_ratio",
-        "tip_deflection_ratio_eb",
-        "tip_deflection",
-        "beam_theory_deflection",
-        "euler_bernoulli_deflection",
-        "residual_speed",
-    ),
-    "leveling": ("surface_slope", "surface_flatness", "residual_speed", "yield_slope"),
-    "filter": (
-        "surface_flatness",
-        "penetration_spread",
-        "penetration_time",
-        "residual_speed",
-        "pressure_field_error",
-        "pressure_field_error_rows",
-        "pressure_field_error_within",
-        "pressure_field_error_stone",
-    ),
-    "embankment": (
-        "front_position",
-        "front_time.25",
-        "front_time.50",
-        "front_time.75",
-        "breakthrough_time",
-        "toe_displacement",
-        "toe_displacement_max",
-        "crest_settlement",
-    ),
-    "infiltration": (
-        "infiltration_depth",
-        "infiltration_fraction",
-        "infiltration_time.50",
-        "infiltration_time.90",
-        "slide_displacement",
-        "slide_displacement_max",
-    ),
-    "pressure_scatter": ("pressure_scatter.<phase>", "pressure_scatter_samples"),
-}
+METRIC_FIGURES: dict[str, tuple[str, ...]] = {o.name: o.figures for o in observers.entries()}

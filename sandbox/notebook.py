@@ -275,8 +275,7 @@ class LiveView:
         w = widgets_module()
         if w is None:
             raise _missing("ipywidgets")
-        from sandbox.methods import drag
-        from sandbox.model import COLOR_BY
+        from sandbox.methods import color_modes, drag
         from sandbox.play import METHODS
 
         self.ctrl, self.w = ctrl, w
@@ -309,7 +308,7 @@ class LiveView:
             readout_format=".3g",
             continuous_update=False,
         )
-        self.colour = w.Dropdown(options=list(COLOR_BY), description="colour")
+        self.colour = w.Dropdown(options=list(color_modes.names()), description="colour")
         self.pause = w.ToggleButton(description="pause", icon="pause")
         self.one_step = w.Button(description="one step", icon="step-forward")
         self.reset = w.Button(description="reset", icon="undo")

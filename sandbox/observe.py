@@ -2,8 +2,9 @@
 
 The history row (one per output interval) holds, per phase, mass, momentum, mass-averaged
 velocity and kinetic energy, plus what left through open sides. A scene's metrics are named
-observers (`metrics:` in the scenario, model.METRIC_PARAMS): each samples the simulation at every
-output and, at the end, reports its figures (model.METRIC_FIGURES) into summary.json.
+observers (`metrics:` in the scenario; their registry, sandbox/methods/observers.py, declares each
+one's parameters and figures and names its class here): each samples the simulation at every
+output and, at the end, reports its figures into summary.json.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sandbox.methods import observers
 from sandbox.model import Scenario
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -58,6 +60,11 @@ class Observer:
 
     def finish(self, sim) -> dict[str, float]:
         return {}
+
+    def live(self) -> tuple[str, float] | None:
+        """What `sandbox play` shows beside the headline figure while that waits for the end of
+        the run: (label, the quantity it follows as it stands), or None."""
+        return None
 
     def _loaded_soil(self, scn, params, metric: str):
         """The observer's porous phase (params soil, kept as self.soil) and its pore fluid (the
@@ -252,6 +259,9 @@ class SurgeFront(Observer):
         self.lag = float(self.GATE_LAG if lag is None else lag)
         self.T, self.Z = [], []
         self.sample(sim, None)
+
+    def live(self):
+        return ("front Z", self.Z[-1] if self.Z else math.nan)  # the error needs T up to 2.5
 
     def sample(self, sim, diag):
         x = sim.particles(self.phase, fields=("x",))["x"]
@@ -1160,25 +1170,8 @@ class Infiltration(Observer):
         }
 
 
-OBSERVERS = {
-    "free_fall": FreeFall,
-    "momentum": Momentum,
-    "hydrostatic": Hydrostatic,
-    "vibrating_bar": VibratingBar,
-    "surge_front": SurgeFront,
-    "drag_relaxation": DragRelaxation,
-    "saturation": Saturation,
-    "pore_pressure": PorePressure,
-    "darcy": Darcy,
-    "consolidation": Consolidation,
-    "undrained": Undrained,
-    "cantilever": Cantilever,
-    "leveling": Leveling,
-    "filter": Filter,
-    "embankment": Embankment,
-    "infiltration": Infiltration,
-    "pressure_scatter": PressureScatter,
-}
+# name -> class: a view of the observer registry (methods/observers.py), which names each class
+OBSERVERS = {o.name: globals()[o.cls] for o in observers.entries()}
 
 
 def make_observers(sim) -> list[Observer]:

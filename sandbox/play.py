@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import write_bytes
-from sandbox.methods import drag
-from sandbox.model import ANTI_LOCKING_METHODS, COLOR_BY, METRIC_FIGURES, Scenario
+from sandbox.methods import color_modes, drag, observers
+from sandbox.model import ANTI_LOCKING_METHODS, Scenario
 from sandbox.render import MUTED, TEXT, fmt_number, frame_size, put_text, text_width
 
 SCHEME_KEYS = ("1", "2", "3", "4", "5", "6", "7", "8", "9")  # the drag registry's schemes
@@ -52,11 +52,6 @@ FRAME_BUDGET_S = 0.25  # wall time a frame may step before it is shown part-way
 BAND_BG = (232, 232, 232)
 ERROR = (180, 30, 30)
 RECORDING = (200, 20, 20)
-# the figure each metric shows live (the first of model.METRIC_FIGURES otherwise)
-HEADLINE = {"surge_front": "front_error", "drag_relaxation": "E2_rel.<alpha>"}
-# what a metric shows while its figure waits for the end of the run (surge_front's error needs
-# the front up to T = 2.5): the quantity it follows, as it stands
-LIVE = {"surge_front": lambda ob: ("front Z", ob.Z[-1] if ob.Z else math.nan)}
 NO_DISPLAY_HINT = (
     "`sandbox run SCENARIO --video out.mp4` draws the same frames into a video, "
     "`sandbox compare SCENARIO --vary KEY=A,B --video out.mp4` shows variants "
@@ -315,11 +310,12 @@ class Controller:
         self.say(f"mu {fmt_number(10.0**v)}")
 
     def cycle_color(self) -> None:
-        self.set_color(COLOR_BY[(COLOR_BY.index(self.color_by) + 1) % len(COLOR_BY)])
+        self.set_color(color_modes.next_after(self.color_by))
 
     def set_color(self, mode: str) -> None:
-        if mode not in COLOR_BY:
-            raise ValueError(f"colour: expected one of {', '.join(COLOR_BY)}, found {mode!r}")
+        problem = color_modes.problem(mode, "colour")
+        if problem:
+            raise ValueError(problem)
         self.color_by = mode
         self._renderer = None
         self._cached = None
@@ -522,17 +518,16 @@ class Controller:
         self._metric_t = now
         parts = []
         for ob, (name, params) in zip(self.observers, self.scenario.metrics.items()):
-            figure = HEADLINE.get(name) or METRIC_FIGURES[name][0]
-            for role in ("alpha", "beta", "phase"):
-                figure = figure.replace(f"<{role}>", str((params or {}).get(role, role)))
+            # the registry's headline figure; beside it, what the observer follows meanwhile
+            figure = observers.get(name).live_figure(params)
             try:
                 value = ob.finish(self.sim).get(figure)
             except Exception:  # an observer not ready yet (too few samples)
                 value = None
             parts.append(f"{figure} {_number(value)}")
-            if name in LIVE:
-                label, now_value = LIVE[name](ob)
-                parts.append(f"{label} {_number(now_value)}")
+            live = ob.live()
+            if live is not None:
+                parts.append(f"{live[0]} {_number(live[1])}")
         self._metric_text = "metric: " + ("   ".join(parts) if parts else "none in this scene")
         return self._metric_text
 

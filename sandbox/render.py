@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sandbox.model import COLOR_BY
+from sandbox.methods import color_modes
 
 BG = (255, 255, 255)
 VIEW_BG = (244, 244, 244)
@@ -37,16 +37,6 @@ WALL = (40, 40, 40)
 OPEN = (150, 150, 150)
 NAN_COLOR = (128, 128, 128)
 FIXED_GREY = (165, 165, 165)
-
-# quantity -> (name, unit, short name, colour map)
-QUANTITIES = {
-    "pressure": ("pressure", "Pa", "p", "viridis"),
-    "speed": ("speed", "m/s", "|v|", "plasma"),
-    "volume_fraction": ("volume fraction", "-", "phi", "cividis"),
-    "saturation": ("saturation", "-", "sum phi", "turbo"),
-    "plastic_strain": ("plastic strain", "-", "eps_p", "inferno"),
-}
-SIGNED_CMAP = "coolwarm"  # a pressure scale that spans 0 (tension and compression)
 
 
 def round16(n: int) -> int:
@@ -72,10 +62,9 @@ class RenderOptions:
     phases: tuple[str, ...] | None = None
 
     def __post_init__(self):
-        if self.color_by not in COLOR_BY:
-            raise ValueError(
-                f"color_by: expected one of {', '.join(COLOR_BY)}, found {self.color_by!r}"
-            )
+        problem = color_modes.problem(self.color_by)
+        if problem:
+            raise ValueError(problem)
 
 
 # ----------------------------------------------------------------------------- text and colour
@@ -259,7 +248,8 @@ class Renderer:
         self.meta = meta
         self.options = opt = options
         self.W, self.H = frame_size(opt.size)
-        self.field = opt.color_by != "phase"
+        mode = color_modes.get(opt.color_by)  # its colour bar and map (methods/color_modes.py)
+        self.field = mode.field
         self.phases = meta["phases"]
         self.order = draw_order(self.phases, opt.phases)
         self.Lx, self.Ly = (float(s) for s in meta["domain"]["size"])
@@ -267,14 +257,12 @@ class Renderer:
         self.line = fs + max(4, fs // 2)
         self.pad = max(3, fs // 2)
         if self.field:
-            name, unit, short, cmap = QUANTITIES[opt.color_by]
             lo, hi = opt.color_range or meta["ranges"][opt.color_by]
             self.lo, self.hi = float(lo), float(hi)
-            if opt.color_by == "pressure" and self.lo < 0 < self.hi:
-                cmap = SIGNED_CMAP
-            self.lut = colormap(cmap)
-            self.bar_title = f"{name} [{unit}]"
-            self.bar_short = f"{short} [{unit}]"
+            signed = mode.signed_cmap and self.lo < 0 < self.hi
+            self.lut = colormap(mode.signed_cmap if signed else mode.cmap)
+            self.bar_title = f"{mode.label} [{mode.unit}]"
+            self.bar_short = f"{mode.short} [{mode.unit}]"
         self._layout()
         self._stamps()
         self.base = self._draw_base()
@@ -590,7 +578,7 @@ def render_folder(
         )
     first = snp.read(paths[0])
     opts = options_from_meta(first.meta, color_by, size, grid, color_range, phases)
-    if color_range == "auto" and opts.color_by != "phase":
+    if color_range == "auto" and color_modes.get(opts.color_by).field:
         opts = replace(opts, color_range=tuple(snp.observed_range(paths, opts.color_by)))
     rend = Renderer(first.meta, opts)
     fps = int(fps or first.meta.get("render", {}).get("fps", 30))

@@ -23,7 +23,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import yaml
 
-from sandbox.methods import materials
+from sandbox.methods import materials, observers
 
 from .model import (
     ANTI_LOCKING,
@@ -33,7 +33,6 @@ from .model import (
     COLOR_BY,
     EXPRESSION_NAMES,
     METHOD_IN_USE,
-    METRIC_PARAMS,
     MODELS,
     PHI_AT_PARTICLE,
     PRECISIONS,
@@ -678,15 +677,9 @@ _TOP = {
     "render": (_Section("a mapping", "render"), None),
     "metrics": (_Section("a mapping observer -> parameters", "metrics"), None),
 }
-_PARAM_CHECKS = {
-    float: _ANY,
-    int: _Integer(),
-    str: _String(),
-    bool: _Bool(),
-    tuple: _Pair(_Number(0), ("t0", "t1")),
-}  # a time window
-# metric parameters that name a phase
-_PHASE_PARAMS = ("phase", "alpha", "beta", "stone", "soil")
+# an observer parameter's check by its kind (a phase's name: a string until the phases are
+# known, then _phase_name_check)
+_PARAM_CHECKS = {"number": _ANY, "phase": _String(), "window": _Pair(_Number(0), ("t0", "t1"))}
 
 
 # ----------------------------------------------------------------------------- validation
@@ -1356,19 +1349,27 @@ class _Validator:
         out = {}
         for name, params in value.items():
             name_path = _join(path, name)
-            if name not in METRIC_PARAMS:
+            if name not in observers.names():
                 self.error(
                     name_path,
                     "unknown observer"
                     + (
-                        _did_you_mean(name, METRIC_PARAMS)
-                        or f" (observers: {', '.join(METRIC_PARAMS)})"
+                        _did_you_mean(name, observers.names())
+                        or f" (observers: {', '.join(observers.names())})"
                     ),
                 )
                 continue
+            entry = observers.get(name)
+            found = len(self.phase_names) if self.phase_names is not None else None
+            if found is not None and found < entry.min_phases:
+                self.error(
+                    name_path,
+                    f"expected a scene of {entry.min_phases} or more phases ({entry.why}), "
+                    f"found {found}",
+                )
             spec = {
-                key: (self._param_check(key, typ), REQUIRED if required else OPTIONAL)
-                for key, (typ, required) in METRIC_PARAMS[name].items()
+                p.name: (self._param_check(p.kind), REQUIRED if p.required else OPTIONAL)
+                for p in entry.params
             }
             out[name] = self.fields(
                 name_path,
@@ -1378,19 +1379,23 @@ class _Validator:
                 takes=f"{name!r} takes",
                 what="a mapping of parameters (or nothing)",
             )
-            if name == "drag_relaxation" and out[name] is not BAD:
-                alpha, beta = out[name].get("alpha", BAD), out[name].get("beta", BAD)
-                if BAD not in (alpha, beta) and alpha == beta:
+            if not isinstance(out[name], dict):
+                continue
+            named = [(k, out[name].get(k, BAD)) for k in entry.distinct]
+            for i, (key, phase) in enumerate(named):
+                for first, other in named[:i]:
+                    if BAD not in (phase, other) and phase == other:
+                        self.error(
+                            _join(name_path, key),
+                            f"expected a phase other than {first} ({other!r}), found {phase!r}",
+                        )
+            for p in entry.params:
+                win = out[name].get(p.name) if p.kind == "window" else None
+                if isinstance(win, list) and BAD not in win and not win[0] < win[1]:
                     self.error(
-                        _join(name_path, "beta"),
-                        f"expected a phase other than alpha ({alpha!r}), found {beta!r}",
+                        _join(name_path, p.name),
+                        f"expected [t0, t1] with t0 < t1, found [{_fmt(win[0])}, {_fmt(win[1])}]",
                     )
-            win = out[name].get("window") if isinstance(out[name], dict) else None
-            if isinstance(win, list) and BAD not in win and not win[0] < win[1]:
-                self.error(
-                    _join(name_path, "window"),
-                    f"expected [t0, t1] with t0 < t1, found [{_fmt(win[0])}, {_fmt(win[1])}]",
-                )
         return out
 
     # -- warnings: combinations that run but are known to go wrong (the stress suite measured
@@ -1440,10 +1445,11 @@ class _Validator:
                             f"which then gains energy; use model neo_hookean",
                         )
 
-    def _param_check(self, key: str, typ: type):
-        if key not in _PHASE_PARAMS or self.phase_names is None:
-            return _PARAM_CHECKS[typ]
-        return self._phase_name_check()
+    def _param_check(self, kind: str):
+        """An observer parameter's check, by its kind (methods/observers.py)."""
+        if kind == "phase" and self.phase_names is not None:
+            return self._phase_name_check()
+        return _PARAM_CHECKS[kind]
 
     def _phase_name_check(self) -> _Custom:
         """A check that a value names one of the phases (known once `phases` is checked)."""

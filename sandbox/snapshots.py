@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from sandbox.atomic import deferred_interrupts, part_path, write_text
+from sandbox.methods import color_modes
 from sandbox.methods import materials as laws
 
 FORMAT = 1
@@ -119,12 +120,11 @@ def default_ranges(sim) -> dict[str, list[float]]:
         pressure = [0.0, 1.0]
     vmax = float(np.max(v0, initial=0.0))
     speed = math.sqrt(vmax**2 + 2.0 * g * scn.domain.size[1])
+    scene = {"pressure": pressure, "speed": [0.0, speed if speed > 0 else 1.0]}
+    # every colour mode's scale, in the registry's order: the fixed ones its own
     return {
-        "pressure": pressure,
-        "speed": [0.0, speed if speed > 0 else 1.0],
-        "volume_fraction": [0.0, 1.0],
-        "saturation": [0.0, 2.0],
-        "plastic_strain": [0.0, 1.0],
+        m.name: list(m.range) if m.range is not None else scene[m.name]
+        for m in color_modes.fields()
     }
 
 
@@ -388,9 +388,9 @@ def observed_range(paths_or_snaps, quantity: str) -> list[float]:
                 lo, hi = min(lo, float(a)), max(hi, float(b))
     if not math.isfinite(lo):
         return [0.0, 1.0]
-    if quantity in ("speed", "volume_fraction", "saturation", "plastic_strain") or lo >= 0:
+    if color_modes.get(quantity).from_zero or lo >= 0:
         lo = 0.0
-    elif quantity == "pressure" and hi > 0 and lo < 0:
+    elif hi > 0 and lo < 0:  # a scale across 0: symmetric about it
         m = max(-lo, hi)
         lo, hi = -m, m
     if hi <= lo:
@@ -401,10 +401,9 @@ def observed_range(paths_or_snaps, quantity: str) -> list[float]:
 def quantity_values(arrs: dict[str, np.ndarray], quantity: str) -> np.ndarray:
     """The per-particle values a colour quantity is drawn from (active particles only)."""
     a = arrs["active"].astype(bool)
-    if quantity == "speed":
-        v = arrs["v"][a].astype(np.float64)
-        return np.hypot(v[:, 0], v[:, 1])
-    return arrs[quantity][a].astype(np.float64)
+    mode = color_modes.get(quantity)
+    values = arrs[mode.array][a].astype(np.float64)
+    return np.hypot(values[:, 0], values[:, 1]) if mode.magnitude else values
 
 
 # ----------------------------------------------------------------------------- VTK
