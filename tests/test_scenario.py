@@ -813,7 +813,8 @@ def test_drag_relaxation_invalid(params, message):
 
 
 def test_saturation_takes_no_parameters():
-    (line,) = errors_of(VALID + "metrics: {saturation: {phase: water}}\n")
+    # two phases: in one, saturation is refused as well (methods/observers.py, min_phases)
+    (line,) = errors_of(TWO + "metrics: {saturation: {phase: water}}\n")
     assert line == (
         "x.yaml: metrics.saturation.phase: unknown parameter ('saturation' takes: nothing)"
     )
