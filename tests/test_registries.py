@@ -166,6 +166,15 @@ def test_the_pages_tables_are_the_registries():
         assert f"| `{o.name}` |" in observers.table()
 
 
+def test_sandbox_list_prints_the_registries_tables(capsys):
+    from sandbox.cli import main
+
+    assert main(["list", "observers"]) == 0
+    assert capsys.readouterr().out == observers.table()
+    assert main(["list", "color_modes"]) == 0
+    assert capsys.readouterr().out == color_modes.table()  # plain `list`: test_cli's
+
+
 def _names(text: str) -> list[str]:
     return re.findall(r"`([a-z_]+)`", text)
 
