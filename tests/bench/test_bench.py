@@ -10,7 +10,7 @@ import pytest
 
 from sandbox import bench
 from sandbox.engine import Simulation
-from tests.test_cli import sandbox
+from tests.cli.test_cli import sandbox
 
 
 def test_like_for_like_runs_the_same_scene_on_both_sides(tmp_path):

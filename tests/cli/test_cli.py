@@ -21,10 +21,10 @@ from pathlib import Path
 
 import pytest
 
-from tests.test_scenario import BAD_EXPECTED
+from tests.scenario.test_scenario import BAD_EXPECTED
 
-REPO = Path(__file__).resolve().parent.parent
-BAD_DIR = REPO / "tests" / "bad_scenarios"
+REPO = Path(__file__).resolve().parents[2]
+BAD_DIR = REPO / "tests" / "scenario" / "bad_scenarios"
 SHIPPED = ["colliding_blocks", "dam_break", "free_fall", "hydrostatic_column", "vibrating_bar"]
 EXIT_BAD_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 2, 3, 130
 RUN_TIMEOUT = 300  # seconds; a hung subprocess fails the test instead of hanging it

@@ -11,7 +11,7 @@ from sandbox.model import ANTI_LOCKING_ALIASES
 from sandbox.runner import run
 from sandbox.scenario import ScenarioError, load_scenario
 from sandbox.verify import entry
-from tests.verified import checked
+from tests.verify.verified import checked
 
 METHODS = ("cell", "jbar")
 

@@ -7,7 +7,7 @@ import itertools
 
 import pytest
 
-from tests import safety_net as net
+from tests.engine import safety_net as net
 
 REF = net.load()
 CASES = {net.case_id(e["case"]): e for e in REF["cases"]}

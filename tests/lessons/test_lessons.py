@@ -27,7 +27,7 @@ from pathlib import Path
 import pytest
 
 from sandbox import lesson as L
-from tests.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, sandbox
+from tests.cli.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, sandbox
 
 LESSONS = [1, 2, 3, 4, 5, 6, 7]
 

@@ -11,7 +11,7 @@ import yaml
 
 from sandbox.methods import drag
 from sandbox.scenario import ScenarioError, load_scenario
-from tests import safety_net as net
+from tests.engine import safety_net as net
 
 SVF_AGAIN = '''
 def svf_again(phi_a, phi_b, m_a, m_b, mu, vol):
@@ -173,7 +173,7 @@ def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
         "    return mu * vol * 2.0 * phi_a * phi_b / (phi_a + phi_b + 1e-12)\n"
     )
     # as its notebook (executed headless, its video and plot inline, its findings shown)
-    from tests.test_lessons import contradicts, run_notebook
+    from tests.lessons.test_lessons import contradicts, run_notebook
 
     res = run_notebook(8, tmp_path)
     assert res.status == "ok", res.report

@@ -30,7 +30,7 @@ ipywidgets = pytest.importorskip(
 from sandbox import notebook as nb  # noqa: E402
 from sandbox.play import Controller, end_process  # noqa: E402
 from sandbox.scenario import scenario_from_dict  # noqa: E402
-from tests.test_play import BLOCK, PAIR  # noqa: E402
+from tests.play.test_play import BLOCK, PAIR  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -375,7 +375,7 @@ def test_the_live_view_runs_in_a_real_kernel_between_cells(tmp_path):
 
     import nbformat
 
-    from tests.test_lessons import NO_NOTEBOOK, execute_notebook
+    from tests.lessons.test_lessons import NO_NOTEBOOK, execute_notebook
 
     if NO_NOTEBOOK:
         pytest.skip(NO_NOTEBOOK)

@@ -25,7 +25,7 @@ from sandbox.model import COLOR_BY, SCHEMES
 from sandbox.play import Controller, Event
 from sandbox.scenario import scenario_from_dict
 from sandbox.video import probe, read_frames
-from tests.test_cli import _env
+from tests.cli.test_cli import _env
 
 PAIR = {
     "name": "play_pair",

@@ -10,7 +10,7 @@ import signal
 import numpy as np
 import pytest
 
-from tests.test_cli import (
+from tests.cli.test_cli import (
     EXIT_INTERRUPTED,
     assert_bad_input,
     assert_no_taichi,

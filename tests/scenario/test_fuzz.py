@@ -598,7 +598,7 @@ def test_big_collections_are_described_briefly():
 
 
 def test_the_cli_refuses_what_the_fuzz_found(tmp_path):
-    from tests.test_cli import assert_bad_input, assert_no_taichi, sandbox_many
+    from tests.cli.test_cli import assert_bad_input, assert_no_taichi, sandbox_many
 
     cases = [
         "integer_beyond_a_float",

@@ -9,7 +9,7 @@ import pytest
 from sandbox.runner import run
 from sandbox.scenario import load_scenario
 from sandbox.verify import tolerance, within
-from tests.verified import assert_passes
+from tests.verify.verified import assert_passes
 
 # The tolerances are the verify registry's (sandbox/verify.py): the figures docs/verification.md
 # shows are the ones these tests guard, each within twice its distance from its reference.

@@ -11,7 +11,7 @@ from sandbox.engine import Simulation
 from sandbox.observe import make_observers
 from sandbox.scenario import load_scenario
 from sandbox.verify import entry
-from tests.verified import checked
+from tests.verify.verified import checked
 
 (DRY,) = entry("earth_dam_dry").sets
 

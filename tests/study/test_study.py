@@ -21,7 +21,7 @@ import pytest
 
 from sandbox import study
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 OUTPUTS = (
     "convergence.csv",

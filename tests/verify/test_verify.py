@@ -13,7 +13,7 @@ import sys
 import pytest
 
 from sandbox import verify
-from tests.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, part_files, sandbox
+from tests.cli.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, part_files, sandbox
 
 
 def _collected(*marker_args: str) -> set[str]:
@@ -146,7 +146,7 @@ def test_page_says_what_failed_and_where_it_ran():
         assert head in text, head
     row = next(line for line in text.splitlines() if line.startswith("| dam_break |"))
     assert "| 0.06 |" in row and "| < 0.05 |" in row and "| NO |" in row
-    assert "tests/test_scenes.py::" in row and "(fast)" in row
+    assert "tests/scenes/test_scenes.py::" in row and "(fast)" in row
     # a check this run did not report, and an entry no run measured, say so
     raw = next(line for line in text.splitlines() if "| front_error_raw |" in line)
     assert "not measured" in raw

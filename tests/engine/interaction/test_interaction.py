@@ -11,7 +11,7 @@ from sandbox.engine.interaction import SCHEMES, drag_coefficients, node_integral
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
 from sandbox.verify import within
-from tests.verified import assert_passes
+from tests.verify.verified import assert_passes
 
 MOVING = [s for s in SCHEMES if s != "none"]
 

@@ -14,7 +14,7 @@ from sandbox.observe import terzaghi
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
 from sandbox.verify import entry
-from tests.verified import assert_passes, checked
+from tests.verify.verified import assert_passes, checked
 
 # the tolerances of the figures docs/verification.md shows are the verify registry's
 # (sandbox/verify.py), each within twice its distance from its reference (a ratio: 20%)
