@@ -849,7 +849,7 @@ class _Validator:
         out = self.fields(path, value, _NUMERICS)
         # APIC's affine matrix is the velocity gradient, its B D^-1 exact only for splines; on
         # linear hats D_p is singular where a particle sits on a node, and the stress suite's
-        # impact collapsed a particle (J < 0) at step 98 (tests/test_stress.py)
+        # impact collapsed a particle (J < 0) at step 98 (tests/engine/test_stress.py)
         if isinstance(out, dict) and out.get("transfer") == "apic" and out.get("shape") == "linear":
             shape, transfer = _join(path, "shape"), _join(path, "transfer")
             if self._origin(shape) is not None and self._origin(transfer) is None:
@@ -1394,7 +1394,7 @@ class _Validator:
         return out
 
     # -- warnings: combinations that run but are known to go wrong (the stress suite measured
-    # them, tests/test_stress.py), each naming what works; checked on a valid document only
+    # them, tests/engine/test_stress.py), each naming what works; checked on a valid document only
     def scene_warnings(self, r: Mapping[str, Any]) -> None:
         ppc = r["numerics"]["particles_per_cell"]
         method = _anti_locking(r["anti_locking"], r["anti_locking_method"])
@@ -1460,7 +1460,7 @@ class _Validator:
 
 
 # from this K/G up an undamped elastic solid gains energy under the cell average (the stress
-# suite's near-incompressible block, tests/test_stress.py CELL_GAINS; K/G <= 100 holds)
+# suite's near-incompressible block, tests/engine/test_stress.py CELL_GAINS; K/G <= 100 holds)
 CELL_GAIN_KG = 500.0
 # an elastic body's initial speed above this share of its P-wave speed gets a warning: at 0.5
 # the stress suite's impact compressed the block by 30 to 70% and gained 2 to 31% of its energy

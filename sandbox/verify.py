@@ -9,11 +9,11 @@ page's store (docs/verification.json, which `--write` updates), so a figure is w
 command, and the page, the registry and the rule cannot disagree about it. The guarding tests read
 their tolerance from here (`tolerance()`, `within()`, `failures()`; most run the entry's own command
 through `measure()`), so neither a tolerance nor a command can drift from what the page says, and
-tests/test_verify.py checks every entry: its node id is collected by pytest at the tier the entry
-names, its figure passes its own tolerance, and the tolerance is within a factor of 2 of the
-figure's distance from its reference (for a ratio: within 20% of the figure; for a figure with no
-reference, within 20% of itself), issue 16's rule: a test far looser than the figure it guards
-guards nothing.
+tests/verify/test_verify.py checks every entry: its node id is collected by pytest at the tier
+the entry names, its figure passes its own tolerance, and the tolerance is within a factor of 2
+of the figure's distance from its reference (for a ratio: within 20% of the figure; for a figure
+with no reference, within 20% of itself), issue 16's rule: a test far looser than the figure it
+guards guards nothing.
 
 Each entry runs in this process into a temporary folder (or `--out DIR/NAME`). With `--write
 PAGE` the runs' records are merged into PAGE's store (PAGE with .json): a partial run (`--only`,
@@ -1446,8 +1446,8 @@ def page(store: dict, command: str = "sandbox verify --write docs/verification.m
         "the bound the guarding test puts on it, whether this value passes it, and the test's "
         "node id and tier (fast: `pytest`; verification: `pytest -m verification`). The "
         "guarding tests read their bound from the same registry, whose figures are these "
-        "values as measured, and tests/test_verify.py checks that each bound is within twice "
-        "its figure's distance from the reference (a ratio: within 20% of the figure).",
+        "values as measured, and tests/verify/test_verify.py checks that each bound is within "
+        "twice its figure's distance from the reference (a ratio: within 20% of the figure).",
         "",
     ]
     for table in dict.fromkeys(e.table for e in ENTRIES):

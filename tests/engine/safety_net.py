@@ -8,10 +8,10 @@ shape x update x transfer x pore model x the solid's material. The reference liv
 this file in safety_net.json; re-record it deliberately, on an engine whose behaviour is
 meant to change, with
 
-    python tests/safety_net.py --record
+    python tests/engine/safety_net.py --record
 
-and say why in the commit. `python tests/safety_net.py --scatter` reruns every case and prints
-the largest deviation from the reference (run it under several SANDBOX_THREADS to measure
+and say why in the commit. `python tests/engine/safety_net.py --scatter` reruns every case and
+prints the largest deviation from the reference (run it under several SANDBOX_THREADS to measure
 the run-to-run scatter that threaded float atomics give); `--scatter EPS` steps with
 dt (1 + EPS), EPS about 1e-15, to show how far a round-off change carries in 40 steps.
 """
@@ -221,7 +221,7 @@ def main(argv: list[str]) -> int:
             f"|d| {a:.3e}, largest |d|/|ref| {r:.3e} over {len(ref)} cases"
         )
         return 0
-    print("usage: python tests/safety_net.py --record | --scatter [EPS]", file=sys.stderr)
+    print("usage: python tests/engine/safety_net.py --record | --scatter [EPS]", file=sys.stderr)
     return 2
 
 

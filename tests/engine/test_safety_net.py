@@ -1,6 +1,6 @@
-"""The engine's safety net (tests/safety_net.py): moments of x and v per phase after 40 steps,
-over a covering design of scheme x anti-locking x shape x update x transfer x pore model x
-material, against the moments recorded in tests/safety_net.json before the engine's code
+"""The engine's safety net (tests/engine/safety_net.py): moments of x and v per phase after 40
+steps, over a covering design of scheme x anti-locking x shape x update x transfer x pore model x
+material, against the moments recorded in tests/engine/safety_net.json before the engine's code
 moved. Every case in the verification tier; one in the fast tier."""
 
 import itertools

@@ -1,11 +1,11 @@
 """sandbox.notebook: the live view's widgets driven by their values (no browser), each change
 checked against the Controller's state; its frames the Controller's; the asyncio loop that
 keeps the widgets live; without the extra, one line saying what to install. The lessons'
-notebooks are executed in tests/test_lessons.py (run_notebook); a real browser opening one,
-where Playwright and chromium are installed, at the end.
+notebooks are executed in tests/lessons/test_lessons.py (run_notebook); a real browser opening
+one, where Playwright and chromium are installed, at the end.
 
-One tiny two-phase scene (tests/test_play.py's PAIR) and the unstable block serve every test:
-each Controller compiles its scene's kernels once."""
+One tiny two-phase scene (tests/play/test_play.py's PAIR) and the unstable block serve every
+test: each Controller compiles its scene's kernels once."""
 
 from __future__ import annotations
 
