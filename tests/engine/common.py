@@ -1,6 +1,8 @@
 """What the engine's tests share (from the one test_engine.py they were split out of): g, the
 base scene's block as a phase, and a fluid block leaving through an open side."""
 
+from tests.conftest import BASE
+
 G = 9.81
 
 
@@ -22,13 +24,5 @@ def leaving_block(make_scenario):
     )
 
 
-BASE_BLOCK = {
-    "name": "block",
-    "material": {
-        "model": "elastic",
-        "density": 1000.0,
-        "bulk_modulus": 1.0e6,
-        "shear_modulus": 1.0e6,
-    },
-    "bodies": [{"shape": "box", "min": [0.375, 0.5], "max": [0.625, 0.75]}],
-}
+# the base scene's one phase (tests/conftest.py), for scenes that add another beside it
+BASE_BLOCK = BASE["phases"][0]
