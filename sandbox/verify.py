@@ -9,11 +9,11 @@ page's store (docs/verification.json, which `--write` updates), so a figure is w
 command, and the page, the registry and the rule cannot disagree about it. The guarding tests read
 their tolerance from here (`tolerance()`, `within()`, `failures()`; most run the entry's own command
 through `measure()`), so neither a tolerance nor a command can drift from what the page says, and
-tests/test_verify.py checks every entry: its node id is collected by pytest at the tier the entry
-names, its figure passes its own tolerance, and the tolerance is within a factor of 2 of the
-figure's distance from its reference (for a ratio: within 20% of the figure; for a figure with no
-reference, within 20% of itself), issue 16's rule: a test far looser than the figure it guards
-guards nothing.
+tests/verify/test_verify.py checks every entry: its node id is collected by pytest at the tier
+the entry names, its figure passes its own tolerance, and the tolerance is within a factor of 2
+of the figure's distance from its reference (for a ratio: within 20% of the figure; for a figure
+with no reference, within 20% of itself), issue 16's rule: a test far looser than the figure it
+guards guards nothing.
 
 Each entry runs in this process into a temporary folder (or `--out DIR/NAME`). With `--write
 PAGE` the runs' records are merged into PAGE's store (PAGE with .json): a partial run (`--only`,
@@ -151,9 +151,9 @@ def _m(metric, tolerance, text) -> Check:
 MEASURED = "Measured results"
 DRAG = "Drag between phases"
 SEEPAGE = "Seepage"
-_S = "tests/test_scenes.py::"
-_P = "tests/test_seepage.py::"
-_I = "tests/test_interaction.py::"
+_S = "tests/scenes/test_scenes.py::"
+_P = "tests/engine/interaction/test_seepage.py::"
+_I = "tests/engine/interaction/test_interaction.py::"
 _RIGID = (
     "the rigid-body solution of physics.md section 7 (E2_rel: alpha's mean square velocity "
     "error over |w0|^2, the square of docs/schemes.md's E / |w0|)"
@@ -184,8 +184,8 @@ STIFF = "Stiff drag"
 ANTI = "Anti-locking"
 PRESSURE = "Pressure metrics"
 SHOWCASE = "Showcase scenes"
-_A = "tests/test_antilocking.py::"
-_SH = "tests/test_showcase.py::"
+_A = "tests/engine/test_antilocking.py::"
+_SH = "tests/scenes/test_showcase.py::"
 _LEVEL = "0, a level surface"
 _YIELD = " (the fluid's yield stress holds a slope of 0.077)"
 _NOISE = "0: the particles' pressure about the hydrostatic field, RMS over rho g H"
@@ -1446,8 +1446,8 @@ def page(store: dict, command: str = "sandbox verify --write docs/verification.m
         "the bound the guarding test puts on it, whether this value passes it, and the test's "
         "node id and tier (fast: `pytest`; verification: `pytest -m verification`). The "
         "guarding tests read their bound from the same registry, whose figures are these "
-        "values as measured, and tests/test_verify.py checks that each bound is within twice "
-        "its figure's distance from the reference (a ratio: within 20% of the figure).",
+        "values as measured, and tests/verify/test_verify.py checks that each bound is within "
+        "twice its figure's distance from the reference (a ratio: within 20% of the figure).",
         "",
     ]
     for table in dict.fromkeys(e.table for e in ENTRIES):

@@ -135,7 +135,7 @@ def next_after(name: str) -> str:
 
 def table() -> str:
     """The colour modes as a Markdown table (`sandbox list color_modes`; docs/rendering.md
-    holds it, and tests/test_registries.py checks that the page's is this one)."""
+    holds it, and tests/methods/test_registries.py checks that the page's is this one)."""
     rows = [
         "| mode | what it shows | drawn from | scale | colour map |",
         "|---|---|---|---|---|",

@@ -326,7 +326,7 @@ def entries() -> tuple[ObserverEntry, ...]:
 
 def table() -> str:
     """The observers as a Markdown table (`sandbox list observers`; docs/scenarios.md holds it,
-    and tests/test_registries.py checks that the page's is this one)."""
+    and tests/methods/test_registries.py checks that the page's is this one)."""
     rows = [
         "| observer | parameters | figures | what it measures |",
         "|---|---|---|---|",
