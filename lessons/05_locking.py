@@ -81,7 +81,7 @@ class Locking(Lesson):
             # pressure and keeps a motion of its own (0.021 m/s at t = 4, off),
             # and the lesson compares the average's price alone
             [
-                "anti_locking_method=cell",
+                "anti_locking_method=cell_average",
                 "anti_locking_stabilization=0",
                 "phases.water.material.tension_cutoff=false",
                 ctx.pick("time.end=4", "time.end=3"),

@@ -97,7 +97,7 @@ class Seepage(Lesson):
         the Observe lines say. What anti-locking does cure here is the pressure: off, the
         water's particle pressures are salt and pepper about the seepage solution (hydrostatic
         in the pool, falling linearly through the stone to zero at the outlet); on, a fluid's
-        volumetric strain is smoothed and stored (anti_locking_method auto: smooth for a
+        volumetric strain is smoothed and stored (anti_locking_method auto: smoothed for a
         fluid), and the pressure a learner colours by is that solution.
     """
 

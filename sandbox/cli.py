@@ -213,15 +213,24 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
 
     li = sub.add_parser(
-        "list", help="the shipped scenarios and what each shows (or the observers, colour modes)"
+        "list",
+        help="the shipped scenarios and what each shows (or a registry's table: schemes, materials, anti-locking methods, observers, colour modes)",
     )
     li.add_argument(
         "what",
         nargs="?",
         default="scenarios",
-        choices=("scenarios", "observers", "color_modes"),
-        help="scenarios (default); observers: what `metrics:` may name, their parameters and "
-        "figures; color_modes: what --color-by may name (each a Markdown table, as docs/ has it)",
+        choices=("scenarios", "schemes", "materials", "anti_locking", "observers", "color_modes"),
+        help="scenarios (default); schemes: what interaction.scheme may name; materials: the "
+        "material models and their parameters; anti_locking: what anti_locking_method may name; "
+        "observers: what `metrics:` may name, their parameters and figures; color_modes: what "
+        "--color-by may name (each a Markdown table, as docs/ has it)",
+    )
+    li.add_argument(
+        "--write",
+        metavar="PAGE",
+        help="write the registry's table into PAGE between its markers (<!-- sandbox list WHAT "
+        "--> and <!-- end of sandbox list WHAT -->) instead of printing it",
     )
 
     b = sub.add_parser(
@@ -695,12 +704,60 @@ def _scheme_source(scn) -> str | None:
     return drag.get(scn.interaction.scheme).source
 
 
+def _registry(module: str):
+    """A registry module of sandbox/methods/, imported when asked for (Taichi-free)."""
+    import importlib
+
+    return lambda: importlib.import_module(f"sandbox.methods.{module}")
+
+
+# what `sandbox list` prints besides the scenarios: each a registry's Markdown table
+_REGISTRIES = {
+    "schemes": _registry("drag"),
+    "materials": _registry("materials"),
+    "anti_locking": _registry("antilocking"),
+    "observers": _registry("observers"),
+    "color_modes": _registry("color_modes"),
+}
+
+
+def _bad(message: str) -> int:
+    print(message, file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _write_table(page: str, what: str, table: str) -> int:
+    """The registry's table written into a page between its markers (`<!-- sandbox list WHAT
+    -->` and `<!-- end of sandbox list WHAT -->`), the rest of the page kept; atomically."""
+    import re
+
+    from sandbox.atomic import write_text
+
+    path = Path(page)
+    if not path.is_file():
+        return _bad(f"{page}: --write: expected an existing page, found no file")
+    text = path.read_text()
+    begin, end = f"<!-- sandbox list {what} -->", f"<!-- end of sandbox list {what} -->"
+    pattern = re.compile(re.escape(begin) + r"\n.*?" + re.escape(end), re.S)
+    if not pattern.search(text):
+        return _bad(f"{page}: --write: expected the markers {begin} ... {end}, found none")
+    write_text(path, pattern.sub(lambda _: f"{begin}\n\n{table}\n{end}", text, count=1))
+    print(f"wrote sandbox list {what} into {page}")
+    return EXIT_OK
+
+
 def cmd_list(args) -> int:
     if args.what != "scenarios":  # the registry's table (Taichi-free)
-        from sandbox.methods import color_modes, observers
-
-        print((observers if args.what == "observers" else color_modes).table(), end="")
-        return EXIT_OK
+        table = _REGISTRIES[args.what]().table()
+        if args.write is None:
+            print(table, end="")
+            return EXIT_OK
+        return _write_table(args.write, args.what, table)
+    if args.write is not None:
+        return _bad(
+            "--write: expected a registry's table (sandbox list WHAT --write PAGE), found "
+            "the scenarios"
+        )
     from sandbox.scenario import list_scenarios
 
     rows = list_scenarios()

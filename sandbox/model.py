@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sandbox.methods import color_modes, materials, observers
+from sandbox.methods import antilocking, color_modes, materials, observers
 from sandbox.methods.drag import SHIPPED
 
 ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal", "opengl")  # Taichi backends (--arch)
@@ -58,13 +58,13 @@ EXPRESSION_NAMES: dict[str, Any] = {
 # the shipped drag schemes: the registry in methods/drag/ (Taichi-free), one file each; a scene
 # may also name its own, FILE.py:FUNCTION beside it (methods/drag/user.py)
 SCHEMES = SHIPPED
-# the anti-locking methods, one name each (the registry the loader, the live switch and play's
-# m key read): bbar the energy-consistent cell average; auto (the default) per phase: smoothed
-# for a fluid (its pressure noise), cell_average for every other phase
-ANTI_LOCKING_METHODS = ("auto", "cell_average", "jbar", "smoothed", "bbar")
+# the anti-locking methods, one name each: the registry in methods/antilocking.py, which the
+# loader, the live switch and play's m key read (auto, the default, per phase: smoothed for a
+# fluid, cell_average for every other phase)
+ANTI_LOCKING_METHODS = antilocking.names()
 # the older names, still accepted wherever a method is named (anti_locking_method was cell and
 # smooth, anti_locking cell_average and smoothed: two names for one method)
-ANTI_LOCKING_ALIASES = {"cell": "cell_average", "smooth": "smoothed"}
+ANTI_LOCKING_ALIASES = antilocking.aliases()
 ANTI_LOCKING = ("none",) + ANTI_LOCKING_METHODS  # anti_locking: the method in use
 # any accepted name -> the method's one name; the loader and the live switch both read it
 METHOD_IN_USE = {**{m: m for m in ANTI_LOCKING_METHODS}, **ANTI_LOCKING_ALIASES}

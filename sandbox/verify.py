@@ -32,6 +32,7 @@ import json
 import math
 import os
 import platform
+import re
 import shlex
 import subprocess
 import tempfile
@@ -217,7 +218,13 @@ _EB = "Euler-Bernoulli's tip deflection"
 
 
 def _on(method: str | None) -> tuple[str, ...]:
-    return ("anti_locking=true", f"anti_locking_method={method}") if method else ()
+    """The --set pair that turns a method on, by its one name (an entry's name may keep the
+    older short one: cantilever_cell)."""
+    if not method:
+        return ()
+    from sandbox.model import METHOD_IN_USE
+
+    return ("anti_locking=true", f"anti_locking_method={METHOD_IN_USE[method]}")
 
 
 def _named(base: str, method: str | None) -> str:
@@ -1022,7 +1029,7 @@ ENTRIES: tuple[Entry, ...] = (
         "dam_break_cell",
         PRESSURE,
         "dam_break",
-        ("anti_locking=true", "anti_locking_method=cell"),
+        ("anti_locking=true", "anti_locking_method=cell_average"),
         (_c("pressure_scatter.water", 0.62, text=_SCATTER),),
         _A + "test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little[cell]",
         "verification",
@@ -1042,7 +1049,7 @@ ENTRIES: tuple[Entry, ...] = (
         "dam_break_smooth",
         PRESSURE,
         "dam_break",
-        ("anti_locking=true", "anti_locking_method=smooth"),
+        ("anti_locking=true", "anti_locking_method=smoothed"),
         (
             _c("pressure_scatter.water", 0.094, text=_SCATTER),
             _c("front_error_raw", 0.2, text=_MM + ", no lag"),
@@ -1055,7 +1062,7 @@ ENTRIES: tuple[Entry, ...] = (
         "filter_stone_smooth",
         PRESSURE,
         "filter_stone",
-        ("anti_locking=true", "anti_locking_method=smooth"),
+        ("anti_locking=true", "anti_locking_method=smoothed"),
         (
             *_field_parts(0.097, 0.094, 0.02, 0.081),
             _c("pressure_scatter.water", 0.025, text=_SCATTER),
@@ -1079,7 +1086,7 @@ ENTRIES: tuple[Entry, ...] = (
         "earth_dam_cell",
         PRESSURE,
         "earth_dam",
-        ("anti_locking=true", "anti_locking_method=cell"),
+        ("anti_locking=true", "anti_locking_method=cell_average"),
         (_c("pressure_scatter.water", 0.64, text=_SCATTER),),
         _A + "test_anti_locking_lowers_the_earth_dams_scatter[cell]",
         "verification",
@@ -1162,6 +1169,23 @@ ENTRIES: tuple[Entry, ...] = (
 FIGURES = REPO / "docs" / "verification.json"
 
 
+def _one_names(command: str) -> str:
+    """A command with every anti-locking method named by its one name (model.METHOD_IN_USE:
+    `anti_locking_method=cell` is the run `anti_locking_method=cell_average` is)."""
+    from sandbox.model import METHOD_IN_USE
+
+    def one(m: re.Match) -> str:
+        return m.group(1) + METHOD_IN_USE.get(m.group(2), m.group(2))
+
+    return re.sub(r"(--set anti_locking(?:_method)?=)([a-z_]+)", one, command)
+
+
+def same_run(recorded: str | None, command: str) -> bool:
+    """Whether a record of `recorded` is a record of `command`: the same command, or the same
+    once the older method names a record was measured with are read as their one names."""
+    return recorded is not None and _one_names(recorded) == _one_names(command)
+
+
 def _with_figures(entries: tuple[Entry, ...], store: dict | None) -> tuple[Entry, ...]:
     """The registry with each check's figure as the page's store last recorded it (nan where
     it has none, or where the record is of another command), so that a figure is written once,
@@ -1173,7 +1197,7 @@ def _with_figures(entries: tuple[Entry, ...], store: dict | None) -> tuple[Entry
         r = records.get(e.name)
         values = (
             {c["metric"]: c["value"] for c in r.get("checks", ())}
-            if r and r.get("command") == e.command
+            if r and same_run(r.get("command"), e.command)
             else {}
         )
         checks = []
@@ -1369,7 +1393,7 @@ def merge(stored: dict | None, records: list[dict], run: dict) -> dict:
     (other `--set`s: another run), is dropped; sessions no record names any more go too."""
     by = {e.name: e for e in ENTRIES}
     return merge_store(
-        stored, records, run, list(by), lambda name, r: r.get("command") == by[name].command
+        stored, records, run, list(by), lambda name, r: same_run(r.get("command"), by[name].command)
     )
 
 

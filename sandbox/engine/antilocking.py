@@ -10,15 +10,16 @@ import taichi as ti
 
 from sandbox.engine.grid import PAD
 from sandbox.engine.materials import FLUID, NEO_HOOKEAN
+from sandbox.methods import antilocking as methods
 from sandbox.methods import materials as laws
 from sandbox.model import ANTI_LOCKING_METHODS, METHOD_IN_USE
 
-# a compile-time code per method
-ANTI_LOCK = {"none": 0, "cell_average": 1, "jbar": 2, "smoothed": 3, "bbar": 4}
+# a compile-time code per method (methods/antilocking.py: the registry)
+ANTI_LOCK = methods.codes()
 # auto, per phase: a fluid's strain smoothed (its pressure noise cured), every other phase's
 # averaged per cell (a solid's locking cured); compiled as smoothed where every moving phase
 # is a fluid and as cell_average where none is, so those scenes compile no other variant
-AL_PER_PHASE = 5
+AL_PER_PHASE = ANTI_LOCK.pop("auto")
 # smoothed (docs/seepage.md): per step a moving fluid particle's strain relaxes this share
 # toward its block's linear fit, in full from a speed of SMOOTH_MACH times the wave speed up
 SMOOTH_RELAX = 0.5

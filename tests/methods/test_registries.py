@@ -1,7 +1,7 @@
-"""The observer and colour-mode registries (sandbox/methods/observers.py, color_modes.py) are
-what the rest reads: the views the older readers import, the pages' lists and tables, the
-figures the verify registry checks, and what a run of each observer writes and a frame of each
-colour mode shows."""
+"""The registries of sandbox/methods/ (drag schemes, materials, anti-locking methods,
+observers, colour modes) are what the rest reads: the views the older readers import, the pages'
+lists and tables, the figures the verify registry checks, and what a run of each observer writes
+and a frame of each colour mode shows (the materials' own checks: test_materials_registry.py)."""
 
 from __future__ import annotations
 
@@ -12,11 +12,28 @@ import numpy as np
 import pytest
 
 from sandbox import model, snapshots
-from sandbox.methods import color_modes, observers
+from sandbox.methods import antilocking, color_modes, drag, materials, observers
 from sandbox.scenario import ScenarioError, load_scenario, scenario_from_dict
 from tests.conftest import BASE, merge
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
+
+
+# --------------------------------------------------------------------------- anti-locking
+def test_the_anti_locking_names_are_views_of_its_registry():
+    """The loader's and the live switch's names, the older names and the engine's compile-time
+    codes all come from methods/antilocking.py: one code per method, the older names accepted
+    for theirs."""
+    from sandbox.engine.antilocking import AL_PER_PHASE, ANTI_LOCK
+
+    assert model.ANTI_LOCKING_METHODS == antilocking.names()
+    assert model.ANTI_LOCKING == ("none",) + antilocking.names()
+    assert model.ANTI_LOCKING_ALIASES == {"cell": "cell_average", "smooth": "smoothed"}
+    codes = {**ANTI_LOCK, "auto": AL_PER_PHASE}
+    assert codes == antilocking.codes() and len(set(codes.values())) == len(codes)
+    assert ANTI_LOCK["none"] == 0  # off compiles no anti-locking
+    for old, name in model.ANTI_LOCKING_ALIASES.items():
+        assert model.METHOD_IN_USE[old] == name
 
 
 # ------------------------------------------------------------------------------- observers
@@ -157,22 +174,57 @@ def _between_markers(page: Path, what: str) -> str:
     return m.group(1)
 
 
-def test_the_pages_tables_are_the_registries():
-    """docs/scenarios.md and docs/rendering.md hold `sandbox list observers` and `sandbox list
-    color_modes` as they print now (paste the command's output between the markers)."""
-    assert _between_markers(DOCS / "scenarios.md", "observers") == observers.table()
-    assert _between_markers(DOCS / "rendering.md", "color_modes") == color_modes.table()
-    for o in observers.entries():
-        assert f"| `{o.name}` |" in observers.table()
+# each registry's table and the page that holds it (`sandbox list WHAT --write PAGE`)
+TABLES = {
+    "schemes": ("schemes.md", drag),
+    "materials": ("scenarios.md", materials),
+    "anti_locking": ("anti-locking.md", antilocking),
+    "observers": ("scenarios.md", observers),
+    "color_modes": ("rendering.md", color_modes),
+}
 
 
-def test_sandbox_list_prints_the_registries_tables(capsys):
+@pytest.mark.parametrize("what", TABLES)
+def test_the_pages_tables_are_the_registries(what):
+    """Each page holds its registry's table as `sandbox list WHAT` prints it now (written by
+    `sandbox list WHAT --write PAGE`), and the table names every entry."""
+    page, registry = TABLES[what]
+    assert _between_markers(DOCS / page, what) == registry.table()
+    # (the drag registry also holds the learner's schemes loaded in this process: not listed)
+    for name in drag.SHIPPED if what == "schemes" else registry.names():
+        assert f"| `{name}` " in registry.table(), name
+
+
+@pytest.mark.parametrize("what", TABLES)
+def test_sandbox_list_prints_the_registries_tables(capsys, what):
     from sandbox.cli import main
 
-    assert main(["list", "observers"]) == 0
-    assert capsys.readouterr().out == observers.table()
-    assert main(["list", "color_modes"]) == 0
-    assert capsys.readouterr().out == color_modes.table()  # plain `list`: test_cli's
+    assert main(["list", what]) == 0
+    assert capsys.readouterr().out == TABLES[what][1].table()  # plain `list`: test_cli's
+
+
+def test_sandbox_list_write_puts_the_table_between_the_markers_and_keeps_the_rest(tmp_path, capsys):
+    from sandbox.cli import main
+
+    page = tmp_path / "page.md"
+    page.write_text(
+        "# A page\n\n<!-- sandbox list anti_locking -->\n| stale |\n"
+        "<!-- end of sandbox list anti_locking -->\n\nThe rest.\n"
+    )
+    assert main(["list", "anti_locking", "--write", str(page)]) == 0
+    text = page.read_text()
+    assert "| stale |" not in text and text.startswith("# A page\n\n")
+    assert text.endswith("<!-- end of sandbox list anti_locking -->\n\nThe rest.\n")
+    assert _between_markers(page, "anti_locking") == antilocking.table()
+    capsys.readouterr()
+    for args, says in (
+        (["list", "schemes", "--write", str(page)], "expected the markers"),
+        (["list", "schemes", "--write", str(tmp_path / "none.md")], "found no file"),
+        (["list", "--write", str(page)], "found the scenarios"),
+    ):
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert says in err and len(err.strip().splitlines()) == 1, err
 
 
 def _names(text: str) -> list[str]:
@@ -186,6 +238,8 @@ def test_the_pages_lists_name_every_observer_and_colour_mode_in_order():
     window = (DOCS / "window.md").read_text()
     row = next(line for line in window.splitlines() if line.startswith("| `c` |"))
     assert _names(row.split("|")[2]) == list(color_modes.names())
+    row = next(line for line in window.splitlines() if line.startswith("| `m` |"))
+    assert _names(row.split("|")[2]) == list(antilocking.names())
     rendering = (DOCS / "rendering.md").read_text()
     bullet = rendering[rendering.index("- `--color-by Q`") : rendering.index("- `--phases")]
     figures = {f for fs in model.METRIC_FIGURES.values() for f in fs}

@@ -271,3 +271,14 @@ def test_figures_are_the_stores_last_measurement():
     assert all(c.figure != c.figure for c in other.checks)  # nan: not measured
     assert "no figure measured" in other.checks[0].rule_problem()
     assert not other.checks[1].passes(0.5)
+
+
+def test_a_record_of_an_older_method_name_is_a_record_of_the_one_name():
+    """The registry's commands name anti-locking methods by their one names; a record measured
+    with an older name (cell, smooth) is of the same run, and one of another method is not."""
+    cmd = "sandbox run cantilever --set anti_locking=true --set anti_locking_method=cell_average"
+    assert verify.same_run(cmd.replace("cell_average", "cell"), cmd)
+    assert verify.same_run(cmd, cmd)
+    assert not verify.same_run(cmd.replace("cell_average", "jbar"), cmd)
+    assert not verify.same_run(None, cmd)
+    assert not verify.same_run(cmd + " --set time.end=1", cmd)

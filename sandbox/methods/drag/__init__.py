@@ -83,3 +83,15 @@ def code(name: str) -> int:
 def of(code_: int) -> Scheme:
     """The scheme with a compile-time code (read inside ti.static)."""
     return list(_REGISTRY.values())[code_]
+
+
+def table() -> str:
+    """The shipped schemes as a Markdown table (`sandbox list schemes`; docs/schemes.md holds
+    it, and tests/methods/test_registries.py checks that the page's is this one)."""
+    rows = ["| scheme | where the drag acts | volume fractions | what it is |", "|---|---|---|---|"]
+    for name in SHIPPED:
+        s = _REGISTRY[name]
+        where = {"none": "-", "node": "at the nodes", "particle": "on the particles"}[s.based]
+        phi = "-" if s.based == "none" else ("SVF" if s.svf else "bang-bang")
+        rows.append(f"| `{s.name}` | {where} | {phi} | {s.summary} |")
+    return "\n".join(rows) + "\n"

@@ -111,3 +111,25 @@ def code(name: str) -> int:
 
 def compiles(name: str, effect: str) -> bool:
     return effect in _REGISTRY[name].compiles
+
+
+def table() -> str:
+    """The laws as a Markdown table (`sandbox list materials`; docs/scenarios.md holds it, and
+    tests/methods/test_registries.py checks that the page's is this one)."""
+
+    words = {"positive": "> 0", "nonnegative": ">= 0", "bool": "true or false"}
+    words["angle"] = "degrees in [0, 90)"
+
+    def param(p: Param) -> str:
+        given = "required" if p.default == REQUIRED else f"default {str(p.default).lower()}"
+        return f"`{p.name}` ({words[p.kind]}, {given})"
+
+    rows = [
+        "| model | what it is | parameters |",
+        "|---|---|---|",
+        "| every law | | " + ", ".join(param(p) for p in COMMON) + " |",
+    ]
+    for law in _REGISTRY.values():
+        params = ", ".join(param(p) for p in law.parameters) or "-"
+        rows.append(f"| `{law.name}` | {law.summary} | {params} |")
+    return "\n".join(rows) + "\n"
