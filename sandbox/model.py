@@ -33,7 +33,8 @@ SHAPES = ("linear", "gimp", "quadratic")
 UPDATES = ("usl", "musl")
 TRANSFERS = ("pic", "flip", "apic")
 PRECISIONS = ("f64", "f32")
-# the material laws: the registry in methods/materials/ (Taichi-free), one file each
+# the shipped material laws: the registry in methods/materials/ (Taichi-free), one file each
+# (materials.names(): with those registered since)
 MODELS = materials.names()
 # the names a velocity expression in x and y may use: the loader checks an expression against
 # them and the seeder evaluates it with them
@@ -120,6 +121,15 @@ class Material:
     friction_angle: float = 0.0  # degrees; elastoplastic only
     cohesion: float = 0.0  # elastoplastic only
     dilatancy_angle: float = 0.0  # degrees; elastoplastic only
+    # a registered law's own parameters, beyond the fields above (methods/materials/)
+    params: tuple[tuple[str, Any], ...] = ()
+
+    def param(self, name: str) -> Any:
+        """A parameter of the material's law: a field above, or one of its own (params)."""
+        for key, value in self.params:
+            if key == name:
+                return value
+        return getattr(self, name)
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,6 @@ from .model import (
     COLOR_BY,
     EXPRESSION_NAMES,
     METHOD_IN_USE,
-    MODELS,
     PHI_AT_PARTICLE,
     PRECISIONS,
     RELATIVE_PERMEABILITY,
@@ -610,7 +609,13 @@ def _param_spec(params) -> dict:
 
 
 _MATERIAL_COMMON = _param_spec(materials.COMMON)
-_MATERIAL_EXTRA = {name: _param_spec(materials.get(name).parameters) for name in MODELS}
+
+
+def _material_extra() -> dict[str, dict]:
+    """Each law's own keys, the registry read now (a law registered since is in it)."""
+    return {name: _param_spec(materials.get(name).parameters) for name in materials.names()}
+
+
 _POINT = _Pair(_ANY)
 _BODY_GEOMETRY = {
     "box": {"min": (_POINT, REQUIRED), "max": (_POINT, REQUIRED)},
@@ -1105,14 +1110,15 @@ class _Validator:
     def material(self, path: str, value: Any) -> Any:
         if not isinstance(value, dict):
             return self.expected(path, "a mapping with model, density, bulk_modulus, ...", value)
-        model = self.required_choice(path, value, "model", MODELS)
+        extra = _material_extra()
+        model = self.required_choice(path, value, "model", tuple(extra))
         if model is BAD:
             # without a model only the common keys can be checked; accept any model's keys
-            extra = {k: (c, OPTIONAL) for m in MODELS for k, (c, _) in _MATERIAL_EXTRA[m].items()}
-            self.fields(path, value, {**_MATERIAL_COMMON, **extra}, ignore=("model",))
+            loose = {k: (c, OPTIONAL) for m in extra for k, (c, _) in extra[m].items()}
+            self.fields(path, value, {**_MATERIAL_COMMON, **loose}, ignore=("model",))
             return BAD
-        spec = {**_MATERIAL_COMMON, **_MATERIAL_EXTRA[model]}
-        foreign = {k for m in MODELS for k in _MATERIAL_EXTRA[m]} - set(spec)
+        spec = {**_MATERIAL_COMMON, **extra[model]}
+        foreign = {k for m in extra for k in extra[m]} - set(spec)
         out = self.fields(
             path,
             value,
@@ -1473,6 +1479,16 @@ CELL_GAIN_KG = 500.0
 IMPACT_SPEED_SHARE = 0.2
 
 
+_MATERIAL_FIELDS = {f.name for f in dataclasses.fields(Material)} - {"params"}
+
+
+def _material(mat: Mapping[str, Any]) -> Material:
+    """A resolved material: its law's own parameters that Material has no field for (a law
+    registered since: methods/materials/) go into params."""
+    own = tuple((k, v) for k, v in mat.items() if k not in _MATERIAL_FIELDS)
+    return Material(**{k: v for k, v in mat.items() if k in _MATERIAL_FIELDS}, params=own)
+
+
 def wave_speed_of(mat: Mapping[str, Any]) -> float:
     """sqrt((K + 4G/3) / rho) of a resolved material (the laws' registry's wave_speed)."""
     return materials.wave_speed(mat["bulk_modulus"], mat.get("shear_modulus", 0.0), mat["density"])
@@ -1557,7 +1573,7 @@ def _build(r: Mapping[str, Any], source: str) -> Scenario:
     phases = tuple(
         Phase(
             name=p["name"],
-            material=Material(**p["material"]),
+            material=_material(p["material"]),
             bodies=tuple(_make_body(b) for b in p["bodies"]),
             fixed=p["fixed"],
             porosity=p["porosity"],

@@ -85,7 +85,8 @@ def phase_colors(models: list[str]) -> list[tuple[int, int, int]]:
     for m in models:
         k = used.get(m, 0)
         used[m] = k + 1
-        pal = PALETTE.get(m, PALETTE["elastic"])
+        pal = laws.get(m).palette if m in laws.names() else PALETTE["elastic"]
+        pal = pal or PALETTE["elastic"]
         out.append(tuple(pal[k % len(pal)]))
     return out
 

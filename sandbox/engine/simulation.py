@@ -42,7 +42,7 @@ from sandbox.engine.stability import (  # noqa: F401 (SimulationUnstable, StepIn
     _drag_limit,
     _viscous_limit,
 )
-from sandbox.engine.state import PHASE_INTS, PHASE_REALS, State
+from sandbox.engine.state import PHASE_INTS, State, phase_reals
 from sandbox.engine.stencil import Stencil
 from sandbox.engine.transfers import Transfers
 from sandbox.methods import drag
@@ -179,7 +179,8 @@ class Simulation(
         self.mat_viscosity = ti.field(fp, shape=P)
         # each law's own coefficients (methods/materials/: neo_hookean's lambda = K - 2G/3,
         # elastoplastic's Drucker-Prager alpha, k, beta), a field mat_<name> each
-        for name in laws.coefficient_names():
+        self._coefficients = laws.coefficient_names()  # (the registry as this scene was built)
+        for name in self._coefficients:
             setattr(self, f"mat_{name}", ti.field(fp, shape=P))
         self.mat_model = ti.field(ti.i32, shape=P)
         self.mat_cut = ti.field(ti.i32, shape=P)  # 1: a fluid with tension_cutoff
@@ -281,7 +282,7 @@ class Simulation(
         self._load_laws()
 
         self._phase_fields = (
-            tuple(getattr(self, name) for name in PHASE_REALS),
+            tuple(getattr(self, name) for name in phase_reals(self._coefficients)),
             tuple(getattr(self, name) for name in PHASE_INTS),
         )
         self._seeds = seeds  # kept for reset(): the scene's particles as seeded

@@ -10,17 +10,22 @@ import numpy as np
 import taichi as ti
 
 from sandbox.engine.grid import N_MIN
-from sandbox.engine.materials import MODEL_CODES
 from sandbox.engine.readout import DIAG
 from sandbox.engine.seeding import inside
 from sandbox.engine.stability import TIME_EPS, SimulationUnstable
 from sandbox.methods import drag
 from sandbox.methods import materials as laws
 
-# the per-phase arrays State._init_phases writes, in its table's column order
-PHASE_REALS = ("mat_K", "mat_G", "mat_viscosity", "phase_porosity") + tuple(
-    f"mat_{name}" for name in laws.coefficient_names()
-)
+# the per-phase arrays State._init_phases writes, in its table's column order: every law's
+# (mat_K, ...), then each registered law's own coefficients, as the scene was built
+COMMON_REALS = ("mat_K", "mat_G", "mat_viscosity", "phase_porosity")
+
+
+def phase_reals(coefficients: tuple[str, ...]) -> tuple[str, ...]:
+    """The per-phase real fields of a scene built with these law coefficients."""
+    return COMMON_REALS + tuple(f"mat_{name}" for name in coefficients)
+
+
 PHASE_INTS = ("mat_model", "mat_cut", "fixed", "pore_fluid")
 
 
@@ -152,17 +157,17 @@ class State:
             np.ascontiguousarray(np.hstack([x, v, V0[:, None], m[:, None], te[:, None]]).astype(f)),
             np.ascontiguousarray(np.stack([pid, act], axis=1)),
         )
-        real = np.zeros((self.nphase, len(PHASE_REALS)))
+        real = np.zeros((self.nphase, len(self._phase_fields[0])))
         ints = np.zeros((self.nphase, len(PHASE_INTS)), dtype=np.int32)
         for i, ph in enumerate(scn.phases):
             mat = ph.material
             law = laws.get(mat.model)
             own = law.values(mat) if law.values is not None else {}
             real[i] = (mat.bulk_modulus, mat.shear_modulus, mat.viscosity, ph.porosity) + tuple(
-                own.get(name, 0.0) for name in laws.coefficient_names()
+                own.get(name, 0.0) for name in self._coefficients
             )
             ints[i] = (
-                MODEL_CODES[mat.model],
+                laws.code(mat.model),
                 int(laws.get(mat.model).fluid and mat.tension_cutoff),
                 int(ph.fixed),
                 int(i in self.pore_fluid_ids),
@@ -213,9 +218,9 @@ class State:
         gx: ti.f64,
         gy: ti.f64,
     ):
-        """Per phase the material (PHASE_REALS, PHASE_INTS); the scene's 0-D coefficients."""
+        """Per phase the material (phase_reals(), PHASE_INTS); the scene's 0-D coefficients."""
         for i in range(real.shape[0]):
-            for k in ti.static(range(len(PHASE_REALS))):
+            for k in ti.static(range(len(self._phase_fields[0]))):
                 field = ti.static(self._phase_fields[0][k])
                 field[i] = real[i, k]
             for k in ti.static(range(len(PHASE_INTS))):

@@ -107,3 +107,136 @@ def test_the_renderer_and_the_engine_read_the_laws_entries():
     assert laws.compiles("elastoplastic", "return_mapping")
     assert laws.compiles("neo_hookean", "deformation_gradient")
     assert not any(laws.compiles(n, "return_mapping") for n in ("fluid", "elastic", "neo_hookean"))
+
+
+# ------------------------------------------------------- a new law: one file, one registry line
+# the new law's file, as one would write it under sandbox/methods/materials/ (here the test
+# writes it to a folder of its own): J2 plasticity with a yield stress of its own, a parameter
+# no shipped law has, and its Taichi stress, the radial return to sqrt(J2) = yield_stress
+VON_MISES = """\
+from types import SimpleNamespace
+
+from sandbox.methods.materials import Law, Param
+
+
+def taichi(fp):
+    import taichi as ti
+
+    @ti.func
+    def stress(sim: ti.template(), p, ph, tau, p_el, e_el):
+        sqj2 = ti.sqrt(0.5 * (tau * tau).sum())
+        ty = sim.mat_yield[ph]
+        if sqj2 > ty:
+            sim.xi[p] += (sqj2 - ty) / (sim.mat_G[ph] * ti.sqrt(3.0))
+            tau = tau * (ty / sqj2)
+        return tau, p_el
+
+    return SimpleNamespace(update=None, stress=stress)
+
+
+LAW = Law(
+    "von_mises",
+    "J2 plasticity with a yield stress",
+    parameters=(Param("shear_modulus", "positive"), Param("yield_stress", "positive")),
+    palette=((10, 20, 30), (40, 50, 60)),
+    coefficients=("yield",),
+    values=lambda m: {"yield": m.param("yield_stress")},
+    taichi=taichi,
+)
+"""
+
+
+@pytest.fixture
+def von_mises(monkeypatch, tmp_path):
+    """The new law's file loaded and registered (its one registry line), for this test only."""
+    import importlib.util
+
+    path = tmp_path / "von_mises.py"
+    path.write_text(VON_MISES)
+    spec = importlib.util.spec_from_file_location("von_mises_law", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    monkeypatch.setattr(laws, "_REGISTRY", dict(laws._REGISTRY))
+    laws.register(module.LAW)
+    return laws.get("von_mises")
+
+
+def test_a_registered_law_is_the_loaders_and_the_renderers(von_mises):
+    """The loader takes the new law with its own parameter (into Material.params), checks it by
+    its kind and refuses another law's; its phases take its colours; a shipped name stays."""
+    mat = (
+        _load(
+            {
+                "model": "von_mises",
+                "density": 1000,
+                "bulk_modulus": 1e6,
+                "shear_modulus": 3e5,
+                "yield_stress": 500.0,
+            }
+        )
+        .phases[0]
+        .material
+    )
+    assert mat.model == "von_mises" and mat.param("yield_stress") == 500.0
+    assert mat.param("shear_modulus") == 3e5
+    for bad, says in (
+        ({"yield_stress": -1.0}, "material.yield_stress"),
+        ({"cohesion": 1.0}, "cohesion"),
+    ):
+        with pytest.raises(ScenarioError) as info:
+            _load(
+                {
+                    "model": "von_mises",
+                    "density": 1000,
+                    "bulk_modulus": 1e6,
+                    "shear_modulus": 3e5,
+                    "yield_stress": 500.0,
+                    **bad,
+                }
+            )
+        assert any(says in e for e in info.value.errors), info.value.errors
+    assert snapshots.phase_colors(["von_mises"]) == [(10, 20, 30)]
+    with pytest.raises(ValueError, match="shipped"):
+        laws.register(dataclasses.replace(von_mises, name="fluid"))
+
+
+def _max_sqrt_j2(sim) -> float:
+    """The largest sqrt(J2) over the particles, from their in-plane stress and pressure (the
+    deviator's zz part is minus the sum of its in-plane diagonal)."""
+    import numpy as np
+
+    d = sim.particles("body", fields=("stress", "pressure"))
+    s, p = d["stress"], d["pressure"]
+    txx, tyy, txy = s[:, 0, 0] + p, s[:, 1, 1] + p, s[:, 0, 1]
+    tzz = -(txx + tyy)
+    return float(np.sqrt(0.5 * (txx**2 + tyy**2 + tzz**2 + 2 * txy**2)).max())
+
+
+@pytest.mark.verification
+def test_a_registered_law_runs_in_the_engine_as_its_file_says(von_mises):
+    """The engine compiles the new law's stress with nothing else changed: a block loaded by
+    its weight on a no-slip floor stays within its yield stress (sqrt(J2) <= 500 Pa), where the
+    same block elastic goes past it (1,680 Pa at t = 0.3; rho g H / sqrt(3) = 2,300 Pa at its
+    base, statically), so the check can fail; and its particles have yielded (the law's
+    equivalent plastic strain, 0.048 at most)."""
+    from sandbox.engine import Simulation
+
+    scene = (
+        SCENE.replace("time: {{end: 0.1}}", "time: {{end: 0.3}}\ngravity: [0, -9.81]")
+        .replace("min: [0.2, 0.2], max: [0.6, 0.6]", "min: [0.2, 0.0], max: [0.8, 0.4]")
+        .replace("phases:", "boundaries: {{bottom: no_slip}}\nphases:")
+    )
+    peaks = {}
+    for model_ in ("von_mises", "elastic"):
+        material = {"model": model_, "density": 1000, "bulk_modulus": 1e6, "shear_modulus": 3e5}
+        if model_ == "von_mises":
+            material["yield_stress"] = 500.0
+        scn = load_scenario_text(scene.format(material=_flow(material)), "m.yaml")
+        sim = Simulation(scn)
+        assert f"material:{model_}" in sim.compiled_effects
+        sim.advance(until=0.3)
+        peaks[model_] = _max_sqrt_j2(sim)
+        yielded = sim.particles("body", fields=("plastic_strain",))["plastic_strain"].max()
+        assert bool(yielded > 0.01) is (model_ == "von_mises"), (model_, yielded)
+    assert peaks["von_mises"] <= 500.0 * (1 + 1e-9), peaks
+    assert peaks["elastic"] > 2 * 500.0, peaks

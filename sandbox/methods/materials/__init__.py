@@ -96,7 +96,17 @@ def coefficient_names() -> tuple[str, ...]:
     return tuple(c for law in _REGISTRY.values() for c in law.coefficients)
 
 
+def register(law: Law) -> None:
+    """Add a law to the registry (after the shipped ones, whose names it cannot take): the
+    loader, the engine and the renderer then take it as they take those (a law's own
+    parameters reach the engine through Material.params)."""
+    if law.name in SHIPPED:
+        raise ValueError(f"{law.name}: a shipped law's name")
+    _REGISTRY[law.name] = law
+
+
 def names() -> tuple[str, ...]:
+    """Every law a scene may name now: the shipped ones, then those registered since."""
     return tuple(_REGISTRY)
 
 
