@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 from sandbox.methods.drag import SHIPPED as SCHEMES  # the drag registry's shipped schemes
+from sandbox.model import METHOD_IN_USE
 
 SIZES = {"full": (10_000, 100_000, 1_000_000), "quick": (500, 2_000, 8_000)}
 MPM88 = ("examples", "simulation", "mpm88.py")
@@ -55,11 +56,13 @@ def fluid_scene(n: int, precision: str, anti_locking: str = "off") -> dict:
     body fills 0.4 x 0.4 of the box, as mpm88's particles do."""
     side = _box_cells(n, 2, 1)
     cells = max(8, round(side / 0.4))
-    al = {
-        "off": {"anti_locking": False},
-        "cell": {"anti_locking": True, "anti_locking_method": "cell"},
-        "jbar": {"anti_locking": True, "anti_locking_method": "jbar"},
-    }[anti_locking]
+    # a row's config keeps its short label (anti_locking=cell); the scene names the method by
+    # its one name (the anti-locking registry, methods/antilocking.py)
+    al = (
+        {"anti_locking": False}
+        if anti_locking == "off"
+        else {"anti_locking": True, "anti_locking_method": METHOD_IN_USE[anti_locking]}
+    )
     lo = 0.2
     return {
         "name": "bench_fluid",
