@@ -231,6 +231,20 @@ def _names(text: str) -> list[str]:
     return re.findall(r"`([a-z_]+)`", text)
 
 
+def test_the_readme_names_every_shipped_scheme_law_and_method_in_order():
+    """The README's tour lists the drag schemes, the material laws and the anti-locking
+    methods by their registries' names, in the registries' order."""
+    readme = re.sub(r"\s+", " ", (DOCS.parent / "README.md").read_text())
+    schemes = re.search(r"the six drag schemes \((.*?); `sandbox list schemes`", readme)
+    assert schemes and tuple(_names(schemes.group(1))) == drag.SHIPPED and len(drag.SHIPPED) == 6
+    laws = re.search(r"the material laws (.*?)`sandbox list materials`", readme)
+    assert laws and tuple(n for n in _names(laws.group(1)) if n in materials.SHIPPED) == (
+        materials.SHIPPED
+    )
+    methods = re.search(r"anti-locking \(the methods (.*?):", readme)
+    assert methods and tuple(_names(methods.group(1))) == antilocking.names()
+
+
 def test_the_pages_lists_name_every_observer_and_colour_mode_in_order():
     scen = re.sub(r"\s+", " ", (DOCS / "scenarios.md").read_text())
     listed = re.search(r"Metrics a scene can ask for: (.*?);", scen)
