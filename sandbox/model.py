@@ -328,13 +328,13 @@ class Scenario:
 def wall_kind(boundary: str | Mapping[str, str], phase: Phase) -> str:
     """The condition a side imposes on one phase. A side given per phase (a mapping phase name
     -> slip / no_slip) gives each named phase its kind and the others slip. A side given as one
-    kind gives it to every phase, except that a fluid (material model fluid) slips along a
+    kind gives it to every phase, except that a fluid (a law the registry marks fluid) slips along a
     no_slip side: a no_slip wall pins the solids, while for a fluid it removes only the normal
     flow (an impermeable base under a soil holds the soil and lets the pore water move along
     it). A fluid to be pinned is named: {water: no_slip}."""
     if isinstance(boundary, Mapping):
         return boundary.get(phase.name, "slip")
-    if boundary == "no_slip" and phase.material.model == "fluid":
+    if boundary == "no_slip" and materials.get(phase.material.model).fluid:
         return "slip"
     return boundary
 
