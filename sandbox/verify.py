@@ -776,8 +776,8 @@ ENTRIES: tuple[Entry, ...] = (
         "drag_relaxation",
         ("domain.cells=[64,32]", "interaction.scheme=bangbang_node"),
         (_c("E2_rel.alpha", 0.01, text=_RIGID),),
-        _I + "test_the_strip_sweeps_figures_are_the_pages[ci]",
-        "fast",
+        _I + "test_the_strip_sweeps_figures_are_the_pages[fine]",
+        "verification",
         note="h = 1/32",
     ),
     Entry(
@@ -786,8 +786,8 @@ ENTRIES: tuple[Entry, ...] = (
         "drag_relaxation",
         ("domain.cells=[64,32]", "interaction.scheme=svf_node"),
         (_c("E2_rel.alpha", 2.4e-05, text=_RIGID),),
-        _I + "test_the_strip_sweeps_figures_are_the_pages[ci]",
-        "fast",
+        _I + "test_the_strip_sweeps_figures_are_the_pages[fine]",
+        "verification",
         note="h = 1/32",
     ),
     Entry(

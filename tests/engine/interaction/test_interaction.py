@@ -399,13 +399,15 @@ def sweep(resolutions):
     return out, metrics
 
 
-# CI-sized: h = 1/16 and 1/32 (a slope from two points: each size compiles its own kernels, so
-# h = 1/24 cost a third of the sweep's 26 s of CPU); the verification tier sweeps h = 1/16,
-# 1/32, 1/64
-SWEEPS = [(16, 32), pytest.param((16, 32, 64), marks=pytest.mark.verification)]
+# h = 1/16, 1/32 and 1/64, in the verification tier: each size compiles its own kernels, and a
+# fast-tier sweep of h = 1/16 and 1/32 alone cost 14.5 s of CPU (23 s on one worker), which the
+# fast tier's 8 minutes could not keep (issue 19: 457 and 480 s on a clean clone with it); the
+# fast tier keeps each scheme's h = 1/16 run against the rigid-body solution
+# (test_drag_relaxation_against_the_rigid_body_solution) and SVF's lead inside the other phase
+SWEEPS = [pytest.param((16, 32, 64), marks=pytest.mark.verification)]
 
 
-@pytest.fixture(scope="module", params=SWEEPS, ids=["ci", "fine"])
+@pytest.fixture(scope="module", params=SWEEPS, ids=["fine"])
 def strip_sweep(request):
     e, metrics = sweep(request.param)
     return request.param, e, metrics
