@@ -703,7 +703,7 @@ ENTRIES: tuple[Entry, ...] = (
             _c("settlement_error", 0.041, text="the series' settlement"),
         ),
         _P + "test_consolidation_follows_terzaghi",
-        "fast",
+        "verification",
         note="GIMP, 4 x 40 cells",
     ),
     Entry(

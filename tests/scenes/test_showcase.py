@@ -207,6 +207,9 @@ def first_second_speed(name: str, overrides=()) -> tuple[float, "Simulation"]:
 GEO_CELLS = "domain.cells=[36,12]"
 
 
+# verification tier (issue 19: 11 s of CPU the fast tier's 8 minutes could not keep); the fast
+# tier keeps the geostatic start of a block (tests/engine/test_geostatic.py)
+@pytest.mark.verification
 def test_a_geostatic_start_leaves_the_dry_embankment_at_rest():
     """initial.geostatic (the scene's: 2 time units, gravity ramped over 0.5, damping 5): the
     dry embankment's largest speed in its first second. Measured at 36 x 12 cells: 1.9e-4

@@ -395,6 +395,10 @@ def test_terzaghi_series():
     assert mid == pytest.approx(avg, rel=1e-3)
 
 
+# verification tier (issue 19: 15.8 s of CPU, 25 s on one worker, which the fast tier's 8 minutes
+# could not keep); the fast tier keeps the series itself (test_terzaghi_series) and the
+# undrained column's Skempton B
+@pytest.mark.verification
 def test_consolidation_follows_terzaghi():
     m = _metrics("consolidation")
     assert m["consolidation_error"] < 0.1
