@@ -704,20 +704,14 @@ def _scheme_source(scn) -> str | None:
     return drag.get(scn.interaction.scheme).source
 
 
-def _registry(module: str):
-    """A registry module of sandbox/methods/, imported when asked for (Taichi-free)."""
-    import importlib
-
-    return lambda: importlib.import_module(f"sandbox.methods.{module}")
-
-
-# what `sandbox list` prints besides the scenarios: each a registry's Markdown table
+# what `sandbox list` prints besides the scenarios: each a registry's Markdown table (the
+# module of sandbox/methods/ that holds it, imported when asked for: Taichi-free)
 _REGISTRIES = {
-    "schemes": _registry("drag"),
-    "materials": _registry("materials"),
-    "anti_locking": _registry("antilocking"),
-    "observers": _registry("observers"),
-    "color_modes": _registry("color_modes"),
+    "schemes": "drag",
+    "materials": "materials",
+    "anti_locking": "antilocking",
+    "observers": "observers",
+    "color_modes": "color_modes",
 }
 
 
@@ -748,7 +742,9 @@ def _write_table(page: str, what: str, table: str) -> int:
 
 def cmd_list(args) -> int:
     if args.what != "scenarios":  # the registry's table (Taichi-free)
-        table = _REGISTRIES[args.what]().table()
+        import importlib
+
+        table = importlib.import_module(f"sandbox.methods.{_REGISTRIES[args.what]}").table()
         if args.write is None:
             print(table, end="")
             return EXIT_OK

@@ -85,8 +85,8 @@ def phase_colors(models: list[str]) -> list[tuple[int, int, int]]:
     for m in models:
         k = used.get(m, 0)
         used[m] = k + 1
-        pal = laws.get(m).palette if m in laws.names() else PALETTE["elastic"]
-        pal = pal or PALETTE["elastic"]
+        # a law without colours of its own (or a model no longer registered) is drawn as elastic
+        pal = (laws.get(m).palette if m in laws.names() else ()) or PALETTE["elastic"]
         out.append(tuple(pal[k % len(pal)]))
     return out
 
