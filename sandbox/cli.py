@@ -407,6 +407,18 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="with --write PAGE: write PAGE again from its records (PAGE's .json), running nothing",
     )
+    vf.add_argument(
+        "--accept",
+        metavar="WHY",
+        help="with --write: record a figure worse than its record, with this sentence why "
+        "(the page shows it); without it a worse figure is not recorded and the exit is 1",
+    )
+    vf.add_argument(
+        "--noise-from",
+        metavar="STORE",
+        help="with --page-only --write PAGE: measure each figure's run-to-run noise against "
+        "STORE, the records of a second run of the same entries (docs/verification-guide.md)",
+    )
 
     from sandbox.lesson import add_flags
 
@@ -947,8 +959,8 @@ def cmd_play(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    """Exit 0 when every figure passes its test's tolerance, 1 when one does not, 3 when a run
-    went unstable, 2 for bad input."""
+    """Exit 0 when every figure meets its target and keeps its record, 1 when one misses its
+    target or falls behind its record, 3 when a run went unstable, 2 for bad input."""
     from sandbox import verify
 
     if args.list:
@@ -958,6 +970,21 @@ def cmd_verify(args) -> int:
                 f"{'':<33}{', '.join(c.metric for c in e.checks)}; {e.test} ({e.tier})"
             )
         return EXIT_OK
+    if (args.accept is not None or args.noise_from) and not args.write:
+        flag = "--accept" if args.accept is not None else "--noise-from"
+        print(
+            f"{flag}: expected --write PAGE (the records it changes), found none", file=sys.stderr
+        )
+        return EXIT_BAD_INPUT
+    if args.accept is not None and not args.accept.strip():
+        print(
+            "--accept: expected one sentence saying why the figure is worse, found none",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    if args.noise_from and not args.page_only:
+        print("--noise-from: expected --page-only (it runs nothing), found a run", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.page_only:
         if not args.write:
             print(
@@ -967,7 +994,9 @@ def cmd_verify(args) -> int:
             )
             return EXIT_BAD_INPUT
         try:
-            verify.rewrite_page(Path(args.write))
+            verify.rewrite_page(
+                Path(args.write), Path(args.noise_from) if args.noise_from else None
+            )
         except ValueError as err:
             print(err, file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -984,18 +1013,21 @@ def cmd_verify(args) -> int:
         print(_write_problem(write), file=sys.stderr)
         return EXIT_BAD_INPUT
     signal.signal(signal.SIGTERM, _interrupt)
-    records, text = verify.verify(
+    records, text, lines = verify.verify(
         quick=args.quick,
         only=args.only or None,
         write=write,
         out=Path(args.out) if args.out else None,
         arch=args.arch,
         log=lambda m: print(m, file=sys.stderr, flush=True),
+        accept=args.accept,
     )
     print(f"-> {write}" if write is not None else text)
+    for line in lines:
+        print(line, file=sys.stderr)
     if any(r["status"] != "ok" for r in records):
         return EXIT_UNSTABLE
-    return EXIT_OK if all(c["passes"] for r in records for c in r["checks"]) else 1
+    return 1 if lines else EXIT_OK
 
 
 def cmd_lesson(args) -> int:

@@ -1,27 +1,6 @@
-"""`sandbox verify`: the measurements behind the measured tables of docs/, run again and written
-as one page (`sandbox verify --write docs/verification.md`).
-
-ENTRIES is the one registry of them. Each entry is a scene and the `--set`s a user types, the
-metrics read from that run's summary.json, and for each metric its reference (analytic or
-experimental), the tolerance of the test that guards it and that test's node id and tier. The figure
-each tolerance is judged against is not written here: it is the value last measured, read from the
-page's store (docs/verification.json, which `--write` updates), so a figure is written once, by the
-command, and the page, the registry and the rule cannot disagree about it. The guarding tests read
-their tolerance from here (`tolerance()`, `within()`, `failures()`; most run the entry's own command
-through `measure()`), so neither a tolerance nor a command can drift from what the page says, and
-tests/verify/test_verify.py checks every entry: its node id is collected by pytest at the tier
-the entry names, its figure passes its own tolerance, and the tolerance is within a factor of 2
-of the figure's distance from its reference (for a ratio: within 20% of the figure; for a figure
-with no reference, within 20% of itself), issue 16's rule: a test far looser than the figure it
-guards guards nothing.
-
-Each entry runs in this process into a temporary folder (or `--out DIR/NAME`). With `--write
-PAGE` the runs' records are merged into PAGE's store (PAGE with .json): a partial run (`--only`,
-`--quick`) replaces its entries' records and keeps the others, so the page, rendered from the
-whole store against the registry as it stands, always has every entry's rows and names the run
-that measured each. Both files are written through a temporary file and moved into place.
-`--page-only --write PAGE` (`rewrite_page`) writes the page again from its store, running
-nothing.
+"""`sandbox verify`: the runs behind docs/verification.md, each figure held to a target chosen
+from the physics (sandbox/data/verification.yaml, written by hand) and to its record, the last
+figure measured (docs/verification.json, written by `sandbox verify --write`); docs/verification-guide.md.
 """
 
 from __future__ import annotations
@@ -40,24 +19,68 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import yaml
+
 REPO = Path(__file__).resolve().parent.parent
+REGISTRY = Path(__file__).resolve().parent / "data" / "verification.yaml"
+FIGURES = REPO / "docs" / "verification.json"
+FORMS = ("below", "within", "above")
+BETTER = ("lower", "higher", "any")  # a record-only figure: which way is better
+NOISE_FLOOR = 1e-9  # relative: a deterministic f64 CPU figure repeats to far better than this
+
+
+class TargetMissed(Exception):
+    """A figure outside its target: raised by the guarding tests' target check alone, so that an
+    expected failure (a missed target) names an exception nothing else raises."""
+
+
+class RecordWorse(AssertionError):
+    """A figure worse than its record by more than its measured run-to-run noise."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """What the method must reach: the figure below `bound`, within `bound` of the reference,
+    or above `bound`."""
+
+    form: str
+    bound: float
+
+    def meets(self, value: float, reference: float) -> bool:
+        if not math.isfinite(value):
+            return False
+        if self.form == "below":
+            return value < self.bound
+        if self.form == "above":
+            return value > self.bound
+        return abs(value - reference) <= self.bound
+
+    def text(self, reference: float) -> str:
+        if self.form == "within":
+            return f"|v - {reference:g}| <= {self.bound:g}"
+        return f"{'<' if self.form == 'below' else '>'} {self.bound:g}"
 
 
 @dataclass(frozen=True)
 class Check:
-    """One metric of a run against its reference. kind "error": the metric is a distance from
-    the reference (the reference is 0 for a relative error, the test bounds |value - reference|
-    by `tolerance`); "ratio": a ratio whose reference is 1 (or another value), the test bounds
-    |value - reference| by `tolerance`; "measured": a figure with no analytic or experimental
-    reference (when a seepage front arrives, how far a wet slope slides), which the test holds
-    to the figure itself, within 20% of it. `metric` may be "a/b", the ratio of two metrics."""
+    """One figure of a run: its reference (nan for none), its target (None for a record-only
+    figure, whose `better` says which way is better) and, from the record, the figure last
+    measured, its run-to-run noise and a worse figure's accepted reason. `metric` may be "a/b",
+    the ratio of two metrics."""
 
     metric: str
     reference: float
-    reference_text: str
-    figure: float  # as last measured: the page's store (FIGURES), not written here
-    tolerance: float
-    kind: str = "error"
+    source: str
+    target: Target | None
+    basis: str
+    better: str = "lower"
+    figure: float = math.nan
+    noise: float = math.nan
+    accepted: dict | None = None
+
+    @property
+    def record_only(self) -> bool:
+        return self.target is None
 
     def value(self, metrics: dict) -> float:
         if "/" in self.metric:
@@ -72,45 +95,41 @@ class Check:
         except (KeyError, TypeError, ValueError, ZeroDivisionError):
             return math.nan
 
-    def passes(self, value: float) -> bool:
-        return math.isfinite(value) and abs(value - self.reference) < self.tolerance
+    def meets(self, value: float) -> bool | None:
+        """Whether the value meets the target (None for a record-only figure)."""
+        if self.target is None:
+            return None
+        return self.target.meets(value, self.reference)
 
-    def rule_problem(self) -> str | None:
-        """Why this tolerance does not guard its figure (issue 16 item 5), or None."""
+    def badness(self, value: float) -> float:
+        """How far from good a value is, in the direction the target (or `better`) gives."""
+        form = self.target.form if self.target else self.better
+        if form == "within":
+            return abs(value - self.reference)
+        return -value if form in ("above", "higher") else value
+
+    def tolerance(self) -> float:
+        """The run-to-run noise the ratchet allows: the record's measured noise, at least
+        NOISE_FLOOR of the figure."""
+        floor = NOISE_FLOOR * abs(self.figure)
+        return max(self.noise, floor) if math.isfinite(self.noise) else floor
+
+    def worse(self, value: float) -> bool:
+        """Whether a fresh value falls behind the record (no record: never); for a figure
+        that is better neither way, any change beyond the noise."""
         if not math.isfinite(self.figure):
-            return (
-                f"{self.metric}: no figure measured (docs/verification.json has none: "
-                "`sandbox verify --only ENTRY --write docs/verification.md`)"
-            )
-        dist = abs(self.figure - self.reference)
-        if self.kind == "measured" and self.reference != self.figure:
-            return f"{self.metric}: a measured figure is its own reference"
-        if not self.passes(self.figure):
-            return (
-                f"{self.metric}: the figure {self.figure:g} is {dist:.3g} from its reference "
-                f"{self.reference:g}, outside its own tolerance {self.tolerance:g}"
-            )
-        limit = 2.0 * dist
-        if self.kind == "ratio":
-            limit = max(limit, 0.2 * abs(self.figure))
-        if self.kind == "measured":
-            limit = 0.2 * abs(self.figure)
-        if self.tolerance > limit * 1.01:  # a tolerance is written to two digits
-            why = {
-                "ratio": "twice its distance or 20% of the figure",
-                "measured": "20% of the figure",
-            }.get(self.kind, "twice its distance")
-            return (
-                f"{self.metric}: tolerance {self.tolerance:g} is above {why} "
-                f"({limit:.3g}; the figure {self.figure:g}, reference {self.reference:g})"
-            )
-        return None
+            return False
+        if not math.isfinite(value):
+            return True
+        if self.better == "any" and self.target is None:
+            return abs(value - self.figure) > self.tolerance()
+        return self.badness(value) > self.badness(self.figure) + self.tolerance()
 
 
 @dataclass(frozen=True)
 class Entry:
     name: str
-    table: str  # the docs/ section whose figures these are
+    table: str  # the page's section
     scene: str
     sets: tuple[str, ...]
     checks: tuple[Check, ...]
@@ -135,1038 +154,98 @@ class Entry:
         )
 
 
-def _c(metric, tolerance, reference=0.0, text="", kind="error") -> Check:
-    return Check(metric, reference, text, math.nan, tolerance, kind)
+class RegistryError(ValueError):
+    """A registry file that does not read: one line naming the file, the key path and what was
+    expected."""
 
 
-def _r(metric, tolerance, text, reference=1.0) -> Check:
-    """A ratio against its reference (1 unless said)."""
-    return Check(metric, reference, text, math.nan, tolerance, "ratio")
+def _target(spec, where: str) -> Target:
+    if not isinstance(spec, dict) or len(spec) != 1:
+        raise RegistryError(f"{where}: expected one of {{{', '.join(FORMS)}: NUMBER}}")
+    ((form, bound),) = spec.items()
+    if form not in FORMS or isinstance(bound, bool) or not isinstance(bound, (int, float)):
+        raise RegistryError(f"{where}: expected one of {{{', '.join(FORMS)}: NUMBER}}")
+    return Target(form, float(bound))
 
 
-def _m(metric, tolerance, text) -> Check:
-    """A figure with no reference, held within 20% of itself (the reference is the figure)."""
-    return Check(metric, math.nan, text, math.nan, tolerance, "measured")
-
-
-MEASURED = "Measured results"
-DRAG = "Drag between phases"
-SEEPAGE = "Seepage"
-_S = "tests/scenes/test_scenes.py::"
-_P = "tests/engine/interaction/test_seepage.py::"
-_I = "tests/engine/interaction/test_interaction.py::"
-_RIGID = (
-    "the rigid-body solution of physics.md section 7 (E2_rel: alpha's mean square velocity "
-    "error over |w0|^2, the square of docs/schemes.md's E / |w0|)"
-)
-
-
-def _drag(scheme: str, tolerance: float, quick: bool = False) -> Entry:
-    return Entry(
-        f"drag_relaxation_{scheme}",
-        DRAG,
-        "drag_relaxation",
-        ("domain.cells=[32,16]", f"interaction.scheme={scheme}"),
-        (_c("E2_rel.alpha", tolerance, text=_RIGID),),
-        _I + f"test_drag_relaxation_against_the_rigid_body_solution[{scheme}]",
-        "fast",
-        quick=quick,
-        note="h = 1/16, d_p = h/2, mu = 4, t_f = 3 tau",
+def _check(spec, defaults: dict, where: str) -> Check:
+    if isinstance(spec, str):
+        spec = {"metric": spec}
+    if not isinstance(spec, dict) or not isinstance(spec.get("metric"), str):
+        raise RegistryError(f"{where}: expected a metric's name or {{metric: NAME, ...}}")
+    metric = spec["metric"]
+    known = defaults.get(metric)
+    if known is None:
+        raise RegistryError(f"{where}: metric {metric!r} is not under metrics:")
+    own = dict(known, **{k: v for k, v in spec.items() if k != "metric"})
+    if "record" in spec:  # an entry's record-only figure drops its metric's target
+        own.pop("target", None)
+    if "target" in spec:
+        own.pop("record", None)
+    ref = own.get("reference")
+    if "target" in own:
+        if not isinstance(ref, (int, float)) or isinstance(ref, bool):
+            raise RegistryError(f"{where}.reference: expected a number for a figure with a target")
+        target, better = _target(own["target"], f"{where}.target"), "lower"
+    elif own.get("record") in BETTER:
+        target, better = None, own["record"]
+    else:
+        raise RegistryError(
+            f"{where}: expected a target ({', '.join(FORMS)}) or record: {' | '.join(BETTER)}"
+        )
+    for key in ("source", "basis"):
+        if not isinstance(own.get(key), str) or not own[key].strip():
+            raise RegistryError(f"{where}.{key}: expected a sentence")
+    return Check(
+        metric,
+        float(ref) if isinstance(ref, (int, float)) else math.nan,
+        own["source"],
+        target,
+        own["basis"],
+        better,
     )
 
 
-_BAR = (
-    "vibrating bar: the first axial mode of a bar fixed at one end, "
-    "omega = (pi / 2L) sqrt(E' / rho)"
-)
-_MM = "Martin and Moyce (1952), the surge front's x / a against t sqrt(2 g / a)"
-_TZ = "Terzaghi's series (docs/seepage.md)"
-STIFF = "Stiff drag"
-ANTI = "Anti-locking"
-PRESSURE = "Pressure metrics"
-SHOWCASE = "Showcase scenes"
-_A = "tests/engine/test_antilocking.py::"
-_SH = "tests/scenes/test_showcase.py::"
-_LEVEL = "0, a level surface"
-_YIELD = " (the fluid's yield stress holds a slope of 0.077)"
-_NOISE = "0: the particles' pressure about the hydrostatic field, RMS over rho g H"
-_SCATTER = (
-    "0: the water's particle pressures about the plane of their 2 x 2-cell block, RMS over rho g H"
-)
-_FIELD = "0: the water's pressure against the 1-D seepage solution, RMS over rho_w g h0"
-_FS_DARCY = "Darcy's rate through the stone (drainage_rate over darcy_rate)"
-_DARCY = "Darcy's rate k (h + L) / L"
-_SPREAD = "0: an even front (its spread across the width over the stone's thickness)"
-_FLAT = "0: a flat surface above the stone"
-_EXPANSION = "0: full pores (the mean volumetric strain of the stone's water)"
+def load_registry(path: Path = REGISTRY) -> tuple[Entry, ...]:
+    """The entries of a registry file, each check with its reference and target resolved from
+    the file's `metrics:` and the entry's own overrides (no figures: those are the record's)."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise RegistryError(f"{path}: expected a YAML registry ({err})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("entries"), list):
+        raise RegistryError(f"{path}: expected the keys metrics: and entries:")
+    defaults = data.get("metrics") or {}
+    out = []
+    for i, spec in enumerate(data["entries"]):
+        where = f"{path}: entries[{i}]"
+        if not isinstance(spec, dict):
+            raise RegistryError(f"{where}: expected a mapping")
+        for key in ("name", "table", "scene", "test", "tier"):
+            if not isinstance(spec.get(key), str):
+                raise RegistryError(f"{where}.{key}: expected a string")
+        if spec["tier"] not in TIERS:
+            raise RegistryError(f"{where}.tier: expected one of {', '.join(TIERS)}")
+        checks = spec.get("checks")
+        if not isinstance(checks, list) or not checks:
+            raise RegistryError(f"{where}.checks: expected a list of metrics")
+        out.append(
+            Entry(
+                spec["name"],
+                spec["table"],
+                spec["scene"],
+                tuple(str(s) for s in spec.get("sets") or ()),
+                tuple(_check(c, defaults, f"{where}.checks[{j}]") for j, c in enumerate(checks)),
+                spec["test"],
+                spec["tier"],
+                bool(spec.get("quick", False)),
+                str(spec.get("note", "")),
+            )
+        )
+    return tuple(out)
 
 
-_BEAM = {
-    "": (),
-    "_nu0499": (
-        "phases.beam.material.bulk_modulus=1666666.67",
-        "phases.beam.material.shear_modulus=3335.557",
-    ),
-    "_nu03": (
-        "phases.beam.material.bulk_modulus=8333.333",
-        "phases.beam.material.shear_modulus=3846.154",
-    ),
-}
-_NU = {"": "nu = 0.49", "_nu0499": "nu = 0.499", "_nu03": "nu = 0.3"}
-_TIMO = "Timoshenko's plane-strain tip deflection (shear correction 5/6)"
-_EB = "Euler-Bernoulli's tip deflection"
-
-
-def _on(method: str | None) -> tuple[str, ...]:
-    """The --set pair that turns a method on, by its one name (an entry's name may keep the
-    older short one: cantilever_cell)."""
-    if not method:
-        return ()
-    from sandbox.model import METHOD_IN_USE
-
-    return ("anti_locking=true", f"anti_locking_method={METHOD_IN_USE[method]}")
-
-
-def _named(base: str, method: str | None) -> str:
-    return base + (f"_{method}" if method else "")
-
-
-def _stone(mu: str, x: str, tolerance: float) -> Entry:
-    """drag_fixed_stone at a stiff mu: round-off, so the tolerance is twice the figure."""
-    return Entry(
-        f"drag_fixed_stone_mu{mu}",
-        STIFF,
-        "drag_fixed_stone",
-        (f"interaction.drag={mu}", "time.end=0.05"),
-        (
-            _c(
-                "terminal_velocity_error",
-                tolerance,
-                text="the terminal velocity m g / (mu V) of a disk in a fixed stone",
-            ),
-        ),
-        _I + f"test_fixed_stone_terminal_velocity_at_every_stiffness[{float(mu)}]",
-        "fast",
-        note=f"svf_node, mu = {mu} (x = {x}); 0.05 s is 50 tau or more",
-    )
-
-
-def _field(fine: str, method: str, parts: tuple, darcy_tol: float, sat_tol: float) -> Entry:
-    """The permeameter's pressure field under an anti-locking method (fine: 32 x 64)."""
-    return Entry(
-        f"permeameter{fine}_{method}",
-        PRESSURE,
-        "permeameter",
-        (("domain.cells=[32,64]",) if fine else ()) + _on(method),
-        (
-            *_field_parts(*parts),
-            _r("darcy_ratio", darcy_tol, _DARCY),
-            _r("max_saturation", sat_tol, "full pores"),
-        ),
-        _P + "test_permeameter_pressure_field_with_anti_locking"
-        f"[{'fine' if fine else 'coarse'}-{method}]",
-        "verification",
-        note="32 x 64" if fine else "16 x 32",
-    )
-
-
-def _jittered(method, ratio_tol, spread_tol, flat_tol) -> Entry:
-    """filter_stone with its particles jittered by 0.3, off or with an anti-locking method."""
-    return Entry(
-        _named("filter_stone_jitter", method),
-        ANTI,
-        "filter_stone",
-        ("numerics.seed_jitter=0.3",) + _on(method),
-        (
-            _r("drainage_rate/darcy_rate", ratio_tol, _FS_DARCY),
-            _c("penetration_spread", spread_tol, text=_SPREAD),
-            _c("surface_flatness", flat_tol, text=_FLAT),
-        ),
-        _A + f"test_filter_stone_with_jittered_particles[{method or 'off'}]",
-        "verification",
-        note="32 x 32, seed jitter 0.3",
-    )
-
-
-def _stone_on(method, ratio_tol, flat_tol, scatter_tol, field_tol) -> Entry:
-    """filter_stone (32 x 32) with an anti-locking method: drainage, surface and pressures."""
-    return Entry(
-        _named("filter_stone", method),
-        ANTI,
-        "filter_stone",
-        _on(method),
-        (
-            _r("drainage_rate/darcy_rate", ratio_tol, _FS_DARCY),
-            _c("surface_flatness", flat_tol, text=_FLAT),
-            _c("pressure_scatter.water", scatter_tol, text=_SCATTER),
-            _c("pressure_field_error", field_tol, text=_FIELD),
-        ),
-        _A + f"test_filter_stone_drains_at_darcys_rate_with_an_even_front[{method}]",
-        "verification",
-        note="32 x 32",
-    )
-
-
-def _stone_fine(method, parts, scatter_tol, sat_tol) -> Entry:
-    """filter_stone's pressures at 64 x 64, off or with an anti-locking method."""
-    return Entry(
-        _named("filter_stone_fine", method),
-        PRESSURE,
-        "filter_stone",
-        ("domain.cells=[64,64]",) + _on(method),
-        (
-            *_field_parts(*parts),
-            _c("pressure_scatter.water", scatter_tol, text=_SCATTER),
-            _r("max_saturation", sat_tol, "full pores"),
-        ),
-        _A + f"test_filter_stone_pressure_on_a_finer_grid[{method or 'off'}]",
-        "verification",
-        note="64 x 64",
-    )
-
-
-def _beam(nu, method, test, ratio_tol, eb_tol, note="", locked=False) -> Entry:
-    """The cantilever at a Poisson ratio (_BEAM's key), off or with an anti-locking method. A
-    locked beam's deflection is far from the beam theories' by design: its figure is held within
-    20% of itself, not within twice that distance."""
-    check = (lambda m, t, text: _m(m, t, text + ", which the locked beam misses")) if locked else _r
-    return Entry(
-        _named("cantilever" + nu, method),
-        ANTI,
-        "cantilever",
-        _BEAM[nu] + _on(method),
-        (
-            check("tip_deflection_ratio", ratio_tol, _TIMO),
-            check("tip_deflection_ratio_eb", eb_tol, _EB),
-        ),
-        _A + test,
-        "verification",
-        note=_NU[nu] + note,
-    )
-
-
-def _level(base, scene, sets, method, test, note, slope_tol, speed_tol=None) -> Entry:
-    """A tilted surface left to level (leveling: a stiff yield-stress fluid; leveling_water)."""
-    text = _LEVEL + (_YIELD if scene == "leveling" else "")
-    checks = (_c("surface_slope", slope_tol, text=text),)
-    if speed_tol is not None:
-        checks += (_c("residual_speed", speed_tol, text="at rest"),)
-    return Entry(
-        _named(base, method),
-        ANTI,
-        scene,
-        sets + _on(method),
-        checks,
-        _A + test,
-        "verification",
-        note=note,
-    )
-
-
-def _column(name, sets, method, test, tier, metric, tol, note="") -> Entry:
-    """The hydrostatic column: its particle pressure noise, or a jittered column's motion."""
-    text = _NOISE if metric == "pressure_noise" else "at rest"
-    return Entry(
-        name,
-        ANTI,
-        "hydrostatic_column",
-        sets + _on(method),
-        (_c(metric, tol, text=text),),
-        _A + test,
-        tier,
-        note=note,
-    )
-
-
-def _field_parts(whole_tol, rows_tol, within_tol, stone_tol):
-    """pressure_field_error and its parts (sandbox/engine/docs/seepage.md)."""
-    return (
-        _c("pressure_field_error", whole_tol, text=_FIELD),
-        _c("pressure_field_error_rows", rows_tol, text=_FIELD + ": its row means"),
-        _c("pressure_field_error_within", within_tol, text=_FIELD + ": about its row's mean"),
-        _c("pressure_field_error_stone", stone_tol, text=_FIELD + ": the stone's particles"),
-    )
-
-
-_NU03 = (
-    "phases.bar.material.bulk_modulus=83.33333333333333",
-    "phases.bar.material.shear_modulus=38.46153846153846",
-    "time.end=12",
-)
-
-ENTRIES: tuple[Entry, ...] = (
-    Entry(
-        "free_fall",
-        MEASURED,
-        "free_fall",
-        (),
-        (
-            _c(
-                "velocity_error",
-                9.9e-15,
-                text="g t, the mean velocity of a falling block (relative)",
-            ),
-        ),
-        _S + "test_free_fall_follows_g_t_and_keeps_its_mass",
-        "fast",
-        quick=True,
-        note="round-off: the tolerance is twice the figure",
-    ),
-    Entry(
-        "colliding_blocks",
-        MEASURED,
-        "colliding_blocks",
-        (),
-        (_c("momentum_drift", 7.2e-14, text="the initial total momentum (relative drift)"),),
-        _S + "test_colliding_blocks_conserve_momentum",
-        "fast",
-        quick=True,
-        note="round-off: the tolerance is twice the figure",
-    ),
-    Entry(
-        "hydrostatic_column",
-        MEASURED,
-        "hydrostatic_column",
-        (),
-        (
-            _c(
-                "pressure_error",
-                0.0088,
-                text="rho g depth (RMS of the row-averaged error over rho g H)",
-            ),
-            _c("pressure_noise", 0.032, text=_NOISE),
-        ),
-        _S + "test_hydrostatic_column_settles_to_rho_g_depth",
-        "fast",
-        quick=True,
-    ),
-    Entry(
-        "vibrating_bar_h1",
-        MEASURED,
-        "vibrating_bar",
-        ("domain.cells=[26,1]",),
-        (_c("frequency_error", 1.4e-3, text=_BAR),),
-        _S + "test_vibrating_bar_frequency[[26,1]]",
-        "fast",
-        note="h = 1",
-    ),
-    Entry(
-        "vibrating_bar",
-        MEASURED,
-        "vibrating_bar",
-        (),
-        (_c("frequency_error", 4.1e-4, text=_BAR),),
-        _S + "test_vibrating_bar_frequency[[52,2]]",
-        "fast",
-        quick=True,
-        note="h = 0.5 (the shipped grid, 52 x 2); the test also asks it below h = 1's",
-    ),
-    Entry(
-        "vibrating_bar_h025",
-        MEASURED,
-        "vibrating_bar",
-        ("domain.cells=[104,4]",),
-        (_c("frequency_error", 1.18e-4, text=_BAR),),
-        _S + "test_vibrating_bar_fine_grid_beats_default",
-        "verification",
-        note="h = 0.25; the test also asks it below h = 0.5's",
-    ),
-    Entry(
-        "vibrating_bar_nu03",
-        MEASURED,
-        "vibrating_bar",
-        _NU03,
-        (
-            _c(
-                "frequency_error",
-                2.7e-3,
-                text=_BAR + " with E' = E / (1 - nu^2), nu = 0.3 (the bar's top is free)",
-            ),
-        ),
-        _S + "test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus",
-        "fast",
-        note="against the old reference K + 4G/3 the test asks an error above 0.05",
-    ),
-    Entry(
-        "dam_break",
-        MEASURED,
-        "dam_break",
-        (),
-        (
-            _c("front_error", 0.05, text=_MM + ", at the frozen gate lag 0.232"),
-            _c("front_error_raw", 0.2, text=_MM + ", no lag"),
-            _c("pressure_scatter.water", 0.86, text=_SCATTER),
-        ),
-        _S + "test_dam_break_front_against_martin_and_moyce",
-        "fast",
-        note="h = a/16; front_shift, the lag this run alone would fit, is a diagnostic",
-    ),
-    Entry(
-        "dam_break_a32",
-        MEASURED,
-        "dam_break",
-        ("domain.cells=[128,80]",),
-        (
-            _c("front_error", 0.043, text=_MM + ", at the frozen gate lag 0.232"),
-            _c("front_error_raw", 0.25, text=_MM + ", no lag"),
-        ),
-        _S + "test_dam_break_finer_grid",
-        "verification",
-        note="h = a/32",
-    ),
-    # --- drag ---------------------------------------------------------------------------------
-    _drag("bangbang_node", 4.5e-2),
-    _drag("bangbang_particle", 7.1e-3),
-    _drag("svf_node", 3.6e-4, quick=True),
-    _drag("svf_particle", 3.5e-4),
-    _drag("svf_capped", 2.8e-3),
-    Entry(
-        "drag_fixed_stone",
-        DRAG,
-        "drag_fixed_stone",
-        (),
-        (
-            _c(
-                "terminal_velocity_error",
-                0.0049,
-                text="the terminal velocity m g / (mu V) of a disk in a fixed stone",
-            ),
-        ),
-        _I + "test_fixed_stone_terminal_velocity_at_every_stiffness[10.0]",
-        "fast",
-        quick=True,
-        note="svf_node, mu = 10 (x = 2e-3); the test's other mu are round-off "
-        "and keep its bound of 0.01",
-    ),
-    # --- seepage ------------------------------------------------------------------------------
-    Entry(
-        "stone_static",
-        SEEPAGE,
-        "stone_static",
-        (),
-        (
-            _c("pore_pressure_error", 0.05, text="the static pore pressure rho_w g depth"),
-            _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio"),
-        ),
-        _P + "test_stone_static_pore_pressure_is_hydrostatic[svf_node]",
-        "fast",
-        quick=True,
-        note="svf_node, 16 x 32",
-    ),
-    Entry(
-        "stone_static_bangbang",
-        SEEPAGE,
-        "stone_static",
-        ("interaction.scheme=bangbang_node",),
-        (
-            _c("pore_pressure_error", 0.05, text="the static pore pressure rho_w g depth"),
-            _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio"),
-        ),
-        _P + "test_stone_static_pore_pressure_is_hydrostatic[bangbang_node]",
-        "verification",
-    ),
-    Entry(
-        "stone_static_n025",
-        SEEPAGE,
-        "stone_static",
-        (
-            "phases.stone.porosity=0.25",
-            "interaction.porosity=0.25",
-            "interaction.hydraulic_conductivity=0.02",
-        ),
-        (
-            _c("pore_pressure_error", 0.05, text="the static pore pressure rho_w g depth"),
-            _c("max_saturation", 0.05, 1.0, "full pores", kind="ratio"),
-        ),
-        _P + "test_stone_static_other_porosity",
-        "verification",
-        note="porosity 0.25, k = 0.02",
-    ),
-    Entry(
-        "permeameter",
-        SEEPAGE,
-        "permeameter",
-        (),
-        (
-            _c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-            _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio"),
-            *_field_parts(0.26, 0.15, 0.21, 0.17),
-            _c("stone_expansion", 0.00021, text=_EXPANSION),
-            _r("stone_fill", 0.12, "full pores: the stone's water mass over rho n V"),
-        ),
-        _P + "test_permeameter_drains_at_darcys_rate[svf_node]",
-        "fast",
-        quick=True,
-        note="svf_node, 16 x 32",
-    ),
-    Entry(
-        "permeameter_bangbang",
-        SEEPAGE,
-        "permeameter",
-        ("interaction.scheme=bangbang_node",),
-        (
-            _c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-            _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio"),
-            _c("stone_expansion", 0.00012, text=_EXPANSION),
-            _r("stone_fill", 0.064, "full pores: the stone's water mass over rho n V"),
-        ),
-        _P + "test_permeameter_drains_at_darcys_rate[bangbang_node]",
-        "verification",
-    ),
-    Entry(
-        "permeameter_fine",
-        SEEPAGE,
-        "permeameter",
-        ("domain.cells=[32,64]",),
-        (
-            _c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-            _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio"),
-            *_field_parts(0.22, 0.14, 0.17, 0.16),
-        ),
-        _P + "test_permeameter_fine[svf_node]",
-        "verification",
-        note="svf_node, 32 x 64",
-    ),
-    Entry(
-        "permeameter_fine_bangbang",
-        SEEPAGE,
-        "permeameter",
-        ("domain.cells=[32,64]", "interaction.scheme=bangbang_node"),
-        (
-            _c("darcy_ratio", 0.1, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),
-            _c("max_saturation", 0.2, 1.0, "full pores", kind="ratio"),
-        ),
-        _P + "test_tension_cutoff_keeps_full_pores_full",
-        "verification",
-    ),
-    Entry(
-        "permeameter_n025",
-        SEEPAGE,
-        "permeameter",
-        (
-            "phases.stone.porosity=0.25",
-            "interaction.porosity=0.25",
-            "interaction.hydraulic_conductivity=0.02",
-        ),
-        (_c("darcy_ratio", 0.15, 1.0, "Darcy's rate k (h + L) / L", kind="ratio"),),
-        _P + "test_permeameter_other_porosity_and_naive",
-        "verification",
-        note="porosity 0.25, k = 0.02",
-    ),
-    Entry(
-        "filter_stone",
-        SEEPAGE,
-        "filter_stone",
-        (),
-        (
-            _c(
-                "drainage_rate/darcy_rate",
-                0.2,
-                1.0,
-                "Darcy's rate through the stone (drainage_rate over darcy_rate)",
-                kind="ratio",
-            ),
-            _c("surface_flatness", 0.00068, text=_FLAT),
-            _c("pressure_scatter.water", 0.31, text=_SCATTER),
-            *_field_parts(0.37, 0.13, 0.34, 0.19),
-        ),
-        _P + "test_filter_stone_drains_at_darcys_rate",
-        "verification",
-        note="a dry stone wets and drains, svf_node, 32 x 32",
-    ),
-    Entry(
-        "filter_stone_bangbang",
-        SEEPAGE,
-        "filter_stone",
-        ("interaction.scheme=bangbang_node",),
-        (
-            _c(
-                "drainage_rate/darcy_rate",
-                0.2,
-                1.0,
-                "Darcy's rate through the stone (drainage_rate over darcy_rate)",
-                kind="ratio",
-            ),
-        ),
-        _P + "test_filter_stone_bang_bang",
-        "verification",
-    ),
-    Entry(
-        "consolidation",
-        SEEPAGE,
-        "consolidation",
-        (),
-        (
-            _c("consolidation_error.0.05", 0.075, text=_TZ + " at T_v = 0.05"),
-            _c("consolidation_error.0.2", 0.074, text=_TZ + " at T_v = 0.2"),
-            _c("consolidation_error.0.5", 0.095, text=_TZ + " at T_v = 0.5"),
-            _c("settlement_error", 0.041, text="the series' settlement"),
-        ),
-        _P + "test_consolidation_follows_terzaghi",
-        "verification",
-        note="GIMP, 4 x 40 cells",
-    ),
-    Entry(
-        "undrained_column",
-        SEEPAGE,
-        "undrained_column",
-        ("time.end=0.25",),
-        (_c("undrained_ratio", 0.01, 1.0, "Skempton's B p0, B = 0.984", kind="ratio"),),
-        _P + "test_undrained_column_carries_skempton_b",
-        "fast",
-        quick=True,
-        note="GIMP, 4 x 32 cells, closed top",
-    ),
-    # --- seepage ---------------------------------------------------------------------------------
-    Entry(
-        "permeameter_ppc2",
-        SEEPAGE,
-        "permeameter",
-        ("phases.water.particles_per_cell=2",),
-        (
-            _r("darcy_ratio", 0.059, "Darcy's rate k (h + L) / L"),
-            _c("stone_expansion", 0.043, text=_EXPANSION),
-            _r("stone_fill", 0.18, "full pores: the stone's water mass over rho n V"),
-            _r("max_saturation", 0.29, "full pores"),
-        ),
-        _P + "test_at_two_particles_a_cell_the_cut_off_banks_expansion_in_full_pores[svf_node]",
-        "verification",
-        note="svf_node, the water at 2 x 2 a cell: the bank (docs/seepage.md)",
-    ),
-    Entry(
-        "permeameter_ppc2_bangbang",
-        SEEPAGE,
-        "permeameter",
-        ("phases.water.particles_per_cell=2", "interaction.scheme=bangbang_node"),
-        (
-            _r("darcy_ratio", 0.21, "Darcy's rate k (h + L) / L"),
-            _c("stone_expansion", 0.048, text=_EXPANSION),
-            _r("stone_fill", 0.14, "full pores: the stone's water mass over rho n V"),
-            _r("max_saturation", 0.23, "full pores"),
-        ),
-        _P + "test_at_two_particles_a_cell_the_cut_off_banks_expansion_in_full_pores"
-        "[bangbang_node]",
-        "verification",
-        note="bangbang_node, the water at 2 x 2 a cell: the bank (docs/seepage.md)",
-    ),
-    # --- drag between phases ---------------------------------------------------------------------
-    Entry(
-        "drag_inside_bangbang_node",
-        DRAG,
-        "drag_relaxation_inside",
-        ("domain.cells=[32,16]", "interaction.scheme=bangbang_node"),
-        (_c("E2_rel.alpha", 0.036, text=_RIGID + ", alpha wholly inside beta"),),
-        _I + "test_svf_beats_bang_bang_by_far_inside[16]",
-        "fast",
-        note="h = 1/16",
-    ),
-    Entry(
-        "drag_inside_svf_node",
-        DRAG,
-        "drag_relaxation_inside",
-        ("domain.cells=[32,16]", "interaction.scheme=svf_node"),
-        (_c("E2_rel.alpha", 6.4e-09, text=_RIGID + ", alpha wholly inside beta"),),
-        _I + "test_svf_beats_bang_bang_by_far_inside[16]",
-        "fast",
-        note="h = 1/16",
-    ),
-    Entry(
-        "drag_relaxation_bangbang_node_h32",
-        DRAG,
-        "drag_relaxation",
-        ("domain.cells=[64,32]", "interaction.scheme=bangbang_node"),
-        (_c("E2_rel.alpha", 0.01, text=_RIGID),),
-        _I + "test_the_strip_sweeps_figures_are_the_pages[fine]",
-        "verification",
-        note="h = 1/32",
-    ),
-    Entry(
-        "drag_relaxation_svf_node_h32",
-        DRAG,
-        "drag_relaxation",
-        ("domain.cells=[64,32]", "interaction.scheme=svf_node"),
-        (_c("E2_rel.alpha", 2.4e-05, text=_RIGID),),
-        _I + "test_the_strip_sweeps_figures_are_the_pages[fine]",
-        "verification",
-        note="h = 1/32",
-    ),
-    Entry(
-        "drag_relaxation_svf_particle_h32",
-        DRAG,
-        "drag_relaxation",
-        ("domain.cells=[64,32]", "interaction.scheme=svf_particle"),
-        (_c("E2_rel.alpha", 2.3e-05, text=_RIGID),),
-        _I + "test_particle_svf_converges_at_second_order_on_the_strip",
-        "verification",
-        note="h = 1/32",
-    ),
-    # --- stiff drag ------------------------------------------------------------------------------
-    _stone("1e3", "0.2", 1.7e-15),
-    _stone("1e5", "20", 3.7e-15),
-    _stone("1e7", "2e3", 2.1e-15),
-    Entry(
-        "permeameter_stiff",
-        STIFF,
-        "permeameter",
-        ("interaction.hydraulic_conductivity=5e-5", "time.end=0.6"),
-        (_r("darcy_flux_ratio", 0.021, "Darcy's flux k (h + L) / L through the stone"),),
-        _P + "test_permeameter_stiff_drag_keeps_darcys_flux[svf_node]",
-        "fast",
-        note="svf_node, k = 5e-5: x = dt n g / k = 2.9",
-    ),
-    Entry(
-        "permeameter_stiff_bangbang",
-        STIFF,
-        "permeameter",
-        (
-            "interaction.hydraulic_conductivity=5e-5",
-            "time.end=0.6",
-            "interaction.scheme=bangbang_node",
-        ),
-        (_r("darcy_flux_ratio", 0.033, "Darcy's flux k (h + L) / L through the stone"),),
-        _P + "test_permeameter_stiff_drag_keeps_darcys_flux[bangbang_node]",
-        "verification",
-        note="bangbang_node, k = 5e-5: x = dt n g / k = 2.9",
-    ),
-    # --- anti-locking ----------------------------------------------------------------------------
-    _beam(
-        "",
-        None,
-        "test_cantilever_locks_without_and_bends_with_anti_locking",
-        0.11,
-        0.12,
-        ", locked: the test also asks the ratio below 0.75",
-        locked=True,
-    ),
-    _beam("", "cell", "test_cantilever_locks_without_and_bends_with_anti_locking", 0.019, 0.032),
-    _beam("", "jbar", "test_cantilever_jbar", 0.12, 0.083),
-    _beam("", "bbar", "test_cantilever_bbar[0.49]", 0.019, 0.032),
-    _beam(
-        "_nu0499",
-        None,
-        "test_cantilever_other_poisson_ratios[0.499]",
-        0.029,
-        0.029,
-        ", locked: the test also asks the ratio below 0.3",
-        locked=True,
-    ),
-    _beam("_nu0499", "cell", "test_cantilever_other_poisson_ratios[0.499]", 0.019, 0.03),
-    _beam("_nu0499", "jbar", "test_cantilever_other_poisson_ratios[0.499]", 0.16, 0.12),
-    _beam("_nu0499", "bbar", "test_cantilever_bbar[0.499]", 0.019, 0.03),
-    _beam("_nu03", None, "test_cantilever_other_poisson_ratios[0.3]", 0.058, 0.023),
-    _beam("_nu03", "cell", "test_cantilever_other_poisson_ratios[0.3]", 0.015, 0.049),
-    _beam("_nu03", "jbar", "test_cantilever_other_poisson_ratios[0.3]", 0.023, 0.059),
-    _level(
-        "leveling",
-        "leveling",
-        (),
-        None,
-        "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]",
-        "t = 12; the test also asks the slope above the yield slope",
-        0.34,
-    ),
-    _level(
-        "leveling",
-        "leveling",
-        (),
-        "cell",
-        "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]",
-        "t = 12",
-        0.036,
-        0.00099,
-    ),
-    _level(
-        "leveling",
-        "leveling",
-        (),
-        "jbar",
-        "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.0]",
-        "t = 12",
-        0.038,
-        0.00037,
-    ),
-    _level(
-        "leveling_jitter",
-        "leveling",
-        ("numerics.seed_jitter=0.2",),
-        None,
-        "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]",
-        "seed jitter 0.2",
-        0.32,
-    ),
-    _level(
-        "leveling_jitter",
-        "leveling",
-        ("numerics.seed_jitter=0.2",),
-        "cell",
-        "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]",
-        "seed jitter 0.2",
-        0.024,
-        4e-06,
-    ),
-    _level(
-        "leveling_jitter",
-        "leveling",
-        ("numerics.seed_jitter=0.2",),
-        "jbar",
-        "test_stiff_fluid_freezes_without_and_levels_with_anti_locking[0.2]",
-        "seed jitter 0.2",
-        0.021,
-        4e-06,
-    ),
-    _level(
-        "leveling_water",
-        "leveling_water",
-        ("time.end=4",),
-        None,
-        "test_pure_pressure_fluid_levels_either_way",
-        "plain water, t = 4",
-        0.029,
-        0.0099,
-    ),
-    _level(
-        "leveling_water",
-        "leveling_water",
-        ("time.end=4",),
-        "cell",
-        "test_pure_pressure_fluid_levels_either_way",
-        "plain water, t = 4",
-        0.036,
-        0.011,
-    ),
-    _column(
-        "hydrostatic_column_cell",
-        (),
-        "cell",
-        "test_cell_average_leaves_a_regular_columns_noise",
-        "verification",
-        "pressure_noise",
-        0.032,
-        "one pressure per cell against one that varies within it",
-    ),
-    _column(
-        "hydrostatic_column_jbar",
-        (),
-        "jbar",
-        "test_jbar_halves_the_pressure_noise_of_a_regular_column",
-        "fast",
-        "pressure_noise",
-        0.013,
-    ),
-    _column(
-        "hydrostatic_quadratic",
-        ("numerics.shape=quadratic",),
-        None,
-        "test_cell_average_cuts_the_pressure_noise_on_quadratic_splines",
-        "fast",
-        "pressure_noise",
-        0.42,
-        "quadratic B-splines",
-    ),
-    _column(
-        "hydrostatic_quadratic_cell",
-        ("numerics.shape=quadratic",),
-        "cell",
-        "test_cell_average_cuts_the_pressure_noise_on_quadratic_splines",
-        "fast",
-        "pressure_noise",
-        0.28,
-        "the test also asks it below 0.75 of off",
-    ),
-    _column(
-        "hydrostatic_quadratic_jbar",
-        ("numerics.shape=quadratic",),
-        "jbar",
-        "test_jbar_cuts_the_pressure_noise_on_quadratic_splines",
-        "verification",
-        "pressure_noise",
-        0.27,
-    ),
-    _column(
-        "hydrostatic_quadratic_smooth",
-        ("numerics.shape=quadratic",),
-        "smooth",
-        "test_smooth_halves_the_pressure_noise_on_quadratic_splines",
-        "fast",
-        "pressure_noise",
-        0.14,
-        "the test also asks it below half of off",
-    ),
-    _column(
-        "hydrostatic_jitter_cell",
-        ("numerics.seed_jitter=0.2", "time.end=6"),
-        "cell",
-        "test_jittered_column_stays_finite_and_nearly_still[cell]",
-        "verification",
-        "residual_speed",
-        0.14,
-        "seed jitter 0.2, t = 6",
-    ),
-    _column(
-        "hydrostatic_jitter_jbar",
-        ("numerics.seed_jitter=0.2", "time.end=6"),
-        "jbar",
-        "test_jittered_column_stays_finite_and_nearly_still[jbar]",
-        "verification",
-        "residual_speed",
-        0.027,
-        "seed jitter 0.2, t = 6",
-    ),
-    _column(
-        "hydrostatic_jitter_smooth",
-        ("numerics.seed_jitter=0.2", "time.end=6"),
-        "smooth",
-        "test_jittered_column_stays_finite_and_nearly_still[smooth]",
-        "verification",
-        "residual_speed",
-        0.041,
-        "seed jitter 0.2, t = 6",
-    ),
-    _stone_on("cell", 0.18, 0.00043, 0.25, 0.3),
-    _stone_on("jbar", 0.16, 0.00083, 0.21, 0.31),
-    # --- pressure metrics ------------------------------------------------------------------------
-    Entry(
-        "dam_break_cell",
-        PRESSURE,
-        "dam_break",
-        ("anti_locking=true", "anti_locking_method=cell_average"),
-        (_c("pressure_scatter.water", 0.62, text=_SCATTER),),
-        _A + "test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little[cell]",
-        "verification",
-        note="64 x 40, t = 0.33 to 0.6",
-    ),
-    Entry(
-        "dam_break_jbar",
-        PRESSURE,
-        "dam_break",
-        ("anti_locking=true", "anti_locking_method=jbar"),
-        (_c("pressure_scatter.water", 0.71, text=_SCATTER),),
-        _A + "test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little[jbar]",
-        "verification",
-        note="64 x 40, t = 0.33 to 0.6",
-    ),
-    Entry(
-        "dam_break_smooth",
-        PRESSURE,
-        "dam_break",
-        ("anti_locking=true", "anti_locking_method=smoothed"),
-        (
-            _c("pressure_scatter.water", 0.094, text=_SCATTER),
-            _c("front_error_raw", 0.2, text=_MM + ", no lag"),
-        ),
-        _A + "test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front",
-        "fast",
-        note="64 x 40, t = 0.33 to 0.6",
-    ),
-    Entry(
-        "filter_stone_smooth",
-        PRESSURE,
-        "filter_stone",
-        ("anti_locking=true", "anti_locking_method=smoothed"),
-        (
-            *_field_parts(0.097, 0.094, 0.02, 0.081),
-            _c("pressure_scatter.water", 0.025, text=_SCATTER),
-            _r("drainage_rate/darcy_rate", 0.2, _FS_DARCY),
-            _r("max_saturation", 0.2, "full pores"),
-        ),
-        _A + "test_smooth_filter_stone_pressure_follows_the_seepage_solution",
-        "verification",
-        note="32 x 32, t = 2 to 4",
-    ),
-    _field("", "cell", (0.19, 0.16, 0.1, 0.14), 0.13, 0.2),
-    _field("", "smooth", (0.11, 0.11, 0.023, 0.1), 0.15, 0.2),
-    _field("_fine", "cell", (0.17, 0.14, 0.1, 0.14), 0.1, 0.2),
-    _field("_fine", "smooth", (0.11, 0.11, 0.024, 0.1), 0.15, 0.2),
-    # --- anti-locking ----------------------------------------------------------------------------
-    _jittered(None, 0.15, 0.025, 0.12),
-    _jittered("cell", 0.12, 0.027, 0.11),
-    _jittered("jbar", 0.11, 0.027, 0.12),
-    # --- pressure metrics ------------------------------------------------------------------------
-    Entry(
-        "earth_dam_cell",
-        PRESSURE,
-        "earth_dam",
-        ("anti_locking=true", "anti_locking_method=cell_average"),
-        (_c("pressure_scatter.water", 0.64, text=_SCATTER),),
-        _A + "test_anti_locking_lowers_the_earth_dams_scatter[cell]",
-        "verification",
-        note="72 x 24, t = 7 to 14",
-    ),
-    Entry(
-        "earth_dam_on",
-        PRESSURE,
-        "earth_dam",
-        ("anti_locking=true",),
-        (_c("pressure_scatter.water", 0.14, text=_SCATTER),),
-        _A + "test_anti_locking_lowers_the_earth_dams_scatter[on]",
-        "verification",
-        note="72 x 24, t = 7 to 14; auto: smooth for the water, cell for the soil",
-    ),
-    _stone_fine(None, (0.28, 0.12, 0.25, 0.16), 0.24, 0.2),
-    _stone_fine("cell", (0.18, 0.12, 0.14, 0.14), 0.12, 0.2),
-    _stone_fine("smooth", (0.094, 0.091, 0.021, 0.086), 0.023, 0.2),
-    # --- showcase scenes -------------------------------------------------------------------------
-    Entry(
-        "earth_dam",
-        SHOWCASE,
-        "earth_dam",
-        (),
-        (
-            _m("front_time.25", 0.06, "when the seepage front reaches 25% of the base"),
-            _m("front_time.50", 0.18, "50% of the base"),
-            _m("front_time.75", 0.28, "75% of the base"),
-            _m("breakthrough_time", 0.4, "when it reaches the downstream toe"),
-            _m("toe_displacement", 0.0094, "how far the wetted face's toe moves out"),
-            _m("crest_settlement", 0.0071, "how far the crest settles"),
-            _c("pressure_scatter.water", 0.81, text=_SCATTER),
-        ),
-        _SH + "test_earth_dam_as_shipped",
-        "verification",
-        note="72 x 24 cells, t = 14, settled before the water arrives (initial.geostatic)",
-    ),
-    Entry(
-        "earth_dam_dry",
-        SHOWCASE,
-        "earth_dam",
-        ("phases.water.bodies=[{shape: box, min: [0.0, 0.0], max: [0.05, 0.05]}]",),
-        (
-            _c("toe_displacement", 0.00015, text="0: a dry embankment stands"),
-            _c("crest_settlement", 0.0018, text="0: a dry embankment stands"),
-        ),
-        _SH + "test_earth_dam_as_shipped",
-        "verification",
-        note="the same embankment dry: cohesion 0.02 alone holds it",
-    ),
-    Entry(
-        "rain_slope",
-        SHOWCASE,
-        "rain_slope",
-        (),
-        (
-            _m("infiltration_time.50", 0.7, "when the rain has soaked half the plateau's depth"),
-            _m("infiltration_time.90", 1.1, "0.9 of its depth"),
-            _m("slide_displacement", 0.029, "how far the face slides out"),
-        ),
-        _SH + "test_rain_slope_as_shipped",
-        "verification",
-        note="72 x 30 cells, t = 16, a rain of 0.02 per second",
-    ),
-    Entry(
-        "rain_slope_dry",
-        SHOWCASE,
-        "rain_slope",
-        (
-            "phases.rain.emit.end=0",
-            "phases.rain.bodies=[{shape: box, min: [2.9, 1.0], max: [2.92, 1.02]}]",
-        ),
-        (_c("slide_displacement", 1.2e-07, text="0: a dry slope stands"),),
-        _SH + "test_rain_slope_as_shipped",
-        "verification",
-        note="no rain",
-    ),
-)
-
-FIGURES = REPO / "docs" / "verification.json"
+TIERS = ("fast", "verification")
 
 
 def _one_names(command: str) -> str:
@@ -1186,26 +265,29 @@ def same_run(recorded: str | None, command: str) -> bool:
     return recorded is not None and _one_names(recorded) == _one_names(command)
 
 
-def _with_figures(entries: tuple[Entry, ...], store: dict | None) -> tuple[Entry, ...]:
-    """The registry with each check's figure as the page's store last recorded it (nan where
-    it has none, or where the record is of another command), so that a figure is written once,
-    by `sandbox verify --write`, and a tolerance is judged against what was measured. A
-    measured figure with no reference is its own reference."""
+def with_records(entries: tuple[Entry, ...], store: dict | None) -> tuple[Entry, ...]:
+    """The registry with each check's figure, noise and accepted reason as the record holds
+    them (nan where it has none, or where the record is of another command)."""
     records = (store or {}).get("records", {})
     out = []
     for e in entries:
         r = records.get(e.name)
-        values = (
-            {c["metric"]: c["value"] for c in r.get("checks", ())}
+        got = (
+            {c["metric"]: c for c in r.get("checks", ())}
             if r and same_run(r.get("command"), e.command)
             else {}
         )
         checks = []
         for c in e.checks:
-            v = values.get(c.metric)
-            fig = float(v) if isinstance(v, (int, float)) else math.nan
+            rc = got.get(c.metric, {})
+            v, n = rc.get("value"), rc.get("noise")
             checks.append(
-                replace(c, figure=fig, reference=fig if c.kind == "measured" else c.reference)
+                replace(
+                    c,
+                    figure=float(v) if isinstance(v, (int, float)) else math.nan,
+                    noise=float(n) if isinstance(n, (int, float)) else math.nan,
+                    accepted=rc.get("accepted"),
+                )
             )
         out.append(replace(e, checks=tuple(checks)))
     return tuple(out)
@@ -1218,9 +300,7 @@ def _stored(path: Path) -> dict | None:
         return None
 
 
-ENTRIES = _with_figures(ENTRIES, _stored(FIGURES))
-
-TIERS = ("fast", "verification")
+ENTRIES = with_records(load_registry(), _stored(FIGURES))
 
 
 def entry(name: str) -> Entry:
@@ -1230,14 +310,28 @@ def entry(name: str) -> Entry:
     raise KeyError(f"no verify entry {name!r}{_did_you_mean(name)}")
 
 
-def tolerance(name: str, metric: str) -> float:
-    """The tolerance a guarding test applies: the registry's, so the page and the test agree."""
-    return entry(name).check(metric).tolerance
+def judge(e: Entry, metrics: dict) -> list[tuple[Check, float, bool | None, bool]]:
+    """Each check of the entry on these metrics: (check, value, meets its target (None for a
+    record-only figure), worse than its record)."""
+    out = []
+    for c in e.checks:
+        v = c.read(metrics)
+        out.append((c, v, c.meets(v), c.worse(v)))
+    return out
 
 
-def within(name: str, metric: str, value: float) -> bool:
-    """Whether a measured value passes the registry's check (|value - reference| < tolerance)."""
-    return entry(name).check(metric).passes(float(value))
+def missed_line(name: str, c: Check, v: float) -> str:
+    return (
+        f"{name}: {c.metric} = {_fmt(v)} misses its target {c.target.text(c.reference)} ({c.basis})"
+    )
+
+
+def worse_line(name: str, c: Check, v: float) -> str:
+    return (
+        f"{name}: {c.metric} = {_fmt(v)} is worse than its record {_fmt(c.figure)} "
+        f"(noise {c.tolerance():.2g}); a worse figure is recorded only with "
+        "`sandbox verify --only NAME --write docs/verification.md --accept 'WHY'`"
+    )
 
 
 def _did_you_mean(name: str) -> str:
@@ -1271,15 +365,15 @@ def measure(name: str, out_dir: Path | None = None, arch: str = "cpu"):
 
 
 def failures(name: str, metrics: dict) -> list[str]:
-    """Each check of the entry that `metrics` does not pass, as a line (empty: all pass)."""
+    """Each figure of the entry outside its target or worse than its record, as a line (empty:
+    every figure meets its target and keeps its record)."""
+    e = entry(name)
     out = []
-    for c in entry(name).checks:
-        v = c.read(metrics)
-        if not c.passes(v):
-            out.append(
-                f"{name}: {c.metric} = {v!r}, outside |v - {c.reference:g}| < "
-                f"{c.tolerance:g} (figure {c.figure:g})"
-            )
+    for c, v, meets, worse in judge(e, metrics):
+        if worse:
+            out.append(worse_line(name, c, v))
+        if meets is False:
+            out.append(missed_line(name, c, v))
     return out
 
 
@@ -1306,7 +400,7 @@ def record(e: Entry, summary: dict, message: str = "", wall_s: float = math.nan)
     }
     for c in e.checks:
         v = c.read(summary["metrics"])
-        rec["checks"].append({"metric": c.metric, "value": v, "passes": c.passes(v)})
+        rec["checks"].append({"metric": c.metric, "value": v, "passes": c.meets(v)})
     return rec
 
 
@@ -1330,6 +424,10 @@ def git_commit(root: Path = REPO) -> str:
         return "unknown"
 
 
+def _verdict(passes) -> str:
+    return {True: "met", False: "MISSED", None: "record"}[passes]
+
+
 def run_all(
     entries: list[Entry], out: Path | None = None, arch: str = "cpu", log=print
 ) -> list[dict]:
@@ -1342,7 +440,7 @@ def run_all(
             log(
                 f"{e.name}: {rec['status']}, "
                 + ", ".join(
-                    f"{c['metric']} {_fmt(c['value'])} ({'ok' if c['passes'] else 'OUTSIDE'})"
+                    f"{c['metric']} {_fmt(c['value'])} ({_verdict(c['passes'])})"
                     for c in rec["checks"]
                 )
                 + f" ({rec['wall_s']:.1f} s)"
@@ -1387,6 +485,46 @@ def session(
     }
 
 
+def ratchet(
+    stored: dict | None,
+    records: list[dict],
+    commit: str,
+    accept: str | None = None,
+    entries: tuple[Entry, ...] | None = None,
+) -> tuple[list[dict], list[str]]:
+    """The records a write may keep, and a line for each figure worse than its stored record.
+    A record with a worse figure is kept out (the stored one stays) unless `accept` gives the
+    sentence why, which the worse figure's record then carries with the previous figure and the
+    commit; a better or equal figure replaces its record and keeps its measured noise."""
+    by = {e.name: e for e in with_records(entries or load_registry(), stored)}
+    kept, lines = [], []
+    for r in records:
+        e = by[r["name"]]
+        worse = []
+        checks = []
+        for rc in r["checks"]:
+            c = e.check(rc["metric"])
+            new = dict(rc)
+            if math.isfinite(c.noise):
+                new["noise"] = c.noise
+            if c.worse(rc["value"]):
+                worse.append(worse_line(e.name, c, rc["value"]))
+                new["accepted"] = {"previous": c.figure, "commit": commit, "why": accept or ""}
+            elif (
+                c.accepted
+                and math.isfinite(c.figure)
+                and not c.badness(rc["value"]) < (c.badness(c.figure) - c.tolerance())
+            ):
+                new["accepted"] = c.accepted  # the same worse figure, measured again
+            checks.append(new)
+        if worse and not accept:
+            lines += [w + " (not recorded)" for w in worse]
+            continue
+        lines += [w + f" (recorded: {accept})" for w in worse]
+        kept.append(dict(r, checks=checks))
+    return kept, lines
+
+
 def merge(stored: dict | None, records: list[dict], run: dict) -> dict:
     """The page's store with this run's records in place of the same entries' older ones. A
     stored record whose entry is gone from the registry, or whose command has changed since
@@ -1395,6 +533,25 @@ def merge(stored: dict | None, records: list[dict], run: dict) -> dict:
     return merge_store(
         stored, records, run, list(by), lambda name, r: same_run(r.get("command"), by[name].command)
     )
+
+
+def with_noise(store: dict, other: dict) -> dict:
+    """The store with each figure's run-to-run noise measured against a second run of the same
+    commands (`other`, a store of another build: SANDBOX_OPT_LEVEL=0, the tests' own): twice
+    their difference, at least NOISE_FLOOR of the figure."""
+    out = json.loads(json.dumps(store))
+    theirs = other.get("records", {})
+    for name, r in out.get("records", {}).items():
+        o = theirs.get(name)
+        if not o or not same_run(o.get("command"), r.get("command")):
+            continue
+        ov = {c["metric"]: c.get("value") for c in o.get("checks", ())}
+        for c in r.get("checks", ()):
+            a, b = c.get("value"), ov.get(c["metric"])
+            if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+                if math.isfinite(a) and math.isfinite(b):
+                    c["noise"] = max(2.0 * abs(a - b), NOISE_FLOOR * abs(a))
+    return out
 
 
 def merge_store(
@@ -1442,83 +599,120 @@ def load_store(page_path: Path) -> dict | None:
     return _stored(store_path(page_path))
 
 
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")  # a table cell's bar
+
+
 def page(store: dict, command: str = "sandbox verify --write docs/verification.md") -> str:
-    """The page: what was run, on what, and every figure beside its reference and its test,
-    judged against the registry as it stands. Every registry entry has its rows; one that no
-    run has measured yet says so."""
+    """The page: what was run, on what, every figure's record beside its reference, its target
+    and its test; the missed targets first, and the figures without a target apart."""
     records, sessions = store["records"], store["sessions"]
+    entries = with_records(load_registry(), store)
     precisions = sorted({r["precision"] for r in records.values()})
+    missed, accepted, unmeasured = [], [], []
+    for e in entries:
+        for c in e.checks:
+            if not math.isfinite(c.figure):
+                unmeasured.append(f"{e.name} {c.metric}")
+            elif c.meets(c.figure) is False:
+                missed.append(
+                    f"- {e.name}, {c.metric}: {_fmt(c.figure)} against "
+                    f"{c.target.text(c.reference)} ({c.basis})"
+                )
+            if c.accepted:
+                a = c.accepted
+                accepted.append(
+                    f"- {e.name}, {c.metric}: {_fmt(c.figure)}, worse than "
+                    f"{_fmt(a.get('previous', math.nan))}, recorded at {a.get('commit', '?')}: "
+                    f"{a.get('why', '')}"
+                )
     lines = [
-        "# Verification: the measured figures, run again",
+        "# Verification: the figures, their targets and their records",
         "",
-        f"Written by `{command}` (sandbox/verify.py, whose ENTRIES are the registry). A run "
-        "with `--only` or `--quick` replaces those entries' rows and keeps the others as last "
-        "measured (the records: the .json of the same name beside this page); each row names "
-        "the run that measured it.",
+        f"Written by `{command}` from the registry (sandbox/data/verification.yaml: each "
+        "figure's reference and the target the method must reach, chosen from the physics) "
+        "and the records (the .json of the same name beside this page: the figures last "
+        "measured). [How to read and run it](verification-guide.md).",
         "",
         f"- precision: {', '.join(precisions) or 'none measured'}",
-        f"- entries: {len(ENTRIES)}, measured {len(records)}",
-        "",
-        "The runs behind this page:",
+        f"- entries: {len(entries)}, measured {len(records)}",
+        f"- targets missed: {len(missed)}",
         "",
     ]
+    if missed:
+        lines += ["## Missed targets", "", *missed, ""]
+    if accepted:
+        lines += ["## Figures recorded worse than before, and why", "", *accepted, ""]
+    if unmeasured:
+        lines += ["Not measured yet: " + ", ".join(unmeasured) + ".", ""]
+    lines += ["The runs behind this page:", ""]
     lines += session_lines(sessions)
     lines += [
         "",
-        "Each row: the command a user types, the metric read from that run's summary.json, the "
-        "value measured, its reference (an error metric is itself the distance from it), "
-        "the bound the guarding test puts on it, whether this value passes it, and the test's "
-        "node id and tier (fast: `pytest`; verification: `pytest -m verification`). The "
-        "guarding tests read their bound from the same registry, whose figures are these "
-        "values as measured, and tests/verify/test_verify.py checks that each bound is within "
-        "twice its figure's distance from the reference (a ratio: within 20% of the figure).",
+        "Each row: the command a user types, the metric read from that run's summary.json, its "
+        "record (the figure last measured) and that figure's run-to-run noise, the reference, "
+        "the target, whether the record meets it, and the guarding test's node id and tier "
+        "(fast: `pytest`; verification: `pytest -m verification`). A test fails when a fresh "
+        "figure is worse than its record by more than the noise; where the record misses its "
+        "target the test is an expected failure that names the target.",
         "",
     ]
-    for table in dict.fromkeys(e.table for e in ENTRIES):
-        entries = [e for e in ENTRIES if e.table == table]
+    for table in dict.fromkeys(e.table for e in entries):
+        rows = [e for e in entries if e.table == table and any(c.target for c in e.checks)]
+        if not rows:
+            continue
         lines += [
             f"## {table}",
             "",
-            "| entry | command | metric | measured | reference | test's bound | passes | "
+            "| entry | command | metric | record | noise | reference | target | meets | "
             "test (tier) | run |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
-        for e in entries:
+        for e in rows:
             r = records.get(e.name)
-            values = {c["metric"]: c["value"] for c in (r or {}).get("checks", ())}
-            for i, ck in enumerate(e.checks):
-                first = i == 0
-                text = ck.reference_text.replace("|", "\\|")  # a table cell's bar
-                ref = (
-                    f"none: {text}"
-                    if ck.kind == "measured"
-                    else f"{ck.reference:g} ({text})"
-                    if ck.kind == "ratio" or ck.reference
-                    else text
-                )
-                bound = (
-                    f"\\|v - {ck.reference:g}\\| < {ck.tolerance:g}"
-                    if ck.kind == "ratio" or ck.reference
-                    else f"< {ck.tolerance:g}"
-                )
-                v = values.get(ck.metric)
-                if r is None or v is None:
-                    shown, status = "not measured", ""
-                else:
-                    shown = _fmt(v)
-                    status = (
-                        "yes"
-                        if ck.passes(v)
-                        else ("NO" if r["status"] == "ok" else f"NO ({r['status']})")
-                    )
+            first = True
+            for c in e.checks:
+                if c.record_only:
+                    continue
+                shown = _fmt(c.figure) if math.isfinite(c.figure) else "not measured"
+                noise = f"{c.tolerance():.1g}" if math.isfinite(c.figure) else ""
+                meets = {True: "yes", False: "MISSED", None: ""}[
+                    c.meets(c.figure) if math.isfinite(c.figure) else None
+                ]
+                if r is not None and r["status"] != "ok" and meets:
+                    meets += f" ({r['status']})"
                 lines.append(
                     f"| {e.name if first else ''} | {('`' + e.command + '`') if first else ''}"
-                    f" | {ck.metric} | {shown} | {ref} | {bound} | {status} | "
+                    f" | {c.metric} | {shown} | {noise} | {_cell(f'{c.reference:g}: {c.source}')}"
+                    f" | {_cell(c.target.text(c.reference))}: {_cell(c.basis)} | {meets} | "
                     f"{('`' + e.test + '` (' + e.tier + ')') if first else ''} | "
                     f"{r['session'] if first and r else ''} |"
                 )
+                first = False
         lines.append("")
-        lines += [f"- {e.name}: {e.note}." for e in entries if e.note]
+        lines += [f"- {e.name}: {e.note}." for e in rows if e.note]
+        lines.append("")
+    only = [(e, c) for e in entries for c in e.checks if c.record_only]
+    if only:
+        lines += [
+            "## Figures without a target (record only)",
+            "",
+            "No analytic or experimental reference: each is held to its record alone (`any`: a "
+            "change either way beyond the noise fails; `lower` or `higher`: which way is better).",
+            "",
+            "| entry | command | metric | record | noise | better | what it is | test (tier) "
+            "| run |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for e, c in only:
+            r = records.get(e.name)
+            shown = _fmt(c.figure) if math.isfinite(c.figure) else "not measured"
+            noise = f"{c.tolerance():.1g}" if math.isfinite(c.figure) else ""
+            lines.append(
+                f"| {e.name} | `{e.command}` | {c.metric} | {shown} | {noise} | {c.better} | "
+                f"{_cell(c.source)}: {_cell(c.basis)} | `{e.test}` ({e.tier}) | "
+                f"{r['session'] if r else ''} |"
+            )
         lines.append("")
     timed = [(n, r) for n, r in records.items() if math.isfinite(r.get("wall_s", math.nan))]
     lines += [
@@ -1537,31 +731,42 @@ def verify(
     out: Path | None = None,
     arch: str = "cpu",
     log=print,
-) -> tuple[list[dict], str]:
-    """Run the selected entries; with `write`, merge them into the page's store (a partial run
-    keeps the other entries' rows) and write the store and the page, each whole."""
+    accept: str | None = None,
+) -> tuple[list[dict], str, list[str]]:
+    """Run the selected entries and judge them against their targets and their records (the
+    store beside `write`, else docs/verification.json); with `write`, merge the records the
+    ratchet lets through into that store and write it and the page, each whole. Returns the
+    records, the page and a line for each missed target or worse figure."""
     from sandbox import atomic
 
     entries, problem = select(only, quick)
     if problem:
         raise ValueError(problem)
+    stored = load_store(write) if write is not None else _stored(FIGURES)
     commit = git_commit()  # the code measured is the code at the start
     t0 = time.perf_counter()
     records = run_all(entries, out, arch, log)
+    kept, lines = ratchet(stored, records, commit, accept)
+    judged = {e.name: e for e in with_records(load_registry(), stored)}
+    for r in records:
+        e = judged[r["name"]]
+        for rc in r["checks"]:
+            if rc["passes"] is False:
+                lines.append(missed_line(e.name, e.check(rc["metric"]), rc["value"]))
     run = session(quick, only, len(records), time.perf_counter() - t0, commit)
-    store = merge(load_store(write) if write is not None else None, records, run)
+    store = merge(stored if write is not None else None, kept, run)
     command = "sandbox verify" + (f" --write {write}" if write is not None else "")
     text = page(store, command)
     if write is not None:
         atomic.write_text(store_path(write), json.dumps(store, indent=1) + "\n")
         atomic.write_text(write, text)
-    return records, text
+    return records, text, lines
 
 
-def rewrite_page(write: Path) -> str:
-    """The page again from the records beside it (PAGE with .json), nothing run: after a change
-    of the registry's texts, the figures stay as measured. ValueError (one line) when there are
-    no records to read."""
+def rewrite_page(write: Path, noise_from: Path | None = None) -> str:
+    """The page again from the records beside it (PAGE with .json), nothing run; with
+    `noise_from`, each figure's noise measured against that second store first. ValueError (one
+    line) when there are no records to read."""
     from sandbox import atomic
 
     store = load_store(write)
@@ -1570,6 +775,12 @@ def rewrite_page(write: Path) -> str:
             f"{store_path(write)}: expected the records of a `sandbox verify "
             f"--write {write}` run, found none that can be read"
         )
+    if noise_from is not None:
+        other = _stored(noise_from)
+        if not isinstance(other, dict) or "records" not in other:
+            raise ValueError(f"{noise_from}: expected the records of a second run, found none")
+        store = with_noise(store, other)
+        atomic.write_text(store_path(write), json.dumps(store, indent=1) + "\n")
     text = page(store, f"sandbox verify --write {write}")
     atomic.write_text(write, text)
     return text

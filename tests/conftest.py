@@ -57,3 +57,38 @@ def make_scenario():
         return scenario_from_dict(merge(BASE, changes))
 
     return make
+
+
+# --- the verify registry's targets ------------------------------------------------------------
+# A guarding test whose entry's record misses a target is a strict expected failure naming that
+# target: it must raise TargetMissed (an unexpected pass, a target now met, fails until the
+# record is written again; any other exception fails as usual). The test notes each miss
+# (tests/verify/verified.py) and the hook below raises them once the test body has passed, so
+# every other check of the test has run first.
+def pytest_collection_modifyitems(config, items):
+    from sandbox.verify import TargetMissed
+    from tests.verify.verified import expected_misses
+
+    misses = expected_misses()
+    for item in items:
+        lines = misses.get(item.nodeid)
+        if lines:
+            item.add_marker(
+                pytest.mark.xfail(
+                    strict=True, raises=TargetMissed, reason="target missed: " + "; ".join(lines)
+                )
+            )
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    from sandbox.verify import TargetMissed
+    from tests.verify import verified
+
+    verified.MISSED.clear()
+    result = yield
+    if verified.MISSED:
+        lines = list(verified.MISSED)
+        verified.MISSED.clear()
+        raise TargetMissed("\n".join(lines))
+    return result

@@ -10,7 +10,6 @@ from sandbox.engine.simulation import Simulation
 from sandbox.model import ANTI_LOCKING_ALIASES
 from sandbox.runner import run
 from sandbox.scenario import ScenarioError, load_scenario
-from sandbox.verify import entry
 from tests.verify.verified import checked
 
 METHODS = ("cell", "jbar")
@@ -244,7 +243,7 @@ def test_cell_average_leaves_a_regular_columns_noise():
     """One pressure per cell cannot follow one that varies within it (about rho g h / 4): the
     cell average leaves a regular linear column's particle noise as off (docs/anti-locking.md)."""
     on = checked("hydrostatic_column_cell")["pressure_noise"]
-    assert on > 0.75 * entry("hydrostatic_column").check("pressure_noise").figure
+    assert on > 0.75 * checked("hydrostatic_column")["pressure_noise"]
 
 
 def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
@@ -259,7 +258,7 @@ def test_cell_average_cuts_the_pressure_noise_on_quadratic_splines():
 @pytest.mark.verification
 def test_jbar_cuts_the_pressure_noise_on_quadratic_splines():
     on = checked("hydrostatic_quadratic_jbar")["pressure_noise"]
-    assert on <= 0.75 * entry("hydrostatic_quadratic").check("pressure_noise").figure
+    assert on <= 0.75 * checked("hydrostatic_quadratic")["pressure_noise"]
 
 
 def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
@@ -272,10 +271,15 @@ def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
     assert on["pressure_error"] < 1.5 * off["pressure_error"]
 
 
+class NotSettled(Exception):
+    """The smoothed jittered quadratic column still moving at t = 6: raised by that test's
+    limit alone, so its expected failure cannot be a crash."""
+
+
 @pytest.mark.verification
 @pytest.mark.xfail(
     strict=True,
-    raises=AssertionError,
+    raises=NotSettled,
     reason=(
         "on quadratic B-splines the smoothed jittered column does not settle: residual_speed "
         "0.159 at T = 6 (off 0.026; on linear hats smooth gives 0.024). It rolls: up the slip walls, "
@@ -299,7 +303,8 @@ def test_smooth_jittered_column_on_quadratic_splines_settles():
         "time.end=6",
         *_on("smooth"),
     )
-    assert m["residual_speed"] < 0.1
+    if not m["residual_speed"] < 0.1:
+        raise NotSettled(f"residual_speed {m['residual_speed']:.3g} at t = 6, limit 0.1")
 
 
 def _quadratic_force_operator(sim, x, vol):
@@ -365,11 +370,12 @@ def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
     assert on["pressure_scatter.water"] < 0.2 * off["pressure_scatter.water"]
 
 
+@pytest.mark.xdist_group("dam_break")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize("method", METHODS)
 def test_cell_average_and_jbar_cut_the_dam_breaks_scatter_a_little(method):
     """They lower the scatter and cure none of it (docs/pressure-metrics.md)."""
-    off = entry("dam_break").check("pressure_scatter.water").figure  # its test: test_scenes
+    off = checked("dam_break")["pressure_scatter.water"]
     on = checked(f"dam_break_{method}")["pressure_scatter.water"]
     assert 0.5 * off < on < off
 
@@ -435,6 +441,7 @@ def test_jittered_column_stays_finite_and_nearly_still(method):
     assert m["residual_speed"] < 0.1
 
 
+@pytest.mark.xdist_group("filter_stone")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize("method", METHODS)
 def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
@@ -443,20 +450,22 @@ def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
     _jbar). The regular stone is uniform across its width, so its front is even by symmetry
     (spread 1e-15); the jittered stone's test holds the front."""
     m = checked(f"filter_stone_{method}")
-    assert m["pressure_field_error"] < entry("filter_stone").check("pressure_field_error").figure
+    assert m["pressure_field_error"] < checked("filter_stone")["pressure_field_error"]
 
 
+@pytest.mark.xdist_group("filter_stone")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize("method", ("off",) + METHODS)
 def test_filter_stone_with_jittered_particles(method):
     """Jitter 0.3 slows the drainage below the regular stone's, with anti-locking or without,
     and the front stays even (docs/anti-locking.md; entries filter_stone_jitter*)."""
     m = checked("filter_stone_jitter" + ("" if method == "off" else f"_{method}"))
-    regular = entry("filter_stone").check("drainage_rate/darcy_rate").figure
-    assert m["drainage_rate"] / m["darcy_rate"] < regular
+    regular = checked("filter_stone")
+    assert m["drainage_rate"] / m["darcy_rate"] < regular["drainage_rate"] / regular["darcy_rate"]
     assert m["penetration_spread"] < 0.05
 
 
+@pytest.mark.xdist_group("earth_dam")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize("method", ("cell", "on"))
 def test_anti_locking_lowers_the_earth_dams_scatter(method):
@@ -464,7 +473,7 @@ def test_anti_locking_lowers_the_earth_dams_scatter(method):
     true (auto: the stored smoothing for the water) takes it below issue 15's 0.1 with the
     water at 4 x 4 (entries earth_dam_cell, earth_dam_on, against the shipped earth_dam's
     figure, tests/scenes/test_showcase.py; at 2 x 2 it stayed at 0.18)."""
-    off = entry("earth_dam").check("pressure_scatter.water").figure
+    off = checked("earth_dam")["pressure_scatter.water"]
     on = checked(f"earth_dam_{method}")["pressure_scatter.water"]
     if method == "on":
         assert on < 0.1 and on < 0.5 * off
@@ -472,6 +481,7 @@ def test_anti_locking_lowers_the_earth_dams_scatter(method):
         assert on < off
 
 
+@pytest.mark.xdist_group("filter_stone")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize("method", ("off", "cell", "smooth"))
 def test_filter_stone_pressure_on_a_finer_grid(method):
@@ -479,8 +489,8 @@ def test_filter_stone_pressure_on_a_finer_grid(method):
     average; smooth's field error is about its 32 x 32 one's (the stone's water particles
     stand 0.8 a cell, docs/pressure-metrics.md). Entries filter_stone_fine*."""
     m = checked("filter_stone_fine" + ("" if method == "off" else f"_{method}"))
-    coarse = entry("filter_stone" + ("" if method == "off" else f"_{method}"))
-    assert m["pressure_field_error"] < 1.1 * coarse.check("pressure_field_error").figure
+    coarse = checked("filter_stone" + ("" if method == "off" else f"_{method}"))
+    assert m["pressure_field_error"] < 1.1 * coarse["pressure_field_error"]
 
 
 @pytest.mark.verification

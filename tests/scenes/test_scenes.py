@@ -1,4 +1,4 @@
-"""The shipped scenes against their analytic and experimental references (physics.md section 8).
+"""The shipped scenes against their analytic and experimental references (docs/verification.md).
 
 CI-sized here; `pytest -m verification` adds the finer runs.
 """
@@ -8,11 +8,10 @@ import pytest
 
 from sandbox.runner import run
 from sandbox.scenario import load_scenario
-from sandbox.verify import tolerance, within
 from tests.verify.verified import assert_passes
 
-# The tolerances are the verify registry's (sandbox/verify.py): the figures docs/verification.md
-# shows are the ones these tests guard, each within twice its distance from its reference.
+# Each figure is held to its target and its record by the verify registry
+# (sandbox/data/verification.yaml, docs/verification.json) through assert_passes.
 
 
 def run_scene(name, *overrides):
@@ -27,7 +26,7 @@ def column(res, key):
 
 def test_free_fall_follows_g_t_and_keeps_its_mass():
     res = run_scene("free_fall")
-    assert within("free_fall", "velocity_error", res.metrics["velocity_error"]), res.metrics
+    assert_passes("free_fall", res.metrics)
     mass = column(res, "block.mass")
     assert np.abs(mass - mass[0]).max() <= 1e-14 * mass[0]
     # the metric saw most of the fall before the block reached the floor
@@ -39,7 +38,7 @@ def test_free_fall_follows_g_t_and_keeps_its_mass():
 
 def test_colliding_blocks_conserve_momentum():
     res = run_scene("colliding_blocks")
-    assert within("colliding_blocks", "momentum_drift", res.metrics["momentum_drift"]), res.metrics
+    assert_passes("colliding_blocks", res.metrics)
     # they did collide: the block (x < 1 at the start, moving at +0.6) was slowed down
     parts = res.sim.particles("blocks")
     block = parts["x"][:, 0] < np.median(parts["x"][:, 0])
@@ -53,25 +52,15 @@ def test_hydrostatic_column_settles_to_rho_g_depth():
     assert ke[-1] < 1e-3 * ke.max()  # it has settled
 
 
-@pytest.fixture(scope="module")
-def bar_errors():
-    return {}
-
-
-BAR_ENTRY = {"[26,1]": "vibrating_bar_h1", "[52,2]": "vibrating_bar"}  # h = 1, 0.5
-
-
-@pytest.mark.parametrize("cells", ["[26,1]", "[52,2]"])
-def test_vibrating_bar_frequency(cells, bar_errors):
-    res = run_scene("vibrating_bar", f"domain.cells={cells}")
-    bar_errors[cells] = res.metrics["frequency_error"]
-    assert within(BAR_ENTRY[cells], "frequency_error", res.metrics["frequency_error"]), res.metrics
-
-
-def test_vibrating_bar_converges_under_refinement(bar_errors):
-    if len(bar_errors) < 2:
-        pytest.skip("needs both grids of test_vibrating_bar_frequency")
-    assert bar_errors["[52,2]"] < bar_errors["[26,1]"]
+def test_vibrating_bar_frequency_converges_under_refinement():
+    """h = 1 and the shipped h = 0.5, each against its target and record, in one test: the
+    error falls at an order above 1.5 (the method is second order in h)."""
+    coarse = run_scene("vibrating_bar", "domain.cells=[26,1]").metrics
+    default = run_scene("vibrating_bar").metrics  # 52 x 2, h = 0.5
+    assert_passes("vibrating_bar_h1", coarse)
+    assert_passes("vibrating_bar", default)
+    order = np.log2(coarse["frequency_error"] / default["frequency_error"])
+    assert order > 1.5, (coarse["frequency_error"], default["frequency_error"])
 
 
 # nu = 0.3 at E = 100: K = E / (3 (1 - 2 nu)), G = E / (2 (1 + nu))
@@ -87,9 +76,7 @@ def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
     at nu = 0.3 the run (measured: frequency_error 1.4e-3, 1.5 periods on the default grid)
     matches the new reference and misses the old one by 9.5%."""
     res = run_scene("vibrating_bar", *BAR_NU03)
-    assert within("vibrating_bar_nu03", "frequency_error", res.metrics["frequency_error"]), (
-        res.metrics
-    )
+    assert_passes("vibrating_bar_nu03", res.metrics)
     K, G = 83.33333333333333, 38.46153846153846
     omega_old = np.pi / 50.0 * np.sqrt(K + 4.0 * G / 3.0)
     assert abs(res.metrics["frequency"] - omega_old) / omega_old > 0.05
@@ -99,8 +86,8 @@ def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
 def test_vibrating_bar_fine_grid_beats_default():
     fine = run_scene("vibrating_bar", "domain.cells=[104,4]").metrics["frequency_error"]
     default = run_scene("vibrating_bar").metrics["frequency_error"]
-    assert within("vibrating_bar_h025", "frequency_error", fine), fine
-    assert fine < default < tolerance("vibrating_bar", "frequency_error")
+    assert_passes("vibrating_bar_h025", {"frequency_error": fine})
+    assert np.log2(default / fine) > 1.5, (default, fine)  # second order in h
 
 
 # the front against Martin and Moyce at the experiment's gate lag, one constant (observe.py's
@@ -119,5 +106,4 @@ def test_dam_break_front_against_martin_and_moyce():
 @pytest.mark.verification
 def test_dam_break_finer_grid():
     m = run_scene("dam_break", "domain.cells=[128,80]").metrics
-    assert within("dam_break_a32", "front_error", m["front_error"]), m
-    assert within("dam_break_a32", "front_error_raw", m["front_error_raw"]), m
+    assert_passes("dam_break_a32", m)

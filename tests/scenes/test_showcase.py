@@ -76,6 +76,7 @@ def test_earth_dam_starts_to_seep_along_its_base():
     assert wet["front_position"] > 0.75, wet
 
 
+@pytest.mark.xdist_group("earth_dam")  # one worker: the tests share its runs
 @pytest.mark.verification
 def test_earth_dam_as_shipped():
     """The shipped size: every figure of the page's earth_dam and earth_dam_dry rows within

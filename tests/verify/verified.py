@@ -1,15 +1,26 @@
-"""What the guarding tests of sandbox/verify.py's entries share: run an entry's own command and
-hold every figure of it to the registry's tolerance (so a test cannot drift from its page row)."""
+"""What the guarding tests of the verify registry share: run an entry's own command, fail where a
+figure falls behind its record, and note each missed target; tests/conftest.py raises
+TargetMissed at the test's end for the notes, which a strict expected failure names."""
 
 import functools
 
 from sandbox import verify
 
+MISSED: list[str] = []  # this test's missed targets (tests/conftest.py clears and raises them)
+
 
 def assert_passes(name: str, metrics: dict) -> None:
-    """Every check of the entry passes on these metrics (measured by the caller)."""
-    problems = verify.failures(name, metrics)
-    assert not problems, "\n".join(problems)
+    """No figure of the entry is worse than its record (a RecordWorse); each missed target is
+    noted for the test's end."""
+    e = verify.entry(name)
+    worse = []
+    for c, v, meets, is_worse in verify.judge(e, metrics):
+        if is_worse:
+            worse.append(verify.worse_line(name, c, v))
+        if meets is False:
+            MISSED.append(verify.missed_line(name, c, v))
+    if worse:
+        raise verify.RecordWorse("\n".join(worse))
 
 
 @functools.lru_cache(maxsize=None)
@@ -20,8 +31,19 @@ def _measured(name: str) -> tuple[str, str, dict]:
 
 
 def checked(name: str) -> dict:
-    """Run the entry (its scene and `--set`s) and check every figure; its metrics."""
+    """Run the entry (its scene and `--set`s) and judge every figure; its metrics."""
     status, message, metrics = _measured(name)
     assert status == "ok", (name, message)
     assert_passes(name, metrics)
     return dict(metrics)
+
+
+def expected_misses() -> dict[str, list[str]]:
+    """The node ids of the tests whose entries' records miss a target, each with those lines:
+    tests/conftest.py marks them strict expected failures raising TargetMissed."""
+    out: dict[str, list[str]] = {}
+    for e in verify.ENTRIES:
+        for c in e.checks:
+            if c.meets(c.figure) is False:
+                out.setdefault(e.test, []).append(verify.missed_line(e.name, c, c.figure))
+    return out

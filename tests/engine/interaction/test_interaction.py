@@ -10,7 +10,6 @@ from sandbox.engine import Simulation
 from sandbox.engine.interaction import SCHEMES, drag_coefficients, node_integrals_1d
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
-from sandbox.verify import within
 from tests.verify.verified import assert_passes
 
 MOVING = [s for s in SCHEMES if s != "none"]
@@ -375,10 +374,8 @@ def test_drag_relaxation_against_the_rigid_body_solution(scheme):
     )
     assert res.status == "ok", res.message
     assert E2_REL_FLOOR.get(scheme, 0.0) < res.metrics["E2_rel.alpha"] < E2_REL_BOUND[scheme]
-    # the figure docs/verification.md shows, within twice itself (the verify registry's bound)
-    assert within(f"drag_relaxation_{scheme}", "E2_rel.alpha", res.metrics["E2_rel.alpha"]), (
-        res.metrics
-    )
+    # the figure docs/verification.md shows, against its target and its record
+    assert_passes(f"drag_relaxation_{scheme}", res.metrics)
 
 
 def sweep(resolutions):
@@ -479,7 +476,7 @@ def test_fixed_stone_terminal_velocity_at_every_stiffness(mu):
     )
     assert res.status == "ok", res.message
     assert res.metrics["terminal_velocity_error"] < 0.01
-    # the figures docs/verification.md shows, within the verify registry's bounds
+    # the figures docs/verification.md shows, against their targets and records
     assert_passes(
         "drag_fixed_stone" + ("" if mu == 10.0 else f"_mu{mu:.0e}".replace("+0", "")), res.metrics
     )

@@ -13,7 +13,6 @@ from sandbox.engine.simulation import Simulation
 from sandbox.observe import terzaghi
 from sandbox.runner import run
 from sandbox.scenario import load_scenario, scenario_from_dict
-from sandbox.verify import entry
 from tests.verify.verified import assert_passes, checked
 
 # the tolerances of the figures docs/verification.md shows are the verify registry's
@@ -107,6 +106,7 @@ def test_tension_cutoff_keeps_full_pores_full():
     assert abs(m["stone_expansion"]) < elastic_strain()
 
 
+@pytest.mark.xdist_group("permeameter")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize("scheme", ["svf_node", "bangbang_node"])
 def test_at_two_particles_a_cell_the_cut_off_banks_expansion_in_full_pores(scheme):
@@ -117,14 +117,14 @@ def test_at_two_particles_a_cell_the_cut_off_banks_expansion_in_full_pores(schem
     permeameter[_bangbang], the 4 x 4 water, whose fast test guards it; docs/seepage.md)."""
     m = checked("permeameter_ppc2" + SCHEME_ENTRY[scheme])
     assert m["stone_expansion"] > 10 * elastic_strain()
-    assert m["stone_fill"] > entry("permeameter" + SCHEME_ENTRY[scheme]).check("stone_fill").figure
+    assert m["stone_fill"] > checked("permeameter" + SCHEME_ENTRY[scheme])["stone_fill"]
 
 
+@pytest.mark.xdist_group("permeameter")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize("scheme", ["svf_node"])
 def test_permeameter_fine(scheme):
-    m = _metrics("permeameter", f"interaction.scheme={scheme}", "domain.cells=[32,64]")
-    assert_passes("permeameter_fine" + SCHEME_ENTRY[scheme], m)
+    checked("permeameter_fine" + SCHEME_ENTRY[scheme])
 
 
 @pytest.mark.verification
@@ -157,6 +157,7 @@ def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
     checked("permeameter_stiff" + SCHEME_ENTRY[scheme])  # darcy_flux_ratio
 
 
+@pytest.mark.xdist_group("permeameter")  # one worker: the tests share its runs
 @pytest.mark.verification
 @pytest.mark.parametrize(
     "grid,method", [("coarse", "cell"), ("coarse", "smooth"), ("fine", "cell"), ("fine", "smooth")]
@@ -170,7 +171,7 @@ def test_permeameter_pressure_field_with_anti_locking(grid, method):
     (0.43 and 0.50); at the former 2 x 2 water off was 1.165 and 0.848."""
     fine = "_fine" if grid == "fine" else ""
     on = checked(f"permeameter{fine}_{method}")
-    off = entry(f"permeameter{fine}").check("pressure_field_error").figure
+    off = checked(f"permeameter{fine}")["pressure_field_error"]
     if method == "smooth":
         assert on["pressure_field_error"] < 0.1 and on["pressure_field_error"] < 0.75 * off
     else:
@@ -192,13 +193,12 @@ def test_permeameter_other_porosity_and_naive():
     assert naive["darcy_ratio"] > 1.5  # the drag acts on a water fraction of 1
 
 
+@pytest.mark.xdist_group("filter_stone")  # one worker: the tests share its runs
 @pytest.mark.verification  # 8,192 water particles to t = 4; the fast tier drains the 16 x 16
 # stone (tests/engine/test_antilocking.py, ..._seepage_field_ci_sized) and wets it (tests/engine/interaction/test_tension.py)
 def test_filter_stone_drains_at_darcys_rate():
-    """A dry stone wets and drains at Darcy's rate (issue 4, item 4, asked within 25%; the
-    registry's tolerance is 20% of the measured ratio, 1.008, issue 16)."""
-    m = _metrics("filter_stone")
-    assert_passes("filter_stone", m)  # the rate, the front, the surface, the pressures
+    """A dry stone wets and drains at Darcy's rate (entry filter_stone: its targets)."""
+    m = checked("filter_stone")  # the rate, the front, the surface, the pressures
     assert m["darcy_after"] > 1.0  # counted from the first outflow, not from t = 0
 
 
