@@ -151,7 +151,7 @@ def test_auto_is_smooth_for_a_fluid_and_the_cell_average_for_a_solid(make_scenar
 # -------------------------------------------------------------------------- locking cured
 # The cantilever's figures (tip_deflection_ratio against Timoshenko's deflection, kappa = 5/6,
 # and _eb against Euler-Bernoulli's) and their tolerances are the verify registry's entries
-# cantilever[_nu0499|_nu03][_cell|_jbar|_bbar] (sandbox/verify.py, docs/verification.md).
+# cantilever[_nu0499|_nu03][_cell|_jbar|_bbar] (sandbox/data/verification.yaml, docs/verification.md).
 # two full beams; the fast tier keeps the cell average's one pressure per cell on it
 @pytest.mark.verification
 def test_cantilever_locks_without_and_bends_with_anti_locking():
@@ -409,7 +409,7 @@ def test_anti_locking_gives_the_filter_stones_seepage_field_ci_sized():
 def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
     """As shipped (32 x 32, t = 2 to 4), with the stored smoothing: the 1-D seepage field
     (issue 15 asks pressure_field_error below 0.1, goal 0.05) and a quiet pool, each figure
-    within the registry's bound (entry filter_stone_smooth, docs/verification.md)."""
+    against the registry's targets (entry filter_stone_smooth, docs/verification.md)."""
     on = checked("filter_stone_smooth")
     assert on["pressure_field_error"] < 0.1
     assert on["pressure_scatter.water"] < 0.1
@@ -446,7 +446,7 @@ def test_jittered_column_stays_finite_and_nearly_still(method):
 @pytest.mark.parametrize("method", METHODS)
 def test_filter_stone_drains_at_darcys_rate_with_an_even_front(method):
     """With anti-locking on, as off (tests/engine/interaction/test_seepage.py): Darcy's rate, a level surface and
-    the pressures, each figure within the registry's tolerance (entries filter_stone_cell,
+    the pressures, each figure against the registry's targets (entries filter_stone_cell,
     _jbar). The regular stone is uniform across its width, so its front is even by symmetry
     (spread 1e-15); the jittered stone's test holds the front."""
     m = checked(f"filter_stone_{method}")

@@ -80,7 +80,7 @@ def test_earth_dam_starts_to_seep_along_its_base():
 @pytest.mark.verification
 def test_earth_dam_as_shipped():
     """The shipped size: every figure of the page's earth_dam and earth_dam_dry rows within
-    the registry's bounds (docs/verification.md), and the wet dam's motion against the dry
+    the registry's targets and records (docs/verification.md), and the wet dam's motion against the dry
     one's, each bound half of what was measured with the water at 4 x 4 (breakthrough at t =
     2.0, wet toe 0.047 against dry 8.0e-5, crest settlement 0.036 against 9.3e-4). With the
     water at 2 x 2, before the tension cut-off was on: breakthrough at t = 2.8, wet toe 0.095,
@@ -91,7 +91,7 @@ def test_earth_dam_as_shipped():
     geostatic start: breakthrough at t = 3.3; wet toe 0.091, dry 0.0014; crest settlement
     0.093 against 0.019 (before the water slid along the no-slip base: breakthrough at t =
     7.8, wet toe 0.056, crest 0.080)."""
-    wet = checked("earth_dam")  # every figure of the page's rows, the registry's bounds
+    wet = checked("earth_dam")  # every figure of the page's rows
     dry = checked("earth_dam_dry")
     check_earth_dam(wet, dry, toe_min=0.023, toe_ratio=235.0, crest_ratio=19.0, dry_toe=1.6e-4)
     assert math.isfinite(wet["breakthrough_time"]) and wet["breakthrough_time"] < 12.0, wet
@@ -181,7 +181,7 @@ def test_rain_starts_to_soak_into_the_slope():
 @pytest.mark.verification
 def test_rain_slope_as_shipped():
     """The shipped size: every figure of the page's rain_slope and rain_slope_dry rows within
-    the registry's bounds (docs/verification.md). Before the tension cut-off was on by default
+    the registry's targets and records (docs/verification.md). Before the tension cut-off was on by default
     (issue 15): half the plateau's depth at t = 4.0, 0.9 at 6.3; the face moved 0.178 with
     rain and 6.0e-8 without (without the geostatic start, on that engine: 4.1, 6.3, 0.179 and
     9.1e-4).

@@ -412,7 +412,7 @@ def strip_sweep(request):
 
 def test_the_strip_sweeps_figures_are_the_pages(strip_sweep):
     """The sweep's h = 1/32 runs are the registry's drag_relaxation_<scheme>_h32 entries (the
-    same command); their figures within the registry's tolerance."""
+    same command); their figures against the registry's targets and records."""
     ns, _, metrics = strip_sweep
     for scheme in ("bangbang_node", "svf_node"):
         assert_passes(f"drag_relaxation_{scheme}_h32", metrics[scheme, 32])

@@ -16,7 +16,7 @@ from sandbox.scenario import load_scenario, scenario_from_dict
 from tests.verify.verified import assert_passes, checked
 
 # the tolerances of the figures docs/verification.md shows are the verify registry's
-# (sandbox/verify.py), each within twice its distance from its reference (a ratio: 20%)
+# (sandbox/data/verification.yaml), each against its target and its record
 SCHEME_ENTRY = {"svf_node": "", "bangbang_node": "_bangbang"}
 
 
