@@ -156,8 +156,24 @@ def _run_flags(parser, set_help: str, out_default: str) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar or line")
 
 
+def version_text() -> str:
+    """`sandbox --version`: the installed distribution's version (its metadata), or, where
+    this copy runs uninstalled (from a checkout on PYTHONPATH), the package's own
+    __version__; and where the package was imported from."""
+    from importlib import metadata
+
+    import sandbox
+
+    try:
+        version = metadata.version("mpm-sandbox")
+    except metadata.PackageNotFoundError:
+        version = f"{sandbox.__version__} (not installed)"
+    return f"sandbox {version} ({Path(sandbox.__file__).resolve().parent})"
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sandbox", description="Multiphase MPM teaching sandbox.")
+    p.add_argument("--version", action="version", version=version_text())
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a scenario to history.csv and summary.json")

@@ -282,6 +282,17 @@ def test_list(tmp_path):
         assert listed[name] and not listed[name].startswith("(invalid"), (name, listed[name])
 
 
+def test_version_is_the_packages_and_says_where_it_runs_from(tmp_path):
+    import sandbox as pkg
+
+    (res,) = sandbox_many(tmp_path, ("--version",))
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert_no_taichi(res)
+    line = res.stdout.strip()
+    assert "\n" not in line and line.startswith(f"sandbox {pkg.__version__}"), line
+    assert str(Path(pkg.__file__).resolve().parent) in line
+
+
 def test_validate_shipped(tmp_path):
     files = sorted((REPO / "scenarios").glob("*.yaml"))
     assert {p.stem for p in files} >= set(SHIPPED)
