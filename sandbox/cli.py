@@ -171,9 +171,22 @@ def version_text() -> str:
     return f"sandbox {version} ({Path(sandbox.__file__).resolve().parent})"
 
 
+class _Version(argparse.Action):
+    """--version: version_text() on one line (argparse's own action wraps it), exit 0."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit(EXIT_OK)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sandbox", description="Multiphase MPM teaching sandbox.")
-    p.add_argument("--version", action="version", version=version_text())
+    p.add_argument(
+        "--version", action=_Version, help="the version installed, and where it runs from"
+    )
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a scenario to history.csv and summary.json")
