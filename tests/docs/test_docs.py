@@ -83,3 +83,16 @@ def test_the_checker_finds_a_dead_link_and_a_dead_anchor(tmp_path):
     )
     dead = dead_links(page)
     assert len(dead) == 2 and dead[0].startswith("missing.md") and "#elsewhere" in dead[1]
+
+
+def test_the_readmes_two_commands_and_the_extras_the_fast_tier_needs():
+    """README.md opens with exactly two commands; the second installs every extra whose
+    packages the fast tier imports (test: pytest and its plugins; notebook: the Jupyter tests,
+    which would otherwise be skipped) and runs pytest."""
+    lines = (ROOT / "README.md").read_text().split("\n")
+    block = [ln for ln in lines[1:6] if ln.startswith("    ")]
+    assert len(block) == 2 and lines[1] == "" and lines[4] == "", lines[:6]
+    assert "sandbox run" in block[0]
+    m = re.search(r"pip install -e '\.\[([a-z_,]+)\]'", block[1])
+    assert m and block[1].rstrip().endswith("-m pytest"), block[1]
+    assert {"test", "notebook"} <= set(m.group(1).split(",")), block[1]
