@@ -20,12 +20,11 @@ import time
 import numpy as np
 import pytest
 
-pytest.importorskip(
-    "IPython", reason="the notebook extra is not installed: pip install -e '.[notebook]'"
-)
-ipywidgets = pytest.importorskip(
-    "ipywidgets", reason="the notebook extra is not installed: pip install -e '.[notebook]'"
-)
+from tests.needs import missing, module
+
+_NO_EXTRA = "the notebook extra is not installed: pip install -e '.[notebook]'"
+module("IPython", _NO_EXTRA)
+ipywidgets = module("ipywidgets", _NO_EXTRA)
 
 from sandbox import notebook as nb  # noqa: E402
 from sandbox.play import Controller, end_process  # noqa: E402
@@ -257,7 +256,7 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
     (Run All), and sees the video element of the comparison and a finding of lesson.json."""
     problem = _browser_problem()
     if problem:
-        pytest.skip(problem)
+        missing(problem)
     import json
     import shutil
     import subprocess
@@ -378,7 +377,7 @@ def test_the_live_view_runs_in_a_real_kernel_between_cells(tmp_path):
     from tests.lessons.test_lessons import NO_NOTEBOOK, execute_notebook
 
     if NO_NOTEBOOK:
-        pytest.skip(NO_NOTEBOOK)
+        missing(NO_NOTEBOOK)
     nb = nbformat.v4.new_notebook()
     nb.cells = [
         nbformat.v4.new_code_cell(c)

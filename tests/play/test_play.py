@@ -1,6 +1,6 @@
 """`sandbox play`: the Controller driven by synthetic events (no window), each event's change of
 state checked; the command without a display; and a real window under Xvfb where Xvfb is
-installed (skipped, saying so, where it is not).
+installed (skipped, saying so, where it is not; failed where CI is set: tests/needs.py).
 
 Tiny scenes (64 to 128 particles): what costs here is kernel compilation (each scheme, each
 anti-locking method and each fresh Simulation compiles its own variants), so one two-phase and
@@ -26,6 +26,7 @@ from sandbox.play import Controller, Event
 from sandbox.scenario import scenario_from_dict
 from sandbox.video import probe, read_frames
 from tests.cli.test_cli import _env
+from tests.needs import missing
 
 PAIR = {
     "name": "play_pair",
@@ -419,7 +420,7 @@ def test_first_frame_not_measured_without_display_or_xvfb(monkeypatch):
 @pytest.fixture(scope="module")
 def xvfb():
     if XVFB is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb): no real window tested")
+        missing("Xvfb is not installed (apt-get install xvfb): no real window tested")
     with play.virtual_display() as display:
         yield display
 
