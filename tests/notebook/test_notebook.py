@@ -186,13 +186,15 @@ def test_the_loop_makes_frames_and_takes_changes_on_the_event_loop(view):
 
 
 def test_frame_rate_is_measured_over_the_frames_shown(view):
+    """The rate counts the frames the view showed, each a tick with its PNG; how fast they
+    come is `sandbox bench --only play`'s (docs/bench.md), not this test's."""
     view.pause.value = False
     view.tick()
+    before, t = view.frames, view.ctrl.sim.time
     rate = view.frame_rate(seconds=0.5)
-    assert rate["frames"] >= 2 and rate["fps"] == pytest.approx(
-        rate["frames"] / rate["seconds"], rel=1e-9
-    )
-    assert 0 < rate["png_ms"] < 1000 * rate["seconds"] / rate["frames"]
+    assert rate["frames"] >= 2 and view.frames - before == rate["frames"]
+    assert rate["fps"] == pytest.approx(rate["frames"] / rate["seconds"], rel=1e-9)
+    assert rate["png_ms"] > 0 and rate["sim_time"] == view.ctrl.sim.time > t
 
 
 def test_without_the_extra_one_line_says_what_to_install(monkeypatch):

@@ -373,7 +373,6 @@ def test_no_display_is_one_line_and_exit_2_before_taichi(tmp_path):
         "import sys; from sandbox.cli import main; rc = main(['play', 'dam_break']); "
         "assert 'taichi' not in sys.modules, 'taichi imported'; sys.exit(rc)"
     )
-    t0 = time.perf_counter()
     res = subprocess.run(
         [sys.executable, "-c", code],
         cwd=tmp_path,
@@ -387,7 +386,6 @@ def test_no_display_is_one_line_and_exit_2_before_taichi(tmp_path):
     assert len(lines) == 1 and res.stdout == "" and "Traceback" not in res.stderr
     assert "no display" in lines[0] and "sandbox run" in lines[0] and "--video" in lines[0]
     assert "sandbox compare" in lines[0]
-    assert time.perf_counter() - t0 < 20
     # a DISPLAY that names no server: the same, one line
     env["DISPLAY"] = ":987"
     res = subprocess.run(
@@ -485,7 +483,8 @@ def test_window_under_xvfb_shows_frames_records_and_quits(tmp_path, xvfb):
 def test_time_to_first_frame_under_xvfb(tmp_path, monkeypatch, xvfb):
     monkeypatch.setenv("DISPLAY", xvfb)
     res = play.time_to_first_frame(str(_scene_file(tmp_path)))
-    assert res["status"] == "ok" and 0 < res["seconds"] < 120 and res["display"] == "DISPLAY"
+    # measured and positive (how long it takes is `sandbox bench`'s: docs/bench.md, Start-up)
+    assert res["status"] == "ok" and res["seconds"] > 0 and res["display"] == "DISPLAY"
 
 
 def _rss_mb() -> float:
@@ -497,10 +496,10 @@ def _rss_mb() -> float:
 def test_fifty_resets_in_place_compile_nothing_and_keep_memory_flat(pair, monkeypatch):
     """A reset puts the scene back in place (Simulation.reset): the same Simulation in the same
     Taichi program, no kernel materialised (compiled or loaded from the cache) after the first
-    reset's zeroing kernel, the next frame as quick as any other, and the process does not
-    grow over 50 resets (before: a new Simulation each time, 1 s to reset and 1.6 to 1.8 s
-    more to the next frame on filter_stone, growing 13 to 20 MB a reset). After a reset the
-    scene runs as it ran the first time."""
+    reset's zeroing kernel, the frame after each reset the same steps as the first one, and the
+    process does not grow over 50 resets (a new Simulation each time would compile its kernels
+    again and grow by megabytes a reset). After a reset the scene runs as it ran the first
+    time. What a reset and its next frame cost in time is `sandbox bench --only play`'s."""
     from taichi.lang import kernel_impl
 
     running(pair)
@@ -519,21 +518,20 @@ def test_fifty_resets_in_place_compile_nothing_and_keep_memory_flat(pair, monkey
         return materialize(self, key, args, arg_features)
 
     monkeypatch.setattr(kernel_impl.Kernel, "materialize", counting)
-    plain = []
-    for _ in range(5):
-        t = time.perf_counter()
-        pair.frame()
-        plain.append(time.perf_counter() - t)
-    start, waits = _rss_mb(), []
+    pair.reset()
+    pair.frame()
+    one_frame = sim.steps
+    assert one_frame > 0
+    start, steps = _rss_mb(), []
     for _ in range(50):
-        t = time.perf_counter()
         pair.reset()
+        assert sim.steps == 0 and sim.time == 0.0
         pair.frame()
-        waits.append(time.perf_counter() - t)
+        steps.append(sim.steps)
     grew = _rss_mb() - start
     assert pair.sim is sim and sim.generation == gen and sim.scheme == "bangbang_node"
     assert made == []
-    assert sorted(waits)[25] < 5 * sorted(plain)[2] + 0.05, (waits, plain)
+    assert steps == [one_frame] * 50, steps
     assert grew < 8.0, grew
     pair.reset()
     again = [
