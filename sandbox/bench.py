@@ -564,6 +564,75 @@ def bench_render(sets, size, end: float, arch: str) -> dict:
     }
 
 
+# --- the window and the live view -------------------------------------------------------------
+# `sandbox play`'s Controller on dam_break as shipped: frames (each steps to the next output
+# and draws, as the window's loop makes them), then resets each with the frame after it, and
+# the PNG the Jupyter live view makes of each frame (sandbox.notebook.frame_png); (full, quick)
+PLAY_COUNTS = {"frames": (20, 5), "resets": (10, 3)}
+
+
+def bench_play(scenario, frames: int, resets: int, arch: str) -> dict:
+    """The live window's costs on `scenario` (a name or a Scenario): a frame, stepped to the next
+    output interval and drawn (Controller.frame, no wall-time budget, so every frame does the
+    same work), the first frame (its kernels compiled) apart; a reset in place and the frame
+    after it (Controller.reset then frame); and the PNG of a frame that the live view hands
+    its image widget. Medians over the frames; the tests check that a reset compiles nothing
+    (tests/play/test_play.py), this says what it costs."""
+    import io
+
+    from PIL import Image
+
+    from sandbox.engine import runtime
+    from sandbox.play import Controller
+    from sandbox.scenario import load_scenario
+
+    scn = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    runtime.ensure(arch, scn.numerics.precision, fresh=True)
+    with tempfile.TemporaryDirectory(prefix="sandbox_bench_play_") as tmp:
+        ctrl = Controller(scn, out_dir=tmp, arch=arch, frame_budget_s=math.inf)
+        try:
+            if ctrl.paused:
+                ctrl.handle_key(" ")
+            t0 = time.perf_counter()
+            ctrl.frame()
+            first = time.perf_counter() - t0
+            per, pngs = [], []
+            for _ in range(frames):
+                t0 = time.perf_counter()
+                img = ctrl.frame()
+                per.append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                Image.fromarray(img).save(io.BytesIO(), format="PNG", compress_level=1)
+                pngs.append(time.perf_counter() - t0)
+            ctrl.reset()  # the first reset compiles its zeroing kernel: not timed
+            ctrl.frame()
+            again = []
+            for _ in range(resets):
+                t0 = time.perf_counter()
+                ctrl.reset()
+                ctrl.frame()
+                again.append(time.perf_counter() - t0)
+            n, size = ctrl.sim.n, list(ctrl.size)
+        finally:
+            ctrl.close()
+            del ctrl
+    runtime.ensure(arch, "f64", fresh=True)
+    med = statistics.median(per)
+    return {
+        "particles": n,
+        "frames": frames,
+        "resets": resets,
+        "frame": size,
+        "first_frame_s": first,
+        "ms_per_frame": med * 1e3,
+        "ms_per_frame_blocks": [p * 1e3 for p in per],
+        "ms_reset_and_frame": statistics.median(again) * 1e3,
+        "ms_reset_blocks": [p * 1e3 for p in again],
+        "ms_png": statistics.median(pngs) * 1e3,
+        "spread": (max(per) - min(per)) / med,
+    }
+
+
 # --- the whole bench --------------------------------------------------------------------------
 def plan(quick: bool) -> list[dict]:
     """Every row, in the order it runs. The full bench runs every configuration at every size;
@@ -646,6 +715,16 @@ def plan(quick: bool) -> list[dict]:
             "size": "dam_break",
         }
     )
+    rows.append(
+        {
+            "group": "play",
+            "config": "dam_break as shipped",
+            "precision": "shipped",
+            "size": None,
+            "frames_asked": PLAY_COUNTS["frames"][1 if quick else 0],
+            "resets_asked": PLAY_COUNTS["resets"][1 if quick else 0],
+        }
+    )
     for config, size, sets, frame, ends in RENDER_ROWS:
         rows.append(
             {
@@ -667,6 +746,8 @@ def run_row(
     g = row["group"]
     if g == "render":
         return bench_render(row["sets"], row["frame_asked"], row["end"], arch)
+    if g == "play":
+        return bench_play("dam_break", row["frames_asked"], row["resets_asked"], arch)
     if g == "like_for_like":
         return bench_like_for_like(row["size"], arch, target_s, repeats, workdir)
     if g == "mpm88":
@@ -690,7 +771,9 @@ def measured_row(row: dict, res: dict) -> dict:
     """A planned row with what was measured: dam_break's size is its particle count, that of
     the mpm88 row beside it "dam_break"."""
     rec = {**row, **res}
-    if rec.get("size") == "dam_break" or rec.get("size") is None:
+    if rec["group"] == "play":
+        rec["size"] = rec["particles"]
+    elif rec.get("size") == "dam_break" or rec.get("size") is None:
         rec["size"] = rec["particles"] if rec["group"] == "dam_break" else "dam_break"
     return rec
 
@@ -804,7 +887,16 @@ DIFFERS = {
     "dam_break": "the shipped scene (linear hats, MUSL, FLIP, its own grid and dt) against "
     "mpm88 (quadratic, USL, APIC) at the same particle count",
 }
-GROUPS = ("like_for_like", "mpm88", "fluid", "mixture", "stiff_drag", "dam_break", "render")
+GROUPS = (
+    "like_for_like",
+    "mpm88",
+    "fluid",
+    "mixture",
+    "stiff_drag",
+    "dam_break",
+    "render",
+    "play",
+)
 
 
 def run_bench(
@@ -851,7 +943,10 @@ def run_bench(
                 f"{rec['group']:>9} {rec['config']:<28} {rec['precision']} "
                 f"{rec['particles']:>8} particles: "
                 + (
-                    f"{rec['ms_per_frame']:7.2f} ms to draw a frame ({rec['frames']} frames)"
+                    f"{rec['ms_per_frame']:7.2f} ms a frame, {rec['ms_reset_and_frame']:.2f} "
+                    f"ms a reset and its frame, {rec['ms_png']:.2f} ms its PNG"
+                    if rec["group"] == "play"
+                    else f"{rec['ms_per_frame']:7.2f} ms to draw a frame ({rec['frames']} frames)"
                     if rec["group"] == "render"
                     else f"{rec['mps']:7.2f} M particle-substeps/s "
                     f"(first step {rec['first_step_s']:.2f} s)"
@@ -908,7 +1003,7 @@ def run_bench(
 def vs_mpm88(rows: list[dict], r: dict) -> float | None:
     """A row's throughput over mpm88's at the same precision and particle count (None: no
     mpm88 row to compare with, or an mpm88 row itself)."""
-    if r["group"] in ("mpm88", "like_for_like", "render") or "mps" not in r:
+    if r["group"] in ("mpm88", "like_for_like", "render", "play") or "mps" not in r:
         return None
     ref = _find(
         rows,
@@ -934,7 +1029,7 @@ def table(record: dict) -> str:
                 f"{r['mpm88']['ms_per_step']:.3g} ms per step)"
             )
             continue
-        if r["group"] == "render":
+        if r["group"] in ("render", "play"):
             continue
         ref = vs_mpm88(record["rows"], r)
         ratio = f"{ref:.2f}" if ref is not None else ""
@@ -969,6 +1064,13 @@ def table(record: dict) -> str:
             f"draw a frame, {r['config']} ({r['particles']} particles, "
             f"{r['frame'][0]}x{r['frame'][1]}, {r['frames']} frames): "
             f"{r['ms_per_frame']:.2f} ms (median)"
+        )
+    for r in (r for r in record["rows"] if r["group"] == "play"):
+        lines.append(
+            f"the window, {r['config']} ({r['particles']} particles, {r['frame'][0]}x"
+            f"{r['frame'][1]}): {r['ms_per_frame']:.2f} ms a frame, "
+            f"{r['ms_reset_and_frame']:.2f} ms a reset and the frame after it, "
+            f"{r['ms_png']:.2f} ms the live view's PNG (medians)"
         )
     fs = record.get("first_step")
     if fs:
@@ -1096,7 +1198,7 @@ def page(record: dict, source: str | None = None) -> str:
         for label, _ in cols:
             head += [label] + (["ratio"] if label == "mpm88 f32" else [])
         lines += _md_table(head, body) + [""]
-    timed = [r for r in rows if r["group"] not in ("render",)]
+    timed = [r for r in rows if r["group"] not in ("render", "play")]
     if timed:
         lines += _section(
             "Every row",
@@ -1193,6 +1295,45 @@ def page(record: dict, source: str | None = None) -> str:
         ),
         "",
     ]
+    live = [r for r in rows if r["group"] == "play"]
+    if live:
+        lines += _section(
+            "The window and the live view",
+            "`sandbox play`'s Controller without a "
+            "wall-time budget: a frame steps to the next output interval and draws it; a reset "
+            "puts the scene back in place and the frame after it follows; the PNG is what the "
+            "Jupyter live view makes of each frame. Medians; the first frame (its kernels "
+            "compiled) apart.",
+        )
+        lines += _md_table(
+            [
+                "scene",
+                "particles",
+                "frame",
+                "frames",
+                "ms a frame",
+                "fastest to slowest",
+                "first frame s",
+                "resets",
+                "ms a reset and its frame",
+                "ms a PNG",
+            ],
+            [
+                [
+                    r["config"],
+                    f"{r['particles']:,}",
+                    f"{r['frame'][0]}x{r['frame'][1]}",
+                    r["frames"],
+                    f"{r['ms_per_frame']:.2f}",
+                    f"{min(r['ms_per_frame_blocks']):.2f} to {max(r['ms_per_frame_blocks']):.2f}",
+                    f"{r['first_frame_s']:.2f}",
+                    r["resets"],
+                    f"{r['ms_reset_and_frame']:.2f}",
+                    f"{r['ms_png']:.2f}",
+                ]
+                for r in live
+            ],
+        ) + [""]
     drawn = [r for r in rows if r["group"] == "render"]
     if drawn:
         lines += _section(

@@ -73,8 +73,11 @@ def test_engine_quick_bench_writes_every_row(tmp_path):
     drawn = [r for r in rec["rows"] if r["group"] == "render"]
     assert [r["particles"] for r in drawn] == [2048, 12800]
     assert all(r["frames"] >= 3 and r["ms_per_frame"] > 0 for r in drawn)
+    (live,) = [r for r in rec["rows"] if r["group"] == "play"]
+    assert live["frames"] == bench.PLAY_COUNTS["frames"][1] and live["particles"] == 2048
+    assert all(live[k] > 0 for k in ("ms_per_frame", "ms_reset_and_frame", "ms_png"))
     for r in rec["rows"]:
-        if r["group"] == "render":
+        if r["group"] in ("render", "play"):
             continue
         assert r["particles"] > 0 and r["steps_per_block"] >= 3
         assert math.isfinite(r["mps"]) and r["mps"] > 0 and r["first_step_s"] > 0
@@ -95,6 +98,21 @@ def test_engine_quick_bench_writes_every_row(tmp_path):
         "cost per particle-substep," in n for n in names
     )
     assert "M p-s/s" in res.stdout and "targets:" in res.stdout
+
+
+def test_the_window_row_measures_frames_resets_and_pngs():
+    """bench_play on a tiny two-phase scene: every figure it reports measured and positive (how
+    large is the bench's to say, not this test's), over the frames and resets asked."""
+    from sandbox.scenario import scenario_from_dict
+    from tests.play.test_play import PAIR
+
+    res = bench.bench_play(scenario_from_dict(PAIR), frames=3, resets=2, arch="cpu")
+    assert res["frames"] == len(res["ms_per_frame_blocks"]) == 3
+    assert res["resets"] == len(res["ms_reset_blocks"]) == 2 and res["particles"] > 0
+    for k in ("first_frame_s", "ms_per_frame", "ms_reset_and_frame", "ms_png"):
+        assert math.isfinite(res[k]) and res[k] > 0, k
+    assert "play" in bench.GROUPS
+    assert [r["group"] for r in bench.plan(quick=True)].count("play") == 1
 
 
 def test_mpm88_from_the_installed_package_is_resized(tmp_path):
@@ -197,7 +215,21 @@ def _synthetic_record(quick: bool = False) -> dict:
     rows = []
     for i, row in enumerate(bench.plan(quick)):
         n = row["size"] if isinstance(row["size"], int) else 2048
-        if row["group"] == "render":
+        if row["group"] == "play":
+            res = {
+                "particles": n,
+                "frames": row["frames_asked"],
+                "resets": row["resets_asked"],
+                "frame": [768, 384],
+                "first_frame_s": 3.21987,
+                "ms_per_frame": 41.2345,
+                "ms_per_frame_blocks": [40.111, 41.2345, 47.9],
+                "ms_reset_and_frame": 52.6789,
+                "ms_reset_blocks": [52.6789],
+                "ms_png": 6.54321,
+                "spread": 0.19,
+            }
+        elif row["group"] == "render":
             res = {
                 "particles": n,
                 "frames": 31,
@@ -273,7 +305,7 @@ def test_the_page_holds_every_row_and_target_formatted():
         assert key in text, key
     for r in rec["rows"]:
         assert f"| {r['group']} | {r['config']} |" in text or (
-            r["group"] == "render" and f"| {r['config']} |" in text
+            r["group"] in ("render", "play") and f"| {r['config']} |" in text
         ), r["config"]
     for t in rec["targets"]:
         line = next(ln for ln in text.splitlines() if ln.startswith(f"| {t['target']} |"))
@@ -292,6 +324,12 @@ def test_the_page_holds_every_row_and_target_formatted():
     assert "cold kernel cache 2.74 s" in text and "warm 1.03 s" in text
     assert "first frame of `sandbox play`: 2.97 s" in text
     assert "| dam_break at 12,800 particles | domain.cells=[160,100] | 12,800 | 768x384 |" in text
+    # the window's frame, a reset and its frame, and the live view's PNG
+    live = text[text.index("## The window and the live view") :].split("\n## ")[0]
+    assert (
+        "| dam_break as shipped | 2,048 | 768x384 | 20 | 41.23 | 40.11 to 47.90 | 3.22 | 10 "
+        "| 52.68 | 6.54 |"
+    ) in live
     assert "## Throughput by size" in text and "| 1,000,000 |" in text
     assert "## Stiff drag" in text and "## Targets" in text
 
