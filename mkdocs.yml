@@ -36,7 +36,7 @@ nav:
       - Lessons: lessons-guide.md
       - "Performance: sandbox bench": bench-guide.md
       - Measured results: verification-guide.md
-      - Tests and their times: testing.md
+      - Tests: testing.md
       - "Jupyter: lessons as notebooks, the live view": jupyter.md
       - "Write your own drag scheme": write-a-scheme.md
   - Measured:
