@@ -156,8 +156,37 @@ def _run_flags(parser, set_help: str, out_default: str) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar or line")
 
 
+def version_text() -> str:
+    """`sandbox --version`: the installed distribution's version (its metadata), or, where
+    this copy runs uninstalled (from a checkout on PYTHONPATH), the package's own
+    __version__; and where the package was imported from."""
+    from importlib import metadata
+
+    import sandbox
+
+    try:
+        version = metadata.version("mpm-sandbox")
+    except metadata.PackageNotFoundError:
+        version = f"{sandbox.__version__} (not installed)"
+    return f"sandbox {version} ({Path(sandbox.__file__).resolve().parent})"
+
+
+class _Version(argparse.Action):
+    """--version: version_text() on one line (argparse's own action wraps it), exit 0."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit(EXIT_OK)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sandbox", description="Multiphase MPM teaching sandbox.")
+    p.add_argument(
+        "--version", action=_Version, help="the version installed, and where it runs from"
+    )
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a scenario to history.csv and summary.json")

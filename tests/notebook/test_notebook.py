@@ -20,12 +20,11 @@ import time
 import numpy as np
 import pytest
 
-pytest.importorskip(
-    "IPython", reason="the notebook extra is not installed: pip install -e '.[notebook]'"
-)
-ipywidgets = pytest.importorskip(
-    "ipywidgets", reason="the notebook extra is not installed: pip install -e '.[notebook]'"
-)
+from tests.needs import missing, module
+
+_NO_EXTRA = "the notebook extra is not installed: pip install -e '.[notebook]'"
+module("IPython", _NO_EXTRA)
+ipywidgets = module("ipywidgets", _NO_EXTRA)
 
 from sandbox import notebook as nb  # noqa: E402
 from sandbox.play import Controller, end_process  # noqa: E402
@@ -187,13 +186,15 @@ def test_the_loop_makes_frames_and_takes_changes_on_the_event_loop(view):
 
 
 def test_frame_rate_is_measured_over_the_frames_shown(view):
+    """The rate counts the frames the view showed, each a tick with its PNG; how fast they
+    come is `sandbox bench --only play`'s (docs/bench.md), not this test's."""
     view.pause.value = False
     view.tick()
+    before, t = view.frames, view.ctrl.sim.time
     rate = view.frame_rate(seconds=0.5)
-    assert rate["frames"] >= 2 and rate["fps"] == pytest.approx(
-        rate["frames"] / rate["seconds"], rel=1e-9
-    )
-    assert 0 < rate["png_ms"] < 1000 * rate["seconds"] / rate["frames"]
+    assert rate["frames"] >= 2 and view.frames - before == rate["frames"]
+    assert rate["fps"] == pytest.approx(rate["frames"] / rate["seconds"], rel=1e-9)
+    assert rate["png_ms"] > 0 and rate["sim_time"] == view.ctrl.sim.time > t
 
 
 def test_without_the_extra_one_line_says_what_to_install(monkeypatch):
@@ -257,7 +258,7 @@ def test_a_lesson_notebook_in_a_real_browser(tmp_path):
     (Run All), and sees the video element of the comparison and a finding of lesson.json."""
     problem = _browser_problem()
     if problem:
-        pytest.skip(problem)
+        missing(problem)
     import json
     import shutil
     import subprocess
@@ -378,7 +379,7 @@ def test_the_live_view_runs_in_a_real_kernel_between_cells(tmp_path):
     from tests.lessons.test_lessons import NO_NOTEBOOK, execute_notebook
 
     if NO_NOTEBOOK:
-        pytest.skip(NO_NOTEBOOK)
+        missing(NO_NOTEBOOK)
     nb = nbformat.v4.new_notebook()
     nb.cells = [
         nbformat.v4.new_code_cell(c)
