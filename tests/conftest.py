@@ -86,7 +86,11 @@ def pytest_runtest_call(item):
     from tests.verify import verified
 
     verified.MISSED.clear()
-    result = yield
+    verified.CURRENT[:] = [item.nodeid]
+    try:
+        result = yield
+    finally:
+        verified.CURRENT.clear()
     if verified.MISSED:
         lines = list(verified.MISSED)
         verified.MISSED.clear()

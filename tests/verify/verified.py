@@ -7,17 +7,20 @@ import functools
 from sandbox import verify
 
 MISSED: list[str] = []  # this test's missed targets (tests/conftest.py clears and raises them)
+CURRENT: list[str] = []  # the running test's node id (set by tests/conftest.py)
 
 
 def assert_passes(name: str, metrics: dict) -> None:
     """No figure of the entry is worse than its record (a RecordWorse); each missed target is
-    noted for the test's end."""
+    noted for the test's end where this test guards the entry (a comparison that runs another
+    test's entry holds it to its record only)."""
     e = verify.entry(name)
+    guards = not CURRENT or CURRENT[0] == e.test
     worse = []
     for c, v, meets, is_worse in verify.judge(e, metrics):
         if is_worse:
             worse.append(verify.worse_line(name, c, v))
-        if meets is False:
+        if meets is False and guards:
             MISSED.append(verify.missed_line(name, c, v))
     if worse:
         raise verify.RecordWorse("\n".join(worse))
