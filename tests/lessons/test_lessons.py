@@ -102,9 +102,10 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     comparison video is inline (embedded, the very file the lesson wrote), one plot inline per
     plot, and the findings cell shows every finding of lesson.json; returns the LessonResult
     the kernel made (pickled by a cell added here), for the same checks as a script's run.
-    Where the notebook extra is not installed, the lesson runs here instead (run_quick)."""
+    Where the notebook extra is not installed the test is skipped, its reason naming the
+    missing package: a test that says it runs the notebook does not run the plain lesson."""
     if NO_NOTEBOOK:
-        return run_quick(number, tmp_path)
+        pytest.skip(NO_NOTEBOOK)
     import nbformat
 
     from sandbox import cli
@@ -165,6 +166,17 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     assert _unescape(shown("book.explain()", "text/markdown")[0])
     assert les.extend(res.outcome).command in shown("book.next_step()", "text/markdown")[0]
     return res
+
+
+def test_a_notebook_test_without_the_notebook_extra_is_skipped_naming_the_package(
+    tmp_path, monkeypatch
+):
+    # where the extra is missing, run_notebook skips with the reason, and runs nothing else
+    why = _notebook_extra() or "nbclient is not installed (the notebook extra)"
+    monkeypatch.setattr(sys.modules[__name__], "NO_NOTEBOOK", why)
+    with pytest.raises(pytest.skip.Exception, match=re.escape(why.split()[0])):
+        run_notebook(2, tmp_path)
+    assert not any(tmp_path.iterdir())
 
 
 def check_outputs(res: L.LessonResult, videos: list[str], plots: list[str]) -> None:
