@@ -22,13 +22,28 @@ if __name__ == "__main__":  # run as a script from a checkout: use the sandbox b
     if (_root / "sandbox" / "lesson.py").is_file() and str(_root) not in sys.path:
         sys.path.insert(0, str(_root))
 
-from sandbox.lesson import Extension, Finding, Lesson, Observation, main, num  # noqa: E402
+from sandbox.lesson import (  # noqa: E402
+    Extension,
+    Finding,
+    Lesson,
+    Observation,
+    main,
+    num,
+    ratio,
+)
 
 FILE = "my_scheme.py"
 FUNCTION = "mine"
 MINE = f"{FILE}:{FUNCTION}"
 SHIPPED = ("bangbang_node", "svf_node")
 SCENE = "drag_relaxation"
+# what the lesson expects of a learner's scheme, from the yardsticks' orders (bang-bang first,
+# SVF second), not from a run: a fitted rate at least bang-bang's less RATE_BAND, the band a
+# rate fitted through two or three grids strays by (bang-bang fits 0.94 to 1.06), and on the
+# finest grid an error within FINEST_FACTOR times SVF's (as accurate as the second-order
+# yardstick up to its constant)
+RATE_BAND = 0.25
+FINEST_FACTOR = 2.0
 # the starter: SVF's phi_a phi_b replaced by the smaller of the two fractions, a scheme that
 # counts the shared volume as the thinner phase's
 STARTER = '''"""My drag scheme (lesson 8; docs/write-a-scheme.md).
@@ -166,6 +181,10 @@ class OwnScheme(Lesson):
             f"yours ({MINE}) {num(g_me, 2)}"
         ]
         ok = all(math.isfinite(g) for g in (g_bb, g_sv, g_me))
+        # what the lesson expects of a scheme, stated before it runs: that it converges at
+        # least as fast as bang-bang, the first-order yardstick (RATE_BAND: how far a rate
+        # fitted through two or three grids strays from the order; the words use it too)
+        converges = ok and g_me >= g_bb - RATE_BAND
         findings = [
             Finding(
                 "rates",
@@ -173,17 +192,22 @@ class OwnScheme(Lesson):
                     f"Your scheme's error falls as h^{num(g_me, 2)}: "
                     + (
                         "like SVF's or faster"
-                        if ok and g_me >= g_sv - 0.25
+                        if g_me >= g_sv - RATE_BAND
                         else "between bang-bang's and SVF's"
-                        if ok and g_me > g_bb + 0.25
-                        else "like bang-bang's or slower"
+                        if g_me > g_bb + RATE_BAND
+                        else "like bang-bang's"
+                        if converges
+                        else "slower than bang-bang's: it does not converge at first order"
+                        if g_me > 0
+                        else "it grows as the grid is refined: the scheme does not converge"
                     )
                     + f" (bang-bang h^{num(g_bb, 2)}, SVF "
-                    f"h^{num(g_sv, 2)})."
+                    f"h^{num(g_sv, 2)}; the lesson expects at least bang-bang's rate, "
+                    f"h^{num(g_bb - RATE_BAND, 2)} or faster)."
                     if ok
                     else "A rate could not be fitted: some run gave no positive error."
                 ),
-                ok,
+                converges,
             )
         ]
         # the yardsticks behave as lesson 3 measured them: bang-bang at first order (0.94 at
@@ -204,15 +228,25 @@ class OwnScheme(Lesson):
         )
         Nf = Ns[-1]
         e_me, e_sv = by[(MINE, Nf)]["E_rel"], by[("svf_node", Nf)]["E_rel"]
+        near = math.isfinite(e_me) and math.isfinite(e_sv) and e_me <= FINEST_FACTOR * e_sv
         findings.append(
             Finding(
                 "finest",
                 f"On the finest grid (h = 1/{Nf}) your error is {num(e_me)}, SVF's "
-                f"{num(e_sv)}, bang-bang's {num(by[('bangbang_node', Nf)]['E_rel'])}.",
-                math.isfinite(e_me),
+                f"{num(e_sv)}, bang-bang's {num(by[('bangbang_node', Nf)]['E_rel'])}: "
+                + (
+                    f"within {FINEST_FACTOR:g} times SVF's."
+                    if near
+                    else f"{num(ratio(e_me, e_sv), 2)} times SVF's, more than the "
+                    f"{FINEST_FACTOR:g} times the lesson expects."
+                ),
+                near,
             )
         )
-        return Observation(headline, table, findings, answer="d")
+        # the rate depends on the scheme (d) where the two yardsticks' rates differ in this
+        # run; where they do not, the grid set it (b)
+        answer = None if not ok else "d" if faster else "b"
+        return Observation(headline, table, findings, answer=answer)
 
     def explain(self, m, obs):
         return self.explanation

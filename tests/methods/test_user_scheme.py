@@ -161,36 +161,65 @@ def test_a_scene_in_memory_cannot_name_a_file():
 
 @pytest.mark.verification  # six drag_relaxation runs at two grids (about a minute of CPU)
 def test_lesson_8_measures_a_learners_scheme_against_bangbang_and_svf(tmp_path):
-    """The lesson at --quick with a scheme the test writes (the harmonic mean of the fractions,
-    which is SVF-like at the strip's edge): its rate is fitted, the shipped ones keep theirs."""
+    """The lesson at --quick with the starter it writes (the smaller of the two fractions,
+    which counts the strip's edge as SVF does to second order): its rate is at least
+    bang-bang's, its finest error within twice SVF's, and the yardsticks keep their rates.
+    (The harmonic mean 2 phi_a phi_b / (phi_a + phi_b) of docs/write-a-scheme.md, twice SVF's
+    factor where the phases mix fully, measured 5.1 times SVF's error at h = 1/32.)"""
     from sandbox import lesson as L
 
     les = L.load_lesson(8)
     out = tmp_path / les.slug
-    out.mkdir()
-    (out / "my_scheme.py").write_text(
-        "def mine(phi_a, phi_b, m_a, m_b, mu, vol):\n"
-        "    return mu * vol * 2.0 * phi_a * phi_b / (phi_a + phi_b + 1e-12)\n"
-    )
     # as its notebook (executed headless, its video and plot inline, its findings shown)
     from tests.lessons.test_lessons import contradicts, run_notebook
 
     res = run_notebook(8, tmp_path)
     assert res.status == "ok", res.report
-    assert "Using your" in res.report
+    assert "Wrote the starter" in res.report
     for f in res.observation.findings:
         assert f.agrees, f.text
-    # each finding can come out the other way, fed the measured outcome with its numbers changed
-    mine = next(k for k in res.outcome["fits"] if k.endswith(":mine"))
+    assert res.observation.answer == "d"
+    # the yardsticks' finding comes out the other way where SVF converges at bang-bang's
+    # measured rate (rates and finest: a learner's diverging scheme, the test below)
     flat = {**res.outcome["fits"], "svf_node": res.outcome["fits"]["bangbang_node"]}
-    cases = {
-        "rates": lambda m: m["fits"].__setitem__(mine, float("nan")),
-        "yardsticks": lambda m: m.__setitem__("fits", flat),
-        "finest": lambda m: [
-            r.__setitem__("E_rel", float("nan")) for r in m["runs"] if r["scheme"] == mine
-        ],
-    }
-    assert set(cases) == {f.key for f in res.observation.findings}
-    contradicts(8, res.outcome, cases)
+    contradicts(8, res.outcome, {"yardsticks": lambda m: m.__setitem__("fits", flat)})
+    assert {f.key for f in res.observation.findings} == {"rates", "yardsticks", "finest"}
     rec = json.loads((out / "lesson.json").read_text())
     assert rec["status"] == "ok" and rec["findings"]
+
+
+# SVF's factor with the drag per unit volume growing as 1/h: equal to SVF's at h = 1/16 (the
+# coarsest grid), twice it at 1/32; vol is h^2 at an inner node, so vol ** 0.5 is h there
+GROWS_AS_1_OVER_H = """
+def mine(phi_a, phi_b, m_a, m_b, mu, vol):
+    \"\"\"SVF's factor times (1/16) / h: the drag per unit volume grows as 1/h.\"\"\"
+    return mu * vol * (phi_a * phi_b) / (16.0 * vol**0.5 + 1e-12)
+"""
+
+
+@pytest.mark.verification  # six drag_relaxation runs at two grids (about a minute of CPU)
+def test_lesson_8_a_scheme_whose_drag_grows_as_1_over_h_disagrees_on_its_rates(tmp_path):
+    """A learner's scheme whose drag per unit volume grows as 1/h relaxes too fast on every
+    finer grid: its error grows under refinement, and the lesson's rates and finest findings
+    say so, while the yardsticks keep theirs."""
+    import io
+
+    from sandbox import lesson as L
+
+    les = L.load_lesson(8)
+    out = tmp_path / les.slug
+    out.mkdir()
+    (out / "my_scheme.py").write_text(GROWS_AS_1_OVER_H)
+    res = L.execute(les, quick=True, no_input=True, out=out, stdout=io.StringIO(), progress=False)
+    assert res.status == "ok", res.report
+    assert "Using your" in res.report
+    mine = next(k for k in res.outcome["fits"] if k.endswith(":mine"))
+    fits = res.outcome["fits"]
+    assert fits[mine] < fits["bangbang_node"] - 0.25, fits
+    rates, finest = (res.observation.finding(k) for k in ("rates", "finest"))
+    assert not rates.agrees and "does not converge" in rates.text, rates.text
+    assert not finest.agrees and "more than the 2 times" in finest.text, finest.text
+    assert res.observation.finding("yardsticks").agrees
+    assert res.observation.answer == "d"
+    rec = json.loads((out / "lesson.json").read_text())
+    assert [f["agrees"] for f in rec["findings"]] == [False, True, False]
