@@ -5,8 +5,10 @@ through a fixed porous stone, with the pore-space continuity (the fluid's volume
 follows the pore space, the pore pressure acts on both phases) beside the naive model in which
 each phase keeps its own volume (interaction.pore_pressure=false, the volume constraint off in
 both); and the filter stone, a dry stone that the water wets and drains through, anti-locking
-off and on. Measured: the drainage rate against Darcy's, the saturation, the wetting front and
-the surface.
+off and on, and again with its particles jittered until the front is half-way down. Measured:
+the drainage rate against Darcy's (judged within 5%), the saturation, the pressure field, and
+on the jittered stone the wetting front (even by symmetry on the regular seeding) and the
+surface.
 """
 
 from __future__ import annotations
@@ -34,6 +36,18 @@ from sandbox.lesson import (  # noqa: E402
     times,
 )
 
+# Darcy's rate is the target of both Darcy findings within DARCY_BAND (the project's target for
+# the drainage rate, stated before measuring); the wetting front is even where its spread is
+# below a quarter of a cell, the particle spacing of the filter stone's 4 x 4 water: the lowest
+# particle of a column cannot place the front finer than that
+DARCY_BAND = 0.05
+FRONT_CELLS = 0.25
+# the front is judged on the filter stone with its particles jittered (numerics.seed_jitter,
+# as the verification's filter_stone_jitter): on the regular seeding it is even by symmetry;
+# the run ends once the front has passed half the stone (about t = 0.45)
+JITTER = 0.3
+JITTER_END = 1.0
+
 
 def _box(phase: dict) -> tuple[float, float]:
     """Bottom and top of a phase's (box) bodies."""
@@ -50,6 +64,36 @@ def falling_head(scn: dict, t):
     k = scn["interaction"]["hydraulic_conductivity"] or float("nan")  # [m/s]
     out = (h0 + L) * (1 - np.exp(-k * np.asarray(t) / L))
     return np.minimum(out, h0), k, L, h0
+
+
+def jittered(cmp) -> dict:
+    """The wetting front and surface of the jittered filter stone, off and on, with the cell
+    size and the stone's thickness that the front's spread is judged by."""
+    out = {}
+    for v in cmp.variants:
+        side = "on" if v.values["anti_locking"] == "true" else "off"
+        out[side] = {
+            n: v.metrics.get(n)
+            for n in ("penetration_spread", "penetration_time", "surface_flatness")
+        }
+        scn = v.summary["scenario"]
+        z0, z1 = _box(next(p for p in scn["phases"] if p["name"] == "stone"))
+        out.update(
+            cells=scn["domain"]["cells"],
+            h=scn["domain"]["size"][0] / scn["domain"]["cells"][0],
+            L=z1 - z0,
+            seed_jitter=scn["numerics"]["seed_jitter"],
+        )
+    return out
+
+
+def front_even(jit: dict) -> tuple[bool, float]:
+    """Whether the jittered stone's front is even on both sides (its spread, over the stone's
+    thickness, below FRONT_CELLS of a cell), and that bound over the thickness."""
+    bound = FRONT_CELLS * jit["h"] / jit["L"]
+    spreads = [jit[s]["penetration_spread"] for s in ("off", "on")]
+    ok = all(x is not None and np.isfinite(x) and x < bound for x in spreads)
+    return ok, bound
 
 
 class Seepage(Lesson):
@@ -89,9 +133,10 @@ class Seepage(Lesson):
         constraint) pushes over-filled water back out of the pores, but a penalty is not the
         continuity: whether the water then drains at Darcy's rate is the extension's question.
 
-        The filter stone starts dry: the water wets it from the top (the Observe lines say how
-        evenly the front moves down), and once it runs out of the open bottom the stone drains
-        at the rate they give. The
+        The filter stone starts dry: the water wets it from the top (on the stone seeded with
+        jittered particles, where no symmetry keeps it level, the Observe lines say how evenly
+        the front moves down), and once it runs out of the open bottom the stone drains at the
+        rate they give. The
         seed reported an uneven front and a surface that does not level without anti-locking;
         with the pore-fluid model and the stabilised cell average the sandbox measures what
         the Observe lines say. What anti-locking does cure here is the pressure: off, the
@@ -112,9 +157,16 @@ class Seepage(Lesson):
             "filter_stone",
             "filter_stone",
             [("anti_locking", ["false", "true"])],
-            ctx.pick([], ["domain.cells=[24,24]", "time.end=2.5"]),
+            ctx.pick([], ["time.end=2.5"]),
         )
-        m = {"permeameter": {}, "filter_stone": {}}
+        jit = ctx.compare(
+            "filter_stone_jitter",
+            "filter_stone",
+            [("anti_locking", ["false", "true"])],
+            [f"numerics.seed_jitter={JITTER}", f"time.end={JITTER_END}"],
+            video=False,
+        )
+        m = {"permeameter": {}, "filter_stone": {}, "filter_stone_jitter": jittered(jit)}
         curves = {}
         for v in perm.variants:
             side = "pore" if v.values["interaction.pore_pressure"] == "true" else "naive"
@@ -241,16 +293,17 @@ class Seepage(Lesson):
             "hydrostatic in the pool and linear through the stone, over rho_w g h0)",
         ]
         findings = []
-        darcy = 0.75 <= pore["darcy_ratio"] <= 1.25
+        darcy = abs(pore["darcy_ratio"] - 1) <= DARCY_BAND
         findings.append(
             Finding(
                 "darcy",
                 (
                     f"With the pore-space continuity the water drains at {pct(pore['darcy_ratio'])} of "
-                    f"Darcy's rate k (h + L) / L: Darcy's law comes out of the drag."
+                    f"Darcy's rate k (h + L) / L, within {pct(DARCY_BAND)}: Darcy's law comes out of the "
+                    f"drag."
                     if darcy
                     else f"With the pore-space continuity the water drains at {pct(pore['darcy_ratio'])} of "
-                    f"Darcy's rate: more than 25% off."
+                    f"Darcy's rate: more than {pct(DARCY_BAND)} off."
                 ),
                 darcy,
             )
@@ -287,37 +340,43 @@ class Seepage(Lesson):
                 overfill,
             )
         )
-        ok = [0.75 <= r <= 1.25 for r in (f_off, f_on)]
+        ok = [abs(r - 1) <= DARCY_BAND for r in (f_off, f_on)]
         findings.append(
             Finding(
                 "filter_darcy",
                 f"The filter stone, once wet, drains at {pct(f_off)} (off) and {pct(f_on)} (on) of "
                 f"Darcy's rate"
-                + (": Darcy either way." if all(ok) else ": not within 25% of Darcy."),
+                + (
+                    f": Darcy within {pct(DARCY_BAND)} either way."
+                    if all(ok)
+                    else f": not within {pct(DARCY_BAND)} of Darcy."
+                ),
                 all(ok),
             )
         )
-        fo, fn = f["off"]["surface_flatness"], f["on"]["surface_flatness"]
+        j = m["filter_stone_jitter"]
+        fo, fn = j["off"]["surface_flatness"], j["on"]["surface_flatness"]
         word = compared(fn, fo, smaller="smoother", larger="rougher", same=0.1)
         findings.append(
             Finding(
                 "filter_surface",
-                f"The water's surface above the stone is {word} with anti-locking "
-                f"({num(fn)} against {num(fo)} off).",
-                fn <= fo * 1.1,
+                f"On the jittered stone (seed jitter {num(j['seed_jitter'])}) the water's surface "
+                f"above it is {word} with anti-locking ({num(fn)} against {num(fo)} off).",
+                fn is not None and fo is not None and fn <= fo * 1.1,
             )
         )
-        so, sn = f["off"]["penetration_spread"], f["on"]["penetration_spread"]
-        even = max(so, sn) < 0.05
+        so, sn = j["off"]["penetration_spread"], j["on"]["penetration_spread"]
+        even, bound = front_even(j)
         findings.append(
             Finding(
                 "front_even",
                 (
-                    f"The wetting front moves down evenly either way (spread {num(so)} off, {num(sn)} "
-                    f"on, of the stone's thickness): no uneven penetration to cure here."
+                    f"On the jittered stone the wetting front moves down evenly either way "
+                    f"(spread {num(so)} off, {num(sn)} on, of the stone's thickness, below a "
+                    f"quarter cell, {num(bound)}): no uneven penetration to cure here."
                     if even
-                    else f"The wetting front is uneven: spread {num(so)} off, {num(sn)} on, of the stone's "
-                    f"thickness."
+                    else f"On the jittered stone the wetting front is uneven: spread {num(so)} off, "
+                    f"{num(sn)} on, of the stone's thickness, against a quarter cell, {num(bound)}."
                 ),
                 even,
             )

@@ -473,34 +473,78 @@ def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path)
 @pytest.mark.verification
 def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     res = run_notebook(6, tmp_path)
-    p, f = res.outcome["permeameter"], res.outcome["filter_stone"]
-    assert 0.75 <= p["pore"]["darcy_ratio"] <= 1.25
+    p, f, j = (res.outcome[k] for k in ("permeameter", "filter_stone", "filter_stone_jitter"))
+    assert abs(p["pore"]["darcy_ratio"] - 1) <= 0.05
     assert p["naive"]["darcy_ratio"] > 1.5
     assert p["naive"]["drained"] > p["pore"]["drained"]
     assert p["naive"]["max_saturation"] > 1.3
     for side in ("off", "on"):
-        assert 0.75 <= f[side]["drainage_rate"] / f[side]["darcy_rate"] <= 1.25
+        assert abs(f[side]["drainage_rate"] / f[side]["darcy_rate"] - 1) <= 0.05
+        assert 0 < j[side]["penetration_spread"] < 0.25 * j["h"] / j["L"]
+    assert j["seed_jitter"] == 0.3
     agree(
         res,
         "darcy",
         "naive_fast",
         "overfill",
         "filter_darcy",
+        "filter_surface",
         "front_even",
         "filter_pressure_field",
     )
+    # the findings come out the other way on runs this engine gives: the permeameter with the
+    # pore-space continuity off; the filter stone at 24 x 24 (the outlet's one-cell reach);
+    # the jittered stone with its water at the numerics' 2 x 2 particles a cell and the most
+    # jitter a scene takes; the jittered pair's surfaces with anti-locking's the other way
+    les = L.load_lesson(6)
+    mod = sys.modules[type(les).__module__]
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    coarse = ctx.compare(
+        "coarse",
+        "filter_stone",
+        [("anti_locking", ["false", "true"])],
+        ["domain.cells=[24,24]", "time.end=2.5"],
+        video=False,
+    )
+    coarse_stone = {
+        ("on" if v.values["anti_locking"] == "true" else "off"): v.metrics for v in coarse.variants
+    }
+    ratios = [r["drainage_rate"] / r["darcy_rate"] for r in coarse_stone.values()]
+    assert max(abs(r - 1) for r in ratios) > 0.05, ratios
+    rough = mod.jittered(
+        ctx.compare(
+            "rough",
+            "filter_stone",
+            [("anti_locking", ["false", "true"])],
+            [
+                "numerics.seed_jitter=0.5",
+                "phases.water.particles_per_cell=2",
+                f"time.end={mod.JITTER_END}",
+            ],
+            video=False,
+        )
+    )
+    swapped = {**j, "off": j["on"], "on": j["off"]}
+
+    def stone(side_metrics):
+        def mutate(m):
+            for side, metrics in side_metrics.items():
+                m["filter_stone"][side].update(
+                    {k: metrics[k] for k in ("drainage_rate", "darcy_rate", "darcy_ratio")}
+                )
+
+        return mutate
+
     contradicts(
         6,
         res.outcome,
         {
-            "darcy": _set("permeameter/pore/darcy_ratio", 0.5),
+            "darcy": _set("permeameter/pore", copy.deepcopy(p["naive"])),
             "naive_fast": _set("permeameter/naive/darcy_ratio", 1.0),
             "overfill": _set("permeameter/naive/max_saturation", p["pore"]["max_saturation"]),
-            "filter_darcy": _set("filter_stone/on/drainage_rate", 2 * f["on"]["darcy_rate"]),
-            "filter_surface": _set(
-                "filter_stone/on/surface_flatness", 2 * f["off"]["surface_flatness"]
-            ),
-            "front_even": _set("filter_stone/off/penetration_spread", 0.2),
+            "filter_darcy": stone(coarse_stone),
+            "filter_surface": _set("filter_stone_jitter", swapped),
+            "front_even": _set("filter_stone_jitter", rough),
             "filter_pressure_field": _set(
                 "filter_stone/on/pressure_field_error", f["off"]["pressure_field_error"]
             ),
@@ -508,7 +552,7 @@ def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     )
     # the surface sentence says what was measured, whichever way it came out
     text = res.observation.finding("filter_surface").text
-    fo, fn = f["off"]["surface_flatness"], f["on"]["surface_flatness"]
+    fo, fn = j["off"]["surface_flatness"], j["on"]["surface_flatness"]
     word = "about the same" if abs(fn / fo - 1) <= 0.1 else "smoother" if fn < fo else "rougher"
     assert word in text
     assert res.observation.answer == "b"
