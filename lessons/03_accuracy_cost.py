@@ -3,7 +3,7 @@
 A small convergence study (physics.md section 7): the drag_relaxation strip at two (--quick) or
 three grids, node-based bang-bang against node-based SVF, each run's RMS velocity error against
 the rigid-body solution and its cost. Measured: the error ratio at equal grid and equal cost,
-the fitted convergence rates, and what bang-bang would need to catch up.
+the fitted convergence rates, and how the steps, and so the cost, grow as the grid is refined.
 
 The cost is not the runs' wall time (they share the machine with whatever else runs, and with
 the lesson's own video): after the runs, each scheme's step is timed alone on each grid with
@@ -38,7 +38,10 @@ from sandbox.lesson import (  # noqa: E402
 )
 
 SCHEMES = ("bangbang_node", "svf_node")
-SAME_COST = 1.5  # SVF's step at most this many times bang-bang's: "about the same time"
+# the steps per run grow as 1/h where the time step is the CFL's, dt = cfl h / (c + |v|): the
+# bodies move at under 1% of the P-wave speed c here, so halving h doubles the steps to within
+# STEPS_BAND (the start and the last step's rounding)
+STEPS_BAND = 0.05
 
 
 def _at_time(runs, t) -> float:
@@ -264,18 +267,25 @@ class AccuracyCost(Lesson):
                 same_steps,
             )
         )
-        same_cost = all(math.isfinite(c) and c <= SAME_COST for c in costs)
+        # the same cost, judged by the timing's own noise: on each grid the two schemes' times
+        # per step differ by no more than the larger spread of their blocks
+        noises = [max(by[(s, N)]["step_spread"] for s in ("bangbang_node", "svf_node")) for N in Ns]
+        same_cost = all(
+            math.isfinite(c) and abs(c - 1) <= n for c, n in zip(costs, noises, strict=True)
+        )
+        where = f"at h = {', '.join('1/' + str(N) for N in Ns)}"
+        spreads = ", ".join(f"{n:.0%}" for n in noises)
         findings.append(
             Finding(
                 "same_cost",
                 (
-                    f"SVF's step costs about what bang-bang's does: "
-                    f"{', '.join(num(c, 2) for c in costs)} times it at h = "
-                    f"{', '.join('1/' + str(N) for N in Ns)} ({noise})."
+                    f"SVF's step costs what bang-bang's does, to within the timing's own noise: "
+                    f"{', '.join(num(c, 2) for c in costs)} times it {where}, where the blocks "
+                    f"of the two schemes spread by up to {spreads} ({noise})."
                     if same_cost
-                    else f"SVF's step costs more than bang-bang's here: "
-                    f"{', '.join(num(c, 2) for c in costs)} times it at h = "
-                    f"{', '.join('1/' + str(N) for N in Ns)} ({noise})."
+                    else f"SVF's step costs {', '.join(num(c, 2) for c in costs)} times "
+                    f"bang-bang's {where}: on some grid the difference is more than the blocks' "
+                    f"spread there ({spreads}), so it is measured, not noise ({noise})."
                 ),
                 same_cost,
             )
@@ -311,26 +321,48 @@ class AccuracyCost(Lesson):
                 rates,
             )
         )
+        # what refining costs: the steps double as h halves (the CFL's time step), so with
+        # four times the cells a grid twice as fine costs eight times as much
+        growth = [
+            ratio(by[(s, b)]["steps"], by[(s, a)]["steps"]) / (b / a)
+            for s in SCHEMES
+            for a, b in zip(Ns, Ns[1:])
+        ]
+        doubling = all(math.isfinite(g) and abs(g - 1) <= STEPS_BAND for g in growth)
+        steps_of = {
+            s: ", ".join(str(by[(s, N)]["steps"]) for N in Ns)
+            for s in ("bangbang_node", "svf_node")
+        }
         sv_f = by[("svf_node", Ns[-1])]
-        if math.isfinite(g_bb) and g_bb > 0:
-            shrink = (bb_f["E_rel"] / sv_f["E_rel"]) ** (1 / g_bb)  # h_finest / h_needed
-            est = bb_f["cost_s"] * shrink**3
-            findings.append(
-                Finding(
-                    "catch_up",
-                    (
-                        f"To match SVF's error at h = 1/{Ns[-1]} by refining alone, bang-bang would "
-                        f"need a grid {num(shrink, 2)} times finer (h = 1/{Ns[-1] * shrink:.0f}), "
-                        f"about {num(shrink**3, 2)} times the cost ({duration(est)} instead of "
-                        f"{num(sv_f['cost_s'], 2)} s): an estimate from its fitted rate, cells x steps "
-                        f"growing as (1/h)^3."
-                        if shrink > 1
-                        else f"Bang-bang at h = 1/{Ns[-1]} is already as accurate as SVF there "
-                        f"({num(bb_f['E_rel'])} against {num(sv_f['E_rel'])}): no finer grid needed."
-                    ),
-                    shrink > 1,
-                )
+        shrink = (
+            (bb_f["E_rel"] / sv_f["E_rel"]) ** (1 / g_bb)
+            if math.isfinite(g_bb) and g_bb > 0
+            else math.nan
+        )
+        catch = (
+            f" To match SVF's error at h = 1/{Ns[-1]} by refining alone, bang-bang would need a "
+            f"grid {num(shrink, 2)} times finer, about {num(shrink**3, 2)} times the cost "
+            f"({duration(bb_f['cost_s'] * shrink**3)}), an estimate from its fitted rate."
+            if doubling and math.isfinite(shrink) and shrink > 1
+            else ""
+        )
+        findings.append(
+            Finding(
+                "refine_steps",
+                (
+                    f"Halving h doubles the steps (bang-bang {steps_of['bangbang_node']}, SVF "
+                    f"{steps_of['svf_node']} {where}): the stable time step is the CFL's, "
+                    f"proportional to h, so with four times the cells a grid twice as fine "
+                    f"costs about eight times as much." + catch
+                    if doubling
+                    else f"Halving h does not double the steps here (bang-bang "
+                    f"{steps_of['bangbang_node']}, SVF {steps_of['svf_node']} {where}: "
+                    f"{', '.join(num(2 * g, 3) for g in growth)} times per halving): the time "
+                    f"step is not the CFL's, proportional to h."
+                ),
+                doubling,
             )
+        )
         if better:
             answer = "c"
         elif all(math.isfinite(r) and r < 0.5 for r in at_cost):
@@ -350,13 +382,20 @@ class AccuracyCost(Lesson):
             if r["scheme"] == "svf_node" and b["scheme"] == "bangbang_node" and r["N"] == b["N"]
         ]
         spread = max(r["step_spread"] for r in m["runs"])
+        errs = [
+            ratio(b["E_rel"], r["E_rel"])
+            for r in m["runs"]
+            for b in m["runs"]
+            if r["scheme"] == "svf_node" and b["scheme"] == "bangbang_node" and r["N"] == b["N"]
+        ]
         cost = (
             f"timed alone, SVF's step cost {', '.join(num(c, 2) for c in costs)} times "
             f"bang-bang's on the grids here (the blocks spread by up to {spread:.0%}), "
             + (
-                "so the accuracy comes at about the same cost."
+                "so the accuracy comes at the same cost, to within the timing's noise."
                 if f.agrees
-                else "so here the accuracy is not free."
+                else f"a difference larger than that noise, against errors "
+                f"{', '.join(num(r, 2) for r in errs)} times smaller with SVF."
             )
         )
         return self.explanation.format(cost=cost)

@@ -336,7 +336,9 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
         )
     fits = res.outcome["fits"]
     assert fits["svf_node"]["gamma"] > fits["bangbang_node"]["gamma"] + 0.5
-    agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps", "same_cost")
+    # same_cost is judged by the timing's own spread on this machine, so either verdict can be
+    # right here: its contradiction below times a costlier scheme
+    agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps", "refine_steps")
     # the cost is each scheme's step timed alone (the bench's machinery), not the runs' seconds
     for r in runs:
         assert r["blocks"] >= 3 and r["step_ms"] > 0 and r["step_spread"] >= 0
@@ -356,14 +358,63 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
             "same_steps": _set(f"runs/{i_sv[0]}/steps", lambda n: int(n * 1.5)),
             "coarse_beats_fine": _set(f"runs/{i_coarse_sv}/E_rel", 10 * runs[i_fine_bb]["E_rel"]),
             "rates": _set("fits/svf_node/gamma", fits["bangbang_node"]["gamma"]),
-            # SVF's step timed at three times bang-bang's: not the same cost
-            "same_cost": _both(*(_set(f"runs/{i}/cost_s", lambda c: 3 * c) for i in i_sv)),
-            # bang-bang already as accurate on the finest grid: no finer grid needed
-            "catch_up": _set(f"runs/{i_fine_bb}/E_rel", 0.5 * min(runs[i]["E_rel"] for i in i_sv)),
         },
     )
     assert res.observation.answer == "c"
     check_outputs(res, ["accuracy_cost.mp4"], ["accuracy_cost.png"])
+    # the steps stop doubling with the time step fixed (time.dt, not the CFL's): SVF's runs on
+    # the same grids at the finer grid's step
+    les = L.load_lesson(3)
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    grids = {r["N"]: r["grid"] for r in runs}
+    dt = 0.9 * 0.78 / by[("svf_node", Ns[-1])]["steps"]
+    fixed = ctx.compare(
+        "fixed_dt",
+        "drag_relaxation",
+        [("domain.cells", [grids[N] for N in Ns])],
+        ["interaction.scheme=svf_node", f"time.dt={dt:.4g}", "time.output_every=0.02"],
+        video=False,
+    )
+    steps = {
+        int(v.values["domain.cells"].strip("[]").split(",")[1]): v.summary["steps"]
+        for v in fixed.variants
+    }
+    assert len(set(steps.values())) == 1, steps
+    contradicts(
+        3,
+        res.outcome,
+        {"refine_steps": _both(*(_set(f"runs/{i}/steps", steps[runs[i]["N"]]) for i in i_sv))},
+    )
+    # SVF's step timed on the grid twice as fine in SVF's place (four times the cells), as the
+    # lesson times its schemes: a costlier step, which the timing's spread cannot hide unless
+    # this machine is noisier than that factor
+    from sandbox import bench
+    from sandbox.scenario import load_scenario
+
+    def scene(scheme, N):
+        return load_scenario(
+            "drag_relaxation", [f"interaction.scheme={scheme}", f"domain.cells=[{2 * N},{N}]"]
+        )
+
+    timed = {
+        N: bench.time_alternating(
+            [scene("bangbang_node", N), scene("svf_node", 2 * N)], "cpu", 0.3, 5
+        )
+        for N in Ns
+    }
+    c = {N: t[1]["ms_per_step"] / t[0]["ms_per_step"] for N, t in timed.items()}
+    noise = {N: max(x["spread"] for x in t) for N, t in timed.items()}
+    if all(abs(c[N] - 1) <= noise[N] for N in Ns):
+        pytest.skip(f"timing noise here ({noise}) hides a step on four times the cells ({c})")
+
+    def finer(m):
+        for r in m["runs"]:
+            t = timed[r["N"]][r["scheme"] == "svf_node"]
+            r.update(step_ms=t["ms_per_step"], step_spread=t["spread"])
+            r["cost_s"] = r["steps"] * r["step_ms"] / 1e3
+
+    contradicts(3, res.outcome, {"same_cost": finer})
+    print(f"same_cost contradicted: SVF on the finer grid {c} times bang-bang, spread {noise}")
 
 
 # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
