@@ -3,7 +3,8 @@
 The disk and strip of lesson 1, now coupled by drag (svf_node), with mu = 1 and mu = 5 side by
 side: their relative velocity decays as exp(-t / tau), tau = m_a m_b / (mu V (m_a + m_b))
 (physics.md section 7). Measured: the fitted tau of each run against the analytic one, the RMS
-error against the rigid-body solution, and how much faster mu = 5 relaxes.
+error against the rigid-body solution, how much faster mu = 5 relaxes, and whether the fitted
+tau is the one with the volume the two bodies share or the one with the disk's whole volume.
 """
 
 from __future__ import annotations
@@ -88,6 +89,14 @@ class Drag(Lesson):
             va0, vb0 = velocity(h, "alpha")[0], velocity(h, "beta")[0]
             vc = (ma * va0[0] + mb * vb0[0]) / (ma + mb)
             w_ref = w[0] * np.exp(-t / tau)
+            # the volume drag acts on: the one the analytic tau implies (the two bodies'
+            # overlap, physics.md section 7), against the disk's whole volume
+            mu_v = float(v.values["interaction.drag"])
+            shared = ma * mb / (mu_v * tau * (ma + mb))
+            rho_a = next(p for p in v.summary["scenario"]["phases"] if p["name"] == "alpha")[
+                "material"
+            ]["density"]
+            disk = ma / rho_a
             m["runs"][str(mu)] = {
                 "mu": mu,
                 "tau_analytic": tau,
@@ -103,6 +112,9 @@ class Drag(Lesson):
                     (ma * velocity(h, "alpha")[-1][0] + mb * velocity(h, "beta")[-1][0]) / (ma + mb)
                 ),
                 "w0": float(w[0]),
+                "V_shared": float(shared),
+                "V_disk": float(disk),
+                "tau_disk": float(tau * shared / disk),
                 "wall_s": v.summary["wall_s"]["total"],
             }
             curves.append((mu, t, w / w[0], w_ref / w[0], h, vc, ma, mb, tau))
@@ -186,28 +198,36 @@ class Drag(Lesson):
                 agree,
             )
         )
-        # the common velocity each run heads for is its centre-of-mass velocity at the end
-        # (drag is internal: it cannot change it); the same in both, and mu = 5 nearer to it
-        gap = abs(r1["vc_end"] - r5["vc_end"]) / abs(r1["w0"])
-        kept = max(abs(r["vc_end"] - r["vc"]) / abs(r["w0"]) for r in (r1, r5))
-        nearer = abs(r5["final_velocity"] - r5["vc_end"]) < abs(r1["final_velocity"] - r1["vc_end"])
-        same_end = gap < 1e-3 and kept < 1e-3 and nearer
+
+        # drag acts where the phases share the space: the fitted tau is nearer the one with the
+        # shared volume (the analytic tau) than the one with the disk's whole volume, on a log
+        # scale; a learner who takes the disk's volume for V predicts the second
+        def nearer_shared(r):
+            tf, ts, td = r["tau_fitted"], r["tau_analytic"], r["tau_disk"]
+            if not all(math.isfinite(x) and x > 0 for x in (tf, ts, td)):
+                return False
+            return abs(math.log(tf / ts)) < abs(math.log(tf / td))
+
+        shared = all(nearer_shared(r) for r in (r1, r5))
+        taus = "; ".join(
+            f"mu = {r['mu']}: fitted {num(r['tau_fitted'])} s, with the shared volume "
+            f"{num(r['tau_analytic'])} s, with the disk's {num(r['tau_disk'])} s"
+            for r in (r1, r5)
+        )
         findings.append(
             Finding(
-                "same_final",
+                "shared_volume",
                 (
-                    f"Both runs head for the same common velocity, their centre-of-mass velocity at the "
-                    f"end ({num(r1['vc_end'])} and {num(r5['vc_end'])} m/s, as at the start: drag is "
-                    f"internal): mu = 5 ends at {num(r5['final_velocity'])} m/s, mu = 1 at "
-                    f"{num(r1['final_velocity'])} m/s (still {pct(r1['left_simulated'])} of its "
-                    f"relative velocity to lose)."
-                    if same_end
-                    else f"The runs do not head for one common velocity as drag alone would have them: "
-                    f"centre-of-mass velocity at the end {num(r1['vc_end'])} (mu = 1) and "
-                    f"{num(r5['vc_end'])} m/s (mu = 5), at the start {num(r1['vc'])}; the disk ends "
-                    f"at {num(r1['final_velocity'])} and {num(r5['final_velocity'])} m/s."
+                    f"Drag acts on the volume the two phases share ({num(r1['V_shared'])} m^2), "
+                    f"not on the disk's whole volume ({num(r1['V_disk'])} m^2): the fitted tau is "
+                    f"nearer the one with the shared volume ({taus})."
+                    if shared
+                    else f"The fitted tau is not nearer the one with the shared volume "
+                    f"({num(r1['V_shared'])} m^2) than the one with the disk's whole volume "
+                    f"({num(r1['V_disk'])} m^2): {taus}. The drag here acts as if more than the "
+                    f"overlap were shared."
                 ),
-                same_end,
+                shared,
             )
         )
         answer = None

@@ -296,25 +296,45 @@ def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(
     speedup = r1["tau_fitted"] / r5["tau_fitted"]
     assert 4.5 < speedup < 5.5
     assert r5["left_simulated"] < r1["left_simulated"]
-    agree(res, "analytic_mu1", "analytic_mu5", "speedup", "same_final")
-    w0 = abs(r1["w0"])
+    agree(res, "analytic_mu1", "analytic_mu5", "speedup", "shared_volume")
+    for r in (r1, r5):  # the overlap of disk and strip, less than the disk
+        assert 0.5 * r["V_disk"] < r["V_shared"] < 0.9 * r["V_disk"]
     contradicts(
         2,
         res.outcome,
         {
             "analytic_mu1": _set("runs/1/E_rel", 0.2),
             "speedup": _set("runs/5/tau_fitted", r1["tau_fitted"] / 2),
-            # a centre-of-mass velocity that drifted: not the common velocity drag leads to
-            "same_final": _set("runs/5/vc_end", lambda v: v + 0.1 * w0),
         },
     )
+    # bang-bang at the nodes counts a cell's whole volume wherever both phases have mass: on
+    # this grid its fitted tau lies nearer the disk's whole volume than the shared one
+    les = L.load_lesson(2)
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    bb = ctx.compare(
+        "bangbang",
+        "drag_relaxation_mu1",
+        [("interaction.drag", ["1", "5"])],
+        [
+            "interaction.scheme=bangbang_node",
+            f"domain.cells={res.outcome['cells']}".replace(" ", ""),
+            "time.end=1.0",
+            "time.output_every=0.04",
+        ],
+        video=False,
+    )
+    fitted = {
+        v.values["interaction.drag"]: L.fit_decay(
+            v.history["time"], L.relative_speed(v.history, "alpha", "beta")
+        )
+        for v in bb.variants
+    }
     contradicts(
         2,
         res.outcome,
         {
-            "same_final": _set(
-                "runs/5/final_velocity",  # mu = 5 further
-                lambda v: v + 10 * w0,
+            "shared_volume": _both(
+                _set("runs/1/tau_fitted", fitted["1"]), _set("runs/5/tau_fitted", fitted["5"])
             )
         },
     )
