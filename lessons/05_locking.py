@@ -21,6 +21,13 @@ if __name__ == "__main__":  # run as a script from a checkout: use the sandbox b
 from sandbox.lesson import Extension, Finding, Lesson, Observation, main, num, pct, ratio, times  # noqa: E402
 
 OFF_ON = [("anti_locking", ["false", "true"])]
+# the default share's price, a residual motion the cure leaves, can show only where the locked
+# run has come to rest: its fastest particle under REST_CELLS of a cell per second (an eighth
+# of a cell over the full size's 12 s, finer than the surface fit resolves); there a price is
+# the cured run moving at least PRICE_FACTOR times as fast, and small below SETTLED m/s
+REST_CELLS = 0.01
+PRICE_FACTOR = 2.0
+SETTLED = 0.05
 
 
 class Locking(Lesson):
@@ -106,6 +113,8 @@ class Locking(Lesson):
                 m[key][side] = {n: v.metrics.get(n) for n in names}
                 m[key][side]["steps"] = v.summary["steps"]
         m["water"]["stabilization"] = 0.0
+        lv_scn = stiff.variants[0].summary["scenario"]["domain"]
+        m["leveling"]["h"] = lv_scn["size"][0] / lv_scn["cells"][0]
         m["leveling"]["stabilization"] = stiff.variants[0].summary["scenario"][
             "anti_locking_stabilization"
         ]
@@ -279,26 +288,34 @@ class Locking(Lesson):
             )
         )
         r_on, r_off = lv["on"]["residual_speed"], lv["off"]["residual_speed"]
-        settled = r_on < 0.05
-        findings.append(
-            Finding(
-                "price_default_share",
-                f"With the default share ({num(lv['stabilization'])} of each particle's own "
-                f"strain) the stiff fluid moves at {num(r_on)} m/s at t = {num(lv['t_end'])} s, "
-                f"against {num(r_off)} m/s off"
-                + (
-                    (
-                        f": a small residual motion, {times(ratio(r_on, r_off))} the locked run's, is "
-                        f"what the cure still leaves."
-                        if r_on > 2 * r_off
-                        else ": no price shows at this length of run (the locked run is still settling)."
-                    )
-                    if settled
-                    else ": it has not settled."
-                ),
-                settled,
+        rest = REST_CELLS * lv["h"]
+        if r_off < rest:  # the locked run is at rest: a price can show, and is judged
+            price = PRICE_FACTOR * r_off < r_on < SETTLED
+            findings.append(
+                Finding(
+                    "price_default_share",
+                    f"With the default share ({num(lv['stabilization'])} of each particle's own "
+                    f"strain) the stiff fluid moves at {num(r_on)} m/s at t = {num(lv['t_end'])} "
+                    f"s, against {num(r_off)} m/s off (at rest: under {num(rest)} m/s, "
+                    f"{pct(REST_CELLS)} of a cell a second)"
+                    + (
+                        f": a small residual motion, {times(ratio(r_on, r_off))} the locked run's, "
+                        f"is what the cure still leaves."
+                        if price
+                        else ": it has not settled."
+                        if r_on >= SETTLED
+                        else f": no price shows, the cured run moves less than {PRICE_FACTOR:g} "
+                        f"times as fast as the locked one."
+                    ),
+                    price,
+                )
             )
-        )
+        else:
+            table.append(
+                f"(the default share's price is not judged at t = {num(lv['t_end'])} s: the locked "
+                f"stiff fluid still moves at {num(r_off)} m/s, above the {num(rest)} m/s, "
+                f"{pct(REST_CELLS)} of a cell a second, under which a price could show)"
+            )
         answer = "c" if off_r < 0.85 else "b" if off_r > 1.15 else "a"
         return Observation(headline, table, findings, answer)
 

@@ -506,12 +506,44 @@ def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_fr
             "fluid_levels": _set("leveling/on/surface_slope", lv["off"]["surface_slope"]),
             "water_does_not_lock": _set("water/off/surface_slope", 0.5),
             "price_pure_average": _set("water/on/residual_speed", wa["off"]["residual_speed"]),
-            "price_default_share": _set("leveling/on/residual_speed", 0.5),
         },
     )
     assert res.observation.answer == "c"
     check_outputs(
         res, ["cantilever.mp4", "leveling.mp4", "water_pure_average.mp4"], ["locking.png"]
+    )
+    # at t = 3 the locked stiff fluid still settles: the default share's price is not judged
+    assert lv["off"]["residual_speed"] > 0.01 * lv["h"]
+    assert "price_default_share" not in {f.key for f in res.observation.findings}
+    assert "price is not judged at t = 3 s" in res.report
+    # where the locked run comes to rest (16 x 12 to t = 12) the price is judged: it shows
+    # with the default share, and not with the share at 1 (each particle's own strain alone,
+    # the cure undone)
+    les = L.load_lesson(5)
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    coarse = ["domain.cells=[16,12]"]
+    off = ctx.compare("rest_off", "leveling", [("anti_locking", ["false"])], coarse, video=False)
+    on = ctx.compare(
+        "rest_on",
+        "leveling",
+        [("anti_locking_stabilization", ["0.3", "1"])],
+        coarse + ["anti_locking=true"],
+        video=False,
+    )
+    speed = {"off": off.variants[0].metrics["residual_speed"]}
+    speed.update(
+        {v.values["anti_locking_stabilization"]: v.metrics["residual_speed"] for v in on.variants}
+    )
+    at_rest = copy.deepcopy(res.outcome)
+    at_rest["leveling"].update(t_end=off.variants[0].summary["time"], h=1 / 16)
+    at_rest["leveling"]["off"]["residual_speed"] = speed["off"]
+    at_rest["leveling"]["on"]["residual_speed"] = speed["0.3"]
+    shown = les.observe(at_rest).finding("price_default_share")
+    assert shown.agrees, (shown.text, speed)
+    contradicts(
+        5,
+        at_rest,
+        {"price_default_share": _set("leveling/on/residual_speed", speed["1"])},
     )
 
 
