@@ -102,9 +102,10 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     comparison video is inline (embedded, the very file the lesson wrote), one plot inline per
     plot, and the findings cell shows every finding of lesson.json; returns the LessonResult
     the kernel made (pickled by a cell added here), for the same checks as a script's run.
-    Where the notebook extra is not installed, the lesson runs here instead (run_quick)."""
+    Where the notebook extra is not installed the test is skipped, its reason naming the
+    missing package: a test that says it runs the notebook does not run the plain lesson."""
     if NO_NOTEBOOK:
-        return run_quick(number, tmp_path)
+        pytest.skip(NO_NOTEBOOK)
     import nbformat
 
     from sandbox import cli
@@ -165,6 +166,17 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     assert _unescape(shown("book.explain()", "text/markdown")[0])
     assert les.extend(res.outcome).command in shown("book.next_step()", "text/markdown")[0]
     return res
+
+
+def test_a_notebook_test_without_the_notebook_extra_is_skipped_naming_the_package(
+    tmp_path, monkeypatch
+):
+    # where the extra is missing, run_notebook skips with the reason, and runs nothing else
+    why = _notebook_extra() or "nbclient is not installed (the notebook extra)"
+    monkeypatch.setattr(sys.modules[__name__], "NO_NOTEBOOK", why)
+    with pytest.raises(pytest.skip.Exception, match=re.escape(why.split()[0])):
+        run_notebook(2, tmp_path)
+    assert not any(tmp_path.iterdir())
 
 
 def check_outputs(res: L.LessonResult, videos: list[str], plots: list[str]) -> None:
@@ -284,25 +296,45 @@ def test_lesson_2_drag_mu5_relaxes_five_times_faster_near_the_analytic_solution(
     speedup = r1["tau_fitted"] / r5["tau_fitted"]
     assert 4.5 < speedup < 5.5
     assert r5["left_simulated"] < r1["left_simulated"]
-    agree(res, "analytic_mu1", "analytic_mu5", "speedup", "same_final")
-    w0 = abs(r1["w0"])
+    agree(res, "analytic_mu1", "analytic_mu5", "speedup", "shared_volume")
+    for r in (r1, r5):  # the overlap of disk and strip, less than the disk
+        assert 0.5 * r["V_disk"] < r["V_shared"] < 0.9 * r["V_disk"]
     contradicts(
         2,
         res.outcome,
         {
             "analytic_mu1": _set("runs/1/E_rel", 0.2),
             "speedup": _set("runs/5/tau_fitted", r1["tau_fitted"] / 2),
-            # a centre-of-mass velocity that drifted: not the common velocity drag leads to
-            "same_final": _set("runs/5/vc_end", lambda v: v + 0.1 * w0),
         },
     )
+    # bang-bang at the nodes counts a cell's whole volume wherever both phases have mass: on
+    # this grid its fitted tau lies nearer the disk's whole volume than the shared one
+    les = L.load_lesson(2)
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    bb = ctx.compare(
+        "bangbang",
+        "drag_relaxation_mu1",
+        [("interaction.drag", ["1", "5"])],
+        [
+            "interaction.scheme=bangbang_node",
+            f"domain.cells={res.outcome['cells']}".replace(" ", ""),
+            "time.end=1.0",
+            "time.output_every=0.04",
+        ],
+        video=False,
+    )
+    fitted = {
+        v.values["interaction.drag"]: L.fit_decay(
+            v.history["time"], L.relative_speed(v.history, "alpha", "beta")
+        )
+        for v in bb.variants
+    }
     contradicts(
         2,
         res.outcome,
         {
-            "same_final": _set(
-                "runs/5/final_velocity",  # mu = 5 further
-                lambda v: v + 10 * w0,
+            "shared_volume": _both(
+                _set("runs/1/tau_fitted", fitted["1"]), _set("runs/5/tau_fitted", fitted["5"])
             )
         },
     )
@@ -324,7 +356,9 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
         )
     fits = res.outcome["fits"]
     assert fits["svf_node"]["gamma"] > fits["bangbang_node"]["gamma"] + 0.5
-    agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps", "same_cost")
+    # same_cost is judged by the timing's own spread on this machine, so either verdict can be
+    # right here: its contradiction below times a costlier scheme
+    agree(res, "equal_cost", "coarse_beats_fine", "rates", "same_steps", "refine_steps")
     # the cost is each scheme's step timed alone (the bench's machinery), not the runs' seconds
     for r in runs:
         assert r["blocks"] >= 3 and r["step_ms"] > 0 and r["step_spread"] >= 0
@@ -344,14 +378,63 @@ def test_lesson_3_svf_is_more_accurate_than_bangbang_at_equal_cost(tmp_path):
             "same_steps": _set(f"runs/{i_sv[0]}/steps", lambda n: int(n * 1.5)),
             "coarse_beats_fine": _set(f"runs/{i_coarse_sv}/E_rel", 10 * runs[i_fine_bb]["E_rel"]),
             "rates": _set("fits/svf_node/gamma", fits["bangbang_node"]["gamma"]),
-            # SVF's step timed at three times bang-bang's: not the same cost
-            "same_cost": _both(*(_set(f"runs/{i}/cost_s", lambda c: 3 * c) for i in i_sv)),
-            # bang-bang already as accurate on the finest grid: no finer grid needed
-            "catch_up": _set(f"runs/{i_fine_bb}/E_rel", 0.5 * min(runs[i]["E_rel"] for i in i_sv)),
         },
     )
     assert res.observation.answer == "c"
     check_outputs(res, ["accuracy_cost.mp4"], ["accuracy_cost.png"])
+    # the steps stop doubling with the time step fixed (time.dt, not the CFL's): SVF's runs on
+    # the same grids at the finer grid's step
+    les = L.load_lesson(3)
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    grids = {r["N"]: r["grid"] for r in runs}
+    dt = 0.9 * 0.78 / by[("svf_node", Ns[-1])]["steps"]
+    fixed = ctx.compare(
+        "fixed_dt",
+        "drag_relaxation",
+        [("domain.cells", [grids[N] for N in Ns])],
+        ["interaction.scheme=svf_node", f"time.dt={dt:.4g}", "time.output_every=0.02"],
+        video=False,
+    )
+    steps = {
+        int(v.values["domain.cells"].strip("[]").split(",")[1]): v.summary["steps"]
+        for v in fixed.variants
+    }
+    assert len(set(steps.values())) == 1, steps
+    contradicts(
+        3,
+        res.outcome,
+        {"refine_steps": _both(*(_set(f"runs/{i}/steps", steps[runs[i]["N"]]) for i in i_sv))},
+    )
+    # SVF's step timed on the grid twice as fine in SVF's place (four times the cells), as the
+    # lesson times its schemes: a costlier step, which the timing's spread cannot hide unless
+    # this machine is noisier than that factor
+    from sandbox import bench
+    from sandbox.scenario import load_scenario
+
+    def scene(scheme, N):
+        return load_scenario(
+            "drag_relaxation", [f"interaction.scheme={scheme}", f"domain.cells=[{2 * N},{N}]"]
+        )
+
+    timed = {
+        N: bench.time_alternating(
+            [scene("bangbang_node", N), scene("svf_node", 2 * N)], "cpu", 0.3, 5
+        )
+        for N in Ns
+    }
+    c = {N: t[1]["ms_per_step"] / t[0]["ms_per_step"] for N, t in timed.items()}
+    noise = {N: max(x["spread"] for x in t) for N, t in timed.items()}
+    if all(abs(c[N] - 1) <= noise[N] for N in Ns):
+        pytest.skip(f"timing noise here ({noise}) hides a step on four times the cells ({c})")
+
+    def finer(m):
+        for r in m["runs"]:
+            t = timed[r["N"]][r["scheme"] == "svf_node"]
+            r.update(step_ms=t["ms_per_step"], step_spread=t["spread"])
+            r["cost_s"] = r["steps"] * r["step_ms"] / 1e3
+
+    contradicts(3, res.outcome, {"same_cost": finer})
+    print(f"same_cost contradicted: SVF on the finer grid {c} times bang-bang, spread {noise}")
 
 
 # a whole lesson's runs, its findings contradicted; the fast tier runs lessons 1 and 2
@@ -423,12 +506,44 @@ def test_lesson_5_anti_locking_cures_the_beam_and_the_stiff_fluid_but_not_for_fr
             "fluid_levels": _set("leveling/on/surface_slope", lv["off"]["surface_slope"]),
             "water_does_not_lock": _set("water/off/surface_slope", 0.5),
             "price_pure_average": _set("water/on/residual_speed", wa["off"]["residual_speed"]),
-            "price_default_share": _set("leveling/on/residual_speed", 0.5),
         },
     )
     assert res.observation.answer == "c"
     check_outputs(
         res, ["cantilever.mp4", "leveling.mp4", "water_pure_average.mp4"], ["locking.png"]
+    )
+    # at t = 3 the locked stiff fluid still settles: the default share's price is not judged
+    assert lv["off"]["residual_speed"] > 0.01 * lv["h"]
+    assert "price_default_share" not in {f.key for f in res.observation.findings}
+    assert "price is not judged at t = 3 s" in res.report
+    # where the locked run comes to rest (16 x 12 to t = 12) the price is judged: it shows
+    # with the default share, and not with the share at 1 (each particle's own strain alone,
+    # the cure undone)
+    les = L.load_lesson(5)
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    coarse = ["domain.cells=[16,12]"]
+    off = ctx.compare("rest_off", "leveling", [("anti_locking", ["false"])], coarse, video=False)
+    on = ctx.compare(
+        "rest_on",
+        "leveling",
+        [("anti_locking_stabilization", ["0.3", "1"])],
+        coarse + ["anti_locking=true"],
+        video=False,
+    )
+    speed = {"off": off.variants[0].metrics["residual_speed"]}
+    speed.update(
+        {v.values["anti_locking_stabilization"]: v.metrics["residual_speed"] for v in on.variants}
+    )
+    at_rest = copy.deepcopy(res.outcome)
+    at_rest["leveling"].update(t_end=off.variants[0].summary["time"], h=1 / 16)
+    at_rest["leveling"]["off"]["residual_speed"] = speed["off"]
+    at_rest["leveling"]["on"]["residual_speed"] = speed["0.3"]
+    shown = les.observe(at_rest).finding("price_default_share")
+    assert shown.agrees, (shown.text, speed)
+    contradicts(
+        5,
+        at_rest,
+        {"price_default_share": _set("leveling/on/residual_speed", speed["1"])},
     )
 
 
@@ -461,34 +576,78 @@ def test_lesson_7_the_dam_seeps_alike_and_only_the_weaker_face_sloughs(tmp_path)
 @pytest.mark.verification
 def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     res = run_notebook(6, tmp_path)
-    p, f = res.outcome["permeameter"], res.outcome["filter_stone"]
-    assert 0.75 <= p["pore"]["darcy_ratio"] <= 1.25
+    p, f, j = (res.outcome[k] for k in ("permeameter", "filter_stone", "filter_stone_jitter"))
+    assert abs(p["pore"]["darcy_ratio"] - 1) <= 0.05
     assert p["naive"]["darcy_ratio"] > 1.5
     assert p["naive"]["drained"] > p["pore"]["drained"]
     assert p["naive"]["max_saturation"] > 1.3
     for side in ("off", "on"):
-        assert 0.75 <= f[side]["drainage_rate"] / f[side]["darcy_rate"] <= 1.25
+        assert abs(f[side]["drainage_rate"] / f[side]["darcy_rate"] - 1) <= 0.05
+        assert 0 < j[side]["penetration_spread"] < 0.25 * j["h"] / j["L"]
+    assert j["seed_jitter"] == 0.3
     agree(
         res,
         "darcy",
         "naive_fast",
         "overfill",
         "filter_darcy",
+        "filter_surface",
         "front_even",
         "filter_pressure_field",
     )
+    # the findings come out the other way on runs this engine gives: the permeameter with the
+    # pore-space continuity off; the filter stone at 24 x 24 (the outlet's one-cell reach);
+    # the jittered stone with its water at the numerics' 2 x 2 particles a cell and the most
+    # jitter a scene takes; the jittered pair's surfaces with anti-locking's the other way
+    les = L.load_lesson(6)
+    mod = sys.modules[type(les).__module__]
+    ctx = L.Context(les, tmp_path / "other", quick=True, say=lambda *a: None, progress=False)
+    coarse = ctx.compare(
+        "coarse",
+        "filter_stone",
+        [("anti_locking", ["false", "true"])],
+        ["domain.cells=[24,24]", "time.end=2.5"],
+        video=False,
+    )
+    coarse_stone = {
+        ("on" if v.values["anti_locking"] == "true" else "off"): v.metrics for v in coarse.variants
+    }
+    ratios = [r["drainage_rate"] / r["darcy_rate"] for r in coarse_stone.values()]
+    assert max(abs(r - 1) for r in ratios) > 0.05, ratios
+    rough = mod.jittered(
+        ctx.compare(
+            "rough",
+            "filter_stone",
+            [("anti_locking", ["false", "true"])],
+            [
+                "numerics.seed_jitter=0.5",
+                "phases.water.particles_per_cell=2",
+                f"time.end={mod.JITTER_END}",
+            ],
+            video=False,
+        )
+    )
+    swapped = {**j, "off": j["on"], "on": j["off"]}
+
+    def stone(side_metrics):
+        def mutate(m):
+            for side, metrics in side_metrics.items():
+                m["filter_stone"][side].update(
+                    {k: metrics[k] for k in ("drainage_rate", "darcy_rate", "darcy_ratio")}
+                )
+
+        return mutate
+
     contradicts(
         6,
         res.outcome,
         {
-            "darcy": _set("permeameter/pore/darcy_ratio", 0.5),
+            "darcy": _set("permeameter/pore", copy.deepcopy(p["naive"])),
             "naive_fast": _set("permeameter/naive/darcy_ratio", 1.0),
             "overfill": _set("permeameter/naive/max_saturation", p["pore"]["max_saturation"]),
-            "filter_darcy": _set("filter_stone/on/drainage_rate", 2 * f["on"]["darcy_rate"]),
-            "filter_surface": _set(
-                "filter_stone/on/surface_flatness", 2 * f["off"]["surface_flatness"]
-            ),
-            "front_even": _set("filter_stone/off/penetration_spread", 0.2),
+            "filter_darcy": stone(coarse_stone),
+            "filter_surface": _set("filter_stone_jitter", swapped),
+            "front_even": _set("filter_stone_jitter", rough),
             "filter_pressure_field": _set(
                 "filter_stone/on/pressure_field_error", f["off"]["pressure_field_error"]
             ),
@@ -496,7 +655,7 @@ def test_lesson_6_naive_model_drains_faster_than_darcy(tmp_path):
     )
     # the surface sentence says what was measured, whichever way it came out
     text = res.observation.finding("filter_surface").text
-    fo, fn = f["off"]["surface_flatness"], f["on"]["surface_flatness"]
+    fo, fn = j["off"]["surface_flatness"], j["on"]["surface_flatness"]
     word = "about the same" if abs(fn / fo - 1) <= 0.1 else "smoother" if fn < fo else "rougher"
     assert word in text
     assert res.observation.answer == "b"
