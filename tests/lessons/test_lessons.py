@@ -27,6 +27,7 @@ from pathlib import Path
 import pytest
 
 from sandbox import lesson as L
+from tests import needs
 from tests.cli.test_cli import REPO, _env, assert_bad_input, assert_no_taichi, sandbox
 
 LESSONS = [1, 2, 3, 4, 5, 6, 7]
@@ -105,7 +106,7 @@ def run_notebook(number: int, tmp_path, prediction: str | None = None) -> L.Less
     Where the notebook extra is not installed the test is skipped, its reason naming the
     missing package: a test that says it runs the notebook does not run the plain lesson."""
     if NO_NOTEBOOK:
-        pytest.skip(NO_NOTEBOOK)
+        needs.missing(NO_NOTEBOOK)
     import nbformat
 
     from sandbox import cli
@@ -174,6 +175,7 @@ def test_a_notebook_test_without_the_notebook_extra_is_skipped_naming_the_packag
     # where the extra is missing, run_notebook skips with the reason, and runs nothing else
     why = _notebook_extra() or "nbclient is not installed (the notebook extra)"
     monkeypatch.setattr(sys.modules[__name__], "NO_NOTEBOOK", why)
+    monkeypatch.delenv("CI", raising=False)  # with CI set the same line fails the test instead
     with pytest.raises(pytest.skip.Exception, match=re.escape(why.split()[0])):
         run_notebook(2, tmp_path)
     assert not any(tmp_path.iterdir())
@@ -283,7 +285,7 @@ def test_lesson_1_two_phases_from_the_command_line_without_a_terminal(tmp_path):
 @pytest.mark.verification  # lesson 1's runs again (the fast tier runs it from the command line)
 def test_lesson_1_as_a_notebook_shows_its_video_and_findings(tmp_path):
     if NO_NOTEBOOK:
-        pytest.skip(NO_NOTEBOOK)
+        needs.missing(NO_NOTEBOOK)
     res = run_notebook(1, tmp_path)
     agree(res, "separate_momentum", "parallel_analyses", "drag_exchanges")
     assert res.observation.answer == "c"
