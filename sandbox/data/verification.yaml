@@ -1319,9 +1319,11 @@ entries:
       - "breakthrough_time"
       - metric: "toe_displacement"
         record: any
+        source: how far the wetted face's toe moves out
         basis: "the wetted face sloughs: no analytic reference; a change either way is a finding"
       - metric: "crest_settlement"
         record: any
+        source: how far the crest settles as the face sloughs
         basis: "the wetted face sloughs: no analytic reference; a change either way is a finding"
       - "pressure_scatter.water"
   - name: earth_dam_dry
@@ -1346,6 +1348,7 @@ entries:
       - "infiltration_time.90"
       - metric: "slide_displacement"
         record: any
+        source: how far the wetted face slides out
         basis: "the wetted face slides: no analytic reference; a change either way is a finding"
   - name: rain_slope_dry
     table: Showcase scenes
