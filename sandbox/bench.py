@@ -960,6 +960,9 @@ def run_bench(
         )
     import taichi as ti
 
+    from sandbox.verify import cpu
+
+    _cpu = cpu()
     record = {
         "quick": quick,
         "arch": arch,
@@ -970,7 +973,8 @@ def run_bench(
         "opt_level": os.environ.get("SANDBOX_OPT_LEVEL", "default"),
         "machine": {
             "platform": platform.platform(),
-            "processor": platform.processor(),
+            "processor": _cpu["model"],
+            "cores": _cpu["cores"],
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
             "taichi": ".".join(map(str, ti.__version__)),
@@ -1147,7 +1151,9 @@ def page(record: dict, source: str | None = None) -> str:
         "",
         f"- date: {ss.get('date', 'not recorded')}",
         f"- commit: {ss.get('commit', 'not recorded')}",
-        f"- machine: {ss.get('machine') or m.get('platform', 'not recorded')}; "
+        f"- machine: {ss.get('machine') or m.get('platform', 'not recorded')}; processor "
+        f"{m.get('processor') or 'not recorded'}, {m.get('cores', '?')} cores, "
+        f"{m.get('cpus', '?')} threads; "
         f"Taichi {m.get('taichi', '?')}, arch {record.get('arch', '?')}, threads "
         f"{record.get('threads', '?')}, opt_level {record.get('opt_level', '?')}",
         f"- scope: {ss.get('scope', '--quick' if record.get('quick') else 'full size')}; "

@@ -456,9 +456,38 @@ def _fmt(x: float) -> str:
     return f"{x:.4g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.2e}"
 
 
+def cpu(text: str | None = None) -> dict:
+    """The processor a figure was measured on: its model (from /proc/cpuinfo, or `text` in its
+    format), physical cores and logical CPUs, so that two machines' runs can be told apart."""
+    model, cores = "", set()
+    if text is None:
+        try:
+            text = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            text = ""
+    phys = core = None
+    for line in text.splitlines():
+        key, _, value = (part.strip() for part in line.partition(":"))
+        if key == "model name" and not model:
+            model = value
+        elif key == "physical id":
+            phys = value
+        elif key == "core id":
+            core = value
+            cores.add((phys, core))
+    return {
+        "model": model or platform.processor() or platform.machine(),
+        "cores": len(cores) or os.cpu_count(),
+        "threads": os.cpu_count(),
+    }
+
+
 def _cores() -> str:
     threads = os.environ.get("SANDBOX_THREADS")
-    return f"{os.cpu_count()} cores" + (f" (SANDBOX_THREADS={threads})" if threads else "")
+    c = cpu()
+    return f"{c['model']}, {c['cores']} cores, {c['threads']} threads" + (
+        f" (SANDBOX_THREADS={threads})" if threads else ""
+    )
 
 
 def session(
@@ -477,8 +506,7 @@ def session(
     return {
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "commit": commit or git_commit(),
-        "machine": f"{platform.platform()}, {platform.processor() or platform.machine()}, "
-        f"{_cores()}, Python {platform.python_version()}",
+        "machine": f"{platform.platform()}, {_cores()}, Python {platform.python_version()}",
         "scope": scope,
         "runs": runs,
         "wall_s": wall_s,

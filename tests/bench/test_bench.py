@@ -269,7 +269,8 @@ def _synthetic_record(quick: bool = False) -> dict:
         "opt_level": "default",
         "machine": {
             "platform": "Linux-test",
-            "processor": "x86_64",
+            "processor": "Example CPU 9000",
+            "cores": 2,
             "cpus": 2,
             "python": "3.12",
             "taichi": "1.7.0",
@@ -301,6 +302,7 @@ def test_the_page_holds_every_row_and_target_formatted():
         "Linux-test",
         "`sandbox bench --write docs/bench.md`",
         "Taichi 1.7.0",
+        "processor Example CPU 9000, 2 cores, 2 threads",
     ):
         assert key in text, key
     for r in rec["rows"]:

@@ -428,3 +428,16 @@ def test_collection_marks_a_guarding_test_of_a_missed_target(request):
     assert mark.kwargs["strict"] and mark.kwargs["raises"] is verify.TargetMissed
     assert "pressure_scatter.water" in mark.kwargs["reason"]
     assert not list(request.node.iter_markers("xfail"))
+
+
+def test_the_machine_names_its_processor_model_cores_and_threads():
+    info = (
+        "processor\t: 0\nmodel name\t: Example CPU 9000\nphysical id\t: 0\ncore id\t: 0\n\n"
+        "processor\t: 1\nmodel name\t: Example CPU 9000\nphysical id\t: 0\ncore id\t: 0\n\n"
+        "processor\t: 2\nmodel name\t: Example CPU 9000\nphysical id\t: 0\ncore id\t: 1\n"
+    )
+    c = verify.cpu(info)
+    assert c["model"] == "Example CPU 9000" and c["cores"] == 2
+    here = verify.cpu()
+    assert here["model"] and here["cores"] >= 1 and here["threads"] >= here["cores"]
+    assert here["model"] in verify.session(False, None, 1, 1.0)["machine"]
