@@ -399,7 +399,7 @@ def block_scatter(x: np.ndarray, p: np.ndarray, h: float) -> tuple[float, int]:
 
 class PressureScatter(Observer):
     """pressure_scatter.<phase>: the noise in a phase's particle pressures, the salt and pepper
-    a learner sees colouring by pressure (issue 15). At each output in the window [t0, t1]
+    a learner sees colouring by pressure. At each output in the window [t0, t1]
     (parameter `window`; by default the second half of the run) the unbiased RMS residual of
     the active particles' pressures about the plane fitted to their 2 x 2-cell block
     (block_scatter: the block's mean and linear trend taken out, so an exact hydrostatic field
@@ -540,7 +540,7 @@ def default_transient(sim, fluid: str, stone: str) -> float:
 
 
 class SeepageField:
-    """pressure_field_error (observers darcy and filter, issue 15): at each output, the RMS over
+    """pressure_field_error (observers darcy and filter): at each output, the RMS over
     the fluid's active particles at or above the stone's bottom (the outlet: both scenes drain
     through the open bottom of the box, where the stone sits) of the pressure's deviation from
     seepage_pressure of the current state, over rho_w g h0. The surface is the mean over cell
@@ -626,7 +626,7 @@ class SeepageField:
 
 
 class Darcy(Observer):
-    """A falling-head permeameter (issue 4): the fluid above a stone of thickness L drains through
+    """A falling-head permeameter: the fluid above a stone of thickness L drains through
     it and out of the open bottom. Per output: the outflow rate q (volume per unit width and time,
     a central difference of the outflow mass) and Darcy's k (h + L) / L, h the fluid depth above
     the stone (its volume there over the width). darcy_ratio: the mean of their ratio once the
@@ -837,7 +837,7 @@ class Consolidation(Observer):
 
 
 class Undrained(Observer):
-    """The undrained closed column (issue 15): a saturated elastic soil (`soil`) under the
+    """The undrained closed column: a saturated elastic soil (`soil`) under the
     surcharge p0 on its top, with no water let out anywhere. The load is shared as Skempton's
     B, in 1-D (oedometric, plane strain) with incompressible grains B = (K_f / n) / (K_f / n +
     E_oed), E_oed = K + 4 G / 3 (docs/seepage.md, "A closed loaded top"). undrained_ratio: the
@@ -887,7 +887,7 @@ def elastic_constants(material) -> tuple[float, float]:
 
 
 class Cantilever(Observer):
-    """A beam clamped at x = 0 (a no-slip left wall) sags under its own weight (issue 5):
+    """A beam clamped at x = 0 (a no-slip left wall) sags under its own weight:
     tip_deflection_ratio is the mean downward displacement of its last particle column over the
     plane-strain Timoshenko value q L^4 / (8 E' I) + q L^2 / (2 kappa G A), q = rho g t,
     I = t^3 / 12, A = t, E' = E / (1 - nu^2), shear correction kappa = 5/6, from the scene's own
@@ -937,7 +937,7 @@ def surface_profile(x: np.ndarray, y: np.ndarray, width: float, columns: int):
 
 
 class Leveling(Observer):
-    """A tilted free surface levels (issue 5), or freezes where the grid locks: per cell column
+    """A tilted free surface levels, or freezes where the grid locks: per cell column
     the top particle's height; surface_slope is the fitted final slope over the initial one,
     surface_flatness the standard deviation of the top heights over the mean depth, and
     residual_speed the largest particle speed at the end. yield_slope: the slope a yield stress
@@ -976,7 +976,7 @@ class Leveling(Observer):
 
 
 class Filter(Observer):
-    """Water over a porous stone (issue 5's filter stone): surface_flatness, the standard
+    """Water over a porous stone (the filter stone): surface_flatness, the standard
     deviation of the top particle's height per column of the water above the stone over its
     mean depth there, at the last output where more than two cells of water stand above it;
     penetration_spread, when the
@@ -1039,7 +1039,7 @@ class Filter(Observer):
 
 
 class Embankment(Observer):
-    """Seepage through an earth embankment (issue 7's earth_dam): the soil's initial extent
+    """Seepage through an earth embankment (earth_dam): the soil's initial extent
     gives its upstream toe x0, downstream toe x1 and height H. The seepage front is the largest
     x of the fluid's particles below the soil's surface (the top soil particle per cell column,
     less half a cell) or beyond the downstream toe; front_position is its final place as a
@@ -1104,7 +1104,7 @@ class Embankment(Observer):
 
 
 class Infiltration(Observer):
-    """Rain on a soil slope (issue 7's rain_slope). From the soil's initial surface (its top
+    """Rain on a soil slope (rain_slope). From the soil's initial surface (its top
     particle per cell column): the plateau (columns within a cell of the highest top), the face
     (columns between the lowest and the highest top, a cell away from each) and its height Hf.
     infiltration_depth: the mean over the plateau's columns of how far below the initial surface
