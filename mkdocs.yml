@@ -39,6 +39,13 @@ nav:
       - Tests: testing.md
       - "Jupyter: lessons as notebooks, the live view": jupyter.md
       - "Write your own drag scheme": write-a-scheme.md
+  - Theory:
+      - The theory: theory/index.md
+      - "Two-phase MPM: a body per phase": theory/two-phase-mpm.md
+      - Volume fractions and drag: theory/fractions-and-drag.md
+      - "Seepage: the pore pressure and Darcy": theory/seepage.md
+      - Volumetric locking and its cures: theory/anti-locking.md
+      - The analytic references: theory/references.md
   - Measured:
       - Verification figures: verification.md
       - Bench figures: bench.md
