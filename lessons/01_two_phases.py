@@ -1,10 +1,11 @@
 """Lesson 1: two phases, one space.
 
 In multiphase MPM every phase is its own MPM body, with its own particles and its own velocity
-field on one shared grid (physics.md section 1): with no interaction the phases are parallel
-analyses that do not see each other. The scene: drag_relaxation, a disk of phase alpha across a
-strip of phase beta, moving against each other; interaction.scheme=none beside svf_node, and
-the disk run alone. Measured: each phase's momentum, the disk's velocity alone and in company.
+field on one shared grid (docs/theory/two-phase-mpm.md#each-phase-is-its-own-body): with no
+interaction the phases are parallel analyses that do not see each other. The scene: drag_relaxation,
+a disk of phase alpha across a strip of phase beta, moving against each other;
+interaction.scheme=none beside svf_node, and the disk run alone. Measured: each phase's momentum,
+the disk's velocity alone and in company.
 """
 
 from __future__ import annotations

@@ -2,9 +2,10 @@
 
 The disk and strip of lesson 1, now coupled by drag (svf_node), with mu = 1 and mu = 5 side by
 side: their relative velocity decays as exp(-t / tau), tau = m_a m_b / (mu V (m_a + m_b))
-(physics.md section 7). Measured: the fitted tau of each run against the analytic one, the RMS
-error against the rigid-body solution, how much faster mu = 5 relaxes, and whether the fitted
-tau is the one with the volume the two bodies share or the one with the disk's whole volume.
+(docs/theory/references.md#rigid-bodies-coupled-by-drag). Measured: the fitted tau of each run
+against the analytic one, the RMS error against the rigid-body solution, how much faster mu = 5
+relaxes, and whether the fitted tau is the one with the volume the two bodies share or the one with
+the disk's whole volume.
 """
 
 from __future__ import annotations
@@ -90,7 +91,8 @@ class Drag(Lesson):
             vc = (ma * va0[0] + mb * vb0[0]) / (ma + mb)
             w_ref = w[0] * np.exp(-t / tau)
             # the volume drag acts on: the one the analytic tau implies (the two bodies'
-            # overlap, physics.md section 7), against the disk's whole volume
+            # overlap, docs/theory/references.md#rigid-bodies-coupled-by-drag), against the disk's
+            # whole volume
             mu_v = float(v.values["interaction.drag"])
             shared = ma * mb / (mu_v * tau * (ma + mb))
             rho_a = next(p for p in v.summary["scenario"]["phases"] if p["name"] == "alpha")[

@@ -1,9 +1,10 @@
 """Lesson 3: bang-bang against SVF, what accuracy costs in time.
 
-A small convergence study (physics.md section 7): the drag_relaxation strip at two (--quick) or
-three grids, node-based bang-bang against node-based SVF, each run's RMS velocity error against
-the rigid-body solution and its cost. Measured: the error ratio at equal grid and equal cost,
-the fitted convergence rates, and how the steps, and so the cost, grow as the grid is refined.
+A small convergence study (docs/theory/references.md#the-error-measure): the drag_relaxation strip
+at two (--quick) or three grids, node-based bang-bang against node-based SVF, each run's RMS
+velocity error against the rigid-body solution and its cost. Measured: the error ratio at equal grid
+and equal cost, the fitted convergence rates, and how the steps, and so the cost, grow as the grid
+is refined.
 
 The cost is not the runs' wall time (they share the machine with whatever else runs, and with
 the lesson's own video): after the runs, each scheme's step is timed alone on each grid with

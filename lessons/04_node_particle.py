@@ -1,11 +1,12 @@
 """Lesson 4: node-based against particle-based drag, and why the equilibrium correction.
 
-The drag_relaxation strip with the four drag schemes side by side (physics.md section 4). The
-node-based schemes exchange momentum at each node, equal and opposite by construction; the
-particle-based ones sum the drag on alpha's particles and on beta's particles separately, two
-one-sided sums that do not cancel, and the engine adds the equilibrium correction
--1/2 (f_ab + f_ba) to both. Measured: each scheme's error and momentum drift, and, every step
-of the particle-based runs, the net force of the one-sided sums before the correction.
+The drag_relaxation strip with the four drag schemes side by side
+(docs/theory/fractions-and-drag.md#the-six-schemes). The node-based schemes exchange momentum at
+each node, equal and opposite by construction; the particle-based ones sum the drag on alpha's
+particles and on beta's particles separately, two one-sided sums that do not cancel, and the engine
+adds the equilibrium correction -1/2 (f_ab + f_ba) to both. Measured: each scheme's error and
+momentum drift, and, every step of the particle-based runs, the net force of the one-sided sums
+before the correction.
 """
 
 from __future__ import annotations

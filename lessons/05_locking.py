@@ -1,6 +1,6 @@
 """Lesson 5: locking, and what anti-locking costs.
 
-Three comparisons, anti-locking off and on (physics.md section 5): the nearly incompressible
+Three comparisons, anti-locking off and on (docs/theory/anti-locking.md): the nearly incompressible
 cantilever (nu = 0.49) that sags too little; the stiff fluid with a small elastic-plastic shear
 part whose tilted surface freezes; plain water, which levels with anti-locking off, and with the
 seed's pure cell average (anti_locking_stabilization=0) keeps sloshing. Measured: the tip

@@ -1,14 +1,14 @@
 """Lesson 6: seepage, Darcy's law out of drag.
 
-Two scenes (physics.md sections 4, 6 and 8): the falling-head permeameter, water draining
-through a fixed porous stone, with the pore-space continuity (the fluid's volume fraction
-follows the pore space, the pore pressure acts on both phases) beside the naive model in which
-each phase keeps its own volume (interaction.pore_pressure=false, the volume constraint off in
-both); and the filter stone, a dry stone that the water wets and drains through, anti-locking
-off and on, and again with its particles jittered until the front is half-way down. Measured:
-the drainage rate against Darcy's (judged within 5%), the saturation, the pressure field, and
-on the jittered stone the wetting front (even by symmetry on the regular seeding) and the
-surface.
+Two scenes (docs/theory/seepage.md and docs/theory/references.md#darcys-permeameter): the
+falling-head permeameter, water draining through a fixed porous stone, with the pore-space
+continuity (the fluid's volume fraction follows the pore space, the pore pressure acts on both
+phases) beside the naive model in which each phase keeps its own volume
+(interaction.pore_pressure=false, the volume constraint off in both); and the filter stone, a dry
+stone that the water wets and drains through, anti-locking off and on, and again with its particles
+jittered until the front is half-way down. Measured: the drainage rate against Darcy's (judged
+within 5%), the saturation, the pressure field, and on the jittered stone the wetting front (even by
+symmetry on the regular seeding) and the surface.
 """
 
 from __future__ import annotations
@@ -120,11 +120,11 @@ class Seepage(Lesson):
         pressure gradient, n (rho_w g - grad p) per unit of mixture volume, are balanced by
         the drag of the skeleton, mu (v_w - v_s). With mu = n^2 gamma_w / k that is the flux
         q = n (v_w - v_s) = -k grad H, H the hydraulic head: the conversions from k to mu
-        (physics.md section 4) are made so that this holds. But only if the water in the
-        stone fills the pores and no more: its volume fraction must be n, its continuity that
-        of n rho_w, and the pore pressure must act on the skeleton with the share 1 - n. Then
-        the water speeds up by 1 / n as it enters the stone, and the drainage follows the
-        falling-head solution.
+        (docs/theory/seepage.md#darcy-from-drag) are made so that this holds. But only if the water
+        in the stone fills the pores and no more: its volume fraction must be n, its continuity that
+        of n rho_w, and the pore pressure must act on the skeleton with the share 1 - n. Then the
+        water speeds up by 1 / n as it enters the stone, and the drainage follows the falling-head
+        solution.
 
         The naive model lets each water particle keep its own volume: entering the stone, the
         water takes a fraction 1 instead of n, over-fills the pores (saturation above 1), and

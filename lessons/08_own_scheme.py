@@ -5,8 +5,8 @@ returning the nodal drag factor (docs/write-a-scheme.md). The lesson puts a star
 my_scheme.py, beside a copy of the drag_relaxation scene in its output folder (or uses the one
 already there: edit it and run the lesson again), then measures the scheme's convergence rate
 on the drag_relaxation strip against bang-bang and SVF at the nodes, at two (--quick) or
-three grids: each run's RMS velocity error against the rigid-body solution (physics.md
-section 7), and the power law fitted through them.
+three grids: each run's RMS velocity error against the rigid-body solution
+(docs/theory/references.md#the-error-measure), and the power law fitted through them.
 
 The lesson runs the code in my_scheme.py, as any scene naming it does.
 """
@@ -93,9 +93,9 @@ class OwnScheme(Lesson):
         The error of this scene sits at the edge of the strip, at the nodes the two phases
         only partly share. Bang-bang counts the node's whole volume there: an O(h) layer of
         too much drag, slope 1. SVF's phi_a phi_b counts, to second order, the volume they
-        really share (physics.md section 3), slope 2. A scheme's rate is set by what it does
-        in that layer: one that equals the exact shared volume to first order in the
-        fractions' error converges like SVF, one that over- or under-counts it by a fixed
+        really share (docs/theory/fractions-and-drag.md#volume-fractions), slope 2. A scheme's rate
+        is set by what it does in that layer: one that equals the exact shared volume to first order
+        in the fractions' error converges like SVF, one that over- or under-counts it by a fixed
         share converges like bang-bang, or not at all. Its cost is the same as theirs: a few
         multiplications per node against the scatter of every particle.
     """

@@ -342,7 +342,8 @@ def _parser() -> argparse.ArgumentParser:
     st = sub.add_parser("study", help="studies over many runs (convergence rates)")
     stsub = st.add_subparsers(dest="study", required=True, parser_class=_Parser)
     c = stsub.add_parser(
-        "convergence", help="sweep h and d_p/h, fit gamma and delta (physics.md section 7)"
+        "convergence",
+        help="sweep h and d_p/h, fit gamma and delta (docs/theory/references.md#the-error-measure)",
     )
     c.add_argument(
         "scenario",

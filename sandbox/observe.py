@@ -145,10 +145,11 @@ class Hydrostatic(Observer):
     pressure_noise: the same RMS particle by particle; residual_speed: the largest particle
     speed at the end.
 
-    Reference (physics.md section 8): p = rho |g| (H - z) in the reference configuration, that
-    is the weight of the column above each particle: rho |g| (H - z0_p), H the body's top and
-    z0_p the particle's initial height. Mass is conserved and particles keep their order, so this
-    is the exact static pressure also once the column has compressed under its weight."""
+    Reference (docs/theory/references.md#the-hydrostatic-column): p = rho |g| (H - z) in the
+    reference configuration, that is the weight of the column above each particle: rho |g| (H -
+    z0_p), H the body's top and z0_p the particle's initial height. Mass is conserved and particles
+    keep their order, so this is the exact static pressure also once the column has compressed under
+    its weight."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -176,10 +177,11 @@ class Hydrostatic(Observer):
 class VibratingBar(Observer):
     """frequency_error: |omega - omega_exact| / omega_exact of the bar's first mode, omega from the
     zero crossings of the mass-averaged velocity; omega_exact = pi / (2 L) sqrt(E' / rho), L the
-    body's length along x (section 8) and E' the bar's axial modulus: in plane strain with a free
-    top (lateral stress 0, out-of-plane strain 0) that is E / (1 - nu^2), E and nu from K and G.
-    (K + 4G/3, the 1-D strain modulus, is right only for a bar held laterally too; at nu = 0.3
-    it is 10.7% above E / (1 - nu^2) in omega, at nu = 0 they agree.)"""
+    body's length along x (docs/theory/references.md#the-vibrating-bar) and E' the bar's axial
+    modulus: in plane strain with a free top (lateral stress 0, out-of-plane strain 0) that is E /
+    (1 - nu^2), E and nu from K and G. (K + 4G/3, the 1-D strain modulus, is right only for a bar
+    held laterally too; at nu = 0.3 it is 10.7% above E / (1 - nu^2) in omega, at nu = 0 they
+    agree.)"""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -290,11 +292,11 @@ class SurgeFront(Observer):
 
 
 class DragRelaxation(Observer):
-    """E2.<phase> (physics.md section 7): (1/t_f) integral of |v_bar - v_RB|^2 dt of each phase's
-    mass-averaged velocity against the rigid-body solution of two bodies coupled by drag, and
-    E2_rel.<phase> = E2 / |w0|^2. The shared volume V is that of the particle-discretised
-    bodies: the volume of alpha's particles whose lattice sites lie inside beta's bodies.
-    With beta fixed: v_a = v_inf + (v_a0 - v_inf) exp(-t / tau), tau = m_a / (mu V),
+    """E2.<phase> (docs/theory/references.md#the-error-measure): (1/t_f) integral of |v_bar -
+    v_RB|^2 dt of each phase's mass-averaged velocity against the rigid-body solution of two bodies
+    coupled by drag, and E2_rel.<phase> = E2 / |w0|^2. The shared volume V is that of the
+    particle-discretised bodies: the volume of alpha's particles whose lattice sites lie inside
+    beta's bodies. With beta fixed: v_a = v_inf + (v_a0 - v_inf) exp(-t / tau), tau = m_a / (mu V),
     v_inf = m_a g / (mu V), and |w0| = |v_a0 - v_inf|; terminal_velocity_error is
     |v_bar_a(t_end) - v_inf| / |v_inf| (reported when t_end >= 5 tau)."""
 
@@ -436,7 +438,8 @@ class PressureScatter(Observer):
 
 
 class Saturation(Observer):
-    """max_saturation: the largest nodal saturation sum(phi) at the end of the run (section 6)."""
+    """max_saturation: the largest nodal saturation sum(phi) at the end of the run
+    (docs/theory/seepage.md#the-volume-constraint)."""
 
     def finish(self, sim):
         return {"max_saturation": float(sim.saturation().max())}
@@ -459,7 +462,8 @@ def _bottom(phase) -> float:
 class PorePressure(Observer):
     """pore_pressure_error: RMS over the fluid's particles inside the stone of the deviation of
     the pore pressure from the hydrostatic rho_w g (h0 + L - z), over rho_w g (h0 + L); h0 + L is
-    the fluid's initial top, measured from the stone's bottom (issue 4, physics.md section 6)."""
+    the fluid's initial top, measured from the stone's bottom
+    (docs/theory/seepage.md#the-pore-pressure)."""
 
     def __init__(self, sim, params):
         super().__init__(sim, params)
@@ -483,8 +487,9 @@ class PorePressure(Observer):
 
 def darcy_coefficient(sim, fluid: str, stone: str) -> float:
     """k / gamma_w of a fluid-stone pair (the flux per unit pressure gradient): from the given
-    hydraulic conductivity, or from the drag coefficient the run uses (section 4: mu = n^2
-    gamma_w / k for bang-bang, n gamma_w / ((1 - n) k) for SVF), so it needs no gravity."""
+    hydraulic conductivity, or from the drag coefficient the run uses
+    (docs/theory/fractions-and-drag.md#the-drag-law: mu = n^2 gamma_w / k for bang-bang, n gamma_w /
+    ((1 - n) k) for SVF), so it needs no gravity."""
     from sandbox.engine import interaction as ia
     from sandbox.methods import drag
 
@@ -741,9 +746,10 @@ def _finite_mean(a: np.ndarray) -> float:
 
 
 def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):
-    """Terzaghi's excess pore pressure (physics.md section 8): z is the distance from the drained
-    boundary (the series' sin(M z / H) vanishes there; H is the drainage path), the load applied
-    at once (ramp 0) or ramped linearly over `ramp` (the step solution averaged over the ramp)."""
+    """Terzaghi's excess pore pressure (docs/theory/references.md#terzaghis-consolidation): z is the
+    distance from the drained boundary (the series' sin(M z / H) vanishes there; H is the drainage
+    path), the load applied at once (ramp 0) or ramped linearly over `ramp` (the step solution
+    averaged over the ramp)."""
     z = np.asarray(z, dtype=float)
     M = (2 * np.arange(terms) + 1) * np.pi / 2
     rate = M**2 * cv / H**2
@@ -758,16 +764,16 @@ def terzaghi(z, t, H, cv, p_init, ramp=0.0, terms=400):
 
 
 class Consolidation(Observer):
-    """Terzaghi's 1-D consolidation (issue 4, physics.md section 8): a saturated elastic soil
-    (`soil`, porous) under the surcharge on its top, drained at the top only. At T_v = 0.05, 0.2
-    and 0.5 (the first output at or after each) the pore fluid's pressure, averaged per cell row
-    inside the soil, against the series (convolved with the surcharge's ramp), over p0:
-    consolidation_error (the largest over the three) and one figure per T_v; settlement_error:
-    the soil top's settlement at the last of them against the theory's, relative;
-    consolidation_scatter.<T_v>: the pressure's RMS deviation from its row's mean, over p0 (what
-    the pore-pressure smoothing cures: rows of water crossing cells jump in pressure).
-    c_v = (k / gamma_w) / (1 / E_oed + n / K_f) and the undrained share B = (1 / E_oed) /
-    (1 / E_oed + n / K_f) take the fluid's compressibility into account (E_oed = K + 4 G / 3)."""
+    """Terzaghi's 1-D consolidation (docs/theory/references.md#terzaghis-consolidation): a saturated
+    elastic soil (`soil`, porous) under the surcharge on its top, drained at the top only. At T_v =
+    0.05, 0.2 and 0.5 (the first output at or after each) the pore fluid's pressure, averaged per
+    cell row inside the soil, against the series (convolved with the surcharge's ramp), over p0:
+    consolidation_error (the largest over the three) and one figure per T_v; settlement_error: the
+    soil top's settlement at the last of them against the theory's, relative;
+    consolidation_scatter.<T_v>: the pressure's RMS deviation from its row's mean, over p0 (what the
+    pore-pressure smoothing cures: rows of water crossing cells jump in pressure). c_v = (k /
+    gamma_w) / (1 / E_oed + n / K_f) and the undrained share B = (1 / E_oed) / (1 / E_oed + n / K_f)
+    take the fluid's compressibility into account (E_oed = K + 4 G / 3)."""
 
     TV = (0.05, 0.2, 0.5)
 

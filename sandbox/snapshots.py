@@ -20,10 +20,10 @@ collection with their times.
 
 volume_fraction is the particle's own phase's volume fraction and saturation the sum over the
 phases, both at the particle, and both the engine's own: the nodal fields phi_I the physics uses
-(Simulation.nodal, physics.md section 3, a pore fluid's n_I times its mixture fraction) of the
-last step, interpolated to each particle with the engine's shape functions; before the first
-step, or in a scene of one phase (the engine keeps no phi then), the same rule computed here
-from the particles. So a picture shows what max_saturation says.
+(Simulation.nodal, docs/theory/fractions-and-drag.md#volume-fractions, a pore fluid's n_I times its
+mixture fraction) of the last step, interpolated to each particle with the engine's shape functions;
+before the first step, or in a scene of one phase (the engine keeps no phi then), the same rule
+computed here from the particles. So a picture shows what max_saturation says.
 """
 
 from __future__ import annotations
@@ -214,10 +214,11 @@ def nodal_fractions(
     xs, vols, porous, pore_fluid, h, nx, ny, shape="linear", lp=0.25, open_sides=(False,) * 4
 ):
     """Each phase's nodal volume fraction on the grid with its ghost nodes, by the engine's rule
-    (physics.md section 3, Simulation._p2g and _phi): phi_I = sum_p N_I(x_p) V_p / integral N_I,
-    V_p a porous phase's grain volume and any other phase's current volume; a pore fluid's
-    phi is n_I times that, n_I = 1 - the porous phases' fractions, clamped to [N_MIN, 1]. For a
-    state the engine has no nodal fields of (before its first step, or one phase alone)."""
+    (docs/theory/fractions-and-drag.md#volume-fractions, Simulation._p2g and _phi): phi_I = sum_p
+    N_I(x_p) V_p / integral N_I, V_p a porous phase's grain volume and any other phase's current
+    volume; a pore fluid's phi is n_I times that, n_I = 1 - the porous phases' fractions, clamped to
+    [N_MIN, 1]. For a state the engine has no nodal fields of (before its first step, or one phase
+    alone)."""
     from sandbox.engine.grid import N_MIN
 
     vint = _node_integrals(

@@ -1,7 +1,8 @@
 """Convergence studies: sweep the grid spacing h and the particle spacing d_p/h, fit the rates.
 
-physics.md section 7: E = sqrt(E2), the RMS velocity error of a phase against the rigid-body
-solution, is modelled as E <= a h^gamma + b (d_p/h)^delta. Two sweeps separate the terms:
+docs/theory/references.md#the-error-measure: E = sqrt(E2), the RMS velocity error of a phase
+against the rigid-body solution, is modelled as E <= a h^gamma + b (d_p/h)^delta. Two sweeps
+separate the terms:
 
 * the h sweep runs `cells` (cells per unit length, h = 1/N) at a fixed particles_per_cell
   (`fixed_ppc`, so d_p/h = 1/fixed_ppc is fixed); gamma is the least-squares slope of log E
@@ -431,7 +432,7 @@ def convergence(
         "runs": runs,
         "fits": fits,
         "model": "E <= a h^gamma + b (d_p/h)^delta, E = sqrt(E2) of the phase "
-        "(physics.md section 7); gamma from the h sweep (prefactor a), delta "
+        "(docs/theory/references.md#the-error-measure); gamma from the h sweep (prefactor a), delta "
         "from the ppc sweep (prefactor b)",
     }
     write_outputs(data, out)
@@ -502,7 +503,7 @@ def _markdown(data: dict) -> str:
     return (
         f"# Convergence study: {s['name']}\n\n"
         f"E = sqrt(E2.{s['phase']}), the RMS error of the phase's mean velocity against "
-        f"the rigid-body solution (physics.md section 7); model E <= a h^gamma + "
+        f"the rigid-body solution (docs/theory/references.md#the-error-measure); model E <= a h^gamma + "
         f"b (d_p/h)^delta.\n"
         f"h sweep: N = {', '.join(map(str, s['cells']))} cells per unit length at "
         f"{s['fixed_ppc']} particles per cell; ppc sweep: "

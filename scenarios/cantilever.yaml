@@ -1,6 +1,6 @@
 # cantilever: a nearly incompressible elastic beam (E = 1e4, nu = 0.49, plane strain; L = 1,
 # 4 cells thick) clamped by a no-slip left wall sags under its own weight, damped to rest
-# (physics.md section 5). Linear hats lock: the beam is too stiff (tip_deflection_ratio, the
+# (docs/theory/anti-locking.md). Linear hats lock: the beam is too stiff (tip_deflection_ratio, the
 # deflection over the Timoshenko value, well below 1; tip_deflection_ratio_eb: over Euler-Bernoulli
 # alone). --set anti_locking=true averages the
 # volumetric strain per cell (anti_locking_method: cell) or projects it through the nodes (jbar)

@@ -1,8 +1,8 @@
 # colliding_blocks: two elastic bodies of one phase (a block and a disk of different size and
 # speed) meet in mid-air, with no gravity and no wall in reach. Within a phase the shared grid
 # makes them collide; the internal forces sum to zero, so the total momentum must not change
-# (physics.md section 1). (Bodies of two different phases would pass through each other here:
-# phases meet only through the interaction schemes.)
+# (docs/theory/two-phase-mpm.md#each-phase-is-its-own-body). (Bodies of two different phases would
+# pass through each other here: phases meet only through the interaction schemes.)
 name: colliding_blocks
 description: Two elastic bodies collide far from every wall; total momentum is conserved.
 domain: {size: [2.0, 1.0], cells: [64, 32]}

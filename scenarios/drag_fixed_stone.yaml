@@ -1,5 +1,6 @@
-# drag_fixed_stone: physics.md section 7 with beta held fixed: a disk of alpha inside a fixed
-# stone falls under gravity and drag brings it to its terminal velocity v_inf = m g / (mu V).
+# drag_fixed_stone: docs/theory/references.md#rigid-bodies-coupled-by-drag with beta held fixed: a
+# disk of alpha inside a fixed stone falls under gravity and drag brings it to its terminal velocity
+# v_inf = m g / (mu V).
 name: drag_fixed_stone
 description: A disk falls through a fixed stone; drag brings it to its terminal velocity.
 domain: {size: [1.0, 1.0], cells: [32, 32]}

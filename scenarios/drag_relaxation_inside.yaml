@@ -1,6 +1,7 @@
-# drag_relaxation_inside: physics.md section 7 with alpha wholly inside beta. There node-based
-# SVF sums the shared volume exactly (partition of unity), so what error it shows is the O(dt)
-# splitting of the nodal exchange; bang-bang still over-counts at alpha's edge.
+# drag_relaxation_inside: docs/theory/references.md#rigid-bodies-coupled-by-drag with alpha wholly
+# inside beta. There node-based SVF sums the shared volume exactly (partition of unity), so what
+# error it shows is the O(dt) splitting of the nodal exchange; bang-bang still over-counts at
+# alpha's edge.
 name: drag_relaxation_inside
 description: A disk wholly inside a block of another phase; drag relaxes their relative velocity.
 domain: {size: [2.0, 1.0], cells: [64, 32]}

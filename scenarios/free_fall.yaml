@@ -1,5 +1,6 @@
 # free_fall: an elastic block falls under gravity. With no stress gradient it moves with g t
-# exactly (physics.md section 8): the check that the stepper adds gravity and nothing else.
+# exactly (docs/theory/references.md#free-fall): the check that the stepper adds gravity and nothing
+# else.
 name: free_fall
 description: An elastic block in free fall; its mean velocity follows g t until it lands.
 domain: {size: [1.0, 1.0], cells: [32, 32]}

@@ -1,6 +1,6 @@
 # leveling_water: the box of `leveling` with a pure pressure fluid (no shear part, no yield
 # stress, c = 100 sqrt(g H)). It levels with anti-locking off as well as on: a fluid with no
-# shear stiffness has no locked modes to release (physics.md section 5).
+# shear stiffness has no locked modes to release (docs/theory/anti-locking.md).
 name: leveling_water
 description: A pure pressure fluid with a tilted surface levels, anti-locking or not.
 domain: {size: [1.0, 0.75], cells: [32, 24]}

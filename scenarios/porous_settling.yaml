@@ -1,7 +1,8 @@
-# porous_settling: water settles onto a fixed porous block (porosity 0.4) - physics.md section 6.
-# The naive model here (pore_pressure: false): each water particle keeps its own volume, so it can
-# only over-fill the block's pores (saturation 1.6) or stay out of them. With the volume
-# constraint on (the default) it stays out: max_saturation stays near 1. Turn it off with
+# porous_settling: water settles onto a fixed porous block (porosity 0.4) -
+# docs/theory/seepage.md#the-pore-pressure. The naive model here (pore_pressure: false): each water
+# particle keeps its own volume, so it can only over-fill the block's pores (saturation 1.6) or stay
+# out of them. With the volume constraint on (the default) it stays out: max_saturation stays near
+# 1. Turn it off with
 # --set interaction.volume_constraint=false and the block over-fills.
 name: porous_settling
 description: Water settles onto a fixed porous block; the volume constraint keeps it from over-filling.

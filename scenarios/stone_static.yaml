@@ -1,8 +1,9 @@
 # stone_static: water fills a fixed porous stone (porosity 0.4) and stands above it, closed
-# bottom, damped to rest (physics.md sections 6 and 8). With the pore fluid's mixture continuity
-# and the pore pressure shared with the stone (interaction.pore_pressure, the default) the pore
-# pressure is hydrostatic, rho_w g (h0 + L - z), and the pores are exactly full. The naive model
-# (--set interaction.pore_pressure=false) over-fills the stone and doubles the pressure there.
+# bottom, damped to rest (docs/theory/seepage.md#the-pore-pressure and
+# docs/theory/references.md#the-hydrostatic-column). With the pore fluid's mixture continuity and
+# the pore pressure shared with the stone (interaction.pore_pressure, the default) the pore pressure
+# is hydrostatic, rho_w g (h0 + L - z), and the pores are exactly full. The naive model (--set
+# interaction.pore_pressure=false) over-fills the stone and doubles the pressure there.
 name: stone_static
 description: Water at rest in and over a fixed porous stone; the pore pressure is hydrostatic.
 domain: {size: [0.5, 1.0], cells: [16, 32]}

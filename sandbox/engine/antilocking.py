@@ -1,7 +1,7 @@
-"""Anti-locking (physics.md section 5; docs/anti-locking.md): the methods' compile-time codes,
-the live switch between them, and their Taichi functions: cell_average, jbar (projected
-through the nodes), smoothed (a fluid's strain relaxed toward its block's linear fit), bbar
-(the energy-consistent cell average) and auto (per phase)."""
+"""Anti-locking (docs/theory/anti-locking.md; docs/anti-locking.md): the methods' compile-time
+codes, the live switch between them, and their Taichi functions: cell_average, jbar (projected
+through the nodes), smoothed (a fluid's strain relaxed toward its block's linear fit), bbar (the
+energy-consistent cell average) and auto (per phase)."""
 
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 
@@ -82,7 +82,7 @@ class AntiLocking:
 
     @ti.func
     def _anti_lock(self, al: ti.template(), dt):
-        """Anti-locking (physics.md section 5), per moving phase, on the elastic volumetric
+        """Anti-locking (docs/theory/anti-locking.md), per moving phase, on the elastic volumetric
         strain e = eps_v - eps_vp: cell_average, theta_c = sum_{p in c} V_p e_p / sum V_p, the
         same for every particle of the phase in cell c; jbar, projected through the nodes,
         e_I = sum_p N_I V0_p e_p / sum_p N_I V0_p and e_p = sum_I N_I(x_p) e_I (the grid-

@@ -1,6 +1,7 @@
-"""The sides of the box (model.wall_kind; physics.md section 1): the walls on the nodal
-velocities (one function, `_walls`, for the grid update and for MUSL's remap), and a particle
-that crosses a side (`_move`: a closed side holds it, an open one lets it go)."""
+"""The sides of the box (model.wall_kind;
+docs/theory/two-phase-mpm.md#one-step-transfers-and-update-order): the walls on the nodal velocities
+(one function, `_walls`, for the grid update and for MUSL's remap), and a particle that crosses a
+side (`_move`: a closed side holds it, an open one lets it go)."""
 
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 

@@ -1,6 +1,7 @@
-"""The one constitutive law for fluids and solids (physics.md section 2), plane strain: what
-every law shares, and the calls into each law's own Taichi functions (sandbox/methods/materials/,
-one file per law: its parameters, coefficients, update and stress).
+"""The one constitutive law for fluids and solids
+(docs/theory/two-phase-mpm.md#the-constitutive-law), plane strain: what every law shares, and the
+calls into each law's own Taichi functions (sandbox/methods/materials/, one file per law: its
+parameters, coefficients, update and stress).
 
 Sign convention, stated once: tension positive; the pressure p = -tr(sigma)/3 is positive in
 compression.

@@ -1,4 +1,5 @@
-"""Shape functions on the background grid (physics.md section 1), as Taichi functions.
+"""Shape functions on the background grid (docs/theory/two-phase-mpm.md#shape-functions), as Taichi
+functions.
 
 Each returns, for one particle, the base node and per-axis weights and derivatives for the
 `support(shape)` nodes along each axis; the 2-D weight is the tensor product.

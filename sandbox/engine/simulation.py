@@ -1,4 +1,4 @@
-"""The multiphase MPM stepper (physics.md sections 1 and 2).
+"""The multiphase MPM stepper (docs/theory/two-phase-mpm.md).
 
 Every phase is its own MPM body: its particles are a contiguous slice of the particle arrays
 (tagged with the phase index) and its nodal fields are its own layer of the grid arrays
@@ -199,7 +199,8 @@ class Simulation(
         self.gv = ti.Vector.field(2, fp, shape=gshape)  # updated velocity v^{n+1}
         self.gw = ti.Vector.field(2, fp, shape=gshape)  # v^n (FLIP), then MUSL's remapped velocity
 
-        # --- interaction (physics.md sections 3, 4, 6): only scenes with more than one phase ---
+        # --- interaction (docs/theory/fractions-and-drag.md and
+        # docs/theory/seepage.md#the-pore-pressure): only scenes with more than one phase ---
         self.multiphase = P > 1
         self.pairs = ia.pairs_of(P)
         self.phi_mode = scn.interaction.phi_at_particle  # None: each scheme's default
@@ -228,8 +229,9 @@ class Simulation(
             self.pore_smoothing = False
             self.kr_cubic = False
 
-        # --- anti-locking (section 5): a phase's elastic volumetric strain averaged per cell
-        # (cell_average) or projected through the nodes (jbar); switchable between steps
+        # --- anti-locking (docs/theory/anti-locking.md): a phase's elastic volumetric strain
+        # averaged per cell (cell_average) or projected through the nodes (jbar); switchable between
+        # steps
         self.al_cell = ti.field(fp, shape=(P, self.nx, self.ny, 2))  # sum V e, sum V
         # sum N w e, sum N w: a per-particle scalar projected through the nodes (jbar, and
         # the pore-pressure smoothing)

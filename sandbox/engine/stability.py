@@ -1,7 +1,8 @@
-"""Stability (physics.md sections 1, 2, 4): the time-step limits (CFL, viscous, drag), the
-per-step scan that gives the next CFL step and catches a non-finite, collapsed or runaway
-particle, and the message of a run that went unstable (where, what, the limit it broke, what
-to try)."""
+"""Stability (docs/theory/two-phase-mpm.md#the-time-step and
+docs/theory/fractions-and-drag.md#integrating-the-exchange): the time-step limits (CFL, viscous,
+drag), the per-step scan that gives the next CFL step and catches a non-finite, collapsed or runaway
+particle, and the message of a run that went unstable (where, what, the limit it broke, what to
+try)."""
 
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 
@@ -61,7 +62,8 @@ class StepInfo:
     shortened: bool = False  # cut short to land on a requested time
 
 
-# how an unstable run names the limit its step broke (physics.md sections 1, 2, 4)
+# how an unstable run names the limit its step broke (docs/theory/two-phase-mpm.md#the-time-step and
+# docs/theory/fractions-and-drag.md#integrating-the-exchange)
 LIMIT_WORDS = {
     "cfl": "the CFL limit cfl h / (c + |v|)",
     "viscous": "the viscous limit cfl h^2 / (4 nu)",

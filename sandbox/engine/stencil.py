@@ -1,7 +1,8 @@
-"""The stencil (physics.md section 1): for a point, each node its weights touch, with the node's
-grid index, its shape function N and grad N, written once (`_weight`, `_node_N`); the cell that
-holds a point; and a per-particle scalar projected through the nodes and back (`_scatter`,
-`_gather`: jbar and the pore-pressure smoothing). The 1-D weights themselves are shapes.py's."""
+"""The stencil (docs/theory/two-phase-mpm.md#shape-functions): for a point, each node its weights
+touch, with the node's grid index, its shape function N and grad N, written once (`_weight`,
+`_node_N`); the cell that holds a point; and a per-particle scalar projected through the nodes and
+back (`_scatter`, `_gather`: jbar and the pore-pressure smoothing). The 1-D weights themselves are
+shapes.py's."""
 
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 

@@ -1,4 +1,4 @@
-"""Transfers between particles and grid (physics.md sections 1 and 2): clearing the grid, P2G
+"""Transfers between particles and grid (docs/theory/two-phase-mpm.md): clearing the grid, P2G
 (mass, momentum, the stress's force), the grid update of a single phase (several phases:
 interaction/drag.py), G2P (PIC, FLIP blend, APIC; USL updates the stress there) and MUSL's
 remap (the momentum mapped back, the velocities remapped, the strain rate from them)."""

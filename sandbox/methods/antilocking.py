@@ -1,4 +1,4 @@
-"""The anti-locking methods (physics.md section 5; docs/anti-locking.md), declared once: each
+"""The anti-locking methods (docs/theory/anti-locking.md; docs/anti-locking.md), declared once: each
 one's name, its compile-time code (engine/antilocking.py compiles it), the older names still
 accepted for it, and what it does. The loader (anti_locking, anti_locking_method), the live
 switch, `sandbox play`'s m key, the notebook's list and `sandbox list anti_locking` take the

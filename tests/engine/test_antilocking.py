@@ -1,4 +1,4 @@
-"""Anti-locking (issue 5, physics.md section 5): the cell-averaged volumetric strain and the
+"""Anti-locking (docs/theory/anti-locking.md): the cell-averaged volumetric strain and the
 grid-projected J-bar, switchable while a scene runs; the locking they cure (a nearly
 incompressible cantilever, a stiff yield-stress fluid whose surface freezes), what they leave
 alone (a pure pressure fluid), and the pressure noise of a hydrostatic column."""

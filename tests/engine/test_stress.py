@@ -884,8 +884,9 @@ def test_a_forced_step_beyond_the_drag_limit_names_it():
 
 
 def test_an_automatic_step_that_still_blows_up_says_it_kept_to_its_limits():
-    """USL at cfl 1 (physics.md section 1: MUSL is the safer default): the step kept to the
-    CFL limit, so the message says so and points at cfl, the update and damping."""
+    """USL at cfl 1 (docs/theory/two-phase-mpm.md#one-step-transfers-and-update-order: MUSL is the
+    safer default): the step kept to the CFL limit, so the message says so and points at cfl, the
+    update and damping."""
     scn = scene(
         domain={"size": [1.0, 0.5], "cells": [16, 8]},
         gravity=[0.0, -G],

@@ -1,8 +1,9 @@
-"""Interaction between phases (physics.md sections 3, 4, 6): volume fractions, the drag
-schemes (each its own file under sandbox/methods/drag/, the registry in its __init__.py),
-and the volume constraint. Python-side set-up here, Taichi-free (the snapshot layer reads it);
-the Taichi functions are mixins of Simulation, one file per concept: fractions.py, drag.py,
-constraint.py and pore_pressure.py, compiled only for scenes with more than one phase.
+"""Interaction between phases (docs/theory/fractions-and-drag.md and
+docs/theory/seepage.md#the-pore-pressure): volume fractions, the drag schemes (each its own file
+under sandbox/methods/drag/, the registry in its __init__.py), and the volume constraint.
+Python-side set-up here, Taichi-free (the snapshot layer reads it); the Taichi functions are mixins
+of Simulation, one file per concept: fractions.py, drag.py, constraint.py and pore_pressure.py,
+compiled only for scenes with more than one phase.
 """
 
 from __future__ import annotations
@@ -20,9 +21,9 @@ SCHEMES = schemes.SHIPPED  # the shipped schemes (drag.names(): with those regis
 
 
 def phi_at_particle(scheme: str, setting: str | None) -> str:
-    """How a particle-based SVF scheme evaluates phi^b(x_p) (physics.md section 4): the scene's
-    setting (interaction.phi_at_particle), else the scheme's own default
-    (methods/drag/svf_capped.py)."""
+    """How a particle-based SVF scheme evaluates phi^b(x_p)
+    (docs/theory/fractions-and-drag.md#the-six-schemes): the scene's setting
+    (interaction.phi_at_particle), else the scheme's own default (methods/drag/svf_capped.py)."""
     return setting if setting is not None else schemes.get(scheme).phi_at_particle
 
 
@@ -55,10 +56,10 @@ def node_integrals_1d(
 ) -> np.ndarray:
     """integral over [0, L] of each grid node's 1-D shape function (ghost nodes included).
 
-    The SVF denominator of physics.md section 3: h inside, less at a wall (using h there would
-    halve phi at wall nodes); the node-based drag integrates over it too. An open end is no
-    wall: the domain goes on past it by the ghost layer (open_lo, open_hi). Gauss-Legendre on
-    the pieces between breakpoints is exact for these piecewise polynomials."""
+    The SVF denominator of docs/theory/fractions-and-drag.md#volume-fractions: h inside, less at a
+    wall (using h there would halve phi at wall nodes); the node-based drag integrates over it too.
+    An open end is no wall: the domain goes on past it by the ghost layer (open_lo, open_hi).
+    Gauss-Legendre on the pieces between breakpoints is exact for these piecewise polynomials."""
     gx, gw = np.polynomial.legendre.leggauss(6)
     breaks = np.unique(
         [-1.5, -1 - lp, -1, -1 + lp, -0.5, -lp, 0.0, lp, 0.5, 1 - lp, 1, 1 + lp, 1.5]
@@ -95,10 +96,10 @@ def fluid_unit_weight(scn, a: int, b: int) -> float:
 
 
 def drag_coefficients(scn, scheme: str) -> np.ndarray:
-    """mu for every pair (physics.md section 4): given directly, or from k and n, in the mixture
-    form n^2 gamma_w / k for bang-bang and n gamma_w / ((1 - n) k) for SVF, so that both give
-    the same Darcy drag in a uniform mixture. n is the porosity of the pair's porous phase
-    (model.coupling_porosity: a porosity given with k must equal it), the one its particles
+    """mu for every pair (docs/theory/fractions-and-drag.md#the-drag-law): given directly, or from k
+    and n, in the mixture form n^2 gamma_w / k for bang-bang and n gamma_w / ((1 - n) k) for SVF, so
+    that both give the same Darcy drag in a uniform mixture. n is the porosity of the pair's porous
+    phase (model.coupling_porosity: a porosity given with k must equal it), the one its particles
     and the observers use."""
     names = [ph.name for ph in scn.phases]
     inter = scn.interaction

@@ -1,6 +1,6 @@
-"""The volume constraint (physics.md section 6): where the phases' fractions over-fill a node,
-a penalty pressure pushes each phase down the gradient of the others' partial pressures, as an
-exchange whose nodal forces sum to zero."""
+"""The volume constraint (docs/theory/seepage.md#the-volume-constraint): where the phases' fractions
+over-fill a node, a penalty pressure pushes each phase down the gradient of the others' partial
+pressures, as an exchange whose nodal forces sum to zero."""
 
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 
@@ -12,24 +12,24 @@ class Constraint:
 
     @ti.func
     def _constraint(self):
-        """Volume constraint (section 6) as an exchange between the phases that over-fill.
-        The penalty pressure p_c = K_c max(0, s - 1) on the nodal saturation s = sum phi is
-        split into the phases' partial pressures p_c^q = p_c phi^q / s (they sum to p_c). Each
-        phase is pushed down the gradient of the others' partial pressures, one-sided over its
-        own particles, c_I = -V_p N_I(x_p) grad p_c^q(x_p), grad p_c^q(x_p) = sum_J p_c,J^q
-        grad N_J(x_p); then, as for the particle-based drag, the equilibrium correction: half
-        of c goes to the particle's phase and minus half to q, so the pair's nodal forces sum
-        to exactly zero at every node (in the continuum the force on alpha from beta is
-        (p_c / 2s)(phi^beta grad phi^alpha - phi^alpha grad phi^beta): away from beta).
-        The exchange acts at the nodes where both phases have more than 1% of a full node's
-        mass (as the particle-based drag: a share sent to a node without mass would be lost).
-        While it acts the mixture's momentum is kept to round-off; a fixed phase's particles
-        take part in the sums and its share is a reaction (its velocity stays 0), so with a
-        fixed phase only the whole, reaction included, keeps its momentum. V_p is the volume a
-        particle fills (a skeleton's grains: V0). A pore fluid (pore_mode) takes no part: its
-        fraction is n times its own mixture fraction, so it over-fills the pores only where it
-        is itself compressed, and its own pressure resists that (a penalty there, stiffer than
-        the fluid, drove a spurious pressure mode in a prototype)."""
+        """Volume constraint (docs/theory/seepage.md#the-volume-constraint) as an exchange between
+        the phases that over-fill. The penalty pressure p_c = K_c max(0, s - 1) on the nodal
+        saturation s = sum phi is split into the phases' partial pressures p_c^q = p_c phi^q / s
+        (they sum to p_c). Each phase is pushed down the gradient of the others' partial pressures,
+        one-sided over its own particles, c_I = -V_p N_I(x_p) grad p_c^q(x_p), grad p_c^q(x_p) =
+        sum_J p_c,J^q grad N_J(x_p); then, as for the particle-based drag, the equilibrium
+        correction: half of c goes to the particle's phase and minus half to q, so the pair's nodal
+        forces sum to exactly zero at every node (in the continuum the force on alpha from beta is
+        (p_c / 2s)(phi^beta grad phi^alpha - phi^alpha grad phi^beta): away from beta). The exchange
+        acts at the nodes where both phases have more than 1% of a full node's mass (as the
+        particle-based drag: a share sent to a node without mass would be lost). While it acts the
+        mixture's momentum is kept to round-off; a fixed phase's particles take part in the sums and
+        its share is a reaction (its velocity stays 0), so with a fixed phase only the whole,
+        reaction included, keeps its momentum. V_p is the volume a particle fills (a skeleton's
+        grains: V0). A pore fluid (pore_mode) takes no part: its fraction is n times its own mixture
+        fraction, so it over-fills the pores only where it is itself compressed, and its own
+        pressure resists that (a penalty there, stiffer than the fluid, drove a spurious pressure
+        mode in a prototype)."""
         P = ti.static(self.nphase)
         ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):

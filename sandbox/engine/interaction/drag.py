@@ -1,7 +1,7 @@
-"""Drag between phases (physics.md section 4; the schemes are declared in sandbox/methods/drag/):
-the pairs' tables, the grid update of several phases, where a node-based scheme's drag is
-integrated with the step's forces (exponential Euler for a pair, backward Euler for more), and
-the one-sided particle sums of the particle-based schemes with their explicit rate."""
+"""Drag between phases (docs/theory/fractions-and-drag.md#the-six-schemes; the schemes are declared
+in sandbox/methods/drag/): the pairs' tables, the grid update of several phases, where a node-based
+scheme's drag is integrated with the step's forces (exponential Euler for a pair, backward Euler for
+more), and the one-sided particle sums of the particle-based schemes with their explicit rate."""
 
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 
@@ -87,12 +87,14 @@ class Drag:
 
     @ti.func
     def _grid_update_multi(self, dt, scheme: ti.template()):
-        """Per node: velocities without drag, the interaction (section 4), walls, fixed phases.
+        """Per node: velocities without drag, the interaction
+        (docs/theory/fractions-and-drag.md#integrating-the-exchange), walls, fixed phases.
 
         Particle-based schemes arrive as forces (one-sided sums with the equilibrium correction);
-        node-based ones are integrated together with the step's forces (physics.md section 4,
-        "Time integration of drag"): unconditionally stable, the momentum kept, and the steady
-        state a / lambda (Darcy's velocity) kept at any x = lambda dt."""
+        node-based ones are integrated together with the step's forces
+        (docs/theory/fractions-and-drag.md#integrating-the-exchange): unconditionally stable, the
+        momentum kept, and the steady state a / lambda (Darcy's velocity) kept at any x = lambda
+        dt."""
         decay = ti.exp(-self.damping[None] * dt)
         P = ti.static(self.nphase)
         ti.loop_config(serialize=self.serial_g)
@@ -142,7 +144,8 @@ class Drag:
     def _drag_factor(self, k: ti.template(), i, j, scheme: ti.template()):
         """The node-based drag factor D of pair k at node (i, j): mu times the shared volume
         there, the nodal shape-function integral (h^d inside, less at a wall, as the volume
-        fractions use: physics.md section 3), times phi_a phi_b for SVF."""
+        fractions use: docs/theory/fractions-and-drag.md#volume-fractions), times phi_a phi_b for
+        SVF."""
         a, b = ti.static(self.pairs[k])
         D = ti.static(self._factor(scheme))(
             self._phi(a, i, j),
@@ -308,17 +311,17 @@ class Drag:
 
     @ti.func
     def _particle_drag(self, scheme: ti.template()):
-        """One-sided particle sums (section 4): on each particle p of phase a from phase b,
-        N_I mu (v_h^b(x_p) - v_p) V_p, times phi^b(x_p) for SVF (clamped to [0, 1] when
-        capped; phi_at_particle says which phi), where b is present at x_p. v_h^b is b's nodal
-        velocity averaged over the particle's nodes that carry b's mass. SVF spreads the
-        particle's force over the nodes where the pair acts (both phases above 1% of a full
-        node's mass), with weights N_I renormalised over them: spread with N_I over all its
-        nodes, the shares at nodes the other phase does not reach were dropped there (1.7% of
-        the drag at h = 1/32 on the drag_relaxation strip, an O(h) layer that held particle
-        SVF at a slope of 1.28). Bang-bang keeps N_I: its O(h) over-count of the shared volume
-        is what the dropped shares partly offset (renormalised, its error grew from 0.034 to
-        0.056 at h = 1/32; docs/model.md)."""
+        """One-sided particle sums (docs/theory/fractions-and-drag.md#the-six-schemes): on each
+        particle p of phase a from phase b, N_I mu (v_h^b(x_p) - v_p) V_p, times phi^b(x_p) for SVF
+        (clamped to [0, 1] when capped; phi_at_particle says which phi), where b is present at x_p.
+        v_h^b is b's nodal velocity averaged over the particle's nodes that carry b's mass. SVF
+        spreads the particle's force over the nodes where the pair acts (both phases above 1% of a
+        full node's mass), with weights N_I renormalised over them: spread with N_I over all its
+        nodes, the shares at nodes the other phase does not reach were dropped there (1.7% of the
+        drag at h = 1/32 on the drag_relaxation strip, an O(h) layer that held particle SVF at a
+        slope of 1.28). Bang-bang keeps N_I: its O(h) over-count of the shared volume is what the
+        dropped shares partly offset (renormalised, its error grew from 0.034 to 0.056 at h = 1/32;
+        docs/model.md)."""
         ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
             if self.active[p] == 1:

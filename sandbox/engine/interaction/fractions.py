@@ -1,6 +1,7 @@
-"""Volume fractions (physics.md section 3): a phase's smooth volume fraction at a node, phi =
-sum N V_p / integral of N (a pore fluid's a share of the pore space), and at a point, from the
-nodal field or the cell-wise linear reconstruction (the particle SVF schemes')."""
+"""Volume fractions (docs/theory/fractions-and-drag.md#volume-fractions): a phase's smooth volume
+fraction at a node, phi = sum N V_p / integral of N (a pore fluid's a share of the pore space), and
+at a point, from the nodal field or the cell-wise linear reconstruction (the particle SVF
+schemes')."""
 
 # (no `from __future__ import annotations` here: Taichi reads kernel annotations as objects)
 
@@ -15,7 +16,7 @@ class VolumeFractions:
 
     @ti.func
     def _phi(self, ph, i, j):
-        """Smooth volume fraction of phase ph at node (i, j) (physics.md section 3)."""
+        """Smooth volume fraction of phase ph at node (i, j) (docs/theory/fractions-and-drag.md#volume-fractions)."""
         vint = self.node_int[i, j]
         phi = ti.cast(0.0, self.fp)
         if vint > 0:
@@ -28,7 +29,8 @@ class VolumeFractions:
     @ti.func
     def _phi_at(self, b, xp, base, w, cell: ti.template()):
         """phi of phase b at a point: from the nodal field, or (cell) the cell-wise linear
-        reconstruction phi_0 + grad phi . (x - x_c) (section 3)."""
+        reconstruction phi_0 + grad phi . (x - x_c)
+        (docs/theory/fractions-and-drag.md#volume-fractions)."""
         phi = ti.cast(0.0, self.fp)
         if ti.static(cell):
             c, xc = self._cell(xp)

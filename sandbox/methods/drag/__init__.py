@@ -1,7 +1,7 @@
-"""The drag schemes (physics.md section 4), one file each, and the registry every other layer
-reads: the scenario validator, the live switch, `sandbox play`'s keys, bench, study and the
-lessons take the names from here. Taichi-free: a node-based scheme's drag factor is a plain
-function the engine compiles as a Taichi function (ti.func) when a scene uses it.
+"""The drag schemes (docs/theory/fractions-and-drag.md#the-six-schemes), one file each, and the
+registry every other layer reads: the scenario validator, the live switch, `sandbox play`'s keys,
+bench, study and the lessons take the names from here. Taichi-free: a node-based scheme's drag
+factor is a plain function the engine compiles as a Taichi function (ti.func) when a scene uses it.
 
 Adding a scheme is one new file here, declaring SCHEME, and its module's name in SHIPPED. A
 learner's own node-based scheme sits in a file beside the scene (user.py,

@@ -1,5 +1,6 @@
-"""Bang-bang at the nodes (physics.md section 4): the pair's drag wherever both phases have
-mass, over the node's whole volume, whatever share of it each phase fills."""
+"""Bang-bang at the nodes (docs/theory/fractions-and-drag.md#the-six-schemes): the pair's drag
+wherever both phases have mass, over the node's whole volume, whatever share of it each phase
+fills."""
 
 from sandbox.methods.drag import Scheme
 

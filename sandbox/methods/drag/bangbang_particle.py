@@ -1,5 +1,6 @@
-"""Bang-bang over the particles (physics.md section 4): one-sided sums, on each particle of a
-the drag of b's nodal velocity at it, over its whole volume (explicit: a dt limit)."""
+"""Bang-bang over the particles (docs/theory/fractions-and-drag.md#the-six-schemes): one-sided sums,
+on each particle of a the drag of b's nodal velocity at it, over its whole volume (explicit: a dt
+limit)."""
 
 from sandbox.methods.drag import Scheme
 

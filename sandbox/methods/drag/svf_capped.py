@@ -1,4 +1,4 @@
-"""Capped SVF over the particles (physics.md sections 3, 4): phi^b(x_p) from the cell-wise
+"""Capped SVF over the particles (docs/theory/fractions-and-drag.md): phi^b(x_p) from the cell-wise
 linear reconstruction, which overshoots [0, 1] in partly filled cells, clamped to [0, 1] (with
 the nodal field the clamp never acts)."""
 

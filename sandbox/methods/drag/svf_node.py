@@ -1,5 +1,5 @@
-"""SVF at the nodes (physics.md section 4): the drag scaled by the two phases' nodal volume
-fractions, so it fades where one of them thins out."""
+"""SVF at the nodes (docs/theory/fractions-and-drag.md#the-six-schemes): the drag scaled by the two
+phases' nodal volume fractions, so it fades where one of them thins out."""
 
 from sandbox.methods.drag import Scheme
 

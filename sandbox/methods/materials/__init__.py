@@ -1,7 +1,8 @@
-"""The material laws (physics.md section 2; engine/materials.py compiles them), one file each,
-and the registry the other layers read: the scenario validator takes each law's parameters and
-their checks from here, the engine its code and what it compiles, the renderer its colours.
-Taichi-free, so that the loader and `sandbox validate` read them without starting the engine.
+"""The material laws (docs/theory/two-phase-mpm.md#the-constitutive-law; engine/materials.py
+compiles them), one file each, and the registry the other layers read: the scenario validator takes
+each law's parameters and their checks from here, the engine its code and what it compiles, the
+renderer its colours. Taichi-free, so that the loader and `sandbox validate` read them without
+starting the engine.
 
 Adding a law is one new file here, declaring LAW, and its module's name in SHIPPED. The file
 holds all of the law: its parameters and their checks, the per-phase coefficients the engine

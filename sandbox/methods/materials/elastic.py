@@ -1,5 +1,5 @@
-"""A small-strain elastic solid (physics.md section 2): hypoelastic, the deviatoric stress
-integrated with the Jaumann rate, d tau/dt = 2 G dev(D) + W tau - tau W."""
+"""A small-strain elastic solid (docs/theory/two-phase-mpm.md#the-constitutive-law): hypoelastic,
+the deviatoric stress integrated with the Jaumann rate, d tau/dt = 2 G dev(D) + W tau - tau W."""
 
 from sandbox.methods.materials import Law, Param
 

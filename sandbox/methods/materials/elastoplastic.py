@@ -1,5 +1,5 @@
-"""An elastoplastic solid (physics.md section 2): the elastic predictor, then the return onto
-Drucker-Prager fitted in plane strain to Mohr-Coulomb,
+"""An elastoplastic solid (docs/theory/two-phase-mpm.md#the-constitutive-law): the elastic
+predictor, then the return onto Drucker-Prager fitted in plane strain to Mohr-Coulomb,
 
     f = sqrt(J2) - (k + alpha p),  plastic potential sqrt(J2) - beta p,
     alpha = 3 tan(phi) / sqrt(9 + 12 tan^2 phi),  k = 3 c / sqrt(9 + 12 tan^2 phi),

@@ -1,6 +1,7 @@
-"""A fluid (physics.md section 2): pressure from the volumetric strain, p = -K e, no shear
-stiffness, an optional viscosity; with tension_cutoff its pressure stops at zero where it would
-go into tension (free water that parts, pores that are not full: docs/seepage-guide.md)."""
+"""A fluid (docs/theory/two-phase-mpm.md#the-constitutive-law): pressure from the volumetric strain,
+p = -K e, no shear stiffness, an optional viscosity; with tension_cutoff its pressure stops at zero
+where it would go into tension (free water that parts, pores that are not full:
+docs/seepage-guide.md)."""
 
 import functools
 from types import SimpleNamespace

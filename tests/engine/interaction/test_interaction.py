@@ -1,5 +1,7 @@
-"""Interaction between phases (physics.md sections 3, 4, 6, 7): volume fractions, the six drag
-schemes, stiff drag, the volume constraint, live switching, and the rigid-body reference."""
+"""Interaction between phases (docs/theory/fractions-and-drag.md,
+docs/theory/seepage.md#the-pore-pressure and
+docs/theory/references.md#rigid-bodies-coupled-by-drag): volume fractions, the six drag schemes,
+stiff drag, the volume constraint, live switching, and the rigid-body reference."""
 
 import math
 
@@ -80,9 +82,10 @@ def test_node_volume_integrals_make_a_uniform_field_exact(shape):
 
 
 def test_svf_of_an_axis_aligned_box_is_exact_up_to_the_walls():
-    """Node-based SVF is exact for a box on the lattice (physics.md section 4): phi is the
-    body's solid fraction (1 - porosity = 0.6) at every node inside it, the wall nodes included
-    (a denominator of h^2 there would halve it), and never more anywhere."""
+    """Node-based SVF is exact for a box on the lattice
+    (docs/theory/fractions-and-drag.md#the-six-schemes): phi is the body's solid fraction (1 -
+    porosity = 0.6) at every node inside it, the wall nodes included (a denominator of h^2 there
+    would halve it), and never more anywhere."""
     sim = Simulation(load_scenario("porous_settling"))
     sim.step(1e-9)
     phi = sim.nodal("stone")["phi"]  # box nodes, (nx+1) x (ny+1)
@@ -169,8 +172,8 @@ def test_scheme_drag_and_constraint_switch_while_running():
 
 
 def cell_linear_phi(sim, phase, x):
-    """physics.md section 3's cell-wise linear reconstruction of `phase` at points x, in numpy:
-    phi_0 + grad phi . (x - x_c), phi_0 = sum_{p in c} V_p / h^2,
+    """The cell-wise linear reconstruction (docs/theory/fractions-and-drag.md#volume-fractions)
+    of `phase` at points x, in numpy: phi_0 + grad phi . (x - x_c), phi_0 = sum_{p in c} V_p / h^2,
     grad phi = 12 / h^4 sum_{p in c} (x_p - x_c) V_p."""
     h, top = sim.h, [sim.nx - 1, sim.ny - 1]
     q = sim.particles(phase, fields=("x", "volume"))
@@ -186,8 +189,8 @@ def cell_linear_phi(sim, phase, x):
 
 def test_svf_capped_clamps_the_cell_wise_linear_reconstruction():
     """svf_capped takes phi^b(x_p) from the cell-wise linear reconstruction by default and
-    clamps it to [0, 1] (physics.md sections 3, 4); an explicit phi_at_particle overrides it.
-    The drag factors sum_I N_I mu V_p phi^b(x_p) of a state, both sides of the pair, equal the
+    clamps it to [0, 1] (docs/theory/fractions-and-drag.md); an explicit phi_at_particle overrides
+    it. The drag factors sum_I N_I mu V_p phi^b(x_p) of a state, both sides of the pair, equal the
     formula evaluated here in numpy. Once the disk's lattice has slid along beta's, the
     reconstruction overshoots in partly filled cells, and the clamp removes some of it."""
     mu = 4.0
@@ -247,9 +250,9 @@ def test_particle_svf_drag_reaches_the_nodes_where_the_pair_acts(scheme="svf_par
 
 @pytest.mark.verification
 def test_particle_svf_converges_at_second_order_on_the_strip():
-    """physics.md section 4: SVF but the capped variant converges at least quadratically.
-    Measured (h = 1/16, 1/32, 1/64): E / |w0| 0.0134, 0.00342, 7.6e-4, slope 2.06, within 0.4%
-    of node-based SVF's errors at each h."""
+    """docs/theory/fractions-and-drag.md#the-six-schemes: SVF but the capped variant converges at
+    least quadratically. Measured (h = 1/16, 1/32, 1/64): E / |w0| 0.0134, 0.00342, 7.6e-4, slope
+    2.06, within 0.4% of node-based SVF's errors at each h."""
     ns = (16, 32, 64)
     e = []
     for n in ns:
@@ -348,7 +351,7 @@ def test_volume_constraint_is_an_exchange_that_keeps_the_momentum():
     assert sim.saturation().max() < 1.12
 
 
-# --- the rigid-body reference (physics.md section 7) -------------------------------------
+# --- the rigid-body reference (docs/theory/references.md#rigid-bodies-coupled-by-drag) ------
 # Bounds on E2_rel of alpha (E2 over |w0|^2) at h = 1/16, d_p = h/2 (the CI-sized resolution);
 # measured with `sandbox run drag_relaxation --set domain.cells=[32,16] --set
 # interaction.scheme=S`: bangbang_node 2.3e-2, bangbang_particle 3.6e-3, svf_node 1.8e-4,
@@ -457,7 +460,7 @@ def test_svf_beats_bang_bang_by_far_inside(n):
     assert e["bangbang_node"] >= 100 * e["svf_node"]
 
 
-# --- drag at every stiffness (physics.md section 4, "Time integration of drag") ---------------
+# --- drag at every stiffness (docs/theory/fractions-and-drag.md#integrating-the-exchange) ---
 # mu = 10 .. 1e7 is x = dt D / m_a from about 2e-3 to 2e3 at drag_fixed_stone's CFL step; the
 # steady state must be m g / (mu V) at every x (relaxing the velocity after the forces kept
 # x e^-x / (1 - e^-x) of it: 0.33 at x = 2, 0 at x = 10; the disk stood still at mu = 1e5).

@@ -238,7 +238,8 @@ def test_the_conductivity_converts_with_the_stones_porosity():
 
 
 def test_darcy_observer_reads_k_from_the_drag_when_not_given():
-    """k from mu (section 4's conversions inverted) equals the given k, for both forms."""
+    """k from mu (the conversions of docs/theory/fractions-and-drag.md inverted) equals the
+    given k, for both forms."""
     from sandbox.observe import darcy_coefficient
 
     for scheme in ("svf_node", "bangbang_node"):
