@@ -43,7 +43,8 @@ A new lesson is one more file, found by its name (nothing else to register): for
             return Extension("...", "sandbox run earth_dam --set ...")
     LESSON = EarthDam()
 
-Lessons sit above the runner, compare and study, below the command line (architecture.md).
+Lessons sit above the runner, compare and study, below the command line (the layers
+of docs/index.md#layout).
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The one place where Taichi is initialised (architecture.md: `ti.init` is called in one place).
+"""The one place where Taichi is initialised (`ti.init` is called here and nowhere
+else).
 
 A Simulation asks for an (arch, precision) pair; Taichi is (re)initialised when that pair
 changes, and for a new Simulation when nothing built in the current program is alive any more

@@ -1,4 +1,5 @@
-"""Deterministic particle seeding from bodies, with numpy (architecture.md: no ti.random here).
+"""Deterministic particle seeding from bodies, with numpy's seeded generator (not
+ti.random: the same scene seeds the same particles).
 
 Particles sit on a lattice of spacing d_p = h / particles_per_cell (the phase's own, else
 numerics') aligned with the grid; each
