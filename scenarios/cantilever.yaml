@@ -1,10 +1,6 @@
-# cantilever: a nearly incompressible elastic beam (E = 1e4, nu = 0.49, plane strain; L = 1,
-# 4 cells thick) clamped by a no-slip left wall sags under its own weight, damped to rest
-# (docs/theory/anti-locking.md). Linear hats lock: the beam is too stiff (tip_deflection_ratio, the
-# deflection over the Timoshenko value, well below 1; tip_deflection_ratio_eb: over Euler-Bernoulli
-# alone). --set anti_locking=true averages the
-# volumetric strain per cell (anti_locking_method: cell) or projects it through the nodes (jbar)
-# and the beam bends as it should. K = E / (3 (1 - 2 nu)), G = E / (2 (1 + nu)).
+# cantilever: a nearly incompressible elastic beam (nu = 0.49) clamped at its left end sags
+# under its own weight; linear hats lock it, and --set anti_locking=true lets it bend to
+# Timoshenko's deflection (docs/anti-locking.md, docs/theory/anti-locking.md).
 name: cantilever
 description: A nearly incompressible beam sags under gravity; without anti-locking it locks.
 domain: {size: [1.25, 0.5], cells: [40, 16]}

@@ -1,10 +1,6 @@
-# dam_break: a water column of width a = 1 and height 2a collapses onto a dry floor; its surge
-# front against Martin and Moyce (1952), T = t sqrt(2 g / a), Z = x / a
-# (docs/theory/references.md#the-dam-break). Their gate took time to lift, so the metric front_error
-# is taken after the best constant delay (front_shift); front_error_raw, without it, is reported
-# beside and not tuned to. pressure_scatter.water: the particle pressures' noise about their 2 x
-# 2-cell blocks, over rho g H (H = 2a), averaged over t = 0.33 to 0.6 (issue 15;
-# docs/pressure-metrics.md).
+# dam_break: a water column of width a = 1 and height 2a collapses; its surge front against
+# Martin and Moyce (1952) at one frozen gate lag (docs/theory/references.md#the-dam-break), and
+# its pressure noise (pressure_scatter.water, docs/pressure-metrics.md).
 name: dam_break
 description: A water column collapses; its surge front against Martin and Moyce's experiment.
 domain: {size: [4.0, 2.5], cells: [64, 40]}

@@ -1,10 +1,6 @@
-# drag_relaxation: docs/theory/references.md#rigid-bodies-coupled-by-drag, the strip layout. Phase
-# alpha, a disk, sits on the midline of a straight strip of phase beta narrower than the disk, so
-# the disk's edge crosses both of the strip's edges; they move along the strip with zero total
-# momentum and drag brings them to one velocity. The shared volume stays constant and by symmetry
-# drag exerts no torque, so the rigid-body solution (metric E2.<phase>) is the reference. Body edges
-# avoid grid lines. Try: --set interaction.scheme=bangbang_node (it over-counts the shared volume at
-# the strip's edges, an O(h) error), or sandbox study convergence drag_relaxation.
+# drag_relaxation_mu1: drag_relaxation's strip with mu = 1: a disk across a strip of another
+# phase, drag relaxing them to one velocity against the rigid-body solution
+# (docs/theory/references.md#rigid-bodies-coupled-by-drag, docs/schemes.md).
 name: drag_relaxation_mu1
 description: The strip layout of drag_relaxation with mu = 1, as in the seed.
 domain: {size: [2.0, 1.0], cells: [64, 32]}

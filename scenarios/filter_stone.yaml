@@ -1,10 +1,6 @@
-# filter_stone: a water column above a dry fixed porous stone (porosity 0.4, hydraulic
-# conductivity 0.05) that it wets, seeps through and drains out of the open bottom
-# (docs/theory/fractions-and-drag.md, docs/theory/anti-locking.md and docs/theory/seepage.md).
-# Metrics: drainage_rate beside darcy_rate, k (h + L) / L, once the water runs out of the stone
-# (observer darcy), and the largest saturation; pressure_field_error (observers darcy and filter):
-# the water's pressure against the 1-D seepage solution, and pressure_scatter.water its noise about
-# 2 x 2-cell blocks (issue 15; docs/pressure-metrics.md).
+# filter_stone: water wets a dry fixed porous stone, seeps through it and drains at Darcy's rate;
+# colour by pressure to see the seepage field, banded with anti-locking off and smooth on
+# (docs/anti-locking.md, docs/pressure-metrics.md, docs/theory/seepage.md).
 name: filter_stone
 description: Water seeps into a dry porous stone and drains through it at Darcy's rate.
 domain: {size: [1.0, 1.0], cells: [32, 32]}

@@ -1,9 +1,6 @@
 # hydrostatic_column: a water column on a no-slip floor between slip walls settles (damped) to
-# p(z) = rho g (H - z) (docs/theory/references.md#the-hydrostatic-column). Released from zero
-# stress, it first rings at the column's acoustic period; the damping takes that out. The floor is
-# no-slip for the water too, named per phase (a plain no_slip side lets a fluid slip): on a slip
-# floor a jittered column (--set numerics.seed_jitter=0.2) sloshes, and its pressure noise grows
-# from 0.074 to 0.30.
+# p(z) = rho g (H - z) (docs/theory/references.md#the-hydrostatic-column). The floor is no-slip
+# for the water too, named per phase: on a slip floor a jittered column sloshes.
 name: hydrostatic_column
 description: A damped water column settles to the hydrostatic pressure rho g (H - z).
 domain: {size: [0.5, 1.25], cells: [8, 20]}

@@ -1,10 +1,6 @@
-# leveling: a stiff fluid of the unified law (docs/theory/two-phase-mpm.md#the-constitutive-law:
-# elastoplastic with friction angle 0, a small elastic shear part G = 0.01 K and a small yield
-# stress; c = 100 sqrt(g H)) with a tilted free surface (depth 0.55 to 0.25 across a box of width
-# 1), run for about three sloshing periods (2 pi / sqrt(g k tanh(k H)), k = pi / W: 3.9). On linear
-# hats it locks: the surface freezes steeper than its yield stress can hold (yield_slope). --set
-# anti_locking=true lets it level. leveling_water is the same box with a pure pressure fluid, which
-# levels either way.
+# leveling: a stiff yield-stress fluid with a tilted free surface; on linear hats it locks and
+# freezes steeper than its yield stress can hold, and --set anti_locking=true lets it level
+# (docs/anti-locking.md, docs/theory/anti-locking.md). leveling_water levels either way.
 name: leveling
 description: A stiff yield-stress fluid with a tilted surface; it locks and freezes without anti-locking.
 domain: {size: [1.0, 0.75], cells: [32, 24]}

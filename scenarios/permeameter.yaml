@@ -1,9 +1,5 @@
-# permeameter: a falling-head permeameter (docs/theory/seepage.md and
-# docs/theory/references.md#darcys-permeameter). Water stands over a fixed porous stone (porosity
-# 0.4, thickness L = 0.25, hydraulic conductivity k = 0.05) that it already fills, and drains
-# through it and out of the open bottom. Darcy: the outflow per unit width is q = k (h + L) / L, h
-# the water depth above the stone, so h + L falls as exp(-k t / L). Metric darcy_ratio: the measured
-# q over Darcy's, once the start-up is over.
+# permeameter: a falling-head permeameter: water drains through a fixed porous stone at
+# Darcy's rate k (h + L) / L (docs/theory/references.md#darcys-permeameter, docs/seepage-guide.md).
 # --set interaction.pore_pressure=false runs the naive model (each phase its own continuity).
 name: permeameter
 description: Water drains through a fixed porous stone at Darcy's rate (a falling-head permeameter).

@@ -1,8 +1,5 @@
-# porous_settling: water settles onto a fixed porous block (porosity 0.4) -
-# docs/theory/seepage.md#the-pore-pressure. The naive model here (pore_pressure: false): each water
-# particle keeps its own volume, so it can only over-fill the block's pores (saturation 1.6) or stay
-# out of them. With the volume constraint on (the default) it stays out: max_saturation stays near
-# 1. Turn it off with
+# porous_settling: water settles onto a fixed porous block under the naive model; the volume
+# constraint keeps it from over-filling the pores (docs/theory/seepage.md#the-volume-constraint).
 # --set interaction.volume_constraint=false and the block over-fills.
 name: porous_settling
 description: Water settles onto a fixed porous block; the volume constraint keeps it from over-filling.

@@ -1,15 +1,7 @@
-# rain_slope: rain falls on a slope of weak, porous Drucker-Prager soil (porosity 0.35,
-# friction 30 degrees, cohesion 0.01; a 27-degree face between a plateau and a flat toe) on a
-# rough, impermeable base (no_slip holds the soil, the water slides along it), in lab units
-# (g = 1). The rain is a source (phases[].emit): a layer 0.02 thick appears at y = 0.85 every
-# second until t = 16 and falls (intensity 0.02 per unit time, below the soil's hydraulic
-# conductivity 0.05, so it all soaks in). It infiltrates (the pore-pressure model,
-# docs/theory/seepage.md), a water table rises from the base, the effective stress in the face falls
-# and the face slides out over the toe. Metrics (observer infiltration): how deep the water has
-# soaked below the plateau and the face's displacement; the same slope without rain stands. It
-# starts at rest (initial.geostatic, issue 15): before t = 0 the slope alone settles under gravity
-# ramped from 0 over 0.5 with velocity damping 5 for 2 time units (no rain yet), its velocities are
-# then zeroed with its stresses kept, and the first rain falls at t = 0.
+# rain_slope: rain falls on a slope of weak, porous Drucker-Prager soil, soaks in, the water
+# table rises and the face slides out over the toe; the same slope without rain stands. The
+# slope settles alone before t = 0 (initial.geostatic). Explained in docs/showcase.md and
+# docs/theory/seepage.md.
 name: rain_slope
 description: Rain falls on a soil slope, soaks in, and the slope slides.
 domain: {size: [3.0, 1.25], cells: [72, 30]}

@@ -1,9 +1,6 @@
-# stone_static: water fills a fixed porous stone (porosity 0.4) and stands above it, closed
-# bottom, damped to rest (docs/theory/seepage.md#the-pore-pressure and
-# docs/theory/references.md#the-hydrostatic-column). With the pore fluid's mixture continuity and
-# the pore pressure shared with the stone (interaction.pore_pressure, the default) the pore pressure
-# is hydrostatic, rho_w g (h0 + L - z), and the pores are exactly full. The naive model (--set
-# interaction.pore_pressure=false) over-fills the stone and doubles the pressure there.
+# stone_static: water at rest in and over a fixed porous stone; the pore pressure is hydrostatic
+# and the pores exactly full (docs/theory/seepage.md#the-pore-pressure). --set
+# interaction.pore_pressure=false (the naive model) over-fills the stone.
 name: stone_static
 description: Water at rest in and over a fixed porous stone; the pore pressure is hydrostatic.
 domain: {size: [0.5, 1.0], cells: [16, 32]}
