@@ -161,6 +161,45 @@ def fmt_number(v: float) -> str:
     return f"{v:.3g}"
 
 
+TICK_STEPS = (1.0, 2.0, 2.5, 5.0)  # a colour bar's tick spacing: one of these times 10^k
+
+
+def nice_ticks(lo: float, hi: float, most: int = 6) -> tuple[list[float], float]:
+    """The ticks of a colour bar over [lo, hi] and their spacing: the multiples in [lo, hi] of
+    the smallest spacing 1, 2, 2.5 or 5 x 10^k that gives at most `most` of them (at least 2:
+    a scale too narrow for two multiples gets its ends)."""
+    span = hi - lo
+    if not (math.isfinite(span) and span > 0):
+        return [lo], 0.0
+    most = max(2, int(most))
+    k = math.floor(math.log10(span / most)) - 1
+    while True:
+        for m in TICK_STEPS:
+            step = m * 10.0**k
+            first, last = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
+            if last - first + 1 <= most:
+                ticks = [round(j * step, max(0, 1 - k)) + 0.0 for j in range(first, last + 1)]
+                return (ticks, step) if len(ticks) >= 2 else ([lo, hi], span)
+        k += 1
+
+
+def fmt_ticks(ticks: list[float], step: float) -> list[str]:
+    """The ticks' labels, alike: as many decimals as the spacing needs (0, 0.25, 0.5; 0, 5000,
+    10000), or, where the largest is 10^5 or more or below 10^-3, powers of ten (0, 1e5, 2e5;
+    0, 2e-4, 4e-4)."""
+    big = max((abs(v) for v in ticks), default=0.0)
+    if step <= 0 or big >= 1e5 or big < 1e-3:
+        out = []
+        for v in ticks:
+            m, e = f"{v:.3e}".split("e")
+            m = m.rstrip("0").rstrip(".")
+            out.append("0" if v == 0 else f"{m}e{int(e)}")
+        return out
+    mag = math.floor(math.log10(step) + 1e-9)
+    decimals = max(0, -mag + (1 if round(step / 10.0**mag, 6) == 2.5 else 0))
+    return [f"{v:.{decimals}f}" if v != 0 else "0" for v in ticks]
+
+
 def fixed_tones(color, field_mode: bool) -> tuple[np.ndarray, np.ndarray]:
     """The two tones of a fixed phase's hatching."""
     base = np.array(FIXED_GREY if field_mode else color, dtype=float)
@@ -282,7 +321,7 @@ class Renderer:
         fs, pad = self.fs, self.pad
         widths = [fs + pad + text_width(n, fs) for n, _ in self._legend_entries()]
         if self.field:
-            ticks = [fmt_number(v) for v in (self.lo, 0.5 * (self.lo + self.hi), self.hi)]
+            ticks = fmt_ticks(*nice_ticks(self.lo, self.hi))
             widths.append(self.bar_w + pad + max(text_width(t, fs) for t in ticks))
             widths.append(min(text_width(self.bar_title, fs), text_width(self.bar_short, fs)))
         return 2 * pad + max(widths or [0])
@@ -409,10 +448,11 @@ class Renderer:
                 length = max(min(length, ly1 - y - pad - fs), 2)
                 grad = self.lut[np.linspace(255, 0, max(length, 2)).round().astype(int)]
                 img[y : y + length, x : x + self.bar_w] = grad[:, None, :]
-                for frac, v in ((0.0, self.hi), (0.5, 0.5 * (self.lo + self.hi)), (1.0, self.lo)):
-                    ty = y + int(frac * (length - 1))
+                ticks, step = nice_ticks(self.lo, self.hi, min(6, length // (fs + 2) + 1))
+                for v, label in zip(ticks, fmt_ticks(ticks, step)):
+                    ty = y + int(round((self.hi - v) / (self.hi - self.lo) * (length - 1)))
                     img[ty, x + self.bar_w : x + self.bar_w + 3] = TEXT
-                    put_text(img, fmt_number(v), x + self.bar_w + pad, ty - fs // 2 - 1, fs)
+                    put_text(img, label, x + self.bar_w + pad, ty - fs // 2 - 1, fs)
                 y += length + line
             else:
                 title = self.bar_short
@@ -420,13 +460,22 @@ class Renderer:
                 bx0, bx1 = x + tw + pad, lx1 - pad
                 grad = self.lut[np.linspace(0, 255, max(bx1 - bx0, 2)).round().astype(int)]
                 img[y + 2 : y + 2 + self.bar_w, bx0:bx1] = grad[None, :, :]
-                for frac, v, anc in (
-                    (0.0, self.lo, "left"),
-                    (0.5, 0.5 * (self.lo + self.hi), "centre"),
-                    (1.0, self.hi, "right"),
-                ):
-                    tx = bx0 + int(frac * (bx1 - bx0 - 1))
-                    put_text(img, fmt_number(v), tx, y + 3 + self.bar_w, fs, anchor=anc)
+                # as many ticks as their labels leave room for, a label's width apart
+                most = 6
+                while most > 2:
+                    ticks, step = nice_ticks(self.lo, self.hi, most)
+                    labels = fmt_ticks(ticks, step)
+                    room = (bx1 - bx0) / max(len(ticks) - 1, 1)
+                    if max(text_width(t, fs) for t in labels) + 2 * pad <= room:
+                        break
+                    most -= 1
+                ticks, step = nice_ticks(self.lo, self.hi, most)
+                for v, label in zip(ticks, fmt_ticks(ticks, step)):
+                    tx = bx0 + int(round((v - self.lo) / (self.hi - self.lo) * (bx1 - bx0 - 1)))
+                    img[y + 2 + self.bar_w : y + 5 + self.bar_w, tx] = TEXT
+                    w = text_width(label, fs)
+                    tx = min(max(tx - w // 2, x), lx1 - w)  # within the legend's row
+                    put_text(img, label, tx, y + 5 + self.bar_w, fs)
                 y += self.bar_w + line + pad
         for name, ph in self._legend_entries():
             sw = np.empty((fs, fs, 3), np.uint8)

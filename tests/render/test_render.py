@@ -18,7 +18,18 @@ imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 from sandbox import snapshots as snp  # noqa: E402
 from sandbox.atomic import deferred_interrupts  # noqa: E402
 from sandbox.progress import Progress  # noqa: E402
-from sandbox.render import GRID, VIEW_BG, Renderer, RenderOptions, colormap, fixed_tones, frame_size  # noqa: E402
+from sandbox.render import (  # noqa: E402
+    GRID,
+    TEXT,
+    VIEW_BG,
+    Renderer,
+    RenderOptions,
+    colormap,
+    fixed_tones,
+    fmt_ticks,
+    frame_size,
+    nice_ticks,
+)
 from sandbox.video import VideoWriter, probe, read_frames  # noqa: E402
 
 WATER, SOLID = (52, 120, 219), (230, 126, 34)
@@ -143,6 +154,57 @@ def test_colour_by_field_uses_the_fixed_scale_and_draws_a_colour_bar():
     stone = img[pixels_of(r, snap.phases["stone"]["x"])]
     light, _ = fixed_tones(SOLID, field_mode=True)
     assert (stone == light).all(axis=1).mean() > 0.4
+
+
+@pytest.mark.parametrize(
+    "lo, hi, labels",
+    [
+        (0.0, 0.75, ["0", "0.2", "0.4", "0.6"]),  # filter_stone's rho g h0
+        (0.0, 1000.0 * 9.81 * 2.0, ["0", "5000", "10000", "15000"]),  # dam_break's rho g H
+        (0.0, 2.0, ["0", "0.5", "1.0", "1.5", "2.0"]),
+        (-1.0, 1.0, ["-1.0", "-0.5", "0", "0.5", "1.0"]),
+        (0.0, 12.3, ["0", "2.5", "5.0", "7.5", "10.0"]),
+        (0.0, 2.5e5, ["0", "5e4", "1e5", "1.5e5", "2e5", "2.5e5"]),
+        (0.0, 1e-4, ["0", "2e-5", "4e-5", "6e-5", "8e-5", "1e-4"]),
+    ],
+)
+def test_colour_bar_ticks_are_round_numbers(lo, hi, labels):
+    ticks, step = nice_ticks(lo, hi)
+    assert fmt_ticks(ticks, step) == labels
+
+
+def test_ticks_are_multiples_of_1_2_2_5_or_5_times_a_power_of_ten():
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        span = float(10.0 ** rng.uniform(-6, 6))
+        lo = float(rng.choice([0.0, -1.0, 1.0]) * rng.uniform(0.0, 5.0) * span)
+        hi = lo + span
+        ticks, step = nice_ticks(lo, hi)
+        mant = step / 10.0 ** np.floor(np.log10(step) + 1e-9)
+        assert min(abs(mant - m) for m in (1.0, 2.0, 2.5, 5.0)) < 1e-9, (lo, hi, step)
+        assert (
+            2 <= len(ticks) <= 6 and lo - 1e-9 * step <= ticks[0] and ticks[-1] <= hi + 1e-9 * step
+        )
+        k = np.array(ticks) / step
+        assert np.allclose(k, np.round(k), rtol=0, atol=1e-6), (lo, hi, ticks)
+
+
+def test_the_colour_bar_marks_its_round_ticks():
+    snap = made_up_snapshot(pressure=True)
+    snap.meta["ranges"]["pressure"] = [0.0, 0.75]
+    r = Renderer(snap.meta, RenderOptions(color_by="pressure", size=(768, 384)))
+    assert r.legend_side == "right"
+    img = r.draw(snap)
+    x0, y0, x1, y1 = r.legend_rect
+    lut = set(map(tuple, r.lut.tolist()))
+    bar = [y for y in range(y0, y1) if tuple(img[y, x0].tolist()) in lut]
+    marks = [y for y in bar if (img[y, x0 + r.bar_w] == TEXT).all()]
+    # 0, 0.2, 0.4 and 0.6 at their heights on a bar from 0 (its bottom) to 0.75 (its top)
+    length = bar[-1] - bar[0]
+    assert len(marks) == 4
+    assert np.allclose(
+        [(bar[-1] - m) / length * 0.75 for m in marks[::-1]], [0, 0.2, 0.4, 0.6], atol=0.01
+    )
 
 
 def test_grid_lines_show_where_there_are_no_particles():
