@@ -9,7 +9,9 @@ interactive window can show the same frames (with ti.GUI:
 
 Every frame carries the scene's name, the time stamp, the active settings (scheme,
 anti_locking, mu), and a colour bar with units (or, coloured by phase, a legend). Fixed phases
-are drawn hatched, in grey tones, behind the moving ones. Cell lines are optional (`grid`):
+are drawn hatched, in grey tones, behind the moving ones; where a phase drawn later covers a
+fixed or porous one (pore water in a stone), the covered one shows through, outlined, with a
+thin hatch over the colours that cover it. Cell lines are optional (`grid`):
 they make cell crossing visible. Sizes are rounded to multiples of 16 (what H.264 in yuv420p
 wants), so a frame is exactly what the video holds.
 
@@ -37,6 +39,8 @@ WALL = (40, 40, 40)
 OPEN = (150, 150, 150)
 NAN_COLOR = (128, 128, 128)
 FIXED_GREY = (165, 165, 165)
+OUTLINE_DARK = (30, 30, 30)  # a covered fixed or porous phase's outline (Renderer._show_under)
+OUTLINE_LIGHT = (250, 250, 250)
 
 
 def round16(n: int) -> int:
@@ -263,8 +267,9 @@ def size_bins(volume: np.ndarray, seeded: float) -> np.ndarray:
 def draw_order(phases: list[dict], names) -> list[int]:
     """The indices of the phases to draw, in order: `names` (phases by name, the last drawn on
     top), or every phase, the fixed ones behind the moving ones. Where phases share space the
-    one drawn last hides the others: a saturated soil drawn before its pore water shows as
-    water; `soil` alone coloured by saturation, or `water,soil`, shows the skeleton."""
+    one drawn last takes the colour: a saturated soil drawn before its pore water shows as
+    water, outlined and thinly hatched (Renderer._show_under); `soil` alone coloured by
+    saturation, or `water,soil`, shows the skeleton."""
     known = [ph["name"] for ph in phases]
     if names is None:
         return [i for i, ph in enumerate(phases) if ph["fixed"]] + [
@@ -307,6 +312,8 @@ class Renderer:
         self.base = self._draw_base()
         yy, xx = np.mgrid[0 : self.H, 0 : self.W]
         self.hatch = ((xx + yy) // max(2, fs // 5)) % 3 == 0
+        # the hatch over a phase that covers a fixed or porous one: the other diagonal, thin
+        self.thin_hatch = (xx - yy) % max(6, fs // 2) == 0
 
     # -- layout
     def _legend_entries(self) -> list[tuple[str, dict]]:
@@ -534,11 +541,42 @@ class Renderer:
                 colors if colors.ndim == 1 else colors[sel],
             )
 
+    def _show_under(self, img, region, drawn) -> None:
+        """A fixed or porous phase that a phase drawn after it covers (pore water in a stone)
+        shows through: a thin hatch over the covering colours where they cover it, each line
+        pixel drawn halfway to white over a dark colour and to black over a light one (so it
+        shows on any colour map), and its region's outline, dark outside a light line, over
+        everything. `region` is its pixels, `drawn` their colours just after it was drawn."""
+        covered = region.copy()
+        covered[region] = (img[region] != drawn).any(axis=1)
+        if not covered.any():
+            return
+        lines = covered & self.thin_hatch
+        c = img[lines].astype(np.float64)
+        lum = c @ np.array([0.299, 0.587, 0.114])
+        target = np.where(lum < 128.0, 255.0, 0.0)[:, None]
+        img[lines] = np.round(0.5 * c + 0.5 * target).astype(np.uint8)
+        inner = region.copy()  # the region less its edge: 4-neighbours inside it too
+        inner[1:, :] &= region[:-1, :]
+        inner[:-1, :] &= region[1:, :]
+        inner[:, 1:] &= region[:, :-1]
+        inner[:, :-1] &= region[:, 1:]
+        edge = region & ~inner
+        ring = inner & ~(  # the line just inside the edge
+            np.roll(inner, 1, 0)
+            & np.roll(inner, -1, 0)
+            & np.roll(inner, 1, 1)
+            & np.roll(inner, -1, 1)
+        )
+        img[ring] = OUTLINE_LIGHT
+        img[edge] = OUTLINE_DARK
+
     def draw(self, snap) -> np.ndarray:
         """The frame of one snapshot, (H, W, 3) uint8."""
         from sandbox.snapshots import quantity_values
 
         img = self.base.copy()
+        under = []  # (region, its pixels as drawn) of each fixed or porous phase
         for i in self.order:
             ph = self.phases[i]
             arrs = snap.phases[ph["name"]]
@@ -546,12 +584,14 @@ class Renderer:
             if not act.any():
                 continue
             px, py = self._pixels(arrs["x"][act])
+            region = None
+            if ph["fixed"] or float(ph.get("porosity", 0.0)) > 0:
+                region = np.zeros((self.H, self.W), bool)
+                self._splat(img, px, py, self.stamps[i][0], None, mask=region)
             if ph["fixed"]:
-                mask = np.zeros((self.H, self.W), bool)
-                self._splat(img, px, py, self.stamps[i][0], None, mask=mask)
                 light, dark = fixed_tones(ph["color"], self.field)
-                img[mask] = light
-                img[mask & self.hatch] = dark
+                img[region] = light
+                img[region & self.hatch] = dark
             else:
                 cols = (
                     map_colors(
@@ -561,6 +601,10 @@ class Renderer:
                     else np.array(ph["color"], np.uint8)
                 )
                 self._splat_sized(img, px, py, i, arrs.get("volume"), act, cols)
+            if region is not None:
+                under.append((region, img[region].copy()))
+        for region, drawn in under:
+            self._show_under(img, region, drawn)
         meta = snap.meta
         fs, pad = self.fs, self.pad
         if self.options.show_time:

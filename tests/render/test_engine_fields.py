@@ -159,7 +159,12 @@ def test_phases_choose_what_is_drawn_and_on_top():
         px, py = r._pixels(middle)
         return tuple(int(c) for c in r.draw(snap)[py[0], px[0]])
 
-    assert colour() == WATER  # the sand hidden behind its water
+    assert colour() == WATER  # the sand behind its water
+    # ... shows through it: a thin hatch over the water where the porous soil is
+    r = Renderer(snap.meta, RenderOptions(size=(256, 256)))
+    (px0, px1), (py1, py0) = r._pixels(np.array([[0.1, 0.05], [0.9, 0.45]]))
+    inside = r.draw(snap)[py0:py1, px0:px1].reshape(-1, 3)
+    assert 0.05 < (inside != WATER).any(axis=1).mean() < 0.4
     assert colour(phases=("water", "soil")) == SOIL  # the skeleton drawn over it
     assert colour(phases=("soil",)) == SOIL
     # the skeleton coloured by the saturation its pore water gives it

@@ -20,6 +20,7 @@ from sandbox.atomic import deferred_interrupts  # noqa: E402
 from sandbox.progress import Progress  # noqa: E402
 from sandbox.render import (  # noqa: E402
     GRID,
+    OUTLINE_DARK,
     TEXT,
     VIEW_BG,
     Renderer,
@@ -28,6 +29,7 @@ from sandbox.render import (  # noqa: E402
     fixed_tones,
     fmt_ticks,
     frame_size,
+    map_colors,
     nice_ticks,
 )
 from sandbox.video import VideoWriter, probe, read_frames  # noqa: E402
@@ -154,6 +156,54 @@ def test_colour_by_field_uses_the_fixed_scale_and_draws_a_colour_bar():
     stone = img[pixels_of(r, snap.phases["stone"]["x"])]
     light, _ = fixed_tones(SOLID, field_mode=True)
     assert (stone == light).all(axis=1).mean() > 0.4
+
+
+def water_in_the_stone(pressure=0.5):
+    """made_up_snapshot with its water reaching down through the stone (filling its pores) over
+    x 0.25 to 1.5, at one pressure everywhere; the stone beyond x 1.5 dry."""
+    snap = made_up_snapshot()
+    x = _block(0.25, 0.0, 1.5, 0.875, 1.0 / 32)
+    n = len(x)
+    w = snap.phases["water"]
+    for k, v in list(w.items()):
+        w[k] = x if k == "x" else np.zeros((n, 2), v.dtype) if v.ndim == 2 else np.ones(n, v.dtype)
+    w["pressure"] = np.full(n, pressure, np.float32)
+    return snap
+
+
+def region(renderer, img, x0, y0, x1, y1):
+    """The pixels of the box (x0, y0) to (x1, y1) in scene coordinates, (N, 3)."""
+    (px0, px1), (py1, py0) = (v for v in renderer._pixels(np.array([[x0, y0], [x1, y1]])))
+    return img[py0:py1, px0:px1].reshape(-1, 3)
+
+
+@pytest.mark.parametrize("color_by", ["pressure", "phase"])
+def test_a_stone_shows_under_the_water_that_fills_it(color_by):
+    snap = water_in_the_stone()
+    r = Renderer(snap.meta, RenderOptions(color_by=color_by, size=(768, 384)))
+    img = r.draw(snap)
+    water = map_colors(np.array([0.5]), r.lo, r.hi, r.lut)[0] if r.field else np.array(WATER)
+    free = region(r, img, 0.3, 0.35, 1.45, 0.8)  # the water above the stone
+    assert (free == water).all(axis=1).all()
+    # the same water, at the same pressure, inside the stone: hatched, distinctly
+    wet = region(r, img, 0.3, 0.03, 1.45, 0.22)
+    hatched = ~(wet == water).all(axis=1)
+    assert 0.05 < hatched.mean() < 0.4, hatched.mean()
+    # the hatch changes the covering colour by half the way to white or black: still its hue
+    assert (np.abs(wet[hatched].astype(int) - water).max(axis=1) > 40).all()
+    # and the stone's outline runs along its top edge, under the water too
+    _, py = r._pixels(np.array([[0.0, 0.25]]))
+    px0, px1 = r._pixels(np.array([[0.3, 0.0], [1.45, 0.0]]))[0]
+    edge = img[py[0] - 8 : py[0] + 3, px0:px1]  # (the squares reach over it by a few pixels)
+    assert (edge == OUTLINE_DARK).all(axis=2).any(axis=0).mean() > 0.95
+    # the dry stone beyond the water keeps its own hatching, nothing over it
+    dry = region(r, img, 1.6, 0.03, 1.95, 0.22)
+    light, dark = fixed_tones(SOLID, field_mode=r.field)
+    assert ((dry == light).all(axis=1) | (dry == dark).all(axis=1)).all()
+    # without the stone the water inside it is plain water
+    snap.phases["stone"]["active"][:] = 0
+    alone = region(r, r.draw(snap), 0.3, 0.03, 1.45, 0.22)
+    assert (alone == water).all(axis=1).all()
 
 
 @pytest.mark.parametrize(
