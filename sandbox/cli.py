@@ -228,7 +228,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=V1,V2",
         help="a --set key and the values to compare (several: every combination)",
     )
-    _render_flags(cp, auto_range=False, what="write a side-by-side video of the variants")
+    _render_flags(cp, auto_range=True, what="write a side-by-side video of the variants")
     cp.add_argument(
         "--snapshots",
         action="store_true",

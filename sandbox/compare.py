@@ -10,10 +10,12 @@ steps and status, and the table is printed.
 
 The video (compose) shows one panel per variant, labelled with what differs
 (`interaction.scheme=svf_node`, in the colour of its curve), all drawn on one colour scale
-(taken over every variant's snapshots), under one time stamp; beneath them a plot of the
-scene's metric as a time series for every variant (SERIES says which quantity stands for which
-metric, and the plot says so), drawn up to the current time with a cursor there. `sandbox
-render OUT --video ...` composes it again from the snapshots, with other colours or size.
+(the scene's, as `sandbox run` draws it: for pressure 0 to rho g H of the deepest fluid;
+with `color_range="auto"`, the one observed over every variant's snapshots), under one time
+stamp; beneath them a plot of the scene's metric as a time series for every variant (SERIES
+says which quantity stands for which metric, and the plot says so), drawn up to the current
+time with a cursor there. `sandbox render OUT --video ...` composes it again from the
+snapshots, with other colours or size.
 """
 
 from __future__ import annotations
@@ -273,7 +275,7 @@ def run_compare(
                     color_by=color_by,
                     size=size,
                     grid=grid,
-                    color_range=color_range,
+                    color_range=None if color_range == "auto" else color_range,
                     phases=phases,
                 ),
             )
@@ -473,6 +475,20 @@ def load_record(folder: Path) -> dict:
     return json.loads((Path(folder) / "compare.json").read_text())
 
 
+def shared_scene_range(metas, color_by: str) -> tuple[float, float]:
+    """The colour scale the panels share by default: each variant's own (the range its run
+    drew with, or the scene's physical one, as `sandbox run` and `sandbox render` take it;
+    for pressure 0 to rho g H of the deepest fluid), widened to hold them all."""
+    from sandbox.render import options_from_meta
+
+    los, his = [], []
+    for m in metas:
+        rng = options_from_meta(m, color_by).color_range or m["ranges"][color_by]
+        los.append(float(rng[0]))
+        his.append(float(rng[1]))
+    return min(los), max(his)
+
+
 def compose(
     out_dir,
     video,
@@ -550,15 +566,19 @@ def compose(
                 if a.any():
                     sat.append(float(arrs["saturation"][a].max()))
             acc["max_saturation"].append(max(sat) if sat else math.nan)
-            if scaled and color_range is None:
-                a_, b_ = snp.observed_range([s], color_by)
+            if scaled and color_range == "auto":
+                a_, b_ = snp.observed_bounds(s, color_by)
                 lo, hi = min(lo, a_), max(hi, b_)
         series_snap.append({k: np.array(v, dtype=float) for k, v in acc.items()})
         times.append(np.array(ts))
     shared = (
-        tuple(color_range)
+        None
+        if not scaled
+        else tuple(snp.scale_of(lo, hi, color_by))
+        if color_range == "auto"
+        else tuple(float(v) for v in color_range)
         if color_range is not None
-        else ((lo, hi) if scaled and math.isfinite(lo) else None)
+        else shared_scene_range([s.meta for s in first], color_by)
     )
 
     fs = int(min(max(round(min(pw, ph) / 28), 9), 18))

@@ -375,18 +375,33 @@ def list_snapshots(folder: Path) -> list[Path]:
 
 def observed_range(paths_or_snaps, quantity: str) -> list[float]:
     """[lo, hi] of a quantity over snapshots (the 0.5 and 99.5 percentiles of each, so that a
-    single stray particle does not wash out the scale), for `--range auto` and comparisons."""
+    single stray particle does not wash out the scale), for `--range auto`."""
     lo, hi = math.inf, -math.inf
     for s in paths_or_snaps:
-        snap = read(s) if isinstance(s, (str, os.PathLike)) else s
-        for ph in snap.meta["phases"]:
-            if ph["fixed"]:
-                continue
-            vals = quantity_values(snap.phases[ph["name"]], quantity)
-            vals = vals[np.isfinite(vals)]
-            if len(vals):
-                a, b = np.percentile(vals, [0.5, 99.5])
-                lo, hi = min(lo, float(a)), max(hi, float(b))
+        a, b = observed_bounds(read(s) if isinstance(s, (str, os.PathLike)) else s, quantity)
+        lo, hi = min(lo, a), max(hi, b)
+    return scale_of(lo, hi, quantity)
+
+
+def observed_bounds(snap, quantity: str) -> tuple[float, float]:
+    """The 0.5 and 99.5 percentiles of a quantity over one snapshot's moving phases, each
+    phase's own, the least and the largest (inf, -inf without a value): observed_range's
+    parts, for a caller that reads the snapshots one at a time (compare.compose)."""
+    lo, hi = math.inf, -math.inf
+    for ph in snap.meta["phases"]:
+        if ph["fixed"]:
+            continue
+        vals = quantity_values(snap.phases[ph["name"]], quantity)
+        vals = vals[np.isfinite(vals)]
+        if len(vals):
+            a, b = np.percentile(vals, [0.5, 99.5])
+            lo, hi = min(lo, float(a)), max(hi, float(b))
+    return lo, hi
+
+
+def scale_of(lo: float, hi: float, quantity: str) -> list[float]:
+    """The colour scale of observed bounds, by the quantity's rule (color_modes: from 0, or
+    symmetric about 0 across it; [0, 1] without a value, one wide where all are alike)."""
     if not math.isfinite(lo):
         return [0.0, 1.0]
     if color_modes.get(quantity).from_zero or lo >= 0:

@@ -53,6 +53,12 @@ def test_bad_render_compare_and_video_flags(tmp_path):
         (("run", "free_fall", "--video", "out.avi"), "expected a file name ending in .mp4 or .gif"),
         (("run", "free_fall", "--size", "640by480"), "expected WIDTHxHEIGHT"),
         (("run", "free_fall", "--range", "5,1"), "expected LO,HI with LO < HI"),
+        (("run", "free_fall", "--range", "auto"), "expected LO,HI with LO < HI"),
+        (
+            ("compare", "drag_relaxation", "--vary", "anti_locking=false,true", "--range", "0,x"),
+            "expected LO,HI with LO < HI (such as 0,2e4), or auto (the range over the snapshots)",
+        ),
+        (("render", str(tmp_path / "empty"), "--range", "automatic"), "or auto"),
         (("render", "nowhere"), "nowhere: expected a run's output folder, found nothing"),
         (("render", str(tmp_path / "empty")), "no snapshots"),
     ]

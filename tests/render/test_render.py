@@ -581,10 +581,15 @@ def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
     assert probe(tmp_path / "cmp.mp4")[0] == 9
     W, H = info["size"]
     assert W % 16 == 0 and H % 16 == 0 and frames[0][0].shape == (H, W, 3)
-    # one colour scale for both: the largest speed of either variant
+    # one colour scale for both: the scene's, as `sandbox run` draws it; with "auto" the
+    # largest speed of either variant
     both = [snp.list_snapshots(tmp_path / "cmp" / r["dir"]) for r in rec["variants"]]
+    assert info["color_range"] == snp.read(both[0][0]).meta["ranges"]["speed"]
+    from sandbox.compare import compose
+
+    auto = compose(tmp_path / "cmp", tmp_path / "auto.mp4", color_range="auto")
     lo_hi = [snp.observed_range(p, "speed") for p in both]
-    assert info["color_range"] == [0.0, max(hi for _, hi in lo_hi)]
+    assert auto["color_range"] == [0.0, max(hi for _, hi in lo_hi)]
     last = frames[-1][0]
     lut = colormap("plasma")
     for i, p in enumerate(info["panels"]):
@@ -609,3 +614,34 @@ def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
         data["variants"][1]["metrics"]["E2_rel.alpha"]
         < data["variants"][0]["metrics"]["E2_rel.alpha"]
     )  # SVF beats bang-bang
+
+
+def test_engine_pressure_takes_the_scenes_scale_unless_auto(tmp_path):
+    """Comparisons and renders colour pressure from 0 to rho g H of the deepest fluid (what
+    `sandbox run` draws with), not from what the frames hold; `auto` asks for that."""
+    from sandbox.compare import compose, parse_vary, run_compare
+    from sandbox.render import render_folder
+
+    rec = run_compare(
+        "filter_stone",
+        parse_vary(["anti_locking=false,true"]),
+        ["domain.cells=[16,16]", "time.end=0.1"],
+        tmp_path / "cmp",
+        video=tmp_path / "cmp.mp4",
+        color_by="pressure",
+        quiet=True,
+    )
+    assert rec["status"] == "ok"
+    rho_g_h = 1.0 * 1.0 * 0.75  # the water's density, |g|, its top above the stone's floor
+    assert rec["video"]["color_range"] == [0.0, rho_g_h]
+    dirs = [tmp_path / "cmp" / r["dir"] for r in rec["variants"]]
+    seen = [snp.observed_range(snp.list_snapshots(d), "pressure") for d in dirs]
+    auto = compose(tmp_path / "cmp", tmp_path / "auto.mp4", color_range="auto")
+    assert auto["color_range"] == [0.0, max(hi for _, hi in seen)] != [0.0, rho_g_h]
+    # one variant's folder drawn again: the same scale, or with auto its own observed one
+    assert render_folder(dirs[0], tmp_path / "a.mp4")["color_range"] == [0.0, rho_g_h]
+    again = render_folder(dirs[0], tmp_path / "b.mp4", color_range="auto")
+    assert again["color_range"] == seen[0]
+    # a range given is kept
+    given = compose(tmp_path / "cmp", tmp_path / "c.mp4", color_range=(0.0, 0.6))
+    assert given["color_range"] == [0.0, 0.6]
