@@ -66,6 +66,15 @@ def _video_path(text: str) -> Path:
     return Path(text)
 
 
+def _png_path(text: str) -> Path:
+    p = Path(text)
+    if p.suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(f"expected a file name ending in .png, found {text!r}")
+    if p.parent.exists() and not p.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{p.parent} is not a folder")
+    return p
+
+
 def _render_flags(p, auto_range: bool, what: str) -> None:
     from sandbox.methods import color_modes
 
@@ -213,6 +222,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     rr.add_argument("folder", help="a run's output folder (with snapshots/) or a compare folder")
     _render_flags(rr, auto_range=True, what="the video to write (default: FOLDER/render.mp4)")
+    rr.add_argument(
+        "--still",
+        type=_png_path,
+        metavar="PATH",
+        help="draw the last snapshot of a run's folder as a .png (and no video unless --video)",
+    )
     rr.add_argument(
         "--vtk",
         action="store_true",
@@ -624,6 +639,35 @@ def cmd_render(args) -> int:
 
         info = vtk_folder(folder)
         print(f"vtk: {info['files']} files, {info['pvd']}")
+        if args.video is None:
+            return EXIT_OK
+    if args.still is not None:
+        if is_compare:
+            print(
+                "--still: expected a run's folder; a compare folder's variants are run "
+                "folders (FOLDER/<variant>)",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
+        from sandbox.render import render_still
+
+        try:
+            info = render_still(
+                folder,
+                args.still,
+                color_by=args.color_by,
+                size=args.size,
+                grid=args.grid,
+                color_range=args.color_range,
+                phases=args.phases,
+            )
+        except ValueError as err:
+            print(f"{folder}: --{err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        print(
+            f"still: {info['path']} (t = {info['time']:.6g} s, {info['size'][0]}x"
+            f"{info['size'][1]}, colour by {info['color_by']})"
+        )
         if args.video is None:
             return EXIT_OK
     video = args.video or folder / "render.mp4"

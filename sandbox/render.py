@@ -699,6 +699,38 @@ def render_folder(
     }
 
 
+def render_still(
+    folder, png, *, color_by=None, size=None, grid=None, color_range=None, phases=None
+) -> dict:
+    """The frame of a run folder's last snapshot as a PNG (for a page or a report), drawn as
+    render_folder draws it: with the options the run used unless given."""
+    import io
+
+    from PIL import Image
+
+    from sandbox import snapshots as snp
+    from sandbox.atomic import write_bytes
+
+    paths = snp.list_snapshots(folder)
+    if not paths:
+        raise FileNotFoundError(f"{folder}: no snapshots (snap_*.npz) to draw")
+    last = snp.read(paths[-1])
+    opts = options_from_meta(last.meta, color_by, size, grid, color_range, phases)
+    if color_range == "auto" and color_modes.get(opts.color_by).field:
+        opts = replace(opts, color_range=tuple(snp.observed_range(paths, opts.color_by)))
+    rend = Renderer(last.meta, opts)
+    buf = io.BytesIO()
+    Image.fromarray(rend.draw(last)).save(buf, format="PNG", optimize=True)
+    write_bytes(Path(png), buf.getvalue())
+    return {
+        "path": str(png),
+        "time": float(last.time),
+        "size": [rend.W, rend.H],
+        "color_by": opts.color_by,
+        "color_range": [rend.lo, rend.hi] if rend.field else None,
+    }
+
+
 def vtk_folder(folder) -> dict:
     """.vtu files and a .pvd collection (OUT/vtk/) from a run folder's snapshots."""
     from sandbox import snapshots as snp

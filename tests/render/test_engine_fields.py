@@ -235,3 +235,24 @@ def test_render_again_with_phases_and_a_bad_name(tmp_path, capsys):
         f"(soil, water), found sand"
     ]
     assert not (tmp_path / "b.gif").exists()
+
+
+def test_render_still_draws_the_last_snapshot_as_a_png(tmp_path, capsys):
+    from PIL import Image
+
+    folder = tmp_path / "run"
+    (folder / snp.SNAP_DIR).mkdir(parents=True)
+    snap = saturated_column()
+    snp.write(snap, folder / snp.SNAP_DIR)
+    png = tmp_path / "still.png"
+    assert main(["render", str(folder), "--still", str(png), "--size", "256x256"]) == 0
+    assert capsys.readouterr().out.startswith(f"still: {png} (t = 0 s, 256x256, colour by phase)")
+    shown = np.asarray(Image.open(png).convert("RGB"))
+    drawn = Renderer(snap.meta, RenderOptions(size=(256, 256))).draw(snap)
+    assert np.array_equal(shown, drawn)  # the frame itself, losslessly
+    assert not (folder / "render.mp4").exists()  # no video asked for
+    with pytest.raises(SystemExit) as stop:
+        main(["render", str(folder), "--still", str(tmp_path / "still.jpg")])
+    assert stop.value.code == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "--still: expected a file name ending in .png, found" in line
