@@ -22,7 +22,7 @@ class ColorMode:
     signed_cmap the one for a scale that spans 0 (tension and compression). range: the fixed
     scale [lo, hi] of every run (None: snapshots.default_ranges sets it from the scene, by the
     rule scene_range says).
-    observed (`--range auto`, a comparison's shared scale, over the snapshots' percentiles):
+    observed (`--range auto` of render and compare, over the snapshots' percentiles):
     from_zero, the scale starts at 0; else a scale that spans 0 is made symmetric about it."""
 
     name: str
