@@ -9,7 +9,9 @@ interactive window can show the same frames (with ti.GUI:
 
 Every frame carries the scene's name, the time stamp, the active settings (scheme,
 anti_locking, mu), and a colour bar with units (or, coloured by phase, a legend). Fixed phases
-are drawn hatched, in grey tones, behind the moving ones. Cell lines are optional (`grid`):
+are drawn hatched, in grey tones, behind the moving ones; where a phase drawn later covers a
+fixed or porous one (pore water in a stone), the covered one shows through, outlined, with a
+thin hatch over the colours that cover it. Cell lines are optional (`grid`):
 they make cell crossing visible. Sizes are rounded to multiples of 16 (what H.264 in yuv420p
 wants), so a frame is exactly what the video holds.
 
@@ -37,6 +39,8 @@ WALL = (40, 40, 40)
 OPEN = (150, 150, 150)
 NAN_COLOR = (128, 128, 128)
 FIXED_GREY = (165, 165, 165)
+OUTLINE_DARK = (30, 30, 30)  # a covered fixed or porous phase's outline (Renderer._show_under)
+OUTLINE_LIGHT = (250, 250, 250)
 
 
 def round16(n: int) -> int:
@@ -161,6 +165,45 @@ def fmt_number(v: float) -> str:
     return f"{v:.3g}"
 
 
+TICK_STEPS = (1.0, 2.0, 2.5, 5.0)  # a colour bar's tick spacing: one of these times 10^k
+
+
+def nice_ticks(lo: float, hi: float, most: int = 6) -> tuple[list[float], float]:
+    """The ticks of a colour bar over [lo, hi] and their spacing: the multiples in [lo, hi] of
+    the smallest spacing 1, 2, 2.5 or 5 x 10^k that gives at most `most` of them (at least 2:
+    a scale too narrow for two multiples gets its ends)."""
+    span = hi - lo
+    if not (math.isfinite(span) and span > 0):
+        return [lo], 0.0
+    most = max(2, int(most))
+    k = math.floor(math.log10(span / most)) - 1
+    while True:
+        for m in TICK_STEPS:
+            step = m * 10.0**k
+            first, last = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
+            if last - first + 1 <= most:
+                ticks = [round(j * step, max(0, 1 - k)) + 0.0 for j in range(first, last + 1)]
+                return (ticks, step) if len(ticks) >= 2 else ([lo, hi], span)
+        k += 1
+
+
+def fmt_ticks(ticks: list[float], step: float) -> list[str]:
+    """The ticks' labels, alike: as many decimals as the spacing needs (0, 0.25, 0.5; 0, 5000,
+    10000), or, where the largest is 10^5 or more or below 10^-3, powers of ten (0, 1e5, 2e5;
+    0, 2e-4, 4e-4)."""
+    big = max((abs(v) for v in ticks), default=0.0)
+    if step <= 0 or big >= 1e5 or big < 1e-3:
+        out = []
+        for v in ticks:
+            m, e = f"{v:.3e}".split("e")
+            m = m.rstrip("0").rstrip(".")
+            out.append("0" if v == 0 else f"{m}e{int(e)}")
+        return out
+    mag = math.floor(math.log10(step) + 1e-9)
+    decimals = max(0, -mag + (1 if round(step / 10.0**mag, 6) == 2.5 else 0))
+    return [f"{v:.{decimals}f}" if v != 0 else "0" for v in ticks]
+
+
 def fixed_tones(color, field_mode: bool) -> tuple[np.ndarray, np.ndarray]:
     """The two tones of a fixed phase's hatching."""
     base = np.array(FIXED_GREY if field_mode else color, dtype=float)
@@ -224,8 +267,9 @@ def size_bins(volume: np.ndarray, seeded: float) -> np.ndarray:
 def draw_order(phases: list[dict], names) -> list[int]:
     """The indices of the phases to draw, in order: `names` (phases by name, the last drawn on
     top), or every phase, the fixed ones behind the moving ones. Where phases share space the
-    one drawn last hides the others: a saturated soil drawn before its pore water shows as
-    water; `soil` alone coloured by saturation, or `water,soil`, shows the skeleton."""
+    one drawn last takes the colour: a saturated soil drawn before its pore water shows as
+    water, outlined and thinly hatched (Renderer._show_under); `soil` alone coloured by
+    saturation, or `water,soil`, shows the skeleton."""
     known = [ph["name"] for ph in phases]
     if names is None:
         return [i for i, ph in enumerate(phases) if ph["fixed"]] + [
@@ -268,6 +312,8 @@ class Renderer:
         self.base = self._draw_base()
         yy, xx = np.mgrid[0 : self.H, 0 : self.W]
         self.hatch = ((xx + yy) // max(2, fs // 5)) % 3 == 0
+        # the hatch over a phase that covers a fixed or porous one: the other diagonal, thin
+        self.thin_hatch = (xx - yy) % max(6, fs // 2) == 0
 
     # -- layout
     def _legend_entries(self) -> list[tuple[str, dict]]:
@@ -282,7 +328,7 @@ class Renderer:
         fs, pad = self.fs, self.pad
         widths = [fs + pad + text_width(n, fs) for n, _ in self._legend_entries()]
         if self.field:
-            ticks = [fmt_number(v) for v in (self.lo, 0.5 * (self.lo + self.hi), self.hi)]
+            ticks = fmt_ticks(*nice_ticks(self.lo, self.hi))
             widths.append(self.bar_w + pad + max(text_width(t, fs) for t in ticks))
             widths.append(min(text_width(self.bar_title, fs), text_width(self.bar_short, fs)))
         return 2 * pad + max(widths or [0])
@@ -409,10 +455,11 @@ class Renderer:
                 length = max(min(length, ly1 - y - pad - fs), 2)
                 grad = self.lut[np.linspace(255, 0, max(length, 2)).round().astype(int)]
                 img[y : y + length, x : x + self.bar_w] = grad[:, None, :]
-                for frac, v in ((0.0, self.hi), (0.5, 0.5 * (self.lo + self.hi)), (1.0, self.lo)):
-                    ty = y + int(frac * (length - 1))
+                ticks, step = nice_ticks(self.lo, self.hi, min(6, length // (fs + 2) + 1))
+                for v, label in zip(ticks, fmt_ticks(ticks, step)):
+                    ty = y + int(round((self.hi - v) / (self.hi - self.lo) * (length - 1)))
                     img[ty, x + self.bar_w : x + self.bar_w + 3] = TEXT
-                    put_text(img, fmt_number(v), x + self.bar_w + pad, ty - fs // 2 - 1, fs)
+                    put_text(img, label, x + self.bar_w + pad, ty - fs // 2 - 1, fs)
                 y += length + line
             else:
                 title = self.bar_short
@@ -420,13 +467,22 @@ class Renderer:
                 bx0, bx1 = x + tw + pad, lx1 - pad
                 grad = self.lut[np.linspace(0, 255, max(bx1 - bx0, 2)).round().astype(int)]
                 img[y + 2 : y + 2 + self.bar_w, bx0:bx1] = grad[None, :, :]
-                for frac, v, anc in (
-                    (0.0, self.lo, "left"),
-                    (0.5, 0.5 * (self.lo + self.hi), "centre"),
-                    (1.0, self.hi, "right"),
-                ):
-                    tx = bx0 + int(frac * (bx1 - bx0 - 1))
-                    put_text(img, fmt_number(v), tx, y + 3 + self.bar_w, fs, anchor=anc)
+                # as many ticks as their labels leave room for, a label's width apart
+                most = 6
+                while most > 2:
+                    ticks, step = nice_ticks(self.lo, self.hi, most)
+                    labels = fmt_ticks(ticks, step)
+                    room = (bx1 - bx0) / max(len(ticks) - 1, 1)
+                    if max(text_width(t, fs) for t in labels) + 2 * pad <= room:
+                        break
+                    most -= 1
+                ticks, step = nice_ticks(self.lo, self.hi, most)
+                for v, label in zip(ticks, fmt_ticks(ticks, step)):
+                    tx = bx0 + int(round((v - self.lo) / (self.hi - self.lo) * (bx1 - bx0 - 1)))
+                    img[y + 2 + self.bar_w : y + 5 + self.bar_w, tx] = TEXT
+                    w = text_width(label, fs)
+                    tx = min(max(tx - w // 2, x), lx1 - w)  # within the legend's row
+                    put_text(img, label, tx, y + 5 + self.bar_w, fs)
                 y += self.bar_w + line + pad
         for name, ph in self._legend_entries():
             sw = np.empty((fs, fs, 3), np.uint8)
@@ -485,11 +541,42 @@ class Renderer:
                 colors if colors.ndim == 1 else colors[sel],
             )
 
+    def _show_under(self, img, region, drawn) -> None:
+        """A fixed or porous phase that a phase drawn after it covers (pore water in a stone)
+        shows through: a thin hatch over the covering colours where they cover it, each line
+        pixel drawn halfway to white over a dark colour and to black over a light one (so it
+        shows on any colour map), and its region's outline, dark outside a light line, over
+        everything. `region` is its pixels, `drawn` their colours just after it was drawn."""
+        covered = region.copy()
+        covered[region] = (img[region] != drawn).any(axis=1)
+        if not covered.any():
+            return
+        lines = covered & self.thin_hatch
+        c = img[lines].astype(np.float64)
+        lum = c @ np.array([0.299, 0.587, 0.114])
+        target = np.where(lum < 128.0, 255.0, 0.0)[:, None]
+        img[lines] = np.round(0.5 * c + 0.5 * target).astype(np.uint8)
+        inner = region.copy()  # the region less its edge: 4-neighbours inside it too
+        inner[1:, :] &= region[:-1, :]
+        inner[:-1, :] &= region[1:, :]
+        inner[:, 1:] &= region[:, :-1]
+        inner[:, :-1] &= region[:, 1:]
+        edge = region & ~inner
+        ring = inner & ~(  # the line just inside the edge
+            np.roll(inner, 1, 0)
+            & np.roll(inner, -1, 0)
+            & np.roll(inner, 1, 1)
+            & np.roll(inner, -1, 1)
+        )
+        img[ring] = OUTLINE_LIGHT
+        img[edge] = OUTLINE_DARK
+
     def draw(self, snap) -> np.ndarray:
         """The frame of one snapshot, (H, W, 3) uint8."""
         from sandbox.snapshots import quantity_values
 
         img = self.base.copy()
+        under = []  # (region, its pixels as drawn) of each fixed or porous phase
         for i in self.order:
             ph = self.phases[i]
             arrs = snap.phases[ph["name"]]
@@ -497,12 +584,14 @@ class Renderer:
             if not act.any():
                 continue
             px, py = self._pixels(arrs["x"][act])
+            region = None
+            if ph["fixed"] or float(ph.get("porosity", 0.0)) > 0:
+                region = np.zeros((self.H, self.W), bool)
+                self._splat(img, px, py, self.stamps[i][0], None, mask=region)
             if ph["fixed"]:
-                mask = np.zeros((self.H, self.W), bool)
-                self._splat(img, px, py, self.stamps[i][0], None, mask=mask)
                 light, dark = fixed_tones(ph["color"], self.field)
-                img[mask] = light
-                img[mask & self.hatch] = dark
+                img[region] = light
+                img[region & self.hatch] = dark
             else:
                 cols = (
                     map_colors(
@@ -512,6 +601,10 @@ class Renderer:
                     else np.array(ph["color"], np.uint8)
                 )
                 self._splat_sized(img, px, py, i, arrs.get("volume"), act, cols)
+            if region is not None:
+                under.append((region, img[region].copy()))
+        for region, drawn in under:
+            self._show_under(img, region, drawn)
         meta = snap.meta
         fs, pad = self.fs, self.pad
         if self.options.show_time:
@@ -603,6 +696,38 @@ def render_folder(
         "color_by": opts.color_by,
         "color_range": [rend.lo, rend.hi] if rend.field else None,
         "render_ms_per_frame": 1e3 * float(np.median(cost)) if cost else None,
+    }
+
+
+def render_still(
+    folder, png, *, color_by=None, size=None, grid=None, color_range=None, phases=None
+) -> dict:
+    """The frame of a run folder's last snapshot as a PNG (for a page or a report), drawn as
+    render_folder draws it: with the options the run used unless given."""
+    import io
+
+    from PIL import Image
+
+    from sandbox import snapshots as snp
+    from sandbox.atomic import write_bytes
+
+    paths = snp.list_snapshots(folder)
+    if not paths:
+        raise FileNotFoundError(f"{folder}: no snapshots (snap_*.npz) to draw")
+    last = snp.read(paths[-1])
+    opts = options_from_meta(last.meta, color_by, size, grid, color_range, phases)
+    if color_range == "auto" and color_modes.get(opts.color_by).field:
+        opts = replace(opts, color_range=tuple(snp.observed_range(paths, opts.color_by)))
+    rend = Renderer(last.meta, opts)
+    buf = io.BytesIO()
+    Image.fromarray(rend.draw(last)).save(buf, format="PNG", optimize=True)
+    write_bytes(Path(png), buf.getvalue())
+    return {
+        "path": str(png),
+        "time": float(last.time),
+        "size": [rend.W, rend.H],
+        "color_by": opts.color_by,
+        "color_range": [rend.lo, rend.hi] if rend.field else None,
     }
 
 

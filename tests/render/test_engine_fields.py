@@ -159,7 +159,12 @@ def test_phases_choose_what_is_drawn_and_on_top():
         px, py = r._pixels(middle)
         return tuple(int(c) for c in r.draw(snap)[py[0], px[0]])
 
-    assert colour() == WATER  # the sand hidden behind its water
+    assert colour() == WATER  # the sand behind its water
+    # ... shows through it: a thin hatch over the water where the porous soil is
+    r = Renderer(snap.meta, RenderOptions(size=(256, 256)))
+    (px0, px1), (py1, py0) = r._pixels(np.array([[0.1, 0.05], [0.9, 0.45]]))
+    inside = r.draw(snap)[py0:py1, px0:px1].reshape(-1, 3)
+    assert 0.05 < (inside != WATER).any(axis=1).mean() < 0.4
     assert colour(phases=("water", "soil")) == SOIL  # the skeleton drawn over it
     assert colour(phases=("soil",)) == SOIL
     # the skeleton coloured by the saturation its pore water gives it
@@ -230,3 +235,24 @@ def test_render_again_with_phases_and_a_bad_name(tmp_path, capsys):
         f"(soil, water), found sand"
     ]
     assert not (tmp_path / "b.gif").exists()
+
+
+def test_render_still_draws_the_last_snapshot_as_a_png(tmp_path, capsys):
+    from PIL import Image
+
+    folder = tmp_path / "run"
+    (folder / snp.SNAP_DIR).mkdir(parents=True)
+    snap = saturated_column()
+    snp.write(snap, folder / snp.SNAP_DIR)
+    png = tmp_path / "still.png"
+    assert main(["render", str(folder), "--still", str(png), "--size", "256x256"]) == 0
+    assert capsys.readouterr().out.startswith(f"still: {png} (t = 0 s, 256x256, colour by phase)")
+    shown = np.asarray(Image.open(png).convert("RGB"))
+    drawn = Renderer(snap.meta, RenderOptions(size=(256, 256))).draw(snap)
+    assert np.array_equal(shown, drawn)  # the frame itself, losslessly
+    assert not (folder / "render.mp4").exists()  # no video asked for
+    with pytest.raises(SystemExit) as stop:
+        main(["render", str(folder), "--still", str(tmp_path / "still.jpg")])
+    assert stop.value.code == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "--still: expected a file name ending in .png, found" in line

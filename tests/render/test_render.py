@@ -18,7 +18,20 @@ imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 from sandbox import snapshots as snp  # noqa: E402
 from sandbox.atomic import deferred_interrupts  # noqa: E402
 from sandbox.progress import Progress  # noqa: E402
-from sandbox.render import GRID, VIEW_BG, Renderer, RenderOptions, colormap, fixed_tones, frame_size  # noqa: E402
+from sandbox.render import (  # noqa: E402
+    GRID,
+    OUTLINE_DARK,
+    TEXT,
+    VIEW_BG,
+    Renderer,
+    RenderOptions,
+    colormap,
+    fixed_tones,
+    fmt_ticks,
+    frame_size,
+    map_colors,
+    nice_ticks,
+)
 from sandbox.video import VideoWriter, probe, read_frames  # noqa: E402
 
 WATER, SOLID = (52, 120, 219), (230, 126, 34)
@@ -143,6 +156,105 @@ def test_colour_by_field_uses_the_fixed_scale_and_draws_a_colour_bar():
     stone = img[pixels_of(r, snap.phases["stone"]["x"])]
     light, _ = fixed_tones(SOLID, field_mode=True)
     assert (stone == light).all(axis=1).mean() > 0.4
+
+
+def water_in_the_stone(pressure=0.5):
+    """made_up_snapshot with its water reaching down through the stone (filling its pores) over
+    x 0.25 to 1.5, at one pressure everywhere; the stone beyond x 1.5 dry."""
+    snap = made_up_snapshot()
+    x = _block(0.25, 0.0, 1.5, 0.875, 1.0 / 32)
+    n = len(x)
+    w = snap.phases["water"]
+    for k, v in list(w.items()):
+        w[k] = x if k == "x" else np.zeros((n, 2), v.dtype) if v.ndim == 2 else np.ones(n, v.dtype)
+    w["pressure"] = np.full(n, pressure, np.float32)
+    return snap
+
+
+def region(renderer, img, x0, y0, x1, y1):
+    """The pixels of the box (x0, y0) to (x1, y1) in scene coordinates, (N, 3)."""
+    (px0, px1), (py1, py0) = (v for v in renderer._pixels(np.array([[x0, y0], [x1, y1]])))
+    return img[py0:py1, px0:px1].reshape(-1, 3)
+
+
+@pytest.mark.parametrize("color_by", ["pressure", "phase"])
+def test_a_stone_shows_under_the_water_that_fills_it(color_by):
+    snap = water_in_the_stone()
+    r = Renderer(snap.meta, RenderOptions(color_by=color_by, size=(768, 384)))
+    img = r.draw(snap)
+    water = map_colors(np.array([0.5]), r.lo, r.hi, r.lut)[0] if r.field else np.array(WATER)
+    free = region(r, img, 0.3, 0.35, 1.45, 0.8)  # the water above the stone
+    assert (free == water).all(axis=1).all()
+    # the same water, at the same pressure, inside the stone: hatched, distinctly
+    wet = region(r, img, 0.3, 0.03, 1.45, 0.22)
+    hatched = ~(wet == water).all(axis=1)
+    assert 0.05 < hatched.mean() < 0.4, hatched.mean()
+    # the hatch changes the covering colour by half the way to white or black: still its hue
+    assert (np.abs(wet[hatched].astype(int) - water).max(axis=1) > 40).all()
+    # and the stone's outline runs along its top edge, under the water too
+    _, py = r._pixels(np.array([[0.0, 0.25]]))
+    px0, px1 = r._pixels(np.array([[0.3, 0.0], [1.45, 0.0]]))[0]
+    edge = img[py[0] - 8 : py[0] + 3, px0:px1]  # (the squares reach over it by a few pixels)
+    assert (edge == OUTLINE_DARK).all(axis=2).any(axis=0).mean() > 0.95
+    # the dry stone beyond the water keeps its own hatching, nothing over it
+    dry = region(r, img, 1.6, 0.03, 1.95, 0.22)
+    light, dark = fixed_tones(SOLID, field_mode=r.field)
+    assert ((dry == light).all(axis=1) | (dry == dark).all(axis=1)).all()
+    # without the stone the water inside it is plain water
+    snap.phases["stone"]["active"][:] = 0
+    alone = region(r, r.draw(snap), 0.3, 0.03, 1.45, 0.22)
+    assert (alone == water).all(axis=1).all()
+
+
+@pytest.mark.parametrize(
+    "lo, hi, labels",
+    [
+        (0.0, 0.75, ["0", "0.2", "0.4", "0.6"]),  # filter_stone's rho g h0
+        (0.0, 1000.0 * 9.81 * 2.0, ["0", "5000", "10000", "15000"]),  # dam_break's rho g H
+        (0.0, 2.0, ["0", "0.5", "1.0", "1.5", "2.0"]),
+        (-1.0, 1.0, ["-1.0", "-0.5", "0", "0.5", "1.0"]),
+        (0.0, 12.3, ["0", "2.5", "5.0", "7.5", "10.0"]),
+        (0.0, 2.5e5, ["0", "5e4", "1e5", "1.5e5", "2e5", "2.5e5"]),
+        (0.0, 1e-4, ["0", "2e-5", "4e-5", "6e-5", "8e-5", "1e-4"]),
+    ],
+)
+def test_colour_bar_ticks_are_round_numbers(lo, hi, labels):
+    ticks, step = nice_ticks(lo, hi)
+    assert fmt_ticks(ticks, step) == labels
+
+
+def test_ticks_are_multiples_of_1_2_2_5_or_5_times_a_power_of_ten():
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        span = float(10.0 ** rng.uniform(-6, 6))
+        lo = float(rng.choice([0.0, -1.0, 1.0]) * rng.uniform(0.0, 5.0) * span)
+        hi = lo + span
+        ticks, step = nice_ticks(lo, hi)
+        mant = step / 10.0 ** np.floor(np.log10(step) + 1e-9)
+        assert min(abs(mant - m) for m in (1.0, 2.0, 2.5, 5.0)) < 1e-9, (lo, hi, step)
+        assert (
+            2 <= len(ticks) <= 6 and lo - 1e-9 * step <= ticks[0] and ticks[-1] <= hi + 1e-9 * step
+        )
+        k = np.array(ticks) / step
+        assert np.allclose(k, np.round(k), rtol=0, atol=1e-6), (lo, hi, ticks)
+
+
+def test_the_colour_bar_marks_its_round_ticks():
+    snap = made_up_snapshot(pressure=True)
+    snap.meta["ranges"]["pressure"] = [0.0, 0.75]
+    r = Renderer(snap.meta, RenderOptions(color_by="pressure", size=(768, 384)))
+    assert r.legend_side == "right"
+    img = r.draw(snap)
+    x0, y0, x1, y1 = r.legend_rect
+    lut = set(map(tuple, r.lut.tolist()))
+    bar = [y for y in range(y0, y1) if tuple(img[y, x0].tolist()) in lut]
+    marks = [y for y in bar if (img[y, x0 + r.bar_w] == TEXT).all()]
+    # 0, 0.2, 0.4 and 0.6 at their heights on a bar from 0 (its bottom) to 0.75 (its top)
+    length = bar[-1] - bar[0]
+    assert len(marks) == 4
+    assert np.allclose(
+        [(bar[-1] - m) / length * 0.75 for m in marks[::-1]], [0, 0.2, 0.4, 0.6], atol=0.01
+    )
 
 
 def test_grid_lines_show_where_there_are_no_particles():
@@ -469,10 +581,15 @@ def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
     assert probe(tmp_path / "cmp.mp4")[0] == 9
     W, H = info["size"]
     assert W % 16 == 0 and H % 16 == 0 and frames[0][0].shape == (H, W, 3)
-    # one colour scale for both: the largest speed of either variant
+    # one colour scale for both: the scene's, as `sandbox run` draws it; with "auto" the
+    # largest speed of either variant
     both = [snp.list_snapshots(tmp_path / "cmp" / r["dir"]) for r in rec["variants"]]
+    assert info["color_range"] == snp.read(both[0][0]).meta["ranges"]["speed"]
+    from sandbox.compare import compose
+
+    auto = compose(tmp_path / "cmp", tmp_path / "auto.mp4", color_range="auto")
     lo_hi = [snp.observed_range(p, "speed") for p in both]
-    assert info["color_range"] == [0.0, max(hi for _, hi in lo_hi)]
+    assert auto["color_range"] == [0.0, max(hi for _, hi in lo_hi)]
     last = frames[-1][0]
     lut = colormap("plasma")
     for i, p in enumerate(info["panels"]):
@@ -497,3 +614,34 @@ def test_engine_compare_one_labelled_panel_per_variant(tmp_path):
         data["variants"][1]["metrics"]["E2_rel.alpha"]
         < data["variants"][0]["metrics"]["E2_rel.alpha"]
     )  # SVF beats bang-bang
+
+
+def test_engine_pressure_takes_the_scenes_scale_unless_auto(tmp_path):
+    """Comparisons and renders colour pressure from 0 to rho g H of the deepest fluid (what
+    `sandbox run` draws with), not from what the frames hold; `auto` asks for that."""
+    from sandbox.compare import compose, parse_vary, run_compare
+    from sandbox.render import render_folder
+
+    rec = run_compare(
+        "filter_stone",
+        parse_vary(["anti_locking=false,true"]),
+        ["domain.cells=[16,16]", "time.end=0.1"],
+        tmp_path / "cmp",
+        video=tmp_path / "cmp.mp4",
+        color_by="pressure",
+        quiet=True,
+    )
+    assert rec["status"] == "ok"
+    rho_g_h = 1.0 * 1.0 * 0.75  # the water's density, |g|, its top above the stone's floor
+    assert rec["video"]["color_range"] == [0.0, rho_g_h]
+    dirs = [tmp_path / "cmp" / r["dir"] for r in rec["variants"]]
+    seen = [snp.observed_range(snp.list_snapshots(d), "pressure") for d in dirs]
+    auto = compose(tmp_path / "cmp", tmp_path / "auto.mp4", color_range="auto")
+    assert auto["color_range"] == [0.0, max(hi for _, hi in seen)] != [0.0, rho_g_h]
+    # one variant's folder drawn again: the same scale, or with auto its own observed one
+    assert render_folder(dirs[0], tmp_path / "a.mp4")["color_range"] == [0.0, rho_g_h]
+    again = render_folder(dirs[0], tmp_path / "b.mp4", color_range="auto")
+    assert again["color_range"] == seen[0]
+    # a range given is kept
+    given = compose(tmp_path / "cmp", tmp_path / "c.mp4", color_range=(0.0, 0.6))
+    assert given["color_range"] == [0.0, 0.6]
