@@ -316,10 +316,19 @@ def _parser() -> argparse.ArgumentParser:
         help="override a scenario value (dotted path; phases by name or index)",
     )
     pl.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="variants side by side in one window, stepped in lockstep, every switch "
+        "applying to each (a --set key and its values, as compare takes them)",
+    )
+    pl.add_argument(
         "--size",
         type=_size,
         metavar="WxH",
-        help="window size in pixels, rounded to multiples of 16 (default: the scene's render.size)",
+        help="window size in pixels, rounded to multiples of 16 (default: the scene's "
+        "render.size; with --vary, a panel that size, scaled so the row fits 1600)",
     )
     pl.add_argument(
         "--out",
@@ -921,27 +930,41 @@ def cmd_bench(args) -> int:
 
 
 def cmd_play(args) -> int:
+    from sandbox.compare import CompareError, make_variants, parse_vary
     from sandbox.play import display_problem, no_display_message
+    from sandbox.scenario import ScenarioError
 
+    vary, variants = [], None
+    if args.vary:  # compare's parser and its one-line messages
+        try:
+            vary = parse_vary(args.vary)
+        except CompareError as err:
+            return _bad(str(err))
     problem = display_problem()  # before Taichi and the scene: the answer is immediate
     if problem:
         print(no_display_message(problem), file=sys.stderr)
         return EXIT_BAD_INPUT
-    scn, err = _load(args.scenario, args.set)
-    if err:
-        print(err, file=sys.stderr)
-        return EXIT_BAD_INPUT
+    if vary:
+        try:
+            variants = make_variants(args.scenario, vary, args.set)  # every variant checked
+        except ScenarioError as err:
+            return _bad(str(err))
+        scn = variants[0].scenario
+    else:
+        scn, err = _load(args.scenario, args.set)
+        if err:
+            return _bad(err)
     if _arch_refused(args.arch):
         return EXIT_BAD_INPUT
     from sandbox.play import size_problem
 
-    problem = size_problem(scn, args.size)
+    problem = size_problem(scn, args.size, len(variants or [scn]))
     if problem:
         print(f"--size: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if _phases_problem(scn, args.phases):
-        print(_phases_problem(scn, args.phases), file=sys.stderr)
-        return EXIT_BAD_INPUT
+    for each in [v.scenario for v in variants] if variants else [scn]:
+        if _phases_problem(each, args.phases):
+            return _bad(_phases_problem(each, args.phases))
     if args.frames is not None and args.frames < 1:
         print(f"--frames: expected a count of 1 or more, found {args.frames}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -960,6 +983,7 @@ def cmd_play(args) -> int:
             arch=args.arch,
             log=lambda m: print(m, flush=True),
             phases=args.phases,
+            variants=variants,
         )
     except ValueError as exc:  # a scene the loader accepts but the engine cannot build
         print(f"{scn.source}: {exc}", file=sys.stderr)
@@ -979,9 +1003,13 @@ def cmd_play(args) -> int:
         return EXIT_BAD_INPUT
     finally:
         ctrl.close()  # a video being recorded is finished, on Ctrl-C too
-    sim = ctrl.sim
+    where = [
+        (f" [{p.label}]" if p.label else "") + f" t = {p.sim.time:.6g}, step {p.sim.steps}"
+        for p in ctrl.panels
+    ]
     print(
-        f"{scn.name}: left at t = {sim.time:.6g}, step {sim.steps}"
+        f"{scn.name}: left at"
+        + ";".join(where)
         + (f"; {len(ctrl.files)} file(s) in {out}" if ctrl.files else "")
     )
     return EXIT_OK

@@ -9,6 +9,13 @@ Renderer's picture of the particles (which carries the scene's name, the time an
 anti_locking and mu). A switch never restarts the scene; only reset does, at t = 0 with the
 switches as they stand, in place (Simulation.reset: the same fields, nothing compiled again).
 
+With `variants` (`sandbox play SCENE --vary KEY=A,B`: compare's Variants, each the scene with
+one value) the Controller holds one Simulation a variant and steps them in lockstep: every
+frame takes each to the same output time, and each one-step key takes each one step. The
+picture is one panel a variant side by side, labelled KEY=value, on one colour scale; every
+switch applies to every panel. A variant that goes unstable stops with its message in its
+panel while the others go on; once every one has, the scene pauses as a single one does.
+
 The window is Taichi's ti.GUI (X11; GGUI would need Vulkan): `run_window` shows the frames,
 hands the key presses to the Controller and the slider's value to `set_slider("mu", ...)`.
 Where there is no display, `display_problem()` says so without importing Taichi.
@@ -32,7 +39,7 @@ import sys
 import tempfile
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -46,11 +53,14 @@ SCHEME_KEYS = ("1", "2", "3", "4", "5", "6", "7", "8", "9")  # the drag registry
 MU_STEP = 0.25  # decades per Up / Down
 MU_DECADES = 3  # the slider spans the scene's mu times 10^-3 ... 10^3
 SLIDER_W, SLIDER_H = 208, 39  # the room ti.GUI's slider takes at the window's top right
+ROW_WIDTH = 1600  # side by side: the scene's size, scaled so the row of panels fits this
+MIN_PANEL_W = 160  # a panel at least this wide (its label, its time and step)
 MESSAGE_S = 6.0  # seconds a message stays in the band
 METRIC_EVERY_S = 0.5  # the live metric is evaluated at most this often (wall time)
 FRAME_BUDGET_S = 0.25  # wall time a frame may step before it is shown part-way
 BAND_BG = (232, 232, 232)
 ERROR = (180, 30, 30)
+UNSTABLE_BG = (255, 236, 236)  # behind a panel's message once it has gone unstable
 RECORDING = (200, 20, 20)
 NO_DISPLAY_HINT = (
     "`sandbox run SCENARIO --video out.mp4` draws the same frames into a video, "
@@ -98,13 +108,36 @@ def band_lines(scenario: Scenario) -> int:
     return 4 if len(scenario.phases) > 1 else 3
 
 
-def size_problem(scenario: Scenario, size=None) -> str | None:
+def window_size(scenario: Scenario, size=None, panels: int = 1) -> tuple[int, int, int]:
+    """(W, H, panel width) of the window: `size` (default: the scene's render.size) in
+    multiples of 16, as it stands for one panel; for several panels side by side, `size` is
+    the whole window's (each panel a multiple of 16 wide), and by default each panel is the
+    scene's size, scaled down so that the row fits ROW_WIDTH."""
+    if panels <= 1:
+        W, H = frame_size(size or scenario.render.size)
+        return W, H, W
+    if size is not None:
+        W, H = frame_size(size)
+        pw = max(16, W // panels // 16 * 16)
+        return pw * panels, H, pw
+    w, h = frame_size(scenario.render.size)
+    f = min(1.0, ROW_WIDTH / (panels * w))
+    pw = max(16, int(w * f) // 16 * 16)
+    return pw * panels, frame_size((pw, h * f))[1], pw
+
+
+def size_problem(scenario: Scenario, size=None, panels: int = 1) -> str | None:
     """None if a window of `size` (default: the scene's render.size) has room for the band and
-    a picture, else what is wrong."""
-    W, H = frame_size(size or scenario.render.size)
+    a picture (`panels` of them side by side), else what is wrong."""
+    W, H, pw = window_size(scenario, size, panels)
     need = band_height((W, H), band_lines(scenario)) + 64
     if W < 320 or H < need:
         return f"a play window needs at least 320x{need} pixels, found {W}x{H}"
+    if panels > 1 and pw < MIN_PANEL_W:
+        return (
+            f"a play window of {panels} panels side by side needs at least {MIN_PANEL_W} "
+            f"pixels a panel ({MIN_PANEL_W * panels}x{need}), found {pw} a panel"
+        )
     return None
 
 
@@ -122,8 +155,31 @@ def wrap(text: str, size: int, width: int, lines: int) -> list[str]:
     return out + [line]
 
 
+@dataclass
+class Panel:
+    """One Simulation the Controller steps and draws, and what belongs to it alone."""
+
+    label: str  # what differs (`anti_locking=true`), "" for the scene alone
+    scenario: Scenario
+    changes: tuple[str, ...] = ()  # its `KEY=value`s
+    color: tuple = TEXT  # its label's colour (compare's, one a variant)
+    sim: object = None
+    static: dict | None = None
+    observers: list = field(default_factory=list)
+    unstable: str | None = None  # the engine's message once it has gone unstable
+    renderer: object = None
+
+    @property
+    def short(self) -> str:
+        """The values alone (`true`), as compare's plot legend names a variant."""
+        return ", ".join(c.split("=", 1)[1] for c in self.changes) or self.label
+
+
 class Controller:
-    """A scene and its play state: paused, colour mode, messages, the recording, the files."""
+    """A scene (or its variants, side by side) and its play state: paused, colour mode,
+    messages, the recording, the files. `variants`: compare.Variant's (label, changes and
+    scenario), one panel each; `scenario` then gives the name, the clock (time.output_every
+    and time.end) and the size."""
 
     def __init__(
         self,
@@ -135,15 +191,30 @@ class Controller:
         clock=time.perf_counter,
         log=None,
         phases=None,
+        variants=None,
     ):
+        from sandbox.compare import VARIANT_COLORS
+
         self.scenario = scenario
         self.phases = tuple(phases) if phases else None  # drawn, in order (render.draw_order)
         self.arch = arch
-        problem = size_problem(scenario, size)
+        if variants:
+            self.panels = [
+                Panel(
+                    v.label, v.scenario, tuple(v.changes), VARIANT_COLORS[i % len(VARIANT_COLORS)]
+                )
+                for i, v in enumerate(variants)
+            ]
+        else:
+            self.panels = [Panel("", scenario)]
+        n = len(self.panels)
+        problem = size_problem(scenario, size, n)
         if problem:
             raise ValueError(problem)
-        self.size = W, H = frame_size(size or scenario.render.size)
+        W, H, pw = window_size(scenario, size, n)
+        self.size = (W, H)
         self.band_h = band_height(self.size, band_lines(scenario))
+        self.panel_size = (pw, H - self.band_h)
         self.out_dir = (
             Path(out_dir) if out_dir is not None else Path("output") / f"play_{scenario.name}"
         )
@@ -155,30 +226,66 @@ class Controller:
         self.files: list[Path] = []
         self.recorder = None
         self.quit = False
-        self.sim = None
-        self._build()
+        self._build(fresh=True)
 
     # ---------------------------------------------------------------------------- the scene
-    def _build(self, sim=None) -> None:
-        """The play state at t = 0 around `sim` (a Simulation just reset), or a new one."""
+    @property
+    def sim(self):
+        """The (first) panel's Simulation."""
+        return self.panels[0].sim
+
+    @property
+    def sims(self) -> list:
+        return [p.sim for p in self.panels]
+
+    @property
+    def live(self) -> list[Panel]:
+        """The panels still running (not gone unstable)."""
+        return [p for p in self.panels if not p.unstable]
+
+    @property
+    def unstable(self) -> str | None:
+        """The engine's message once every panel has gone unstable (then the scene stops as a
+        single scene does), else None."""
+        if self.live:
+            return None
+        if len(self.panels) == 1:
+            return self.panels[0].unstable
+        return "every variant went unstable (each panel says why): r resets"
+
+    @property
+    def time(self) -> float:
+        """The time of the panel furthest behind (of those still running)."""
+        return min(p.sim.time for p in (self.live or self.panels))
+
+    def _build(self, fresh: bool = False) -> None:
+        """The play state at t = 0: around the panels' Simulations just reset, or (`fresh`)
+        new ones."""
         from sandbox import snapshots
         from sandbox.engine import Simulation
         from sandbox.observe import make_observers
 
-        if sim is None:
-            self.sim = sim = Simulation(self.scenario, arch=self.arch)
-            self.static = snapshots.scene_meta(
-                sim, render={"color_by": self.color_by, "size": list(self.size)}
+        for p in self.panels:
+            if fresh:
+                p.sim = Simulation(p.scenario, arch=self.arch)
+                p.static = snapshots.scene_meta(
+                    p.sim, render={"color_by": self.color_by, "size": list(self.panel_size)}
+                )
+                p.renderer = None
+            for name, value in self.user.items():
+                p.sim.set_setting(name, value)
+            p.observers = make_observers(p.sim)
+            p.unstable = None
+        if fresh and len({p.sim.generation for p in self.panels}) > 1:
+            # a variant in another Taichi program (another precision) ended the ones before
+            raise ValueError(
+                "--vary: these variants cannot run in one Taichi program (numerics.precision "
+                "differs); `sandbox compare` runs them one after another"
             )
-            self._renderer = None
-        for name, value in self.user.items():
-            sim.set_setting(name, value)
-        self.multiphase = sim.multiphase
-        self.observers = make_observers(sim)
+        self.multiphase = all(p.sim.multiphase for p in self.panels)
         self._observe()
         self.paused = False
         self.past_end = False
-        self.unstable: str | None = None
         self.message, self.message_error, self._message_t = "", False, -math.inf
         self.fps: float | None = None
         self._last_frame_t: float | None = None
@@ -191,7 +298,7 @@ class Controller:
     def _mu_range(self) -> tuple[float, float]:
         if not self.multiphase:
             return 0.0, 1.0
-        mus = [float(m) for m in self.sim.mu_values if m > 0]
+        mus = [float(m) for sim in self.sims for m in sim.mu_values if m > 0]
         centre = math.log10(max(mus)) if mus else 3.0
         return math.floor(centre) - MU_DECADES, math.ceil(centre) + MU_DECADES
 
@@ -205,17 +312,31 @@ class Controller:
         m = max(self.mu, default=0.0)
         return min(max(math.log10(m), self.mu_lo), self.mu_hi) if m > 0 else self.mu_lo
 
-    def _observe(self) -> None:
-        diag = self.sim.diagnostics()
-        for ob in self.observers:
-            ob.sample(self.sim, diag)
+    def _observe(self, panels=None) -> None:
+        for p in self.panels if panels is None else panels:
+            diag = p.sim.diagnostics()
+            for ob in p.observers:
+                ob.sample(p.sim, diag)
         self._metric_t = -math.inf  # evaluate the live figure again
 
     def _set(self, name: str, value) -> None:
-        self.sim.set_setting(name, value)
+        for sim in self.sims:
+            sim.set_setting(name, value)
         self.user.pop(name, None)
         self.user[name] = value
         self._cached = None
+
+    def _all(self, text: str, name: str) -> str:
+        """A switch's message; side by side, that it reached every panel (and, where it set
+        the key the panels differ in, that they now agree in it)."""
+        n = len(self.panels)
+        if n == 1:
+            return text
+        keys = {c.split("=", 1)[0] for p in self.panels for c in p.changes}
+        same = sorted(k for k in keys if k.rsplit(".", 1)[-1] == name)
+        return f"{text} in all {n} panels" + (
+            f" (they now agree in {', '.join(same)})" if same else ""
+        )
 
     def say(self, text: str, error: bool = False) -> None:
         self.message, self.message_error, self._message_t = text, error, self.clock()
@@ -276,13 +397,13 @@ class Controller:
 
     def set_anti_locking(self, on: bool) -> None:
         self._set("anti_locking", bool(on))
-        self.say(f"anti_locking {self.sim.anti_locking}")
+        self.say(self._all(f"anti_locking {self.sim.anti_locking}", "anti_locking"))
 
     def set_method(self, method: str) -> None:
         """anti_locking_method by its name (METHODS; the older cell and smooth are taken too)."""
         self._set("anti_locking_method", method)
         self.say(
-            f"anti_locking_method {self.sim.al_method}"
+            self._all(f"anti_locking_method {self.sim.al_method}", "anti_locking_method")
             + ("" if self.sim.anti_locking != "none" else " (used when turned on: a)")
         )
 
@@ -290,13 +411,18 @@ class Controller:
         if self._one_phase("the volume constraint"):
             return
         self._set("volume_constraint", bool(on))
-        self.say(f"volume_constraint {'on' if self.sim.volume_constraint else 'off'}")
+        self.say(
+            self._all(
+                f"volume_constraint {'on' if self.sim.volume_constraint else 'off'}",
+                "volume_constraint",
+            )
+        )
 
     def set_scheme(self, scheme: str) -> None:
         if self._one_phase(f"the scheme ({scheme})"):
             return
         self._set("scheme", scheme)
-        self.say(f"scheme {scheme}")
+        self.say(self._all(f"scheme {scheme}", "scheme"))
 
     def set_slider(self, name: str, value: float) -> None:
         """A slider's value: "mu" takes log10 of mu (clamped to the slider's span) and sets it
@@ -307,7 +433,7 @@ class Controller:
             return
         v = min(max(float(value), self.mu_lo), self.mu_hi)
         self._set("drag", 10.0**v)
-        self.say(f"mu {fmt_number(10.0**v)}")
+        self.say(self._all(f"mu {fmt_number(10.0**v)}", "drag"))
 
     def cycle_color(self) -> None:
         self.set_color(color_modes.next_after(self.color_by))
@@ -317,7 +443,8 @@ class Controller:
         if problem:
             raise ValueError(problem)
         self.color_by = mode
-        self._renderer = None
+        for p in self.panels:
+            p.renderer = None
         self._cached = None
         self.say(f"colour by {self.color_by}")
 
@@ -326,7 +453,7 @@ class Controller:
             self.say("unstable: r resets the scene", error=True)
             return
         self.paused = not self.paused
-        if not self.paused and self.sim.time >= self.scenario.time.end * (1 - 1e-12):
+        if not self.paused and self.time >= self.scenario.time.end * (1 - 1e-12):
             self.past_end = True  # run on past time.end once asked to
         self._last_frame_t = None
         self.say("paused" if self.paused else "running")
@@ -338,19 +465,32 @@ class Controller:
         self.paused = True
         from sandbox.engine import SimulationUnstable
 
-        try:
-            self.sim.step()
-        except SimulationUnstable as exc:
-            self._went_unstable(exc)
+        stepped = []
+        for p in self.live:  # each panel one step, of its own dt
+            try:
+                p.sim.step()
+            except SimulationUnstable as exc:
+                self._went_unstable(p, exc)
+                continue
+            stepped.append(p)
+        if not stepped:
             return
         self._after_steps()
-        self.say(f"one step: dt = {fmt_number(self.sim.last_dt.dt)} s ({self.sim.last_dt.limit})")
+        if len(self.panels) == 1:
+            dt = self.sim.last_dt
+            self.say(f"one step: dt = {fmt_number(dt.dt)} s ({dt.limit})")
+        elif len(stepped) == len(self.panels):
+            self.say(
+                "one step each: "
+                + ", ".join(f"{p.short} dt = {fmt_number(p.sim.last_dt.dt)} s" for p in stepped)
+            )
 
     def reset(self) -> None:
-        """Back to t = 0 with the switches as they stand, in place: the same Simulation's
+        """Back to t = 0 with the switches as they stand, in place: the same Simulations'
         fields written again (Simulation.reset), nothing compiled, nothing allocated."""
-        self.sim.reset()
-        self._build(self.sim)
+        for sim in self.sims:
+            sim.reset()
+        self._build()
         self.say("reset: t = 0" + (", switches kept" if self.user else ""))
 
     # ---------------------------------------------------------------------------- files
@@ -453,27 +593,38 @@ class Controller:
         return img
 
     def _advance(self) -> None:
+        """Every running panel to the next output time (the clock's: `scenario`'s), a step at
+        a time, the one furthest behind first: so that a frame cut short by the budget leaves
+        them within a step of each other, and a whole frame at the same time."""
         from sandbox.engine import SimulationUnstable
 
-        sim, scn = self.sim, self.scenario
+        scn = self.scenario
         every, end = scn.time.output_every, scn.time.end
-        k = math.floor(sim.time / every * (1 + 1e-9) + 1e-9) + 1
+        live = self.live
+        if not live:
+            return
+        k = math.floor(self.time / every * (1 + 1e-9) + 1e-9) + 1
         target = k * every
         if not self.past_end:
             target = min(target, end)
         deadline = self.clock() + self.budget
-        steps = sim.steps
-        try:
-            while sim.time < target - 1e-12 * max(target, 1.0):
-                sim.advance(steps=1, until=target)
-                if self.clock() > deadline:
-                    break
-        except SimulationUnstable as exc:
-            self._went_unstable(exc)
-            return
-        if sim.steps > steps:
+        steps = sum(p.sim.steps for p in self.panels)
+        while True:
+            behind = [p for p in live if p.sim.time < target - 1e-12 * max(target, 1.0)]
+            if not behind:
+                break
+            p = min(behind, key=lambda q: q.sim.time)
+            try:
+                p.sim.advance(steps=1, until=target)
+            except SimulationUnstable as exc:
+                self._went_unstable(p, exc)
+                live = self.live
+                continue
+            if self.clock() > deadline:
+                break
+        if sum(p.sim.steps for p in self.panels) > steps:
             self._after_steps()
-        if not self.past_end and sim.time >= end * (1 - 1e-12):
+        if self.live and not self.past_end and self.time >= end * (1 - 1e-12):
             self.paused = True
             self.past_end = True
             self.say(f"time.end = {fmt_number(end)} s reached: space runs on, r resets")
@@ -481,34 +632,63 @@ class Controller:
     def _after_steps(self) -> None:
         self._fresh = True
         self._cached = None
-        every = self.scenario.time.output_every
-        t = self.sim.time
-        if abs(t / every - round(t / every)) < 1e-6 or t >= self.scenario.time.end:
-            self._observe()
+        every, end = self.scenario.time.output_every, self.scenario.time.end
+        at = []
+        for p in self.live:
+            t = p.sim.time
+            if abs(t / every - round(t / every)) < 1e-6 or t >= end:
+                at.append(p)
+        if at:
+            self._observe(at)
 
-    def _went_unstable(self, exc) -> None:
-        self.unstable = str(exc)
-        self.paused = True
+    def _went_unstable(self, panel: Panel, exc) -> None:
+        panel.unstable = str(exc)
         self._fresh = True
-        self.say(str(exc), error=True)
+        self._cached = None
+        if len(self.panels) == 1:
+            self.paused = True
+            self.say(str(exc), error=True)
+        elif not self.live:
+            self.paused = True
+            self.say(f"{panel.label}: unstable too; every variant has stopped: r resets", True)
+        else:
+            self.say(f"{panel.label}: unstable (its panel says why); the others go on", True)
 
-    @property
-    def renderer(self):
-        if self._renderer is None:
+    def _shared_range(self, opts) -> tuple[float, float] | None:
+        """The colour scale every panel is drawn on: the scene's own where it sets one, else
+        the union of the variants' scales (each fixed by its scene: snapshots.default_ranges)."""
+        if not color_modes.get(opts.color_by).field:
+            return None
+        if opts.color_range is not None:
+            return tuple(opts.color_range)
+        spans = [p.static["ranges"][opts.color_by] for p in self.panels]
+        return min(a for a, _ in spans), max(b for _, b in spans)
+
+    def panel_renderer(self, panel: Panel):
+        if panel.renderer is None:
             from sandbox.render import Renderer
             from sandbox.runner import render_options_for
 
-            W, H = self.size
-            self._renderer = Renderer(
-                self.static,
-                render_options_for(
-                    self.scenario,
-                    color_by=self.color_by,
-                    size=(W, H - self.band_h),
-                    phases=self.phases,
-                ),
+            opts = render_options_for(
+                panel.scenario, color_by=self.color_by, size=self.panel_size, phases=self.phases
             )
-        return self._renderer
+            if len(self.panels) > 1:
+                first = render_options_for(
+                    self.panels[0].scenario, color_by=self.color_by, size=self.panel_size
+                )
+                opts = replace(
+                    opts,
+                    title=panel.label,
+                    title_color=panel.color,
+                    color_range=self._shared_range(first),
+                )
+            panel.renderer = Renderer(panel.static, opts)
+        return panel.renderer
+
+    @property
+    def renderer(self):
+        """The (first) panel's Renderer."""
+        return self.panel_renderer(self.panels[0])
 
     def metric_text(self) -> str:
         """The scene's metrics as they stand now (each observer's headline figure)."""
@@ -517,17 +697,22 @@ class Controller:
             return self._metric_text
         self._metric_t = now
         parts = []
-        for ob, (name, params) in zip(self.observers, self.scenario.metrics.items()):
-            # the registry's headline figure; beside it, what the observer follows meanwhile
-            figure = observers.get(name).live_figure(params)
-            try:
-                value = ob.finish(self.sim).get(figure)
-            except Exception:  # an observer not ready yet (too few samples)
-                value = None
-            parts.append(f"{figure} {_number(value)}")
-            live = ob.live()
-            if live is not None:
-                parts.append(f"{live[0]} {_number(live[1])}")
+        for p in self.panels:
+            mine = []
+            for ob, (name, params) in zip(p.observers, p.scenario.metrics.items()):
+                # the registry's headline figure; beside it, what the observer follows meanwhile
+                figure = observers.get(name).live_figure(params)
+                try:
+                    value = ob.finish(p.sim).get(figure)
+                except Exception:  # an observer not ready yet (too few samples)
+                    value = None
+                mine.append(f"{figure} {_number(value)}")
+                live = ob.live()
+                if live is not None:
+                    mine.append(f"{live[0]} {_number(live[1])}")
+            if mine and len(self.panels) > 1:
+                mine[0] = f"[{p.short}] {mine[0]}"
+            parts += mine
         self._metric_text = "metric: " + ("   ".join(parts) if parts else "none in this scene")
         return self._metric_text
 
@@ -558,6 +743,9 @@ class Controller:
         the last message, or the keys. An instability's message takes the last two."""
         sim = self.sim
         state = [self._state_text()]
+        gone = [p for p in self.panels if p.unstable]
+        if gone and self.live:
+            state.append(f"{len(gone)} of {len(self.panels)} unstable")
         if self.recorder is not None:
             state.append(f"REC {self.recorder.frames} frames")
         switches = [f"colour {self.color_by}"]
@@ -588,7 +776,7 @@ class Controller:
         if self.multiphase:  # under the window's slider; the frame alone shows mu here
             put_text(
                 img,
-                "mu " + ", ".join(fmt_number(m) for m in sorted(set(self.mu))),
+                "mu " + ", ".join(fmt_number(m) for m in sorted(set(self._all_mu()))),
                 W - SLIDER_W + pad,
                 3,
                 fs,
@@ -603,15 +791,43 @@ class Controller:
         img[-1, :] = (200, 200, 200)
         return img
 
-    def _compose(self) -> np.ndarray:
+    def _all_mu(self) -> list[float]:
+        return [float(m) for sim in self.sims for m in sim.mu_values] if self.multiphase else []
+
+    def _panel_image(self, panel: Panel) -> np.ndarray:
         from sandbox import snapshots
 
+        rend = self.panel_renderer(panel)
+        img = rend.draw(snapshots.capture(panel.sim, panel.static, 0))
+        if panel.unstable and len(self.panels) > 1:  # its message over its picture
+            fs, pad = rend.fs, rend.pad
+            y = rend.header[3] + pad
+            lines = wrap(f"UNSTABLE: {panel.unstable}", fs, rend.W - 2 * pad, 6)
+            for i, line in enumerate(lines):
+                put_text(
+                    img,
+                    line,
+                    pad,
+                    y + i * (fs + LINE_GAP),
+                    fs,
+                    fg=ERROR,
+                    bg=UNSTABLE_BG,
+                    max_w=rend.W - 2 * pad,
+                )
+        return img
+
+    def _compose(self) -> np.ndarray:
         lines = self.hud_lines()
-        key = (self.sim.steps, self.color_by, tuple(lines))
+        key = (
+            tuple(p.sim.steps for p in self.panels),
+            tuple(bool(p.unstable) for p in self.panels),
+            self.color_by,
+            tuple(lines),
+        )
         if self._cached is not None and self._cached[0] == key:
             return self._cached[1]
-        snap = snapshots.capture(self.sim, self.static, 0)
-        img = np.vstack([self._band(lines), self.renderer.draw(snap)])
+        row = np.hstack([self._panel_image(p) for p in self.panels])
+        img = np.vstack([self._band(lines), row])
         self._cached = (key, img)
         return img
 
@@ -705,8 +921,11 @@ def open_window(ctrl: Controller):
     import taichi as ti
 
     try:
+        labels = " | ".join(p.label for p in ctrl.panels if p.label)
         return ti.GUI(
-            f"sandbox play: {ctrl.scenario.name}", res=ctrl.size, background_color=0xFFFFFF
+            f"sandbox play: {ctrl.scenario.name}" + (f": {labels}" if labels else ""),
+            res=ctrl.size,
+            background_color=0xFFFFFF,
         )
     except Exception as exc:  # Taichi's GUI raises RuntimeError, or its own kinds
         raise WindowError(f"cannot open a window: {exc}") from None
