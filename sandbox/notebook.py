@@ -2,11 +2,14 @@
 
     from sandbox.notebook import play
     view = play("filter_stone")        # the frames as the scene runs, with its controls
+    view = play("filter_stone", vary="anti_locking=false,true")   # two variants side by side
 
 `play` drives the same Controller as `sandbox play`'s window (sandbox/play.py): the same frames
 (the heads-up band above the Renderer's picture, as `sandbox run --video` draws them) and every
 switch the window has, as widgets: scheme, anti-locking and its method, the volume constraint,
 mu (a log slider), the colour mode, pause, one step, reset (in place), screenshot and record.
+With `vary` (as `sandbox play --vary`), the variants step in lockstep side by side in the one
+image and every widget's change applies to each.
 A widget's change is queued and handed to the Controller between two frames, as the window
 hands it a key; so a switch never restarts the scene, and an unstable run pauses with the
 engine's message in the band. The frames are made by an asyncio task on the kernel's own event
@@ -455,21 +458,35 @@ def play(
     set_values=(),
     start: bool = True,
     max_fps: float = 30.0,
+    vary=None,
 ) -> LiveView:
     """A live view of SCENARIO (a name, a file or a Scenario; `set_values` as --set KEY=VALUE),
     shown in the cell and running (`start=False`: still, `view.tick()` steps it); the files
-    go to out_dir (default output/play_NAME), as with `sandbox play`."""
+    go to out_dir (default output/play_NAME), as with `sandbox play`. `vary`: "KEY=V1,V2" (or
+    a list of them, every combination), the variants side by side in lockstep, as `sandbox play
+    --vary`; a bad one raises compare.CompareError (or ScenarioError) with compare's line."""
     if widgets_module() is None:
         raise _missing("ipywidgets")
     from sandbox.play import Controller
     from sandbox.scenario import load_scenario
 
-    scn = (
-        scenario
-        if not isinstance(scenario, (str, Path))
-        else load_scenario(scenario, list(set_values))
+    variants = None
+    if vary:
+        from sandbox.compare import CompareError, make_variants, parse_vary
+
+        if not isinstance(scenario, (str, Path)):
+            raise CompareError("play: vary needs the scene by name or file, found a Scenario")
+        specs = [vary] if isinstance(vary, str) else list(vary)
+        variants = make_variants(scenario, parse_vary(specs), list(set_values))
+        scn = variants[0].scenario
+    elif isinstance(scenario, (str, Path)):
+        scn = load_scenario(scenario, list(set_values))
+    else:
+        scn = scenario
+    view = LiveView(
+        Controller(scn, size=size, out_dir=out_dir, arch=arch, variants=variants),
+        max_fps=max_fps,
     )
-    view = LiveView(Controller(scn, size=size, out_dir=out_dir, arch=arch), max_fps=max_fps)
     view.tick()
     display(view.widget)
     if start:

@@ -197,6 +197,43 @@ def test_frame_rate_is_measured_over_the_frames_shown(view):
     assert rate["png_ms"] > 0 and rate["sim_time"] == view.ctrl.sim.time > t
 
 
+def test_play_with_vary_steps_the_variants_side_by_side(tmp_path):
+    """play(..., vary=...) as `sandbox play --vary`: one image, a panel a variant, each widget's
+    change made in every variant, the variants at one time after each frame."""
+    import yaml
+
+    from sandbox.compare import CompareError
+
+    scene = tmp_path / "play_pair.yaml"
+    scene.write_text(yaml.safe_dump(PAIR))
+    with pytest.raises(CompareError, match="^--vary interaction.drag=1: expected at least two"):
+        nb.play(str(scene), vary="interaction.drag=1", start=False)
+    v = nb.play(str(scene), vary="interaction.drag=1,100", out_dir=tmp_path, start=False)
+    try:
+        ctrl = v.ctrl
+        a, b = ctrl.sims
+        assert [p.label for p in ctrl.panels] == ["interaction.drag=1", "interaction.drag=100"]
+        assert a.mu_values == pytest.approx([1.0]) and b.mu_values == pytest.approx([100.0])
+        img = shown(v)
+        assert img.shape == (ctrl.size[1], 2 * ctrl.panel_size[0], 3)
+        np.testing.assert_array_equal(img, ctrl._cached[1])
+        v.scheme.value = "bangbang_node"
+        v.anti_locking.value = True
+        v.tick()
+        assert a.scheme == b.scheme == "bangbang_node"
+        assert a.anti_locking == b.anti_locking != "none"
+        assert a.time == pytest.approx(b.time, abs=1e-12) and a.time > 0
+        v.mu.value = 10.0  # the slider: one mu, every variant
+        v.tick()
+        assert a.mu_values == pytest.approx([10.0]) == b.mu_values
+        assert "in all 2 panels (they now agree in interaction.drag)" in ctrl.message
+        v.reset.click()
+        v.tick()
+        assert a.time == pytest.approx(b.time, abs=1e-12) and ctrl.sims == [a, b]
+    finally:
+        v.stop()
+
+
 def test_without_the_extra_one_line_says_what_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "ipywidgets", None)
     with pytest.raises(ImportError) as err:
