@@ -479,7 +479,7 @@ class Controller:
         if len(self.panels) == 1:
             dt = self.sim.last_dt
             self.say(f"one step: dt = {fmt_number(dt.dt)} s ({dt.limit})")
-        elif len(stepped) == len(self.panels):
+        else:
             self.say(
                 "one step each: "
                 + ", ".join(f"{p.short} dt = {fmt_number(p.sim.last_dt.dt)} s" for p in stepped)

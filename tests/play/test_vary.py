@@ -121,6 +121,11 @@ def test_variants_with_their_own_dt_meet_at_every_frame_and_one_goes_unstable_al
     for other in (0, 1):
         rest = img[three.band_h :, other * pw : (other + 1) * pw]
         assert (np.abs(rest.astype(int) - play.ERROR).sum(axis=2) < 30).sum() == 0
+    # one step: each running variant one step of its own dt, the stopped one none
+    steps = [q.sim.steps for q in three.panels]
+    three.handle_key("n")
+    assert [q.sim.steps for q in three.panels] == [steps[0] + 1, steps[1] + 1, stopped]
+    assert "one step each: 0.0005 dt = 0.0005 s, 0.001 dt = 0.001 s" in three.message
     # reset brings every one back
     three.handle_key("r")
     assert all(p.unstable is None and p.sim.time == 0.0 for p in three.panels)
