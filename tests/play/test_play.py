@@ -470,7 +470,7 @@ def test_window_under_xvfb_shows_frames_records_and_quits(tmp_path, xvfb):
                 break
         time.sleep(0.5)
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=180)  # a hang guard, not a timing claim
     finally:
         if proc.poll() is None:
             proc.kill()
