@@ -371,7 +371,7 @@ def test_engine_unstable_run(tmp_path):
     assert re.search(r"\bt = [0-9.eE+-]+", res.stderr), res.stderr
     suggestion = re.search(r"time\.dt <= ([0-9.eE+-]+)", res.stderr)
     assert suggestion and 0 < float(suggestion.group(1)) < 0.01, res.stderr
-    # the limit the step broke, and what went wrong (issue 9)
+    # the limit the step broke, and what went wrong
     assert "dt = 0.01 exceeds the CFL limit" in res.stderr, res.stderr
     assert re.search(
         r"\d+ particle\(s\) (with a collapsed volume|faster than the runaway "

@@ -1,4 +1,4 @@
-"""The engine's safety net (issue 19, item 1), in the manner of Taichi's own test_mpm88: a small
+"""The engine's safety net, in the manner of Taichi's own test_mpm88: a small
 two-phase scene is stepped a fixed number of steps and the moments of each phase's particle
 positions and velocities are compared with ones recorded on a known-good engine.
 

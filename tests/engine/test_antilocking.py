@@ -39,7 +39,7 @@ def test_keys_resolve_to_a_method():
     with pytest.raises(ScenarioError) as err:
         load_scenario("hydrostatic_column", ["anti_locking_method=jbr"])
     assert "anti_locking_method" in str(err.value) and "jbar" in str(err.value)
-    # one name per method in both keys, the older names still accepted (issue 19)
+    # one name per method in both keys, the older names still accepted
     for old, name in ANTI_LOCKING_ALIASES.items():
         for key in ("anti_locking_method", "anti_locking"):
             for given in (old, name):
@@ -264,7 +264,7 @@ def test_jbar_cuts_the_pressure_noise_on_quadratic_splines():
 def test_smooth_halves_the_pressure_noise_on_quadratic_splines():
     """What the cell average does not reach there (above, 0.65 of off), the stored smoothing
     does: measured 0.0703 against 0.2166 off (0.32; cell 0.1412), the pressure error 0.0420
-    against 0.0443 (docs/anti-locking.md; issue 18, item 5)."""
+    against 0.0443 (docs/anti-locking.md)."""
     off = checked("hydrostatic_quadratic")
     on = checked("hydrostatic_quadratic_smooth")
     assert on["pressure_noise"] <= 0.5 * off["pressure_noise"]
@@ -292,7 +292,7 @@ class NotSettled(Exception):
         "from every moving particle: the unbalanced wall nodes drive the roll (+0.63 m/s^2 upward "
         "at the wall nodes against +0.07 off) and the speed gate, lam ~ |v|, destroys the pattern "
         "as fast as the motion rebuilds it. A slower gate trades the noise for speed without "
-        "settling (docs/anti-locking.md); issue 18, item 5"
+        "settling (docs/anti-locking.md)"
     ),
 )
 def test_smooth_jittered_column_on_quadratic_splines_settles():
@@ -338,8 +338,8 @@ def test_quadratic_columns_pressure_noise_is_held_by_the_nodes_balance():
     particle pressure deviation from rho g (H - z0) (RMS 0.2105 of rho g H at T = 1.5, off),
     only the part in the null space of the nodal force operator, 0.040, could go without
     changing a node's force; the rest (0.207) holds the nodes, above all those at the sides,
-    where the support cut off by the side makes a hydrostatic field push them (issue 18, item
-    5; docs/anti-locking.md). On linear hats there is no such pattern to hold: the smoothed
+    where the support cut off by the side makes a hydrostatic field push them
+    (docs/anti-locking.md). On linear hats there is no such pattern to hold: the smoothed
     regular column's noise, 0.0044, is the least that balances its nodes (counted the same way,
     over the nodes with a tenth of a full node's mass or more)."""
     scn = load_scenario("hydrostatic_column", ["numerics.shape=quadratic"])
@@ -357,12 +357,12 @@ def test_quadratic_columns_pressure_noise_is_held_by_the_nodes_balance():
     assert rms(bearing) > 0.5 * rms(dev)  # force-bearing: 0.207
 
 
-# ------------------------------------------------------------- smoothed (issue 15, item 2)
+# ------------------------------------------------------------- smoothed
 def test_smooth_cuts_the_dam_breaks_pressure_scatter_and_keeps_its_front():
     """The stored smoothing (anti_locking_method: smooth; what anti_locking: true gives the
     water, the only phase) against off, t = 0.33 to 0.6, each figure within the registry's
     bound (entries dam_break, dam_break_smooth; docs/verification.md): the scatter below 0.1
-    (issue 15) and below a fifth of off's. The cell average and J-bar lower it only a little
+    and below a fifth of off's. The cell average and J-bar lower it only a little
     (the verification test below)."""
     off = checked("dam_break")
     on = checked("dam_break_smooth")
@@ -394,7 +394,7 @@ def test_smooth_keeps_a_resting_column_hydrostatic_and_quiets_it():
 def test_anti_locking_gives_the_filter_stones_seepage_field_ci_sized():
     """anti_locking: true (auto: smooth for the water) gives the 1-D seepage solution, not
     noise: 16 x 16 cells to t = 2.5 (the steady window from 1.64), measured
-    pressure_field_error 0.053 (issue 15 asks below 0.1, goal 0.05; off 0.332), the pool's
+    pressure_field_error 0.053 (the target is below 0.1, the goal 0.05; off 0.332), the pool's
     pressure_scatter.water 0.023 (off 0.305), darcy_ratio 1.045, max_saturation 1.030. With the
     scenes' former 2 x 2 pore water smooth reached only 0.134 at 32 x 32. The shipped 32 x 32 is the
     verification test below."""
@@ -408,7 +408,7 @@ def test_anti_locking_gives_the_filter_stones_seepage_field_ci_sized():
 @pytest.mark.verification
 def test_smooth_filter_stone_pressure_follows_the_seepage_solution():
     """As shipped (32 x 32, t = 2 to 4), with the stored smoothing: the 1-D seepage field
-    (issue 15 asks pressure_field_error below 0.1, goal 0.05) and a quiet pool, each figure
+    (the target: pressure_field_error below 0.1, the goal 0.05) and a quiet pool, each figure
     against the registry's targets (entry filter_stone_smooth, docs/verification.md)."""
     on = checked("filter_stone_smooth")
     assert on["pressure_field_error"] < 0.1
@@ -470,7 +470,7 @@ def test_filter_stone_with_jittered_particles(method):
 @pytest.mark.parametrize("method", ("cell", "on"))
 def test_anti_locking_lowers_the_earth_dams_scatter(method):
     """The reservoir: the cell average lowers its scatter and cures none of it; anti_locking:
-    true (auto: the stored smoothing for the water) takes it below issue 15's 0.1 with the
+    true (auto: the stored smoothing for the water) takes it below the target of 0.1 with the
     water at 4 x 4 (entries earth_dam_cell, earth_dam_on, against the shipped earth_dam's
     figure, tests/scenes/test_showcase.py; at 2 x 2 it stayed at 0.18)."""
     off = checked("earth_dam")["pressure_scatter.water"]

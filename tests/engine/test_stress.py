@@ -1,4 +1,4 @@
-"""Hard cases stay numerically stable (issue 9): a stress suite.
+"""Hard cases stay numerically stable: a stress suite.
 
 Every case runs under `Checked`, which after each step asserts: every particle finite; each
 phase's mass conserved (what left through an open side counted back in); and the total energy
@@ -630,7 +630,7 @@ def column(cells: int, ppc: int, shape="linear"):
     it sinks by about rho g H^2 / (2 K) = 1.2 mm and rings (4 H / c = 0.2 s). Its fluid keeps
     its tension (tension_cutoff: false), the law p = -K e of either sign whose limits these
     cases measured (ONE_PPC_FINE's figures). With the cut-off on, as a fluid is by default
-    since issue 15, the ringing's tension is cut, and at one particle per cell the 64 x 64
+    now the ringing's tension is cut, and at one particle per cell the 64 x 64
     GIMP and quadratic columns held to t = 1 and the linear one's top row came down 3% by 0.4 s
     (0.477 against 0.492; `.ci/run`'s verification tier, where those cases then passed)."""
     return scene(

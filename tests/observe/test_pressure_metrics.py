@@ -1,4 +1,4 @@
-"""The pressure metrics themselves (issue 15): pressure_scatter and pressure_field_error read
+"""The pressure metrics themselves: pressure_scatter and pressure_field_error read
 0 for an exact field and the injected RMS for a noisy one. Synthetic particle fields on a
 stand-in for the Simulation (no Taichi): these test the yardstick, not the engine."""
 

@@ -1,4 +1,4 @@
-"""The fields a learner colours by are the engine's own (issue 15, item 5): a snapshot's
+"""The fields a learner colours by are the engine's own: a snapshot's
 volume_fraction and saturation come from the engine's nodal fields, and --phases chooses which
 phases a picture draws, in which order."""
 

@@ -1,4 +1,4 @@
-"""Fuzzing the scenario loader (issue 9): any YAML document, and any mutation of a valid scene,
+"""Fuzzing the scenario loader: any YAML document, and any mutation of a valid scene,
 either loads into a valid Scenario or raises ScenarioError with one line per problem, each
 naming the file; never another exception, never a hang. No Taichi here.
 

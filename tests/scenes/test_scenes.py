@@ -72,7 +72,7 @@ BAR_NU03 = [
 
 
 def test_vibrating_bar_at_nu_03_follows_the_plane_strain_axial_modulus():
-    """The bar's top is free, so its axial modulus is E / (1 - nu^2), not K + 4G/3 (issue 14):
+    """The bar's top is free, so its axial modulus is E / (1 - nu^2), not K + 4G/3:
     at nu = 0.3 the run (measured: frequency_error 1.4e-3, 1.5 periods on the default grid)
     matches the new reference and misses the old one by 9.5%."""
     res = run_scene("vibrating_bar", *BAR_NU03)
@@ -92,7 +92,7 @@ def test_vibrating_bar_fine_grid_beats_default():
 
 # the front against Martin and Moyce at the experiment's gate lag, one constant (observe.py's
 # SurgeFront.GATE_LAG = 0.232, fitted once at h = a/32 and frozen): measured front_error 0.0338
-# at a/16 and 0.0308 at a/32 with the tension cut-off (on by default since issue 15; 0.0435 and
+# at a/16 and 0.0308 at a/32 with the tension cut-off (on by default; 0.0435 and
 # 0.0216 without it); without the lag (front_error_raw) 0.157 and 0.180 (0.138 and 0.175)
 def test_dam_break_front_against_martin_and_moyce():
     m = run_scene("dam_break").metrics

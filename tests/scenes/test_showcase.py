@@ -48,7 +48,7 @@ def check_earth_dam(
 @pytest.mark.verification  # 40 s of CPU; the fast tier keeps the start of it, below
 def test_earth_dam_seeps_and_its_wet_face_sloughs_ci_sized():
     """48 x 16 cells (the scene: 72 x 24), settled before t = 0 as the scene is. It passes with
-    the tension cut-off on by default (issue 15); the figures here were measured before.
+    the tension cut-off on by default; the figures here were measured before.
     Measured: wet toe 0.0088, dry 4.3e-9; crest settlement 0.043 against 2.0e-7; the front
     across the whole base at t = 14 (breakthrough at 14.0). Without the geostatic start, on the
     same engine: wet toe 0.018, dry 7.9e-4, crest 0.054 against 0.0093, breakthrough at 13.3 (the
@@ -154,7 +154,7 @@ def check_rain_slope(
 @pytest.mark.verification  # 36 s of CPU; the fast tier keeps the start of it, below
 def test_rain_soaks_into_the_slope_and_it_slides_ci_sized():
     """48 x 20 cells (the scene: 72 x 30) to t = 10 (the scene: 16), settled before t = 0 as the
-    scene is. With the tension cut-off (the default since issue 15) the face moved 0.0496
+    scene is. With the tension cut-off (the default) the face moved 0.0496
     (docs/seepage-guide.md, "Partly filled pores", measured before the default changed). Without it,
     measured: the water soaks to half the plateau's depth at t = 4.0 and to 0.9 at
     7.0; the face moves 0.064 with rain and 2.8e-8 without (without the geostatic start, on
@@ -180,13 +180,12 @@ def test_rain_starts_to_soak_into_the_slope():
 
 @pytest.mark.verification
 def test_rain_slope_as_shipped():
-    """The shipped size: every figure of the page's rain_slope and rain_slope_dry rows within
-    the registry's targets and records (docs/verification.md). Before the tension cut-off was on by default
-    (issue 15): half the plateau's depth at t = 4.0, 0.9 at 6.3; the face moved 0.178 with
+    """The shipped size: every figure of the page's rain_slope and rain_slope_dry rows against
+    the registry's targets and records (docs/verification.md). Before the tension cut-off was
+    on by default: half the plateau's depth at t = 4.0, 0.9 at 6.3; the face moved 0.178 with
     rain and 6.0e-8 without (without the geostatic start, on that engine: 4.1, 6.3, 0.179 and
-    9.1e-4).
-    With the water sliding along the no-slip base (per-phase walls), measured without the
-    geostatic start: half the plateau's depth at t = 4.0, 0.9 at 6.2; the face moves 0.193
+    9.1e-4). With the water sliding along the no-slip base (per-phase walls), measured without
+    the geostatic start: half the plateau's depth at t = 4.0, 0.9 at 6.2; the face moves 0.193
     with rain and 0.0009 without."""
     wet = checked("rain_slope")
     dry = checked("rain_slope_dry")
@@ -208,7 +207,7 @@ def first_second_speed(name: str, overrides=()) -> tuple[float, "Simulation"]:
 GEO_CELLS = "domain.cells=[36,12]"
 
 
-# verification tier (issue 19: 11 s of CPU the fast tier's 8 minutes could not keep); the fast
+# verification tier (11 s of CPU the fast tier's 8 minutes could not keep); the fast
 # tier keeps the geostatic start of a block (tests/engine/test_geostatic.py)
 @pytest.mark.verification
 def test_a_geostatic_start_leaves_the_dry_embankment_at_rest():

@@ -401,7 +401,7 @@ def sweep(resolutions):
 
 # h = 1/16, 1/32 and 1/64, in the verification tier: each size compiles its own kernels, and a
 # fast-tier sweep of h = 1/16 and 1/32 alone cost 14.5 s of CPU (23 s on one worker), which the
-# fast tier's 8 minutes could not keep (issue 19: 457 and 480 s on a clean clone with it); the
+# fast tier's 8 minutes could not keep (457 and 480 s on a clean clone with it); the
 # fast tier keeps each scheme's h = 1/16 run against the rigid-body solution
 # (test_drag_relaxation_against_the_rigid_body_solution) and SVF's lead inside the other phase
 SWEEPS = [pytest.param((16, 32, 64), marks=pytest.mark.verification)]

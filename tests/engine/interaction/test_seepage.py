@@ -1,4 +1,4 @@
-"""Seepage (issue 4): a fluid in the pores of a porous phase, with its mixture continuity and the
+"""Seepage: a fluid in the pores of a porous phase, with its mixture continuity and the
 pore pressure shared with the skeleton (engine/docs/seepage.md), against the static pore
 pressure, Darcy's law in a falling-head permeameter, and Terzaghi's series; the naive model
 beside it, and the surcharge that loads a skeleton."""
@@ -100,7 +100,7 @@ def test_tension_cutoff_keeps_full_pores_full():
     the former 2 x 2 water drained at 1.140 of Darcy with max_saturation 1.214 (and at 16 x 32
     at 1.109, its measure banked in expansion: an expected failure until now). Measured
     darcy_ratio 0.978, max_saturation 1.054, stone_expansion -0.0001. The 16 x 32 case
-    is test_permeameter_drains_at_darcys_rate[bangbang_node] (verification tier since issue 17)."""
+    is test_permeameter_drains_at_darcys_rate[bangbang_node] (verification tier)."""
     m = _metrics("permeameter", "interaction.scheme=bangbang_node", "domain.cells=[32,64]")
     assert_passes("permeameter_fine_bangbang", m)
     assert abs(m["stone_expansion"]) < elastic_strain()
@@ -130,7 +130,7 @@ def test_permeameter_fine(scheme):
 @pytest.mark.verification
 def test_anti_locking_gives_the_permeameters_seepage_field_on_the_finer_grid():
     """anti_locking: true (auto: smooth for the water) at 32 x 64: measured
-    pressure_field_error 0.057 (issue 15 asks below 0.1), darcy_ratio 0.978,
+    pressure_field_error 0.057 (the target is below 0.1), darcy_ratio 0.978,
     max_saturation 1.038. The 16 x 32 case (0.058) is the fast
     tests/engine/interaction/test_tension.py::test_smoothed_anti_locking_leaves_the_unfilled_pores_alone."""
     m = _metrics("permeameter", "domain.cells=[32,64]", "anti_locking=true")
@@ -164,7 +164,7 @@ def test_permeameter_stiff_drag_keeps_darcys_flux(scheme):
 )
 def test_permeameter_pressure_field_with_anti_locking(grid, method):
     """The cell average lowers the seepage field's pressure error a little; the stored
-    smoothing takes it below issue 15's 0.1 at both grids (docs/pressure-metrics.md): each
+    smoothing takes it below the target of 0.1 at both grids (docs/pressure-metrics.md): each
     figure the registry's (permeameter[_fine]_cell, _smooth), against the figure without
     anti-locking (permeameter[_fine], whose own tests guard it). With the pore water at 4 x 4
     off is already near the field (0.134 and 0.113), so smooth's share of it is about half
@@ -396,7 +396,7 @@ def test_terzaghi_series():
     assert mid == pytest.approx(avg, rel=1e-3)
 
 
-# verification tier (issue 19: 15.8 s of CPU, 25 s on one worker, which the fast tier's 8 minutes
+# verification tier (15.8 s of CPU, 25 s on one worker, which the fast tier's 8 minutes
 # could not keep); the fast tier keeps the series itself (test_terzaghi_series) and the
 # undrained column's Skempton B
 @pytest.mark.verification
@@ -407,7 +407,7 @@ def test_consolidation_follows_terzaghi():
 
 
 def test_undrained_column_carries_skempton_b():
-    """The closed column (issue 15): with no water let out, the pore water carries Skempton's
+    """The closed column: with no water let out, the pore water carries Skempton's
     B p0, B = (K_f / n) / (K_f / n + E_oed) = 6250 / 6350 (docs/seepage.md, "A closed loaded
     top"). Measured 1.0054 at t = 0.25 (1.626 before the closed top's tie: the slip wall held
     the water and took its share n p); the tolerance 0.01 is below twice that distance."""

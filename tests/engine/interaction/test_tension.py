@@ -1,4 +1,4 @@
-"""Pores that fill without tension (issue 15, item 4): a fluid's pressure stops at zero where its
+"""Pores that fill without tension: a fluid's pressure stops at zero where its
 measure reads expansion (material key tension_cutoff, on by default: docs/seepage-guide.md), and
 the relative permeability of partly filled pores (interaction.relative_permeability;
 engine/docs/seepage.md, "Partly filled pores")."""
@@ -84,7 +84,7 @@ def test_smoothed_anti_locking_leaves_the_unfilled_pores_alone():
     over-filled the pores (max_saturation 1.818) and slowed the flow (darcy_ratio 0.857).
     As shipped (cut-off on, the water at 4 x 4, anti_locking: true resolving to smooth for
     the water) measured max_saturation 1.035, darcy_ratio 1.017, and the seepage field:
-    pressure_field_error 0.058 (issue 15 asks below 0.1; off 0.134). The finer grid is
+    pressure_field_error 0.058 (the target is below 0.1; off 0.134). The finer grid is
     tests/engine/interaction/test_seepage.py's verification test."""
     res = run(load_scenario("permeameter", ["anti_locking=true"]), keep_history=False)
     assert res.status == "ok", res.message
