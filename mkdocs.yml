@@ -46,6 +46,8 @@ nav:
       - "Seepage: the pore pressure and Darcy": theory/seepage.md
       - Volumetric locking and its cures: theory/anti-locking.md
       - The analytic references: theory/references.md
+  - Reference:
+      - "The command line: every command": cli.md
   - Measured:
       - Verification figures: verification.md
       - Bench figures: bench.md

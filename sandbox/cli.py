@@ -264,11 +264,20 @@ def _parser() -> argparse.ArgumentParser:
         "what",
         nargs="?",
         default="scenarios",
-        choices=("scenarios", "schemes", "materials", "anti_locking", "observers", "color_modes"),
+        choices=(
+            "scenarios",
+            "schemes",
+            "materials",
+            "anti_locking",
+            "observers",
+            "color_modes",
+            "cli",
+        ),
         help="scenarios (default); schemes: what interaction.scheme may name; materials: the "
         "material models and their parameters; anti_locking: what anti_locking_method may name; "
         "observers: what `metrics:` may name, their parameters and figures; color_modes: what "
-        "--color-by may name (each a Markdown table, as docs/ has it)",
+        "--color-by may name; cli: every command and its arguments (each Markdown, as docs/ "
+        "has it)",
     )
     li.add_argument(
         "--write",
@@ -835,11 +844,43 @@ def _write_table(page: str, what: str, table: str) -> int:
     return EXIT_OK
 
 
+def cli_reference() -> str:
+    """Every command of `sandbox` with its arguments, as Markdown read from the parser itself
+    (docs/cli.md holds it: `sandbox list cli --write docs/cli.md`)."""
+    parser = _parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    helps = {a.dest: a.help for a in sub._choices_actions}
+    out = []
+    for name, p in sub.choices.items():
+        out += [f"### `sandbox {name}`", "", (helps.get(name) or "").strip() + ".", ""]
+        rows = []
+        for a in p._actions:
+            if isinstance(a, argparse._HelpAction):
+                continue
+            if a.option_strings:
+                flag = ", ".join(a.option_strings)
+                if a.nargs != 0:
+                    flag += " " + (a.metavar or a.dest.upper())
+            else:
+                flag = a.metavar or a.dest
+            what = (a.help or "").replace("|", "\\|").replace("%%", "%")
+            if a.choices and not a.option_strings:
+                what += f" (one of: {', '.join(map(str, a.choices))})"
+            rows.append(f"| `{flag}` | {what} |")
+        if rows:
+            out += ["| argument | what it does |", "|---|---|", *rows, ""]
+    return "\n".join(out)
+
+
 def cmd_list(args) -> int:
     if args.what != "scenarios":  # the registry's table (Taichi-free)
         import importlib
 
-        table = importlib.import_module(f"sandbox.methods.{_REGISTRIES[args.what]}").table()
+        table = (
+            cli_reference()
+            if args.what == "cli"
+            else importlib.import_module(f"sandbox.methods.{_REGISTRIES[args.what]}").table()
+        )
         if args.write is None:
             print(table, end="")
             return EXIT_OK

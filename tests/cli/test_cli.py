@@ -493,3 +493,21 @@ def test_an_arch_this_machine_lacks_is_refused_not_run_on_the_cpu(tmp_path, arch
     assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
     assert line.startswith(f"--arch {arch}:") and "--arch cpu" in line, line
     assert not out.exists()
+
+
+def test_the_cli_page_is_the_parsers_own_reference():
+    """docs/cli.md holds `sandbox list cli`'s output between its markers (written by `sandbox
+    list cli --write docs/cli.md`), so a new command or flag that misses the page fails here."""
+    from sandbox.cli import _parser, cli_reference
+
+    text = (REPO / "docs" / "cli.md").read_text()
+    begin, end = "<!-- sandbox list cli -->\n\n", "\n<!-- end of sandbox list cli -->"
+    assert text[text.index(begin) + len(begin) : text.index(end)] == cli_reference()
+    parser = _parser()
+    (sub,) = [a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction"]
+    for name, p in sub.choices.items():
+        assert f"### `sandbox {name}`" in text, name
+        for a in p._actions:
+            for flag in a.option_strings:
+                if flag not in ("-h", "--help"):
+                    assert f"`{flag}" in text or f", {flag}" in text, (name, flag)
