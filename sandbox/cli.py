@@ -601,6 +601,8 @@ def cmd_run(args) -> int:
         f"dt {s['dt']:.3g} ({s['dt_limit']}), {s['wall_s']['total']:.1f} s; -> {out}"
     )
     print(line)
+    for r in s.get("seepage_regime", ()):
+        print(f"{scn.name}: {regime_line(r)}")
     for w in s["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
     if s["metrics"]:
@@ -796,9 +798,23 @@ def cmd_validate(args) -> int:
                     f"{f}: runs {source} (interaction.scheme {scn.interaction.scheme}: "
                     f"a scheme's code, as a lesson script is)"
                 )
+            for r in seepage_regime(scn):
+                print(f"{f}: {regime_line(r)}")
             for w in scn.warnings:
                 print(f"warning: {w}", file=sys.stderr)
     return code
+
+
+def seepage_regime(scn) -> list[dict]:
+    from sandbox.engine.interaction import seepage_regime as regime
+
+    return regime(scn)
+
+
+def regime_line(r: dict) -> str:
+    from sandbox.engine.interaction import regime_line as line
+
+    return line(r)
 
 
 def _scheme_source(scn) -> str | None:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sandbox.atomic import deferred_interrupts
+from sandbox.engine.interaction import seepage_regime
 from sandbox.model import Scenario
 from sandbox.observe import history_columns, history_row, make_observers
 
@@ -361,6 +362,8 @@ def run(
         "compiled_effects": sim.compiled_effects,
         "clamped": clamped,
         "warnings": warnings,
+        # each seepage pair's regime: its drag's relaxation time over its transit time
+        "seepage_regime": seepage_regime(scn),
         "metrics": {
             k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in metrics.items()

@@ -1640,7 +1640,20 @@ def _validate(
     if errors:
         raise ScenarioError(errors)
     v.scene_warnings(resolved)
-    return dataclasses.replace(_build(resolved, source), warnings=tuple(v.warnings))
+    scn = _build(resolved, source)
+    return dataclasses.replace(scn, warnings=(*v.warnings, *_regime_warnings(scn)))
+
+
+def _regime_warnings(scn: Scenario) -> list[str]:
+    """A warning for each seepage pair out of the Darcy regime (engine/interaction's
+    seepage_regime: its drag relaxes in more than a tenth of its transit time)."""
+    from sandbox.engine.interaction import regime_line, seepage_regime
+
+    return [
+        f"{scn.source}: interaction.hydraulic_conductivity: {regime_line(r)}"
+        for r in seepage_regime(scn)
+        if not r["darcy"]
+    ]
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:

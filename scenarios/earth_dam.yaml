@@ -3,7 +3,7 @@
 # plastic_strain). The soil settles alone before t = 0 (initial.geostatic); the water is seeded
 # 4 x 4 a cell. Explained in docs/showcase.md and docs/theory/seepage.md.
 name: earth_dam
-description: A reservoir seeps through a weak earth embankment; its downstream face wets and sloughs.
+description: A reservoir seeps through a weak earth embankment; its downstream face wets and sloughs. Its water moves faster than Darcy alone allows, so inertia matters (sandbox validate says how much).
 domain: {size: [3.0, 1.0], cells: [72, 24]}
 time: {end: 14.0, dt: auto, cfl: 0.3, output_every: 0.1}
 gravity: [0.0, -1.0]

@@ -298,12 +298,38 @@ def test_validate_shipped(tmp_path):
     assert {p.stem for p in files} >= set(SHIPPED)
     (res,) = sandbox_many(tmp_path, ("validate", *files))
     assert res.returncode == 0, res.stderr
-    assert res.stderr == ""
-    lines = res.stdout.splitlines()
-    assert len(lines) == len(files)
-    for path, line in zip(files, lines):
+    # one warning: earth_dam's seepage is out of the Darcy regime, as its description says
+    (warning,) = res.stderr.splitlines()
+    assert "earth_dam.yaml: interaction.hydraulic_conductivity: seepage of water" in warning
+    assert "inertia matters" in warning
+    assert "inertia matters" in (REPO / "scenarios" / "earth_dam.yaml").read_text()
+    oks = [line for line in res.stdout.splitlines() if ": ok (" in line]
+    assert len(oks) == len(files)
+    for path, line in zip(files, oks):
         assert line.startswith(f"{path}: ok ({path.stem},"), line
+    regimes = [line for line in res.stdout.splitlines() if ": seepage of " in line]
+    assert all(line not in oks for line in regimes)
+    assert len(oks) + len(regimes) == len(res.stdout.splitlines())
     assert_no_taichi(res)
+
+
+def test_validate_says_each_seepage_pairs_regime(tmp_path):
+    """k / (n g), the pore water's drag relaxation time, over its transit time n L / k across the
+    stone (L = 0.25, n = 0.4, g = 1): at k = 0.05 it is 0.125 / 2 = 0.0625, the Darcy regime; at
+    k = 0.5, 1.25 / 0.2 = 6.25, and the loader warns, naming the key."""
+    (ok, fast) = sandbox_many(
+        tmp_path,
+        ("validate", "filter_stone"),
+        ("validate", "filter_stone", "--set", "interaction.hydraulic_conductivity=0.5"),
+    )
+    assert ok.returncode == 0 and ok.stderr == "", ok.stderr
+    (line,) = [x for x in ok.stdout.splitlines() if "seepage of" in x]
+    assert "k / (n g) = 0.125, 0.062 of its transit n L / k = 2 (the Darcy regime" in line
+    assert fast.returncode == 0, fast.stderr
+    (warning,) = fast.stderr.splitlines()
+    assert "interaction.hydraulic_conductivity: seepage of water through stone" in warning
+    assert "k / (n g) = 1.25, 6.2 of its transit n L / k = 0.2 (above 0.1" in warning
+    assert_no_taichi(fast)
 
 
 def test_validate_warns_but_accepts(tmp_path):

@@ -95,36 +95,97 @@ def fluid_unit_weight(scn, a: int, b: int) -> float:
     return scn.phases[fluids[0]].material.density * g
 
 
+def conductivity(scn, a: int, b: int) -> tuple[float, float] | None:
+    """The pair's hydraulic conductivity k and the porosity n it converts with, or None where
+    the pair is coupled by a drag coefficient (given, or interaction.drag)."""
+    names = [ph.name for ph in scn.phases]
+    inter = scn.interaction
+    entries = {frozenset(p.phases): (i, p) for i, p in enumerate(inter.pairs)}
+    i, entry = entries.get(frozenset((names[a], names[b])), (None, None))
+    if entry is not None and entry.drag is not None:
+        return None
+    k, given = (
+        (entry.hydraulic_conductivity, entry.porosity)
+        if entry is not None
+        else (inter.hydraulic_conductivity, inter.porosity)
+    )
+    if k is None:
+        return None
+    where = "interaction" if entry is None else f"interaction.pairs[{i}]"
+    n = coupling_porosity(
+        tuple((names[j], j, scn.phases[j].porosity) for j in (a, b)),
+        given,
+        f"{where}.porosity",
+        where,
+    )
+    return float(k), n
+
+
 def drag_coefficients(scn, scheme: str) -> np.ndarray:
     """mu for every pair (docs/theory/fractions-and-drag.md#the-drag-law): given directly, or from k
     and n, in the mixture form n^2 gamma_w / k for bang-bang and n gamma_w / ((1 - n) k) for SVF, so
     that both give the same Darcy drag in a uniform mixture. n is the porosity of the pair's porous
     phase (model.coupling_porosity: a porosity given with k must equal it), the one its particles
     and the observers use."""
-    names = [ph.name for ph in scn.phases]
-    inter = scn.interaction
-    entries = {frozenset(p.phases): (i, p) for i, p in enumerate(inter.pairs)}
     mus = []
-    for a, b in pairs_of(len(names)):
-        i, entry = entries.get(frozenset((names[a], names[b])), (None, None))
-        if entry is not None and entry.drag is not None:
-            mus.append(float(entry.drag))
+    for a, b in pairs_of(len(scn.phases)):
+        kn = conductivity(scn, a, b)
+        if kn is None:
+            given = {frozenset(p.phases): p.drag for p in scn.interaction.pairs}
+            drag = given.get(frozenset((scn.phases[a].name, scn.phases[b].name)))
+            mus.append(float(scn.interaction.drag if drag is None else drag))
             continue
-        k, given = (
-            (entry.hydraulic_conductivity, entry.porosity)
-            if entry is not None
-            else (inter.hydraulic_conductivity, inter.porosity)
-        )
-        if k is None:
-            mus.append(float(inter.drag))
-            continue
-        where = "interaction" if entry is None else f"interaction.pairs[{i}]"
-        n = coupling_porosity(
-            tuple((names[j], j, scn.phases[j].porosity) for j in (a, b)),
-            given,
-            f"{where}.porosity",
-            where,
-        )
+        k, n = kn
         gw = fluid_unit_weight(scn, a, b)
         mus.append(n * gw / ((1 - n) * k) if schemes.get(scheme).svf else n * n * gw / k)
     return np.array(mus, dtype=float)
+
+
+# the Darcy regime: a pore fluid's drag relaxation time k / (n g) below this share of its transit
+# time n L / k (inertia then fades before the water has moved far; docs/theory/seepage.md)
+DARCY_REGIME = 0.1
+
+
+def seepage_regime(scn) -> list[dict]:
+    """Each seepage pair (a fluid and a porous phase coupled by a hydraulic conductivity k) with
+    its regime: the fluid's drag relaxation time k / (n g) over its transit time n L / k across
+    the porous phase at a unit gradient, L the shortest side of that phase's bodies' bounding box
+    (the shortest seepage path). Below DARCY_REGIME the flow is Darcy's; above, inertia shows."""
+    g = math.hypot(*scn.gravity)
+    out = []
+    for a, b in pairs_of(len(scn.phases)):
+        fluid = [i for i in (a, b) if laws.get(scn.phases[i].material.model).fluid]
+        porous = [i for i in (a, b) if scn.phases[i].porosity > 0]
+        try:
+            kn = conductivity(scn, a, b)
+        except ValueError:  # a porosity the pair cannot convert with: the build says it
+            continue
+        if kn is None or g == 0 or not fluid or not porous or fluid[0] == porous[0]:
+            continue
+        k, n = kn
+        boxes = np.array([body.bbox() for body in scn.phases[porous[0]].bodies])
+        L = float(min(boxes[:, 2].max() - boxes[:, 0].min(), boxes[:, 3].max() - boxes[:, 1].min()))
+        tau, transit = k / (n * g), n * L / k
+        out.append(
+            {
+                "fluid": scn.phases[fluid[0]].name,
+                "porous": scn.phases[porous[0]].name,
+                "relaxation": tau,
+                "transit": transit,
+                "ratio": tau / transit,
+                "darcy": tau / transit <= DARCY_REGIME,
+            }
+        )
+    return out
+
+
+def regime_line(r: dict) -> str:
+    return (
+        f"seepage of {r['fluid']} through {r['porous']}: its drag relaxes in k / (n g) = "
+        f"{r['relaxation']:.3g}, {r['ratio']:.2g} of its transit n L / k = {r['transit']:.3g} "
+        + (
+            f"(the Darcy regime: below {DARCY_REGIME:g})"
+            if r["darcy"]
+            else f"(above {DARCY_REGIME:g}: its inertia matters, the flow is not Darcy's alone)"
+        )
+    )

@@ -3,6 +3,7 @@ pore pressure shared with the skeleton (engine/docs/seepage.md), against the sta
 pressure, Darcy's law in a falling-head permeameter, and Terzaghi's series; the naive model
 beside it, and the surcharge that loads a skeleton."""
 
+import json
 import math
 
 import numpy as np
@@ -446,3 +447,17 @@ def test_consolidation_without_smoothing_is_worse():
     rough = _metrics("consolidation", *end, "interaction.pore_pressure_smoothing=false")
     assert shipped["consolidation_error.0.2"] < 0.05
     assert rough["consolidation_scatter.0.2"] > 1.5 * shipped["consolidation_scatter.0.2"]
+
+
+def test_a_run_records_and_prints_its_seepage_regime(tmp_path):
+    """summary.json keeps each seepage pair's regime (the loader's figures), and `sandbox run`
+    prints it under its result line: stone_static's water in its stone, the Darcy regime."""
+    from sandbox.engine.interaction import seepage_regime
+
+    scn = load_scenario("stone_static", ["time.end=0.002", "time.output_every=0.001"])
+    res = run(scn, tmp_path / "out", keep_history=False)
+    assert res.status == "ok", res.message
+    (r,) = json.loads((tmp_path / "out" / "summary.json").read_text())["seepage_regime"]
+    assert r == seepage_regime(scn)[0] and r["fluid"] == "water" and r["porous"] == "stone"
+    assert r["relaxation"] == pytest.approx(0.05 / 0.4) and r["darcy"]
+    assert r["ratio"] == pytest.approx(r["relaxation"] / r["transit"])
