@@ -21,7 +21,7 @@ from sandbox.compare import VARIANT_COLORS, make_variants, parse_vary
 from sandbox.play import Controller
 from sandbox.video import probe
 from tests.cli.test_cli import _env
-from tests.play.test_play import BLOCK, PAIR, xvfb  # noqa: F401 (a fixture)
+from tests.play.test_play import BLOCK, PAIR, band_text, running, xvfb  # noqa: F401 (xvfb: a fixture)
 
 # one fixed step, so that the two variants take the same steps: they differ in alpha's density
 # (its wave speed, so the pressure's scale, differs too)
@@ -57,16 +57,6 @@ def three(tmp_path_factory):
     ctrl = _controller(tmp_path_factory, BLOCK, BLOCK_VARY)
     yield ctrl
     ctrl.close()
-
-
-def running(ctrl):
-    if ctrl.paused:
-        ctrl.handle_key(" ")
-    assert not ctrl.paused
-
-
-def band_text(ctrl) -> str:
-    return "\n".join(t for t, _ in ctrl.hud_lines())
 
 
 # --------------------------------------------------------------------------- lockstep
