@@ -429,30 +429,27 @@ def _scene_file(tmp_path):
     return path
 
 
-def test_window_under_xvfb_shows_frames_records_and_quits(tmp_path, xvfb):
-    scene, out = _scene_file(tmp_path), tmp_path / "out"
-    env = dict(_env(), DISPLAY=xvfb)
+def recorded_window(tmp_path, xvfb, scene, out, *extra, timeout=120):
+    """`sandbox play SCENE [EXTRA] --frames 3 --record` in a real window under Xvfb: it exits 0,
+    shows its first frame and no traceback; the finished process."""
     res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "sandbox",
-            "play",
-            str(scene),
-            "--frames",
-            "3",
-            "--record",
-            "--out",
-            str(out),
-        ],
+        [sys.executable, "-m", "sandbox", "play", str(scene), *extra, "--frames", "3"]
+        + ["--record", "--out", str(out)],
         cwd=tmp_path,
-        env=env,
+        env=dict(_env(), DISPLAY=xvfb),
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=timeout,
     )
     assert res.returncode == 0, res.stderr[-2000:]
     assert play.FIRST_FRAME in res.stdout and "Traceback" not in res.stderr
+    return res
+
+
+def test_window_under_xvfb_shows_frames_records_and_quits(tmp_path, xvfb):
+    scene, out = _scene_file(tmp_path), tmp_path / "out"
+    env = dict(_env(), DISPLAY=xvfb)
+    recorded_window(tmp_path, xvfb, scene, out)
     videos = list(out.glob("*.mp4"))
     assert len(videos) == 1 and probe(videos[0])[0] == 3
     # Ctrl-C in the terminal: exit 130, the video finished and playable

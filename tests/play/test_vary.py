@@ -21,7 +21,7 @@ from sandbox.compare import VARIANT_COLORS, make_variants, parse_vary
 from sandbox.play import Controller
 from sandbox.video import probe
 from tests.cli.test_cli import _env
-from tests.play.test_play import BLOCK, PAIR, band_text, running, xvfb  # noqa: F401 (xvfb: a fixture)
+from tests.play.test_play import BLOCK, PAIR, band_text, recorded_window, running, xvfb  # noqa: F401 (xvfb: a fixture)
 
 # one fixed step, so that the two variants take the same steps: they differ in alpha's density
 # (its wave speed, so the pressure's scale, differs too)
@@ -305,30 +305,9 @@ def test_a_bad_value_or_size_is_one_line_and_exit_2_before_taichi(tmp_path):
 
 def test_window_under_xvfb_with_two_variants(tmp_path, xvfb):  # noqa: F811
     scene, out = _file(tmp_path, PAIR), tmp_path / "out"
-    env = dict(_env(), DISPLAY=xvfb)
-    res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "sandbox",
-            "play",
-            scene,
-            "--vary",
-            "interaction.drag=1,100",
-            "--frames",
-            "3",
-            "--record",
-            "--out",
-            str(out),
-        ],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=180,
+    res = recorded_window(
+        tmp_path, xvfb, scene, out, "--vary", "interaction.drag=1,100", timeout=180
     )
-    assert res.returncode == 0, res.stderr[-2000:]
-    assert play.FIRST_FRAME in res.stdout and "Traceback" not in res.stderr
     # each variant left where it was stepped to: within a step of the other (a frame that
     # compiles runs past the window's budget and is shown part-way, the one behind first)
     left = [ln for ln in res.stdout.splitlines() if "left at" in ln][0]
