@@ -601,6 +601,8 @@ def cmd_run(args) -> int:
         f"dt {s['dt']:.3g} ({s['dt_limit']}), {s['wall_s']['total']:.1f} s; -> {out}"
     )
     print(line)
+    from sandbox.engine.interaction import regime_line
+
     for r in s.get("seepage_regime", ()):
         print(f"{scn.name}: {regime_line(r)}")
     for w in s["warnings"]:
@@ -783,6 +785,8 @@ def cmd_compare(args) -> int:
 
 
 def cmd_validate(args) -> int:
+    from sandbox.engine.interaction import regime_line, seepage_regime  # Taichi-free
+
     code = EXIT_OK
     for f in args.files:
         scn, err = _load(f, args.set)
@@ -803,18 +807,6 @@ def cmd_validate(args) -> int:
             for w in scn.warnings:
                 print(f"warning: {w}", file=sys.stderr)
     return code
-
-
-def seepage_regime(scn) -> list[dict]:
-    from sandbox.engine.interaction import seepage_regime as regime
-
-    return regime(scn)
-
-
-def regime_line(r: dict) -> str:
-    from sandbox.engine.interaction import regime_line as line
-
-    return line(r)
 
 
 def _scheme_source(scn) -> str | None:

@@ -364,19 +364,6 @@ def measure(name: str, out_dir: Path | None = None, arch: str = "cpu"):
     return run(load_scenario(e.scene, list(e.sets)), out_dir, arch=arch, keep_history=False)
 
 
-def failures(name: str, metrics: dict) -> list[str]:
-    """Each figure of the entry outside its target or worse than its record, as a line (empty:
-    every figure meets its target and keeps its record)."""
-    e = entry(name)
-    out = []
-    for c, v, meets, worse in judge(e, metrics):
-        if worse:
-            out.append(worse_line(name, c, v))
-        if meets is False:
-            out.append(missed_line(name, c, v))
-    return out
-
-
 def run_entry(e: Entry, out_dir: Path, arch: str = "cpu") -> dict:
     """One entry's run, its metrics read back from the summary.json it wrote."""
     t0 = time.perf_counter()
@@ -518,13 +505,12 @@ def ratchet(
     records: list[dict],
     commit: str,
     accept: str | None = None,
-    entries: tuple[Entry, ...] | None = None,
 ) -> tuple[list[dict], list[str]]:
     """The records a write may keep, and a line for each figure worse than its stored record.
     A record with a worse figure is kept out (the stored one stays) unless `accept` gives the
     sentence why, which the worse figure's record then carries with the previous figure and the
     commit; a better or equal figure replaces its record and keeps its measured noise."""
-    by = {e.name: e for e in with_records(entries or load_registry(), stored)}
+    by = {e.name: e for e in with_records(load_registry(), stored)}
     kept, lines = [], []
     for r in records:
         e = by[r["name"]]
@@ -775,9 +761,8 @@ def verify(
     t0 = time.perf_counter()
     records = run_all(entries, out, arch, log)
     kept, lines = ratchet(stored, records, commit, accept)
-    judged = {e.name: e for e in with_records(load_registry(), stored)}
-    for r in records:
-        e = judged[r["name"]]
+    for r in records:  # a target is the registry's, whatever the record
+        e = entry(r["name"])
         for rc in r["checks"]:
             if rc["passes"] is False:
                 lines.append(missed_line(e.name, e.check(rc["metric"]), rc["value"]))

@@ -452,12 +452,17 @@ def test_consolidation_without_smoothing_is_worse():
 def test_a_run_records_and_prints_its_seepage_regime(tmp_path):
     """summary.json keeps each seepage pair's regime (the loader's figures), and `sandbox run`
     prints it under its result line: stone_static's water in its stone, the Darcy regime."""
-    from sandbox.engine.interaction import seepage_regime
+    from sandbox.engine.interaction import regime_line, seepage_regime
+    from tests.cli.test_cli import sandbox
 
-    scn = load_scenario("stone_static", ["time.end=0.002", "time.output_every=0.001"])
-    res = run(scn, tmp_path / "out", keep_history=False)
-    assert res.status == "ok", res.message
-    (r,) = json.loads((tmp_path / "out" / "summary.json").read_text())["seepage_regime"]
+    sets = ["time.end=0.002", "time.output_every=0.001"]
+    scn = load_scenario("stone_static", sets)
+    res = sandbox(tmp_path, "run", "stone_static", *[x for s in sets for x in ("--set", s)])
+    assert res.returncode == 0, res.stderr
+    (r,) = json.loads((tmp_path / "output" / "stone_static" / "summary.json").read_text())[
+        "seepage_regime"
+    ]
     assert r == seepage_regime(scn)[0] and r["fluid"] == "water" and r["porous"] == "stone"
     assert r["relaxation"] == pytest.approx(0.05 / 0.4) and r["darcy"]
     assert r["ratio"] == pytest.approx(r["relaxation"] / r["transit"])
+    assert f"stone_static: {regime_line(r)}" in res.stdout.splitlines()
